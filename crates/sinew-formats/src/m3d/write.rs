@@ -1,0 +1,192 @@
+//! M3D writer: [`Model`] to text, floats in shortest round-trip form.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use sinew::{Handedness, Model};
+
+use super::M3dError;
+
+/// Shortest text that parses back to exactly `v` (plain decimal for ordinary magnitudes,
+/// exponent form for very small or large ones).
+pub fn format_f32(out: &mut String, v: f32) {
+    let a = v.abs();
+    if a == 0.0 || (1e-4..1e9).contains(&a) {
+        let _ = write!(out, "{v}");
+    } else {
+        let _ = write!(out, "{v:e}");
+    }
+}
+
+fn unsupported(message: impl Into<String>) -> M3dError {
+    M3dError { file: "<m3d writer>".into(), line: 0, column: 0, message: message.into() }
+}
+
+fn token(what: &str, s: &str) -> Result<(), M3dError> {
+    if s.is_empty() || s.bytes().any(|b| b.is_ascii_whitespace()) {
+        return Err(unsupported(format!("{what} '{s}' cannot be written to M3D: it must be one non-empty token without spaces")));
+    }
+    Ok(())
+}
+
+/// Writes `model` as M3D text.
+///
+/// M3D holds one left-handed skinned mesh over one skin whose joints are the bones in
+/// order, one material per subset, and clips whose tracks key translation, scale and
+/// rotation together (linear). Anything else is refused with a message saying what does
+/// not fit; convert first.
+pub fn write_m3d(model: &Model) -> Result<String, M3dError> {
+    model.validate().map_err(|e| unsupported(e.to_string()))?;
+    if model.handedness != Handedness::Left {
+        return Err(unsupported("M3D is left-handed: convert the model to left-handed first"));
+    }
+    let [mesh] = model.meshes.as_slice() else {
+        return Err(unsupported(format!("M3D holds exactly one mesh, the model has {}", model.meshes.len())));
+    };
+    let [skin] = model.skins.as_slice() else {
+        return Err(unsupported(format!("M3D holds exactly one skin, the model has {}", model.skins.len())));
+    };
+    let bones = model.skeleton.len();
+    if mesh.skin != Some(0) || skin.joints.iter().copied().ne(0..bones) {
+        return Err(unsupported("M3D needs the mesh skinned by one skin whose joints are all bones in order"));
+    }
+    if mesh.subsets.len() != model.materials.len() || mesh.subsets.iter().enumerate().any(|(i, s)| s.material != i) {
+        return Err(unsupported("M3D needs subset i drawn with material i, one subset per material"));
+    }
+    let n = mesh.vertex_count();
+    if mesh.normals.len() != n || mesh.tangents.len() != n || mesh.uvs.len() != n || mesh.joints.len() != n {
+        return Err(unsupported("M3D needs normals, tangents, texture coordinates and blend indices on every vertex"));
+    }
+    if n > u16::MAX as usize + 1 {
+        return Err(unsupported(format!("M3D triangle indices are 16-bit: {n} vertices do not fit")));
+    }
+    for c in &model.clips {
+        token("clip name", &c.name)?;
+        for (b, t) in c.tracks.iter().enumerate() {
+            if !t.is_keyframed_together() || t.translation.is_empty() {
+                return Err(unsupported(format!(
+                    "clip '{}', bone {b}: M3D keys translation, scale and rotation together (linear, at least one key); resample first",
+                    c.name
+                )));
+            }
+        }
+    }
+    let mut s = String::with_capacity(256 * n + 1024);
+    let f = |s: &mut String, v: f32| {
+        s.push(' ');
+        format_f32(s, v);
+    };
+    s.push_str("***************m3d-File-Header***************\n");
+    let _ = writeln!(s, "#Materials {}", model.materials.len());
+    let _ = writeln!(s, "#Vertices {n}");
+    let _ = writeln!(s, "#Triangles {}", mesh.triangle_count());
+    let _ = writeln!(s, "#Bones {bones}");
+    let _ = writeln!(s, "#AnimationClips {}", model.clips.len());
+    s.push_str("\n***************Materials*********************\n");
+    for m in &model.materials {
+        token("material name", &m.name)?;
+        token("material type name", &m.kind)?;
+        let _ = writeln!(s, "Name: {}", m.name);
+        s.push_str("Diffuse:");
+        for v in m.diffuse.truncate().to_array() {
+            f(&mut s, v);
+        }
+        s.push_str("\nFresnel0:");
+        for v in m.fresnel_r0.to_array() {
+            f(&mut s, v);
+        }
+        s.push_str("\nRoughness:");
+        f(&mut s, m.roughness);
+        let _ = writeln!(s, "\nAlphaClip: {}", m.alpha_clip as u8);
+        let _ = writeln!(s, "MaterialTypeName: {}", m.kind);
+        for (label, map) in [("DiffuseMap", &m.diffuse_map), ("NormalMap", &m.normal_map)] {
+            let name = map.as_deref().unwrap_or("none");
+            token("texture file name", name)?;
+            let _ = writeln!(s, "{label}: {name}");
+        }
+        s.push('\n');
+    }
+    s.push_str("***************SubsetTable*******************\n");
+    for sub in &mesh.subsets {
+        let _ = writeln!(
+            s,
+            "SubsetID: {} VertexStart: {} VertexCount: {} FaceStart: {} FaceCount: {}",
+            sub.id, sub.vertex_start, sub.vertex_count, sub.face_start, sub.face_count
+        );
+    }
+    s.push_str("\n***************Vertices**********************\n");
+    for v in 0..n {
+        s.push_str("Position:");
+        for x in mesh.positions[v].to_array() {
+            f(&mut s, x);
+        }
+        s.push_str("\nTangent:");
+        for x in mesh.tangents[v].to_array() {
+            f(&mut s, x);
+        }
+        s.push_str("\nNormal:");
+        for x in mesh.normals[v].to_array() {
+            f(&mut s, x);
+        }
+        s.push_str("\nTex-Coords:");
+        for x in mesh.uvs[v].to_array() {
+            f(&mut s, x);
+        }
+        s.push_str("\nBlendWeights:");
+        for x in mesh.weights[v] {
+            f(&mut s, x);
+        }
+        let j = mesh.joints[v];
+        let _ = writeln!(s, "\nBlendIndices: {} {} {} {}\n", j[0], j[1], j[2], j[3]);
+    }
+    s.push_str("***************Triangles*********************\n");
+    for t in mesh.indices.chunks_exact(3) {
+        let _ = writeln!(s, "{} {} {}", t[0], t[1], t[2]);
+    }
+    s.push_str("\n***************BoneOffsets*******************\n");
+    for (k, m) in skin.inverse_binds.iter().enumerate() {
+        let _ = write!(s, "BoneOffset{k}");
+        for x in m.to_cols_array() {
+            f(&mut s, x);
+        }
+        s.push('\n');
+    }
+    s.push_str("\n***************BoneHierarchy*****************\n");
+    for (k, p) in model.skeleton.parents.iter().enumerate() {
+        let _ = writeln!(s, "ParentIndexOfBone{k}: {}", p.map_or(-1, |p| p as i64));
+    }
+    s.push_str("\n***************AnimationClips****************\n");
+    for c in &model.clips {
+        let _ = writeln!(s, "AnimationClip {}\n{{", c.name);
+        for (b, t) in c.tracks.iter().enumerate() {
+            let _ = writeln!(s, "\tBone{b} #Keyframes: {}\n\t{{", t.translation.len());
+            for i in 0..t.translation.len() {
+                s.push_str("\t\tTime:");
+                f(&mut s, t.translation.times[i]);
+                s.push_str(" Pos:");
+                for x in t.translation.values[i].to_array() {
+                    f(&mut s, x);
+                }
+                s.push_str(" Scale:");
+                for x in t.scale.values[i].to_array() {
+                    f(&mut s, x);
+                }
+                s.push_str(" Quat:");
+                for x in t.rotation.values[i].to_array() {
+                    f(&mut s, x);
+                }
+                s.push('\n');
+            }
+            s.push_str("\t}\n\n");
+        }
+        s.push_str("}\n");
+    }
+    Ok(s)
+}
+
+/// Writes `model` as an M3D file.
+pub fn write_m3d_file(model: &Model, path: &Path) -> Result<(), M3dError> {
+    let text = write_m3d(model)?;
+    std::fs::write(path, text)
+        .map_err(|e| M3dError { file: path.display().to_string(), line: 0, column: 0, message: e.to_string() })
+}

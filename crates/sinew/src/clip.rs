@@ -1,0 +1,199 @@
+//! Animation clips in their editable ("raw") form: per-bone keyframe channels.
+
+use glam::{Quat, Vec3};
+
+/// How values between two keys are found (the glTF sampler modes; M3D is always linear).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Interpolation {
+    /// Lerp translation and scale, slerp rotation along the shortest arc.
+    #[default]
+    Linear,
+    /// Hold each key's value until the next key.
+    Step,
+    /// glTF cubic Hermite spline; `values` holds (in-tangent, value, out-tangent) per key.
+    CubicSpline,
+}
+
+/// Keys of one property of one bone: strictly increasing times (seconds) and values.
+///
+/// For [`Interpolation::CubicSpline`], `values.len() == 3 * times.len()`; otherwise the two
+/// lengths are equal. An empty channel means "not animated": the bone's rest value is used.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Channel<T> {
+    /// How to interpolate between keys.
+    pub interpolation: Interpolation,
+    /// Key times in seconds, strictly increasing.
+    pub times: Vec<f32>,
+    /// Key values (three per key for cubic splines).
+    pub values: Vec<T>,
+}
+
+impl<T: Copy> Channel<T> {
+    /// A linearly interpolated channel.
+    pub fn linear(times: Vec<f32>, values: Vec<T>) -> Self {
+        Self { interpolation: Interpolation::Linear, times, values }
+    }
+
+    /// True when the channel has no keys.
+    pub fn is_empty(&self) -> bool {
+        self.times.is_empty()
+    }
+
+    /// Number of keys.
+    pub fn len(&self) -> usize {
+        self.times.len()
+    }
+
+    /// The value of key `i` (the middle element for cubic splines).
+    pub fn value(&self, i: usize) -> T {
+        match self.interpolation {
+            Interpolation::CubicSpline => self.values[3 * i + 1],
+            _ => self.values[i],
+        }
+    }
+
+    /// Checks lengths and that times are finite and strictly increasing.
+    pub fn validate(&self) -> Result<(), String> {
+        let per_key = if self.interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+        if self.values.len() != per_key * self.times.len() {
+            return Err(format!(
+                "{} values for {} keys (expected {})",
+                self.values.len(),
+                self.times.len(),
+                per_key * self.times.len()
+            ));
+        }
+        for (i, t) in self.times.iter().enumerate() {
+            if !t.is_finite() {
+                return Err(format!("key {i}: time {t} is not finite"));
+            }
+            if i > 0 && *t <= self.times[i - 1] {
+                return Err(format!(
+                    "key {i}: time {t} is not after the previous key's time {}",
+                    self.times[i - 1]
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The animation of one bone: translation, rotation and scale channels (each may be empty).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Track {
+    /// Translation keys (parent space).
+    pub translation: Channel<Vec3>,
+    /// Rotation keys, quaternions (x, y, z, w), used as stored (not normalised).
+    pub rotation: Channel<Quat>,
+    /// Scale keys.
+    pub scale: Channel<Vec3>,
+}
+
+impl Track {
+    /// True when no channel has keys (the bone holds its rest pose).
+    pub fn is_empty(&self) -> bool {
+        self.translation.is_empty() && self.rotation.is_empty() && self.scale.is_empty()
+    }
+
+    /// Earliest and latest key time over the three channels, if any has keys.
+    pub fn time_range(&self) -> Option<(f32, f32)> {
+        let ranges = [
+            (self.translation.times.first(), self.translation.times.last()),
+            (self.rotation.times.first(), self.rotation.times.last()),
+            (self.scale.times.first(), self.scale.times.last()),
+        ];
+        let mut out: Option<(f32, f32)> = None;
+        for (first, last) in ranges {
+            if let (Some(&a), Some(&b)) = (first, last) {
+                out = Some(match out {
+                    None => (a, b),
+                    Some((s, e)) => (s.min(a), e.max(b)),
+                });
+            }
+        }
+        out
+    }
+
+    /// True when all three channels are linear and share the same key times, as in M3D.
+    pub fn is_keyframed_together(&self) -> bool {
+        let lin = |i: Interpolation| i == Interpolation::Linear;
+        lin(self.translation.interpolation)
+            && lin(self.rotation.interpolation)
+            && lin(self.scale.interpolation)
+            && self.translation.times == self.rotation.times
+            && self.translation.times == self.scale.times
+    }
+}
+
+/// A named animation: one [`Track`] per bone of the skeleton, in bone order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Clip {
+    /// The clip's name.
+    pub name: String,
+    /// One track per bone (empty tracks hold the rest pose).
+    pub tracks: Vec<Track>,
+}
+
+impl Clip {
+    /// Earliest first key over all bones (the book's `GetClipStartTime`); 0 with no keys.
+    pub fn start_time(&self) -> f32 {
+        self.time_range().0
+    }
+
+    /// Latest last key over all bones (the book's `GetClipEndTime`); 0 with no keys.
+    pub fn end_time(&self) -> f32 {
+        self.time_range().1
+    }
+
+    /// `(start, end)` in seconds; `(0, 0)` when no track has keys.
+    pub fn time_range(&self) -> (f32, f32) {
+        let mut out: Option<(f32, f32)> = None;
+        for r in self.tracks.iter().filter_map(Track::time_range) {
+            out = Some(match out {
+                None => r,
+                Some((s, e)) => (s.min(r.0), e.max(r.1)),
+            });
+        }
+        out.unwrap_or((0.0, 0.0))
+    }
+
+    /// `end - start` in seconds.
+    pub fn duration(&self) -> f32 {
+        let (s, e) = self.time_range();
+        e - s
+    }
+
+    /// Total number of keys over all channels of all tracks.
+    pub fn key_count(&self) -> usize {
+        self.tracks
+            .iter()
+            .map(|t| t.translation.len() + t.rotation.len() + t.scale.len())
+            .sum()
+    }
+
+    /// Checks every channel (lengths, finite, strictly increasing times, finite values are
+    /// the loader's job).
+    pub fn validate(&self, bone_count: usize) -> Result<(), String> {
+        if self.tracks.len() != bone_count {
+            return Err(format!(
+                "clip '{}' has {} tracks for {} bones",
+                self.name,
+                self.tracks.len(),
+                bone_count
+            ));
+        }
+        for (b, t) in self.tracks.iter().enumerate() {
+            let ctx = |what: &str, e: String| format!("clip '{}', bone {b}, {what}: {e}", self.name);
+            t.translation.validate().map_err(|e| ctx("translation", e))?;
+            t.rotation.validate().map_err(|e| ctx("rotation", e))?;
+            t.scale.validate().map_err(|e| ctx("scale", e))?;
+            if !t.translation.values.iter().all(|v| v.is_finite())
+                || !t.rotation.values.iter().all(|v| v.is_finite())
+                || !t.scale.values.iter().all(|v| v.is_finite())
+            {
+                return Err(ctx("values", "not finite".into()));
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,37 @@
+//! Errors the jobs report when their inputs do not fit together.
+
+use thiserror::Error;
+
+/// A job's inputs do not fit together (checked once, before the job runs).
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+pub enum JobError {
+    /// A buffer has the wrong number of elements.
+    #[error("{what}: expected {expected} elements, got {got}")]
+    Length {
+        /// Which buffer.
+        what: &'static str,
+        /// What the job needs.
+        expected: usize,
+        /// What it was given.
+        got: usize,
+    },
+    /// An index in the input points past the end of what it indexes.
+    #[error("{what}: index {index} out of range (len {len})")]
+    Index {
+        /// Which index.
+        what: &'static str,
+        /// The offending value.
+        index: usize,
+        /// The length of what it indexes.
+        len: usize,
+    },
+}
+
+/// Checks that a buffer has the length a job needs.
+pub(crate) fn check_len(what: &'static str, expected: usize, got: usize) -> Result<(), JobError> {
+    if expected == got {
+        Ok(())
+    } else {
+        Err(JobError::Length { what, expected, got })
+    }
+}

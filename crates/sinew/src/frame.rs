@@ -1,0 +1,71 @@
+//! Per-instance buffers and the whole per-frame chain: sample → to-root → palette → skin.
+
+use glam::Mat4;
+
+use crate::error::JobError;
+use crate::model::Model;
+use crate::pose::{local_to_model, skinning_matrices};
+use crate::sample::sample_clip;
+use crate::skin::{SkinnedVertices, skin_mesh};
+use crate::transform::Transform;
+
+/// Everything one character instance needs per frame, allocated once for a model.
+#[derive(Clone, Debug, Default)]
+pub struct Frame {
+    /// Local (to-parent) transform of each bone.
+    pub locals: Vec<Transform>,
+    /// Model-space (to-root) matrix of each bone (column vectors).
+    pub model: Vec<Mat4>,
+    /// Skinning matrices per skin, one per joint (`to_root * inverse_bind`).
+    pub palettes: Vec<Vec<Mat4>>,
+    /// Skinned vertices per mesh.
+    pub skinned: Vec<SkinnedVertices>,
+}
+
+impl Frame {
+    /// Buffers sized for `model`.
+    pub fn new(model: &Model) -> Self {
+        let bones = model.skeleton.len();
+        Self {
+            locals: model.skeleton.rest.clone(),
+            model: vec![Mat4::IDENTITY; bones],
+            palettes: model.skins.iter().map(|s| vec![Mat4::IDENTITY; s.joints.len()]).collect(),
+            skinned: model.meshes.iter().map(SkinnedVertices::for_mesh).collect(),
+        }
+    }
+
+    /// Samples `clip` at `t` (or the rest pose for `None`) and computes the to-root matrices
+    /// and every skin's palette. Allocates nothing.
+    pub fn pose(&mut self, model: &Model, clip: Option<usize>, t: f32) -> Result<(), JobError> {
+        match clip {
+            Some(c) => {
+                let clip = model.clips.get(c).ok_or(JobError::Index { what: "clip", index: c, len: model.clips.len() })?;
+                sample_clip(clip, &model.skeleton.rest, t, &mut self.locals)?
+            }
+            None => self.locals.copy_from_slice(&model.skeleton.rest),
+        }
+        local_to_model(&model.skeleton.parents, &self.locals, Mat4::IDENTITY, &mut self.model)?;
+        for (skin, palette) in model.skins.iter().zip(&mut self.palettes) {
+            skinning_matrices(&self.model, &skin.joints, &skin.inverse_binds, palette)?;
+        }
+        Ok(())
+    }
+
+    /// Skins every mesh with its skin's palette (rigid meshes are copied). Allocates nothing.
+    pub fn skin(&mut self, model: &Model, normalize: bool) -> Result<(), JobError> {
+        for (mesh, out) in model.meshes.iter().zip(&mut self.skinned) {
+            let palette: &[Mat4] = match mesh.skin {
+                Some(s) => &self.palettes[s],
+                None => &[],
+            };
+            skin_mesh(palette, mesh, normalize, out)?;
+        }
+        Ok(())
+    }
+
+    /// [`Frame::pose`] then [`Frame::skin`].
+    pub fn evaluate(&mut self, model: &Model, clip: Option<usize>, t: f32, normalize: bool) -> Result<(), JobError> {
+        self.pose(model, clip, t)?;
+        self.skin(model, normalize)
+    }
+}

@@ -1,0 +1,178 @@
+//! A whole character: skeleton, skins, meshes, materials and clips, as loaders produce it.
+
+use glam::{Mat4, Vec3, Vec4};
+use thiserror::Error;
+
+use crate::clip::Clip;
+use crate::mesh::Mesh;
+use crate::skeleton::{Skeleton, SkeletonError};
+
+/// The coordinate system a model's numbers are in (loaders never convert silently).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Handedness {
+    /// Left-handed, +Y up: M3D / Direct3D, drawn as the book draws it.
+    #[default]
+    Left,
+    /// Right-handed, +Y up, metres: glTF.
+    Right,
+}
+
+/// Surface description (the book's material, with glTF's extras mapped onto it).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// Material name.
+    pub name: String,
+    /// Diffuse albedo (rgb, a); M3D stores rgb and a is 1.
+    pub diffuse: Vec4,
+    /// Fresnel reflectance at normal incidence (R0).
+    pub fresnel_r0: Vec3,
+    /// Roughness in [0, 1].
+    pub roughness: f32,
+    /// Alpha-tested ("clip") material.
+    pub alpha_clip: bool,
+    /// The M3D `MaterialTypeName` (informational; "Skinned" in the book).
+    pub kind: String,
+    /// Diffuse (base colour) texture file name, as written in the file.
+    pub diffuse_map: Option<String>,
+    /// Tangent-space normal map file name, as written in the file.
+    pub normal_map: Option<String>,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Self {
+            name: String::new(),
+            diffuse: Vec4::ONE,
+            fresnel_r0: Vec3::splat(0.05),
+            roughness: 0.5,
+            alpha_clip: false,
+            kind: "Skinned".into(),
+            diffuse_map: None,
+            normal_map: None,
+        }
+    }
+}
+
+/// A skin: the joints (bones) a mesh's vertex joint indices refer to, and their inverse binds.
+///
+/// `inverse_binds[j]` maps bind-pose model space to the bone space of `joints[j]` (column
+/// vectors): the M3D "BoneOffset", glTF's inverseBindMatrices.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Skin {
+    /// Skin name.
+    pub name: String,
+    /// Bone index (into the skeleton) of each joint.
+    pub joints: Vec<usize>,
+    /// Inverse bind matrix of each joint.
+    pub inverse_binds: Vec<Mat4>,
+}
+
+/// Why a model's parts do not fit together.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ModelError {
+    /// The skeleton is invalid.
+    #[error("skeleton: {0}")]
+    Skeleton(#[from] SkeletonError),
+    /// A skin is inconsistent.
+    #[error("skin {index} ('{name}'): {message}")]
+    Skin {
+        /// Skin index.
+        index: usize,
+        /// Skin name.
+        name: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A mesh is inconsistent.
+    #[error("mesh {index} ('{name}'): {message}")]
+    Mesh {
+        /// Mesh index.
+        index: usize,
+        /// Mesh name.
+        name: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A clip is inconsistent.
+    #[error("clip {index}: {message}")]
+    Clip {
+        /// Clip index.
+        index: usize,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// A character: one skeleton, the skins binding meshes to it, materials and clips.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Model {
+    /// The coordinate system of every position, normal and matrix in the model.
+    pub handedness: Handedness,
+    /// The bone hierarchy (for glTF: every node).
+    pub skeleton: Skeleton,
+    /// Skins (M3D: exactly one, over every bone, with the file's offsets).
+    pub skins: Vec<Skin>,
+    /// Meshes in bind pose (M3D: exactly one).
+    pub meshes: Vec<Mesh>,
+    /// Materials referenced by mesh subsets.
+    pub materials: Vec<Material>,
+    /// Animation clips, in file order (a name may repeat; lookups take the last, as the book).
+    pub clips: Vec<Clip>,
+}
+
+impl Model {
+    /// Checks that every part fits the others: skeleton order, skin joints, mesh ranges,
+    /// clip track counts and key times.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        self.skeleton.validate()?;
+        let bones = self.skeleton.len();
+        for (index, s) in self.skins.iter().enumerate() {
+            let err = |message: String| ModelError::Skin { index, name: s.name.clone(), message };
+            if s.joints.len() != s.inverse_binds.len() {
+                return Err(err(format!(
+                    "{} joints but {} inverse bind matrices",
+                    s.joints.len(),
+                    s.inverse_binds.len()
+                )));
+            }
+            if let Some(j) = s.joints.iter().find(|j| **j >= bones) {
+                return Err(err(format!("joint bone {j} >= bone count {bones}")));
+            }
+            if !s.inverse_binds.iter().all(|m| m.is_finite()) {
+                return Err(err("an inverse bind matrix is not finite".into()));
+            }
+        }
+        for (index, m) in self.meshes.iter().enumerate() {
+            let err = |message: String| ModelError::Mesh { index, name: m.name.clone(), message };
+            let joint_count = match m.skin {
+                Some(s) => self.skins.get(s).ok_or_else(|| err(format!("skin {s} does not exist")))?.joints.len(),
+                None if m.is_skinned() => return Err(err("has joints but no skin".into())),
+                None => 0,
+            };
+            m.validate(joint_count, self.materials.len()).map_err(err)?;
+        }
+        for (index, c) in self.clips.iter().enumerate() {
+            c.validate(bones).map_err(|message| ModelError::Clip { index, message })?;
+        }
+        Ok(())
+    }
+
+    /// Index of a clip by name (the last one with that name, as the book's hash map keeps),
+    /// or by a decimal index.
+    pub fn find_clip(&self, name_or_index: &str) -> Option<usize> {
+        if let Some(i) = self.clips.iter().rposition(|c| c.name == name_or_index) {
+            return Some(i);
+        }
+        name_or_index.parse::<usize>().ok().filter(|i| *i < self.clips.len())
+    }
+
+    /// Total vertex count over all meshes.
+    pub fn vertex_count(&self) -> usize {
+        self.meshes.iter().map(Mesh::vertex_count).sum()
+    }
+
+    /// Total triangle count over all meshes.
+    pub fn triangle_count(&self) -> usize {
+        self.meshes.iter().map(Mesh::triangle_count).sum()
+    }
+}
