@@ -80,7 +80,8 @@ impl Player {
         }
     }
 
-    /// Jumps to clip time `t` (seconds, the clip's own time line), applying the loop mode.
+    /// Jumps to clip time `t` (seconds, the clip's own time line), heading forward: as if
+    /// played from the start for `t - start` seconds, then the loop mode applies.
     pub fn seek(&mut self, t: f32) {
         self.set_phase(t as f64 - self.start as f64);
     }

@@ -1,0 +1,61 @@
+//! The per-frame path (player → sample → to-root → palette → skin) allocates nothing:
+//! checked with a counting global allocator.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use sinew::blend::blend_poses;
+use sinew::sample::sample_clip;
+use sinew::{Frame, LoopMode, Player, demo};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: forwards every call to the system allocator unchanged; only counts them.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn a_frame_allocates_nothing() {
+    let model = demo::build();
+    let mut frame = Frame::new(&model);
+    let mut walk = Player::new(0, &model.clips[0], LoopMode::Loop);
+    let mut wave = Player::new(1, &model.clips[1], LoopMode::PingPong);
+    let mut a = model.skeleton.rest.clone();
+    let mut b = model.skeleton.rest.clone();
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    for i in 0..200 {
+        walk.advance(1.0 / 60.0);
+        wave.advance(1.0 / 60.0);
+        frame.evaluate(&model, Some(walk.clip), walk.time(), i % 2 == 0).unwrap();
+        // A cross-fade of two clips into the frame's local pose, then the rest of the chain.
+        sample_clip(&model.clips[0], &model.skeleton.rest, walk.time(), &mut a).unwrap();
+        sample_clip(&model.clips[1], &model.skeleton.rest, wave.time(), &mut b).unwrap();
+        blend_poses(&a, &b, 0.3, &mut frame.locals).unwrap();
+        frame.skin(&model, true).unwrap();
+    }
+    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    assert_eq!(after - before, 0, "the per-frame path allocated {} times", after - before);
+    // The check itself is live: a Vec allocation is counted.
+    let v: Vec<u8> = Vec::with_capacity(16);
+    assert!(ALLOCATIONS.load(Ordering::Relaxed) > after);
+    drop(v);
+}
