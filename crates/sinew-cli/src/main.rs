@@ -1,1 +1,100 @@
-fn main(){}
+//! `sinew`: inspect, sample and convert skinned, animated models.
+//!
+//! Every MODEL argument is optional and defaults to the built-in demo character.
+
+mod info;
+mod load;
+mod sample;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "sinew",
+    version,
+    about = "Skeletal animation with skinned meshes: inspect, sample, convert"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Counts, bone tree, clips, materials and subsets of a model.
+    Info {
+        /// Model file (.m3d); the built-in demo character when absent.
+        model: Option<PathBuf>,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Samples a clip at the given times: bone matrices, skinning matrices, skinned vertices.
+    Sample {
+        /// Model file (.m3d); the built-in demo character when absent.
+        model: Option<PathBuf>,
+        /// Clip name or index; the rest pose when absent.
+        #[arg(long)]
+        clip: Option<String>,
+        /// Time in seconds on the clip's own time line (repeatable).
+        #[arg(long = "time", required = true, allow_negative_numbers = true)]
+        times: Vec<f32>,
+        /// Print JSON (the only output format; accepted for clarity in scripts).
+        #[arg(long)]
+        json: bool,
+    },
+    /// Converts a model; the format comes from the extension (.m3d).
+    Convert {
+        /// Input model, then output file; with one path, the demo character is written to it.
+        #[arg(num_args = 1..=2, required = true)]
+        paths: Vec<PathBuf>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Info { model, json } => info::run(model.as_deref(), json),
+        Command::Sample {
+            model,
+            clip,
+            times,
+            json: _,
+        } => sample::run(model.as_deref(), clip.as_deref(), &times),
+        Command::Convert { paths } => {
+            let (input, output) = match paths.as_slice() {
+                [out] => (None, out.clone()),
+                [inp, out] => (Some(inp.clone()), out.clone()),
+                _ => unreachable!("clap checks 1..=2 paths"),
+            };
+            load::convert(input.as_deref(), &output)
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        // A closed pipe (`sinew sample ... | head`) is the reader's choice, not a failure.
+        Err(e)
+            if e.chain().any(|c| {
+                c.downcast_ref::<std::io::Error>()
+                    .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            }) =>
+        {
+            ExitCode::SUCCESS
+        }
+        Err(e)
+            if e.chain().any(|c| {
+                c.downcast_ref::<serde_json::Error>()
+                    .is_some_and(|j| j.io_error_kind() == Some(std::io::ErrorKind::BrokenPipe))
+            }) =>
+        {
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("sinew: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

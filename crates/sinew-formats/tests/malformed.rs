@@ -40,7 +40,15 @@ fn dir() -> PathBuf {
 fn the_valid_base_file_loads() {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/tiny.m3d");
     let m = read_m3d("tiny.m3d", &std::fs::read(p).unwrap()).unwrap();
-    assert_eq!((m.vertex_count(), m.triangle_count(), m.skeleton.len(), m.clips.len()), (4, 2, 2, 1));
+    assert_eq!(
+        (
+            m.vertex_count(),
+            m.triangle_count(),
+            m.skeleton.len(),
+            m.clips.len()
+        ),
+        (4, 2, 2, 1)
+    );
     assert_eq!(m.materials[1].normal_map, None);
     assert!(m.materials[1].alpha_clip);
 }
@@ -49,9 +57,16 @@ fn the_valid_base_file_loads() {
 fn every_malformed_file_gets_a_located_error() {
     let expected = std::fs::read_to_string(dir().join("EXPECTED")).unwrap();
     let mut checked = 0;
-    for row in expected.lines().filter(|l| !l.starts_with('#') && !l.is_empty()) {
+    for row in expected
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.is_empty())
+    {
         let mut cols = row.splitn(3, '\t');
-        let (name, line, fragment) = (cols.next().unwrap(), cols.next().unwrap(), cols.next().unwrap());
+        let (name, line, fragment) = (
+            cols.next().unwrap(),
+            cols.next().unwrap(),
+            cols.next().unwrap(),
+        );
         let bytes = std::fs::read(dir().join(name)).unwrap();
         LARGEST.store(0, Ordering::Relaxed);
         let result = std::panic::catch_unwind(|| read_m3d(name, &bytes));
@@ -63,14 +78,33 @@ fn every_malformed_file_gets_a_located_error() {
         };
         let msg = err.to_string();
         let prefix = format!("{name}:{line}:");
-        assert!(msg.starts_with(&prefix), "{name}: expected the error at line {line}, got: {msg}");
-        assert!(msg.contains(fragment), "{name}: expected '{fragment}' in: {msg}");
+        assert!(
+            msg.starts_with(&prefix),
+            "{name}: expected the error at line {line}, got: {msg}"
+        );
+        assert!(
+            msg.contains(fragment),
+            "{name}: expected '{fragment}' in: {msg}"
+        );
         assert!(err.column >= 1, "{name}: no column in {msg}");
         // The model itself needs a few times the text's size; nothing may follow a header count.
-        assert!(largest <= 64 * bytes.len() + 4096, "{name}: allocated {largest} bytes at once for a {}-byte file", bytes.len());
+        assert!(
+            largest <= 64 * bytes.len() + 4096,
+            "{name}: allocated {largest} bytes at once for a {}-byte file",
+            bytes.len()
+        );
         checked += 1;
     }
     assert!(checked >= 25, "only {checked} malformed files");
-    let files = std::fs::read_dir(dir()).unwrap().filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "m3d")).count();
+    let files = std::fs::read_dir(dir())
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "m3d")
+        })
+        .count();
     assert_eq!(files, checked, "every corpus file has an expectation");
 }

@@ -13,7 +13,12 @@ fn bits(m: &Model) -> Vec<u32> {
     v.extend(mesh.tangents.iter().flat_map(|p| p.to_array()));
     v.extend(mesh.uvs.iter().flat_map(|p| p.to_array()));
     v.extend(mesh.weights.iter().flatten());
-    v.extend(m.skins[0].inverse_binds.iter().flat_map(|x| x.to_cols_array()));
+    v.extend(
+        m.skins[0]
+            .inverse_binds
+            .iter()
+            .flat_map(|x| x.to_cols_array()),
+    );
     for c in &m.clips {
         for t in &c.tracks {
             v.extend(&t.translation.times);
@@ -58,10 +63,20 @@ fn tiny_file_round_trips() {
 fn writer_refuses_what_m3d_cannot_hold() {
     let mut m = demo::build();
     m.materials[0].name = "two words".into();
-    assert!(write_m3d(&m).unwrap_err().to_string().contains("without spaces"));
+    assert!(
+        write_m3d(&m)
+            .unwrap_err()
+            .to_string()
+            .contains("without spaces")
+    );
     let mut m = demo::build();
     m.handedness = sinew::Handedness::Right;
-    assert!(write_m3d(&m).unwrap_err().to_string().contains("left-handed"));
+    assert!(
+        write_m3d(&m)
+            .unwrap_err()
+            .to_string()
+            .contains("left-handed")
+    );
     let mut m = demo::build();
     m.clips[0].tracks[3].rotation.times[0] = 0.01;
     assert!(write_m3d(&m).is_err());

@@ -24,20 +24,34 @@ fn soldier_counts_match_the_format_notes() {
     assert_eq!(m.clips.len(), 1);
     let c = &m.clips[0];
     assert_eq!(c.name, "Take1");
-    assert_eq!(c.tracks.iter().map(|t| t.translation.len()).sum::<usize>(), 4400);
+    assert_eq!(
+        c.tracks.iter().map(|t| t.translation.len()).sum::<usize>(),
+        4400
+    );
     assert_eq!((c.start_time(), c.end_time()), (0.0, 1.25));
     assert_eq!(c.tracks[8].translation.len(), 73);
     assert_eq!(c.tracks[10].translation.len(), 75);
-    assert_eq!(m.materials[3].normal_map.as_deref(), Some("upBody_norm.dds"));
+    assert_eq!(
+        m.materials[3].normal_map.as_deref(),
+        Some("upBody_norm.dds")
+    );
     let tw_neg = m.meshes[0].tangents.iter().filter(|t| t.w == -1.0).count();
     assert_eq!(tw_neg, 12849);
-    assert!(m.skeleton.parents.iter().enumerate().all(|(k, p)| p.is_none_or(|p| p < k)));
+    assert!(
+        m.skeleton
+            .parents
+            .iter()
+            .enumerate()
+            .all(|(k, p)| p.is_none_or(|p| p < k))
+    );
 }
 
 #[test]
 fn soldier_matches_the_book_reference_frame() {
     let Some(m) = soldier() else { return };
-    let Some(rp) = common::shared_file("soldier/reference_t0.5.json", "soldier reference") else { return };
+    let Some(rp) = common::shared_file("soldier/reference_t0.5.json", "soldier reference") else {
+        return;
+    };
     let r: serde_json::Value = serde_json::from_slice(&std::fs::read(rp).unwrap()).unwrap();
     let t = r["t"].as_f64().unwrap() as f32;
     let mut frame = Frame::new(&m);
@@ -50,7 +64,11 @@ fn soldier_matches_the_book_reference_frame() {
         let ours = frame.palettes[0][k].transpose().to_cols_array();
         for (i, v) in f.as_array().unwrap().iter().enumerate() {
             let d = (ours[i] - v.as_f64().unwrap() as f32).abs();
-            if i % 4 == 3 { et = et.max(d) } else { e3 = e3.max(d) }
+            if i % 4 == 3 {
+                et = et.max(d)
+            } else {
+                e3 = e3.max(d)
+            }
         }
     }
     assert!(e3 <= 1e-5, "3x3 error {e3}");
@@ -60,8 +78,16 @@ fn soldier_matches_the_book_reference_frame() {
     let sk = &frame.skinned[0];
     let (mut ep, mut en) = (0f32, 0f32);
     for v in 0..13748 {
-        let rp = Vec3::new(pos[3 * v].as_f64().unwrap() as f32, pos[3 * v + 1].as_f64().unwrap() as f32, pos[3 * v + 2].as_f64().unwrap() as f32);
-        let rn = Vec3::new(nrm[3 * v].as_f64().unwrap() as f32, nrm[3 * v + 1].as_f64().unwrap() as f32, nrm[3 * v + 2].as_f64().unwrap() as f32);
+        let rp = Vec3::new(
+            pos[3 * v].as_f64().unwrap() as f32,
+            pos[3 * v + 1].as_f64().unwrap() as f32,
+            pos[3 * v + 2].as_f64().unwrap() as f32,
+        );
+        let rn = Vec3::new(
+            nrm[3 * v].as_f64().unwrap() as f32,
+            nrm[3 * v + 1].as_f64().unwrap() as f32,
+            nrm[3 * v + 2].as_f64().unwrap() as f32,
+        );
         ep = ep.max((sk.positions[v] - rp).abs().max_element());
         en = en.max((sk.normals[v] - rn).abs().max_element());
     }
@@ -90,7 +116,9 @@ fn reference_palette(m: &sinew::Model, t: f64) -> Vec<DMat4> {
         } else if t >= times[n - 1] {
             (tr(n - 1), sc(n - 1), q(n - 1))
         } else {
-            let i = (0..n - 1).find(|&i| times[i] <= t && t <= times[i + 1]).unwrap();
+            let i = (0..n - 1)
+                .find(|&i| times[i] <= t && t <= times[i + 1])
+                .unwrap();
             let s = (t - times[i]) / (times[i + 1] - times[i]);
             let (a, mut b) = (q(i), q(i + 1));
             let mut c = a.dot(b);
@@ -104,16 +132,28 @@ fn reference_palette(m: &sinew::Model, t: f64) -> Vec<DMat4> {
                 let om = c.acos();
                 a * (((1.0 - s) * om).sin() / om.sin()) + b * ((s * om).sin() / om.sin())
             };
-            (tr(i) + (tr(i + 1) - tr(i)) * s, sc(i) + (sc(i + 1) - sc(i)) * s, r)
+            (
+                tr(i) + (tr(i + 1) - tr(i)) * s,
+                sc(i) + (sc(i + 1) - sc(i)) * s,
+                r,
+            )
         };
-        let local = DMat4::from_scale_rotation_translation(s_, DQuat::from_xyzw(r_.x, r_.y, r_.z, r_.w), t_);
+        let local = DMat4::from_scale_rotation_translation(
+            s_,
+            DQuat::from_xyzw(r_.x, r_.y, r_.z, r_.w),
+            t_,
+        );
         let root = match m.skeleton.parents[k] {
             Some(p) => to_root[p] * local,
             None => local,
         };
         to_root.push(root);
     }
-    to_root.iter().zip(&m.skins[0].inverse_binds).map(|(r, o)| *r * o.as_dmat4()).collect()
+    to_root
+        .iter()
+        .zip(&m.skins[0].inverse_binds)
+        .map(|(r, o)| *r * o.as_dmat4())
+        .collect()
 }
 
 #[test]
@@ -130,7 +170,12 @@ fn soldier_stays_within_tolerance_at_any_time() {
             for i in 0..16 {
                 let tol = if (12..15).contains(&i) { 1e-3 } else { 1e-5 };
                 let d = (a[i] as f64 - b[i]).abs();
-                assert!(d <= tol, "t={t} bone {k} element {i}: {} vs {} (off by {d:e})", a[i], b[i]);
+                assert!(
+                    d <= tol,
+                    "t={t} bone {k} element {i}: {} vs {} (off by {d:e})",
+                    a[i],
+                    b[i]
+                );
             }
         }
         // Positions through the f64 palette, every 7th vertex.
@@ -138,9 +183,13 @@ fn soldier_stays_within_tolerance_at_any_time() {
             let mut p = DVec3::ZERO;
             for i in 0..4 {
                 let w = mesh.weights[v][i] as f64;
-                p += refp[mesh.joints[v][i] as usize].transform_point3(mesh.positions[v].as_dvec3()) * w;
+                p += refp[mesh.joints[v][i] as usize]
+                    .transform_point3(mesh.positions[v].as_dvec3())
+                    * w;
             }
-            let d = (frame.skinned[0].positions[v].as_dvec3() - p).abs().max_element();
+            let d = (frame.skinned[0].positions[v].as_dvec3() - p)
+                .abs()
+                .max_element();
             assert!(d <= 5e-4, "t={t} vertex {v}: off by {d}");
         }
     }
@@ -154,7 +203,12 @@ fn soldier_rest_pose_skins_to_the_bind_pose() {
     for p in &frame.palettes[0] {
         assert!(p.abs_diff_eq(Mat4::IDENTITY, 1e-4), "{p}");
     }
-    let d = frame.skinned[0].positions.iter().zip(&m.meshes[0].positions).map(|(a, b)| (*a - *b).abs().max_element()).fold(0f32, f32::max);
+    let d = frame.skinned[0]
+        .positions
+        .iter()
+        .zip(&m.meshes[0].positions)
+        .map(|(a, b)| (*a - *b).abs().max_element())
+        .fold(0f32, f32::max);
     assert!(d < 1e-3, "rest pose moved a vertex by {d}");
 }
 
@@ -168,7 +222,13 @@ fn soldier_round_trips_through_m3d_bit_for_bit() {
     // Every float the reader kept came back with the same bits (PartialEq treats -0 == 0).
     let bits = |m: &sinew::Model| -> Vec<u32> {
         let mesh = &m.meshes[0];
-        mesh.positions.iter().flat_map(|v| v.to_array()).chain(mesh.tangents.iter().flat_map(|v| v.to_array())).chain(mesh.weights.iter().flatten().copied()).map(f32::to_bits).collect()
+        mesh.positions
+            .iter()
+            .flat_map(|v| v.to_array())
+            .chain(mesh.tangents.iter().flat_map(|v| v.to_array()))
+            .chain(mesh.weights.iter().flatten().copied())
+            .map(f32::to_bits)
+            .collect()
     };
     assert_eq!(bits(&back), bits(&m));
 }
@@ -179,7 +239,12 @@ fn soldier_skinned_bounds_match_the_notes() {
     let mut frame = Frame::new(&m);
     frame.evaluate(&m, Some(0), 0.0, false).unwrap();
     let SkinnedVertices { positions, .. } = &frame.skinned[0];
-    let (lo, hi) = positions.iter().fold((Vec3::MAX, Vec3::MIN), |(a, b), p| (a.min(*p), b.max(*p)));
-    assert!((lo.y + 0.6).abs() < 0.5 && (hi.y - 72.3).abs() < 0.5, "height {lo} {hi}");
+    let (lo, hi) = positions
+        .iter()
+        .fold((Vec3::MAX, Vec3::MIN), |(a, b), p| (a.min(*p), b.max(*p)));
+    assert!(
+        (lo.y + 0.6).abs() < 0.5 && (hi.y - 72.3).abs() < 0.5,
+        "height {lo} {hi}"
+    );
     assert!(lo.x > -15.0 && hi.x < 15.0, "x {lo} {hi}");
 }

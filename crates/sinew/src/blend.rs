@@ -6,7 +6,12 @@ use crate::transform::Transform;
 
 /// `out = (1 - w) * a + w * b` per bone: lerp translation and scale, shortest-arc slerp
 /// rotation, renormalised. Local (to-parent) poses of the same skeleton. Allocates nothing.
-pub fn blend_poses(a: &[Transform], b: &[Transform], w: f32, out: &mut [Transform]) -> Result<(), JobError> {
+pub fn blend_poses(
+    a: &[Transform],
+    b: &[Transform],
+    w: f32,
+    out: &mut [Transform],
+) -> Result<(), JobError> {
     check_len("blend_poses b", a.len(), b.len())?;
     check_len("blend_poses output", a.len(), out.len())?;
     for ((o, x), y) in out.iter_mut().zip(a).zip(b) {

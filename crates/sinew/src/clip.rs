@@ -31,7 +31,11 @@ pub struct Channel<T> {
 impl<T: Copy> Channel<T> {
     /// A linearly interpolated channel.
     pub fn linear(times: Vec<f32>, values: Vec<T>) -> Self {
-        Self { interpolation: Interpolation::Linear, times, values }
+        Self {
+            interpolation: Interpolation::Linear,
+            times,
+            values,
+        }
     }
 
     /// True when the channel has no keys.
@@ -54,7 +58,11 @@ impl<T: Copy> Channel<T> {
 
     /// Checks lengths and that times are finite and strictly increasing.
     pub fn validate(&self) -> Result<(), String> {
-        let per_key = if self.interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+        let per_key = if self.interpolation == Interpolation::CubicSpline {
+            3
+        } else {
+            1
+        };
         if self.values.len() != per_key * self.times.len() {
             return Err(format!(
                 "{} values for {} keys (expected {})",
@@ -98,7 +106,10 @@ impl Track {
     /// Earliest and latest key time over the three channels, if any has keys.
     pub fn time_range(&self) -> Option<(f32, f32)> {
         let ranges = [
-            (self.translation.times.first(), self.translation.times.last()),
+            (
+                self.translation.times.first(),
+                self.translation.times.last(),
+            ),
             (self.rotation.times.first(), self.rotation.times.last()),
             (self.scale.times.first(), self.scale.times.last()),
         ];
@@ -183,8 +194,11 @@ impl Clip {
             ));
         }
         for (b, t) in self.tracks.iter().enumerate() {
-            let ctx = |what: &str, e: String| format!("clip '{}', bone {b}, {what}: {e}", self.name);
-            t.translation.validate().map_err(|e| ctx("translation", e))?;
+            let ctx =
+                |what: &str, e: String| format!("clip '{}', bone {b}, {what}: {e}", self.name);
+            t.translation
+                .validate()
+                .map_err(|e| ctx("translation", e))?;
             t.rotation.validate().map_err(|e| ctx("rotation", e))?;
             t.scale.validate().map_err(|e| ctx("scale", e))?;
             if !t.translation.values.iter().all(|v| v.is_finite())

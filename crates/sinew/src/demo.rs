@@ -54,7 +54,13 @@ struct Part {
 }
 
 const fn part(bone: usize, a: [f32; 3], b: [f32; 3], radii: [f32; 2], material: usize) -> Part {
-    Part { bone, a, b, radii, material }
+    Part {
+        bone,
+        a,
+        b,
+        radii,
+        material,
+    }
 }
 
 /// Parts grouped by material (0 skin, 1 shirt, 2 trousers) so each material is one subset.
@@ -63,7 +69,13 @@ const PARTS: [Part; 19] = [
     part(21, [0.0, 1.6, 0.05], [0.0, 1.66, 0.1], [0.06, 0.035], 0),
     part(3, [0.0, 1.46, 0.0], [0.0, 1.64, 0.0], [0.05, 0.05], 0),
     part(8, [0.45, 0.98, 0.02], [0.49, 0.83, 0.03], [0.035, 0.022], 0),
-    part(12, [-0.45, 0.98, 0.02], [-0.49, 0.83, 0.03], [0.035, 0.022], 0),
+    part(
+        12,
+        [-0.45, 0.98, 0.02],
+        [-0.49, 0.83, 0.03],
+        [0.035, 0.022],
+        0,
+    ),
     part(1, [0.0, 1.04, 0.0], [0.0, 1.34, 0.0], [0.15, 0.11], 1),
     part(2, [0.0, 1.24, 0.0], [0.0, 1.53, 0.0], [0.19, 0.12], 1),
     part(5, [0.03, 1.45, 0.0], [0.2, 1.46, 0.0], [0.06, 0.06], 1),
@@ -71,7 +83,13 @@ const PARTS: [Part; 19] = [
     part(7, [0.33, 1.2, 0.0], [0.45, 0.97, 0.02], [0.046, 0.046], 1),
     part(9, [-0.03, 1.45, 0.0], [-0.2, 1.46, 0.0], [0.06, 0.06], 1),
     part(10, [-0.19, 1.47, 0.0], [-0.33, 1.2, 0.0], [0.058, 0.058], 1),
-    part(11, [-0.33, 1.2, 0.0], [-0.45, 0.97, 0.02], [0.046, 0.046], 1),
+    part(
+        11,
+        [-0.33, 1.2, 0.0],
+        [-0.45, 0.97, 0.02],
+        [0.046, 0.046],
+        1,
+    ),
     part(0, [0.0, 0.86, 0.0], [0.0, 1.14, 0.0], [0.17, 0.12], 2),
     part(13, [0.1, 0.98, 0.0], [0.1, 0.52, 0.01], [0.085, 0.085], 2),
     part(14, [0.1, 0.52, 0.01], [0.1, 0.07, 0.0], [0.065, 0.065], 2),
@@ -88,7 +106,9 @@ const SEGMENTS: usize = 24;
 pub fn build() -> Model {
     let parents: Vec<Option<usize>> = BONES.iter().map(|b| b.1).collect();
     let joint = |k: usize| Vec3::from(BONES[k].2);
-    let inverse_binds: Vec<Mat4> = (0..BONES.len()).map(|k| Mat4::from_translation(-joint(k))).collect();
+    let inverse_binds: Vec<Mat4> = (0..BONES.len())
+        .map(|k| Mat4::from_translation(-joint(k)))
+        .collect();
     let rest = Skeleton::rest_from_inverse_binds(&parents, &inverse_binds);
     let skeleton = Skeleton {
         names: BONES.iter().map(|b| b.0.to_string()).collect(),
@@ -97,8 +117,18 @@ pub fn build() -> Model {
     };
     let mesh = build_mesh(&parents);
     let materials = vec![
-        Material { name: "skin".into(), diffuse: Vec4::new(0.86, 0.64, 0.5, 1.0), roughness: 0.6, ..Material::default() },
-        Material { name: "shirt".into(), diffuse: Vec4::new(0.18, 0.36, 0.72, 1.0), roughness: 0.8, ..Material::default() },
+        Material {
+            name: "skin".into(),
+            diffuse: Vec4::new(0.86, 0.64, 0.5, 1.0),
+            roughness: 0.6,
+            ..Material::default()
+        },
+        Material {
+            name: "shirt".into(),
+            diffuse: Vec4::new(0.18, 0.36, 0.72, 1.0),
+            roughness: 0.8,
+            ..Material::default()
+        },
         Material {
             name: "trousers".into(),
             diffuse: Vec4::new(0.24, 0.22, 0.2, 1.0),
@@ -107,13 +137,28 @@ pub fn build() -> Model {
             ..Material::default()
         },
     ];
-    let skin = Skin { name: "body".into(), joints: (0..BONES.len()).collect(), inverse_binds };
+    let skin = Skin {
+        name: "body".into(),
+        joints: (0..BONES.len()).collect(),
+        inverse_binds,
+    };
     let clips = vec![walk(&parents), wave(&parents)];
-    Model { handedness: Handedness::Left, skeleton, skins: vec![skin], meshes: vec![mesh], materials, clips }
+    Model {
+        handedness: Handedness::Left,
+        skeleton,
+        skins: vec![skin],
+        meshes: vec![mesh],
+        materials,
+        clips,
+    }
 }
 
 fn build_mesh(parents: &[Option<usize>]) -> Mesh {
-    let mut m = Mesh { name: "demo".into(), skin: Some(0), ..Mesh::default() };
+    let mut m = Mesh {
+        name: "demo".into(),
+        skin: Some(0),
+        ..Mesh::default()
+    };
     let mut material_start: Vec<(u32, u32)> = Vec::new();
     for (pi, p) in PARTS.iter().enumerate() {
         if pi == 0 || PARTS[pi - 1].material != p.material {
@@ -125,7 +170,10 @@ fn build_mesh(parents: &[Option<usize>]) -> Mesh {
         .iter()
         .skip(1)
         .copied()
-        .chain(std::iter::once((m.positions.len() as u32, m.triangle_count() as u32)))
+        .chain(std::iter::once((
+            m.positions.len() as u32,
+            m.triangle_count() as u32,
+        )))
         .collect();
     m.subsets = material_start
         .iter()
@@ -189,7 +237,11 @@ fn add_part(m: &mut Mesh, p: &Part, parents: &[Option<usize>]) {
     let half = (b - a).length() * 0.5 * 1.08;
     let front = {
         let z = Vec3::Z - axis * axis.dot(Vec3::Z);
-        if z.length() > 0.3 { z.normalize() } else { (Vec3::Y - axis * axis.dot(Vec3::Y)).normalize() }
+        if z.length() > 0.3 {
+            z.normalize()
+        } else {
+            (Vec3::Y - axis * axis.dot(Vec3::Y)).normalize()
+        }
     };
     let side = front.cross(axis);
     let (r1, r2) = (p.radii[0], p.radii[1]);
@@ -201,23 +253,35 @@ fn add_part(m: &mut Mesh, p: &Part, parents: &[Option<usize>]) {
             let theta = TAU * j as f32 / SEGMENTS as f32;
             let (st, ct) = theta.sin_cos();
             let pos = center - axis * (half * cp) + side * (r1 * sp * ct) + front * (r2 * sp * st);
-            let normal = (-axis * (cp / half) + side * (sp * ct / r1) + front * (sp * st / r2)).normalize();
+            let normal =
+                (-axis * (cp / half) + side * (sp * ct / r1) + front * (sp * st / r2)).normalize();
             let tangent = (side * (-st * r1) + front * (ct * r2)).normalize();
             // d(position)/d(phi): the direction of increasing v.
             let dv = axis * (half * sp) + side * (r1 * cp * ct) + front * (r2 * cp * st);
-            let w = if normal.cross(tangent).dot(dv) >= 0.0 { 1.0 } else { -1.0 };
+            let w = if normal.cross(tangent).dot(dv) >= 0.0 {
+                1.0
+            } else {
+                -1.0
+            };
             let (js, ws) = weights_for(pos, p, parents);
             m.positions.push(pos);
             m.normals.push(normal);
             m.tangents.push(tangent.extend(w));
-            m.uvs.push(Vec2::new(j as f32 / SEGMENTS as f32, i as f32 / RINGS as f32));
+            m.uvs.push(Vec2::new(
+                j as f32 / SEGMENTS as f32,
+                i as f32 / RINGS as f32,
+            ));
             m.joints.push(js);
             m.weights.push(ws);
         }
     }
     let idx = |i: usize, j: usize| base + (i * (SEGMENTS + 1) + j) as u32;
     // Pick the order whose cross product points against the normal (soldier's winding).
-    let (q0, q1, q2) = (idx(RINGS / 2, 0), idx(RINGS / 2 + 1, 0), idx(RINGS / 2 + 1, 1));
+    let (q0, q1, q2) = (
+        idx(RINGS / 2, 0),
+        idx(RINGS / 2 + 1, 0),
+        idx(RINGS / 2 + 1, 1),
+    );
     let v = |k: u32| m.positions[k as usize];
     let n = m.normals[q0 as usize];
     let flip = (v(q1) - v(q0)).cross(v(q2) - v(q0)).dot(n) > 0.0;
@@ -263,16 +327,26 @@ fn authored(
                 Some(p) => Vec3::from(BONES[bone].2) - Vec3::from(BONES[p].2),
                 None => Vec3::from(BONES[bone].2),
             };
-            let times = if animated.contains(&bone) { all.clone() } else { vec![0.0, duration] };
+            let times = if animated.contains(&bone) {
+                all.clone()
+            } else {
+                vec![0.0, duration]
+            };
             let keys: Vec<_> = times.iter().map(|&t| pose(bone, t)).collect();
             Track {
-                translation: Channel::linear(times.clone(), keys.iter().map(|k| local + k.0).collect()),
+                translation: Channel::linear(
+                    times.clone(),
+                    keys.iter().map(|k| local + k.0).collect(),
+                ),
                 rotation: Channel::linear(times.clone(), keys.iter().map(|k| k.1).collect()),
                 scale: Channel::linear(times.clone(), keys.iter().map(|k| k.2).collect()),
             }
         })
         .collect();
-    Clip { name: name.into(), tracks }
+    Clip {
+        name: name.into(),
+        tracks,
+    }
 }
 
 fn walk(parents: &[Option<usize>]) -> Clip {
@@ -299,7 +373,11 @@ fn walk(parents: &[Option<usize>]) -> Clip {
             19 => rx(0.25 * (-c).max(0.0) - 0.1),
             _ => Quat::IDENTITY,
         };
-        let t = if bone == 0 { Vec3::new(0.0, 0.025 * (2.0 * ph).cos() - 0.02, 0.0) } else { Vec3::ZERO };
+        let t = if bone == 0 {
+            Vec3::new(0.0, 0.025 * (2.0 * ph).cos() - 0.02, 0.0)
+        } else {
+            Vec3::ZERO
+        };
         (t, r, Vec3::ONE)
     })
 }
@@ -320,7 +398,11 @@ fn wave(parents: &[Option<usize>]) -> Clip {
             _ => Quat::IDENTITY,
         };
         // The chest breathes: a small scale track.
-        let s = if bone == 2 { Vec3::new(1.0, 1.0, 1.0 + 0.03 * (PI * t).sin()) } else { Vec3::ONE };
+        let s = if bone == 2 {
+            Vec3::new(1.0, 1.0, 1.0 + 0.03 * (PI * t).sin())
+        } else {
+            Vec3::ONE
+        };
         (Vec3::ZERO, r, s)
     })
 }

@@ -32,6 +32,10 @@ pub(crate) fn check_len(what: &'static str, expected: usize, got: usize) -> Resu
     if expected == got {
         Ok(())
     } else {
-        Err(JobError::Length { what, expected, got })
+        Err(JobError::Length {
+            what,
+            expected,
+            got,
+        })
     }
 }

@@ -29,7 +29,11 @@ impl Frame {
         Self {
             locals: model.skeleton.rest.clone(),
             model: vec![Mat4::IDENTITY; bones],
-            palettes: model.skins.iter().map(|s| vec![Mat4::IDENTITY; s.joints.len()]).collect(),
+            palettes: model
+                .skins
+                .iter()
+                .map(|s| vec![Mat4::IDENTITY; s.joints.len()])
+                .collect(),
             skinned: model.meshes.iter().map(SkinnedVertices::for_mesh).collect(),
         }
     }
@@ -39,12 +43,21 @@ impl Frame {
     pub fn pose(&mut self, model: &Model, clip: Option<usize>, t: f32) -> Result<(), JobError> {
         match clip {
             Some(c) => {
-                let clip = model.clips.get(c).ok_or(JobError::Index { what: "clip", index: c, len: model.clips.len() })?;
+                let clip = model.clips.get(c).ok_or(JobError::Index {
+                    what: "clip",
+                    index: c,
+                    len: model.clips.len(),
+                })?;
                 sample_clip(clip, &model.skeleton.rest, t, &mut self.locals)?
             }
             None => self.locals.copy_from_slice(&model.skeleton.rest),
         }
-        local_to_model(&model.skeleton.parents, &self.locals, Mat4::IDENTITY, &mut self.model)?;
+        local_to_model(
+            &model.skeleton.parents,
+            &self.locals,
+            Mat4::IDENTITY,
+            &mut self.model,
+        )?;
         for (skin, palette) in model.skins.iter().zip(&mut self.palettes) {
             skinning_matrices(&self.model, &skin.joints, &skin.inverse_binds, palette)?;
         }
@@ -64,7 +77,13 @@ impl Frame {
     }
 
     /// [`Frame::pose`] then [`Frame::skin`].
-    pub fn evaluate(&mut self, model: &Model, clip: Option<usize>, t: f32, normalize: bool) -> Result<(), JobError> {
+    pub fn evaluate(
+        &mut self,
+        model: &Model,
+        clip: Option<usize>,
+        t: f32,
+        normalize: bool,
+    ) -> Result<(), JobError> {
         self.pose(model, clip, t)?;
         self.skin(model, normalize)
     }

@@ -84,15 +84,28 @@ impl Mesh {
         same("joints", self.joints.len(), true)?;
         same("weights", self.weights.len(), self.joints.is_empty())?;
         if self.indices.len() % 3 != 0 {
-            return Err(format!("{} indices is not a whole number of triangles", self.indices.len()));
+            return Err(format!(
+                "{} indices is not a whole number of triangles",
+                self.indices.len()
+            ));
         }
-        if let Some((i, v)) = self.indices.iter().enumerate().find(|(_, v)| **v as usize >= n) {
-            return Err(format!("triangle {}: vertex index {v} >= vertex count {n}", i / 3));
+        if let Some((i, v)) = self
+            .indices
+            .iter()
+            .enumerate()
+            .find(|(_, v)| **v as usize >= n)
+        {
+            return Err(format!(
+                "triangle {}: vertex index {v} >= vertex count {n}",
+                i / 3
+            ));
         }
         for (v, (js, ws)) in self.joints.iter().zip(&self.weights).enumerate() {
             for (j, w) in js.iter().zip(ws) {
                 if *j as usize >= joint_count {
-                    return Err(format!("vertex {v}: joint index {j} >= joint count {joint_count}"));
+                    return Err(format!(
+                        "vertex {v}: joint index {j} >= joint count {joint_count}"
+                    ));
                 }
                 if !w.is_finite() {
                     return Err(format!("vertex {v}: weight {w} is not finite"));
@@ -102,13 +115,22 @@ impl Mesh {
         let faces = self.triangle_count() as u64;
         for (i, s) in self.subsets.iter().enumerate() {
             if s.vertex_start as u64 + s.vertex_count as u64 > n as u64 {
-                return Err(format!("subset {i}: vertices {}+{} exceed {n}", s.vertex_start, s.vertex_count));
+                return Err(format!(
+                    "subset {i}: vertices {}+{} exceed {n}",
+                    s.vertex_start, s.vertex_count
+                ));
             }
             if s.face_start as u64 + s.face_count as u64 > faces {
-                return Err(format!("subset {i}: faces {}+{} exceed {faces}", s.face_start, s.face_count));
+                return Err(format!(
+                    "subset {i}: faces {}+{} exceed {faces}",
+                    s.face_start, s.face_count
+                ));
             }
             if s.material >= material_count.max(1) {
-                return Err(format!("subset {i}: material {} >= material count {material_count}", s.material));
+                return Err(format!(
+                    "subset {i}: material {} >= material count {material_count}",
+                    s.material
+                ));
             }
         }
         Ok(())

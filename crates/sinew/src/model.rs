@@ -127,7 +127,11 @@ impl Model {
         self.skeleton.validate()?;
         let bones = self.skeleton.len();
         for (index, s) in self.skins.iter().enumerate() {
-            let err = |message: String| ModelError::Skin { index, name: s.name.clone(), message };
+            let err = |message: String| ModelError::Skin {
+                index,
+                name: s.name.clone(),
+                message,
+            };
             if s.joints.len() != s.inverse_binds.len() {
                 return Err(err(format!(
                     "{} joints but {} inverse bind matrices",
@@ -143,16 +147,26 @@ impl Model {
             }
         }
         for (index, m) in self.meshes.iter().enumerate() {
-            let err = |message: String| ModelError::Mesh { index, name: m.name.clone(), message };
+            let err = |message: String| ModelError::Mesh {
+                index,
+                name: m.name.clone(),
+                message,
+            };
             let joint_count = match m.skin {
-                Some(s) => self.skins.get(s).ok_or_else(|| err(format!("skin {s} does not exist")))?.joints.len(),
+                Some(s) => self
+                    .skins
+                    .get(s)
+                    .ok_or_else(|| err(format!("skin {s} does not exist")))?
+                    .joints
+                    .len(),
                 None if m.is_skinned() => return Err(err("has joints but no skin".into())),
                 None => 0,
             };
             m.validate(joint_count, self.materials.len()).map_err(err)?;
         }
         for (index, c) in self.clips.iter().enumerate() {
-            c.validate(bones).map_err(|message| ModelError::Clip { index, message })?;
+            c.validate(bones)
+                .map_err(|message| ModelError::Clip { index, message })?;
         }
         Ok(())
     }
@@ -163,7 +177,10 @@ impl Model {
         if let Some(i) = self.clips.iter().rposition(|c| c.name == name_or_index) {
             return Some(i);
         }
-        name_or_index.parse::<usize>().ok().filter(|i| *i < self.clips.len())
+        name_or_index
+            .parse::<usize>()
+            .ok()
+            .filter(|i| *i < self.clips.len())
     }
 
     /// Total vertex count over all meshes.

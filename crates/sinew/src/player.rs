@@ -40,7 +40,14 @@ impl Player {
     /// A player at the start of `clip` (index `index`), speed 1.
     pub fn new(index: usize, clip: &Clip, mode: LoopMode) -> Self {
         let (start, end) = clip.time_range();
-        Self { clip: index, start, end, speed: 1.0, mode, phase: 0.0 }
+        Self {
+            clip: index,
+            start,
+            end,
+            speed: 1.0,
+            mode,
+            phase: 0.0,
+        }
     }
 
     /// Clip length in seconds.
@@ -61,7 +68,8 @@ impl Player {
     /// True when a clamped player has reached the end it is heading for.
     pub fn is_finished(&self) -> bool {
         self.mode == LoopMode::Clamp
-            && ((self.speed >= 0.0 && self.phase >= self.duration()) || (self.speed < 0.0 && self.phase <= 0.0))
+            && ((self.speed >= 0.0 && self.phase >= self.duration())
+                || (self.speed < 0.0 && self.phase <= 0.0))
     }
 
     /// Moves time forward by `dt * speed` seconds (wall-clock `dt`), applying the loop mode.
@@ -88,7 +96,7 @@ impl Player {
 
     fn set_phase(&mut self, phase: f64) {
         let len = self.duration();
-        if !(len > 0.0) || !phase.is_finite() {
+        if len <= 0.0 || !phase.is_finite() {
             self.phase = 0.0;
             return;
         }

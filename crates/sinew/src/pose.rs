@@ -24,7 +24,11 @@ pub fn local_to_model(
             None => root * local,
             Some(p) if p < k => out[p] * local,
             Some(p) => {
-                return Err(JobError::Index { what: "parent (must precede its child)", index: p, len: k });
+                return Err(JobError::Index {
+                    what: "parent (must precede its child)",
+                    index: p,
+                    len: k,
+                });
             }
         };
     }
@@ -42,10 +46,18 @@ pub fn skinning_matrices(
     inverse_binds: &[Mat4],
     out: &mut [Mat4],
 ) -> Result<(), JobError> {
-    check_len("skinning_matrices inverse binds", joints.len(), inverse_binds.len())?;
+    check_len(
+        "skinning_matrices inverse binds",
+        joints.len(),
+        inverse_binds.len(),
+    )?;
     check_len("skinning_matrices output", joints.len(), out.len())?;
     for ((o, &j), ib) in out.iter_mut().zip(joints).zip(inverse_binds) {
-        let m = model.get(j).ok_or(JobError::Index { what: "skin joint", index: j, len: model.len() })?;
+        let m = model.get(j).ok_or(JobError::Index {
+            what: "skin joint",
+            index: j,
+            len: model.len(),
+        })?;
         *o = *m * *ib;
     }
     Ok(())

@@ -73,8 +73,8 @@ pub fn find_segment(times: &[f32], t: f32) -> Segment {
 pub trait KeyValue: Copy {
     /// Linear interpolation (lerp for vectors, shortest-arc slerp for rotations).
     fn interpolate(a: Self, b: Self, s: f32) -> Self;
-    /// `a * wa + b * wb + c * wc + d * wd`, componentwise (for Hermite splines).
-    fn combine(a: Self, wa: f32, b: Self, wb: f32, c: Self, wc: f32, d: Self, wd: f32) -> Self;
+    /// `v[0] * w[0] + v[1] * w[1] + v[2] * w[2] + v[3] * w[3]`, componentwise (for splines).
+    fn combine(v: [Self; 4], w: [f32; 4]) -> Self;
     /// Final touch after a spline (normalisation for rotations).
     fn finish_spline(self) -> Self;
 }
@@ -85,8 +85,8 @@ impl KeyValue for Vec3 {
         lerp(a, b, s)
     }
     #[inline]
-    fn combine(a: Self, wa: f32, b: Self, wb: f32, c: Self, wc: f32, d: Self, wd: f32) -> Self {
-        a * wa + b * wb + c * wc + d * wd
+    fn combine(v: [Self; 4], w: [f32; 4]) -> Self {
+        v[0] * w[0] + v[1] * w[1] + v[2] * w[2] + v[3] * w[3]
     }
     #[inline]
     fn finish_spline(self) -> Self {
@@ -100,25 +100,13 @@ impl KeyValue for Quat {
         slerp(a, b, s)
     }
     #[inline]
-    fn combine(a: Self, wa: f32, b: Self, wb: f32, c: Self, wc: f32, d: Self, wd: f32) -> Self {
-        Quat::from_vec4(
-            a.xyzw_vec() * wa + b.xyzw_vec() * wb + c.xyzw_vec() * wc + d.xyzw_vec() * wd,
-        )
+    fn combine(v: [Self; 4], w: [f32; 4]) -> Self {
+        let v = v.map(glam::Vec4::from);
+        Quat::from_vec4(v[0] * w[0] + v[1] * w[1] + v[2] * w[2] + v[3] * w[3])
     }
     #[inline]
     fn finish_spline(self) -> Self {
         self.normalize()
-    }
-}
-
-/// Small helper: a quaternion's components as a `Vec4`.
-trait QuatVec {
-    fn xyzw_vec(self) -> glam::Vec4;
-}
-impl QuatVec for Quat {
-    #[inline]
-    fn xyzw_vec(self) -> glam::Vec4 {
-        glam::Vec4::from(self)
     }
 }
 
@@ -144,8 +132,11 @@ pub fn sample_channel<T: KeyValue>(channel: &Channel<T>, t: f32, rest: T) -> T {
                 let h01 = -2.0 * s3 + 3.0 * s2;
                 let h11 = (s3 - s2) * dt;
                 // Key i: (in, value, out) at 3i..3i+3; use value_i, out_i, value_i+1, in_i+1.
-                T::combine(v[3 * i + 1], h00, v[3 * i + 2], h10, v[3 * i + 4], h01, v[3 * i + 3], h11)
-                    .finish_spline()
+                T::combine(
+                    [v[3 * i + 1], v[3 * i + 2], v[3 * i + 4], v[3 * i + 3]],
+                    [h00, h10, h01, h11],
+                )
+                .finish_spline()
             }
         },
     }
@@ -165,7 +156,12 @@ pub fn sample_track(track: &Track, t: f32, rest: &Transform) -> Transform {
 ///
 /// `rest` is the skeleton's rest pose (used by bones or channels without keys). Writes
 /// `out[k]`, the local (to-parent) transform of bone k. Allocates nothing.
-pub fn sample_clip(clip: &Clip, rest: &[Transform], t: f32, out: &mut [Transform]) -> Result<(), JobError> {
+pub fn sample_clip(
+    clip: &Clip,
+    rest: &[Transform],
+    t: f32,
+    out: &mut [Transform],
+) -> Result<(), JobError> {
     check_len("sample_clip tracks", rest.len(), clip.tracks.len())?;
     check_len("sample_clip output", rest.len(), out.len())?;
     for ((o, track), r) in out.iter_mut().zip(&clip.tracks).zip(rest) {

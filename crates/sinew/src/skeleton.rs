@@ -11,7 +11,9 @@ use crate::transform::Transform;
 #[derive(Debug, Error, Clone, PartialEq, Eq)]
 pub enum SkeletonError {
     /// The per-bone arrays have different lengths.
-    #[error("skeleton arrays differ in length: {names} names, {parents} parents, {rest} rest transforms")]
+    #[error(
+        "skeleton arrays differ in length: {names} names, {parents} parents, {rest} rest transforms"
+    )]
     Lengths {
         /// Number of names.
         names: usize,
@@ -21,7 +23,9 @@ pub enum SkeletonError {
         rest: usize,
     },
     /// A parent index points past the last bone.
-    #[error("bone {bone} ('{name}'): parent index {parent} is out of range (the skeleton has {len} bones)")]
+    #[error(
+        "bone {bone} ('{name}'): parent index {parent} is out of range (the skeleton has {len} bones)"
+    )]
     ParentOutOfRange {
         /// The bone.
         bone: usize,
@@ -33,7 +37,9 @@ pub enum SkeletonError {
         len: usize,
     },
     /// A bone's parent comes at or after the bone itself.
-    #[error("bone {bone} ('{name}'): parent {parent} does not come before it (parents must precede children)")]
+    #[error(
+        "bone {bone} ('{name}'): parent {parent} does not come before it (parents must precede children)"
+    )]
     ParentAfterChild {
         /// The bone.
         bone: usize,
@@ -81,7 +87,11 @@ impl Skeleton {
         parents: Vec<Option<usize>>,
         rest: Vec<Transform>,
     ) -> Result<Self, SkeletonError> {
-        let s = Self { names, parents, rest };
+        let s = Self {
+            names,
+            parents,
+            rest,
+        };
         s.validate()?;
         Ok(s)
     }
@@ -111,14 +121,26 @@ impl Skeleton {
             if let Some(p) = *parent {
                 let name = self.names[bone].clone();
                 if p >= n {
-                    return Err(SkeletonError::ParentOutOfRange { bone, name, parent: p, len: n });
+                    return Err(SkeletonError::ParentOutOfRange {
+                        bone,
+                        name,
+                        parent: p,
+                        len: n,
+                    });
                 }
                 if p >= bone {
-                    return Err(SkeletonError::ParentAfterChild { bone, name, parent: p });
+                    return Err(SkeletonError::ParentAfterChild {
+                        bone,
+                        name,
+                        parent: p,
+                    });
                 }
             }
             if !self.rest[bone].is_finite() {
-                return Err(SkeletonError::NotFinite { bone, name: self.names[bone].clone() });
+                return Err(SkeletonError::NotFinite {
+                    bone,
+                    name: self.names[bone].clone(),
+                });
             }
         }
         Ok(())
@@ -153,7 +175,10 @@ impl Skeleton {
     /// `inverse_binds[k]` maps model (bind) space to bone k's space (column vectors), so the
     /// bind-pose to-root matrix is its inverse, and the local transform is
     /// `inverse(to_root[parent]) * to_root[k]`, decomposed into T, R, S.
-    pub fn rest_from_inverse_binds(parents: &[Option<usize>], inverse_binds: &[Mat4]) -> Vec<Transform> {
+    pub fn rest_from_inverse_binds(
+        parents: &[Option<usize>],
+        inverse_binds: &[Mat4],
+    ) -> Vec<Transform> {
         let to_root: Vec<Mat4> = inverse_binds.iter().map(|m| m.inverse()).collect();
         parents
             .iter()
@@ -184,7 +209,12 @@ impl SkeletonBuilder {
     }
 
     /// Adds a bone; `parent` indexes the bones in the order they were added. Returns its index.
-    pub fn add(&mut self, name: impl Into<String>, parent: Option<usize>, rest: Transform) -> usize {
+    pub fn add(
+        &mut self,
+        name: impl Into<String>,
+        parent: Option<usize>,
+        rest: Transform,
+    ) -> usize {
         self.names.push(name.into());
         self.parents.push(parent);
         self.rest.push(rest);
@@ -231,7 +261,10 @@ impl SkeletonBuilder {
             for _ in 0..n {
                 bone = self.parents[bone].unwrap_or(bone);
             }
-            return Err(SkeletonError::Cycle { bone, name: self.names[bone].clone() });
+            return Err(SkeletonError::Cycle {
+                bone,
+                name: self.names[bone].clone(),
+            });
         }
         let mut remap = vec![0; n];
         for (new, &old) in order.iter().enumerate() {
@@ -239,7 +272,10 @@ impl SkeletonBuilder {
         }
         let skeleton = Skeleton::new(
             order.iter().map(|&o| self.names[o].clone()).collect(),
-            order.iter().map(|&o| self.parents[o].map(|p| remap[p])).collect(),
+            order
+                .iter()
+                .map(|&o| self.parents[o].map(|p| remap[p]))
+                .collect(),
             order.iter().map(|&o| self.rest[o]).collect(),
         )?;
         Ok((skeleton, remap))

@@ -65,11 +65,24 @@ pub fn blend_matrix(palette: &[Mat4], joints: [u16; 4], weights: [f32; 4]) -> Ma
 /// With `normalize`, normals and tangents (xyz) are renormalised after blending. A rigid
 /// mesh (no joints) is copied through. Checks sizes and joint ranges once, then allocates
 /// nothing.
-pub fn skin_mesh(palette: &[Mat4], mesh: &Mesh, normalize: bool, out: &mut SkinnedVertices) -> Result<(), JobError> {
+pub fn skin_mesh(
+    palette: &[Mat4],
+    mesh: &Mesh,
+    normalize: bool,
+    out: &mut SkinnedVertices,
+) -> Result<(), JobError> {
     let n = mesh.positions.len();
     check_len("skin_mesh output positions", n, out.positions.len())?;
-    check_len("skin_mesh output normals", mesh.normals.len(), out.normals.len())?;
-    check_len("skin_mesh output tangents", mesh.tangents.len(), out.tangents.len())?;
+    check_len(
+        "skin_mesh output normals",
+        mesh.normals.len(),
+        out.normals.len(),
+    )?;
+    check_len(
+        "skin_mesh output tangents",
+        mesh.tangents.len(),
+        out.tangents.len(),
+    )?;
     if !mesh.is_skinned() {
         out.positions.copy_from_slice(&mesh.positions);
         out.normals.copy_from_slice(&mesh.normals);
@@ -80,7 +93,11 @@ pub fn skin_mesh(palette: &[Mat4], mesh: &Mesh, normalize: bool, out: &mut Skinn
     check_len("skin_mesh weights", n, mesh.weights.len())?;
     let max = mesh.joints.iter().flatten().copied().max().unwrap_or(0) as usize;
     if max >= palette.len() {
-        return Err(JobError::Index { what: "vertex joint", index: max, len: palette.len() });
+        return Err(JobError::Index {
+            what: "vertex joint",
+            index: max,
+            len: palette.len(),
+        });
     }
     let finish = |v: Vec3| if normalize { v.normalize_or_zero() } else { v };
     for v in 0..n {

@@ -41,7 +41,11 @@ impl Transform {
     /// Decomposes an affine matrix `T * R * S` (no shear) into a transform.
     pub fn from_mat4(m: &Mat4) -> Self {
         let (scale, rotation, translation) = m.to_scale_rotation_translation();
-        Self { translation, rotation, scale }
+        Self {
+            translation,
+            rotation,
+            scale,
+        }
     }
 
     /// True when every component is finite.

@@ -18,11 +18,17 @@ fn demo_meets_the_brief() {
         let nonzero = w.iter().filter(|x| **x > 0.0).count();
         counts[nonzero] += 1;
         assert!((w.iter().sum::<f32>() - 1.0).abs() < 1e-5, "{w:?}");
-        assert!(w.windows(2).all(|p| p[0] >= p[1]), "weights sorted descending: {w:?}");
+        assert!(
+            w.windows(2).all(|p| p[0] >= p[1]),
+            "weights sorted descending: {w:?}"
+        );
         assert!((n.length() - 1.0).abs() < 1e-4);
     }
     assert_eq!(counts[0], 0);
-    assert!(counts[1] > 0 && counts[2] > 0 && counts[3] > 0, "influence histogram {counts:?}");
+    assert!(
+        counts[1] > 0 && counts[2] > 0 && counts[3] > 0,
+        "influence histogram {counts:?}"
+    );
     for (t, n) in mesh.tangents.iter().zip(&mesh.normals) {
         assert!(t.truncate().dot(*n).abs() < 1e-3 && t.w.abs() == 1.0);
     }
@@ -32,10 +38,16 @@ fn demo_meets_the_brief() {
 fn demo_is_a_standing_figure_wound_like_the_soldier() {
     let m = demo::build();
     let mesh = &m.meshes[0];
-    let (lo, hi) = mesh.positions.iter().fold((Vec3::MAX, Vec3::MIN), |(a, b), p| (a.min(*p), b.max(*p)));
+    let (lo, hi) = mesh
+        .positions
+        .iter()
+        .fold((Vec3::MAX, Vec3::MIN), |(a, b), p| (a.min(*p), b.max(*p)));
     let size = hi - lo;
     assert!((1.6..2.0).contains(&size.y), "height {size}");
-    assert!(size.x < size.y && size.z < 0.5 * size.y, "proportions {size}");
+    assert!(
+        size.x < size.y && size.z < 0.5 * size.y,
+        "proportions {size}"
+    );
     assert!(lo.y > -0.05 && lo.y < 0.05, "feet on the ground: {lo}");
     // soldier.m3d winding: cross(v1 - v0, v2 - v0) points against the vertex normals.
     let mut against = 0;
@@ -43,7 +55,8 @@ fn demo_is_a_standing_figure_wound_like_the_soldier() {
     let n = tris.len();
     for t in tris {
         let [a, b, c] = [t[0], t[1], t[2]].map(|i| mesh.positions[i as usize]);
-        let nrm = mesh.normals[t[0] as usize] + mesh.normals[t[1] as usize] + mesh.normals[t[2] as usize];
+        let nrm =
+            mesh.normals[t[0] as usize] + mesh.normals[t[1] as usize] + mesh.normals[t[2] as usize];
         if (b - a).cross(c - a).dot(nrm) < 0.0 {
             against += 1;
         }
@@ -63,8 +76,16 @@ fn demo_clips_move_the_mesh_and_stay_finite() {
             let p = f.skinned[0].positions.clone();
             assert!(p.iter().all(|v| v.is_finite()));
             if let Some(q) = previous {
-                let moved = p.iter().zip(&q).map(|(a, b)| a.distance(*b)).fold(0f32, f32::max);
-                assert!(moved > 0.01, "clip {} barely moves between frames ({moved})", clip.name);
+                let moved = p
+                    .iter()
+                    .zip(&q)
+                    .map(|(a, b)| a.distance(*b))
+                    .fold(0f32, f32::max);
+                assert!(
+                    moved > 0.01,
+                    "clip {} barely moves between frames ({moved})",
+                    clip.name
+                );
             }
             previous = Some(p);
         }
@@ -72,11 +93,20 @@ fn demo_clips_move_the_mesh_and_stay_finite() {
         f.evaluate(&m, Some(c), clip.start_time(), false).unwrap();
         let a = f.skinned[0].positions.clone();
         f.evaluate(&m, Some(c), clip.end_time(), false).unwrap();
-        let d = a.iter().zip(&f.skinned[0].positions).map(|(x, y)| x.distance(*y)).fold(0f32, f32::max);
+        let d = a
+            .iter()
+            .zip(&f.skinned[0].positions)
+            .map(|(x, y)| x.distance(*y))
+            .fold(0f32, f32::max);
         assert!(d < 1e-4, "{} does not loop: {d}", clip.name);
     }
     // Rest pose: skinning matrices are the identity, vertices stay in the bind pose.
     f.evaluate(&m, None, 0.0, false).unwrap();
-    let d = f.skinned[0].positions.iter().zip(&m.meshes[0].positions).map(|(a, b)| a.distance(*b)).fold(0f32, f32::max);
+    let d = f.skinned[0]
+        .positions
+        .iter()
+        .zip(&m.meshes[0].positions)
+        .map(|(a, b)| a.distance(*b))
+        .fold(0f32, f32::max);
     assert!(d < 1e-5, "{d}");
 }

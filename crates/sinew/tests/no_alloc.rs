@@ -45,7 +45,9 @@ fn a_frame_allocates_nothing() {
     for i in 0..200 {
         walk.advance(1.0 / 60.0);
         wave.advance(1.0 / 60.0);
-        frame.evaluate(&model, Some(walk.clip), walk.time(), i % 2 == 0).unwrap();
+        frame
+            .evaluate(&model, Some(walk.clip), walk.time(), i % 2 == 0)
+            .unwrap();
         // A cross-fade of two clips into the frame's local pose, then the rest of the chain.
         sample_clip(&model.clips[0], &model.skeleton.rest, walk.time(), &mut a).unwrap();
         sample_clip(&model.clips[1], &model.skeleton.rest, wave.time(), &mut b).unwrap();
@@ -53,7 +55,12 @@ fn a_frame_allocates_nothing() {
         frame.skin(&model, true).unwrap();
     }
     let after = ALLOCATIONS.load(Ordering::Relaxed);
-    assert_eq!(after - before, 0, "the per-frame path allocated {} times", after - before);
+    assert_eq!(
+        after - before,
+        0,
+        "the per-frame path allocated {} times",
+        after - before
+    );
     // The check itself is live: a Vec allocation is counted.
     let v: Vec<u8> = Vec::with_capacity(16);
     assert!(ALLOCATIONS.load(Ordering::Relaxed) > after);

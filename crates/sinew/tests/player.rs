@@ -33,7 +33,13 @@ fn expected(mode: LoopMode, start: f64, len: f64, played: f64) -> f64 {
 fn many_small_and_large_steps_agree_with_the_closed_form() {
     let c = clip(0.5, 2.0);
     for mode in [LoopMode::Loop, LoopMode::Clamp, LoopMode::PingPong] {
-        for (dt, speed, steps) in [(1.0 / 60.0, 1.0, 1000), (0.37, -1.0, 100), (7.3, 2.5, 50), (1e-4, 1.0, 30000), (1.0 / 60.0, -0.5, 777)] {
+        for (dt, speed, steps) in [
+            (1.0 / 60.0, 1.0, 1000),
+            (0.37, -1.0, 100),
+            (7.3, 2.5, 50),
+            (1e-4, 1.0, 30000),
+            (1.0 / 60.0, -0.5, 777),
+        ] {
             let mut p = Player::new(0, &c, mode);
             p.speed = speed;
             let mut played = 0.0f64;
@@ -41,7 +47,11 @@ fn many_small_and_large_steps_agree_with_the_closed_form() {
                 p.advance(dt);
                 played += dt as f64 * speed as f64;
                 let e = expected(mode, 0.5, 1.5, played);
-                assert!((p.time() as f64 - e).abs() < 1e-4, "{mode:?} dt {dt} speed {speed}: {} vs {e}", p.time());
+                assert!(
+                    (p.time() as f64 - e).abs() < 1e-4,
+                    "{mode:?} dt {dt} speed {speed}: {} vs {e}",
+                    p.time()
+                );
                 assert!((0.5..=2.0).contains(&p.time()));
             }
         }

@@ -11,10 +11,11 @@ pub(crate) struct Token<'a> {
 }
 
 impl Token<'_> {
-    /// The token for messages: lossy UTF-8, cut to 40 characters.
+    /// The token for messages: lossy UTF-8 with control characters escaped, cut to 40
+    /// characters.
     pub fn show(&self) -> String {
         let s = String::from_utf8_lossy(self.text);
-        let mut out: String = s.chars().take(40).collect();
+        let mut out: String = s.chars().take(40).flat_map(char::escape_debug).collect();
         if s.chars().count() > 40 {
             out.push('…');
         }
@@ -37,7 +38,13 @@ fn is_space(b: u8) -> bool {
 
 impl<'a> Lexer<'a> {
     pub fn new(file: &'a str, src: &'a [u8]) -> Self {
-        Self { src, pos: 0, line: 1, line_start: 0, file }
+        Self {
+            src,
+            pos: 0,
+            line: 1,
+            line_start: 0,
+            file,
+        }
     }
 
     /// Bytes not yet read (an upper bound on what the rest of the file can hold).
@@ -68,12 +75,21 @@ impl<'a> Lexer<'a> {
         while self.pos < self.src.len() && !is_space(self.src[self.pos]) {
             self.pos += 1;
         }
-        Some(Token { text: &self.src[start..self.pos], line: self.line, column: start - self.line_start + 1 })
+        Some(Token {
+            text: &self.src[start..self.pos],
+            line: self.line,
+            column: start - self.line_start + 1,
+        })
     }
 
     /// An error at a token.
     pub fn error_at(&self, tok: &Token, message: impl Into<String>) -> M3dError {
-        M3dError { file: self.file.to_string(), line: tok.line, column: tok.column, message: message.into() }
+        M3dError {
+            file: self.file.to_string(),
+            line: tok.line,
+            column: tok.column,
+            message: message.into(),
+        }
     }
 
     /// An error at the current position (used at the end of the text).
@@ -106,13 +122,20 @@ impl<'a> Lexer<'a> {
 
     /// Reads a label made of a prefix and a decimal index, e.g. `BoneOffset7` or
     /// `ParentIndexOfBone7:` (the index itself is not checked, as in the book).
-    pub fn indexed_label(&mut self, prefix: &str, suffix: &str, index: usize) -> Result<Token<'a>, M3dError> {
+    pub fn indexed_label(
+        &mut self,
+        prefix: &str,
+        suffix: &str,
+        index: usize,
+    ) -> Result<Token<'a>, M3dError> {
         let shown = format!("'{prefix}{index}{suffix}'");
         let t = self.expect(&shown)?;
         let ok = t.text.len() > prefix.len() + suffix.len()
             && t.text.starts_with(prefix.as_bytes())
             && t.text.ends_with(suffix.as_bytes())
-            && t.text[prefix.len()..t.text.len() - suffix.len()].iter().all(u8::is_ascii_digit);
+            && t.text[prefix.len()..t.text.len() - suffix.len()]
+                .iter()
+                .all(u8::is_ascii_digit);
         if !ok {
             return Err(self.error_at(&t, format!("expected {shown}, found '{}'", t.show())));
         }
@@ -134,7 +157,8 @@ impl<'a> Lexer<'a> {
     }
 
     fn text(&self, t: &Token<'a>, what: &str) -> Result<&'a str, M3dError> {
-        std::str::from_utf8(t.text).map_err(|_| self.error_at(t, format!("expected {what}, found non-UTF-8 bytes")))
+        std::str::from_utf8(t.text)
+            .map_err(|_| self.error_at(t, format!("expected {what}, found non-UTF-8 bytes")))
     }
 
     /// A finite float in C-locale syntax (no NaN, no infinity, no overflow).
@@ -145,10 +169,24 @@ impl<'a> Lexer<'a> {
         let looks_numeric = first.is_ascii_digit() || matches!(first, b'-' | b'+' | b'.');
         match s.parse::<f32>() {
             Ok(v) if v.is_finite() && looks_numeric => Ok(v),
-            Ok(_) if looks_numeric && !s.bytes().any(|b| b.is_ascii_alphabetic() && b != b'e' && b != b'E') => {
-                Err(self.error_at(&t, format!("expected {what}, found '{}' (out of the f32 range)", t.show())))
+            Ok(_)
+                if looks_numeric
+                    && !s
+                        .bytes()
+                        .any(|b| b.is_ascii_alphabetic() && b != b'e' && b != b'E') =>
+            {
+                Err(self.error_at(
+                    &t,
+                    format!(
+                        "expected {what}, found '{}' (out of the f32 range)",
+                        t.show()
+                    ),
+                ))
             }
-            _ => Err(self.error_at(&t, format!("expected {what} (a finite number), found '{}'", t.show()))),
+            _ => Err(self.error_at(
+                &t,
+                format!("expected {what} (a finite number), found '{}'", t.show()),
+            )),
         }
     }
 
@@ -159,7 +197,10 @@ impl<'a> Lexer<'a> {
         match s.parse::<i64>() {
             Ok(v) if (min..=max).contains(&v) => Ok((v, t)),
             Ok(v) => Err(self.error_at(&t, format!("expected {what} in {min}..={max}, found {v}"))),
-            Err(_) => Err(self.error_at(&t, format!("expected {what} (an integer), found '{}'", t.show()))),
+            Err(_) => Err(self.error_at(
+                &t,
+                format!("expected {what} (an integer), found '{}'", t.show()),
+            )),
         }
     }
 

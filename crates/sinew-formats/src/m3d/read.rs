@@ -20,7 +20,12 @@ fn capacity(count: usize, remaining: usize, min_bytes: usize) -> usize {
 /// Reads an M3D file from disk (the file name appears in error messages).
 pub fn read_m3d_file(path: &Path) -> Result<Model, M3dError> {
     let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| M3dError { file: name.clone(), line: 0, column: 0, message: e.to_string() })?;
+    let bytes = std::fs::read(path).map_err(|e| M3dError {
+        file: name.clone(),
+        line: 0,
+        column: 0,
+        message: e.to_string(),
+    })?;
     read_m3d(&name, &bytes)
 }
 
@@ -35,9 +40,15 @@ fn count(lx: &mut Lexer, label: &str) -> Result<usize, M3dError> {
     let s = String::from_utf8_lossy(t.text);
     match s.parse::<i64>() {
         Ok(v) if v < 0 => Err(lx.error_at(&t, format!("expected {what}, found negative {v}"))),
-        Ok(v) if v > u32::MAX as i64 => Err(lx.error_at(&t, format!("expected {what} (at most {}), found {v}", u32::MAX))),
+        Ok(v) if v > u32::MAX as i64 => Err(lx.error_at(
+            &t,
+            format!("expected {what} (at most {}), found {v}", u32::MAX),
+        )),
         Ok(v) => Ok(v as usize),
-        Err(_) => Err(lx.error_at(&t, format!("expected {what} (an integer), found '{}'", t.show()))),
+        Err(_) => Err(lx.error_at(
+            &t,
+            format!("expected {what} (an integer), found '{}'", t.show()),
+        )),
     }
 }
 
@@ -73,7 +84,16 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
         let diffuse_map = map_name(lx.name("a diffuse map file name")?);
         lx.label("NormalMap:")?;
         let normal_map = map_name(lx.name("a normal map file name")?);
-        materials.push(Material { name, diffuse, fresnel_r0, roughness, alpha_clip, kind, diffuse_map, normal_map });
+        materials.push(Material {
+            name,
+            diffuse,
+            fresnel_r0,
+            roughness,
+            alpha_clip,
+            kind,
+            diffuse_map,
+            normal_map,
+        });
     }
 
     lx.banner("SubsetTable")?;
@@ -87,14 +107,20 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
         let (vc, vc_tok) = lx.int("a vertex count", 0, u32::MAX as i64)?;
         if vs + vc > n_vertices as i64 {
             let _ = vs_tok;
-            return Err(lx.error_at(&vc_tok, format!("subset vertices {vs}+{vc} exceed #Vertices {n_vertices}")));
+            return Err(lx.error_at(
+                &vc_tok,
+                format!("subset vertices {vs}+{vc} exceed #Vertices {n_vertices}"),
+            ));
         }
         lx.label("FaceStart:")?;
         let (fs, _) = lx.int("a face start", 0, u32::MAX as i64)?;
         lx.label("FaceCount:")?;
         let (fc, fc_tok) = lx.int("a face count", 0, u32::MAX as i64)?;
         if fs + fc > n_triangles as i64 {
-            return Err(lx.error_at(&fc_tok, format!("subset faces {fs}+{fc} exceed #Triangles {n_triangles}")));
+            return Err(lx.error_at(
+                &fc_tok,
+                format!("subset faces {fs}+{fc} exceed #Triangles {n_triangles}"),
+            ));
         }
         subsets.push(Subset {
             id,
@@ -126,11 +152,15 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
         mesh.positions.push(vec3(&mut lx, "a position coordinate")?);
         lx.label("Tangent:")?;
         let t = vec3(&mut lx, "a tangent component")?;
-        mesh.tangents.push(t.extend(lx.f32("the tangent's handedness w")?));
+        mesh.tangents
+            .push(t.extend(lx.f32("the tangent's handedness w")?));
         lx.label("Normal:")?;
         mesh.normals.push(vec3(&mut lx, "a normal component")?);
         lx.label("Tex-Coords:")?;
-        mesh.uvs.push(Vec2::new(lx.f32("a texture coordinate")?, lx.f32("a texture coordinate")?));
+        mesh.uvs.push(Vec2::new(
+            lx.f32("a texture coordinate")?,
+            lx.f32("a texture coordinate")?,
+        ));
         lx.label("BlendWeights:")?;
         let mut w = [0f32; 4];
         for x in &mut w {
@@ -142,7 +172,10 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
         for x in &mut j {
             let (v, tok) = lx.int("a blend index", i64::MIN, i64::MAX)?;
             if !(0..=max_bone).contains(&v) {
-                return Err(lx.error_at(&tok, format!("blend index {v} out of range: the model has {n_bones} bones")));
+                return Err(lx.error_at(
+                    &tok,
+                    format!("blend index {v} out of range: the model has {n_bones} bones"),
+                ));
             }
             *x = v as u16;
         }
@@ -150,12 +183,16 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
     }
 
     lx.banner("Triangles")?;
-    mesh.indices.reserve(3 * capacity(n_triangles, lx.remaining(), MIN_ITEM_BYTES));
+    mesh.indices
+        .reserve(3 * capacity(n_triangles, lx.remaining(), MIN_ITEM_BYTES));
     for _ in 0..n_triangles {
         for _ in 0..3 {
             let (v, tok) = lx.int("a triangle vertex index", 0, u16::MAX as i64)?;
             if v as usize >= n_vertices {
-                return Err(lx.error_at(&tok, format!("triangle vertex index {v} >= #Vertices {n_vertices}")));
+                return Err(lx.error_at(
+                    &tok,
+                    format!("triangle vertex index {v} >= #Vertices {n_vertices}"),
+                ));
             }
             mesh.indices.push(v as u32);
         }
@@ -178,7 +215,10 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
         lx.indexed_label("ParentIndexOfBone", ":", k)?;
         let (p, tok) = lx.int("a parent index", -1, i64::MAX)?;
         if p >= n_bones as i64 {
-            return Err(lx.error_at(&tok, format!("parent index {p} out of range: the model has {n_bones} bones")));
+            return Err(lx.error_at(
+                &tok,
+                format!("parent index {p} out of range: the model has {n_bones} bones"),
+            ));
         }
         if p >= k as i64 {
             return Err(lx.error_at(
@@ -200,12 +240,18 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
             lx.indexed_label("Bone", "", k)?;
             let n_keys = count(&mut lx, "#Keyframes:")?;
             if n_keys == 0 {
-                return Err(lx.error_here(format!("bone {k} of clip '{name}' has no keyframes (at least one is needed)")));
+                return Err(lx.error_here(format!(
+                    "bone {k} of clip '{name}' has no keyframes (at least one is needed)"
+                )));
             }
             lx.label("{")?;
             let cap = capacity(n_keys, lx.remaining(), 12 * MIN_ITEM_BYTES);
             let mut times = Vec::with_capacity(cap);
-            let (mut tr, mut sc, mut ro) = (Vec::with_capacity(cap), Vec::with_capacity(cap), Vec::with_capacity(cap));
+            let (mut tr, mut sc, mut ro) = (
+                Vec::with_capacity(cap),
+                Vec::with_capacity(cap),
+                Vec::with_capacity(cap),
+            );
             for _ in 0..n_keys {
                 let tok = lx.label("Time:")?;
                 let t = lx.f32("a key time")?;
@@ -220,7 +266,12 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
                 lx.label("Scale:")?;
                 sc.push(vec3(&mut lx, "a scale component")?);
                 lx.label("Quat:")?;
-                let q = [lx.f32("a quaternion component")?, lx.f32("a quaternion component")?, lx.f32("a quaternion component")?, lx.f32("a quaternion component")?];
+                let q = [
+                    lx.f32("a quaternion component")?,
+                    lx.f32("a quaternion component")?,
+                    lx.f32("a quaternion component")?,
+                    lx.f32("a quaternion component")?,
+                ];
                 ro.push(Quat::from_xyzw(q[0], q[1], q[2], q[3]));
             }
             lx.label("}")?;
@@ -234,14 +285,40 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
         clips.push(Clip { name, tracks });
     }
     if let Some(t) = lx.next() {
-        return Err(lx.error_at(&t, format!("expected end of file after {n_clips} clips, found '{}'", t.show())));
+        return Err(lx.error_at(
+            &t,
+            format!(
+                "expected end of file after {n_clips} clips, found '{}'",
+                t.show()
+            ),
+        ));
     }
 
     let rest = Skeleton::rest_from_inverse_binds(&parents, &offsets);
-    let skeleton = Skeleton { names: (0..n_bones).map(|k| format!("bone{k}")).collect(), parents, rest };
-    let skin = Skin { name: "skin".into(), joints: (0..n_bones).collect(), inverse_binds: offsets };
-    let model = Model { handedness: Handedness::Left, skeleton, skins: vec![skin], meshes: vec![mesh], materials, clips };
-    model.validate().map_err(|e| M3dError { file: name.to_string(), line: 0, column: 0, message: e.to_string() })?;
+    let skeleton = Skeleton {
+        names: (0..n_bones).map(|k| format!("bone{k}")).collect(),
+        parents,
+        rest,
+    };
+    let skin = Skin {
+        name: "skin".into(),
+        joints: (0..n_bones).collect(),
+        inverse_binds: offsets,
+    };
+    let model = Model {
+        handedness: Handedness::Left,
+        skeleton,
+        skins: vec![skin],
+        meshes: vec![mesh],
+        materials,
+        clips,
+    };
+    model.validate().map_err(|e| M3dError {
+        file: name.to_string(),
+        line: 0,
+        column: 0,
+        message: e.to_string(),
+    })?;
     Ok(model)
 }
 
@@ -249,4 +326,3 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
 fn map_name(s: String) -> Option<String> {
     if s == "none" { None } else { Some(s) }
 }
-

@@ -19,12 +19,19 @@ pub fn format_f32(out: &mut String, v: f32) {
 }
 
 fn unsupported(message: impl Into<String>) -> M3dError {
-    M3dError { file: "<m3d writer>".into(), line: 0, column: 0, message: message.into() }
+    M3dError {
+        file: "<m3d writer>".into(),
+        line: 0,
+        column: 0,
+        message: message.into(),
+    }
 }
 
 fn token(what: &str, s: &str) -> Result<(), M3dError> {
     if s.is_empty() || s.bytes().any(|b| b.is_ascii_whitespace()) {
-        return Err(unsupported(format!("{what} '{s}' cannot be written to M3D: it must be one non-empty token without spaces")));
+        return Err(unsupported(format!(
+            "{what} '{s}' cannot be written to M3D: it must be one non-empty token without spaces"
+        )));
     }
     Ok(())
 }
@@ -38,27 +45,53 @@ fn token(what: &str, s: &str) -> Result<(), M3dError> {
 pub fn write_m3d(model: &Model) -> Result<String, M3dError> {
     model.validate().map_err(|e| unsupported(e.to_string()))?;
     if model.handedness != Handedness::Left {
-        return Err(unsupported("M3D is left-handed: convert the model to left-handed first"));
+        return Err(unsupported(
+            "M3D is left-handed: convert the model to left-handed first",
+        ));
     }
     let [mesh] = model.meshes.as_slice() else {
-        return Err(unsupported(format!("M3D holds exactly one mesh, the model has {}", model.meshes.len())));
+        return Err(unsupported(format!(
+            "M3D holds exactly one mesh, the model has {}",
+            model.meshes.len()
+        )));
     };
     let [skin] = model.skins.as_slice() else {
-        return Err(unsupported(format!("M3D holds exactly one skin, the model has {}", model.skins.len())));
+        return Err(unsupported(format!(
+            "M3D holds exactly one skin, the model has {}",
+            model.skins.len()
+        )));
     };
     let bones = model.skeleton.len();
     if mesh.skin != Some(0) || skin.joints.iter().copied().ne(0..bones) {
-        return Err(unsupported("M3D needs the mesh skinned by one skin whose joints are all bones in order"));
+        return Err(unsupported(
+            "M3D needs the mesh skinned by one skin whose joints are all bones in order",
+        ));
     }
-    if mesh.subsets.len() != model.materials.len() || mesh.subsets.iter().enumerate().any(|(i, s)| s.material != i) {
-        return Err(unsupported("M3D needs subset i drawn with material i, one subset per material"));
+    if mesh.subsets.len() != model.materials.len()
+        || mesh
+            .subsets
+            .iter()
+            .enumerate()
+            .any(|(i, s)| s.material != i)
+    {
+        return Err(unsupported(
+            "M3D needs subset i drawn with material i, one subset per material",
+        ));
     }
     let n = mesh.vertex_count();
-    if mesh.normals.len() != n || mesh.tangents.len() != n || mesh.uvs.len() != n || mesh.joints.len() != n {
-        return Err(unsupported("M3D needs normals, tangents, texture coordinates and blend indices on every vertex"));
+    if mesh.normals.len() != n
+        || mesh.tangents.len() != n
+        || mesh.uvs.len() != n
+        || mesh.joints.len() != n
+    {
+        return Err(unsupported(
+            "M3D needs normals, tangents, texture coordinates and blend indices on every vertex",
+        ));
     }
     if n > u16::MAX as usize + 1 {
-        return Err(unsupported(format!("M3D triangle indices are 16-bit: {n} vertices do not fit")));
+        return Err(unsupported(format!(
+            "M3D triangle indices are 16-bit: {n} vertices do not fit"
+        )));
     }
     for c in &model.clips {
         token("clip name", &c.name)?;
@@ -187,6 +220,10 @@ pub fn write_m3d(model: &Model) -> Result<String, M3dError> {
 /// Writes `model` as an M3D file.
 pub fn write_m3d_file(model: &Model, path: &Path) -> Result<(), M3dError> {
     let text = write_m3d(model)?;
-    std::fs::write(path, text)
-        .map_err(|e| M3dError { file: path.display().to_string(), line: 0, column: 0, message: e.to_string() })
+    std::fs::write(path, text).map_err(|e| M3dError {
+        file: path.display().to_string(),
+        line: 0,
+        column: 0,
+        message: e.to_string(),
+    })
 }

@@ -20,8 +20,14 @@ pub fn shared_file(rel: &str, test: &str) -> Option<PathBuf> {
         return Some(p);
     }
     if std::env::var("CI").map(|v| v == "true").unwrap_or(false) {
-        panic!("{test}: CI=true but shared data file {} is missing", p.display());
+        panic!(
+            "{test}: CI=true but shared data file {} is missing",
+            p.display()
+        );
     }
-    eprintln!("SKIPPED {test}: {} not found (tests on shared data need ../shared/data)", p.display());
+    eprintln!(
+        "SKIPPED {test}: {} not found (tests on shared data need ../shared/data)",
+        p.display()
+    );
     None
 }

@@ -1,0 +1,101 @@
+//! `sinew info`: what a model holds.
+
+use std::path::Path;
+
+use anyhow::Result;
+use serde_json::{Value, json};
+use sinew::Model;
+
+use crate::load::{load, model_name};
+
+fn summary(name: &str, m: &Model) -> Value {
+    json!({
+        "model": name,
+        "handedness": format!("{:?}", m.handedness),
+        "vertices": m.vertex_count(),
+        "triangles": m.triangle_count(),
+        "bones": m.skeleton.names.iter().zip(&m.skeleton.parents).map(|(n, p)| json!({"name": n, "parent": p})).collect::<Vec<_>>(),
+        "skins": m.skins.iter().map(|s| json!({"name": s.name, "joints": s.joints.len()})).collect::<Vec<_>>(),
+        "meshes": m.meshes.iter().map(|me| json!({
+            "name": me.name, "skin": me.skin, "vertices": me.vertex_count(), "triangles": me.triangle_count(),
+            "subsets": me.subsets.iter().map(|s| json!({
+                "id": s.id, "vertex_start": s.vertex_start, "vertex_count": s.vertex_count,
+                "face_start": s.face_start, "face_count": s.face_count, "material": s.material})).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+        "materials": m.materials.iter().map(|mat| json!({
+            "name": mat.name, "diffuse": mat.diffuse.to_array(), "fresnel_r0": mat.fresnel_r0.to_array(),
+            "roughness": mat.roughness, "alpha_clip": mat.alpha_clip, "type": mat.kind,
+            "diffuse_map": mat.diffuse_map, "normal_map": mat.normal_map})).collect::<Vec<_>>(),
+        "clips": m.clips.iter().map(|c| json!({
+            "name": c.name, "start": c.start_time(), "end": c.end_time(), "keys": c.key_count(),
+            "animated_bones": c.tracks.iter().filter(|t| !t.is_empty()).count()})).collect::<Vec<_>>(),
+    })
+}
+
+fn tree(m: &Model, out: &mut String) {
+    let s = &m.skeleton;
+    fn walk(s: &sinew::Skeleton, b: usize, depth: usize, out: &mut String) {
+        out.push_str(&format!("  {}{} [{}]\n", "  ".repeat(depth), s.names[b], b));
+        for c in s.children(b) {
+            walk(s, c, depth + 1, out);
+        }
+    }
+    for root in (0..s.len()).filter(|b| s.parents[*b].is_none()) {
+        walk(s, root, 0, out);
+    }
+}
+
+/// `sinew info [MODEL] [--json]`.
+pub fn run(path: Option<&Path>, as_json: bool) -> Result<()> {
+    let m = load(path)?;
+    let name = model_name(path);
+    if as_json {
+        println!("{}", serde_json::to_string_pretty(&summary(&name, &m))?);
+        return Ok(());
+    }
+    let mut o = String::new();
+    o.push_str(&format!("model      {name} ({:?}-handed)\n", m.handedness));
+    o.push_str(&format!("vertices   {}\ntriangles  {}\nbones      {}\nskins      {}\nclips      {}\nmaterials  {}\n", m.vertex_count(), m.triangle_count(), m.skeleton.len(), m.skins.len(), m.clips.len(), m.materials.len()));
+    o.push_str("\nbone tree\n");
+    tree(&m, &mut o);
+    o.push_str("\nclips\n");
+    for (i, c) in m.clips.iter().enumerate() {
+        o.push_str(&format!(
+            "  [{i}] {:<16} {:>8.4} .. {:<8.4} s  {} keys\n",
+            c.name,
+            c.start_time(),
+            c.end_time(),
+            c.key_count()
+        ));
+    }
+    o.push_str("\nmaterials\n");
+    for (i, mat) in m.materials.iter().enumerate() {
+        let d = mat.diffuse;
+        o.push_str(&format!(
+            "  [{i}] {:<16} diffuse ({:.3} {:.3} {:.3}) roughness {:.2} maps: {} / {}\n",
+            mat.name,
+            d.x,
+            d.y,
+            d.z,
+            mat.roughness,
+            mat.diffuse_map.as_deref().unwrap_or("-"),
+            mat.normal_map.as_deref().unwrap_or("-")
+        ));
+    }
+    for (mi, mesh) in m.meshes.iter().enumerate() {
+        o.push_str(&format!(
+            "\nmesh [{mi}] {} ({} vertices, {} triangles) subsets\n",
+            mesh.name,
+            mesh.vertex_count(),
+            mesh.triangle_count()
+        ));
+        for s in &mesh.subsets {
+            o.push_str(&format!(
+                "  id {:<3} vertices {:>6} +{:<6} faces {:>6} +{:<6} material {}\n",
+                s.id, s.vertex_start, s.vertex_count, s.face_start, s.face_count, s.material
+            ));
+        }
+    }
+    print!("{o}");
+    Ok(())
+}

@@ -1,0 +1,60 @@
+//! Loading and saving models by file extension.
+
+use std::path::Path;
+
+use anyhow::{Result, bail};
+use sinew::{Model, demo};
+
+/// What a MODEL argument names: a path, or the demo when absent (or literally "demo").
+pub fn model_name(path: Option<&Path>) -> String {
+    match path {
+        None => "demo".into(),
+        Some(p) => p.display().to_string(),
+    }
+}
+
+fn extension(path: &Path) -> String {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase()
+}
+
+/// Loads a model by extension; `None` or `demo` gives the built-in character.
+pub fn load(path: Option<&Path>) -> Result<Model> {
+    let Some(path) = path.filter(|p| p.as_os_str() != "demo") else {
+        return Ok(demo::build());
+    };
+    match extension(path).as_str() {
+        "m3d" => Ok(sinew_formats::read_m3d_file(path)?),
+        other => bail!(
+            "{}: unknown model format '.{other}' (expected .m3d)",
+            path.display()
+        ),
+    }
+}
+
+/// Saves a model by extension.
+pub fn save(model: &Model, path: &Path) -> Result<()> {
+    match extension(path).as_str() {
+        "m3d" => Ok(sinew_formats::write_m3d_file(model, path)?),
+        other => bail!(
+            "{}: cannot write format '.{other}' (expected .m3d)",
+            path.display()
+        ),
+    }
+}
+
+/// `sinew convert`.
+pub fn convert(input: Option<&Path>, output: &Path) -> Result<()> {
+    let model = load(input)?;
+    save(&model, output)?;
+    eprintln!(
+        "wrote {} ({} vertices, {} bones, {} clips)",
+        output.display(),
+        model.vertex_count(),
+        model.skeleton.len(),
+        model.clips.len()
+    );
+    Ok(())
+}

@@ -1,0 +1,202 @@
+//! The `sinew` binary end to end: info, sample's JSON contract, convert.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use serde_json::Value;
+
+fn sinew(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_sinew"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    )
+}
+
+fn data(rel: &str) -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data")
+        .join(rel);
+    if p.exists() {
+        return Some(p);
+    }
+    assert!(
+        std::env::var("CI").as_deref() != Ok("true"),
+        "CI=true but {} is missing",
+        p.display()
+    );
+    eprintln!("SKIPPED: {} not found", p.display());
+    None
+}
+
+fn floats(v: &Value) -> Vec<f32> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap() as f32)
+        .collect()
+}
+
+#[test]
+fn info_lists_the_demo() {
+    let (ok, out, _) = sinew(&["info", "--json"]);
+    assert!(ok);
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["model"], "demo");
+    assert!(v["bones"].as_array().unwrap().len() >= 20);
+    let clips: Vec<&str> = v["clips"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(clips, ["walk", "wave"]);
+    let (ok, text, _) = sinew(&["info"]);
+    assert!(ok && text.contains("bone tree") && text.contains("upperarm_l"));
+}
+
+#[test]
+fn sample_json_follows_the_contract() {
+    let (ok, out, err) = sinew(&[
+        "sample", "--clip", "walk", "--time", "0.25", "--time", "-1", "--json",
+    ]);
+    assert!(ok, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["model"], "demo");
+    assert_eq!(v["clip"], "walk");
+    let frames = v["frames"].as_array().unwrap();
+    assert_eq!(frames.len(), 2);
+    assert_eq!(frames[0]["time"], 0.25);
+    assert_eq!(frames[1]["time"], -1.0);
+    let f = &frames[0];
+    let bones = f["bones"].as_array().unwrap();
+    assert_eq!(bones[0]["parent"], Value::Null);
+    assert_eq!(bones[1]["parent"], 0);
+    assert_eq!(bones[0]["model"].as_array().unwrap().len(), 16);
+    // skinning matrix = model matrix * inverse bind; the demo's inverse binds are pure
+    // translations by -joint, so the skinning matrix's rotation part equals the bone's.
+    let m = floats(&bones[6]["model"]);
+    let s = floats(&f["skins"][0]["matrices"][6]);
+    for i in 0..12 {
+        assert!((m[i] - s[i]).abs() < 1e-6);
+    }
+    let mesh = &f["meshes"][0];
+    assert_eq!(mesh["skin"], 0);
+    let n = mesh["positions"].as_array().unwrap().len();
+    assert!(n >= 5000);
+    assert_eq!(mesh["normals"].as_array().unwrap().len(), n);
+    assert_eq!(mesh["tangents"][0].as_array().unwrap().len(), 4);
+    let nrm = floats(&mesh["normals"][100]);
+    assert!(
+        ((nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]).sqrt() - 1.0).abs() < 1e-5,
+        "normals are normalised"
+    );
+    // Time -1 is before the first key: the pose at 0.
+    let (_, out0, _) = sinew(&["sample", "--clip", "0", "--time", "0"]);
+    let v0: Value = serde_json::from_str(&out0).unwrap();
+    assert_eq!(v0["frames"][0]["bones"], frames[1]["bones"]);
+}
+
+#[test]
+fn sample_without_clip_is_the_rest_pose() {
+    let (ok, out, _) = sinew(&["sample", "--time", "0"]);
+    assert!(ok);
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["clip"], Value::Null);
+    for m in v["frames"][0]["skins"][0]["matrices"].as_array().unwrap() {
+        let m = floats(m);
+        for (i, x) in m.iter().enumerate() {
+            let id = if i % 5 == 0 { 1.0 } else { 0.0 };
+            assert!((x - id).abs() < 1e-5, "{m:?}");
+        }
+    }
+}
+
+#[test]
+fn sample_soldier_matches_the_book() {
+    let Some(model) = data("soldier/soldier.m3d") else {
+        return;
+    };
+    let Some(reference) = data("soldier/reference_t0.5.json") else {
+        return;
+    };
+    let (ok, out, err) = sinew(&[
+        "sample",
+        model.to_str().unwrap(),
+        "--clip",
+        "Take1",
+        "--time",
+        "0.5",
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    let r: Value = serde_json::from_slice(&std::fs::read(reference).unwrap()).unwrap();
+    for (k, m) in v["frames"][0]["skins"][0]["matrices"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .enumerate()
+    {
+        // Ours: the book's un-transposed final matrix, row-major. The reference: transposed.
+        let ours = floats(m);
+        let book = floats(&r["final_transforms"][k]);
+        for row in 0..4 {
+            for col in 0..4 {
+                let tol = if row == 3 { 1e-3 } else { 1e-5 };
+                assert!((ours[row * 4 + col] - book[col * 4 + row]).abs() <= tol);
+            }
+        }
+    }
+}
+
+#[test]
+fn convert_writes_m3d_that_reads_back() {
+    let dir = std::env::temp_dir().join(format!("sinew-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("demo.m3d");
+    let (ok, _, err) = sinew(&["convert", out.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let again = dir.join("again.m3d");
+    let (ok, _, err) = sinew(&["convert", out.to_str().unwrap(), again.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert_eq!(std::fs::read(&out).unwrap(), std::fs::read(&again).unwrap());
+    let (_, a, _) = sinew(&["sample", "--clip", "wave", "--time", "0.7"]);
+    let (_, b, _) = sinew(&[
+        "sample",
+        again.to_str().unwrap(),
+        "--clip",
+        "wave",
+        "--time",
+        "0.7",
+    ]);
+    let (a, b): (Value, Value) = (
+        serde_json::from_str(&a).unwrap(),
+        serde_json::from_str(&b).unwrap(),
+    );
+    assert_eq!(
+        a["frames"][0]["meshes"][0]["positions"],
+        b["frames"][0]["meshes"][0]["positions"]
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn errors_are_reported_not_panicked() {
+    let bad = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../sinew-formats/tests/malformed/parent_cycle.m3d");
+    let (ok, _, err) = sinew(&["info", bad.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(
+        err.contains("parent_cycle.m3d:") && err.contains("does not come before it"),
+        "{err}"
+    );
+    let (ok, _, err) = sinew(&["sample", "--clip", "run", "--time", "1"]);
+    assert!(!ok && err.contains("no clip 'run'"), "{err}");
+    let (ok, _, err) = sinew(&["info", "model.obj"]);
+    assert!(!ok && err.contains("unknown model format"), "{err}");
+}
