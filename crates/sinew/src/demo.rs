@@ -150,6 +150,7 @@ pub fn build() -> Model {
         meshes: vec![mesh],
         materials,
         clips,
+        ..Model::default()
     }
 }
 

@@ -20,6 +20,9 @@ pub struct Frame {
     pub palettes: Vec<Vec<Mat4>>,
     /// Skinned vertices per mesh.
     pub skinned: Vec<SkinnedVertices>,
+    /// Per mesh placed at a node (glTF): its skin's palette in the node's space,
+    /// `inverse(model[node]) * palette` (the glTF spec's joint matrices); empty otherwise.
+    pub mesh_palettes: Vec<Vec<Mat4>>,
 }
 
 impl Frame {
@@ -35,6 +38,14 @@ impl Frame {
                 .map(|s| vec![Mat4::IDENTITY; s.joints.len()])
                 .collect(),
             skinned: model.meshes.iter().map(SkinnedVertices::for_mesh).collect(),
+            mesh_palettes: model
+                .meshes
+                .iter()
+                .map(|m| match (m.node, m.skin) {
+                    (Some(_), Some(s)) => vec![Mat4::IDENTITY; model.skins[s].joints.len()],
+                    _ => Vec::new(),
+                })
+                .collect(),
         }
     }
 
@@ -64,12 +75,25 @@ impl Frame {
         Ok(())
     }
 
-    /// Skins every mesh with its skin's palette (rigid meshes are copied). Allocates nothing.
+    /// Skins every mesh with its skin's palette (rigid meshes are copied), into model space,
+    /// or into the mesh node's space for meshes placed at a node. Allocates nothing.
     pub fn skin(&mut self, model: &Model, normalize: bool) -> Result<(), JobError> {
-        for (mesh, out) in model.meshes.iter().zip(&mut self.skinned) {
-            let palette: &[Mat4] = match mesh.skin {
-                Some(s) => &self.palettes[s],
-                None => &[],
+        for ((mesh, out), local) in model
+            .meshes
+            .iter()
+            .zip(&mut self.skinned)
+            .zip(&mut self.mesh_palettes)
+        {
+            let palette: &[Mat4] = match (mesh.skin, mesh.node) {
+                (Some(s), Some(node)) => {
+                    let to_mesh = self.model[node].inverse();
+                    for (l, p) in local.iter_mut().zip(&self.palettes[s]) {
+                        *l = to_mesh * *p;
+                    }
+                    local
+                }
+                (Some(s), None) => &self.palettes[s],
+                (None, _) => &[],
             };
             skin_mesh(palette, mesh, normalize, out)?;
         }

@@ -28,7 +28,7 @@ pub use clip::{Channel, Clip, Interpolation, Track};
 pub use error::JobError;
 pub use frame::Frame;
 pub use mesh::{Mesh, Subset};
-pub use model::{Handedness, Material, Model, ModelError, Skin};
+pub use model::{Handedness, Image, Material, Model, ModelError, Skin};
 pub use player::{LoopMode, Player};
 pub use skeleton::{Skeleton, SkeletonError};
 pub use transform::Transform;

@@ -45,6 +45,15 @@ pub struct Mesh {
     pub joints: Vec<[u16; 4]>,
     /// The 4 weights per vertex, as read from the file (skinning normalises a set whose sum is off).
     pub weights: Vec<[f32; 4]>,
+    /// Influences 5..8 (glTF `JOINTS_1`/`WEIGHTS_1`); empty for at most 4 influences.
+    pub extra_joints: Vec<[u16; 4]>,
+    /// Weights of influences 5..8; empty or one per vertex.
+    pub extra_weights: Vec<[f32; 4]>,
+    /// Bone whose space the mesh's own positions are in (a glTF mesh node); `None` means
+    /// model space (M3D). Skinned results are expressed in this bone's bind-free space.
+    pub node: Option<usize>,
+    /// Where the mesh came from in its file: glTF (node, mesh, primitive) indices.
+    pub source: Option<[usize; 3]>,
     /// Triangle list, three absolute vertex indices per triangle.
     pub indices: Vec<u32>,
     /// Material ranges; empty means one range over the whole mesh with material 0.
@@ -83,6 +92,15 @@ impl Mesh {
         same("uvs", self.uvs.len(), true)?;
         same("joints", self.joints.len(), true)?;
         same("weights", self.weights.len(), self.joints.is_empty())?;
+        same("extra joints", self.extra_joints.len(), true)?;
+        same(
+            "extra weights",
+            self.extra_weights.len(),
+            self.extra_joints.is_empty(),
+        )?;
+        if !self.extra_joints.is_empty() && self.joints.is_empty() {
+            return Err("extra joints without the first four".into());
+        }
         if self.indices.len() % 3 != 0 {
             return Err(format!(
                 "{} indices is not a whole number of triangles",
@@ -100,7 +118,13 @@ impl Mesh {
                 i / 3
             ));
         }
-        for (v, (js, ws)) in self.joints.iter().zip(&self.weights).enumerate() {
+        let all = self
+            .joints
+            .iter()
+            .zip(&self.weights)
+            .chain(self.extra_joints.iter().zip(&self.extra_weights));
+        for (i, (js, ws)) in all.enumerate() {
+            let v = i % n.max(1);
             for (j, w) in js.iter().zip(ws) {
                 if *j as usize >= joint_count {
                     return Err(format!(

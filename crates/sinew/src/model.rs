@@ -36,6 +36,16 @@ pub struct Material {
     pub diffuse_map: Option<String>,
     /// Tangent-space normal map file name, as written in the file.
     pub normal_map: Option<String>,
+    /// glTF metalness in [0, 1] (0 for M3D).
+    pub metallic: f32,
+    /// glTF metallic-roughness texture (blue = metal, green = roughness).
+    pub metallic_roughness_map: Option<String>,
+    /// Alpha below this is discarded when `alpha_clip` is set (glTF MASK cutoff).
+    pub alpha_cutoff: f32,
+    /// Alpha-blended (glTF BLEND).
+    pub alpha_blend: bool,
+    /// Draw both faces.
+    pub double_sided: bool,
 }
 
 impl Default for Material {
@@ -49,8 +59,24 @@ impl Default for Material {
             kind: "Skinned".into(),
             diffuse_map: None,
             normal_map: None,
+            metallic: 0.0,
+            metallic_roughness_map: None,
+            alpha_cutoff: 0.5,
+            alpha_blend: false,
+            double_sided: false,
         }
     }
+}
+
+/// An encoded image carried inside the model file (glTF); materials name it by `name`.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Image {
+    /// The name materials use for it (the glTF URI or a generated `imageN.ext`).
+    pub name: String,
+    /// MIME type: `image/png` or `image/jpeg`.
+    pub mime: String,
+    /// The encoded file bytes.
+    pub bytes: Vec<u8>,
 }
 
 /// A skin: the joints (bones) a mesh's vertex joint indices refer to, and their inverse binds.
@@ -118,6 +144,12 @@ pub struct Model {
     pub materials: Vec<Material>,
     /// Animation clips, in file order (a name may repeat; lookups take the last, as the book).
     pub clips: Vec<Clip>,
+    /// Images embedded in the file (glTF), referenced by material map names.
+    pub images: Vec<Image>,
+    /// glTF node index of each bone (empty for formats without nodes).
+    pub bone_nodes: Vec<usize>,
+    /// What the loader skipped or changed, one line each (shown by `sinew info`).
+    pub warnings: Vec<String>,
 }
 
 impl Model {

@@ -60,6 +60,26 @@ pub fn blend_matrix(palette: &[Mat4], joints: [u16; 4], weights: [f32; 4]) -> Ma
         + palette[joints[3] as usize] * w[3]
 }
 
+/// The weighted sum of up to 8 influences, L1-normalised over all 8 when the sum is off.
+#[inline]
+pub fn blend_matrix8(palette: &[Mat4], joints: [[u16; 4]; 2], weights: [[f32; 4]; 2]) -> Mat4 {
+    let sum: f32 = weights[0].iter().chain(&weights[1]).sum();
+    let scale = if (sum - 1.0).abs() <= WEIGHT_SUM_TOLERANCE {
+        1.0
+    } else if sum > 0.0 {
+        1.0 / sum
+    } else {
+        return palette[joints[0][0] as usize];
+    };
+    let mut m = Mat4::ZERO;
+    for (js, ws) in joints.iter().zip(&weights) {
+        for (j, w) in js.iter().zip(ws) {
+            m += palette[*j as usize] * (w * scale);
+        }
+    }
+    m
+}
+
 /// Skins `mesh` with `palette` (one skinning matrix per joint of the mesh's skin) into `out`.
 ///
 /// With `normalize`, normals and tangents (xyz) are renormalised after blending. A rigid
@@ -91,7 +111,19 @@ pub fn skin_mesh(
     }
     check_len("skin_mesh joints", n, mesh.joints.len())?;
     check_len("skin_mesh weights", n, mesh.weights.len())?;
-    let max = mesh.joints.iter().flatten().copied().max().unwrap_or(0) as usize;
+    let eight = !mesh.extra_joints.is_empty();
+    if eight {
+        check_len("skin_mesh extra joints", n, mesh.extra_joints.len())?;
+        check_len("skin_mesh extra weights", n, mesh.extra_weights.len())?;
+    }
+    let max = mesh
+        .joints
+        .iter()
+        .chain(&mesh.extra_joints)
+        .flatten()
+        .copied()
+        .max()
+        .unwrap_or(0) as usize;
     if max >= palette.len() {
         return Err(JobError::Index {
             what: "vertex joint",
@@ -101,7 +133,15 @@ pub fn skin_mesh(
     }
     let finish = |v: Vec3| if normalize { v.normalize_or_zero() } else { v };
     for v in 0..n {
-        let m = blend_matrix(palette, mesh.joints[v], mesh.weights[v]);
+        let m = if eight {
+            blend_matrix8(
+                palette,
+                [mesh.joints[v], mesh.extra_joints[v]],
+                [mesh.weights[v], mesh.extra_weights[v]],
+            )
+        } else {
+            blend_matrix(palette, mesh.joints[v], mesh.weights[v])
+        };
         out.positions[v] = m.transform_point3(mesh.positions[v]);
         if let Some(nrm) = mesh.normals.get(v) {
             out.normals[v] = finish(m.transform_vector3(*nrm));

@@ -93,6 +93,7 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
             kind,
             diffuse_map,
             normal_map,
+            ..Material::default()
         });
     }
 
@@ -145,6 +146,7 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
         weights: Vec::with_capacity(cap),
         indices: Vec::new(),
         subsets,
+        ..Mesh::default()
     };
     let max_bone = n_bones as i64 - 1;
     for _ in 0..n_vertices {
@@ -312,6 +314,7 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
         meshes: vec![mesh],
         materials,
         clips,
+        ..Model::default()
     };
     model.validate().map_err(|e| M3dError {
         file: name.to_string(),
