@@ -29,6 +29,8 @@ fn summary(name: &str, m: &Model) -> Value {
         "clips": m.clips.iter().map(|c| json!({
             "name": c.name, "start": c.start_time(), "end": c.end_time(), "keys": c.key_count(),
             "animated_bones": c.tracks.iter().filter(|t| !t.is_empty()).count()})).collect::<Vec<_>>(),
+        "images": m.images.iter().map(|i| json!({"name": i.name, "mime": i.mime, "bytes": i.bytes.len()})).collect::<Vec<_>>(),
+        "warnings": m.warnings,
     })
 }
 
@@ -94,6 +96,12 @@ pub fn run(path: Option<&Path>, as_json: bool) -> Result<()> {
                 "  id {:<3} vertices {:>6} +{:<6} faces {:>6} +{:<6} material {}\n",
                 s.id, s.vertex_start, s.vertex_count, s.face_start, s.face_count, s.material
             ));
+        }
+    }
+    if !m.warnings.is_empty() {
+        o.push_str("\nwarnings\n");
+        for w in &m.warnings {
+            o.push_str(&format!("  {w}\n"));
         }
     }
     print!("{o}");

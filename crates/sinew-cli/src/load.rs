@@ -27,8 +27,15 @@ pub fn load(path: Option<&Path>) -> Result<Model> {
     };
     match extension(path).as_str() {
         "m3d" => Ok(sinew_formats::read_m3d_file(path)?),
+        "gltf" | "glb" => {
+            let m = sinew_formats::read_gltf_file(path)?;
+            for w in &m.warnings {
+                eprintln!("warning: {}: {w}", path.display());
+            }
+            Ok(m)
+        }
         other => bail!(
-            "{}: unknown model format '.{other}' (expected .m3d)",
+            "{}: unknown model format '.{other}' (expected .m3d, .gltf or .glb)",
             path.display()
         ),
     }

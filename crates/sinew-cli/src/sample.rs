@@ -28,6 +28,8 @@ struct FrameOut<'a> {
 struct BoneOut<'a> {
     name: &'a str,
     parent: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    node: Option<usize>,
     model: [f32; 16],
 }
 
@@ -41,6 +43,12 @@ struct SkinOut<'a> {
 struct MeshOut<'a> {
     name: &'a str,
     skin: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    node: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mesh: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    primitive: Option<usize>,
     positions: Vec<[f32; 3]>,
     normals: Vec<[f32; 3]>,
     tangents: Vec<[f32; 4]>,
@@ -73,6 +81,7 @@ pub fn run(path: Option<&Path>, clip: Option<&str>, times: &[f32]) -> Result<()>
                 .map(|b| BoneOut {
                     name: &s.names[b],
                     parent: s.parents[b],
+                    node: model.bone_nodes.get(b).copied(),
                     model: frame.model[b].to_cols_array(),
                 })
                 .collect(),
@@ -92,6 +101,9 @@ pub fn run(path: Option<&Path>, clip: Option<&str>, times: &[f32]) -> Result<()>
                 .map(|(m, v)| MeshOut {
                     name: &m.name,
                     skin: m.skin,
+                    node: m.source.map(|s| s[0]),
+                    mesh: m.source.map(|s| s[1]),
+                    primitive: m.source.map(|s| s[2]),
                     positions: v.positions.iter().map(|p| p.to_array()).collect(),
                     normals: v.normals.iter().map(|p| p.to_array()).collect(),
                     tangents: v.tangents.iter().map(|p| p.to_array()).collect(),
