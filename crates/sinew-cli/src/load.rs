@@ -41,12 +41,40 @@ pub fn load(path: Option<&Path>) -> Result<Model> {
     }
 }
 
-/// Saves a model by extension.
+/// Saves a model by extension, converting conventions where the format needs it; prints
+/// what the conversion changed or dropped.
 pub fn save(model: &Model, path: &Path) -> Result<()> {
     match extension(path).as_str() {
-        "m3d" => Ok(sinew_formats::write_m3d_file(model, path)?),
+        "m3d" => {
+            let direct = model.handedness == sinew::Handedness::Left
+                && sinew_formats::write_m3d(model).is_ok();
+            if direct {
+                return Ok(sinew_formats::write_m3d_file(model, path)?);
+            }
+            let (m3d, notes) = sinew_formats::convert::prepare_for_m3d(model)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+            eprintln!(
+                "note: glTF (right-handed) -> M3D: triangle winding flipped (see sinew_formats::convert)"
+            );
+            for n in notes {
+                eprintln!("note: {n}");
+            }
+            Ok(sinew_formats::write_m3d_file(&m3d, path)?)
+        }
+        "glb" => {
+            if model.handedness == sinew::Handedness::Left {
+                eprintln!(
+                    "note: M3D (left-handed) -> glTF: triangle winding flipped (see sinew_formats::convert)"
+                );
+            }
+            let right = sinew_formats::convert::to_right_handed(model);
+            for w in sinew_formats::write_glb_file(&right, path)? {
+                eprintln!("warning: {w}");
+            }
+            Ok(())
+        }
         other => bail!(
-            "{}: cannot write format '.{other}' (expected .m3d)",
+            "{}: cannot write format '.{other}' (expected .m3d or .glb)",
             path.display()
         ),
     }

@@ -26,7 +26,7 @@ struct Cli {
 enum Command {
     /// Counts, bone tree, clips, materials and subsets of a model.
     Info {
-        /// Model file (.m3d); the built-in demo character when absent.
+        /// Model file (.m3d, .gltf, .glb); the built-in demo character when absent.
         model: Option<PathBuf>,
         /// Print one JSON object instead of text.
         #[arg(long)]
@@ -34,7 +34,7 @@ enum Command {
     },
     /// Samples a clip at the given times: bone matrices, skinning matrices, skinned vertices.
     Sample {
-        /// Model file (.m3d); the built-in demo character when absent.
+        /// Model file (.m3d, .gltf, .glb); the built-in demo character when absent.
         model: Option<PathBuf>,
         /// Clip name or index; the rest pose when absent.
         #[arg(long)]
@@ -46,7 +46,7 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Converts a model; the format comes from the extension (.m3d).
+    /// Converts a model; formats come from the extensions (.m3d, .gltf/.glb in, .m3d/.glb out).
     Convert {
         /// Input model, then output file; with one path, the demo character is written to it.
         #[arg(num_args = 1..=2, required = true)]

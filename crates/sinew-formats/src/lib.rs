@@ -4,6 +4,7 @@
 //! Loaders produce a [`sinew::Model`] in the file's own coordinate system; nothing is
 //! converted silently. Parse errors name the file, line and column and what was expected.
 
+pub mod convert;
 pub mod gltf;
 pub mod m3d;
 

@@ -8,6 +8,9 @@ use super::GltfError;
 /// Largest element count of an accessor without a buffer view (all zeros).
 const MAX_ZERO_ACCESSOR: usize = 1 << 20;
 
+/// The bytes of each element of an accessor, and their component type.
+type Elements<'s> = (Vec<&'s [u8]>, DataType);
+
 /// Buffer bytes by buffer index.
 pub(crate) struct Buffers<'a> {
     pub file: &'a str,
@@ -58,7 +61,7 @@ impl Buffers<'_> {
         &'s self,
         a: &gltf::Accessor,
         dims: usize,
-    ) -> Result<Option<(Vec<&'s [u8]>, DataType)>, GltfError> {
+    ) -> Result<Option<Elements<'s>>, GltfError> {
         if a.sparse().is_some() {
             return Err(self.err(a, "sparse accessors are not supported"));
         }

@@ -14,6 +14,9 @@ use sinew::{
 use super::GltfError;
 use super::accessor::Buffers;
 
+/// One JOINTS_n/WEIGHTS_n pair: four joint indices and four weights per vertex.
+type InfluenceSet = (Vec<[u16; 4]>, Vec<[f32; 4]>);
+
 /// Reads a `.gltf` or `.glb` file; external buffers and images resolve beside it.
 pub fn read_gltf_file(path: &Path) -> Result<Model, GltfError> {
     let name = path.display().to_string();
@@ -413,7 +416,7 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
             if !uvs.is_empty() {
                 check("TEXCOORD_0", uvs.len())?;
             }
-            let mut sets: Vec<(Vec<[u16; 4]>, Vec<[f32; 4]>)> = Vec::new();
+            let mut sets: Vec<InfluenceSet> = Vec::new();
             for set in 0..2 {
                 let (Some(j), Some(w)) = (
                     attr(gltf::Semantic::Joints(set)),

@@ -1,0 +1,402 @@
+//! Conversions between the M3D and glTF conventions, and fitting a model into what M3D holds.
+//!
+//! **Handedness.** An M3D file's raw numbers are, as soldier.m3d shows (`m3d-format.md` §6),
+//! a right-handed +Y-up export whose triangles are wound for Direct3D: the book draws them
+//! through a world matrix with scale z = −1, which takes them into left-handed space, with
+//! clockwise front faces. The architecture's rule for left → right (negate z of positions,
+//! normals, tangents, negate x, y of quaternions, conjugate matrices by diag(1, 1, −1), flip
+//! the winding), applied to that left-handed space, undoes the book's mirror exactly. Composed
+//! on the raw numbers it leaves positions, normals, tangents, quaternions and matrices as
+//! they are and only **flips the triangle winding**. So the converted character faces and
+//! moves as in the book, and its triangles face along their normals as glTF expects.
+
+use glam::{Mat4, Vec3, Vec4};
+use sinew::pose::local_to_model;
+use sinew::sample::sample_channel;
+use sinew::{Channel, Clip, Handedness, Interpolation, Material, Mesh, Model, Skin, Subset, Track};
+
+/// Reverses the winding of every triangle (swaps each triangle's last two indices).
+fn flip_winding(model: &mut Model) {
+    for m in &mut model.meshes {
+        for t in m.indices.chunks_exact_mut(3) {
+            t.swap(1, 2);
+        }
+    }
+}
+
+/// An M3D-convention model in glTF's convention (see the module note: flips the winding).
+pub fn to_right_handed(model: &Model) -> Model {
+    let mut m = model.clone();
+    if m.handedness == Handedness::Left {
+        flip_winding(&mut m);
+        m.handedness = Handedness::Right;
+    }
+    m
+}
+
+/// A glTF-convention model in M3D's convention (the inverse of [`to_right_handed`]).
+pub fn to_left_handed(model: &Model) -> Model {
+    let mut m = model.clone();
+    if m.handedness == Handedness::Right {
+        flip_winding(&mut m);
+        m.handedness = Handedness::Left;
+    }
+    m
+}
+
+fn token(s: &str, fallback: &str) -> String {
+    let t: String = s
+        .chars()
+        .map(|c| if c.is_whitespace() { '_' } else { c })
+        .collect();
+    if t.is_empty() {
+        fallback.to_string()
+    } else {
+        t
+    }
+}
+
+/// Resamples a track so translation, rotation and scale share key times, linearly: the
+/// union of linear keys (exact), plus 30 Hz samples over STEP and CUBICSPLINE channels.
+fn key_together(track: &Track, rest: &sinew::Transform) -> (Track, bool) {
+    let mut times: Vec<f32> = Vec::new();
+    let mut resampled = false;
+    let mut add = |interp: Interpolation, ts: &[f32]| {
+        times.extend_from_slice(ts);
+        if interp != Interpolation::Linear && ts.len() > 1 {
+            resampled = true;
+            let (a, b) = (ts[0], ts[ts.len() - 1]);
+            let n = ((b - a) * 30.0).ceil().max(1.0) as usize;
+            times.extend((0..=n).map(|i| a + (b - a) * i as f32 / n as f32));
+            // STEP: hold the old value right up to the next key.
+            if interp == Interpolation::Step {
+                times.extend(ts[1..].iter().map(|t| t - (t.abs() * 1e-6).max(1e-6)));
+            }
+        }
+    };
+    add(track.translation.interpolation, &track.translation.times);
+    add(track.rotation.interpolation, &track.rotation.times);
+    add(track.scale.interpolation, &track.scale.times);
+    times.sort_by(f32::total_cmp);
+    times.dedup();
+    if times.is_empty() {
+        times.push(0.0);
+    }
+    let tr = times
+        .iter()
+        .map(|t| sample_channel(&track.translation, *t, rest.translation))
+        .collect();
+    let ro = times
+        .iter()
+        .map(|t| sample_channel(&track.rotation, *t, rest.rotation))
+        .collect();
+    let sc = times
+        .iter()
+        .map(|t| sample_channel(&track.scale, *t, rest.scale))
+        .collect();
+    (
+        Track {
+            translation: Channel::linear(times.clone(), tr),
+            rotation: Channel::linear(times.clone(), ro),
+            scale: Channel::linear(times, sc),
+        },
+        resampled,
+    )
+}
+
+/// Fits any model into what M3D holds, saying what changed: one left-handed mesh skinned by
+/// one skin over all bones, one material per subset, 4 influences, clips keyed together.
+///
+/// Meshes are merged (in model space) when their skins agree on the inverse binds of shared
+/// bones (meshes of a skin that disagrees are dropped); rigid meshes are bound with weight 1
+/// to their node's bone. Bones that are no joint get the inverse of their rest-pose to-root
+/// matrix as offset; nodes no vertex depends on are dropped.
+pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), String> {
+    let mut notes = Vec::new();
+    let src = to_left_handed(model);
+    let bones = src.skeleton.len();
+    let mut rest_world = vec![Mat4::IDENTITY; bones];
+    local_to_model(
+        &src.skeleton.parents,
+        &src.skeleton.rest,
+        Mat4::IDENTITY,
+        &mut rest_world,
+    )
+    .map_err(|e| e.to_string())?;
+    let chosen = src.meshes.iter().find_map(|m| m.skin);
+    let mut offsets: Vec<Mat4> = rest_world.iter().map(|m| m.inverse()).collect();
+    // Another skin fits when its inverse binds agree with the offsets set for the same bones.
+    let mut fits = vec![false; src.skins.len()];
+    let mut set = vec![false; bones];
+    for s in chosen.into_iter().chain(0..src.skins.len()) {
+        let sk = &src.skins[s];
+        let ok = sk
+            .joints
+            .iter()
+            .zip(&sk.inverse_binds)
+            .all(|(j, ib)| !set[*j] || offsets[*j].abs_diff_eq(*ib, 1e-5));
+        if ok && !fits[s] {
+            fits[s] = true;
+            for (j, ib) in sk.joints.iter().zip(&sk.inverse_binds) {
+                offsets[*j] = *ib;
+                set[*j] = true;
+            }
+        }
+    }
+    let mut out = Mesh {
+        name: "mesh".into(),
+        skin: Some(0),
+        ..Mesh::default()
+    };
+    let mut materials: Vec<Material> = Vec::new();
+    let (mut dropped, mut over4) = (0, 0);
+    let mut filled: [Vec<String>; 3] = Default::default();
+    let mut used = vec![false; bones];
+    for m in &src.meshes {
+        if m.skin.is_some_and(|s| !fits[s]) {
+            dropped += 1;
+            continue;
+        }
+        let base = out.positions.len() as u32;
+        let n = m.vertex_count();
+        // Rigid meshes: positions in their node's space, bound with weight 1 to it.
+        let rigid = m.skin.is_none() || !m.is_skinned();
+        // `to_root[b] * offset[b] * v_bind == to_root[b] * v_local` needs v_bind = offset⁻¹ v.
+        let (to_bind, bone) = match (rigid, m.node) {
+            (true, Some(b)) => (offsets[b].inverse(), b),
+            (true, None) => {
+                notes.push(format!(
+                    "rigid mesh '{}' in model space is bound to bone 0 (M3D skins everything)",
+                    m.name
+                ));
+                (offsets[0].inverse(), 0)
+            }
+            _ => (Mat4::IDENTITY, 0),
+        };
+        // Skinned glTF results are in the mesh node's space; model space is what M3D skins to.
+        // jointWorld * IBM * v does not depend on the node, so positions stay as they are.
+        for v in 0..n {
+            out.positions.push(to_bind.transform_point3(m.positions[v]));
+            out.normals.push(
+                m.normals
+                    .get(v)
+                    .map_or(Vec3::ZERO, |x| to_bind.transform_vector3(*x)),
+            );
+            out.tangents.push(
+                m.tangents
+                    .get(v)
+                    .map_or(Vec4::new(0.0, 0.0, 0.0, 1.0), |t| {
+                        to_bind.transform_vector3(t.truncate()).extend(t.w)
+                    }),
+            );
+            out.uvs.push(m.uvs.get(v).copied().unwrap_or_default());
+            if rigid {
+                used[bone] = true;
+                out.joints.push([bone as u16; 4]);
+                out.weights.push([1.0, 0.0, 0.0, 0.0]);
+            } else {
+                let joints = &src.skins[m.skin.unwrap_or(0)].joints;
+                let mut inf: Vec<(u16, f32)> = m.joints[v]
+                    .iter()
+                    .zip(&m.weights[v])
+                    .map(|(j, w)| (joints[*j as usize] as u16, *w))
+                    .collect();
+                if let (Some(ej), Some(ew)) = (m.extra_joints.get(v), m.extra_weights.get(v)) {
+                    inf.extend(
+                        ej.iter()
+                            .zip(ew)
+                            .map(|(j, w)| (joints[*j as usize] as u16, *w)),
+                    );
+                    if ew.iter().any(|w| *w != 0.0) {
+                        over4 += 1;
+                        inf.sort_by(|a, b| b.1.total_cmp(&a.1));
+                        let sum: f32 = inf[..4].iter().map(|x| x.1).sum();
+                        for x in &mut inf[..4] {
+                            x.1 /= sum.max(f32::MIN_POSITIVE);
+                        }
+                    }
+                }
+                out.joints.push([inf[0].0, inf[1].0, inf[2].0, inf[3].0]);
+                out.weights.push([inf[0].1, inf[1].1, inf[2].1, inf[3].1]);
+            }
+        }
+        for (k, missing) in [
+            m.normals.is_empty(),
+            m.tangents.is_empty(),
+            m.uvs.is_empty(),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            if missing {
+                filled[k].push(m.name.clone());
+            }
+        }
+        let face_base = out.triangle_count() as u32;
+        out.indices.extend(m.indices.iter().map(|i| i + base));
+        let whole = [Subset {
+            id: 0,
+            vertex_start: 0,
+            vertex_count: n as u32,
+            face_start: 0,
+            face_count: m.triangle_count() as u32,
+            material: 0,
+        }];
+        for s in if m.subsets.is_empty() {
+            &whole[..]
+        } else {
+            &m.subsets[..]
+        } {
+            let mut mat = src.materials.get(s.material).cloned().unwrap_or_default();
+            mat.name = token(&mat.name, "material");
+            mat.kind = token(&mat.kind, "Skinned");
+            for map in [&mut mat.diffuse_map, &mut mat.normal_map] {
+                *map = map.as_ref().map(|s| token(s, "texture"));
+            }
+            out.subsets.push(Subset {
+                id: out.subsets.len() as u32,
+                vertex_start: base + s.vertex_start,
+                vertex_count: s.vertex_count,
+                face_start: face_base + s.face_start,
+                face_count: s.face_count,
+                material: materials.len(),
+            });
+            materials.push(mat);
+        }
+    }
+    if dropped > 0 {
+        notes.push(format!("{dropped} meshes dropped: their skins bind shared bones differently (M3D has one offset per bone)"));
+    }
+    if over4 > 0 {
+        notes.push(format!(
+            "{over4} vertices had more than 4 influences: kept the 4 largest, renormalised"
+        ));
+    }
+    for (names, what) in filled
+        .iter()
+        .zip(["normals", "tangents", "texture coordinates"])
+    {
+        if !names.is_empty() {
+            let shown: Vec<&str> = names.iter().take(4).map(String::as_str).collect();
+            let more = if names.len() > 4 {
+                format!(" and {} more", names.len() - 4)
+            } else {
+                String::new()
+            };
+            notes.push(format!(
+                "{} meshes have no {what}, written as zeros: {}{more}",
+                names.len(),
+                shown.join(", ")
+            ));
+        }
+    }
+    if !src.images.is_empty() {
+        notes.push(format!(
+            "{} embedded images are not written (M3D names texture files only)",
+            src.images.len()
+        ));
+    }
+    if let Some(i) = out.indices.iter().find(|i| **i > u16::MAX as u32) {
+        return Err(format!(
+            "vertex index {i} does not fit M3D's 16-bit triangle indices"
+        ));
+    }
+    let mut clips = Vec::new();
+    for c in &src.clips {
+        let mut resampled = false;
+        let tracks = c
+            .tracks
+            .iter()
+            .zip(&src.skeleton.rest)
+            .map(|(t, r)| {
+                let (t, re) = key_together(t, r);
+                resampled |= re;
+                t
+            })
+            .collect();
+        if resampled {
+            notes.push(format!(
+                "clip '{}': STEP/CUBICSPLINE channels resampled to linear keys at 30 Hz",
+                c.name
+            ));
+        }
+        clips.push(Clip {
+            name: token(&c.name, "clip"),
+            tracks,
+        });
+    }
+    // Keep joints of the skin, bones rigid meshes hang on, and their ancestors; drop the rest
+    // (e.g. glTF's mesh-holder nodes), renumbering everything that refers to bones.
+    for (sk, _) in src.skins.iter().zip(&fits).filter(|x| *x.1) {
+        for j in &sk.joints {
+            used[*j] = true;
+        }
+    }
+    let mut keep = used.clone();
+    for b in (0..bones).rev() {
+        if keep[b]
+            && let Some(p) = src.skeleton.parents[b]
+        {
+            keep[p] = true;
+        }
+    }
+    if keep.iter().all(|k| !k) {
+        keep.fill(true);
+    }
+    let mut new_index = vec![usize::MAX; bones];
+    let kept: Vec<usize> = (0..bones).filter(|b| keep[*b]).collect();
+    for (n, b) in kept.iter().enumerate() {
+        new_index[*b] = n;
+    }
+    if kept.len() < bones {
+        notes.push(format!(
+            "{} nodes that no vertex depends on dropped (M3D bones are joints)",
+            bones - kept.len()
+        ));
+    }
+    for j in out.joints.iter_mut().flatten() {
+        *j = new_index[*j as usize] as u16;
+    }
+    let parents: Vec<Option<usize>> = kept
+        .iter()
+        .map(|b| src.skeleton.parents[*b].map(|p| new_index[p]))
+        .collect();
+    let offsets: Vec<Mat4> = kept.iter().map(|b| offsets[*b]).collect();
+    let rest: Vec<sinew::Transform> = kept.iter().map(|b| src.skeleton.rest[*b]).collect();
+    for c in &mut clips {
+        c.tracks = kept.iter().map(|b| c.tracks[*b].clone()).collect();
+    }
+    let bones = kept.len();
+    let bind = sinew::Skeleton::rest_from_inverse_binds(&parents, &offsets);
+    if bind
+        .iter()
+        .zip(&rest)
+        .any(|(a, b)| !a.to_mat4().abs_diff_eq(b.to_mat4(), 1e-4))
+    {
+        notes.push("the rest pose differs from the bind pose: M3D keeps only the bind pose (sampling without a clip shows it)".into());
+    }
+    let skeleton = sinew::Skeleton {
+        names: kept
+            .iter()
+            .map(|b| src.skeleton.names[*b].clone())
+            .collect(),
+        parents,
+        rest: bind,
+    };
+    let skin = Skin {
+        name: "skin".into(),
+        joints: (0..bones).collect(),
+        inverse_binds: offsets,
+    };
+    let model = Model {
+        handedness: Handedness::Left,
+        skeleton,
+        skins: vec![skin],
+        meshes: vec![out],
+        materials,
+        clips,
+        ..Model::default()
+    };
+    model.validate().map_err(|e| e.to_string())?;
+    Ok((model, notes))
+}

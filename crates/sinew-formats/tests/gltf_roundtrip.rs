@@ -1,0 +1,212 @@
+//! Round trips through GLB export: glTF → sinew → glb → sinew, M3D → glb → M3D, glTF → M3D.
+
+mod common;
+
+use glam::{Mat4, Vec3};
+use sinew::{Frame, Model, demo};
+use sinew_formats::convert::{prepare_for_m3d, to_right_handed};
+use sinew_formats::{read_gltf, read_gltf_file, read_m3d, read_m3d_file, write_glb, write_m3d};
+
+const ASSETS: [&str; 11] = [
+    "RiggedSimple/RiggedSimple.glb",
+    "RiggedFigure/RiggedFigure.glb",
+    "SimpleSkin/glTF/SimpleSkin.gltf",
+    "CesiumMan/CesiumMan.glb",
+    "BrainStem/BrainStem.glb",
+    "Fox/Fox.glb",
+    "RecursiveSkeletons/RecursiveSkeletons.glb",
+    "RobotExpressive/RobotExpressive.glb",
+    "InterpolationTest/InterpolationTest.glb",
+    "AssetGenerator_Animation_Skin/Animation_Skin_06.gltf",
+    "AssetGenerator_Animation_Skin/Animation_Skin_08.gltf",
+];
+
+fn size(m: &Model) -> f32 {
+    let (lo, hi) = m
+        .meshes
+        .iter()
+        .flat_map(|m| &m.positions)
+        .fold((Vec3::MAX, Vec3::MIN), |(a, b), p| (a.min(*p), b.max(*p)));
+    (hi - lo).max_element().max(1e-6)
+}
+
+fn times(m: &Model, clip: usize) -> Vec<f32> {
+    let (s, e) = m.clips[clip].time_range();
+    (0..=8)
+        .map(|k| s - 0.1 + (e - s + 0.3) * k as f32 / 8.0)
+        .collect()
+}
+
+/// Model-space skinned positions of all meshes, concatenated (mesh space mapped by its node).
+fn model_space(m: &Model, f: &Frame) -> Vec<Vec3> {
+    m.meshes
+        .iter()
+        .zip(&f.skinned)
+        .flat_map(|(mesh, s)| {
+            let to_model = mesh.node.map_or(Mat4::IDENTITY, |n| f.model[n]);
+            s.positions
+                .iter()
+                .map(move |p| to_model.transform_point3(*p))
+        })
+        .collect()
+}
+
+fn glb(m: &Model) -> Vec<u8> {
+    let mut warnings = Vec::new();
+    let bytes = write_glb(m, &mut warnings).unwrap();
+    // The gltf crate parses and validates the JSON (indices, types, required fields).
+    gltf::Gltf::from_slice(&bytes)
+        .unwrap_or_else(|e| panic!("exported GLB does not validate: {e:?}"));
+    bytes
+}
+
+#[test]
+fn gltf_through_glb_gives_the_same_results() {
+    for rel in ASSETS {
+        let Some(p) = common::shared_file(&format!("gltf/{rel}"), rel) else {
+            continue;
+        };
+        let a = read_gltf_file(&p).unwrap();
+        let b = read_gltf("exported.glb", &glb(&a), None).unwrap();
+        assert_eq!(a.meshes.len(), b.meshes.len(), "{rel}");
+        assert_eq!(a.skeleton.parents, b.skeleton.parents, "{rel}");
+        assert_eq!(a.clips.len(), b.clips.len(), "{rel}");
+        let tol = 1e-6 * size(&a);
+        let (mut fa, mut fb) = (Frame::new(&a), Frame::new(&b));
+        let clips: Vec<Option<usize>> = std::iter::once(None)
+            .chain((0..a.clips.len()).map(Some))
+            .collect();
+        for c in clips {
+            for t in c.map_or(vec![0.0], |c| times(&a, c)) {
+                fa.evaluate(&a, c, t, true).unwrap();
+                fb.evaluate(&b, c, t, true).unwrap();
+                for (x, y) in fa.skinned.iter().zip(&fb.skinned) {
+                    for (p, q) in x.positions.iter().zip(&y.positions) {
+                        assert!(
+                            (*p - *q).abs().max_element() <= tol,
+                            "{rel} clip {c:?} t={t}: {p} vs {q}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn facing_fraction(m: &Model) -> f64 {
+    let (mut along, mut n) = (0usize, 0usize);
+    for mesh in m.meshes.iter().filter(|m| !m.normals.is_empty()) {
+        for t in mesh.indices.chunks_exact(3) {
+            let [a, b, c] = [t[0], t[1], t[2]].map(|i| mesh.positions[i as usize]);
+            let nrm = mesh.normals[t[0] as usize]
+                + mesh.normals[t[1] as usize]
+                + mesh.normals[t[2] as usize];
+            along += ((b - a).cross(c - a).dot(nrm) > 0.0) as usize;
+            n += 1;
+        }
+    }
+    if n == 0 { 1.0 } else { along as f64 / n as f64 }
+}
+
+fn soldier_like_round_trip(m: &Model, what: &str) {
+    // M3D → glTF: triangles must face along their normals (counter-clockwise front faces).
+    let right = to_right_handed(m);
+    assert!(facing_fraction(m) < 0.01, "{what}: M3D winding");
+    assert!(facing_fraction(&right) > 0.99, "{what}: converted winding");
+    let g = read_gltf("exported.glb", &glb(&right), None).unwrap();
+    let (back, notes) = prepare_for_m3d(&g).unwrap();
+    let back = read_m3d("back.m3d", write_m3d(&back).unwrap().as_bytes()).unwrap();
+    assert_eq!(
+        back.skeleton.parents, m.skeleton.parents,
+        "{what}: {notes:?}"
+    );
+    assert_eq!(
+        back.meshes[0].indices, m.meshes[0].indices,
+        "{what}: winding restored"
+    );
+    assert_eq!(back.meshes[0].subsets.len(), m.meshes[0].subsets.len());
+    let tol = 1e-6 * size(m);
+    let (mut f0, mut f1, mut f2) = (Frame::new(m), Frame::new(&g), Frame::new(&back));
+    for c in 0..m.clips.len() {
+        for t in times(m, c) {
+            f0.evaluate(m, Some(c), t, true).unwrap();
+            f1.evaluate(&g, Some(c), t, true).unwrap();
+            f2.evaluate(&back, Some(c), t, true).unwrap();
+            let (p0, p1, p2) = (
+                model_space(m, &f0),
+                model_space(&g, &f1),
+                model_space(&back, &f2),
+            );
+            for v in 0..p0.len() {
+                assert!(
+                    (p0[v] - p1[v]).abs().max_element() <= tol,
+                    "{what} glb t={t} v{v}: {} vs {}",
+                    p0[v],
+                    p1[v]
+                );
+                assert!(
+                    (p0[v] - p2[v]).abs().max_element() <= tol,
+                    "{what} m3d t={t} v{v}: {} vs {}",
+                    p0[v],
+                    p2[v]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn soldier_m3d_to_glb_to_m3d() {
+    let Some(p) = common::shared_file("soldier/soldier.m3d", "soldier glb") else {
+        return;
+    };
+    soldier_like_round_trip(&read_m3d_file(&p).unwrap(), "soldier");
+}
+
+#[test]
+fn demo_m3d_to_glb_to_m3d() {
+    soldier_like_round_trip(&demo::build(), "demo");
+}
+
+#[test]
+fn gltf_to_m3d_keeps_the_animation() {
+    for rel in ASSETS.iter().filter(|r| !r.contains("Interpolation")) {
+        let Some(p) = common::shared_file(&format!("gltf/{rel}"), rel) else {
+            continue;
+        };
+        let g = read_gltf_file(&p).unwrap();
+        let (m, notes) = prepare_for_m3d(&g).unwrap();
+        let m = read_m3d("converted.m3d", write_m3d(&m).unwrap().as_bytes()).unwrap();
+        // glTF assets face along their normals; the M3D conversion turns them to M3D's winding.
+        assert!(facing_fraction(&g) > 0.9, "{rel}: {}", facing_fraction(&g));
+        assert!(
+            facing_fraction(&m) < 0.1 || m.meshes[0].normals.iter().all(|n| *n == Vec3::ZERO),
+            "{rel}: {}",
+            facing_fraction(&m)
+        );
+        let (mut fg, mut fm) = (Frame::new(&g), Frame::new(&m));
+        fg.evaluate(&g, None, 0.0, false).unwrap();
+        let rest = model_space(&g, &fg);
+        let (lo, hi) = rest
+            .iter()
+            .fold((Vec3::MAX, Vec3::MIN), |(a, b), p| (a.min(*p), b.max(*p)));
+        let tol = 1e-5 * (hi - lo).max_element();
+        for c in 0..g.clips.len() {
+            for t in times(&g, c) {
+                fg.evaluate(&g, Some(c), t, false).unwrap();
+                fm.evaluate(&m, Some(c), t, false).unwrap();
+                let (a, b) = (model_space(&g, &fg), model_space(&m, &fm));
+                assert_eq!(a.len(), b.len(), "{rel}: {notes:?}");
+                let worst = a
+                    .iter()
+                    .zip(&b)
+                    .map(|(x, y)| (*x - *y).abs().max_element())
+                    .fold(0.0, f32::max);
+                assert!(
+                    worst <= tol,
+                    "{rel} clip {c} t={t}: off by {worst} (tolerance {tol}); notes {notes:?}"
+                );
+            }
+        }
+    }
+}
