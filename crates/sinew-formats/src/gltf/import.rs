@@ -53,11 +53,46 @@ fn parse_error(file: &str, e: gltf::Error) -> GltfError {
             format!("JSON line {}, column {}", j.line(), j.column()),
             format!("invalid JSON: {j}"),
         ),
-        gltf::Error::Binary(b) => GltfError::new(
-            file,
-            "GLB header (bytes 0..20)",
-            format!("invalid GLB: {b:?}"),
-        ),
+        gltf::Error::Binary(b) => {
+            use gltf::binary::Error as B;
+            let (at, what) = match b {
+                B::Io(e) => (
+                    "GLB header".to_string(),
+                    format!("the file ends inside the 12-byte header or a chunk header ({e})"),
+                ),
+                B::Version(v) => (
+                    "GLB header, byte 4".into(),
+                    format!("version {v}, expected 2"),
+                ),
+                B::Magic(m) => (
+                    "GLB header, byte 0".into(),
+                    format!("magic {m:02x?}, expected 'glTF'"),
+                ),
+                B::Length {
+                    length,
+                    length_read,
+                } => (
+                    "GLB header, byte 8".into(),
+                    format!("the header declares {length} bytes, the file has {length_read}"),
+                ),
+                B::ChunkLength {
+                    ty,
+                    length,
+                    length_read,
+                } => (
+                    format!("GLB {ty:?} chunk"),
+                    format!("declares {length} bytes, {length_read} are present"),
+                ),
+                B::ChunkType(ty) => (
+                    format!("GLB {ty:?} chunk"),
+                    "chunk in the wrong place".into(),
+                ),
+                B::UnknownChunkType(t) => {
+                    ("GLB chunk".into(), format!("unknown chunk type {t:02x?}"))
+                }
+            };
+            GltfError::new(file, at, format!("invalid GLB: {what}"))
+        }
         other => GltfError::new(file, "", other.to_string()),
     }
 }
@@ -101,6 +136,19 @@ fn convert_interp(i: GInterp) -> Interpolation {
 
 /// Reads glTF JSON or GLB bytes (`name` is used in errors; `base` resolves external files).
 pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model, GltfError> {
+    let first = bytes.iter().find(|b| !b.is_ascii_whitespace());
+    if !bytes.starts_with(b"glTF") && first != Some(&b'{') {
+        let found = if bytes.is_empty() {
+            "an empty file".to_string()
+        } else {
+            format!("{:02x?}", &bytes[..bytes.len().min(4)])
+        };
+        return Err(GltfError::new(
+            name,
+            "byte 0",
+            format!("expected glTF JSON ('{{') or a GLB file (magic 'glTF'), found {found}"),
+        ));
+    }
     let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| parse_error(name, e))?;
     let doc = &gltf.document;
     let mut warnings = Vec::new();
