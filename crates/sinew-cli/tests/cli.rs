@@ -200,3 +200,90 @@ fn errors_are_reported_not_panicked() {
     let (ok, _, err) = sinew(&["info", "model.obj"]);
     assert!(!ok && err.contains("unknown model format"), "{err}");
 }
+
+#[test]
+fn gltf_sample_carries_nodes_and_primitives() {
+    let Some(p) = data("gltf/CesiumMan/CesiumMan.glb") else {
+        return;
+    };
+    let (ok, out, err) = sinew(&[
+        "sample",
+        p.to_str().unwrap(),
+        "--clip",
+        "0",
+        "--time",
+        "0.5",
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    let f = &v["frames"][0];
+    let bones = f["bones"].as_array().unwrap();
+    assert_eq!(bones.len(), 22);
+    let mut nodes: Vec<u64> = bones.iter().map(|b| b["node"].as_u64().unwrap()).collect();
+    nodes.sort();
+    assert_eq!(nodes, (0..22).collect::<Vec<u64>>(), "every node once");
+    let mesh = &f["meshes"][0];
+    assert_eq!(
+        (
+            mesh["node"].as_u64(),
+            mesh["mesh"].as_u64(),
+            mesh["primitive"].as_u64()
+        ),
+        (Some(2), Some(0), Some(0))
+    );
+    assert_eq!(mesh["positions"].as_array().unwrap().len(), 3273);
+    // Node animation without a skin samples too.
+    let Some(it) = data("gltf/InterpolationTest/InterpolationTest.glb") else {
+        return;
+    };
+    let (ok, out, err) = sinew(&[
+        "sample",
+        it.to_str().unwrap(),
+        "--clip",
+        "Step Translation",
+        "--time",
+        "0.3",
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["clip"], "Step Translation");
+    assert!(v["frames"][0]["skins"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn convert_between_m3d_and_glb() {
+    let dir = std::env::temp_dir().join(format!("sinew-cli-glb-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let glb = dir.join("demo.glb");
+    let (ok, _, err) = sinew(&["convert", glb.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(err.contains("winding flipped"), "{err}");
+    let m3d = dir.join("back.m3d");
+    let (ok, _, err) = sinew(&["convert", glb.to_str().unwrap(), m3d.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let (_, a, _) = sinew(&["sample", "--clip", "walk", "--time", "0.3"]);
+    let (_, b, _) = sinew(&[
+        "sample",
+        m3d.to_str().unwrap(),
+        "--clip",
+        "walk",
+        "--time",
+        "0.3",
+    ]);
+    let (a, b): (Value, Value) = (
+        serde_json::from_str(&a).unwrap(),
+        serde_json::from_str(&b).unwrap(),
+    );
+    let (pa, pb) = (
+        &a["frames"][0]["meshes"][0]["positions"],
+        &b["frames"][0]["meshes"][0]["positions"],
+    );
+    for (x, y) in pa.as_array().unwrap().iter().zip(pb.as_array().unwrap()) {
+        for k in 0..3 {
+            assert!((x[k].as_f64().unwrap() - y[k].as_f64().unwrap()).abs() < 1e-5);
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

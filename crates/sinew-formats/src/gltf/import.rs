@@ -123,7 +123,12 @@ fn read_uri(base: Option<&Path>, uri: &str) -> std::io::Result<Vec<u8>> {
         i += 1;
     }
     let rel = String::from_utf8_lossy(&decoded).into_owned();
-    std::fs::read(base.unwrap_or(Path::new(".")).join(rel))
+    match base {
+        Some(base) => std::fs::read(base.join(rel)),
+        None => Err(std::io::Error::other(
+            "the model was read from memory, with no folder to resolve it against",
+        )),
+    }
 }
 
 fn convert_interp(i: GInterp) -> Interpolation {
