@@ -154,6 +154,13 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
             format!("expected glTF JSON ('{{') or a GLB file (magic 'glTF'), found {found}"),
         ));
     }
+    // The gltf crate subtracts the 12-byte header from the declared length unchecked.
+    if bytes.starts_with(b"glTF") && bytes.len() >= 12 {
+        let length = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
+        if length < 12 {
+            return Err(GltfError::new(name, "GLB header, byte 8", format!("invalid GLB: declares {length} bytes, less than its own 12-byte header")));
+        }
+    }
     let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| parse_error(name, e))?;
     let doc = &gltf.document;
     let mut warnings = Vec::new();

@@ -50,6 +50,7 @@ add("truncated_bin_chunk.glb", glb[:28 + jlen + blen // 2], "GLB", "invalid GLB"
 bad = bytearray(glb); bad[0:4] = b"gLTF"; add("bad_magic.glb", bytes(bad), "byte 0", "magic 'glTF'")
 bad = bytearray(glb); bad[4:8] = struct.pack("<I", 1); add("bad_version.glb", bytes(bad), "GLB header, byte 4", "version 1, expected 2")
 bad = bytearray(glb); bad[8:12] = struct.pack("<I", len(glb) + 1000); add("length_past_end.glb", bytes(bad), "GLB header, byte 8", "declares")
+bad = bytearray(glb); bad[8:12] = struct.pack("<I", 4); add("length_below_header.glb", bytes(bad), "GLB header, byte 8", "less than its own 12-byte header")
 add("bad_json.gltf", b'{"asset": {"version": "2.0"}, "nodes": [ {"name": "a",, } ]}', "JSON line 1", "invalid JSON")
 add("not_json.gltf", b"\x00\x01binary garbage\xff\xfe", "byte 0", "expected glTF JSON")
 
