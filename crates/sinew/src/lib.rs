@@ -10,10 +10,12 @@
 //! Quaternions are (x, y, z, w). Handedness is the file's own and recorded in
 //! [`model::Handedness`]; nothing here converts it silently.
 
+pub mod animation;
 pub mod blend;
 pub mod clip;
 pub mod demo;
 pub mod error;
+pub mod fast_skin;
 pub mod frame;
 pub mod mesh;
 pub mod model;

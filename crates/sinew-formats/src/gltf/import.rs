@@ -158,10 +158,43 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
     if bytes.starts_with(b"glTF") && bytes.len() >= 12 {
         let length = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
         if length < 12 {
-            return Err(GltfError::new(name, "GLB header, byte 8", format!("invalid GLB: declares {length} bytes, less than its own 12-byte header")));
+            return Err(GltfError::new(
+                name,
+                "GLB header, byte 8",
+                format!("invalid GLB: declares {length} bytes, less than its own 12-byte header"),
+            ));
         }
     }
-    let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| parse_error(name, e))?;
+    let unchecked =
+        gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| parse_error(name, e))?;
+    // gltf-json's validation indexes `accessors[POSITION]` unchecked: check it first.
+    let root = unchecked.document.into_json();
+    for (mi, m) in root.meshes.iter().enumerate() {
+        for (pi, p) in m.primitives.iter().enumerate() {
+            for (sem, a) in &p.attributes {
+                if a.value() >= root.accessors.len() {
+                    let sem = match sem {
+                        gltf::json::validation::Checked::Valid(s) => s.to_string(),
+                        gltf::json::validation::Checked::Invalid => "?".into(),
+                    };
+                    return Err(GltfError::new(
+                        name,
+                        format!("/meshes/{mi}/primitives/{pi}/attributes/{sem}"),
+                        format!(
+                            "accessor {} does not exist ({} accessors)",
+                            a.value(),
+                            root.accessors.len()
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    let document = gltf::Document::from_json(root).map_err(|e| parse_error(name, e))?;
+    let gltf = gltf::Gltf {
+        document,
+        blob: unchecked.blob,
+    };
     let doc = &gltf.document;
     let mut warnings = Vec::new();
 

@@ -82,6 +82,8 @@ j = gltf(base); j["accessors"][1]["sparse"] = {"count": 1, "indices": {"bufferVi
 add("sparse_accessor.gltf", j, "/accessors/1", "sparse")
 j = gltf(base); j["accessors"][16]["count"] = 1
 add("animation_output_count.gltf", j, "/animations/0/samplers/0", "values for")
+j = gltf(base); j["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 999
+add("position_accessor_missing.gltf", j, "/meshes/0/primitives/0/attributes/POSITION", "accessor 999 does not exist")
 j = gltf(base); del j["meshes"][0]["primitives"][0]["attributes"]["POSITION"]
 add("missing_position.gltf", j, "/meshes/0/primitives/0", "POSITION")
 
