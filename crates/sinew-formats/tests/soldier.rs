@@ -248,3 +248,85 @@ fn soldier_skinned_bounds_match_the_notes() {
     );
     assert!(lo.x > -15.0 && hi.x < 15.0, "x {lo} {hi}");
 }
+
+#[test]
+fn book_port_and_runtime_paths_agree_with_the_reference_on_soldier() {
+    let Some(m) = soldier() else { return };
+    let anim = sinew::animation::Animation::new(&m.clips[0]);
+    let mut cursor = anim.cursor();
+    let fast = sinew::fast_skin::FastSkin::new(&m.meshes[0]);
+    let mut out = fast.output();
+    let mut file = vec![Vec3::ZERO; fast.len()];
+    let mut frame = Frame::new(&m);
+    let mut book = Vec::new();
+    let n = m.vertex_count();
+    let (mut bp, mut bn, mut bt) = (
+        vec![Vec3::ZERO; n],
+        vec![Vec3::ZERO; n],
+        vec![glam::Vec4::ZERO; n],
+    );
+    for step in 0..=40 {
+        let t = -0.05 + step as f32 * 0.035;
+        frame.evaluate(&m, Some(0), t, false).unwrap();
+        sinew::book::final_transforms(
+            &m.clips[0],
+            &m.skeleton.parents,
+            &m.skins[0].inverse_binds,
+            t,
+            &mut book,
+        );
+        anim.sample(&mut cursor, &m.skeleton.rest, t, &mut frame.locals)
+            .unwrap();
+        let mut model = vec![Mat4::IDENTITY; 58];
+        sinew::pose::local_to_model(
+            &m.skeleton.parents,
+            &frame.locals,
+            Mat4::IDENTITY,
+            &mut model,
+        )
+        .unwrap();
+        let mut fast_palette = vec![Mat4::IDENTITY; 58];
+        sinew::pose::skinning_matrices(
+            &model,
+            &m.skins[0].joints,
+            &m.skins[0].inverse_binds,
+            &mut fast_palette,
+        )
+        .unwrap();
+        for k in 0..58 {
+            let (r, b, f) = (
+                frame.palettes[0][k].to_cols_array(),
+                book[k].to_cols_array(),
+                fast_palette[k].to_cols_array(),
+            );
+            for i in 0..16 {
+                let tol = if (12..15).contains(&i) { 1e-3 } else { 1e-5 };
+                assert!(
+                    (r[i] - b[i]).abs() <= tol && (r[i] - f[i]).abs() <= tol,
+                    "t={t} bone {k} [{i}]: ref {} book {} fast {}",
+                    r[i],
+                    b[i],
+                    f[i]
+                );
+            }
+        }
+        sinew::book::skin(&m.meshes[0], &book, &mut bp, &mut bn, &mut bt);
+        fast.skin_full(
+            &fast_palette,
+            0,
+            &mut out.positions,
+            &mut out.normals,
+            &mut out.tangents,
+        )
+        .unwrap();
+        fast.scatter(&out.positions, &mut file);
+        for v in 0..n {
+            let r = frame.skinned[0].positions[v];
+            assert!(
+                (r - bp[v]).abs().max_element() <= 5e-4
+                    && (r - file[v]).abs().max_element() <= 5e-4,
+                "t={t} v{v}"
+            );
+        }
+    }
+}

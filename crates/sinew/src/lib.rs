@@ -12,7 +12,9 @@
 
 pub mod animation;
 pub mod blend;
+pub mod book;
 pub mod clip;
+pub mod crowd;
 pub mod demo;
 pub mod error;
 pub mod fast_skin;

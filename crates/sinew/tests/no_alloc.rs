@@ -4,7 +4,10 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use sinew::animation::Animation;
 use sinew::blend::blend_poses;
+use sinew::crowd::{Instance, update_crowd};
+use sinew::fast_skin::FastSkin;
 use sinew::sample::sample_clip;
 use sinew::{Frame, LoopMode, Player, demo};
 
@@ -41,6 +44,12 @@ fn a_frame_allocates_nothing() {
     let mut wave = Player::new(1, &model.clips[1], LoopMode::PingPong);
     let mut a = model.skeleton.rest.clone();
     let mut b = model.skeleton.rest.clone();
+    let anims: Vec<Animation> = model.clips.iter().map(Animation::new).collect();
+    let mut crowd: Vec<Instance> = (0..50)
+        .map(|i| Instance::new(&model, &anims, i % 2, 0.1 * i as f32, 1.0, LoopMode::Loop))
+        .collect();
+    let fast = FastSkin::new(&model.meshes[0]);
+    let mut out = fast.output();
     let before = ALLOCATIONS.load(Ordering::Relaxed);
     for i in 0..200 {
         walk.advance(1.0 / 60.0);
@@ -53,6 +62,18 @@ fn a_frame_allocates_nothing() {
         sample_clip(&model.clips[1], &model.skeleton.rest, wave.time(), &mut b).unwrap();
         blend_poses(&a, &b, 0.3, &mut frame.locals).unwrap();
         frame.skin(&model, true).unwrap();
+        // The runtime forms: a crowd, and the grouped skinning of one instance.
+        update_crowd(&model, &anims, &mut crowd, 1.0 / 60.0).unwrap();
+        fast.skin_full(
+            &crowd[0].palettes[0],
+            0,
+            &mut out.positions,
+            &mut out.normals,
+            &mut out.tangents,
+        )
+        .unwrap();
+        fast.skin_positions(&crowd[1].palettes[0], 0, &mut out.positions)
+            .unwrap();
     }
     let after = ALLOCATIONS.load(Ordering::Relaxed);
     assert_eq!(
