@@ -2,6 +2,7 @@
 //!
 //! Every MODEL argument is optional and defaults to the built-in demo character.
 
+mod bench;
 mod info;
 mod load;
 mod sample;
@@ -46,6 +47,17 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Times load, pose, skinning and a crowd, with a memcpy and a book-port baseline.
+    Bench {
+        /// Model file; the built-in demo character when absent.
+        model: Option<PathBuf>,
+        /// Instances in the crowd figure.
+        #[arg(long, default_value_t = 10_000)]
+        instances: usize,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// Converts a model; formats come from the extensions (.m3d, .gltf/.glb in, .m3d/.glb out).
     Convert {
         /// Input model, then output file; with one path, the demo character is written to it.
@@ -64,6 +76,7 @@ fn main() -> ExitCode {
             times,
             json: _,
         } => sample::run(model.as_deref(), clip.as_deref(), &times),
+        Command::Bench { model, instances, json } => bench::run(model.as_deref(), instances, json),
         Command::Convert { paths } => {
             let (input, output) = match paths.as_slice() {
                 [out] => (None, out.clone()),

@@ -190,6 +190,14 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
             }
         }
     }
+    // The gltf crate unwraps an image's uri, or its mimeType next to a bufferView.
+    for (i, img) in root.images.iter().enumerate() {
+        match (&img.buffer_view, &img.uri, &img.mime_type) {
+            (Some(_), _, None) => return Err(GltfError::new(name, format!("/images/{i}/mimeType"), "required when the image is in a bufferView")),
+            (None, None, _) => return Err(GltfError::new(name, format!("/images/{i}"), "expected a uri or a bufferView")),
+            _ => {}
+        }
+    }
     let document = gltf::Document::from_json(root).map_err(|e| parse_error(name, e))?;
     let gltf = gltf::Gltf {
         document,

@@ -84,6 +84,10 @@ j = gltf(base); j["accessors"][16]["count"] = 1
 add("animation_output_count.gltf", j, "/animations/0/samplers/0", "values for")
 j = gltf(base); j["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 999
 add("position_accessor_missing.gltf", j, "/meshes/0/primitives/0/attributes/POSITION", "accessor 999 does not exist")
+j = gltf(base); j["images"] = [{"name": "nothing"}]
+add("image_without_source.gltf", j, "/images/0", "expected a uri or a bufferView")
+j = gltf(base); j["images"] = [{"bufferView": 0}]
+add("image_view_without_mime.gltf", j, "/images/0/mimeType", "required")
 j = gltf(base); del j["meshes"][0]["primitives"][0]["attributes"]["POSITION"]
 add("missing_position.gltf", j, "/meshes/0/primitives/0", "POSITION")
 

@@ -1,0 +1,199 @@
+//! `sinew bench`: load, pose, skin and crowd timings with same-run baselines.
+
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Result, bail};
+use glam::{Mat4, Vec3, Vec4};
+use serde_json::json;
+use sinew::animation::Animation;
+use sinew::crowd::{Instance, update_crowd, update_crowd_parallel};
+use sinew::fast_skin::FastSkin;
+use sinew::pose::{local_to_model, skinning_matrices};
+use sinew::{LoopMode, Model};
+
+use crate::load::{load, model_name};
+
+/// Median time of one call of `f`, in ns: batches of calls sized to ~2 ms, 21 batches.
+fn median_ns(mut f: impl FnMut()) -> f64 {
+    f();
+    let t = Instant::now();
+    let mut reps = 0u64;
+    while t.elapsed().as_micros() < 2000 || reps < 1 {
+        f();
+        reps += 1;
+    }
+    let mut samples: Vec<f64> = (0..21)
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..reps {
+                f();
+            }
+            t.elapsed().as_nanos() as f64 / reps as f64
+        })
+        .collect();
+    samples.sort_by(f64::total_cmp);
+    samples[samples.len() / 2]
+}
+
+fn cpu_name() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split(':').nth(1)).map(|s| s.trim().to_string()))
+        .unwrap_or_else(|| std::env::consts::ARCH.to_string())
+}
+
+/// `sinew bench [MODEL] [--instances N] [--json]`.
+pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
+    let model = load(path)?;
+    let Some(mesh_index) = model.meshes.iter().position(|m| m.skin.is_some() && m.is_skinned()) else {
+        bail!("{} has no skinned mesh to benchmark", model_name(path));
+    };
+    if model.clips.is_empty() {
+        bail!("{} has no clip to benchmark", model_name(path));
+    }
+    let m3d_like = model.clips[0].tracks.iter().all(|t| t.is_keyframed_together() && !t.translation.is_empty()) && model.skins.len() == 1 && model.skeleton.parents.first() == Some(&None);
+    let mesh = &model.meshes[mesh_index];
+    let skin = mesh.skin.unwrap_or(0);
+
+    // Load: the file as given (from the page cache), or the demo's M3D text from memory.
+    let load_ns = match path.filter(|p| p.as_os_str() != "demo") {
+        Some(p) => median_ns(|| {
+            black_box(load(Some(p)).ok());
+        }),
+        None => {
+            let text = sinew_formats::write_m3d(&model)?;
+            median_ns(|| {
+                black_box(sinew_formats::read_m3d("demo.m3d", text.as_bytes()).ok());
+            })
+        }
+    };
+
+    // Pose: runtime animation, advancing one 60 Hz frame per call, then to-root and palette.
+    let anims: Vec<Animation> = model.clips.iter().map(Animation::new).collect();
+    let mut inst = Instance::new(&model, &anims, 0, 0.0, 1.0, LoopMode::Loop);
+    let pose_ns = median_ns(|| {
+        inst.update(&model, &anims, 1.0 / 60.0).unwrap();
+        black_box(&inst.palettes);
+    });
+    let palette = inst.palettes[skin].clone();
+
+    // Skinning (one thread), positions only and full.
+    let fast = FastSkin::new(mesh);
+    let n = fast.len();
+    let mut out = fast.output();
+    let skin_positions_ns = median_ns(|| {
+        fast.skin_positions(&palette, 0, &mut out.positions).unwrap();
+        black_box(&out.positions);
+    });
+    let skin_full_ns = median_ns(|| {
+        fast.skin_full(&palette, 0, &mut out.positions, &mut out.normals, &mut out.tangents).unwrap();
+        black_box(&out.positions);
+    });
+    // The same mesh split over rayon's threads (contiguous ranges of the sorted order).
+    let threads = rayon::current_num_threads();
+    let skin_full_threads_ns = {
+        use rayon::prelude::*;
+        let chunk = n.div_ceil(threads).max(1);
+        median_ns(|| {
+            out.positions
+                .par_chunks_mut(chunk)
+                .zip(out.normals.par_chunks_mut(chunk))
+                .zip(out.tangents.par_chunks_mut(chunk))
+                .enumerate()
+                .for_each(|(i, ((p, nn), t))| fast.skin_full(&palette, i * chunk, p, nn, t).unwrap());
+            black_box(&out.positions);
+        })
+    };
+
+    // Baseline (a): a copy of as many bytes as the full skinning reads and writes.
+    let (read, written) = FastSkin::bytes_per_vertex();
+    let bytes = n * (read + written);
+    let src = vec![1u8; bytes];
+    let mut dst = vec![0u8; bytes];
+    let memcpy_ns = median_ns(|| {
+        dst.copy_from_slice(black_box(&src));
+        black_box(&dst);
+    });
+
+    // Baseline (b): the book's algorithm, straightforwardly ported (M3D-shaped models).
+    let (book_pose_ns, book_skin_full_ns) = if m3d_like && skin == 0 && model.skins[0].joints.iter().copied().eq(0..model.skeleton.len()) {
+        let clip = &model.clips[0];
+        let (start, end) = clip.time_range();
+        let mut t = start;
+        let mut finals = Vec::new();
+        let bp = median_ns(|| {
+            t += 1.0 / 60.0;
+            if t > end {
+                t = start;
+            }
+            sinew::book::final_transforms(clip, &model.skeleton.parents, &model.skins[0].inverse_binds, t, &mut finals);
+            black_box(&finals);
+        });
+        let (mut p, mut nn, mut tt) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], vec![Vec4::ZERO; n]);
+        let bs = median_ns(|| {
+            sinew::book::skin(mesh, &palette, &mut p, &mut nn, &mut tt);
+            black_box(&p);
+        });
+        (Some(bp), Some(bs))
+    } else {
+        (None, None)
+    };
+
+    // Crowd: N instances, each its own clip, start time and speed, one frame.
+    let mut crowd: Vec<Instance> = (0..instances)
+        .map(|i| {
+            let c = i % anims.len();
+            let (s, e) = model.clips[c].time_range();
+            Instance::new(&model, &anims, c, s + (e - s) * ((i * 7919) % 1000) as f32 / 1000.0, 0.5 + (i % 5) as f32 * 0.25, LoopMode::Loop)
+        })
+        .collect();
+    let crowd_ns = median_ns(|| update_crowd_parallel(&model, &anims, &mut crowd, 1.0 / 60.0).unwrap());
+    let crowd_serial_ns = median_ns(|| update_crowd(&model, &anims, &mut crowd, 1.0 / 60.0).unwrap());
+
+    let _ = Mat4::IDENTITY;
+    let _ = (local_to_model, skinning_matrices);
+    let ratio = |a: Option<f64>, b: f64| a.map(|a| a / b);
+    let v = json!({
+        "model": model_name(path),
+        "cpu": cpu_name(),
+        "bones": model.skeleton.len(),
+        "vertices": n,
+        "instances": instances,
+        "threads": threads,
+        "load_ns": load_ns,
+        "pose_ns": pose_ns,
+        "skin_positions_ns": skin_positions_ns,
+        "skin_full_ns": skin_full_ns,
+        "skin_full_threads_ns": skin_full_threads_ns,
+        "crowd_ns": crowd_ns,
+        "crowd_serial_ns": crowd_serial_ns,
+        "memcpy_ns": memcpy_ns,
+        "memcpy_bytes": bytes,
+        "book_pose_ns": book_pose_ns,
+        "book_skin_full_ns": book_skin_full_ns,
+        "skin_positions_ns_per_vertex": skin_positions_ns / n as f64,
+        "skin_full_ns_per_vertex": skin_full_ns / n as f64,
+        "skin_full_over_memcpy": skin_full_ns / memcpy_ns,
+        "pose_speedup_over_book": ratio(book_pose_ns, pose_ns),
+        "skin_speedup_over_book": ratio(book_skin_full_ns, skin_full_ns),
+        "influence_groups": fast.group_ends,
+    });
+    if as_json {
+        println!("{}", serde_json::to_string(&v)?);
+        return Ok(());
+    }
+    let us = |x: f64| format!("{:.2} µs", x / 1000.0);
+    let opt = |x: Option<f64>| x.map_or("n/a (not M3D-shaped)".to_string(), us);
+    println!("sinew bench: {} on {} ({threads} threads)", model_name(path), cpu_name());
+    println!("  bones {}, vertices {n}, influence groups (1/2/3/4/8) ends {:?}", model.skeleton.len(), fast.group_ends);
+    println!("  load                      {}", us(load_ns));
+    println!("  pose (sample+root+palette) {}   book port {}  ({:.1}x)", us(pose_ns), opt(book_pose_ns), ratio(book_pose_ns, pose_ns).unwrap_or(f64::NAN));
+    println!("  skin positions             {}   {:.2} ns/vertex", us(skin_positions_ns), skin_positions_ns / n as f64);
+    println!("  skin full (p+n+t)          {}   {:.2} ns/vertex, {:.2}x the memcpy of its {} bytes ({})", us(skin_full_ns), skin_full_ns / n as f64, skin_full_ns / memcpy_ns, bytes, us(memcpy_ns));
+    println!("  skin full, {threads} threads       {}", us(skin_full_threads_ns));
+    println!("  book port skin full        {}  ({:.1}x)", opt(book_skin_full_ns), ratio(book_skin_full_ns, skin_full_ns).unwrap_or(f64::NAN));
+    println!("  crowd of {instances}, one frame    {} on {threads} threads, {} on one", us(crowd_ns), us(crowd_serial_ns));
+    Ok(())
+}
