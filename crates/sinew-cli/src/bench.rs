@@ -40,20 +40,34 @@ fn median_ns(mut f: impl FnMut()) -> f64 {
 fn cpu_name() -> String {
     std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split(':').nth(1)).map(|s| s.trim().to_string()))
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|s| s.trim().to_string())
+        })
         .unwrap_or_else(|| std::env::consts::ARCH.to_string())
 }
 
 /// `sinew bench [MODEL] [--instances N] [--json]`.
 pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     let model = load(path)?;
-    let Some(mesh_index) = model.meshes.iter().position(|m| m.skin.is_some() && m.is_skinned()) else {
+    let Some(mesh_index) = model
+        .meshes
+        .iter()
+        .position(|m| m.skin.is_some() && m.is_skinned())
+    else {
         bail!("{} has no skinned mesh to benchmark", model_name(path));
     };
     if model.clips.is_empty() {
         bail!("{} has no clip to benchmark", model_name(path));
     }
-    let m3d_like = model.clips[0].tracks.iter().all(|t| t.is_keyframed_together() && !t.translation.is_empty()) && model.skins.len() == 1 && model.skeleton.parents.first() == Some(&None);
+    let m3d_like = model.clips[0]
+        .tracks
+        .iter()
+        .all(|t| t.is_keyframed_together() && !t.translation.is_empty())
+        && model.skins.len() == 1
+        && model.skeleton.parents.first() == Some(&None);
     let mesh = &model.meshes[mesh_index];
     let skin = mesh.skin.unwrap_or(0);
 
@@ -84,11 +98,19 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     let n = fast.len();
     let mut out = fast.output();
     let skin_positions_ns = median_ns(|| {
-        fast.skin_positions(&palette, 0, &mut out.positions).unwrap();
+        fast.skin_positions(&palette, 0, &mut out.positions)
+            .unwrap();
         black_box(&out.positions);
     });
     let skin_full_ns = median_ns(|| {
-        fast.skin_full(&palette, 0, &mut out.positions, &mut out.normals, &mut out.tangents).unwrap();
+        fast.skin_full(
+            &palette,
+            0,
+            &mut out.positions,
+            &mut out.normals,
+            &mut out.tangents,
+        )
+        .unwrap();
         black_box(&out.positions);
     });
     // The same mesh split over rayon's threads (contiguous ranges of the sorted order).
@@ -102,7 +124,9 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
                 .zip(out.normals.par_chunks_mut(chunk))
                 .zip(out.tangents.par_chunks_mut(chunk))
                 .enumerate()
-                .for_each(|(i, ((p, nn), t))| fast.skin_full(&palette, i * chunk, p, nn, t).unwrap());
+                .for_each(|(i, ((p, nn), t))| {
+                    fast.skin_full(&palette, i * chunk, p, nn, t).unwrap()
+                });
             black_box(&out.positions);
         })
     };
@@ -118,7 +142,14 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     });
 
     // Baseline (b): the book's algorithm, straightforwardly ported (M3D-shaped models).
-    let (book_pose_ns, book_skin_full_ns) = if m3d_like && skin == 0 && model.skins[0].joints.iter().copied().eq(0..model.skeleton.len()) {
+    let (book_pose_ns, book_skin_full_ns) = if m3d_like
+        && skin == 0
+        && model.skins[0]
+            .joints
+            .iter()
+            .copied()
+            .eq(0..model.skeleton.len())
+    {
         let clip = &model.clips[0];
         let (start, end) = clip.time_range();
         let mut t = start;
@@ -128,10 +159,20 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
             if t > end {
                 t = start;
             }
-            sinew::book::final_transforms(clip, &model.skeleton.parents, &model.skins[0].inverse_binds, t, &mut finals);
+            sinew::book::final_transforms(
+                clip,
+                &model.skeleton.parents,
+                &model.skins[0].inverse_binds,
+                t,
+                &mut finals,
+            );
             black_box(&finals);
         });
-        let (mut p, mut nn, mut tt) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], vec![Vec4::ZERO; n]);
+        let (mut p, mut nn, mut tt) = (
+            vec![Vec3::ZERO; n],
+            vec![Vec3::ZERO; n],
+            vec![Vec4::ZERO; n],
+        );
         let bs = median_ns(|| {
             sinew::book::skin(mesh, &palette, &mut p, &mut nn, &mut tt);
             black_box(&p);
@@ -146,11 +187,20 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         .map(|i| {
             let c = i % anims.len();
             let (s, e) = model.clips[c].time_range();
-            Instance::new(&model, &anims, c, s + (e - s) * ((i * 7919) % 1000) as f32 / 1000.0, 0.5 + (i % 5) as f32 * 0.25, LoopMode::Loop)
+            Instance::new(
+                &model,
+                &anims,
+                c,
+                s + (e - s) * ((i * 7919) % 1000) as f32 / 1000.0,
+                0.5 + (i % 5) as f32 * 0.25,
+                LoopMode::Loop,
+            )
         })
         .collect();
-    let crowd_ns = median_ns(|| update_crowd_parallel(&model, &anims, &mut crowd, 1.0 / 60.0).unwrap());
-    let crowd_serial_ns = median_ns(|| update_crowd(&model, &anims, &mut crowd, 1.0 / 60.0).unwrap());
+    let crowd_ns =
+        median_ns(|| update_crowd_parallel(&model, &anims, &mut crowd, 1.0 / 60.0).unwrap());
+    let crowd_serial_ns =
+        median_ns(|| update_crowd(&model, &anims, &mut crowd, 1.0 / 60.0).unwrap());
 
     let _ = Mat4::IDENTITY;
     let _ = (local_to_model, skinning_matrices);
@@ -186,14 +236,49 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     }
     let us = |x: f64| format!("{:.2} µs", x / 1000.0);
     let opt = |x: Option<f64>| x.map_or("n/a (not M3D-shaped)".to_string(), us);
-    println!("sinew bench: {} on {} ({threads} threads)", model_name(path), cpu_name());
-    println!("  bones {}, vertices {n}, influence groups (1/2/3/4/8) ends {:?}", model.skeleton.len(), fast.group_ends);
+    println!(
+        "sinew bench: {} on {} ({threads} threads)",
+        model_name(path),
+        cpu_name()
+    );
+    println!(
+        "  bones {}, vertices {n}, influence groups (1/2/3/4/8) ends {:?}",
+        model.skeleton.len(),
+        fast.group_ends
+    );
     println!("  load                      {}", us(load_ns));
-    println!("  pose (sample+root+palette) {}   book port {}  ({:.1}x)", us(pose_ns), opt(book_pose_ns), ratio(book_pose_ns, pose_ns).unwrap_or(f64::NAN));
-    println!("  skin positions             {}   {:.2} ns/vertex", us(skin_positions_ns), skin_positions_ns / n as f64);
-    println!("  skin full (p+n+t)          {}   {:.2} ns/vertex, {:.2}x the memcpy of its {} bytes ({})", us(skin_full_ns), skin_full_ns / n as f64, skin_full_ns / memcpy_ns, bytes, us(memcpy_ns));
-    println!("  skin full, {threads} threads       {}", us(skin_full_threads_ns));
-    println!("  book port skin full        {}  ({:.1}x)", opt(book_skin_full_ns), ratio(book_skin_full_ns, skin_full_ns).unwrap_or(f64::NAN));
-    println!("  crowd of {instances}, one frame    {} on {threads} threads, {} on one", us(crowd_ns), us(crowd_serial_ns));
+    println!(
+        "  pose (sample+root+palette) {}   book port {}  ({:.1}x)",
+        us(pose_ns),
+        opt(book_pose_ns),
+        ratio(book_pose_ns, pose_ns).unwrap_or(f64::NAN)
+    );
+    println!(
+        "  skin positions             {}   {:.2} ns/vertex",
+        us(skin_positions_ns),
+        skin_positions_ns / n as f64
+    );
+    println!(
+        "  skin full (p+n+t)          {}   {:.2} ns/vertex, {:.2}x the memcpy of its {} bytes ({})",
+        us(skin_full_ns),
+        skin_full_ns / n as f64,
+        skin_full_ns / memcpy_ns,
+        bytes,
+        us(memcpy_ns)
+    );
+    println!(
+        "  skin full, {threads} threads       {}",
+        us(skin_full_threads_ns)
+    );
+    println!(
+        "  book port skin full        {}  ({:.1}x)",
+        opt(book_skin_full_ns),
+        ratio(book_skin_full_ns, skin_full_ns).unwrap_or(f64::NAN)
+    );
+    println!(
+        "  crowd of {instances}, one frame    {} on {threads} threads, {} on one",
+        us(crowd_ns),
+        us(crowd_serial_ns)
+    );
     Ok(())
 }

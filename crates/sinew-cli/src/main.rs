@@ -76,7 +76,11 @@ fn main() -> ExitCode {
             times,
             json: _,
         } => sample::run(model.as_deref(), clip.as_deref(), &times),
-        Command::Bench { model, instances, json } => bench::run(model.as_deref(), instances, json),
+        Command::Bench {
+            model,
+            instances,
+            json,
+        } => bench::run(model.as_deref(), instances, json),
         Command::Convert { paths } => {
             let (input, output) = match paths.as_slice() {
                 [out] => (None, out.clone()),

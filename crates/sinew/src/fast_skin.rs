@@ -118,7 +118,10 @@ impl FastSkin {
 
     /// Bytes the full skinning job reads and writes per vertex (inputs, then outputs).
     pub const fn bytes_per_vertex() -> (usize, usize) {
-        let read = size_of::<Vec3A>() * 2 + size_of::<Vec4>() + size_of::<[u16; 8]>() + size_of::<[f32; 8]>();
+        let read = size_of::<Vec3A>() * 2
+            + size_of::<Vec4>()
+            + size_of::<[u16; 8]>()
+            + size_of::<[f32; 8]>();
         (read, size_of::<Vec3>() * 2 + size_of::<Vec4>())
     }
 

@@ -190,11 +190,45 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
             }
         }
     }
+    // gltf-json's validation does not look inside animation channels; the crate unwraps them.
+    use gltf::json::validation::Checked;
+    for (ai, a) in root.animations.iter().enumerate() {
+        for (ci, c) in a.channels.iter().enumerate() {
+            if matches!(c.target.path, Checked::Invalid) {
+                return Err(GltfError::new(
+                    name,
+                    format!("/animations/{ai}/channels/{ci}/target/path"),
+                    "expected translation, rotation, scale or weights",
+                ));
+            }
+        }
+        for (si, s) in a.samplers.iter().enumerate() {
+            if matches!(s.interpolation, Checked::Invalid) {
+                return Err(GltfError::new(
+                    name,
+                    format!("/animations/{ai}/samplers/{si}/interpolation"),
+                    "expected LINEAR, STEP or CUBICSPLINE",
+                ));
+            }
+        }
+    }
     // The gltf crate unwraps an image's uri, or its mimeType next to a bufferView.
     for (i, img) in root.images.iter().enumerate() {
         match (&img.buffer_view, &img.uri, &img.mime_type) {
-            (Some(_), _, None) => return Err(GltfError::new(name, format!("/images/{i}/mimeType"), "required when the image is in a bufferView")),
-            (None, None, _) => return Err(GltfError::new(name, format!("/images/{i}"), "expected a uri or a bufferView")),
+            (Some(_), _, None) => {
+                return Err(GltfError::new(
+                    name,
+                    format!("/images/{i}/mimeType"),
+                    "required when the image is in a bufferView",
+                ));
+            }
+            (None, None, _) => {
+                return Err(GltfError::new(
+                    name,
+                    format!("/images/{i}"),
+                    "expected a uri or a bufferView",
+                ));
+            }
             _ => {}
         }
     }

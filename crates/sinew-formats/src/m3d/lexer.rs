@@ -31,9 +31,21 @@ pub(crate) struct Lexer<'a> {
     file: &'a str,
 }
 
-#[inline]
+/// The whitespace `istream >>` skips: space, \t, \n, \v, \f, \r.
+const SPACE: [bool; 256] = {
+    let mut t = [false; 256];
+    t[b' ' as usize] = true;
+    t[b'\t' as usize] = true;
+    t[b'\n' as usize] = true;
+    t[b'\r' as usize] = true;
+    t[0x0b] = true;
+    t[0x0c] = true;
+    t
+};
+
+#[inline(always)]
 fn is_space(b: u8) -> bool {
-    matches!(b, b' ' | b'\t' | b'\n' | b'\r' | 0x0b | 0x0c)
+    SPACE[b as usize]
 }
 
 impl<'a> Lexer<'a> {
@@ -52,6 +64,7 @@ impl<'a> Lexer<'a> {
         self.src.len() - self.pos
     }
 
+    #[inline(always)]
     fn skip_space(&mut self) {
         while let Some(&b) = self.src.get(self.pos) {
             if !is_space(b) {
@@ -111,13 +124,36 @@ impl<'a> Lexer<'a> {
         }
     }
 
-    /// Reads a fixed label such as `Position:`.
-    pub fn label(&mut self, label: &str) -> Result<Token<'a>, M3dError> {
-        let t = self.expect(&format!("'{label}'"))?;
-        if t.text != label.as_bytes() {
-            return Err(self.error_at(&t, format!("expected '{label}', found '{}'", t.show())));
+    /// True when a token of exactly `len` bytes starts at `start` (whitespace or end after it).
+    #[inline(always)]
+    fn ends_at(&self, end: usize) -> bool {
+        end == self.src.len() || is_space(self.src[end])
+    }
+
+    /// Reads a fixed label such as `Position:` (the message is only built on error).
+    #[inline]
+    pub fn label(&mut self, label: &str) -> Result<(), M3dError> {
+        self.skip_space();
+        let end = self.pos + label.len();
+        if self.src[self.pos..].starts_with(label.as_bytes()) && self.ends_at(end) {
+            self.pos = end;
+            return Ok(());
         }
-        Ok(t)
+        self.label_slow(label).map(|_| ())
+    }
+
+    /// Reads a fixed label and returns its token (for errors located at the label).
+    pub fn label_token(&mut self, label: &str) -> Result<Token<'a>, M3dError> {
+        self.label_slow(label)
+    }
+
+    #[cold]
+    fn label_slow(&mut self, label: &str) -> Result<Token<'a>, M3dError> {
+        match self.next() {
+            Some(t) if t.text == label.as_bytes() => Ok(t),
+            Some(t) => Err(self.error_at(&t, format!("expected '{label}', found '{}'", t.show()))),
+            None => Err(self.error_here(format!("expected '{label}', found end of file"))),
+        }
     }
 
     /// Reads a label made of a prefix and a decimal index, e.g. `BoneOffset7` or
@@ -162,9 +198,22 @@ impl<'a> Lexer<'a> {
     }
 
     /// A finite float in C-locale syntax (no NaN, no infinity, no overflow).
+    #[inline]
     pub fn f32(&mut self, what: &str) -> Result<f32, M3dError> {
+        self.skip_space();
+        if let Some((v, len)) = fast_f32(&self.src[self.pos..])
+            && self.ends_at(self.pos + len)
+        {
+            self.pos += len;
+            return Ok(v);
+        }
         let t = self.expect(what)?;
-        let s = self.text(&t, what)?;
+        self.slow_f32(&t, what)
+    }
+
+    #[cold]
+    fn slow_f32(&self, t: &Token<'a>, what: &str) -> Result<f32, M3dError> {
+        let s = self.text(t, what)?;
         let first = s.as_bytes()[0];
         let looks_numeric = first.is_ascii_digit() || matches!(first, b'-' | b'+' | b'.');
         match s.parse::<f32>() {
@@ -176,7 +225,7 @@ impl<'a> Lexer<'a> {
                         .any(|b| b.is_ascii_alphabetic() && b != b'e' && b != b'E') =>
             {
                 Err(self.error_at(
-                    &t,
+                    t,
                     format!(
                         "expected {what}, found '{}' (out of the f32 range)",
                         t.show()
@@ -184,7 +233,7 @@ impl<'a> Lexer<'a> {
                 ))
             }
             _ => Err(self.error_at(
-                &t,
+                t,
                 format!("expected {what} (a finite number), found '{}'", t.show()),
             )),
         }
@@ -192,6 +241,28 @@ impl<'a> Lexer<'a> {
 
     /// A decimal integer in `[min, max]`.
     pub fn int(&mut self, what: &str, min: i64, max: i64) -> Result<(i64, Token<'a>), M3dError> {
+        self.skip_space();
+        let (line, column) = (self.line, self.pos - self.line_start + 1);
+        let b = &self.src[self.pos..];
+        let neg = b.first() == Some(&b'-');
+        let digits = b[neg as usize..]
+            .iter()
+            .take(18)
+            .take_while(|c| c.is_ascii_digit())
+            .count();
+        let len = neg as usize + digits;
+        if digits > 0 && digits < 18 && self.ends_at(self.pos + len) {
+            let mut v: i64 = 0;
+            for c in &b[neg as usize..len] {
+                v = v * 10 + (c - b'0') as i64;
+            }
+            let v = if neg { -v } else { v };
+            if (min..=max).contains(&v) {
+                let text = &b[..len];
+                self.pos += len;
+                return Ok((v, Token { text, line, column }));
+            }
+        }
         let t = self.expect(what)?;
         let s = self.text(&t, what)?;
         match s.parse::<i64>() {
@@ -208,5 +279,151 @@ impl<'a> Lexer<'a> {
     pub fn name(&mut self, what: &str) -> Result<String, M3dError> {
         let t = self.expect(what)?;
         Ok(self.text(&t, what)?.to_string())
+    }
+}
+
+/// Exact powers of ten in f32 (10^10 = 2^10 * 5^10 and 5^10 < 2^24).
+const POW10: [f32; 11] = [1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10];
+
+/// Clinger's fast path: `[+-]digits[.digits][(e|E)[+-]digits]` whose decimal mantissa is at
+/// most 2^24 and whose power of ten is within ±10 is one correctly rounded f32 operation on
+/// exact operands, so it equals `str::parse::<f32>`. Returns the value and the bytes it
+/// used (the caller checks that the token ends there); anything else returns `None`.
+#[inline]
+fn fast_f32(b: &[u8]) -> Option<(f32, usize)> {
+    let mut i = 0;
+    let neg = match b.first()? {
+        b'-' => {
+            i = 1;
+            true
+        }
+        b'+' => {
+            i = 1;
+            false
+        }
+        _ => false,
+    };
+    let mut mant: u64 = 0;
+    let int_start = i;
+    while let Some(&c) = b.get(i) {
+        let d = c.wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        mant = mant.wrapping_mul(10).wrapping_add(d as u64);
+        i += 1;
+    }
+    let mut digits = i - int_start;
+    let mut exp: i32 = 0;
+    if b.get(i) == Some(&b'.') {
+        i += 1;
+        let frac_start = i;
+        while let Some(&c) = b.get(i) {
+            let d = c.wrapping_sub(b'0');
+            if d > 9 {
+                break;
+            }
+            mant = mant.wrapping_mul(10).wrapping_add(d as u64);
+            i += 1;
+        }
+        digits += i - frac_start;
+        exp = -((i - frac_start) as i32);
+    }
+    // More than 18 digits may have wrapped: leave those to the standard parser.
+    if digits > 18 {
+        return None;
+    }
+    if digits == 0 {
+        return None;
+    }
+    if i < b.len() && (b[i] == b'e' || b[i] == b'E') {
+        i += 1;
+        let eneg = match b.get(i) {
+            Some(b'-') => {
+                i += 1;
+                true
+            }
+            Some(b'+') => {
+                i += 1;
+                false
+            }
+            _ => false,
+        };
+        let start = i;
+        let mut e: i32 = 0;
+        while i < b.len() && b[i].is_ascii_digit() {
+            e = e.saturating_mul(10).saturating_add((b[i] - b'0') as i32);
+            i += 1;
+        }
+        if i == start {
+            return None;
+        }
+        exp = exp.saturating_add(if eneg { -e } else { e });
+    }
+    if mant > (1 << 24) || !(-10..=10).contains(&exp) {
+        return None;
+    }
+    let m = mant as f32;
+    let v = if exp >= 0 {
+        m * POW10[exp as usize]
+    } else {
+        m / POW10[(-exp) as usize]
+    };
+    Some((if neg { -v } else { v }, i))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fast_f32;
+
+    #[test]
+    fn fast_path_equals_the_standard_parser() {
+        let cases = [
+            "0",
+            "-0",
+            "1",
+            "-0.9983482",
+            "67.88861",
+            "1.331581E-06",
+            "-3.182276E-07",
+            "0.0166666",
+            "1e10",
+            "16777216",
+            "16777217",
+            "0.1",
+            "3.4028235",
+            "9999999e3",
+            "+5.5",
+            ".5",
+            "5.",
+            "1e-10",
+            "123456.7",
+        ];
+        for c in cases {
+            if let Some((v, len)) = fast_f32(c.as_bytes()) {
+                assert_eq!(len, c.len(), "{c}");
+                assert_eq!(v.to_bits(), c.parse::<f32>().unwrap().to_bits(), "{c}");
+            }
+        }
+        // Every mantissa/exponent combination in a dense sample.
+        let mut n = 0;
+        for m in (0u32..=16_777_216).step_by(9973) {
+            for e in -10..=10 {
+                let s = format!("{m}e{e}");
+                if let Some((v, _)) = fast_f32(s.as_bytes()) {
+                    assert_eq!(v.to_bits(), s.parse::<f32>().unwrap().to_bits(), "{s}");
+                    n += 1;
+                }
+            }
+        }
+        assert!(n > 30_000);
+        for bad in ["", "-", ".", "e5", "1e", "nan", "inf"] {
+            assert!(fast_f32(bad.as_bytes()).is_none(), "{bad}");
+        }
+        // A number followed by more characters stops early; the reader then rejects the token.
+        for partial in ["1.2.3", "1x", "5abc"] {
+            let (_, len) = fast_f32(partial.as_bytes()).unwrap();
+            assert!(len < partial.len(), "{partial}");
+        }
     }
 }

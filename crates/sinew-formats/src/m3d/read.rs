@@ -255,7 +255,7 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
                 Vec::with_capacity(cap),
             );
             for _ in 0..n_keys {
-                let tok = lx.label("Time:")?;
+                let tok = lx.label_token("Time:")?;
                 let t = lx.f32("a key time")?;
                 if let Some(&prev) = times.last()
                     && t <= prev

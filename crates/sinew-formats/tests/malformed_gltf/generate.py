@@ -88,6 +88,10 @@ j = gltf(base); j["images"] = [{"name": "nothing"}]
 add("image_without_source.gltf", j, "/images/0", "expected a uri or a bufferView")
 j = gltf(base); j["images"] = [{"bufferView": 0}]
 add("image_view_without_mime.gltf", j, "/images/0/mimeType", "required")
+j = gltf(base); j["animations"][0]["channels"][1]["target"]["path"] = "colour"
+add("animation_bad_path.gltf", j, "/animations/0/channels/1/target/path", "expected translation")
+j = gltf(base); j["animations"][0]["samplers"][2]["interpolation"] = "SMOOTH"
+add("animation_bad_interpolation.gltf", j, "/animations/0/samplers/2/interpolation", "LINEAR, STEP or CUBICSPLINE")
 j = gltf(base); del j["meshes"][0]["primitives"][0]["attributes"]["POSITION"]
 add("missing_position.gltf", j, "/meshes/0/primitives/0", "POSITION")
 
