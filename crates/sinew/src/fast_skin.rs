@@ -10,7 +10,7 @@
 //! Results equal [`crate::skin::skin_mesh`] up to rounding. Meshes with more than 4
 //! influences use an 8-influence group.
 
-use glam::{Mat4, Vec3, Vec3A, Vec4};
+use glam::{Mat4, Vec3, Vec4};
 
 use crate::error::{JobError, check_len};
 use crate::mesh::Mesh;
@@ -23,12 +23,22 @@ pub struct FastSkin {
     pub order: Vec<u32>,
     /// End (exclusive) of the groups of 1, 2, 3, 4 and 5..8 influences, in sorted order.
     pub group_ends: [usize; 5],
-    positions: Vec<Vec3A>,
-    normals: Vec<Vec3A>,
+    /// Positions with w = 1.
+    positions: Vec<Vec4>,
+    /// Normals with w = 0.
+    normals: Vec<Vec4>,
+    /// Tangent directions with w = 0; the handedness signs are in `tangent_w`.
     tangents: Vec<Vec4>,
-    joints: Vec<[u16; 8]>,
-    weights: Vec<[f32; 8]>,
+    tangent_w: Vec<f32>,
+    /// First 4 influences (unused slots: the first joint, weight 0).
+    joints: Vec<[u16; 4]>,
+    weights: Vec<[f32; 4]>,
+    /// Influences 5..8 of the vertices of the 8-influence group (from `group_ends[3]`).
+    joints_hi: Vec<[u16; 4]>,
+    weights_hi: Vec<[f32; 4]>,
     max_joint: usize,
+    /// Use the AVX2 + FMA kernels (detected at run time on x86-64).
+    simd: bool,
 }
 
 impl FastSkin {
@@ -89,28 +99,35 @@ impl FastSkin {
         for g in 1..5 {
             group_ends[g] += group_ends[g - 1];
         }
-        let get3 = |a: &[Vec3], v: usize| a.get(v).copied().map(Vec3A::from).unwrap_or(Vec3A::ZERO);
+        let get3 = |a: &[Vec3], v: usize, w: f32| a.get(v).copied().unwrap_or(Vec3::ZERO).extend(w);
+        let hi = &order[group_ends[3]..];
         Self {
             positions: order
                 .iter()
-                .map(|v| get3(&mesh.positions, *v as usize))
+                .map(|v| get3(&mesh.positions, *v as usize, 1.0))
                 .collect(),
             normals: order
                 .iter()
-                .map(|v| get3(&mesh.normals, *v as usize))
+                .map(|v| get3(&mesh.normals, *v as usize, 0.0))
                 .collect(),
             tangents: order
                 .iter()
                 .map(|v| {
                     mesh.tangents
                         .get(*v as usize)
-                        .copied()
-                        .unwrap_or(Vec4::ZERO)
+                        .map_or(Vec4::ZERO, |t| t.truncate().extend(0.0))
                 })
                 .collect(),
-            joints: order.iter().map(|v| inf[*v as usize].0).collect(),
-            weights: order.iter().map(|v| inf[*v as usize].1).collect(),
+            tangent_w: order
+                .iter()
+                .map(|v| mesh.tangents.get(*v as usize).map_or(0.0, |t| t.w))
+                .collect(),
+            joints: order.iter().map(|v| first4(&inf[*v as usize].0)).collect(),
+            weights: order.iter().map(|v| first4(&inf[*v as usize].1)).collect(),
+            joints_hi: hi.iter().map(|v| last4(&inf[*v as usize].0)).collect(),
+            weights_hi: hi.iter().map(|v| last4(&inf[*v as usize].1)).collect(),
             max_joint: inf.iter().flat_map(|x| x.0).max().unwrap_or(0) as usize,
+            simd: simd_available(),
             order,
             group_ends,
         }
@@ -118,11 +135,22 @@ impl FastSkin {
 
     /// Bytes the full skinning job reads and writes per vertex (inputs, then outputs).
     pub const fn bytes_per_vertex() -> (usize, usize) {
-        let read = size_of::<Vec3A>() * 2
-            + size_of::<Vec4>()
-            + size_of::<[u16; 8]>()
-            + size_of::<[f32; 8]>();
+        let read = size_of::<Vec4>() * 3
+            + size_of::<f32>()
+            + size_of::<[u16; 4]>()
+            + size_of::<[f32; 4]>();
         (read, size_of::<Vec3>() * 2 + size_of::<Vec4>())
+    }
+
+    /// True when the AVX2 + FMA kernels are used.
+    pub fn uses_simd(&self) -> bool {
+        self.simd
+    }
+
+    /// Chooses the portable (SSE2 / glam) kernels even where AVX2 is available (for tests
+    /// and benchmarks of both paths).
+    pub fn force_portable(&mut self) {
+        self.simd = false;
     }
 
     /// Number of vertices.
@@ -193,6 +221,13 @@ impl FastSkin {
         out: &mut [Vec3],
     ) -> Result<(), JobError> {
         self.check(palette, start, out.len(), out.len())?;
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            // SAFETY: `check` proved every joint index < palette.len() and the range in bounds;
+            // `simd` is only set where AVX2 and FMA were detected.
+            unsafe { avx2::skin::<false>(self, palette, start, out, &mut [], &mut []) };
+            return Ok(());
+        }
         self.run(palette, start, out.len(), |i, m| {
             out[i - start] = transform_point(m, self.positions[i]).truncate();
         });
@@ -212,14 +247,19 @@ impl FastSkin {
     ) -> Result<(), JobError> {
         let n = positions.len();
         self.check(palette, start, n, normals.len().min(tangents.len()))?;
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            // SAFETY: as in `skin_positions`; `check` also proved the output lengths.
+            unsafe { avx2::skin::<true>(self, palette, start, positions, normals, tangents) };
+            return Ok(());
+        }
         self.run(palette, start, n, |i, m| {
             let o = i - start;
             positions[o] = transform_point(m, self.positions[i]).truncate();
             normals[o] = transform_vector(m, self.normals[i]).truncate();
-            let t = self.tangents[i];
-            tangents[o] = transform_vector(m, Vec3A::from(t.truncate()))
+            tangents[o] = transform_vector(m, self.tangents[i])
                 .truncate()
-                .extend(t.w);
+                .extend(self.tangent_w[i]);
         });
         Ok(())
     }
@@ -247,7 +287,10 @@ impl FastSkin {
                         f(i, &blend::<4>(palette, &self.joints[i], &self.weights[i]))
                     }),
                     _ => (lo..hi).for_each(|i| {
-                        f(i, &blend::<8>(palette, &self.joints[i], &self.weights[i]))
+                        let h = i - self.group_ends[3];
+                        let a = blend::<4>(palette, &self.joints[i], &self.weights[i]);
+                        let b = blend::<4>(palette, &self.joints_hi[h], &self.weights_hi[h]);
+                        f(i, &[a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]])
                     }),
                 }
             }
@@ -256,9 +299,17 @@ impl FastSkin {
     }
 }
 
+fn first4<T: Copy>(x: &[T; 8]) -> [T; 4] {
+    [x[0], x[1], x[2], x[3]]
+}
+
+fn last4<T: Copy>(x: &[T; 8]) -> [T; 4] {
+    [x[4], x[5], x[6], x[7]]
+}
+
 /// Weighted sum of `K` skinning matrices (columns).
 #[inline(always)]
-fn blend<const K: usize>(palette: &[Mat4], j: &[u16; 8], w: &[f32; 8]) -> [Vec4; 4] {
+fn blend<const K: usize>(palette: &[Mat4], j: &[u16; 4], w: &[f32; 4]) -> [Vec4; 4] {
     let m = &palette[j[0] as usize];
     let w0 = Vec4::splat(w[0]);
     let mut c = [m.x_axis * w0, m.y_axis * w0, m.z_axis * w0, m.w_axis * w0];
@@ -274,11 +325,134 @@ fn blend<const K: usize>(palette: &[Mat4], j: &[u16; 8], w: &[f32; 8]) -> [Vec4;
 }
 
 #[inline(always)]
-fn transform_point(c: &[Vec4; 4], p: Vec3A) -> Vec4 {
+fn transform_point(c: &[Vec4; 4], p: Vec4) -> Vec4 {
     c[0] * p.x + c[1] * p.y + c[2] * p.z + c[3]
 }
 
 #[inline(always)]
-fn transform_vector(c: &[Vec4; 4], v: Vec3A) -> Vec4 {
+fn transform_vector(c: &[Vec4; 4], v: Vec4) -> Vec4 {
     c[0] * v.x + c[1] * v.y + c[2] * v.z
+}
+
+/// True where the AVX2 + FMA kernels can run (x86-64 with both features).
+pub fn simd_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    //! AVX2 + FMA kernels: a skinning matrix is two 256-bit halves (columns 0|1 and 2|3);
+    //! blending is 2 FMAs per influence, and each attribute is two lane permutes, one
+    //! multiply, one FMA and one 128-bit add.
+    use std::arch::x86_64::*;
+
+    use glam::{Mat4, Vec3, Vec4};
+
+    use super::FastSkin;
+
+    #[inline(always)]
+    unsafe fn blend<const K: usize>(
+        pal: *const f32,
+        j: &[u16; 4],
+        w: &[f32; 4],
+    ) -> (__m256, __m256) {
+        // SAFETY (whole function): the caller guarantees every j[k] < palette length, so
+        // pal + 16 * j[k] .. + 16 is inside the palette; loads are unaligned.
+        unsafe {
+            let m = pal.add(16 * j[0] as usize);
+            let w0 = _mm256_set1_ps(w[0]);
+            let mut a = _mm256_mul_ps(_mm256_loadu_ps(m), w0);
+            let mut b = _mm256_mul_ps(_mm256_loadu_ps(m.add(8)), w0);
+            for k in 1..K {
+                let m = pal.add(16 * j[k] as usize);
+                let wk = _mm256_set1_ps(w[k]);
+                a = _mm256_fmadd_ps(_mm256_loadu_ps(m), wk, a);
+                b = _mm256_fmadd_ps(_mm256_loadu_ps(m.add(8)), wk, b);
+            }
+            (a, b)
+        }
+    }
+
+    /// `(a, b)` applied to `v` (w = 1 for points, 0 for vectors): x·c0 + y·c1 + z·c2 + w·c3.
+    #[inline(always)]
+    unsafe fn apply(a: __m256, b: __m256, v: &Vec4) -> __m128 {
+        // SAFETY: `v` is 16 readable bytes (a Vec4); AVX2 is enabled by the caller.
+        unsafe {
+            let vv = _mm256_broadcast_ps(&*(v as *const Vec4 as *const __m128));
+            let xy = _mm256_permutevar8x32_ps(vv, _mm256_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1));
+            let zw = _mm256_permutevar8x32_ps(vv, _mm256_setr_epi32(2, 2, 2, 2, 3, 3, 3, 3));
+            let r = _mm256_fmadd_ps(a, xy, _mm256_mul_ps(b, zw));
+            _mm_add_ps(_mm256_castps256_ps128(r), _mm256_extractf128_ps(r, 1))
+        }
+    }
+
+    #[inline(always)]
+    fn store3(out: &mut Vec3, v: __m128) {
+        let mut t = [0f32; 4];
+        // SAFETY: `t` has room for 4 floats.
+        unsafe { _mm_storeu_ps(t.as_mut_ptr(), v) };
+        *out = Vec3::new(t[0], t[1], t[2]);
+    }
+
+    /// Skins sorted vertices `start..start + p.len()`; with `FULL`, normals and tangents too.
+    ///
+    /// # Safety
+    /// AVX2 and FMA must be available; every joint index must be < `palette.len()`;
+    /// `start + p.len() <= skin.len()` and, with `FULL`, `n` and `t` at least `p.len()` long.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn skin<const FULL: bool>(
+        skin: &FastSkin,
+        palette: &[Mat4],
+        start: usize,
+        p: &mut [Vec3],
+        n: &mut [Vec3],
+        t: &mut [Vec4],
+    ) {
+        let pal = palette.as_ptr() as *const f32;
+        let end = start + p.len();
+        let mut lo = start;
+        for (g, &ge) in skin.group_ends.iter().enumerate() {
+            let hi = ge.min(end);
+            for i in lo..hi {
+                let (j, w) = (&skin.joints[i], &skin.weights[i]);
+                // SAFETY: the caller's guarantees cover the palette reads (see `blend`).
+                let (a, b) = unsafe {
+                    match g {
+                        0 => blend::<1>(pal, j, w),
+                        1 => blend::<2>(pal, j, w),
+                        2 => blend::<3>(pal, j, w),
+                        3 => blend::<4>(pal, j, w),
+                        _ => {
+                            let h = i - skin.group_ends[3];
+                            let (a0, b0) = blend::<4>(pal, j, w);
+                            let (a1, b1) = blend::<4>(pal, &skin.joints_hi[h], &skin.weights_hi[h]);
+                            (_mm256_add_ps(a0, a1), _mm256_add_ps(b0, b1))
+                        }
+                    }
+                };
+                let o = i - start;
+                // SAFETY: the inputs are Vec4s of this skin; AVX2 is enabled here.
+                unsafe {
+                    store3(&mut p[o], apply(a, b, &skin.positions[i]));
+                    if FULL {
+                        store3(&mut n[o], apply(a, b, &skin.normals[i]));
+                        let tv = _mm_blend_ps(
+                            apply(a, b, &skin.tangents[i]),
+                            _mm_set1_ps(skin.tangent_w[i]),
+                            0b1000,
+                        );
+                        _mm_storeu_ps(&mut t[o] as *mut Vec4 as *mut f32, tv);
+                    }
+                }
+            }
+            lo = lo.max(hi);
+        }
+    }
 }

@@ -8,18 +8,27 @@ use sinew::{Frame, demo};
 fn fast_skin_matches_reference_on_every_vertex() {
     let m = demo::build();
     let mesh = &m.meshes[0];
-    let fast = FastSkin::new(mesh);
+    let mut portable = FastSkin::new(mesh);
+    portable.force_portable();
+    // Both kernels (AVX2 + FMA where this CPU has them, and the portable one) are checked.
+    for fast in [FastSkin::new(mesh), portable] {
+        check(&m, &fast);
+    }
+}
+
+fn check(m: &sinew::Model, fast: &FastSkin) {
+    let mesh = &m.meshes[0];
     assert_eq!(fast.len(), mesh.vertex_count());
     // Groups are ordered and cover everything.
     assert_eq!(fast.group_ends[4], mesh.vertex_count());
     assert!(fast.group_ends.windows(2).all(|w| w[0] <= w[1]));
-    let mut frame = Frame::new(&m);
+    let mut frame = Frame::new(m);
     let mut out = fast.output();
     let mut file = vec![Vec3::ZERO; fast.len()];
     let mut file_n = vec![Vec3::ZERO; fast.len()];
     let mut file_t = vec![Vec4::ZERO; fast.len()];
     for (c, t) in [(0, 0.13f32), (0, 0.77), (1, 1.1)] {
-        frame.evaluate(&m, Some(c), t, false).unwrap();
+        frame.evaluate(m, Some(c), t, false).unwrap();
         let palette = &frame.palettes[0];
         fast.skin_full(
             palette,

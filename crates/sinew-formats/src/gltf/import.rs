@@ -194,6 +194,17 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
     use gltf::json::validation::Checked;
     for (ai, a) in root.animations.iter().enumerate() {
         for (ci, c) in a.channels.iter().enumerate() {
+            if c.target.node.value() >= root.nodes.len() {
+                return Err(GltfError::new(
+                    name,
+                    format!("/animations/{ai}/channels/{ci}/target/node"),
+                    format!(
+                        "node {} does not exist ({} nodes)",
+                        c.target.node.value(),
+                        root.nodes.len()
+                    ),
+                ));
+            }
             if matches!(c.target.path, Checked::Invalid) {
                 return Err(GltfError::new(
                     name,

@@ -92,6 +92,8 @@ j = gltf(base); j["animations"][0]["channels"][1]["target"]["path"] = "colour"
 add("animation_bad_path.gltf", j, "/animations/0/channels/1/target/path", "expected translation")
 j = gltf(base); j["animations"][0]["samplers"][2]["interpolation"] = "SMOOTH"
 add("animation_bad_interpolation.gltf", j, "/animations/0/samplers/2/interpolation", "LINEAR, STEP or CUBICSPLINE")
+j = gltf(base); j["animations"][0]["channels"][0]["target"]["node"] = 77
+add("animation_bad_node.gltf", j, "/animations/0/channels/0/target/node", "node 77 does not exist")
 j = gltf(base); del j["meshes"][0]["primitives"][0]["attributes"]["POSITION"]
 add("missing_position.gltf", j, "/meshes/0/primitives/0", "POSITION")
 
