@@ -7,11 +7,11 @@ use std::time::Instant;
 use anyhow::{Result, bail};
 use glam::{Mat4, Vec3, Vec4};
 use serde_json::json;
+use sinew::LoopMode;
 use sinew::animation::Animation;
 use sinew::crowd::{Instance, update_crowd, update_crowd_parallel};
 use sinew::fast_skin::FastSkin;
 use sinew::pose::{local_to_model, skinning_matrices};
-use sinew::{LoopMode, Model};
 
 use crate::load::{load, model_name};
 
@@ -86,12 +86,46 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
 
     // Pose: runtime animation, advancing one 60 Hz frame per call, then to-root and palette.
     let anims: Vec<Animation> = model.clips.iter().map(Animation::new).collect();
+    let mut scratch = sinew::crowd::Scratch::default();
     let mut inst = Instance::new(&model, &anims, 0, 0.0, 1.0, LoopMode::Loop);
     let pose_ns = median_ns(|| {
-        inst.update(&model, &anims, 1.0 / 60.0).unwrap();
+        inst.update(&model, &anims, 1.0 / 60.0, &mut scratch)
+            .unwrap();
         black_box(&inst.palettes);
     });
     let palette = inst.palettes[skin].clone();
+    // The three steps of a pose, alone (same buffers).
+    let mut cursor = anims[0].cursor();
+    let (start, end) = model.clips[0].time_range();
+    let mut ts = start;
+    let mut locals = model.skeleton.rest.clone();
+    let sample_ns = median_ns(|| {
+        ts += 1.0 / 60.0;
+        if ts > end {
+            ts = start;
+        }
+        anims[0]
+            .sample(&mut cursor, &model.skeleton.rest, ts, &mut locals)
+            .unwrap();
+        black_box(&locals);
+    });
+    let mut mats = vec![Mat4::IDENTITY; model.skeleton.len()];
+    let to_root_ns = median_ns(|| {
+        local_to_model(
+            &model.skeleton.parents,
+            black_box(&locals),
+            Mat4::IDENTITY,
+            &mut mats,
+        )
+        .unwrap();
+        black_box(&mats);
+    });
+    let sk = &model.skins[skin];
+    let mut pal = vec![Mat4::IDENTITY; sk.joints.len()];
+    let palette_ns = median_ns(|| {
+        skinning_matrices(black_box(&mats), &sk.joints, &sk.inverse_binds, &mut pal).unwrap();
+        black_box(&pal);
+    });
 
     // Skinning (one thread), positions only and full.
     let fast = FastSkin::new(mesh);
@@ -200,10 +234,8 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     let crowd_ns =
         median_ns(|| update_crowd_parallel(&model, &anims, &mut crowd, 1.0 / 60.0).unwrap());
     let crowd_serial_ns =
-        median_ns(|| update_crowd(&model, &anims, &mut crowd, 1.0 / 60.0).unwrap());
+        median_ns(|| update_crowd(&model, &anims, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap());
 
-    let _ = Mat4::IDENTITY;
-    let _ = (local_to_model, skinning_matrices);
     let ratio = |a: Option<f64>, b: f64| a.map(|a| a / b);
     let v = json!({
         "model": model_name(path),
@@ -214,6 +246,9 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         "threads": threads,
         "load_ns": load_ns,
         "pose_ns": pose_ns,
+        "pose_sample_ns": sample_ns,
+        "pose_to_root_ns": to_root_ns,
+        "pose_palette_ns": palette_ns,
         "skin_positions_ns": skin_positions_ns,
         "skin_full_ns": skin_full_ns,
         "skin_full_threads_ns": skin_full_threads_ns,
@@ -252,6 +287,12 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         us(pose_ns),
         opt(book_pose_ns),
         ratio(book_pose_ns, pose_ns).unwrap_or(f64::NAN)
+    );
+    println!(
+        "    sample {} + to-root {} + palette {}",
+        us(sample_ns),
+        us(to_root_ns),
+        us(palette_ns)
     );
     println!(
         "  skin positions             {}   {:.2} ns/vertex",

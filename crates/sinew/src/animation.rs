@@ -62,7 +62,9 @@ pub fn slerp_fast(a: Quat, b: Quat, s: f32) -> Quat {
     let (s2, d2) = (s * s, d * d);
     let mut ct = 1.0;
     let mut cd = 1.0;
-    for i in (0..8).rev() {
+    // Each term scales the tail by about v * (1 - x): for x >= 0.99 four terms leave < 1e-9.
+    let terms = if x >= 0.99 { 4 } else { 8 };
+    for i in (0..terms).rev() {
         ct = 1.0 + (U[i] * s2 - V[i]) * xm1 * ct;
         cd = 1.0 + (U[i] * d2 - V[i]) * xm1 * cd;
     }
@@ -251,7 +253,7 @@ impl Animation {
             Kind::Keyed(line, interp) => {
                 let (i, s) = cursor.segs[line as usize];
                 let v = &values[slot.at as usize..];
-                keyed(v, i as usize, s, interp, self.dt(line, i))
+                keyed(v, i as usize, s, interp, || self.dt(line, i))
             }
         }
     }
@@ -267,7 +269,7 @@ impl Animation {
                 let i = i as usize;
                 match interp {
                     Interpolation::Linear if s >= 0.0 => slerp_fast(v[i], v[i + 1], s),
-                    _ => keyed(v, i, s, interp, self.dt(line, i as u32)),
+                    _ => keyed(v, i, s, interp, || self.dt(line, i as u32)),
                 }
             }
         }
@@ -287,7 +289,7 @@ impl Animation {
 
 /// A keyed value at segment `(i, s)` (`s < 0`: exactly key `i`).
 #[inline]
-fn keyed<T: KeyValue>(v: &[T], i: usize, s: f32, interp: Interpolation, dt: f32) -> T {
+fn keyed<T: KeyValue>(v: &[T], i: usize, s: f32, interp: Interpolation, dt: impl Fn() -> f32) -> T {
     let cubic = interp == Interpolation::CubicSpline;
     if s < 0.0 {
         return if cubic { v[3 * i + 1] } else { v[i] };
@@ -296,6 +298,7 @@ fn keyed<T: KeyValue>(v: &[T], i: usize, s: f32, interp: Interpolation, dt: f32)
         Interpolation::Linear => T::interpolate(v[i], v[i + 1], s),
         Interpolation::Step => v[i],
         Interpolation::CubicSpline => {
+            let dt = dt();
             let (s2, s3) = (s * s, s * s * s);
             T::combine(
                 [v[3 * i + 1], v[3 * i + 2], v[3 * i + 4], v[3 * i + 3]],

@@ -1,4 +1,10 @@
 //! Many instances of one model, each with its own clip, time and speed, posed per frame.
+//!
+//! An instance keeps only what outlives a frame: its player, sampling cursor and skinning
+//! palettes. Local transforms and to-root matrices are per-thread scratch ([`Scratch`]),
+//! so a frame of 10,000 soldiers writes 10,000 palettes and nothing else.
+
+use std::cell::RefCell;
 
 use glam::Mat4;
 
@@ -6,21 +12,35 @@ use crate::animation::{Animation, Cursor};
 use crate::error::JobError;
 use crate::model::Model;
 use crate::player::{LoopMode, Player};
-use crate::pose::{local_to_model, skinning_matrices};
+use crate::pose::{local_to_model, model_and_palette, skinning_matrices};
 use crate::transform::Transform;
 
-/// One character instance: its player, sampling cursor and pose buffers.
+/// Working buffers for posing one instance at a time (sized on first use, then reused).
+#[derive(Clone, Debug, Default)]
+pub struct Scratch {
+    /// Local (to-parent) transforms of the instance being posed.
+    pub locals: Vec<Transform>,
+    /// Model-space (to-root) matrices of the instance being posed.
+    pub model: Vec<Mat4>,
+}
+
+impl Scratch {
+    fn fit(&mut self, bones: usize) {
+        if self.locals.len() != bones {
+            self.locals.resize(bones, Transform::IDENTITY);
+            self.model.resize(bones, Mat4::IDENTITY);
+        }
+    }
+}
+
+/// One character instance: its player, sampling cursor and skinning palettes.
 #[derive(Clone, Debug)]
 pub struct Instance {
     /// Playback state (clip index into the animations, time, speed, loop mode).
     pub player: Player,
     /// Sampling cursor for the player's animation.
     pub cursor: Cursor,
-    /// Local (to-parent) transforms.
-    pub locals: Vec<Transform>,
-    /// Model-space (to-root) matrices.
-    pub model: Vec<Mat4>,
-    /// Skinning matrices of each skin (`to_root * inverse_bind`).
+    /// Skinning matrices of each skin (`to_root * inverse_bind`), column vectors.
     pub palettes: Vec<Vec<Mat4>>,
 }
 
@@ -40,8 +60,6 @@ impl Instance {
         Self {
             player,
             cursor: animations[clip].cursor(),
-            locals: model.skeleton.rest.clone(),
-            model: vec![Mat4::IDENTITY; model.skeleton.len()],
             palettes: model
                 .skins
                 .iter()
@@ -50,30 +68,46 @@ impl Instance {
         }
     }
 
-    /// Advances the player by `dt` and computes the pose: sample → to-root → palettes.
-    /// Allocates nothing.
+    /// Advances the player by `dt` and computes the palettes: sample → to-root → palette.
+    /// `scratch` receives the local and to-root transforms. Allocates nothing once
+    /// `scratch` has been used for this model.
     pub fn update(
         &mut self,
         model: &Model,
         animations: &[Animation],
         dt: f32,
+        scratch: &mut Scratch,
     ) -> Result<(), JobError> {
         self.player.advance(dt);
+        scratch.fit(model.skeleton.len());
         let anim = &animations[self.player.clip];
         anim.sample(
             &mut self.cursor,
             &model.skeleton.rest,
             self.player.time(),
-            &mut self.locals,
+            &mut scratch.locals,
         )?;
+        // One pass when the only skin's joints are the bones in order (M3D-shaped models).
+        if let ([skin], [palette]) = (model.skins.as_slice(), self.palettes.as_mut_slice())
+            && skin.joints.len() == scratch.model.len()
+            && skin.joints.iter().enumerate().all(|(i, j)| i == *j)
+        {
+            return model_and_palette(
+                &model.skeleton.parents,
+                &scratch.locals,
+                &skin.inverse_binds,
+                &mut scratch.model,
+                palette,
+            );
+        }
         local_to_model(
             &model.skeleton.parents,
-            &self.locals,
+            &scratch.locals,
             Mat4::IDENTITY,
-            &mut self.model,
+            &mut scratch.model,
         )?;
         for (skin, palette) in model.skins.iter().zip(&mut self.palettes) {
-            skinning_matrices(&self.model, &skin.joints, &skin.inverse_binds, palette)?;
+            skinning_matrices(&scratch.model, &skin.joints, &skin.inverse_binds, palette)?;
         }
         Ok(())
     }
@@ -85,13 +119,19 @@ pub fn update_crowd(
     animations: &[Animation],
     instances: &mut [Instance],
     dt: f32,
+    scratch: &mut Scratch,
 ) -> Result<(), JobError> {
     instances
         .iter_mut()
-        .try_for_each(|i| i.update(model, animations, dt))
+        .try_for_each(|i| i.update(model, animations, dt, scratch))
 }
 
-/// Poses every instance for one frame, spread over rayon's thread pool.
+thread_local! {
+    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
+}
+
+/// Poses every instance for one frame, spread over rayon's thread pool (each worker thread
+/// keeps its own [`Scratch`]).
 #[cfg(feature = "rayon")]
 pub fn update_crowd_parallel(
     model: &Model,
@@ -100,8 +140,12 @@ pub fn update_crowd_parallel(
     dt: f32,
 ) -> Result<(), JobError> {
     use rayon::prelude::*;
-    instances
-        .par_iter_mut()
-        .with_min_len(64)
-        .try_for_each(|i| i.update(model, animations, dt))
+    instances.par_chunks_mut(64).try_for_each(|chunk| {
+        SCRATCH.with(|s| {
+            let mut s = s.borrow_mut();
+            chunk
+                .iter_mut()
+                .try_for_each(|i| i.update(model, animations, dt, &mut s))
+        })
+    })
 }

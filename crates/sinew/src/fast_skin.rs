@@ -393,12 +393,81 @@ mod avx2 {
         }
     }
 
+    /// Writes the xyz lanes of `v` to `out[o]`: as one 16-byte store when `out[o + 1]` exists
+    /// (its first 4 bytes are overwritten now and rewritten by the next vertex), else as
+    /// three floats.
     #[inline(always)]
-    fn store3(out: &mut Vec3, v: __m128) {
-        let mut t = [0f32; 4];
-        // SAFETY: `t` has room for 4 floats.
-        unsafe { _mm_storeu_ps(t.as_mut_ptr(), v) };
-        *out = Vec3::new(t[0], t[1], t[2]);
+    unsafe fn store3(out: &mut [Vec3], o: usize, v: __m128) {
+        if o + 1 < out.len() {
+            // SAFETY: 16 bytes from out[o] stay inside out[o..o + 2], which exists.
+            unsafe { _mm_storeu_ps(out.as_mut_ptr().add(o) as *mut f32, v) };
+        } else {
+            let mut t = [0f32; 4];
+            // SAFETY: `t` has room for 4 floats.
+            unsafe { _mm_storeu_ps(t.as_mut_ptr(), v) };
+            out[o] = Vec3::new(t[0], t[1], t[2]);
+        }
+    }
+
+    /// One influence group `K` (8: two blends of 4) over sorted vertices `lo..hi`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn group<const K: usize, const FULL: bool>(
+        skin: &FastSkin,
+        pal: *const f32,
+        lo: usize,
+        hi: usize,
+        out0: usize,
+        p: &mut [Vec3],
+        n: &mut [Vec3],
+        t: &mut [Vec4],
+    ) {
+        let js = &skin.joints[lo..hi];
+        let ws = &skin.weights[lo..hi];
+        let ps = &skin.positions[lo..hi];
+        let blended = |k: usize, j: &[u16; 4], w: &[f32; 4]| {
+            // SAFETY: the caller guarantees the palette reads (see `blend`) and AVX2 + FMA.
+            unsafe {
+                if K == 8 {
+                    let h = lo + k - skin.group_ends[3];
+                    let (a0, b0) = blend::<4>(pal, j, w);
+                    let (a1, b1) = blend::<4>(pal, &skin.joints_hi[h], &skin.weights_hi[h]);
+                    (_mm256_add_ps(a0, a1), _mm256_add_ps(b0, b1))
+                } else {
+                    blend::<K>(pal, j, w)
+                }
+            }
+        };
+        if FULL {
+            let ns = &skin.normals[lo..hi];
+            let ts = &skin.tangents[lo..hi];
+            let tws = &skin.tangent_w[lo..hi];
+            let to = &mut t[out0..out0 + (hi - lo)];
+            for (k, (((((j, w), pos), nrm), tan), (tw, tout))) in js
+                .iter()
+                .zip(ws)
+                .zip(ps)
+                .zip(ns)
+                .zip(ts)
+                .zip(tws.iter().zip(to.iter_mut()))
+                .enumerate()
+            {
+                let (a, b) = blended(k, j, w);
+                // SAFETY: AVX2 is enabled by the caller; `tout` is a whole Vec4.
+                unsafe {
+                    store3(p, out0 + k, apply(a, b, pos));
+                    store3(n, out0 + k, apply(a, b, nrm));
+                    let tv = _mm_blend_ps(apply(a, b, tan), _mm_set1_ps(*tw), 0b1000);
+                    _mm_storeu_ps(tout as *mut Vec4 as *mut f32, tv);
+                }
+            }
+        } else {
+            for (k, ((j, w), pos)) in js.iter().zip(ws).zip(ps).enumerate() {
+                let (a, b) = blended(k, j, w);
+                // SAFETY: AVX2 is enabled by the caller.
+                unsafe { store3(p, out0 + k, apply(a, b, pos)) };
+            }
+        }
     }
 
     /// Skins sorted vertices `start..start + p.len()`; with `FULL`, normals and tangents too.
@@ -420,35 +489,16 @@ mod avx2 {
         let mut lo = start;
         for (g, &ge) in skin.group_ends.iter().enumerate() {
             let hi = ge.min(end);
-            for i in lo..hi {
-                let (j, w) = (&skin.joints[i], &skin.weights[i]);
-                // SAFETY: the caller's guarantees cover the palette reads (see `blend`).
-                let (a, b) = unsafe {
-                    match g {
-                        0 => blend::<1>(pal, j, w),
-                        1 => blend::<2>(pal, j, w),
-                        2 => blend::<3>(pal, j, w),
-                        3 => blend::<4>(pal, j, w),
-                        _ => {
-                            let h = i - skin.group_ends[3];
-                            let (a0, b0) = blend::<4>(pal, j, w);
-                            let (a1, b1) = blend::<4>(pal, &skin.joints_hi[h], &skin.weights_hi[h]);
-                            (_mm256_add_ps(a0, a1), _mm256_add_ps(b0, b1))
-                        }
-                    }
-                };
-                let o = i - start;
-                // SAFETY: the inputs are Vec4s of this skin; AVX2 is enabled here.
+            if lo < hi {
+                let o = lo - start;
+                // SAFETY: forwarded from this function's contract.
                 unsafe {
-                    store3(&mut p[o], apply(a, b, &skin.positions[i]));
-                    if FULL {
-                        store3(&mut n[o], apply(a, b, &skin.normals[i]));
-                        let tv = _mm_blend_ps(
-                            apply(a, b, &skin.tangents[i]),
-                            _mm_set1_ps(skin.tangent_w[i]),
-                            0b1000,
-                        );
-                        _mm_storeu_ps(&mut t[o] as *mut Vec4 as *mut f32, tv);
+                    match g {
+                        0 => group::<1, FULL>(skin, pal, lo, hi, o, p, n, t),
+                        1 => group::<2, FULL>(skin, pal, lo, hi, o, p, n, t),
+                        2 => group::<3, FULL>(skin, pal, lo, hi, o, p, n, t),
+                        3 => group::<4, FULL>(skin, pal, lo, hi, o, p, n, t),
+                        _ => group::<8, FULL>(skin, pal, lo, hi, o, p, n, t),
                     }
                 }
             }

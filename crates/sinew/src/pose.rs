@@ -1,6 +1,6 @@
 //! Pose jobs: local transforms to model-space (to-root) matrices, then skinning matrices.
 
-use glam::Mat4;
+use glam::{Affine3A, Mat4};
 
 use crate::error::{JobError, check_len};
 use crate::transform::Transform;
@@ -59,6 +59,42 @@ pub fn skinning_matrices(
             len: model.len(),
         })?;
         *o = *m * *ib;
+    }
+    Ok(())
+}
+
+/// [`local_to_model`] and [`skinning_matrices`] in one pass, for a skin whose joints are the
+/// bones in order (M3D's, the demo's): `model[k] = model[parent] * local[k]`,
+/// `palette[k] = model[k] * inverse_binds[k]`. Allocates nothing.
+pub fn model_and_palette(
+    parents: &[Option<usize>],
+    locals: &[Transform],
+    inverse_binds: &[Mat4],
+    model: &mut [Mat4],
+    palette: &mut [Mat4],
+) -> Result<(), JobError> {
+    let n = parents.len();
+    check_len("model_and_palette locals", n, locals.len())?;
+    check_len("model_and_palette inverse binds", n, inverse_binds.len())?;
+    check_len("model_and_palette model", n, model.len())?;
+    check_len("model_and_palette palette", n, palette.len())?;
+    // 3x4 affine arithmetic: the bottom rows are (0, 0, 0, 1) throughout.
+    for k in 0..n {
+        let l = &locals[k];
+        let local = Affine3A::from_scale_rotation_translation(l.scale, l.rotation, l.translation);
+        let m = match parents[k] {
+            None => local,
+            Some(p) if p < k => Affine3A::from_mat4(model[p]) * local,
+            Some(p) => {
+                return Err(JobError::Index {
+                    what: "parent (must precede its child)",
+                    index: p,
+                    len: k,
+                });
+            }
+        };
+        model[k] = Mat4::from(m);
+        palette[k] = Mat4::from(m * Affine3A::from_mat4(inverse_binds[k]));
     }
     Ok(())
 }

@@ -1,7 +1,7 @@
 //! Crowds: every instance's pose equals the reference chain at its own time; threads agree.
 
 use sinew::animation::Animation;
-use sinew::crowd::{Instance, update_crowd, update_crowd_parallel};
+use sinew::crowd::{Instance, Scratch, update_crowd, update_crowd_parallel};
 use sinew::{Frame, LoopMode, demo};
 
 #[test]
@@ -24,9 +24,10 @@ fn crowd_instances_match_the_reference_and_threads_agree() {
             .collect()
     };
     let (mut serial, mut parallel) = (make(), make());
+    let mut scratch = Scratch::default();
     let mut frame = Frame::new(&m);
     for _ in 0..30 {
-        update_crowd(&m, &anims, &mut serial, 1.0 / 60.0).unwrap();
+        update_crowd(&m, &anims, &mut serial, 1.0 / 60.0, &mut scratch).unwrap();
         update_crowd_parallel(&m, &anims, &mut parallel, 1.0 / 60.0).unwrap();
     }
     for (i, (s, p)) in serial.iter().zip(&parallel).enumerate() {

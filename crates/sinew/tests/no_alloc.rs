@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use sinew::animation::Animation;
 use sinew::blend::blend_poses;
-use sinew::crowd::{Instance, update_crowd};
+use sinew::crowd::{Instance, Scratch, update_crowd};
 use sinew::fast_skin::FastSkin;
 use sinew::sample::sample_clip;
 use sinew::{Frame, LoopMode, Player, demo};
@@ -48,6 +48,8 @@ fn a_frame_allocates_nothing() {
     let mut crowd: Vec<Instance> = (0..50)
         .map(|i| Instance::new(&model, &anims, i % 2, 0.1 * i as f32, 1.0, LoopMode::Loop))
         .collect();
+    let mut scratch = Scratch::default();
+    update_crowd(&model, &anims, &mut crowd, 0.0, &mut scratch).unwrap();
     let fast = FastSkin::new(&model.meshes[0]);
     let mut out = fast.output();
     let before = ALLOCATIONS.load(Ordering::Relaxed);
@@ -63,7 +65,7 @@ fn a_frame_allocates_nothing() {
         blend_poses(&a, &b, 0.3, &mut frame.locals).unwrap();
         frame.skin(&model, true).unwrap();
         // The runtime forms: a crowd, and the grouped skinning of one instance.
-        update_crowd(&model, &anims, &mut crowd, 1.0 / 60.0).unwrap();
+        update_crowd(&model, &anims, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap();
         fast.skin_full(
             &crowd[0].palettes[0],
             0,

@@ -1,0 +1,105 @@
+//! Criterion benches of the per-frame path on the built-in character: the runtime and
+//! reference forms side by side, and the book's algorithm as a baseline.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use glam::{Mat4, Vec3, Vec4};
+use sinew::animation::Animation;
+use sinew::crowd::{Instance, Scratch, update_crowd};
+use sinew::fast_skin::FastSkin;
+use sinew::{Frame, LoopMode, demo};
+
+fn benches(c: &mut Criterion) {
+    let m = demo::build();
+    let anims: Vec<Animation> = m.clips.iter().map(Animation::new).collect();
+    let mut scratch = Scratch::default();
+    let mut inst = Instance::new(&m, &anims, 0, 0.0, 1.0, LoopMode::Loop);
+    c.bench_function("pose/runtime (sample+root+palette)", |b| {
+        b.iter(|| inst.update(&m, &anims, 1.0 / 60.0, &mut scratch).unwrap())
+    });
+    let mut frame = Frame::new(&m);
+    let mut t = 0.0f32;
+    c.bench_function("pose/reference", |b| {
+        b.iter(|| {
+            t = (t + 1.0 / 60.0) % 1.0;
+            frame.pose(&m, Some(0), t).unwrap()
+        })
+    });
+    let palette = inst.palettes[0].clone();
+    let fast = FastSkin::new(&m.meshes[0]);
+    let mut out = fast.output();
+    c.bench_function("skin/fast positions", |b| {
+        b.iter(|| {
+            fast.skin_positions(black_box(&palette), 0, &mut out.positions)
+                .unwrap()
+        })
+    });
+    c.bench_function("skin/fast full", |b| {
+        b.iter(|| {
+            fast.skin_full(
+                black_box(&palette),
+                0,
+                &mut out.positions,
+                &mut out.normals,
+                &mut out.tangents,
+            )
+            .unwrap()
+        })
+    });
+    let mut portable = fast.clone();
+    portable.force_portable();
+    c.bench_function("skin/portable full", |b| {
+        b.iter(|| {
+            portable
+                .skin_full(
+                    black_box(&palette),
+                    0,
+                    &mut out.positions,
+                    &mut out.normals,
+                    &mut out.tangents,
+                )
+                .unwrap()
+        })
+    });
+    frame.pose(&m, Some(0), 0.3).unwrap();
+    c.bench_function("skin/reference full", |b| {
+        b.iter(|| frame.skin(&m, false).unwrap())
+    });
+    let n = m.vertex_count();
+    let (mut p, mut nn, mut tt) = (
+        vec![Vec3::ZERO; n],
+        vec![Vec3::ZERO; n],
+        vec![Vec4::ZERO; n],
+    );
+    c.bench_function("skin/book port full", |b| {
+        b.iter(|| sinew::book::skin(&m.meshes[0], black_box(&palette), &mut p, &mut nn, &mut tt))
+    });
+    let mut finals: Vec<Mat4> = Vec::new();
+    c.bench_function("pose/book port", |b| {
+        b.iter(|| {
+            sinew::book::final_transforms(
+                &m.clips[0],
+                &m.skeleton.parents,
+                &m.skins[0].inverse_binds,
+                black_box(0.37),
+                &mut finals,
+            )
+        })
+    });
+    let (read, written) = FastSkin::bytes_per_vertex();
+    let src = vec![1u8; n * (read + written)];
+    let mut dst = vec![0u8; src.len()];
+    c.bench_function("baseline/memcpy of the skin's bytes", |b| {
+        b.iter(|| dst.copy_from_slice(black_box(&src)))
+    });
+    let mut crowd: Vec<Instance> = (0..1000)
+        .map(|i| Instance::new(&m, &anims, i % 2, 0.001 * i as f32, 1.0, LoopMode::Loop))
+        .collect();
+    c.bench_function("crowd/1000 instances, one thread", |b| {
+        b.iter(|| update_crowd(&m, &anims, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap())
+    });
+}
+
+criterion_group!(runtime, benches);
+criterion_main!(runtime);
