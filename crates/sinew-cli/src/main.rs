@@ -5,6 +5,7 @@
 mod bench;
 mod info;
 mod load;
+mod render;
 mod sample;
 
 use std::path::PathBuf;
@@ -47,6 +48,35 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Renders a model on the GPU (software adapters work) to a PNG or an animated GIF.
+    Render {
+        /// Model file; the built-in demo character when absent.
+        model: Option<PathBuf>,
+        /// Clip name or index (default: the first clip; the rest pose if there is none).
+        #[arg(long)]
+        clip: Option<String>,
+        /// Clip time of a single frame (PNG); default a third into the clip.
+        #[arg(long, allow_negative_numbers = true)]
+        time: Option<f32>,
+        /// Number of frames of an animation (GIF); default the whole clip at --fps.
+        #[arg(long)]
+        frames: Option<usize>,
+        /// Frames per second of an animation.
+        #[arg(long, default_value_t = 25.0)]
+        fps: f32,
+        /// Image size, WIDTHxHEIGHT (default 800x800 for PNG, 400x400 for GIF).
+        #[arg(long)]
+        size: Option<String>,
+        /// Output file: .png (one frame) or .gif (the clip).
+        #[arg(long, default_value = "sinew.png")]
+        out: PathBuf,
+        /// Draw the bones over the mesh.
+        #[arg(long)]
+        skeleton: bool,
+        /// Another folder to look for texture files in (names match without regard to case).
+        #[arg(long)]
+        textures: Option<PathBuf>,
+    },
     /// Times load, pose, skinning and a crowd, with a memcpy and a book-port baseline.
     Bench {
         /// Model file; the built-in demo character when absent.
@@ -70,6 +100,27 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info { model, json } => info::run(model.as_deref(), json),
+        Command::Render {
+            model,
+            clip,
+            time,
+            frames,
+            fps,
+            size,
+            out,
+            skeleton,
+            textures,
+        } => render::run(render::Args {
+            model,
+            clip,
+            time,
+            frames,
+            fps,
+            size,
+            out,
+            skeleton,
+            textures,
+        }),
         Command::Sample {
             model,
             clip,

@@ -1,8 +1,8 @@
 //! The built-in default character: a procedurally built humanoid with walk and wave clips.
 //!
 //! It follows the M3D conventions of the book's soldier so that it round-trips through M3D
-//! unchanged: [`Handedness::Left`] (numbers are +Y up and the figure faces +Z; the book
-//! draws such data through a z-mirroring world matrix), triangles wound so that
+//! unchanged: [`Handedness::Left`] (numbers are +Y up; the book draws such data through a
+//! z-mirroring world matrix), the figure faces −Z like the soldier, triangles wound so that
 //! `cross(v1 - v0, v2 - v0)` points *against* the outward normal (as in soldier.m3d), every
 //! bone keyed in every clip with translation, rotation and scale at the same times, and the
 //! rest pose derived from the offsets exactly as the M3D reader derives it.
@@ -17,7 +17,12 @@ use crate::mesh::{Mesh, Subset};
 use crate::model::{Handedness, Material, Model, Skin};
 use crate::skeleton::Skeleton;
 
-/// Bone names and (parent, bind-pose joint position in model space).
+/// The figure is authored facing +Z and turned 180° about Y (x, z negated) to face −Z.
+const fn turn(p: [f32; 3]) -> [f32; 3] {
+    [-p[0], p[1], -p[2]]
+}
+
+/// Bone names and (parent, bind-pose joint position in model space, before the turn).
 const BONES: [(&str, Option<usize>, [f32; 3]); 22] = [
     ("hips", None, [0.0, 1.0, 0.0]),
     ("spine", Some(0), [0.0, 1.1, 0.0]),
@@ -105,7 +110,7 @@ const SEGMENTS: usize = 24;
 /// The built-in character: 22 bones, 2 clips ("walk", "wave"), about 12,000 vertices.
 pub fn build() -> Model {
     let parents: Vec<Option<usize>> = BONES.iter().map(|b| b.1).collect();
-    let joint = |k: usize| Vec3::from(BONES[k].2);
+    let joint = |k: usize| Vec3::from(turn(BONES[k].2));
     let inverse_binds: Vec<Mat4> = (0..BONES.len())
         .map(|k| Mat4::from_translation(-joint(k)))
         .collect();
@@ -204,12 +209,12 @@ fn weights_for(pos: Vec3, part: &Part, parents: &[Option<usize>]) -> ([u16; 4], 
     let mut cands: Vec<(usize, f32)> = Vec::new();
     let b = part.bone;
     if let Some(p) = parents[b] {
-        let d = pos.distance(Vec3::from(BONES[b].2));
+        let d = pos.distance(Vec3::from(turn(BONES[b].2)));
         cands.push((p, 0.5 * smooth(1.0 - d / radius)));
     }
     for (c, pc) in parents.iter().enumerate() {
         if *pc == Some(b) {
-            let d = pos.distance(Vec3::from(BONES[c].2));
+            let d = pos.distance(Vec3::from(turn(BONES[c].2)));
             cands.push((c, 0.5 * smooth(1.0 - d / radius)));
         }
     }
@@ -232,7 +237,7 @@ fn weights_for(pos: Vec3, part: &Part, parents: &[Option<usize>]) -> ([u16; 4], 
 }
 
 fn add_part(m: &mut Mesh, p: &Part, parents: &[Option<usize>]) {
-    let (a, b) = (Vec3::from(p.a), Vec3::from(p.b));
+    let (a, b) = (Vec3::from(turn(p.a)), Vec3::from(turn(p.b)));
     let axis = (b - a).normalize();
     let center = (a + b) * 0.5;
     let half = (b - a).length() * 0.5 * 1.08;
@@ -325,15 +330,26 @@ fn authored(
     let tracks = (0..parents.len())
         .map(|bone| {
             let local = match parents[bone] {
-                Some(p) => Vec3::from(BONES[bone].2) - Vec3::from(BONES[p].2),
-                None => Vec3::from(BONES[bone].2),
+                Some(p) => Vec3::from(turn(BONES[bone].2)) - Vec3::from(turn(BONES[p].2)),
+                None => Vec3::from(turn(BONES[bone].2)),
             };
             let times = if animated.contains(&bone) {
                 all.clone()
             } else {
                 vec![0.0, duration]
             };
-            let keys: Vec<_> = times.iter().map(|&t| pose(bone, t)).collect();
+            // Turned like the figure: conjugating by a half turn about Y negates x and z.
+            let keys: Vec<_> = times
+                .iter()
+                .map(|&t| {
+                    let (tr, r, sc) = pose(bone, t);
+                    (
+                        Vec3::from(turn(tr.to_array())),
+                        Quat::from_xyzw(-r.x, r.y, -r.z, r.w),
+                        sc,
+                    )
+                })
+                .collect();
             Track {
                 translation: Channel::linear(
                     times.clone(),

@@ -1,0 +1,165 @@
+//! Texture files: PNG, JPEG and DDS (BC1, BC3, BC5, 8-bit RGBA/BGRA) decoded to RGBA8, and
+//! looked up case-insensitively (soldier.m3d says `upBody_norm.dds`, the book's file is
+//! `upbody_norm.dds`).
+
+use std::path::{Path, PathBuf};
+
+use ddsfile::{D3DFormat, Dds, DxgiFormat};
+
+/// Largest texture side accepted (a header cannot make the decoder allocate more).
+pub const MAX_SIDE: u32 = 16384;
+
+/// A decoded image: RGBA8 rows, top to bottom.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Rgba8 {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `width * height * 4` bytes.
+    pub pixels: Vec<u8>,
+}
+
+/// Decodes texture file bytes (the format comes from the bytes; `name` is for messages).
+pub fn decode(name: &str, bytes: &[u8]) -> Result<Rgba8, String> {
+    if bytes.starts_with(b"DDS ") {
+        return decode_dds(name, bytes);
+    }
+    let img = image::load_from_memory(bytes).map_err(|e| format!("{name}: {e}"))?;
+    let rgba = img.to_rgba8();
+    Ok(Rgba8 {
+        width: rgba.width(),
+        height: rgba.height(),
+        pixels: rgba.into_raw(),
+    })
+}
+
+enum Kind {
+    Bc1,
+    Bc3,
+    Bc5,
+    Rgba,
+    Bgra,
+}
+
+fn decode_dds(name: &str, bytes: &[u8]) -> Result<Rgba8, String> {
+    let dds = Dds::read(bytes).map_err(|e| format!("{name}: invalid DDS: {e}"))?;
+    let (w, h) = (dds.get_width(), dds.get_height());
+    if w == 0 || h == 0 || w > MAX_SIDE || h > MAX_SIDE {
+        return Err(format!(
+            "{name}: DDS size {w}x{h} is outside 1..={MAX_SIDE}"
+        ));
+    }
+    let kind = match (dds.get_dxgi_format(), dds.get_d3d_format()) {
+        (
+            Some(DxgiFormat::BC1_UNorm | DxgiFormat::BC1_UNorm_sRGB | DxgiFormat::BC1_Typeless),
+            _,
+        )
+        | (_, Some(D3DFormat::DXT1)) => Kind::Bc1,
+        (
+            Some(DxgiFormat::BC3_UNorm | DxgiFormat::BC3_UNorm_sRGB | DxgiFormat::BC3_Typeless),
+            _,
+        )
+        | (_, Some(D3DFormat::DXT5)) => Kind::Bc3,
+        (Some(DxgiFormat::BC5_UNorm | DxgiFormat::BC5_Typeless), _) => Kind::Bc5,
+        (Some(DxgiFormat::R8G8B8A8_UNorm | DxgiFormat::R8G8B8A8_UNorm_sRGB), _)
+        | (_, Some(D3DFormat::A8B8G8R8)) => Kind::Rgba,
+        (Some(DxgiFormat::B8G8R8A8_UNorm | DxgiFormat::B8G8R8A8_UNorm_sRGB), _)
+        | (_, Some(D3DFormat::A8R8G8B8 | D3DFormat::X8R8G8B8)) => Kind::Bgra,
+        (d, f) => {
+            return Err(format!(
+                "{name}: unsupported DDS format (dxgi {d:?}, d3d {f:?}); expected BC1, BC3, BC5 or 8-bit RGBA"
+            ));
+        }
+    };
+    let data = dds.get_data(0).map_err(|e| format!("{name}: {e}"))?;
+    let (bw, bh) = (w.div_ceil(4) as usize, h.div_ceil(4) as usize);
+    let need = match kind {
+        Kind::Bc1 => bw * bh * 8,
+        Kind::Bc3 | Kind::Bc5 => bw * bh * 16,
+        Kind::Rgba | Kind::Bgra => (w * h * 4) as usize,
+    };
+    if data.len() < need {
+        return Err(format!(
+            "{name}: DDS data has {} bytes, the first mip level of {w}x{h} needs {need}",
+            data.len()
+        ));
+    }
+    let (w, h) = (w as usize, h as usize);
+    let mut px = vec![0u8; w * h * 4];
+    match kind {
+        Kind::Rgba | Kind::Bgra => {
+            px.copy_from_slice(&data[..need]);
+            if matches!(kind, Kind::Bgra) {
+                px.chunks_exact_mut(4).for_each(|p| p.swap(0, 2));
+            }
+        }
+        _ => {
+            let block_bytes = if matches!(kind, Kind::Bc1) { 8 } else { 16 };
+            let mut block = [0u8; 64];
+            for by in 0..bh {
+                for bx in 0..bw {
+                    let src = &data[(by * bw + bx) * block_bytes..][..block_bytes];
+                    match kind {
+                        Kind::Bc1 => bcdec_rs::bc1(src, &mut block, 16),
+                        Kind::Bc3 => bcdec_rs::bc3(src, &mut block, 16),
+                        _ => {
+                            // Two channels (x, y of a normal); z rebuilt from them.
+                            let mut rg = [0u8; 32];
+                            bcdec_rs::bc5(src, &mut rg, 8, false);
+                            for i in 0..16 {
+                                let (x, y) = (
+                                    rg[2 * i] as f32 / 127.5 - 1.0,
+                                    rg[2 * i + 1] as f32 / 127.5 - 1.0,
+                                );
+                                let z = (1.0 - x * x - y * y).max(0.0).sqrt();
+                                block[4 * i..4 * i + 4].copy_from_slice(&[
+                                    rg[2 * i],
+                                    rg[2 * i + 1],
+                                    ((z + 1.0) * 127.5) as u8,
+                                    255,
+                                ]);
+                            }
+                        }
+                    }
+                    for y in 0..4 {
+                        for x in 0..4 {
+                            let (px_x, px_y) = (bx * 4 + x, by * 4 + y);
+                            if px_x < w && px_y < h {
+                                let d = (px_y * w + px_x) * 4;
+                                px[d..d + 4].copy_from_slice(&block[(y * 4 + x) * 4..][..4]);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(Rgba8 {
+        width: w as u32,
+        height: h as u32,
+        pixels: px,
+    })
+}
+
+/// Finds `name` (a file name, maybe with a relative path) in `dirs`, ignoring case.
+pub fn find(name: &str, dirs: &[&Path]) -> Option<PathBuf> {
+    let file = Path::new(name)
+        .file_name()?
+        .to_string_lossy()
+        .to_lowercase();
+    for dir in dirs {
+        let exact = dir.join(name);
+        if exact.is_file() {
+            return Some(exact);
+        }
+        if let Ok(entries) = std::fs::read_dir(dir) {
+            for e in entries.flatten() {
+                if e.file_name().to_string_lossy().to_lowercase() == file && e.path().is_file() {
+                    return Some(e.path());
+                }
+            }
+        }
+    }
+    None
+}

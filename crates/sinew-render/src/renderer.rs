@@ -1,0 +1,932 @@
+//! The renderer: pipelines, a model's GPU resources, and drawing a posed frame to an image.
+
+use std::collections::HashMap;
+
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec3};
+use sinew::{Frame, Handedness, Model};
+use wgpu::util::DeviceExt;
+
+use crate::gpu::{Gpu, RenderError};
+use crate::scene::{Camera, SceneUniform, scene_uniform};
+use crate::texture::{self, Image};
+
+const COLOR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
+const SAMPLES: u32 = 4;
+/// Joints a uniform-buffer palette holds (used where vertex shaders cannot read storage).
+pub const UNIFORM_PALETTE_JOINTS: usize = 256;
+
+/// One vertex as the skinning vertex shader reads it (80 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+pub struct GpuVertex {
+    position: [f32; 3],
+    normal: [f32; 3],
+    uv: [f32; 2],
+    tangent: [f32; 4],
+    joints: [u32; 4],
+    weights: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct MaterialUniform {
+    diffuse: [f32; 4],
+    fresnel_r0: [f32; 4],
+    flags: [f32; 4],
+    model: [f32; 16],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct LineVertex {
+    position: [f32; 3],
+    color: [f32; 4],
+}
+
+/// What to draw and how big.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderOptions {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Draw the bone overlay.
+    pub skeleton: bool,
+    /// Draw the ground plane and the shadow.
+    pub ground: bool,
+    /// Colour each pixel by whether its surface faces the eye (green) or not (red); for tests.
+    pub facing_debug: bool,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        Self {
+            width: 800,
+            height: 800,
+            skeleton: false,
+            ground: true,
+            facing_debug: false,
+        }
+    }
+}
+
+struct MeshGpu {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    palette: wgpu::Buffer,
+    palette_group: wgpu::BindGroup,
+    palette_len: usize,
+    /// (first index, index count, material bind group)
+    draws: Vec<(u32, u32, wgpu::BindGroup)>,
+}
+
+/// A model's meshes, materials and palettes on the GPU.
+pub struct ModelGpu {
+    meshes: Vec<MeshGpu>,
+    front_ccw: bool,
+    lines: wgpu::Buffer,
+    line_capacity: usize,
+    /// Bones drawn by the overlay and the bone each connects to.
+    bone_links: Vec<(usize, Option<usize>)>,
+    size: f32,
+}
+
+struct Target {
+    size: (u32, u32),
+    msaa: wgpu::TextureView,
+    depth: wgpu::TextureView,
+    resolve: wgpu::Texture,
+    resolve_view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    padded_row: u32,
+}
+
+/// Pipelines and shared resources; draws [`ModelGpu`]s posed by a [`Frame`].
+pub struct Renderer {
+    /// The device in use.
+    pub gpu: Gpu,
+    material_layout: wgpu::BindGroupLayout,
+    palette_layout: wgpu::BindGroupLayout,
+    skinned: [wgpu::RenderPipeline; 2],
+    shadow: wgpu::RenderPipeline,
+    ground: wgpu::RenderPipeline,
+    lines: wgpu::RenderPipeline,
+    scene: wgpu::Buffer,
+    scene_group: wgpu::BindGroup,
+    sampler: wgpu::Sampler,
+    white: wgpu::TextureView,
+    flat_normal: wgpu::TextureView,
+    storage_palette: bool,
+    target: Option<Target>,
+}
+
+fn vertex_layout() -> wgpu::VertexBufferLayout<'static> {
+    const ATTRS: [wgpu::VertexAttribute; 6] = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4, 4 => Uint32x4, 5 => Float32x4];
+    wgpu::VertexBufferLayout {
+        array_stride: size_of::<GpuVertex>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &ATTRS,
+    }
+}
+
+impl Renderer {
+    /// A renderer on a headless device.
+    pub fn headless() -> Result<Self, RenderError> {
+        Self::new(Gpu::headless()?)
+    }
+
+    /// A renderer on `gpu`.
+    pub fn new(gpu: Gpu) -> Result<Self, RenderError> {
+        let device = &gpu.device;
+        let storage_palette = gpu.vertex_storage();
+        let palette_decl = if storage_palette {
+            "@group(2) @binding(0) var<storage, read> palette: array<mat4x4<f32>>;\nfn palette_at(i: u32) -> mat4x4<f32> { return palette[i]; }"
+        } else {
+            "@group(2) @binding(0) var<uniform> palette: array<mat4x4<f32>, 256>;\nfn palette_at(i: u32) -> mat4x4<f32> { return palette[min(i, 255u)]; }"
+        };
+        let skinned_src =
+            include_str!("shaders/skinned.wgsl").replace("//PALETTE_DECL", palette_decl);
+        let skinned = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("skinned"),
+            source: wgpu::ShaderSource::Wgsl(skinned_src.into()),
+        });
+        let ground_sh = device.create_shader_module(wgpu::include_wgsl!("shaders/ground.wgsl"));
+        let lines_sh = device.create_shader_module(wgpu::include_wgsl!("shaders/lines.wgsl"));
+
+        let uniform_entry = |binding, visibility| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let vf = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
+        let scene_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("scene"),
+            entries: &[uniform_entry(0, vf)],
+        });
+        let tex_entry = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        };
+        let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("material"),
+            entries: &[
+                uniform_entry(0, vf),
+                tex_entry(1),
+                tex_entry(2),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let palette_ty = if storage_palette {
+            wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            }
+        } else {
+            wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            }
+        };
+        let palette_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("palette"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: palette_ty,
+                count: None,
+            }],
+        });
+        let mesh_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("mesh"),
+            bind_group_layouts: &[
+                Some(&scene_layout),
+                Some(&material_layout),
+                Some(&palette_layout),
+            ],
+            immediate_size: 0,
+        });
+        let scene_only = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("scene only"),
+            bind_group_layouts: &[Some(&scene_layout)],
+            immediate_size: 0,
+        });
+        let depth = |write: bool, compare: wgpu::CompareFunction, stencil: wgpu::StencilState| {
+            wgpu::DepthStencilState {
+                format: DEPTH,
+                depth_write_enabled: Some(write),
+                depth_compare: Some(compare),
+                stencil,
+                bias: wgpu::DepthBiasState::default(),
+            }
+        };
+        let ms = wgpu::MultisampleState {
+            count: SAMPLES,
+            mask: !0,
+            alpha_to_coverage_enabled: false,
+        };
+        let target = |blend: Option<wgpu::BlendState>| {
+            [Some(wgpu::ColorTargetState {
+                format: COLOR,
+                blend,
+                write_mask: wgpu::ColorWrites::ALL,
+            })]
+        };
+        let opaque = target(None);
+        let mk_skinned = |front_face: wgpu::FrontFace| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("skinned"),
+                layout: Some(&mesh_layout),
+                vertex: wgpu::VertexState {
+                    module: &skinned,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(vertex_layout())],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    front_face,
+                    cull_mode: Some(wgpu::Face::Back),
+                    ..Default::default()
+                },
+                depth_stencil: Some(depth(
+                    true,
+                    wgpu::CompareFunction::Less,
+                    wgpu::StencilState::default(),
+                )),
+                multisample: ms,
+                fragment: Some(wgpu::FragmentState {
+                    module: &skinned,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &opaque,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let skinned_pipes = [
+            mk_skinned(wgpu::FrontFace::Ccw),
+            mk_skinned(wgpu::FrontFace::Cw),
+        ];
+        // Shadow: each pixel darkened once (stencil 0 -> 1), over the ground, under the body.
+        let once = wgpu::StencilFaceState {
+            compare: wgpu::CompareFunction::Equal,
+            fail_op: wgpu::StencilOperation::Keep,
+            depth_fail_op: wgpu::StencilOperation::Keep,
+            pass_op: wgpu::StencilOperation::IncrementClamp,
+        };
+        let shadow_stencil = wgpu::StencilState {
+            front: once,
+            back: once,
+            read_mask: 0xff,
+            write_mask: 0xff,
+        };
+        let blended = target(Some(wgpu::BlendState::ALPHA_BLENDING));
+        let shadow = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("shadow"),
+            layout: Some(&mesh_layout),
+            vertex: wgpu::VertexState {
+                module: &skinned,
+                entry_point: Some("vs_shadow"),
+                compilation_options: Default::default(),
+                buffers: &[Some(vertex_layout())],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(depth(
+                false,
+                wgpu::CompareFunction::LessEqual,
+                shadow_stencil,
+            )),
+            multisample: ms,
+            fragment: Some(wgpu::FragmentState {
+                module: &skinned,
+                entry_point: Some("fs_shadow"),
+                compilation_options: Default::default(),
+                targets: &blended,
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let ground = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("ground"),
+            layout: Some(&scene_only),
+            vertex: wgpu::VertexState {
+                module: &ground_sh,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: Some(depth(
+                true,
+                wgpu::CompareFunction::Less,
+                wgpu::StencilState::default(),
+            )),
+            multisample: ms,
+            fragment: Some(wgpu::FragmentState {
+                module: &ground_sh,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &opaque,
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        const LINE_ATTRS: [wgpu::VertexAttribute; 2] =
+            wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4];
+        let lines = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("bones"),
+            layout: Some(&scene_only),
+            vertex: wgpu::VertexState {
+                module: &lines_sh,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: size_of::<LineVertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &LINE_ATTRS,
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::LineList,
+                ..Default::default()
+            },
+            depth_stencil: Some(depth(
+                false,
+                wgpu::CompareFunction::Always,
+                wgpu::StencilState::default(),
+            )),
+            multisample: ms,
+            fragment: Some(wgpu::FragmentState {
+                module: &lines_sh,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &opaque,
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let scene = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("scene"),
+            size: size_of::<SceneUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let scene_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("scene"),
+            layout: &scene_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: scene.as_entire_binding(),
+            }],
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        let white = texture::solid(device, &gpu.queue, [255; 4], true);
+        let flat_normal = texture::solid(device, &gpu.queue, [128, 128, 255, 255], false);
+        Ok(Self {
+            material_layout,
+            palette_layout,
+            skinned: skinned_pipes,
+            shadow,
+            ground,
+            lines,
+            scene,
+            scene_group,
+            sampler,
+            white,
+            flat_normal,
+            storage_palette,
+            target: None,
+            gpu,
+        })
+    }
+
+    /// True when palettes are read from storage buffers in the vertex shader.
+    pub fn uses_storage_palette(&self) -> bool {
+        self.storage_palette
+    }
+
+    /// Uploads a model. `textures` maps material map names to decoded images (a name without
+    /// an image is drawn with the material colour).
+    pub fn upload(
+        &self,
+        model: &Model,
+        textures: &HashMap<String, Image>,
+    ) -> Result<ModelGpu, RenderError> {
+        let device = &self.gpu.device;
+        let queue = &self.gpu.queue;
+        let mut views: HashMap<(String, bool), wgpu::TextureView> = HashMap::new();
+        let mut view = |name: &Option<String>, srgb: bool| -> Option<wgpu::TextureView> {
+            let name = name.as_ref()?;
+            let img = textures.get(name)?;
+            Some(
+                views
+                    .entry((name.clone(), srgb))
+                    .or_insert_with(|| texture::upload(device, queue, img, srgb, name))
+                    .clone(),
+            )
+        };
+        let mut meshes = Vec::new();
+        let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+        for mesh in &model.meshes {
+            let n = mesh.vertex_count();
+            let normals = if mesh.normals.len() == n {
+                mesh.normals.clone()
+            } else {
+                face_normals(mesh)
+            };
+            let skinned = mesh.skin.is_some() && mesh.is_skinned();
+            let verts: Vec<GpuVertex> = (0..n)
+                .map(|v| {
+                    lo = lo.min(mesh.positions[v]);
+                    hi = hi.max(mesh.positions[v]);
+                    GpuVertex {
+                        position: mesh.positions[v].to_array(),
+                        normal: normals[v].to_array(),
+                        uv: mesh.uvs.get(v).map_or([0.0; 2], |u| u.to_array()),
+                        tangent: mesh.tangents.get(v).map_or([0.0; 4], |t| t.to_array()),
+                        joints: if skinned {
+                            mesh.joints[v].map(u32::from)
+                        } else {
+                            [0; 4]
+                        },
+                        weights: if skinned {
+                            mesh.weights[v]
+                        } else {
+                            [1.0, 0.0, 0.0, 0.0]
+                        },
+                    }
+                })
+                .collect();
+            if !mesh.extra_joints.is_empty() {
+                // The GPU paths blend 4 influences; renormalise the 4 kept.
+                return Err(RenderError::Model(format!(
+                    "mesh '{}' has more than 4 influences per vertex: the GPU path blends 4",
+                    mesh.name
+                )));
+            }
+            let palette_len = if skinned {
+                model.skins[mesh.skin.unwrap_or(0)].joints.len()
+            } else {
+                1
+            };
+            if !self.storage_palette && palette_len > UNIFORM_PALETTE_JOINTS {
+                return Err(RenderError::Model(format!(
+                    "mesh '{}': {palette_len} joints do not fit the uniform palette ({UNIFORM_PALETTE_JOINTS})",
+                    mesh.name
+                )));
+            }
+            let palette_bytes = if self.storage_palette {
+                palette_len.max(1) * 64
+            } else {
+                UNIFORM_PALETTE_JOINTS * 64
+            };
+            let usage = if self.storage_palette {
+                wgpu::BufferUsages::STORAGE
+            } else {
+                wgpu::BufferUsages::UNIFORM
+            };
+            let palette = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("palette"),
+                size: palette_bytes as u64,
+                usage: usage | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let palette_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("palette"),
+                layout: &self.palette_layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: palette.as_entire_binding(),
+                }],
+            });
+            let whole = [sinew::Subset {
+                id: 0,
+                vertex_start: 0,
+                vertex_count: n as u32,
+                face_start: 0,
+                face_count: mesh.triangle_count() as u32,
+                material: 0,
+            }];
+            let subsets = if mesh.subsets.is_empty() {
+                &whole[..]
+            } else {
+                &mesh.subsets[..]
+            };
+            let mut draws = Vec::new();
+            for s in subsets {
+                let mat = model.materials.get(s.material).cloned().unwrap_or_default();
+                let metal = mat.metallic.clamp(0.0, 1.0);
+                let base = mat.diffuse;
+                let r0 = mat.fresnel_r0.lerp(base.truncate(), metal);
+                let dview = view(&mat.diffuse_map, true);
+                let nview = view(&mat.normal_map, false);
+                let u = MaterialUniform {
+                    diffuse: (base.truncate() * (1.0 - metal * 0.8))
+                        .extend(base.w)
+                        .to_array(),
+                    fresnel_r0: r0.extend(mat.roughness.clamp(0.0, 1.0)).to_array(),
+                    flags: [
+                        dview.is_some() as u32 as f32,
+                        nview.is_some() as u32 as f32,
+                        (model.handedness == Handedness::Right) as u32 as f32,
+                        if mat.alpha_clip {
+                            mat.alpha_cutoff
+                        } else {
+                            0.0
+                        },
+                    ],
+                    model: Mat4::IDENTITY.to_cols_array(),
+                };
+                let ubuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("material"),
+                    contents: bytemuck::bytes_of(&u),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                });
+                let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("material"),
+                    layout: &self.material_layout,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: ubuf.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: wgpu::BindingResource::TextureView(
+                                dview.as_ref().unwrap_or(&self.white),
+                            ),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 2,
+                            resource: wgpu::BindingResource::TextureView(
+                                nview.as_ref().unwrap_or(&self.flat_normal),
+                            ),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 3,
+                            resource: wgpu::BindingResource::Sampler(&self.sampler),
+                        },
+                    ],
+                });
+                draws.push((3 * s.face_start, 3 * s.face_count, group));
+            }
+            meshes.push(MeshGpu {
+                vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("vertices"),
+                    contents: bytemuck::cast_slice(&verts),
+                    usage: wgpu::BufferUsages::VERTEX,
+                }),
+                indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("indices"),
+                    contents: bytemuck::cast_slice(&mesh.indices),
+                    usage: wgpu::BufferUsages::INDEX,
+                }),
+                palette,
+                palette_group,
+                palette_len,
+                draws,
+            });
+        }
+        // Bone overlay: joints of any skin (all bones when there is no skin), each linked to
+        // its nearest drawn ancestor.
+        let bones = model.skeleton.len();
+        let mut drawn = vec![model.skins.is_empty(); bones];
+        for s in &model.skins {
+            for j in &s.joints {
+                drawn[*j] = true;
+            }
+        }
+        let bone_links: Vec<(usize, Option<usize>)> = (0..bones)
+            .filter(|b| drawn[*b])
+            .map(|b| {
+                let mut p = model.skeleton.parents[b];
+                while let Some(q) = p {
+                    if drawn[q] {
+                        break;
+                    }
+                    p = model.skeleton.parents[q];
+                }
+                (b, p)
+            })
+            .collect();
+        let line_capacity = bone_links.len() * 8;
+        let lines = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("bone lines"),
+            size: (line_capacity.max(2) * size_of::<LineVertex>()) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Ok(ModelGpu {
+            meshes,
+            front_ccw: model.handedness == Handedness::Right,
+            lines,
+            line_capacity,
+            bone_links,
+            size: (hi - lo).max_element().max(1e-6),
+        })
+    }
+
+    fn target(&mut self, w: u32, h: u32) -> &Target {
+        if self.target.as_ref().is_none_or(|t| t.size != (w, h)) {
+            let device = &self.gpu.device;
+            let size = wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            };
+            let tex = |format, samples, usage| {
+                device.create_texture(&wgpu::TextureDescriptor {
+                    label: None,
+                    size,
+                    mip_level_count: 1,
+                    sample_count: samples,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage,
+                    view_formats: &[],
+                })
+            };
+            let msaa = tex(COLOR, SAMPLES, wgpu::TextureUsages::RENDER_ATTACHMENT)
+                .create_view(&Default::default());
+            let depth = tex(DEPTH, SAMPLES, wgpu::TextureUsages::RENDER_ATTACHMENT)
+                .create_view(&Default::default());
+            let resolve = tex(
+                COLOR,
+                1,
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            );
+            let resolve_view = resolve.create_view(&Default::default());
+            let padded_row = (4 * w).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+                * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+            let readback = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("readback"),
+                size: (padded_row * h) as u64,
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            });
+            self.target = Some(Target {
+                size: (w, h),
+                msaa,
+                depth,
+                resolve,
+                resolve_view,
+                readback,
+                padded_row,
+            });
+        }
+        self.target.as_ref().expect("set above")
+    }
+
+    /// Writes the palettes and bone lines of `frame` (posed `model`) into `gpu`'s buffers.
+    pub fn update(&self, gpu: &ModelGpu, model: &Model, frame: &Frame) {
+        let queue = &self.gpu.queue;
+        for (mesh, mg) in model.meshes.iter().zip(&gpu.meshes) {
+            match mesh.skin.filter(|_| mesh.is_skinned()) {
+                // Model-space skinning matrices (jointWorld * IBM): the mesh node's own
+                // transform does not apply to a skinned mesh.
+                Some(s) => queue.write_buffer(
+                    &mg.palette,
+                    0,
+                    bytemuck::cast_slice(&frame.palettes[s][..mg.palette_len]),
+                ),
+                None => {
+                    let m = mesh.node.map_or(Mat4::IDENTITY, |n| frame.model[n]);
+                    queue.write_buffer(&mg.palette, 0, bytemuck::bytes_of(&m));
+                }
+            }
+        }
+        let s = gpu.size * 0.012;
+        let mut v: Vec<LineVertex> = Vec::with_capacity(gpu.line_capacity);
+        for &(b, p) in &gpu.bone_links {
+            let at = frame.model[b].w_axis.truncate();
+            if let Some(p) = p {
+                let from = frame.model[p].w_axis.truncate();
+                v.push(LineVertex {
+                    position: from.to_array(),
+                    color: [1.0, 0.85, 0.1, 1.0],
+                });
+                v.push(LineVertex {
+                    position: at.to_array(),
+                    color: [1.0, 0.85, 0.1, 1.0],
+                });
+            }
+            for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
+                v.push(LineVertex {
+                    position: (at - axis * s).to_array(),
+                    color: [1.0, 1.0, 1.0, 1.0],
+                });
+                v.push(LineVertex {
+                    position: (at + axis * s).to_array(),
+                    color: [1.0, 1.0, 1.0, 1.0],
+                });
+            }
+        }
+        v.truncate(gpu.line_capacity);
+        queue.write_buffer(&gpu.lines, 0, bytemuck::cast_slice(&v));
+    }
+
+    /// Encodes the draw of `gpu` (already [`Renderer::update`]d) into `view` / `depth`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn encode(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        view: &wgpu::TextureView,
+        resolve: Option<&wgpu::TextureView>,
+        depth: &wgpu::TextureView,
+        gpu: &ModelGpu,
+        opts: &RenderOptions,
+        line_count: u32,
+    ) {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("frame"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: resolve,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: 0.16 * 0.16,
+                        g: 0.17 * 0.17,
+                        b: 0.2 * 0.2,
+                        a: 1.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &self.scene_group, &[]);
+        if opts.ground && !opts.facing_debug {
+            pass.set_pipeline(&self.ground);
+            pass.draw(0..6, 0..1);
+            pass.set_pipeline(&self.shadow);
+            pass.set_stencil_reference(0);
+            for m in &gpu.meshes {
+                pass.set_bind_group(2, &m.palette_group, &[]);
+                pass.set_vertex_buffer(0, m.vertices.slice(..));
+                pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
+                for (first, count, group) in &m.draws {
+                    pass.set_bind_group(1, group, &[]);
+                    pass.draw_indexed(*first..first + count, 0, 0..1);
+                }
+            }
+        }
+        pass.set_pipeline(&self.skinned[if gpu.front_ccw { 0 } else { 1 }]);
+        for m in &gpu.meshes {
+            pass.set_bind_group(2, &m.palette_group, &[]);
+            pass.set_vertex_buffer(0, m.vertices.slice(..));
+            pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
+            for (first, count, group) in &m.draws {
+                pass.set_bind_group(1, group, &[]);
+                pass.draw_indexed(*first..first + count, 0, 0..1);
+            }
+        }
+        if opts.skeleton && line_count > 0 {
+            pass.set_pipeline(&self.lines);
+            pass.set_vertex_buffer(0, gpu.lines.slice(..));
+            pass.draw(0..line_count, 0..1);
+        }
+    }
+
+    /// Writes the scene uniform for `camera` over the bounds `lo..hi`.
+    pub fn set_scene(&self, camera: &Camera, aspect: f32, lo: Vec3, hi: Vec3, facing_debug: bool) {
+        let u = scene_uniform(camera, aspect, lo, hi, facing_debug);
+        self.gpu
+            .queue
+            .write_buffer(&self.scene, 0, bytemuck::bytes_of(&u));
+    }
+
+    /// Renders `frame` of `model` (uploaded as `gpu`) to an RGBA8 image (sRGB).
+    pub fn render(
+        &mut self,
+        gpu: &ModelGpu,
+        model: &Model,
+        frame: &Frame,
+        camera: &Camera,
+        bounds: (Vec3, Vec3),
+        opts: &RenderOptions,
+    ) -> Result<image::RgbaImage, RenderError> {
+        let (w, h) = (opts.width.max(1), opts.height.max(1));
+        self.update(gpu, model, frame);
+        self.set_scene(
+            camera,
+            w as f32 / h as f32,
+            bounds.0,
+            bounds.1,
+            opts.facing_debug,
+        );
+        let line_count = (gpu
+            .bone_links
+            .iter()
+            .map(|l| if l.1.is_some() { 8 } else { 6 })
+            .sum::<usize>())
+        .min(gpu.line_capacity) as u32;
+        self.target(w, h);
+        let t = self.target.as_ref().expect("made by target()");
+        let mut enc = self
+            .gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("render"),
+            });
+        self.encode(
+            &mut enc,
+            &t.msaa,
+            Some(&t.resolve_view),
+            &t.depth,
+            gpu,
+            opts,
+            line_count,
+        );
+        enc.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &t.resolve,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &t.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(t.padded_row),
+                    rows_per_image: Some(h),
+                },
+            },
+            wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+        );
+        self.gpu.queue.submit([enc.finish()]);
+        let data = self.gpu.read_buffer(&t.readback)?;
+        let mut img = image::RgbaImage::new(w, h);
+        for (y, row) in data
+            .chunks_exact(t.padded_row as usize)
+            .take(h as usize)
+            .enumerate()
+        {
+            let dst = &mut img.as_mut()[y * 4 * w as usize..(y + 1) * 4 * w as usize];
+            dst.copy_from_slice(&row[..4 * w as usize]);
+        }
+        Ok(img)
+    }
+}
+
+/// Area-weighted vertex normals from the triangles (for meshes that have none).
+fn face_normals(mesh: &sinew::Mesh) -> Vec<Vec3> {
+    let mut n = vec![Vec3::ZERO; mesh.vertex_count()];
+    for t in mesh.indices.chunks_exact(3) {
+        let [a, b, c] = [t[0], t[1], t[2]].map(|i| mesh.positions[i as usize]);
+        let f = (b - a).cross(c - a);
+        for i in t {
+            n[*i as usize] += f;
+        }
+    }
+    n.iter().map(|v| v.normalize_or(Vec3::Y)).collect()
+}

@@ -1,0 +1,162 @@
+//! Camera framing, lights and the per-frame scene uniform.
+
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec3};
+use sinew::{Frame, Model};
+
+/// Model-space bounds of every mesh's skinned vertices over a whole clip (24 samples; the rest
+/// pose when `clip` is `None`), as the renderer draws them (mesh nodes applied).
+pub fn bounds_over_clip(model: &Model, clip: Option<usize>) -> (Vec3, Vec3) {
+    let mut frame = Frame::new(model);
+    let (start, end) = clip.map_or((0.0, 0.0), |c| model.clips[c].time_range());
+    let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+    for k in 0..24 {
+        let t = start + (end - start) * k as f32 / 23.0;
+        if frame.evaluate(model, clip, t, false).is_err() {
+            continue;
+        }
+        for (mesh, s) in model.meshes.iter().zip(&frame.skinned) {
+            let to_model = mesh.node.map_or(Mat4::IDENTITY, |n| frame.model[n]);
+            for p in &s.positions {
+                let p = to_model.transform_point3(*p);
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
+        }
+    }
+    if lo.x > hi.x {
+        return (Vec3::splat(-1.0), Vec3::splat(1.0));
+    }
+    (lo, hi)
+}
+
+/// The way a model's characters face: −Z for M3D (the soldier, as the book's camera sees
+/// it), +Z for glTF.
+pub fn facing(model: &Model) -> Vec3 {
+    match model.handedness {
+        sinew::Handedness::Left => Vec3::NEG_Z,
+        sinew::Handedness::Right => Vec3::Z,
+    }
+}
+
+/// A perspective camera (right-handed, +Y up, depth 0..1 as wgpu wants).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// Eye position (world).
+    pub eye: Vec3,
+    /// Point looked at.
+    pub target: Vec3,
+    /// Vertical field of view (radians).
+    pub fov_y: f32,
+    /// Near plane distance.
+    pub near: f32,
+    /// Far plane distance.
+    pub far: f32,
+}
+
+impl Camera {
+    /// Frames the box `lo..hi` from the side `front` points to (the way the character faces),
+    /// slightly from above and its right.
+    pub fn framing(lo: Vec3, hi: Vec3, aspect: f32, front: Vec3) -> Self {
+        let center = (lo + hi) * 0.5;
+        let radius = ((hi - lo) * 0.5).length().max(1e-4);
+        let fov_y = 35f32.to_radians();
+        let fit = (fov_y * 0.5).tan().min((fov_y * 0.5).tan() * aspect);
+        let dist = radius / fit * 0.92;
+        let dir = (front * 1.0 + front.cross(Vec3::Y) * -0.35 + Vec3::Y * 0.22).normalize();
+        Self {
+            eye: center + dir * dist,
+            target: center,
+            fov_y,
+            near: dist * 0.05,
+            far: dist * 4.0,
+        }
+    }
+
+    /// Orbits by yaw/pitch (radians) around the target and scales the distance.
+    pub fn orbit(&self, yaw: f32, pitch: f32, zoom: f32) -> Self {
+        let off = self.eye - self.target;
+        let dist = off.length() * zoom;
+        let cur_pitch = (off.y / off.length()).clamp(-1.0, 1.0).asin();
+        let cur_yaw = off.x.atan2(off.z);
+        let p = (cur_pitch + pitch).clamp(-1.5, 1.5);
+        let y = cur_yaw + yaw;
+        let dir = Vec3::new(p.cos() * y.sin(), p.sin(), p.cos() * y.cos());
+        Self {
+            eye: self.target + dir * dist,
+            near: self.near * zoom,
+            far: self.far * zoom,
+            ..*self
+        }
+    }
+
+    /// World to clip space (column vectors).
+    pub fn view_proj(&self, aspect: f32) -> Mat4 {
+        glam::camera::rh::proj::directx::perspective(self.fov_y, aspect, self.near, self.far)
+            * glam::camera::rh::view::look_at_mat4(self.eye, self.target, Vec3::Y)
+    }
+}
+
+/// The scene uniform shared by the shaders (layout of `Camera` in the WGSL files).
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+pub struct SceneUniform {
+    pub(crate) view_proj: [f32; 16],
+    pub(crate) eye: [f32; 4],
+    pub(crate) light_dir: [[f32; 4]; 3],
+    pub(crate) light_strength: [[f32; 4]; 3],
+    pub(crate) ambient: [f32; 4],
+    pub(crate) ground: [f32; 4],
+    pub(crate) center: [f32; 4],
+    pub(crate) shadow: [f32; 16],
+}
+
+/// Matrix projecting points onto the plane y = `h` along direction `l` (l.y < 0).
+pub fn planar_shadow(l: Vec3, h: f32) -> Mat4 {
+    let (ax, az) = (l.x / l.y, l.z / l.y);
+    Mat4::from_cols(
+        glam::Vec4::new(1.0, 0.0, 0.0, 0.0),
+        glam::Vec4::new(-ax, 0.0, -az, 0.0),
+        glam::Vec4::new(0.0, 0.0, 1.0, 0.0),
+        glam::Vec4::new(h * ax, h, h * az, 1.0),
+    )
+}
+
+/// The scene uniform for a camera over bounds `lo..hi`: three directional lights placed
+/// relative to the view (key from the upper left, fill from the right, rim from behind).
+pub fn scene_uniform(
+    camera: &Camera,
+    aspect: f32,
+    lo: Vec3,
+    hi: Vec3,
+    facing_debug: bool,
+) -> SceneUniform {
+    let fwd = (camera.target - camera.eye).normalize();
+    let right = fwd.cross(Vec3::Y).normalize();
+    let up = right.cross(fwd);
+    let from = |f: f32, r: f32, u: f32| -(-fwd * f + right * r + up * u).normalize();
+    let key = from(0.6, -0.55, 0.9);
+    let size = (hi - lo).max_element();
+    let ground = lo.y;
+    let center = (lo + hi) * 0.5;
+    let l4 = |v: Vec3| [v.x, v.y, v.z, 0.0];
+    SceneUniform {
+        view_proj: camera.view_proj(aspect).to_cols_array(),
+        eye: [camera.eye.x, camera.eye.y, camera.eye.z, 1.0],
+        light_dir: [l4(key), l4(from(0.4, 0.9, 0.2)), l4(from(-0.8, 0.1, 0.5))],
+        light_strength: [
+            [0.85, 0.82, 0.78, 0.0],
+            [0.32, 0.34, 0.4, 0.0],
+            [0.3, 0.3, 0.3, 0.0],
+        ],
+        ambient: [0.28, 0.29, 0.33, 1.0],
+        ground: [
+            ground,
+            size * 0.002,
+            if facing_debug { 1.0 } else { 0.0 },
+            size * 1.6,
+        ],
+        center: [center.x, 0.0, center.z, 0.0],
+        shadow: planar_shadow(key, ground).to_cols_array(),
+    }
+}

@@ -1,0 +1,129 @@
+// Skinned, lit mesh: the book's vertex blending (SKINNED path) and Blinn-Phong lighting
+// with Schlick Fresnel, three directional lights and ambient, and normal mapping.
+// Column vectors: world = model * palette-blended bind-pose vertex.
+
+struct Camera {
+    view_proj: mat4x4<f32>,
+    eye: vec4<f32>,
+    light_dir: array<vec4<f32>, 3>,      // direction the light travels (world space)
+    light_strength: array<vec4<f32>, 3>,
+    ambient: vec4<f32>,
+    ground: vec4<f32>,                   // x: ground height, y: shadow lift, z: flags
+    center: vec4<f32>,                   // xz: ground centre
+    shadow: mat4x4<f32>,                 // projects world points onto the ground along light 0
+};
+
+struct Material {
+    diffuse: vec4<f32>,
+    fresnel_r0: vec4<f32>,               // w: roughness
+    flags: vec4<f32>,                    // x: has diffuse map, y: has normal map, z: tangent sign from w, w: alpha cutoff
+    model: mat4x4<f32>,                  // mesh space -> world space
+};
+
+@group(0) @binding(0) var<uniform> camera: Camera;
+@group(1) @binding(0) var<uniform> material: Material;
+@group(1) @binding(1) var diffuse_map: texture_2d<f32>;
+@group(1) @binding(2) var normal_map: texture_2d<f32>;
+@group(1) @binding(3) var map_sampler: sampler;
+//PALETTE_DECL
+
+struct VertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) tangent: vec4<f32>,
+    @location(4) joints: vec4<u32>,
+    @location(5) weights: vec4<f32>,
+};
+
+struct VertexOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) tangent: vec4<f32>,
+};
+
+fn skin_matrix(j: vec4<u32>, w: vec4<f32>) -> mat4x4<f32> {
+    let sum = w.x + w.y + w.z + w.w;
+    var ww = w;
+    if (abs(sum - 1.0) > 1e-5) {
+        if (sum > 0.0) { ww = w / sum; } else { ww = vec4<f32>(1.0, 0.0, 0.0, 0.0); }
+    }
+    return palette_at(j.x) * ww.x + palette_at(j.y) * ww.y + palette_at(j.z) * ww.z + palette_at(j.w) * ww.w;
+}
+
+@vertex
+fn vs_main(v: VertexIn) -> VertexOut {
+    let m = material.model * skin_matrix(v.joints, v.weights);
+    let world = m * vec4<f32>(v.position, 1.0);
+    var out: VertexOut;
+    out.clip = camera.view_proj * world;
+    out.world = world.xyz;
+    // No inverse transpose: skeletons are free of non-uniform scale (the book's assumption).
+    out.normal = (m * vec4<f32>(v.normal, 0.0)).xyz;
+    out.tangent = vec4<f32>((m * vec4<f32>(v.tangent.xyz, 0.0)).xyz, v.tangent.w);
+    out.uv = v.uv;
+    return out;
+}
+
+// The shadow: skinned vertices projected onto the ground along light 0.
+@vertex
+fn vs_shadow(v: VertexIn) -> @builtin(position) vec4<f32> {
+    let m = material.model * skin_matrix(v.joints, v.weights);
+    let world = m * vec4<f32>(v.position, 1.0);
+    let p = camera.shadow * world;
+    return camera.view_proj * vec4<f32>(p.xyz / p.w + vec3<f32>(0.0, camera.ground.y, 0.0), 1.0);
+}
+
+@fragment
+fn fs_shadow() -> @location(0) vec4<f32> {
+    return vec4<f32>(0.0, 0.0, 0.0, 0.45);
+}
+
+fn schlick(r0: vec3<f32>, n: vec3<f32>, l: vec3<f32>) -> vec3<f32> {
+    let f0 = 1.0 - clamp(dot(n, l), 0.0, 1.0);
+    return r0 + (1.0 - r0) * (f0 * f0 * f0 * f0 * f0);
+}
+
+fn blinn_phong(strength: vec3<f32>, l: vec3<f32>, n: vec3<f32>, to_eye: vec3<f32>, albedo: vec3<f32>, r0: vec3<f32>, shininess: f32) -> vec3<f32> {
+    let m = shininess * 256.0;
+    let h = normalize(to_eye + l);
+    let roughness_factor = (m + 8.0) * pow(max(dot(h, n), 0.0), m) / 8.0;
+    var spec = schlick(r0, h, l) * roughness_factor;
+    spec = spec / (spec + 1.0);
+    return (albedo + spec) * strength;
+}
+
+@fragment
+fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    var albedo = material.diffuse;
+    if (material.flags.x > 0.5) {
+        albedo = albedo * textureSample(diffuse_map, map_sampler, in.uv);
+    }
+    if (material.flags.w > 0.0 && albedo.a < material.flags.w) {
+        discard;
+    }
+    var n = normalize(in.normal);
+    if (material.flags.y > 0.5 && dot(in.tangent.xyz, in.tangent.xyz) > 1e-12) {
+        let t = normalize(in.tangent.xyz - dot(in.tangent.xyz, n) * n);
+        var b = cross(n, t);
+        if (material.flags.z > 0.5) { b = b * in.tangent.w; }
+        let s = textureSample(normal_map, map_sampler, in.uv).xyz * 2.0 - 1.0;
+        n = normalize(s.x * t + s.y * b + s.z * n);
+    }
+    let to_eye = normalize(camera.eye.xyz - in.world);
+    if (camera.ground.z > 0.5) {
+        // Facing debug: green where the visible surface faces the eye, red where it does not.
+        if (front && dot(normalize(in.normal), to_eye) > 0.0) { return vec4<f32>(0.0, 1.0, 0.0, 1.0); }
+        return vec4<f32>(1.0, 0.0, 0.0, 1.0);
+    }
+    let shininess = 1.0 - material.fresnel_r0.w;
+    var color = camera.ambient.rgb * albedo.rgb;
+    for (var i = 0u; i < 3u; i = i + 1u) {
+        let l = -camera.light_dir[i].xyz;
+        let ndotl = max(dot(l, n), 0.0);
+        color = color + blinn_phong(camera.light_strength[i].rgb * ndotl, l, n, to_eye, albedo.rgb, material.fresnel_r0.rgb, shininess);
+    }
+    return vec4<f32>(color, 1.0);
+}
