@@ -1,0 +1,354 @@
+//! GPU tests on whatever adapter is there (Mesa's lavapipe/llvmpipe in CI): compute skinning
+//! against the CPU, rendered silhouettes against the CPU-skinned mesh projected with the same
+//! camera, facing (culling and winding), animation, and mirroring.
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+use glam::{Mat4, Vec3, Vec4};
+use sinew::skin::{SkinnedVertices, skin_mesh};
+use sinew::{Frame, Model, demo};
+use sinew_render::compute::ComputeSkinner;
+use sinew_render::{Camera, RenderOptions, Renderer, bounds_over_clip, facing};
+
+/// A renderer, or `None` with a SKIPPED line; under CI a missing adapter fails the test.
+fn renderer(test: &str) -> Option<Renderer> {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        let d = std::env::temp_dir().join("sinew-xdg");
+        let _ = std::fs::create_dir_all(&d);
+        // SAFETY: set before any thread of this test reads the environment.
+        unsafe { std::env::set_var("XDG_RUNTIME_DIR", d) };
+    }
+    match Renderer::headless() {
+        Ok(r) => Some(r),
+        Err(e) if std::env::var("CI").as_deref() == Ok("true") => panic!("{test}: CI=true but {e}"),
+        Err(e) => {
+            eprintln!("SKIPPED {test}: {e}");
+            None
+        }
+    }
+}
+
+fn shared(rel: &str) -> Option<Model> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data")
+        .join(rel);
+    if !p.exists() {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "CI=true but {} is missing",
+            p.display()
+        );
+        eprintln!("SKIPPED: {} not found", p.display());
+        return None;
+    }
+    Some(if rel.ends_with(".m3d") {
+        sinew_formats::read_m3d_file(&p).unwrap()
+    } else {
+        sinew_formats::read_gltf_file(&p).unwrap()
+    })
+}
+
+fn models() -> Vec<(String, Model)> {
+    let mut v = vec![("demo".to_string(), demo::build())];
+    for rel in [
+        "soldier/soldier.m3d",
+        "gltf/CesiumMan/CesiumMan.glb",
+        "gltf/RiggedFigure/RiggedFigure.glb",
+    ] {
+        if let Some(m) = shared(rel) {
+            v.push((rel.to_string(), m));
+        }
+    }
+    v
+}
+
+fn size(m: &Model) -> f32 {
+    let (lo, hi) = bounds_over_clip(m, None);
+    (hi - lo).max_element()
+}
+
+#[test]
+fn compute_skinning_matches_the_cpu() {
+    let Some(r) = renderer("compute_skinning_matches_the_cpu") else {
+        return;
+    };
+    let skinner = ComputeSkinner::new(&r.gpu);
+    for (name, m) in models() {
+        let model_size = size(&m);
+        let tol = 1e-4 * model_size;
+        let mut frame = Frame::new(&m);
+        for (mi, mesh) in m
+            .meshes
+            .iter()
+            .enumerate()
+            .filter(|(_, x)| x.skin.is_some() && x.is_skinned())
+        {
+            let s = mesh.skin.unwrap();
+            let joints = m.skins[s].joints.len();
+            let job = skinner.prepare(&r.gpu, mesh, joints, 2).unwrap();
+            let clip = if m.clips.is_empty() { None } else { Some(0) };
+            let (t0, t1) = clip.map_or((0.0, 0.0), |c| m.clips[c].time_range());
+            // Two instances at two different times in one dispatch.
+            let times = [t0 + 0.3 * (t1 - t0), t0 + 0.8 * (t1 - t0)];
+            let mut palettes: Vec<Mat4> = Vec::new();
+            let mut cpu: Vec<SkinnedVertices> = Vec::new();
+            for t in times {
+                frame.pose(&m, clip, t).unwrap();
+                palettes.extend_from_slice(&frame.palettes[s]);
+                let mut out = SkinnedVertices::for_mesh(mesh);
+                skin_mesh(&frame.palettes[s], mesh, false, &mut out).unwrap();
+                cpu.push(out);
+            }
+            skinner.dispatch(&r.gpu, &job, &palettes);
+            let gpu = skinner.read(&r.gpu, &job).unwrap();
+            let n = mesh.vertex_count();
+            let mut worst = 0f32;
+            for (i, c) in cpu.iter().enumerate() {
+                for v in 0..n {
+                    let g = &gpu[i * n + v];
+                    worst = worst.max((g.pos() - c.positions[v]).abs().max_element());
+                    if !c.normals.is_empty() {
+                        worst = worst.max(
+                            (Vec4::from(g.normal).truncate() - c.normals[v])
+                                .abs()
+                                .max_element()
+                                * model_size,
+                        );
+                    }
+                }
+            }
+            assert!(
+                worst <= tol,
+                "{name} mesh {mi}: GPU and CPU differ by {worst} (tolerance {tol})"
+            );
+        }
+    }
+}
+
+/// CPU mask: every triangle of the CPU-skinned meshes projected with `view_proj` and
+/// rasterised at pixel centres (both windings: a silhouette ignores facing).
+fn cpu_mask(m: &Model, frame: &Frame, view_proj: Mat4, w: u32, h: u32) -> Vec<bool> {
+    let mut mask = vec![false; (w * h) as usize];
+    for (mesh, s) in m.meshes.iter().zip(&frame.skinned) {
+        let to_model = if mesh.skin.is_some() && mesh.is_skinned() {
+            mesh.node.map_or(Mat4::IDENTITY, |n| frame.model[n])
+        } else {
+            mesh.node.map_or(Mat4::IDENTITY, |n| frame.model[n])
+        };
+        let px: Vec<Vec3> = s
+            .positions
+            .iter()
+            .map(|p| {
+                let c = view_proj * to_model.transform_point3(*p).extend(1.0);
+                let ndc = c.truncate() / c.w;
+                Vec3::new(
+                    (ndc.x * 0.5 + 0.5) * w as f32,
+                    (0.5 - ndc.y * 0.5) * h as f32,
+                    c.w,
+                )
+            })
+            .collect();
+        for t in mesh.indices.chunks_exact(3) {
+            let [a, b, c] = [px[t[0] as usize], px[t[1] as usize], px[t[2] as usize]];
+            if a.z <= 0.0 || b.z <= 0.0 || c.z <= 0.0 {
+                continue;
+            }
+            let area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+            if area.abs() < 1e-12 {
+                continue;
+            }
+            let (x0, x1) = (
+                a.x.min(b.x).min(c.x).floor().max(0.0) as u32,
+                (a.x.max(b.x).max(c.x).ceil() as u32).min(w),
+            );
+            let (y0, y1) = (
+                a.y.min(b.y).min(c.y).floor().max(0.0) as u32,
+                (a.y.max(b.y).max(c.y).ceil() as u32).min(h),
+            );
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    let (fx, fy) = (x as f32 + 0.5, y as f32 + 0.5);
+                    let e = |p: Vec3, q: Vec3| (q.x - p.x) * (fy - p.y) - (q.y - p.y) * (fx - p.x);
+                    let (e0, e1, e2) = (e(a, b), e(b, c), e(c, a));
+                    if (e0 >= 0.0 && e1 >= 0.0 && e2 >= 0.0)
+                        || (e0 <= 0.0 && e1 <= 0.0 && e2 <= 0.0)
+                    {
+                        mask[(y * w + x) as usize] = true;
+                    }
+                }
+            }
+        }
+    }
+    mask
+}
+
+struct Shot {
+    covered: Vec<bool>,
+    green: usize,
+    red: usize,
+}
+
+fn shoot(
+    r: &mut Renderer,
+    m: &Model,
+    frame: &Frame,
+    camera: &Camera,
+    w: u32,
+    h: u32,
+    flip: bool,
+) -> Shot {
+    let mut model = m.clone();
+    if flip {
+        // Deliberately wrong: the other handedness, so the other winding counts as front.
+        model.handedness = if m.handedness == sinew::Handedness::Left {
+            sinew::Handedness::Right
+        } else {
+            sinew::Handedness::Left
+        };
+    }
+    let gpu = r.upload(&model, &HashMap::new()).unwrap();
+    let opts = RenderOptions {
+        width: w,
+        height: h,
+        skeleton: false,
+        ground: false,
+        facing_debug: true,
+    };
+    let bounds = bounds_over_clip(m, None);
+    let img = r
+        .render(&gpu, &model, frame, camera, bounds, &opts)
+        .unwrap();
+    let mut s = Shot {
+        covered: vec![false; (w * h) as usize],
+        green: 0,
+        red: 0,
+    };
+    for (i, p) in img.pixels().enumerate() {
+        let [rr, g, _, _] = p.0;
+        if g > 140 {
+            s.covered[i] = true;
+            s.green += 1;
+        } else if rr > 140 {
+            s.covered[i] = true;
+            s.red += 1;
+        }
+    }
+    s
+}
+
+#[test]
+fn silhouettes_match_the_cpu_projection_and_faces_point_at_the_eye() {
+    let Some(mut r) = renderer("silhouettes") else {
+        return;
+    };
+    let (w, h) = (512u32, 512u32);
+    for (name, m) in models() {
+        let clips: Vec<Option<usize>> = if m.clips.is_empty() {
+            vec![None]
+        } else {
+            (0..m.clips.len().min(2)).map(Some).collect()
+        };
+        for clip in clips {
+            let bounds = bounds_over_clip(&m, clip);
+            let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
+            let view_proj = camera.view_proj(1.0);
+            let (t0, t1) = clip.map_or((0.0, 0.0), |c| m.clips[c].time_range());
+            for k in [0.2f32, 0.6] {
+                let t = t0 + (t1 - t0) * k;
+                let mut frame = Frame::new(&m);
+                frame.evaluate(&m, clip, t, false).unwrap();
+                let shot = shoot(&mut r, &m, &frame, &camera, w, h, false);
+                let cpu = cpu_mask(&m, &frame, view_proj, w, h);
+                let inter = shot
+                    .covered
+                    .iter()
+                    .zip(&cpu)
+                    .filter(|(a, b)| **a && **b)
+                    .count();
+                let union = shot
+                    .covered
+                    .iter()
+                    .zip(&cpu)
+                    .filter(|(a, b)| **a || **b)
+                    .count();
+                let iou = inter as f64 / union.max(1) as f64;
+                assert!(
+                    union > 500,
+                    "{name}: the character covers only {union} pixels"
+                );
+                assert!(iou >= 0.97, "{name} clip {clip:?} t={t}: IoU {iou:.4}");
+                let facing_ok = shot.green as f64 / (shot.green + shot.red).max(1) as f64;
+                assert!(
+                    facing_ok > 0.9,
+                    "{name} t={t}: only {:.1}% of the visible surface faces the eye",
+                    100.0 * facing_ok
+                );
+            }
+        }
+        // The check would catch a wrong winding or culling: flipped, it fails.
+        let bounds = bounds_over_clip(&m, None);
+        let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
+        let mut frame = Frame::new(&m);
+        frame.evaluate(&m, None, 0.0, false).unwrap();
+        let wrong = shoot(&mut r, &m, &frame, &camera, w, h, true);
+        let ok = wrong.green as f64 / (wrong.green + wrong.red).max(1) as f64;
+        assert!(
+            ok < 0.5,
+            "{name}: the facing check did not notice the wrong winding ({ok:.2})"
+        );
+    }
+}
+
+#[test]
+fn walk_frames_differ_and_the_right_hand_waves_on_the_right() {
+    let Some(mut r) = renderer("walk frames") else {
+        return;
+    };
+    let m = demo::build();
+    let (w, h) = (200u32, 200u32);
+    let bounds = bounds_over_clip(&m, Some(0));
+    let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
+    let mut frame = Frame::new(&m);
+    frame.evaluate(&m, Some(0), 0.1, false).unwrap();
+    let a = shoot(&mut r, &m, &frame, &camera, w, h, false);
+    frame.evaluate(&m, Some(0), 0.45, false).unwrap();
+    let b = shoot(&mut r, &m, &frame, &camera, w, h, false);
+    let differ = a
+        .covered
+        .iter()
+        .zip(&b.covered)
+        .filter(|(x, y)| x != y)
+        .count();
+    assert!(
+        differ > (w * h) as usize / 100,
+        "walk frames differ in only {differ} pixels"
+    );
+
+    // Waving, the character's right hand (bone hand_r) is raised. Seen from the front, a
+    // character's right is on the viewer's left: the hand must be drawn there.
+    let wave = m.find_clip("wave").unwrap();
+    let bounds = bounds_over_clip(&m, Some(wave));
+    let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
+    frame.evaluate(&m, Some(wave), 0.9, false).unwrap();
+    let shot = shoot(&mut r, &m, &frame, &camera, w, h, false);
+    let hand = m.skeleton.find("hand_r").unwrap();
+    let head = m.skeleton.find("head").unwrap();
+    let vp = camera.view_proj(1.0);
+    let project = |b: usize| {
+        let c = vp * frame.model[b].w_axis;
+        let n = c.truncate() / c.w;
+        ((n.x * 0.5 + 0.5) * w as f32, (0.5 - n.y * 0.5) * h as f32)
+    };
+    let (hx, hy) = project(hand);
+    let (headx, _) = project(head);
+    assert!(
+        hx < headx,
+        "the right hand ({hx}) should be left of the head ({headx}) in the picture"
+    );
+    let near = (hy as i32 - 4..hy as i32 + 4)
+        .flat_map(|y| (hx as i32 - 4..hx as i32 + 4).map(move |x| (x, y)))
+        .filter(|(x, y)| *x >= 0 && *y >= 0 && (*x as u32) < w && (*y as u32) < h)
+        .any(|(x, y)| shot.covered[(y as u32 * w + x as u32) as usize]);
+    assert!(near, "nothing drawn at the raised right hand");
+}
