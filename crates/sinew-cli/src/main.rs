@@ -7,6 +7,7 @@ mod info;
 mod load;
 mod render;
 mod sample;
+mod view;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -77,6 +78,21 @@ enum Command {
         #[arg(long)]
         textures: Option<PathBuf>,
     },
+    /// Opens the interactive viewer (orbit, clips, play/pause, speed, scrubber, loop mode,
+    /// skeleton and wireframe; drop a file on the window or type a path to open another).
+    View {
+        /// Model file; the built-in demo character when absent.
+        model: Option<PathBuf>,
+        /// Another folder to look for texture files in.
+        #[arg(long)]
+        textures: Option<PathBuf>,
+        /// Close after this many frames (scripts and tests).
+        #[arg(long)]
+        exit_after: Option<u32>,
+        /// With --exit-after: save the 3D view to this PNG before closing.
+        #[arg(long)]
+        screenshot: Option<PathBuf>,
+    },
     /// Times load, pose, skinning and a crowd, with a memcpy and a book-port baseline.
     Bench {
         /// Model file; the built-in demo character when absent.
@@ -100,6 +116,12 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info { model, json } => info::run(model.as_deref(), json),
+        Command::View {
+            model,
+            textures,
+            exit_after,
+            screenshot,
+        } => view::run(model.as_deref(), textures, exit_after, screenshot),
         Command::Render {
             model,
             clip,

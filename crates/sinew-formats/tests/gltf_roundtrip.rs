@@ -210,3 +210,20 @@ fn gltf_to_m3d_keeps_the_animation() {
         }
     }
 }
+
+#[test]
+fn a_node_with_skinned_and_rigid_primitives_exports() {
+    // Found by fuzzing: primitives of one node, one with JOINTS_0 and one without.
+    let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/tiny.glb")).unwrap();
+    let mut m = read_gltf("tiny.glb", &bytes, None).unwrap();
+    assert_eq!(m.meshes[0].node, m.meshes[1].node);
+    m.meshes[1].joints.clear();
+    m.meshes[1].weights.clear();
+    m.meshes[1].skin = None;
+    m.validate().unwrap();
+    let back = read_gltf("mixed.glb", &glb(&m), None).unwrap();
+    let (mut fa, mut fb) = (Frame::new(&m), Frame::new(&back));
+    fa.evaluate(&m, Some(0), 0.5, false).unwrap();
+    fb.evaluate(&back, Some(0), 0.5, false).unwrap();
+    assert_eq!(model_space(&m, &fa), model_space(&back, &fb));
+}

@@ -13,6 +13,8 @@ pub mod gpu;
 pub mod renderer;
 pub mod scene;
 pub mod texture;
+#[cfg(feature = "window")]
+pub mod viewer;
 
 pub use gpu::{Gpu, RenderError};
 pub use renderer::{ModelGpu, RenderOptions, Renderer};

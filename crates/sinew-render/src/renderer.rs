@@ -58,6 +58,8 @@ pub struct RenderOptions {
     pub ground: bool,
     /// Colour each pixel by whether its surface faces the eye (green) or not (red); for tests.
     pub facing_debug: bool,
+    /// Draw triangle edges only (where the adapter supports line polygon mode).
+    pub wireframe: bool,
 }
 
 impl Default for RenderOptions {
@@ -65,6 +67,7 @@ impl Default for RenderOptions {
         Self {
             width: 800,
             height: 800,
+            wireframe: false,
             skeleton: false,
             ground: true,
             facing_debug: false,
@@ -99,6 +102,7 @@ struct Target {
     depth: wgpu::TextureView,
     resolve: wgpu::Texture,
     resolve_view: wgpu::TextureView,
+    encoded_view: wgpu::TextureView,
     readback: wgpu::Buffer,
     padded_row: u32,
 }
@@ -110,6 +114,7 @@ pub struct Renderer {
     material_layout: wgpu::BindGroupLayout,
     palette_layout: wgpu::BindGroupLayout,
     skinned: [wgpu::RenderPipeline; 2],
+    wire: Option<[wgpu::RenderPipeline; 2]>,
     shadow: wgpu::RenderPipeline,
     ground: wgpu::RenderPipeline,
     lines: wgpu::RenderPipeline,
@@ -252,7 +257,7 @@ impl Renderer {
             })]
         };
         let opaque = target(None);
-        let mk_skinned = |front_face: wgpu::FrontFace| {
+        let mk_skinned = |front_face: wgpu::FrontFace, polygon_mode: wgpu::PolygonMode| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("skinned"),
                 layout: Some(&mesh_layout),
@@ -266,6 +271,7 @@ impl Renderer {
                     topology: wgpu::PrimitiveTopology::TriangleList,
                     front_face,
                     cull_mode: Some(wgpu::Face::Back),
+                    polygon_mode,
                     ..Default::default()
                 },
                 depth_stencil: Some(depth(
@@ -285,9 +291,18 @@ impl Renderer {
             })
         };
         let skinned_pipes = [
-            mk_skinned(wgpu::FrontFace::Ccw),
-            mk_skinned(wgpu::FrontFace::Cw),
+            mk_skinned(wgpu::FrontFace::Ccw, wgpu::PolygonMode::Fill),
+            mk_skinned(wgpu::FrontFace::Cw, wgpu::PolygonMode::Fill),
         ];
+        let wire = device
+            .features()
+            .contains(wgpu::Features::POLYGON_MODE_LINE)
+            .then(|| {
+                [
+                    mk_skinned(wgpu::FrontFace::Ccw, wgpu::PolygonMode::Line),
+                    mk_skinned(wgpu::FrontFace::Cw, wgpu::PolygonMode::Line),
+                ]
+            });
         // Shadow: each pixel darkened once (stencil 0 -> 1), over the ground, under the body.
         let once = wgpu::StencilFaceState {
             compare: wgpu::CompareFunction::Equal,
@@ -417,6 +432,7 @@ impl Renderer {
             material_layout,
             palette_layout,
             skinned: skinned_pipes,
+            wire,
             shadow,
             ground,
             lines,
@@ -429,6 +445,11 @@ impl Renderer {
             target: None,
             gpu,
         })
+    }
+
+    /// True when the wireframe view is available.
+    pub fn has_wireframe(&self) -> bool {
+        self.wire.is_some()
     }
 
     /// True when palettes are read from storage buffers in the vertex shader.
@@ -674,7 +695,11 @@ impl Renderer {
                     dimension: wgpu::TextureDimension::D2,
                     format,
                     usage,
-                    view_formats: &[],
+                    view_formats: if format == COLOR {
+                        &[wgpu::TextureFormat::Rgba8Unorm]
+                    } else {
+                        &[]
+                    },
                 })
             };
             let msaa = tex(COLOR, SAMPLES, wgpu::TextureUsages::RENDER_ATTACHMENT)
@@ -684,9 +709,16 @@ impl Renderer {
             let resolve = tex(
                 COLOR,
                 1,
-                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::COPY_SRC
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
             );
             let resolve_view = resolve.create_view(&Default::default());
+            // The same bytes seen as plain UNORM: gamma-encoded values, as egui expects them.
+            let encoded_view = resolve.create_view(&wgpu::TextureViewDescriptor {
+                format: Some(wgpu::TextureFormat::Rgba8Unorm),
+                ..Default::default()
+            });
             let padded_row = (4 * w).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
                 * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
             let readback = device.create_buffer(&wgpu::BufferDescriptor {
@@ -701,6 +733,7 @@ impl Renderer {
                 depth,
                 resolve,
                 resolve_view,
+                encoded_view,
                 readback,
                 padded_row,
             });
@@ -815,7 +848,11 @@ impl Renderer {
                 }
             }
         }
-        pass.set_pipeline(&self.skinned[if gpu.front_ccw { 0 } else { 1 }]);
+        let pipes = match (&self.wire, opts.wireframe) {
+            (Some(w), true) => w,
+            _ => &self.skinned,
+        };
+        pass.set_pipeline(&pipes[if gpu.front_ccw { 0 } else { 1 }]);
         for m in &gpu.meshes {
             pass.set_bind_group(2, &m.palette_group, &[]);
             pass.set_vertex_buffer(0, m.vertices.slice(..));
@@ -840,8 +877,10 @@ impl Renderer {
             .write_buffer(&self.scene, 0, bytemuck::bytes_of(&u));
     }
 
-    /// Renders `frame` of `model` (uploaded as `gpu`) to an RGBA8 image (sRGB).
-    pub fn render(
+    /// Renders `frame` of `model` (uploaded as `gpu`) into the renderer's own target and
+    /// returns a sampleable view of it whose values are the sRGB-encoded bytes (for UI
+    /// toolkits that expect gamma-space images); nothing is read back.
+    pub fn render_offscreen(
         &mut self,
         gpu: &ModelGpu,
         model: &Model,
@@ -849,7 +888,7 @@ impl Renderer {
         camera: &Camera,
         bounds: (Vec3, Vec3),
         opts: &RenderOptions,
-    ) -> Result<image::RgbaImage, RenderError> {
+    ) -> &wgpu::TextureView {
         let (w, h) = (opts.width.max(1), opts.height.max(1));
         self.update(gpu, model, frame);
         self.set_scene(
@@ -882,6 +921,23 @@ impl Renderer {
             opts,
             line_count,
         );
+        self.gpu.queue.submit([enc.finish()]);
+        &t.encoded_view
+    }
+
+    /// Reads the last offscreen picture back as an RGBA8 image.
+    pub fn read_target(&self) -> Result<image::RgbaImage, RenderError> {
+        let t = self
+            .target
+            .as_ref()
+            .ok_or_else(|| RenderError::Readback("nothing rendered yet".into()))?;
+        let (w, h) = t.size;
+        let mut enc = self
+            .gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("read back"),
+            });
         enc.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &t.resolve,
@@ -911,10 +967,24 @@ impl Renderer {
             .take(h as usize)
             .enumerate()
         {
-            let dst = &mut img.as_mut()[y * 4 * w as usize..(y + 1) * 4 * w as usize];
-            dst.copy_from_slice(&row[..4 * w as usize]);
+            img.as_mut()[y * 4 * w as usize..(y + 1) * 4 * w as usize]
+                .copy_from_slice(&row[..4 * w as usize]);
         }
         Ok(img)
+    }
+
+    /// Renders `frame` of `model` (uploaded as `gpu`) to an RGBA8 image (sRGB).
+    pub fn render(
+        &mut self,
+        gpu: &ModelGpu,
+        model: &Model,
+        frame: &Frame,
+        camera: &Camera,
+        bounds: (Vec3, Vec3),
+        opts: &RenderOptions,
+    ) -> Result<image::RgbaImage, RenderError> {
+        self.render_offscreen(gpu, model, frame, camera, bounds, opts);
+        self.read_target()
     }
 }
 

@@ -281,13 +281,21 @@ pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, G
                 nodes.len() - 1
             }
         };
+        // A node holds one mesh with one skin: a mesh with another skin (or none) goes on a
+        // new child node with the identity transform, which is the same space.
+        let node = match mesh_of_node[node] {
+            Some(gm) if meshes[gm]["skin_tmp"] != json!(m.skin) => {
+                nodes.push(json!({"name": format!("{}.{}", m.name, nodes.len())}));
+                children.push(Vec::new());
+                mesh_of_node.push(None);
+                let child = nodes.len() - 1;
+                children[node].push(child);
+                child
+            }
+            _ => node,
+        };
         match mesh_of_node[node] {
             Some(gm) => {
-                if meshes[gm]["skin_tmp"] != json!(m.skin) {
-                    return Err(err(format!(
-                        "meshes with different skins placed at node {node} cannot share a glTF node"
-                    )));
-                }
                 meshes[gm]["primitives"]
                     .as_array_mut()
                     .unwrap()
