@@ -144,8 +144,19 @@ impl Renderer {
 
     /// A renderer on `gpu`.
     pub fn new(gpu: Gpu) -> Result<Self, RenderError> {
+        let storage = gpu.vertex_storage();
+        Self::with_palette(gpu, storage)
+    }
+
+    /// A renderer on `gpu` that keeps palettes in uniform buffers (at most
+    /// [`UNIFORM_PALETTE_JOINTS`] joints), the path for adapters whose vertex shaders cannot
+    /// read storage buffers.
+    pub fn with_uniform_palette(gpu: Gpu) -> Result<Self, RenderError> {
+        Self::with_palette(gpu, false)
+    }
+
+    fn with_palette(gpu: Gpu, storage_palette: bool) -> Result<Self, RenderError> {
         let device = &gpu.device;
-        let storage_palette = gpu.vertex_storage();
         let palette_decl = if storage_palette {
             "@group(2) @binding(0) var<storage, read> palette: array<mat4x4<f32>>;\nfn palette_at(i: u32) -> mat4x4<f32> { return palette[i]; }"
         } else {

@@ -214,6 +214,7 @@ fn shoot(
         skeleton: false,
         ground: false,
         facing_debug: true,
+        wireframe: false,
     };
     let bounds = bounds_over_clip(m, None);
     let img = r
@@ -351,4 +352,58 @@ fn walk_frames_differ_and_the_right_hand_waves_on_the_right() {
         .filter(|(x, y)| *x >= 0 && *y >= 0 && (*x as u32) < w && (*y as u32) < h)
         .any(|(x, y)| shot.covered[(y as u32 * w + x as u32) as usize]);
     assert!(near, "nothing drawn at the raised right hand");
+}
+
+#[test]
+fn uniform_palette_fallback_draws_the_same_picture() {
+    let Some(mut storage) = renderer("uniform palette") else {
+        return;
+    };
+    if !storage.uses_storage_palette() {
+        eprintln!(
+            "this adapter has no vertex storage: the default path is already the uniform one"
+        );
+    }
+    let mut uniform =
+        Renderer::with_uniform_palette(sinew_render::Gpu::headless().unwrap()).unwrap();
+    assert!(!uniform.uses_storage_palette());
+    let m = demo::build();
+    let bounds = bounds_over_clip(&m, Some(1));
+    let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
+    let mut frame = Frame::new(&m);
+    frame.evaluate(&m, Some(1), 0.8, false).unwrap();
+    let opts = RenderOptions {
+        width: 160,
+        height: 160,
+        ..Default::default()
+    };
+    let a = storage
+        .render(
+            &storage.upload(&m, &HashMap::new()).unwrap(),
+            &m,
+            &frame,
+            &camera,
+            bounds,
+            &opts,
+        )
+        .unwrap();
+    let b = uniform
+        .render(
+            &uniform.upload(&m, &HashMap::new()).unwrap(),
+            &m,
+            &frame,
+            &camera,
+            bounds,
+            &opts,
+        )
+        .unwrap();
+    let differ = a
+        .pixels()
+        .zip(b.pixels())
+        .filter(|(x, y)| x.0.iter().zip(y.0).any(|(p, q)| p.abs_diff(q) > 2))
+        .count();
+    assert!(
+        differ < 20,
+        "{differ} pixels differ between the storage and uniform palettes"
+    );
 }

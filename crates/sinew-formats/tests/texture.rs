@@ -1,0 +1,79 @@
+//! Texture decoding: hand-built DDS files (BC1 blocks and 8-bit RGBA), PNG, and the
+//! case-insensitive lookup the soldier's `upBody_norm.dds` needs.
+
+use ddsfile::{AlphaMode, D3D10ResourceDimension, Dds, DxgiFormat, NewDxgiParams};
+use sinew_formats::texture::{decode, find};
+
+fn dds(format: DxgiFormat, w: u32, h: u32, data: &[u8]) -> Vec<u8> {
+    let mut d = Dds::new_dxgi(NewDxgiParams {
+        height: h,
+        width: w,
+        depth: None,
+        format,
+        mipmap_levels: Some(1),
+        array_layers: None,
+        caps2: None,
+        is_cubemap: false,
+        resource_dimension: D3D10ResourceDimension::Texture2D,
+        alpha_mode: AlphaMode::Unknown,
+    })
+    .unwrap();
+    d.data = data.to_vec();
+    let mut out = Vec::new();
+    d.write(&mut out).unwrap();
+    out
+}
+
+#[test]
+fn bc1_blocks_decode_to_their_endpoint_colours() {
+    // Two 4x4 BC1 blocks side by side: colour0 = pure red (565: 0xF800), colour1 = pure blue
+    // (0x001F); colour0 > colour1 selects the 4-colour mode. Indices 0 everywhere pick
+    // colour0, indices 1 (0b01 per texel = 0x55 per row) pick colour1.
+    let mut data = Vec::new();
+    data.extend_from_slice(&[0x00, 0xF8, 0x1F, 0x00, 0, 0, 0, 0]);
+    data.extend_from_slice(&[0x00, 0xF8, 0x1F, 0x00, 0x55, 0x55, 0x55, 0x55]);
+    let img = decode("two.dds", &dds(DxgiFormat::BC1_UNorm, 8, 4, &data)).unwrap();
+    assert_eq!((img.width, img.height), (8, 4));
+    let px = |x: usize, y: usize| &img.pixels[(y * 8 + x) * 4..][..4];
+    for y in 0..4 {
+        assert_eq!(px(1, y), [255, 0, 0, 255]);
+        assert_eq!(px(6, y), [0, 0, 255, 255]);
+    }
+}
+
+#[test]
+fn rgba_dds_and_png_decode() {
+    let raw: Vec<u8> = (0..2 * 2 * 4).map(|i| (i * 17) as u8).collect();
+    let img = decode("raw.dds", &dds(DxgiFormat::R8G8B8A8_UNorm, 2, 2, &raw)).unwrap();
+    assert_eq!(img.pixels, raw);
+    let bgra = decode("bgra.dds", &dds(DxgiFormat::B8G8R8A8_UNorm, 2, 2, &raw)).unwrap();
+    assert_eq!(&bgra.pixels[..4], &[raw[2], raw[1], raw[0], raw[3]]);
+    let mut png = Vec::new();
+    image::RgbaImage::from_raw(2, 2, raw.clone())
+        .unwrap()
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    assert_eq!(decode("x.png", &png).unwrap().pixels, raw);
+}
+
+#[test]
+fn bad_textures_are_errors_not_panics() {
+    let short = dds(DxgiFormat::BC1_UNorm, 64, 64, &[0; 16]);
+    let e = decode("short.dds", &short).unwrap_err();
+    assert!(e.starts_with("short.dds: "), "{e}");
+    assert!(decode("junk.dds", b"DDS \x01\x02").is_err());
+    assert!(decode("junk.png", b"\x89PNG\r\n\x1a\nnope").is_err());
+}
+
+#[test]
+fn lookup_ignores_case() {
+    let dir = std::env::temp_dir().join(format!("sinew-tex-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("upbody_norm.dds"), b"x").unwrap();
+    assert_eq!(
+        find("upBody_norm.dds", &[dir.as_path()]),
+        Some(dir.join("upbody_norm.dds"))
+    );
+    assert_eq!(find("missing.dds", &[dir.as_path()]), None);
+    std::fs::remove_dir_all(&dir).ok();
+}
