@@ -849,30 +849,14 @@ impl Renderer {
             pass.draw(0..6, 0..1);
             pass.set_pipeline(&self.shadow);
             pass.set_stencil_reference(0);
-            for m in &gpu.meshes {
-                pass.set_bind_group(2, &m.palette_group, &[]);
-                pass.set_vertex_buffer(0, m.vertices.slice(..));
-                pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
-                for (first, count, group) in &m.draws {
-                    pass.set_bind_group(1, group, &[]);
-                    pass.draw_indexed(*first..first + count, 0, 0..1);
-                }
-            }
+            draw_meshes(&mut pass, gpu);
         }
         let pipes = match (&self.wire, opts.wireframe) {
             (Some(w), true) => w,
             _ => &self.skinned,
         };
         pass.set_pipeline(&pipes[if gpu.front_ccw { 0 } else { 1 }]);
-        for m in &gpu.meshes {
-            pass.set_bind_group(2, &m.palette_group, &[]);
-            pass.set_vertex_buffer(0, m.vertices.slice(..));
-            pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
-            for (first, count, group) in &m.draws {
-                pass.set_bind_group(1, group, &[]);
-                pass.draw_indexed(*first..first + count, 0, 0..1);
-            }
-        }
+        draw_meshes(&mut pass, gpu);
         if opts.skeleton && line_count > 0 {
             pass.set_pipeline(&self.lines);
             pass.set_vertex_buffer(0, gpu.lines.slice(..));
@@ -996,6 +980,19 @@ impl Renderer {
     ) -> Result<image::RgbaImage, RenderError> {
         self.render_offscreen(gpu, model, frame, camera, bounds, opts);
         self.read_target()
+    }
+}
+
+/// Draws every subset of every mesh with the pipeline already set (groups 1 and 2 per draw).
+fn draw_meshes(pass: &mut wgpu::RenderPass<'_>, gpu: &ModelGpu) {
+    for m in &gpu.meshes {
+        pass.set_bind_group(2, &m.palette_group, &[]);
+        pass.set_vertex_buffer(0, m.vertices.slice(..));
+        pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
+        for (first, count, group) in &m.draws {
+            pass.set_bind_group(1, group, &[]);
+            pass.draw_indexed(*first..first + count, 0, 0..1);
+        }
     }
 }
 
