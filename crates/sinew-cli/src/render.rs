@@ -53,18 +53,21 @@ pub fn load_textures(
             Some(img) => Some(img.bytes.clone()),
             None => sinew_formats::texture::find(name, &dirs).and_then(|p| std::fs::read(p).ok()),
         };
-        match bytes.map(|b| sinew_formats::texture::decode(name, &b)) {
-            Some(Ok(t)) => {
+        match bytes.map(|b| (sinew_formats::texture::decode(name, &b), b)) {
+            Some((Ok(t), b)) => {
+                // BC1/BC3/BC5 DDS blocks go to the GPU as they are where it samples them.
+                let bc = sinew_formats::texture::dds_blocks(&b).map(|x| (x.bc, x.blocks));
                 out.insert(
                     name.clone(),
                     Image {
                         width: t.width,
                         height: t.height,
                         rgba: t.pixels,
+                        bc,
                     },
                 );
             }
-            Some(Err(e)) => eprintln!("warning: texture {e}; using the material colour"),
+            Some((Err(e), _)) => eprintln!("warning: texture {e}; using the material colour"),
             None => eprintln!(
                 "warning: texture '{name}' not found (looked in {}); using the material colour",
                 dirs.iter()

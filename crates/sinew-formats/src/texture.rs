@@ -20,6 +20,54 @@ pub struct Rgba8 {
     pub pixels: Vec<u8>,
 }
 
+/// A BC-compressed image's first mip level, as stored in a DDS file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BcImage {
+    /// 1, 3 or 5 (BC1 = DXT1, BC3 = DXT5, BC5 = two-channel normal maps).
+    pub bc: u8,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// The 4x4 blocks, row by row (8 bytes each for BC1, 16 for BC3 and BC5).
+    pub blocks: Vec<u8>,
+}
+
+/// The compressed blocks of a BC1/BC3/BC5 DDS file (`None` for anything else), for GPUs
+/// that sample BC textures directly.
+pub fn dds_blocks(bytes: &[u8]) -> Option<BcImage> {
+    if !bytes.starts_with(b"DDS ") {
+        return None;
+    }
+    let dds = Dds::read(bytes).ok()?;
+    let (w, h) = (dds.get_width(), dds.get_height());
+    if w == 0 || h == 0 || w > MAX_SIDE || h > MAX_SIDE {
+        return None;
+    }
+    let bc = match (dds.get_dxgi_format(), dds.get_d3d_format()) {
+        (
+            Some(DxgiFormat::BC1_UNorm | DxgiFormat::BC1_UNorm_sRGB | DxgiFormat::BC1_Typeless),
+            _,
+        )
+        | (_, Some(D3DFormat::DXT1)) => 1,
+        (
+            Some(DxgiFormat::BC3_UNorm | DxgiFormat::BC3_UNorm_sRGB | DxgiFormat::BC3_Typeless),
+            _,
+        )
+        | (_, Some(D3DFormat::DXT5)) => 3,
+        (Some(DxgiFormat::BC5_UNorm | DxgiFormat::BC5_Typeless), _) => 5,
+        _ => return None,
+    };
+    let n = w.div_ceil(4) as usize * h.div_ceil(4) as usize * if bc == 1 { 8 } else { 16 };
+    let data = dds.get_data(0).ok()?;
+    (data.len() >= n).then(|| BcImage {
+        bc,
+        width: w,
+        height: h,
+        blocks: data[..n].to_vec(),
+    })
+}
+
 /// Decodes texture file bytes (the format comes from the bytes; `name` is for messages).
 pub fn decode(name: &str, bytes: &[u8]) -> Result<Rgba8, String> {
     if bytes.starts_with(b"DDS ") {

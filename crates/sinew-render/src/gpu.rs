@@ -56,8 +56,10 @@ impl Gpu {
     ) -> Result<Self, RenderError> {
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("sinew"),
-            // Line polygon mode for the viewer's wireframe, where the adapter has it.
-            required_features: adapter.features() & wgpu::Features::POLYGON_MODE_LINE,
+            // Line polygon mode for the viewer's wireframe and BC texture sampling, where the
+            // adapter has them.
+            required_features: adapter.features()
+                & (wgpu::Features::POLYGON_MODE_LINE | wgpu::Features::TEXTURE_COMPRESSION_BC),
             required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
             experimental_features: wgpu::ExperimentalFeatures::disabled(),
             memory_hints: wgpu::MemoryHints::Performance,

@@ -583,6 +583,21 @@ impl Renderer {
                 let r0 = mat.fresnel_r0.lerp(base.truncate(), metal);
                 let dview = view(&mat.diffuse_map, true);
                 let nview = view(&mat.normal_map, false);
+                // 2: a two-channel BC5 normal map sampled as is (the shader rebuilds z).
+                let two_channel = mat
+                    .normal_map
+                    .as_ref()
+                    .and_then(|n| textures.get(n))
+                    .is_some_and(|img| {
+                        matches!(img.bc, Some((5, _))) && texture::uses_bc(device, img)
+                    });
+                let normal_flag = if nview.is_none() {
+                    0.0
+                } else if two_channel {
+                    2.0
+                } else {
+                    1.0
+                };
                 let u = MaterialUniform {
                     diffuse: (base.truncate() * (1.0 - metal * 0.8))
                         .extend(base.w)
@@ -590,7 +605,7 @@ impl Renderer {
                     fresnel_r0: r0.extend(mat.roughness.clamp(0.0, 1.0)).to_array(),
                     flags: [
                         dview.is_some() as u32 as f32,
-                        nview.is_some() as u32 as f32,
+                        normal_flag,
                         (model.handedness == Handedness::Right) as u32 as f32,
                         if mat.alpha_clip {
                             mat.alpha_cutoff

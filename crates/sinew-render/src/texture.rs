@@ -1,7 +1,8 @@
 //! Texture upload: decoded RGBA8 images to sampled wgpu textures.
 
-/// A decoded image the renderer can upload: RGBA8 rows, top to bottom.
-#[derive(Clone, Debug, PartialEq, Eq)]
+/// A decoded image the renderer can upload: RGBA8 rows, top to bottom; optionally also its
+/// BC-compressed blocks, uploaded as they are where the adapter samples BC textures.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Image {
     /// Width in pixels.
     pub width: u32,
@@ -9,6 +10,18 @@ pub struct Image {
     pub height: u32,
     /// `width * height * 4` bytes.
     pub rgba: Vec<u8>,
+    /// `(1 | 3 | 5, blocks)`: the BC1/BC3/BC5 blocks of the same image.
+    pub bc: Option<(u8, Vec<u8>)>,
+}
+
+/// True when `image` will be uploaded as BC blocks on `device`.
+pub fn uses_bc(device: &wgpu::Device, image: &Image) -> bool {
+    image.bc.is_some()
+        && device
+            .features()
+            .contains(wgpu::Features::TEXTURE_COMPRESSION_BC)
+        && image.width % 4 == 0
+        && image.height % 4 == 0
 }
 
 /// Uploads an image; `srgb` for colour maps (sampled as linear values in the shader).
@@ -71,6 +84,7 @@ pub fn solid(
             width: 1,
             height: 1,
             rgba: rgba.to_vec(),
+            bc: None,
         },
         srgb,
         "solid",

@@ -407,3 +407,78 @@ fn uniform_palette_fallback_draws_the_same_picture() {
         "{differ} pixels differ between the storage and uniform palettes"
     );
 }
+
+#[test]
+fn bc_textures_upload_compressed_and_look_like_the_decoded_ones() {
+    let Some(mut r) = renderer("bc textures") else {
+        return;
+    };
+    // An 8x8 BC1 texture: four blocks of red, green, blue and white endpoints (index 0).
+    let colours: [u16; 4] = [0xF800, 0x07E0, 0x001F, 0xFFFF];
+    let mut blocks = Vec::new();
+    for c in colours {
+        blocks.extend_from_slice(&c.to_le_bytes());
+        blocks.extend_from_slice(&0u16.to_le_bytes());
+        blocks.extend_from_slice(&[0; 4]);
+    }
+    let mut rgba = vec![0u8; 8 * 8 * 4];
+    for y in 0..8 {
+        for x in 0..8 {
+            let c = match (x / 4, y / 4) {
+                (0, 0) => [255, 0, 0],
+                (1, 0) => [0, 255, 0],
+                (0, 1) => [0, 0, 255],
+                _ => [255, 255, 255],
+            };
+            rgba[(y * 8 + x) * 4..][..4].copy_from_slice(&[c[0], c[1], c[2], 255]);
+        }
+    }
+    let mut m = demo::build();
+    m.materials[1].diffuse_map = Some("checker.dds".into());
+    let bounds = bounds_over_clip(&m, None);
+    let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
+    let mut frame = Frame::new(&m);
+    frame.evaluate(&m, None, 0.0, false).unwrap();
+    let opts = RenderOptions {
+        width: 128,
+        height: 128,
+        ..Default::default()
+    };
+    let decoded = sinew_render::Image {
+        width: 8,
+        height: 8,
+        rgba: rgba.clone(),
+        bc: None,
+    };
+    let compressed = sinew_render::Image {
+        width: 8,
+        height: 8,
+        rgba,
+        bc: Some((1, blocks)),
+    };
+    let tex = |img: sinew_render::Image| HashMap::from([("checker.dds".to_string(), img)]);
+    let a = r.upload(&m, &tex(decoded)).unwrap();
+    let a = r.render(&a, &m, &frame, &camera, bounds, &opts).unwrap();
+    let uses = sinew_render::texture::uses_bc(&r.gpu.device, &compressed);
+    let b = r.upload(&m, &tex(compressed)).unwrap();
+    let b = r.render(&b, &m, &frame, &camera, bounds, &opts).unwrap();
+    if !uses {
+        eprintln!("this adapter cannot sample BC textures: both paths used the decoded image");
+    }
+    let differ = a
+        .pixels()
+        .zip(b.pixels())
+        .filter(|(x, y)| x.0.iter().zip(y.0).any(|(p, q)| p.abs_diff(q) > 3))
+        .count();
+    assert!(
+        differ < 20,
+        "{differ} pixels differ between the compressed and decoded uploads"
+    );
+    // The texture is really used: the shirt is no longer its plain blue.
+    let plain = r.upload(&m, &HashMap::new()).unwrap();
+    let c = r
+        .render(&plain, &m, &frame, &camera, bounds, &opts)
+        .unwrap();
+    let changed = a.pixels().zip(c.pixels()).filter(|(x, y)| x != y).count();
+    assert!(changed > 200, "the texture changed only {changed} pixels");
+}

@@ -16,7 +16,7 @@ struct Camera {
 struct Material {
     diffuse: vec4<f32>,
     fresnel_r0: vec4<f32>,               // w: roughness
-    flags: vec4<f32>,                    // x: has diffuse map, y: has normal map, z: tangent sign from w, w: alpha cutoff
+    flags: vec4<f32>,                    // x: has diffuse map, y: normal map (1 rgb, 2 two-channel), z: tangent sign from w, w: alpha cutoff
     model: mat4x4<f32>,                  // mesh space -> world space
 };
 
@@ -109,7 +109,11 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         let t = normalize(in.tangent.xyz - dot(in.tangent.xyz, n) * n);
         var b = cross(n, t);
         if (material.flags.z > 0.5) { b = b * in.tangent.w; }
-        let s = textureSample(normal_map, map_sampler, in.uv).xyz * 2.0 - 1.0;
+        var s = textureSample(normal_map, map_sampler, in.uv).xyz * 2.0 - 1.0;
+        if (material.flags.y > 1.5) {
+            // Two-channel (BC5) normal map: rebuild z.
+            s.z = sqrt(max(1.0 - s.x * s.x - s.y * s.y, 0.0));
+        }
         n = normalize(s.x * t + s.y * b + s.z * n);
     }
     let to_eye = normalize(camera.eye.xyz - in.world);
