@@ -125,6 +125,7 @@ pub struct Renderer {
     flat_normal: wgpu::TextureView,
     storage_palette: bool,
     target: Option<Target>,
+    lines_scratch: Vec<LineVertex>,
 }
 
 fn vertex_layout() -> wgpu::VertexBufferLayout<'static> {
@@ -454,6 +455,7 @@ impl Renderer {
             flat_normal,
             storage_palette,
             target: None,
+            lines_scratch: Vec::new(),
             gpu,
         })
     }
@@ -768,7 +770,7 @@ impl Renderer {
     }
 
     /// Writes the palettes and bone lines of `frame` (posed `model`) into `gpu`'s buffers.
-    pub fn update(&self, gpu: &ModelGpu, model: &Model, frame: &Frame) {
+    pub fn update(&mut self, gpu: &ModelGpu, model: &Model, frame: &Frame) {
         let queue = &self.gpu.queue;
         for (mesh, mg) in model.meshes.iter().zip(&gpu.meshes) {
             match mesh.skin.filter(|_| mesh.is_skinned()) {
@@ -786,7 +788,9 @@ impl Renderer {
             }
         }
         let s = gpu.size * 0.012;
-        let mut v: Vec<LineVertex> = Vec::with_capacity(gpu.line_capacity);
+        // Reused between frames: no allocation once it has grown to the model's size.
+        let mut v = std::mem::take(&mut self.lines_scratch);
+        v.clear();
         for &(b, p) in &gpu.bone_links {
             let at = frame.model[b].w_axis.truncate();
             if let Some(p) = p {
@@ -813,6 +817,7 @@ impl Renderer {
         }
         v.truncate(gpu.line_capacity);
         queue.write_buffer(&gpu.lines, 0, bytemuck::cast_slice(&v));
+        self.lines_scratch = v;
     }
 
     /// Encodes the draw of `gpu` (already [`Renderer::update`]d) into `view` / `depth`.
