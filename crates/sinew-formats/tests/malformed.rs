@@ -2,35 +2,15 @@
 //! an error at the expected line with the expected message, nothing panics, and no file
 //! makes the reader allocate much more than its own size.
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use sinew_formats::read_m3d;
 
-struct Largest;
-static LARGEST: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator; only records the largest request.
-unsafe impl GlobalAlloc for Largest {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        LARGEST.fetch_max(layout.size(), Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        LARGEST.fetch_max(new_size, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+#[path = "support/largest_alloc.rs"]
+mod largest_alloc;
 
 #[global_allocator]
-static GLOBAL: Largest = Largest;
+static GLOBAL: largest_alloc::Largest = largest_alloc::Largest;
 
 fn dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/malformed")
@@ -68,9 +48,9 @@ fn every_malformed_file_gets_a_located_error() {
             cols.next().unwrap(),
         );
         let bytes = std::fs::read(dir().join(name)).unwrap();
-        LARGEST.store(0, Ordering::Relaxed);
+        largest_alloc::reset();
         let result = std::panic::catch_unwind(|| read_m3d(name, &bytes));
-        let largest = LARGEST.load(Ordering::Relaxed);
+        let largest = largest_alloc::largest();
         let err = match result {
             Err(_) => panic!("{name}: the reader panicked"),
             Ok(Ok(_)) => panic!("{name}: loaded without error"),

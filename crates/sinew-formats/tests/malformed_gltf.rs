@@ -2,35 +2,15 @@
 //! gets an error naming the JSON path (or GLB part) and what is wrong; nothing panics; no
 //! file makes the importer allocate much more than its own size.
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use sinew_formats::read_gltf;
 
-struct Largest;
-static LARGEST: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator; only records the largest request.
-unsafe impl GlobalAlloc for Largest {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        LARGEST.fetch_max(layout.size(), Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        LARGEST.fetch_max(new_size, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+#[path = "support/largest_alloc.rs"]
+mod largest_alloc;
 
 #[global_allocator]
-static GLOBAL: Largest = Largest;
+static GLOBAL: largest_alloc::Largest = largest_alloc::Largest;
 
 #[test]
 fn the_valid_base_file_loads() {
@@ -55,9 +35,9 @@ fn every_malformed_gltf_gets_a_located_error() {
             cols.next().unwrap_or(""),
         );
         let bytes = std::fs::read(dir.join(name)).unwrap();
-        LARGEST.store(0, Ordering::Relaxed);
+        largest_alloc::reset();
         let result = std::panic::catch_unwind(|| read_gltf(name, &bytes, Some(&dir)));
-        let largest = LARGEST.load(Ordering::Relaxed);
+        let largest = largest_alloc::largest();
         let err = match result {
             Err(_) => panic!("{name}: the importer panicked"),
             Ok(Ok(_)) => panic!("{name}: loaded without error"),

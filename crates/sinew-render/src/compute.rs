@@ -108,7 +108,7 @@ impl ComputeSkinner {
         Self { pipeline, layout }
     }
 
-    /// Uploads `mesh` (at most 4 influences; rigid meshes bind to joint 0) for `instances`
+    /// Uploads `mesh` (at most 4 influences, else an error; rigid meshes bind to joint 0) for `instances`
     /// palettes of `joints` matrices.
     pub fn prepare(
         &self,
@@ -119,25 +119,20 @@ impl ComputeSkinner {
     ) -> Result<SkinJob, RenderError> {
         let device = &gpu.device;
         let n = mesh.vertex_count();
-        let skinned = mesh.is_skinned();
+        let skinned = crate::renderer::gpu_skinned(mesh)?;
         let verts: Vec<InVertex> = (0..n)
-            .map(|v| InVertex {
-                position: mesh.positions[v].extend(1.0).to_array(),
-                normal: mesh
-                    .normals
-                    .get(v)
-                    .map_or([0.0; 4], |x| x.extend(0.0).to_array()),
-                tangent: mesh.tangents.get(v).map_or([0.0; 4], |t| t.to_array()),
-                joints: if skinned {
-                    mesh.joints[v].map(u32::from)
-                } else {
-                    [0; 4]
-                },
-                weights: if skinned {
-                    mesh.weights[v]
-                } else {
-                    [1.0, 0.0, 0.0, 0.0]
-                },
+            .map(|v| {
+                let (joints, weights) = crate::renderer::influences(mesh, skinned, v);
+                InVertex {
+                    position: mesh.positions[v].extend(1.0).to_array(),
+                    normal: mesh
+                        .normals
+                        .get(v)
+                        .map_or([0.0; 4], |x| x.extend(0.0).to_array()),
+                    tangent: mesh.tangents.get(v).map_or([0.0; 4], |t| t.to_array()),
+                    joints,
+                    weights,
+                }
             })
             .collect();
         let out_bytes = (n * instances as usize * size_of::<OutVertex>()) as u64;

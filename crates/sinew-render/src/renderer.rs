@@ -499,36 +499,22 @@ impl Renderer {
             } else {
                 face_normals(mesh)
             };
-            let skinned = mesh.skin.is_some() && mesh.is_skinned();
+            let skinned = gpu_skinned(mesh)?;
             let verts: Vec<GpuVertex> = (0..n)
                 .map(|v| {
                     lo = lo.min(mesh.positions[v]);
                     hi = hi.max(mesh.positions[v]);
+                    let (joints, weights) = influences(mesh, skinned, v);
                     GpuVertex {
                         position: mesh.positions[v].to_array(),
                         normal: normals[v].to_array(),
                         uv: mesh.uvs.get(v).map_or([0.0; 2], |u| u.to_array()),
                         tangent: mesh.tangents.get(v).map_or([0.0; 4], |t| t.to_array()),
-                        joints: if skinned {
-                            mesh.joints[v].map(u32::from)
-                        } else {
-                            [0; 4]
-                        },
-                        weights: if skinned {
-                            mesh.weights[v]
-                        } else {
-                            [1.0, 0.0, 0.0, 0.0]
-                        },
+                        joints,
+                        weights,
                     }
                 })
                 .collect();
-            if !mesh.extra_joints.is_empty() {
-                // The GPU paths blend 4 influences; renormalise the 4 kept.
-                return Err(RenderError::Model(format!(
-                    "mesh '{}' has more than 4 influences per vertex: the GPU path blends 4",
-                    mesh.name
-                )));
-            }
             let palette_len = if skinned {
                 model.skins[mesh.skin.unwrap_or(0)].joints.len()
             } else {
@@ -1000,6 +986,29 @@ impl Renderer {
     ) -> Result<image::RgbaImage, RenderError> {
         self.render_offscreen(gpu, model, frame, camera, bounds, opts);
         self.read_target()
+    }
+}
+
+/// Whether the GPU skins `mesh` with its palette (`false`: a rigid mesh, drawn with a
+/// one-matrix palette). The GPU paths blend 4 influences: meshes with more are refused
+/// rather than skinned with some influences dropped.
+pub(crate) fn gpu_skinned(mesh: &sinew::Mesh) -> Result<bool, RenderError> {
+    if !mesh.extra_joints.is_empty() {
+        return Err(RenderError::Model(format!(
+            "mesh '{}' has more than 4 influences per vertex: the GPU paths blend 4",
+            mesh.name
+        )));
+    }
+    Ok(mesh.skin.is_some() && mesh.is_skinned())
+}
+
+/// Joint indices and weights of vertex `v` as the GPU reads them; rigid meshes bind every
+/// vertex to joint 0 (their node's matrix) with weight 1.
+pub(crate) fn influences(mesh: &sinew::Mesh, skinned: bool, v: usize) -> ([u32; 4], [f32; 4]) {
+    if skinned {
+        (mesh.joints[v].map(u32::from), mesh.weights[v])
+    } else {
+        ([0; 4], [1.0, 0.0, 0.0, 0.0])
     }
 }
 
