@@ -34,16 +34,29 @@ fn summary(name: &str, m: &Model) -> Value {
     })
 }
 
+/// Deepest level drawn with indentation; deeper bones print their depth instead, so the
+/// output stays linear in the bone count for any hierarchy.
+const MAX_INDENT: usize = 24;
+
+/// The bone tree, depth first, iteratively (a 50,000-bone chain must not overflow the stack).
 fn tree(m: &Model, out: &mut String) {
+    use std::fmt::Write as _;
     let s = &m.skeleton;
-    fn walk(s: &sinew::Skeleton, b: usize, depth: usize, out: &mut String) {
-        out.push_str(&format!("  {}{} [{}]\n", "  ".repeat(depth), s.names[b], b));
-        for c in s.children(b) {
-            walk(s, c, depth + 1, out);
-        }
-    }
-    for root in (0..s.len()).filter(|b| s.parents[*b].is_none()) {
-        walk(s, root, 0, out);
+    let children = s.child_lists();
+    let mut stack: Vec<(usize, usize)> = (0..s.len())
+        .rev()
+        .filter(|b| s.parents[*b].is_none())
+        .map(|b| (b, 0))
+        .collect();
+    while let Some((b, depth)) = stack.pop() {
+        let indent = "  ".repeat(depth.min(MAX_INDENT));
+        let deep = if depth > MAX_INDENT {
+            format!("(depth {depth}) ")
+        } else {
+            String::new()
+        };
+        let _ = writeln!(out, "  {indent}{deep}{} [{b}]", s.names[b]);
+        stack.extend(children[b].iter().rev().map(|c| (*c, depth + 1)));
     }
 }
 

@@ -5,6 +5,7 @@
 //! converted silently. Parse errors name the file, line and column and what was expected.
 
 pub mod convert;
+pub mod file;
 pub mod gltf;
 pub mod m3d;
 pub mod texture;

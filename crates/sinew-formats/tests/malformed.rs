@@ -47,6 +47,10 @@ fn every_malformed_file_gets_a_located_error() {
             cols.next().unwrap(),
             cols.next().unwrap(),
         );
+        assert!(
+            !fragment.is_empty(),
+            "{name}: EXPECTED needs a message fragment"
+        );
         let bytes = std::fs::read(dir().join(name)).unwrap();
         largest_alloc::reset();
         let result = std::panic::catch_unwind(|| read_m3d(name, &bytes));
@@ -87,4 +91,9 @@ fn every_malformed_file_gets_a_located_error() {
         })
         .count();
     assert_eq!(files, checked, "every corpus file has an expectation");
+}
+
+#[test]
+fn allocations_are_measured_per_thread() {
+    largest_alloc::other_threads_do_not_count();
 }

@@ -34,6 +34,10 @@ fn every_malformed_gltf_gets_a_located_error() {
             cols.next().unwrap(),
             cols.next().unwrap_or(""),
         );
+        assert!(
+            !path.is_empty() && !fragment.is_empty(),
+            "{name}: EXPECTED needs a path and a message fragment"
+        );
         let bytes = std::fs::read(dir.join(name)).unwrap();
         largest_alloc::reset();
         let result = std::panic::catch_unwind(|| read_gltf(name, &bytes, Some(&dir)));
@@ -61,4 +65,9 @@ fn every_malformed_gltf_gets_a_located_error() {
         checked += 1;
     }
     assert!(checked >= 25, "only {checked} malformed files");
+}
+
+#[test]
+fn allocations_are_measured_per_thread() {
+    largest_alloc::other_threads_do_not_count();
 }

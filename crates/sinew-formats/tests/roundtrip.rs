@@ -101,7 +101,7 @@ proptest! {
         m.clips.truncate(1);
         for (i, v) in vals.iter().enumerate() {
             m.meshes[0].positions[i] = Vec3::new(*v, -*v, v * 0.5);
-            m.meshes[0].weights[i][3] = *v;
+            m.meshes[0].weights[i][3] = v.abs();
             m.clips[0].tracks[0].translation.values[i % 2] = Vec3::splat(*v);
             m.clips[0].tracks[1].rotation.values[i % 2] = Quat::from_xyzw(*v, 0.0, 0.0, 1.0);
         }

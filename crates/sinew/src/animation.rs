@@ -319,7 +319,8 @@ fn keyed<T: KeyValue>(v: &[T], i: usize, s: f32, interp: Interpolation, dt: impl
 #[inline]
 fn segment(ts: &[f32], t: f32, key: &mut u32) -> (u32, f32) {
     let n = ts.len();
-    if t <= ts[0] {
+    // NaN is held at the first key, as `find_segment` does.
+    if t.is_nan() || t <= ts[0] {
         *key = 0;
         return (0, -1.0);
     }

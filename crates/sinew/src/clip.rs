@@ -2,6 +2,11 @@
 
 use glam::{Quat, Vec3};
 
+/// Largest key time magnitude accepted, in seconds (about 11.6 days). Loaders refuse keys
+/// beyond it, so a clip's span and any frame count derived from it stay finite and small
+/// enough to sample with f32 precision.
+pub const MAX_KEY_TIME: f32 = 1.0e6;
+
 /// How values between two keys are found (the glTF sampler modes; M3D is always linear).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Interpolation {
@@ -74,6 +79,9 @@ impl<T: Copy> Channel<T> {
         for (i, t) in self.times.iter().enumerate() {
             if !t.is_finite() {
                 return Err(format!("key {i}: time {t} is not finite"));
+            }
+            if t.abs() > MAX_KEY_TIME {
+                return Err(format!("key {i}: time {t} is outside ±{MAX_KEY_TIME} s"));
             }
             if i > 0 && *t <= self.times[i - 1] {
                 return Err(format!(

@@ -203,10 +203,11 @@ impl FastSkin {
             });
         }
         check_len("FastSkin output", len, out)?;
-        if start + len > self.len() {
+        // `start + len` may wrap for a hostile `start`: compare without adding.
+        if start > self.len() || len > self.len() - start {
             return Err(JobError::Index {
                 what: "FastSkin range end",
-                index: start + len,
+                index: start.saturating_add(len),
                 len: self.len(),
             });
         }
@@ -383,9 +384,11 @@ mod avx2 {
     /// `(a, b)` applied to `v` (w = 1 for points, 0 for vectors): x·c0 + y·c1 + z·c2 + w·c3.
     #[inline(always)]
     unsafe fn apply(a: __m256, b: __m256, v: &Vec4) -> __m128 {
-        // SAFETY: `v` is 16 readable bytes (a Vec4); AVX2 is enabled by the caller.
+        // SAFETY: `v` is 16 readable bytes (a Vec4); the load is unaligned, since glam's
+        // `Vec4` is only 4-byte aligned when any crate enables `glam/scalar-math`. AVX2 is
+        // enabled by the caller.
         unsafe {
-            let vv = _mm256_broadcast_ps(&*(v as *const Vec4 as *const __m128));
+            let vv = _mm256_broadcast_ps(&_mm_loadu_ps(v as *const Vec4 as *const f32));
             let xy = _mm256_permutevar8x32_ps(vv, _mm256_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1));
             let zw = _mm256_permutevar8x32_ps(vv, _mm256_setr_epi32(2, 2, 2, 2, 3, 3, 3, 3));
             let r = _mm256_fmadd_ps(a, xy, _mm256_mul_ps(b, zw));

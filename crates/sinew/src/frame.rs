@@ -63,6 +63,12 @@ impl Frame {
             }
             None => self.locals.copy_from_slice(&model.skeleton.rest),
         }
+        self.pose_from_locals(model)
+    }
+
+    /// Computes the to-root matrices and every skin's palette from [`Frame::locals`] as they
+    /// are (after a blend written into them, say). Allocates nothing.
+    pub fn pose_from_locals(&mut self, model: &Model) -> Result<(), JobError> {
         local_to_model(
             &model.skeleton.parents,
             &self.locals,

@@ -73,8 +73,12 @@ impl Player {
     }
 
     /// Moves time forward by `dt * speed` seconds (wall-clock `dt`), applying the loop mode.
+    /// A non-finite step (NaN or infinite `dt` or speed) leaves the time where it is.
     pub fn advance(&mut self, dt: f32) {
         let delta = dt as f64 * self.speed as f64;
+        if !delta.is_finite() {
+            return;
+        }
         if self.mode == LoopMode::Reset {
             let len = self.duration();
             self.phase += delta;
@@ -89,7 +93,8 @@ impl Player {
     }
 
     /// Jumps to clip time `t` (seconds, the clip's own time line), heading forward: as if
-    /// played from the start for `t - start` seconds, then the loop mode applies.
+    /// played from the start for `t - start` seconds, then the loop mode applies. A
+    /// non-finite `t` goes to the start.
     pub fn seek(&mut self, t: f32) {
         self.set_phase(t as f64 - self.start as f64);
     }

@@ -53,11 +53,13 @@ pub enum Segment {
     Between(usize, f32),
 }
 
-/// Finds the key segment of `t` by binary search (`times` must be non-empty).
+/// Finds the key segment of `t` by binary search (`times` must be non-empty). A NaN `t`
+/// holds the first key; infinities hold the first or last key.
 #[inline]
 pub fn find_segment(times: &[f32], t: f32) -> Segment {
     let n = times.len();
-    if n <= 1 || t <= times[0] {
+    // NaN would otherwise fall through every comparison into the search.
+    if n <= 1 || t.is_nan() || t <= times[0] {
         return Segment::First;
     }
     if t >= times[n - 1] {

@@ -151,13 +151,16 @@ impl Skeleton {
         self.names.iter().position(|n| n == name)
     }
 
-    /// The direct children of a bone, in index order.
-    pub fn children(&self, bone: usize) -> impl Iterator<Item = usize> + '_ {
-        self.parents
-            .iter()
-            .enumerate()
-            .filter(move |(_, p)| **p == Some(bone))
-            .map(|(i, _)| i)
+    /// The direct children of every bone, each list in index order; O(bones) in all (build
+    /// it once rather than scanning the parents per bone).
+    pub fn child_lists(&self) -> Vec<Vec<usize>> {
+        let mut out = vec![Vec::new(); self.parents.len()];
+        for (bone, parent) in self.parents.iter().enumerate() {
+            if let Some(p) = parent.filter(|p| *p < out.len()) {
+                out[p].push(bone);
+            }
+        }
+        out
     }
 
     /// Number of ancestors of a bone (0 for a root).

@@ -77,3 +77,76 @@ fn fast_skin_rejects_a_short_palette() {
             .is_err()
     );
 }
+
+#[test]
+fn the_simd_kernel_runs_where_the_cpu_has_it() {
+    let m = demo::build();
+    let fast = FastSkin::new(&m.meshes[0]);
+    #[cfg(target_arch = "x86_64")]
+    let has =
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma");
+    #[cfg(not(target_arch = "x86_64"))]
+    let has = false;
+    assert_eq!(
+        fast.uses_simd(),
+        has,
+        "AVX2+FMA detected: {has}, but the SIMD kernel in use: {}",
+        fast.uses_simd()
+    );
+    // CI runs on x86-64 machines with AVX2: there the SIMD kernel must be what was tested.
+    if std::env::var("CI").is_ok_and(|v| v == "true") && cfg!(target_arch = "x86_64") {
+        assert!(
+            fast.uses_simd(),
+            "CI machine without AVX2+FMA: the SIMD kernel went untested"
+        );
+    }
+}
+
+#[test]
+fn a_start_that_would_wrap_is_an_error() {
+    let m = demo::build();
+    let fast = FastSkin::new(&m.meshes[0]);
+    let mut frame = Frame::new(&m);
+    frame.evaluate(&m, Some(0), 0.2, false).unwrap();
+    let mut out = vec![Vec3::ZERO; 2];
+    for start in [usize::MAX, usize::MAX - 1, fast.len(), fast.len() - 1] {
+        assert!(
+            fast.skin_positions(&frame.palettes[0], start, &mut out)
+                .is_err(),
+            "start {start} accepted"
+        );
+    }
+}
+
+/// The demo with 8 influences on every third vertex (weights 0.3 0.2 0.1 0.1 | 0.1 0.1 0.05
+/// 0.05, over eight different joints) and more than 4 on none of the rest.
+fn eight_influence_demo() -> sinew::Model {
+    let mut m = demo::build();
+    let bones = m.skins[0].joints.len() as u16;
+    let mesh = &mut m.meshes[0];
+    let n = mesh.vertex_count();
+    mesh.extra_joints = vec![[0; 4]; n];
+    mesh.extra_weights = vec![[0.0; 4]; n];
+    for v in (0..n).step_by(3) {
+        let j: [u16; 8] = std::array::from_fn(|k| (v as u16 + 3 * k as u16) % bones);
+        mesh.joints[v] = [j[0], j[1], j[2], j[3]];
+        mesh.weights[v] = [0.3, 0.2, 0.1, 0.1];
+        mesh.extra_joints[v] = [j[4], j[5], j[6], j[7]];
+        mesh.extra_weights[v] = [0.1, 0.1, 0.05, 0.05];
+    }
+    m.validate().unwrap();
+    m
+}
+
+#[test]
+fn eight_influence_kernels_match_the_reference() {
+    let m = eight_influence_demo();
+    let mesh = &m.meshes[0];
+    let mut portable = FastSkin::new(mesh);
+    portable.force_portable();
+    for fast in [FastSkin::new(mesh), portable] {
+        // Vertices with 5..=8 influences land in the last group.
+        assert!(fast.group_ends[4] - fast.group_ends[3] >= mesh.vertex_count() / 3);
+        check(&m, &fast);
+    }
+}

@@ -63,6 +63,7 @@ fn a_frame_allocates_nothing() {
         sample_clip(&model.clips[0], &model.skeleton.rest, walk.time(), &mut a).unwrap();
         sample_clip(&model.clips[1], &model.skeleton.rest, wave.time(), &mut b).unwrap();
         blend_poses(&a, &b, 0.3, &mut frame.locals).unwrap();
+        frame.pose_from_locals(&model).unwrap();
         frame.skin(&model, true).unwrap();
         // The runtime forms: a crowd, and the grouped skinning of one instance.
         update_crowd(&model, &anims, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap();
@@ -78,6 +79,20 @@ fn a_frame_allocates_nothing() {
             .unwrap();
     }
     let after = ALLOCATIONS.load(Ordering::Relaxed);
+    // The blend reached the skinned vertices: they are the cross-fade of the two clips'
+    // poses at the last times, not the walk alone, recomputed here outside the measurement.
+    let mut expected = model.skeleton.rest.clone();
+    blend_poses(&a, &b, 0.3, &mut expected).unwrap();
+    let mut check = Frame::new(&model);
+    check.locals.copy_from_slice(&expected);
+    check.pose_from_locals(&model).unwrap();
+    check.skin(&model, true).unwrap();
+    assert_eq!(check.skinned[0].positions, frame.skinned[0].positions);
+    let mut walk_only = Frame::new(&model);
+    walk_only
+        .evaluate(&model, Some(walk.clip), walk.time(), true)
+        .unwrap();
+    assert_ne!(walk_only.skinned[0].positions, frame.skinned[0].positions);
     assert_eq!(
         after - before,
         0,

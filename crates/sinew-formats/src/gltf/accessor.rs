@@ -123,7 +123,8 @@ impl Buffers<'_> {
         if count > 0 {
             let need = (count - 1)
                 .checked_mul(stride)
-                .and_then(|x| x.checked_add(a.offset() + elem));
+                .and_then(|x| x.checked_add(a.offset()))
+                .and_then(|x| x.checked_add(elem));
             if need.is_none_or(|n| n > vbytes.len()) {
                 return Err(self.err(
                     a,

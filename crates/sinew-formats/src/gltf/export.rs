@@ -427,7 +427,7 @@ pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, G
 pub fn write_glb_file(model: &Model, path: &Path) -> Result<Vec<String>, GltfError> {
     let mut warnings = Vec::new();
     let bytes = write_glb(model, &mut warnings)?;
-    std::fs::write(path, bytes)
+    crate::file::write_atomic(path, &bytes)
         .map_err(|e| GltfError::new(&path.display().to_string(), "", e.to_string()))?;
     Ok(warnings)
 }

@@ -20,7 +20,8 @@ type InfluenceSet = (Vec<[u16; 4]>, Vec<[f32; 4]>);
 /// Reads a `.gltf` or `.glb` file; external buffers and images resolve beside it.
 pub fn read_gltf_file(path: &Path) -> Result<Model, GltfError> {
     let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| GltfError::new(&name, "", e.to_string()))?;
+    let bytes = crate::file::read_regular(path, crate::file::MAX_MODEL_BYTES)
+        .map_err(|e| GltfError::new(&name, "", e.to_string()))?;
     read_gltf(&name, &bytes, path.parent())
 }
 
@@ -103,8 +104,9 @@ fn decode_data_uri(uri: &str) -> Option<Vec<u8>> {
     base64::engine::general_purpose::STANDARD.decode(data).ok()
 }
 
-/// A relative URI (percent-decoded) resolved beside the file.
-fn read_uri(base: Option<&Path>, uri: &str) -> std::io::Result<Vec<u8>> {
+/// A relative URI (percent-decoded) resolved inside the model's folder, read from a regular
+/// file, at most `limit` bytes (`exact`: refuse a longer file; else read its first `limit`).
+fn read_uri(base: Option<&Path>, uri: &str, limit: u64, exact: bool) -> Result<Vec<u8>, String> {
     let mut decoded = Vec::with_capacity(uri.len());
     let b = uri.as_bytes();
     let mut i = 0;
@@ -123,12 +125,21 @@ fn read_uri(base: Option<&Path>, uri: &str) -> std::io::Result<Vec<u8>> {
         i += 1;
     }
     let rel = String::from_utf8_lossy(&decoded).into_owned();
-    match base {
-        Some(base) => std::fs::read(base.join(rel)),
-        None => Err(std::io::Error::other(
-            "the model was read from memory, with no folder to resolve it against",
-        )),
+    if uri.contains("://") {
+        return Err(format!(
+            "'{uri}' is not a relative file reference (only files inside the model's folder are read)"
+        ));
     }
+    let Some(base) = base else {
+        return Err("the model was read from memory, with no folder to resolve it against".into());
+    };
+    let path = crate::file::resolve_inside(base, &rel).map_err(|e| e.to_string())?;
+    let read = if exact {
+        crate::file::read_regular(&path, limit)
+    } else {
+        crate::file::read_regular_prefix(&path, limit)
+    };
+    read.map_err(|e| e.to_string())
 }
 
 fn convert_interp(i: GInterp) -> Interpolation {
@@ -141,6 +152,8 @@ fn convert_interp(i: GInterp) -> Interpolation {
 
 /// Reads glTF JSON or GLB bytes (`name` is used in errors; `base` resolves external files).
 pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model, GltfError> {
+    // A UTF-8 byte-order mark before the JSON (Windows editors write one) is not JSON.
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
     let first = bytes.iter().find(|b| !b.is_ascii_whitespace());
     if !bytes.starts_with(b"glTF") && first != Some(&b'{') {
         let found = if bytes.is_empty() {
@@ -157,11 +170,23 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
     // The gltf crate subtracts the 12-byte header from the declared length unchecked.
     if bytes.starts_with(b"glTF") && bytes.len() >= 12 {
         let length = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
-        if length < 12 {
+        if length < 20 {
             return Err(GltfError::new(
                 name,
                 "GLB header, byte 8",
-                format!("invalid GLB: declares {length} bytes, less than its own 12-byte header"),
+                format!(
+                    "invalid GLB: declares {length} bytes, less than its 12-byte header and the 8-byte header of the JSON chunk"
+                ),
+            ));
+        }
+        if length as usize != bytes.len() {
+            return Err(GltfError::new(
+                name,
+                "GLB header, byte 8",
+                format!(
+                    "invalid GLB: the header declares {length} bytes, the file has {}",
+                    bytes.len()
+                ),
             ));
         }
     }
@@ -169,6 +194,13 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
         gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| parse_error(name, e))?;
     // gltf-json's validation indexes `accessors[POSITION]` unchecked: check it first.
     let root = unchecked.document.into_json();
+    if !root.asset.version.starts_with("2.") {
+        return Err(GltfError::new(
+            name,
+            "/asset/version",
+            format!("expected glTF version 2.x, found '{}'", root.asset.version),
+        ));
+    }
     for (mi, m) in root.meshes.iter().enumerate() {
         for (pi, p) in m.primitives.iter().enumerate() {
             for (sem, a) in &p.attributes {
@@ -268,13 +300,14 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
                 .ok_or_else(|| {
                     GltfError::new(name, format!("{path}/uri"), "expected a base64 data URI")
                 })?,
-            gltf::buffer::Source::Uri(uri) => read_uri(base, uri).map_err(|e| {
-                GltfError::new(
-                    name,
-                    format!("{path}/uri"),
-                    format!("cannot read buffer file '{uri}': {e}"),
-                )
-            })?,
+            gltf::buffer::Source::Uri(uri) => read_uri(base, uri, b.length() as u64, false)
+                .map_err(|e| {
+                    GltfError::new(
+                        name,
+                        format!("{path}/uri"),
+                        format!("cannot read buffer file '{uri}': {e}"),
+                    )
+                })?,
         };
         if data.len() < b.length() {
             return Err(GltfError::new(
@@ -420,7 +453,7 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
                         GltfError::new(name, format!("{path}/uri"), "expected a base64 data URI")
                     })?)
                 } else {
-                    match read_uri(base, uri) {
+                    match read_uri(base, uri, crate::file::MAX_IMAGE_FILE_BYTES, true) {
                         Ok(b) => Some(b),
                         Err(e) => {
                             warnings.push(format!("{path}: image file '{uri}' cannot be read ({e}); materials fall back to their colours"));
@@ -577,6 +610,18 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
                 check(&format!("JOINTS_{set}"), joints.len())?;
                 let weights = buf.floats::<4>(&w)?;
                 check(&format!("WEIGHTS_{set}"), weights.len())?;
+                for (v, wv) in weights.iter().enumerate() {
+                    let sum: f32 = wv.iter().sum();
+                    if wv.iter().any(|x| *x < 0.0) || !sum.is_finite() {
+                        return Err(GltfError::new(
+                            name,
+                            format!("{ppath}/attributes/WEIGHTS_{set}"),
+                            format!(
+                                "vertex {v}: expected weights >= 0 with a finite sum, found {wv:?}"
+                            ),
+                        ));
+                    }
+                }
                 let mut js = Vec::with_capacity(n);
                 for (v, jv) in joints.iter().enumerate() {
                     if let Some(bad) = jv.iter().find(|x| **x as usize >= count) {

@@ -49,10 +49,17 @@ fn is_space(b: u8) -> bool {
 }
 
 impl<'a> Lexer<'a> {
+    /// A lexer over `src`; a leading UTF-8 byte-order mark (Windows tools write one) is
+    /// skipped, columns on the first line still count from the file's first byte.
     pub fn new(file: &'a str, src: &'a [u8]) -> Self {
+        let bom = if src.starts_with(b"\xEF\xBB\xBF") {
+            3
+        } else {
+            0
+        };
         Self {
             src,
-            pos: 0,
+            pos: bom,
             line: 1,
             line_start: 0,
             file,

@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use glam::{Mat4, Quat, Vec2, Vec3};
+use sinew::clip::MAX_KEY_TIME;
 use sinew::{Channel, Clip, Handedness, Material, Mesh, Model, Skeleton, Skin, Subset, Track};
 
 use super::M3dError;
@@ -20,12 +21,13 @@ fn capacity(count: usize, remaining: usize, min_bytes: usize) -> usize {
 /// Reads an M3D file from disk (the file name appears in error messages).
 pub fn read_m3d_file(path: &Path) -> Result<Model, M3dError> {
     let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| M3dError {
-        file: name.clone(),
-        line: 0,
-        column: 0,
-        message: e.to_string(),
-    })?;
+    let bytes =
+        crate::file::read_regular(path, crate::file::MAX_MODEL_BYTES).map_err(|e| M3dError {
+            file: name.clone(),
+            line: 0,
+            column: 0,
+            message: e.to_string(),
+        })?;
     read_m3d(&name, &bytes)
 }
 
@@ -163,10 +165,20 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
             lx.f32("a texture coordinate")?,
             lx.f32("a texture coordinate")?,
         ));
-        lx.label("BlendWeights:")?;
+        let wtok = lx.label_token("BlendWeights:")?;
         let mut w = [0f32; 4];
         for x in &mut w {
             *x = lx.f32("a blend weight")?;
+        }
+        if let Some(bad) = w.iter().find(|x| **x < 0.0) {
+            return Err(lx.error_at(&wtok, format!("expected blend weights >= 0, found {bad}")));
+        }
+        let sum: f32 = w.iter().sum();
+        if !sum.is_finite() {
+            return Err(lx.error_at(
+                &wtok,
+                format!("expected blend weights with a finite sum, found {w:?} (sum {sum})"),
+            ));
         }
         mesh.weights.push(w);
         lx.label("BlendIndices:")?;
@@ -179,7 +191,15 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
                     format!("blend index {v} out of range: the model has {n_bones} bones"),
                 ));
             }
-            *x = v as u16;
+            *x = u16::try_from(v).map_err(|_| {
+                lx.error_at(
+                    &tok,
+                    format!(
+                        "blend index {v} does not fit sinew's 16-bit joint indices (at most {} bones can carry vertices)",
+                        u16::MAX as usize + 1
+                    ),
+                )
+            })?;
         }
         mesh.joints.push(j);
     }
@@ -202,8 +222,9 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
 
     lx.banner("BoneOffsets")?;
     let mut offsets = Vec::with_capacity(capacity(n_bones, lx.remaining(), 4 * MIN_ITEM_BYTES));
+    let mut offset_tokens = Vec::with_capacity(offsets.capacity());
     for k in 0..n_bones {
-        lx.indexed_label("BoneOffset", "", k)?;
+        offset_tokens.push(lx.indexed_label("BoneOffset", "", k)?);
         let mut m = [0f32; 16];
         for x in &mut m {
             *x = lx.f32("a bone offset matrix element")?;
@@ -257,6 +278,12 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
             for _ in 0..n_keys {
                 let tok = lx.label_token("Time:")?;
                 let t = lx.f32("a key time")?;
+                if t.abs() > MAX_KEY_TIME {
+                    return Err(lx.error_at(
+                        &tok,
+                        format!("expected a key time within ±{MAX_KEY_TIME} s, found {t}"),
+                    ));
+                }
                 if let Some(&prev) = times.last()
                     && t <= prev
                 {
@@ -297,6 +324,12 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
     }
 
     let rest = Skeleton::rest_from_inverse_binds(&parents, &offsets);
+    if let Some(k) = rest.iter().position(|r| !r.is_finite()) {
+        return Err(lx.error_at(
+            &offset_tokens[k],
+            format!("bone {k}: the bind pose implied by this offset matrix is not finite (expected an invertible offset of moderate scale)"),
+        ));
+    }
     let skeleton = Skeleton {
         names: (0..n_bones).map(|k| format!("bone{k}")).collect(),
         parents,

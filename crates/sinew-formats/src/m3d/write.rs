@@ -220,7 +220,7 @@ pub fn write_m3d(model: &Model) -> Result<String, M3dError> {
 /// Writes `model` as an M3D file.
 pub fn write_m3d_file(model: &Model, path: &Path) -> Result<(), M3dError> {
     let text = write_m3d(model)?;
-    std::fs::write(path, text).map_err(|e| M3dError {
+    crate::file::write_atomic(path, text.as_bytes()).map_err(|e| M3dError {
         file: path.display().to_string(),
         line: 0,
         column: 0,

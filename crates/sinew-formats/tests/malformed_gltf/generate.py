@@ -50,7 +50,9 @@ add("truncated_bin_chunk.glb", glb[:28 + jlen + blen // 2], "GLB", "invalid GLB"
 bad = bytearray(glb); bad[0:4] = b"gLTF"; add("bad_magic.glb", bytes(bad), "byte 0", "magic 'glTF'")
 bad = bytearray(glb); bad[4:8] = struct.pack("<I", 1); add("bad_version.glb", bytes(bad), "GLB header, byte 4", "version 1, expected 2")
 bad = bytearray(glb); bad[8:12] = struct.pack("<I", len(glb) + 1000); add("length_past_end.glb", bytes(bad), "GLB header, byte 8", "declares")
-bad = bytearray(glb); bad[8:12] = struct.pack("<I", 4); add("length_below_header.glb", bytes(bad), "GLB header, byte 8", "less than its own 12-byte header")
+bad = bytearray(glb); bad[8:12] = struct.pack("<I", 4); add("length_below_header.glb", bytes(bad), "GLB header, byte 8", "declares 4 bytes, less than its 12-byte header")
+bad = bytearray(glb); bad[8:12] = struct.pack("<I", 13); add("length_13.glb", bytes(bad), "GLB header, byte 8", "declares 13 bytes, less than")
+bad = bytearray(glb); bad[8:12] = struct.pack("<I", len(glb) - 4); add("length_short_of_file.glb", bytes(bad), "GLB header, byte 8", f"declares {len(glb) - 4} bytes, the file has {len(glb)}")
 add("bad_json.gltf", b'{"asset": {"version": "2.0"}, "nodes": [ {"name": "a",, } ]}', "JSON line 1", "invalid JSON")
 add("not_json.gltf", b"\x00\x01binary garbage\xff\xfe", "byte 0", "expected glTF JSON")
 
@@ -71,7 +73,7 @@ add("node_two_parents.gltf", j, "/nodes/", "already has parent 0")
 j = gltf(base); j["accessors"][1]["type"] = "VEC2"
 add("position_wrong_type.gltf", j, "/accessors/1", "expected 3 components per element")
 j = gltf(base); j["nodes"][0]["mesh"] = 99
-add("mesh_index_invalid.gltf", j, "/nodes/0/mesh", "")
+add("mesh_index_invalid.gltf", j, "/nodes/0/mesh", "Index out of bounds")
 j = gltf(base); j["buffers"][0]["byteLength"] = len(bin_) + 4096
 add("buffer_shorter_than_declared.gltf", j, "/buffers/0/byteLength", "bytes, the data has")
 j = gltf(base); j["buffers"][0]["uri"] = "data:application/octet-stream;base64,@@@not base64@@@"
@@ -114,7 +116,22 @@ p0 = accessor_bytes_offset(base, 1)
 with_bin("nan_position.gltf", lambda b: b.__setitem__(slice(p0, p0 + 4), struct.pack("<f", float("inf"))), "/accessors/1", "not finite")
 
 j = copy.deepcopy(base); j["accessors"][7]["count"] = 3 * 10 ** 9
-add("huge_count.glb", make_glb(j, bin_), "/accessors/7", "")
+add("huge_count.glb", make_glb(j, bin_), "/accessors/7", "3000000000 elements")
+j = gltf(base); j["accessors"][1]["byteOffset"] = 2 ** 64 - 8
+add("huge_byte_offset.gltf", j, "/accessors/1", "from offset 18446744073709551608 do not fit")
+j = gltf(base); j["asset"]["version"] = "1.0"
+add("asset_version_1.gltf", j, "/asset/version", "expected glTF version 2.x, found '1.0'")
+# References outside the model's folder are refused, never read (nor embedded on export).
+j = gltf(base, "/etc/passwd")
+add("buffer_uri_absolute.gltf", j, "/buffers/0/uri", "'/etc/passwd' is an absolute path")
+j = gltf(base, "../../secret.bin")
+add("buffer_uri_escapes.gltf", j, "/buffers/0/uri", "'../../secret.bin' leads out of the model's folder")
+j = gltf(base, "sub/%2E%2E/%2E%2E/tiny.bin")
+add("buffer_uri_escapes_encoded.gltf", j, "/buffers/0/uri", "leads out of the model's folder")
+w0 = base["meshes"][0]["primitives"][0]["attributes"]["WEIGHTS_0"]
+w_at = accessor_bytes_offset(base, w0)
+with_bin("negative_weight.gltf", lambda b: b.__setitem__(slice(w_at, w_at + 4), struct.pack("<f", -0.5)), f"/meshes/0/primitives/0/attributes/WEIGHTS_0", "vertex 0: expected weights >= 0")
+with_bin("weights_sum_overflows.gltf", lambda b: b.__setitem__(slice(w_at, w_at + 8), struct.pack("<ff", 3e38, 3e38)), f"/meshes/0/primitives/0/attributes/WEIGHTS_0", "with a finite sum")
 
 for f in os.listdir(here):
     if f.endswith((".gltf", ".glb", ".bin")):

@@ -1,0 +1,210 @@
+//! File access with the rules every reader and writer here follows: read only regular files,
+//! never more than a limit the format gives; resolve a model's references (buffers, images,
+//! textures) inside the model's own folder only; write through a temporary file in the
+//! target's folder that is renamed over the target once it is complete.
+
+use std::fs::File;
+use std::io::{Read, Write};
+use std::path::{Component, Path, PathBuf};
+
+/// Largest model file read (M3D text, glTF JSON or GLB), in bytes.
+pub const MAX_MODEL_BYTES: u64 = 1 << 31;
+/// Largest image file read (PNG, JPEG, DDS), in bytes.
+pub const MAX_IMAGE_FILE_BYTES: u64 = 256 << 20;
+
+/// Reads a regular file of at most `limit` bytes. Devices, FIFOs, sockets and folders
+/// (and links to them) are refused before they are opened, so `/dev/zero` or a pipe can
+/// neither hang the reader nor feed it without end.
+pub fn read_regular(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a regular file (devices, pipes and folders are not read)",
+        ));
+    }
+    if meta.len() > limit {
+        return Err(too_large(meta.len(), limit));
+    }
+    let file = File::open(path)?;
+    let mut out = Vec::with_capacity(meta.len() as usize);
+    // A file that grows while it is read still stops at the limit.
+    file.take(limit + 1).read_to_end(&mut out)?;
+    if out.len() as u64 > limit {
+        return Err(too_large(out.len() as u64, limit));
+    }
+    Ok(out)
+}
+
+/// Reads at most the first `limit` bytes of a regular file (a glTF buffer file is read to
+/// its declared `byteLength`, whatever follows it).
+pub fn read_regular_prefix(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a regular file (devices, pipes and folders are not read)",
+        ));
+    }
+    let mut out = Vec::with_capacity(meta.len().min(limit) as usize);
+    File::open(path)?.take(limit).read_to_end(&mut out)?;
+    Ok(out)
+}
+
+fn too_large(len: u64, limit: u64) -> std::io::Error {
+    std::io::Error::new(
+        std::io::ErrorKind::InvalidData,
+        format!("{len} bytes is more than the {limit} bytes allowed here"),
+    )
+}
+
+/// Why a reference from inside a model was not followed.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Escape(pub String);
+
+impl std::fmt::Display for Escape {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// Resolves `reference` (a relative path written inside a model: a glTF URI after
+/// percent-decoding, an M3D texture name) against `folder`. Absolute paths, drive or UNC
+/// prefixes, and `..` that would climb out of `folder` are refused; so is a link inside the
+/// folder that leads out of it. The path need not exist (the caller's read says so).
+pub fn resolve_inside(folder: &Path, reference: &str) -> Result<PathBuf, Escape> {
+    let rel = Path::new(reference);
+    let mut depth = 0usize;
+    for c in rel.components() {
+        match c {
+            Component::Normal(_) => depth += 1,
+            Component::CurDir => {}
+            Component::ParentDir => {
+                depth = depth.checked_sub(1).ok_or_else(|| {
+                    Escape(format!(
+                        "'{reference}' leads out of the model's folder: only files inside it are read"
+                    ))
+                })?;
+            }
+            Component::RootDir | Component::Prefix(_) => {
+                return Err(Escape(format!(
+                    "'{reference}' is an absolute path: only files inside the model's folder are read"
+                )));
+            }
+        }
+    }
+    if reference.contains('\\') && reference.contains("..") {
+        return Err(Escape(format!(
+            "'{reference}' uses '\\' with '..': write references with '/'"
+        )));
+    }
+    let joined = folder.join(rel);
+    // Links: where both exist, the real file must lie under the real folder.
+    if let (Ok(real), Ok(real_folder)) = (joined.canonicalize(), folder.canonicalize())
+        && !real.starts_with(&real_folder)
+    {
+        return Err(Escape(format!(
+            "'{reference}' is a link that leads out of the model's folder (to {})",
+            real.display()
+        )));
+    }
+    Ok(joined)
+}
+
+/// A file being written: bytes go to a temporary file beside `target`, which replaces
+/// `target` only in [`AtomicFile::commit`]. Dropped without a commit, the temporary file is
+/// removed and `target` is untouched (a full disk or a failed encoder loses nothing).
+pub struct AtomicFile {
+    target: PathBuf,
+    temp: PathBuf,
+    file: Option<std::io::BufWriter<File>>,
+}
+
+impl AtomicFile {
+    /// Starts writing `target` (its folder must exist).
+    pub fn create(target: &Path) -> std::io::Result<Self> {
+        let folder = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let name = target
+            .file_name()
+            .ok_or_else(|| {
+                std::io::Error::new(std::io::ErrorKind::InvalidInput, "no file name to write")
+            })?
+            .to_string_lossy()
+            .into_owned();
+        for n in 0u32.. {
+            let temp = folder.join(format!(".{name}.{}-{n}.tmp", std::process::id()));
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&temp)
+            {
+                Ok(f) => {
+                    return Ok(Self {
+                        target: target.to_path_buf(),
+                        temp,
+                        file: Some(std::io::BufWriter::new(f)),
+                    });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && n < 1000 => continue,
+                Err(e) => return Err(e),
+            }
+        }
+        unreachable!("the loop returns")
+    }
+
+    /// Flushes, syncs and renames the temporary file over the target.
+    pub fn commit(mut self) -> std::io::Result<()> {
+        let file = self.file.take().expect("present until commit");
+        let result = file
+            .into_inner()
+            .map_err(|e| e.into_error())
+            .and_then(|f| f.sync_all())
+            .and_then(|()| std::fs::rename(&self.temp, &self.target));
+        if result.is_err() {
+            let _ = std::fs::remove_file(&self.temp);
+        }
+        result
+    }
+}
+
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.file.as_mut().expect("present until commit").write(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.as_mut().expect("present until commit").flush()
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.file.take().is_some() {
+            let _ = std::fs::remove_file(&self.temp);
+        }
+    }
+}
+
+/// Writes `bytes` to `target` through an [`AtomicFile`].
+pub fn write_atomic(target: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let mut f = AtomicFile::create(target)?;
+    f.write_all(bytes)?;
+    f.commit()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn references_stay_inside_the_folder() {
+        let d = Path::new("models");
+        assert_eq!(resolve_inside(d, "tex/a.png").unwrap(), d.join("tex/a.png"));
+        assert!(resolve_inside(d, "tex/../a.png").is_ok());
+        for bad in ["/etc/passwd", "../secret.txt", "a/../../b", "./../x"] {
+            assert!(resolve_inside(d, bad).is_err(), "{bad} accepted");
+        }
+    }
+}
