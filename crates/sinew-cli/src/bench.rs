@@ -49,6 +49,9 @@ fn cpu_name() -> String {
         .unwrap_or_else(|| std::env::consts::ARCH.to_string())
 }
 
+/// Memory the crowd benchmark may use (2 GiB).
+const MAX_CROWD_BYTES: u64 = 2 << 30;
+
 /// `sinew bench [MODEL] [--instances N] [--json]`.
 pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     let model = load(path)?;
@@ -216,7 +219,21 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         (None, None)
     };
 
-    // Crowd: N instances, each its own clip, start time and speed, one frame.
+    // Crowd: N instances, each its own clip, start time and speed, one frame. Its memory is
+    // known before anything is allocated: refuse a crowd past the budget, with the numbers.
+    let per_instance = std::mem::size_of::<Instance>()
+        + model
+            .skins
+            .iter()
+            .map(|s| s.joints.len() * std::mem::size_of::<glam::Mat4>() + 24)
+            .sum::<usize>()
+        + 64 * anims.iter().map(|a| a.time_line_count()).max().unwrap_or(0);
+    let need = per_instance as u64 * instances as u64;
+    if need > MAX_CROWD_BYTES {
+        bail!(
+            "--instances {instances}: the crowd would need {need} bytes ({per_instance} per instance), more than the {MAX_CROWD_BYTES} bytes this benchmark allows"
+        );
+    }
     let mut crowd: Vec<Instance> = (0..instances)
         .map(|i| {
             let c = i % anims.len();

@@ -20,6 +20,21 @@ fn extension(path: &Path) -> String {
         .to_ascii_lowercase()
 }
 
+/// Refuses to replace an existing `path` that the user did not name as the output
+/// (`named`), unless `force`; what is written goes through a temporary file either way.
+pub fn check_output(path: &Path, named: bool, force: bool) -> Result<()> {
+    if path.exists() && !named && !force {
+        bail!(
+            "{} exists and was not named as the output: not replacing it (name it explicitly, or pass --force)",
+            path.display()
+        );
+    }
+    if path.is_dir() {
+        bail!("{} is a folder, not a file to write", path.display());
+    }
+    Ok(())
+}
+
 /// Loads a model by extension; `None` or `demo` gives the built-in character.
 pub fn load(path: Option<&Path>) -> Result<Model> {
     let Some(path) = path.filter(|p| p.as_os_str() != "demo") else {
@@ -34,6 +49,10 @@ pub fn load(path: Option<&Path>) -> Result<Model> {
             }
             Ok(m)
         }
+        "" => bail!(
+            "{}: the file name has no extension to tell its format (expected .m3d, .gltf or .glb)",
+            path.display()
+        ),
         other => bail!(
             "{}: unknown model format '.{other}' (expected .m3d, .gltf or .glb)",
             path.display()
@@ -41,15 +60,33 @@ pub fn load(path: Option<&Path>) -> Result<Model> {
     }
 }
 
+/// What a saved file holds: vertices, bones, clips.
+pub struct Written {
+    pub vertices: usize,
+    pub bones: usize,
+    pub clips: usize,
+}
+
+impl Written {
+    fn of(m: &Model) -> Self {
+        Self {
+            vertices: m.vertex_count(),
+            bones: m.skeleton.len(),
+            clips: m.clips.len(),
+        }
+    }
+}
+
 /// Saves a model by extension, converting conventions where the format needs it; prints
-/// what the conversion changed or dropped.
-pub fn save(model: &Model, path: &Path) -> Result<()> {
+/// what the conversion changed or dropped and returns what the file holds.
+pub fn save(model: &Model, path: &Path) -> Result<Written> {
     match extension(path).as_str() {
         "m3d" => {
             let direct = model.handedness == sinew::Handedness::Left
                 && sinew_formats::write_m3d(model).is_ok();
             if direct {
-                return Ok(sinew_formats::write_m3d_file(model, path)?);
+                sinew_formats::write_m3d_file(model, path)?;
+                return Ok(Written::of(model));
             }
             let (m3d, notes) = sinew_formats::convert::prepare_for_m3d(model)
                 .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
@@ -59,7 +96,8 @@ pub fn save(model: &Model, path: &Path) -> Result<()> {
             for n in notes {
                 eprintln!("note: {n}");
             }
-            Ok(sinew_formats::write_m3d_file(&m3d, path)?)
+            sinew_formats::write_m3d_file(&m3d, path)?;
+            Ok(Written::of(&m3d))
         }
         "glb" => {
             if model.handedness == sinew::Handedness::Left {
@@ -71,7 +109,7 @@ pub fn save(model: &Model, path: &Path) -> Result<()> {
             for w in sinew_formats::write_glb_file(&right, path)? {
                 eprintln!("warning: {w}");
             }
-            Ok(())
+            Ok(Written::of(&right))
         }
         other => bail!(
             "{}: cannot write format '.{other}' (expected .m3d or .glb)",
@@ -80,16 +118,29 @@ pub fn save(model: &Model, path: &Path) -> Result<()> {
     }
 }
 
-/// `sinew convert`.
-pub fn convert(input: Option<&Path>, output: &Path) -> Result<()> {
+/// `sinew convert [INPUT] OUTPUT`: with one path (the demo character is written) an
+/// existing file is replaced only with `force`; with two, OUTPUT is the user's choice.
+pub fn convert(input: Option<&Path>, output: &Path, force: bool) -> Result<()> {
+    check_output(output, input.is_some(), force)?;
+    if let Some(i) = input
+        && i.canonicalize()
+            .ok()
+            .is_some_and(|c| output.canonicalize().ok() == Some(c))
+        && !force
+    {
+        bail!(
+            "{} is both the input and the output: pass --force to rewrite it in place",
+            i.display()
+        );
+    }
     let model = load(input)?;
-    save(&model, output)?;
+    let w = save(&model, output)?;
     eprintln!(
         "wrote {} ({} vertices, {} bones, {} clips)",
         output.display(),
-        model.vertex_count(),
-        model.skeleton.len(),
-        model.clips.len()
+        w.vertices,
+        w.bones,
+        w.clips
     );
     Ok(())
 }

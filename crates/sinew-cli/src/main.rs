@@ -7,6 +7,7 @@ mod info;
 mod load;
 mod render;
 mod sample;
+mod textures;
 mod view;
 
 use std::path::PathBuf;
@@ -42,8 +43,8 @@ enum Command {
         /// Clip name or index; the rest pose when absent.
         #[arg(long)]
         clip: Option<String>,
-        /// Time in seconds on the clip's own time line (repeatable).
-        #[arg(long = "time", required = true, allow_negative_numbers = true)]
+        /// Time in seconds on the clip's own time line (repeatable; finite).
+        #[arg(long = "time", required = true, allow_hyphen_values = true, value_parser = finite_f32)]
         times: Vec<f32>,
         /// Print JSON (the only output format; accepted for clarity in scripts).
         #[arg(long)]
@@ -57,20 +58,25 @@ enum Command {
         #[arg(long)]
         clip: Option<String>,
         /// Clip time of a single frame (PNG); default a third into the clip.
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_hyphen_values = true, value_parser = finite_f32)]
         time: Option<f32>,
-        /// Number of frames of an animation (GIF); default the whole clip at --fps.
+        /// Number of frames of an animation (GIF, at most 10000); default the whole clip at
+        /// --fps.
         #[arg(long)]
         frames: Option<usize>,
-        /// Frames per second of an animation.
-        #[arg(long, default_value_t = 25.0)]
+        /// Frames per second of an animation (0.1 to 1000).
+        #[arg(long, default_value_t = 25.0, value_parser = fps)]
         fps: f32,
         /// Image size, WIDTHxHEIGHT (default 800x800 for PNG, 400x400 for GIF).
         #[arg(long)]
         size: Option<String>,
-        /// Output file: .png (one frame) or .gif (the clip).
-        #[arg(long, default_value = "sinew.png")]
-        out: PathBuf,
+        /// Output file: .png (one frame) or .gif (the clip); default sinew.png, which is not
+        /// replaced if it exists unless named here or with --force.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Replace an existing output file that was not named with --out.
+        #[arg(long)]
+        force: bool,
         /// Draw the bones over the mesh.
         #[arg(long)]
         skeleton: bool,
@@ -97,19 +103,46 @@ enum Command {
     Bench {
         /// Model file; the built-in demo character when absent.
         model: Option<PathBuf>,
-        /// Instances in the crowd figure.
-        #[arg(long, default_value_t = 10_000)]
-        instances: usize,
+        /// Instances in the crowd figure (1 to 1,000,000).
+        #[arg(long, default_value_t = 10_000, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+        instances: u32,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
     },
     /// Converts a model; formats come from the extensions (.m3d, .gltf/.glb in, .m3d/.glb out).
     Convert {
-        /// Input model, then output file; with one path, the demo character is written to it.
+        /// Input model, then output file; with one path, the demo character is written to it
+        /// (an existing file is then replaced only with --force).
         #[arg(num_args = 1..=2, required = true)]
         paths: Vec<PathBuf>,
+        /// Replace an existing file not named as the second path, or rewrite the input itself.
+        #[arg(long)]
+        force: bool,
     },
+}
+
+/// A finite number of seconds (NaN and infinities are refused by name).
+fn finite_f32(s: &str) -> Result<f32, String> {
+    let v: f32 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("expected a number of seconds, found '{s}'"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("expected a finite number of seconds, found '{s}'"))
+    }
+}
+
+/// Frames per second for a GIF: 0.1 to 1000.
+fn fps(s: &str) -> Result<f32, String> {
+    let v = finite_f32(s).map_err(|_| format!("expected frames per second, found '{s}'"))?;
+    if (0.1..=1000.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("expected 0.1 to 1000 frames per second, found {v}"))
+    }
 }
 
 fn main() -> ExitCode {
@@ -130,6 +163,7 @@ fn main() -> ExitCode {
             fps,
             size,
             out,
+            force,
             skeleton,
             textures,
         } => render::run(render::Args {
@@ -139,7 +173,9 @@ fn main() -> ExitCode {
             frames,
             fps,
             size,
-            out,
+            out_named: out.is_some(),
+            out: out.unwrap_or_else(|| PathBuf::from("sinew.png")),
+            force,
             skeleton,
             textures,
         }),
@@ -153,14 +189,14 @@ fn main() -> ExitCode {
             model,
             instances,
             json,
-        } => bench::run(model.as_deref(), instances, json),
-        Command::Convert { paths } => {
+        } => bench::run(model.as_deref(), instances as usize, json),
+        Command::Convert { paths, force } => {
             let (input, output) = match paths.as_slice() {
                 [out] => (None, out.clone()),
                 [inp, out] => (Some(inp.clone()), out.clone()),
                 _ => unreachable!("clap checks 1..=2 paths"),
             };
-            load::convert(input.as_deref(), &output)
+            load::convert(input.as_deref(), &output, force)
         }
     };
     match result {

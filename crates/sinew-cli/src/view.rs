@@ -6,7 +6,7 @@ use anyhow::Result;
 use sinew_render::viewer::{self, ViewerModel, ViewerOptions};
 
 use crate::load::{load, model_name};
-use crate::render::load_textures;
+use crate::textures::load_textures;
 
 fn viewer_model(path: Option<&Path>, textures: Option<&Path>) -> Result<ViewerModel> {
     let model = load(path)?;

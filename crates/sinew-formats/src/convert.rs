@@ -148,6 +148,12 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), String> {
         skin: Some(0),
         ..Mesh::default()
     };
+    if bones > u16::MAX as usize + 1 {
+        return Err(format!(
+            "{bones} bones: M3D blend indices address at most {} bones in sinew (16-bit joint indices); nothing written",
+            u16::MAX as usize + 1
+        ));
+    }
     let mut materials: Vec<Material> = Vec::new();
     let (mut dropped, mut over4) = (0, 0);
     let mut filled: [Vec<String>; 3] = Default::default();

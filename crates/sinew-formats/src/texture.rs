@@ -59,7 +59,7 @@ pub fn dds_blocks(bytes: &[u8]) -> Option<BcImage> {
         _ => return None,
     };
     let n = w.div_ceil(4) as usize * h.div_ceil(4) as usize * if bc == 1 { 8 } else { 16 };
-    let data = dds.get_data(0).ok()?;
+    let data = first_level(&dds).ok()?;
     (data.len() >= n).then(|| BcImage {
         bc,
         width: w,
@@ -68,12 +68,48 @@ pub fn dds_blocks(bytes: &[u8]) -> Option<BcImage> {
     })
 }
 
+/// The bytes from the first mip level of the first layer on (the level is at the start of
+/// the data). `Dds::get_data` walks the header's mip count, which a hostile file sets to
+/// 4 billion; only the header's depth is checked here, sizes by the caller.
+fn first_level(dds: &Dds) -> Result<&[u8], String> {
+    if dds.get_depth() > 1 {
+        return Err(format!(
+            "DDS volume texture (depth {}): expected a 2D texture",
+            dds.get_depth()
+        ));
+    }
+    Ok(&dds.data)
+}
+
+/// Width and height from an image's header, without decoding it (PNG, JPEG, DDS).
+pub fn dimensions(name: &str, bytes: &[u8]) -> Result<(u32, u32), String> {
+    if bytes.starts_with(b"DDS ") {
+        let dds = Dds::read(bytes).map_err(|e| format!("{name}: invalid DDS: {e}"))?;
+        return Ok((dds.get_width(), dds.get_height()));
+    }
+    image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| format!("{name}: {e}"))?
+        .into_dimensions()
+        .map_err(|e| format!("{name}: {e}"))
+}
+
 /// Decodes texture file bytes (the format comes from the bytes; `name` is for messages).
+/// Sides past [`MAX_SIDE`] are refused before any pixel is allocated.
 pub fn decode(name: &str, bytes: &[u8]) -> Result<Rgba8, String> {
     if bytes.starts_with(b"DDS ") {
         return decode_dds(name, bytes);
     }
-    let img = image::load_from_memory(bytes).map_err(|e| format!("{name}: {e}"))?;
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| format!("{name}: {e}"))?;
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_SIDE);
+    limits.max_image_height = Some(MAX_SIDE);
+    // The decoded RGBA8 image and the decoder's own buffer of the same size.
+    limits.max_alloc = Some(2 * 4 * MAX_SIDE as u64 * MAX_SIDE as u64);
+    reader.limits(limits);
+    let img = reader.decode().map_err(|e| format!("{name}: {e}"))?;
     let rgba = img.to_rgba8();
     Ok(Rgba8 {
         width: rgba.width(),
@@ -120,7 +156,7 @@ fn decode_dds(name: &str, bytes: &[u8]) -> Result<Rgba8, String> {
             ));
         }
     };
-    let data = dds.get_data(0).map_err(|e| format!("{name}: {e}"))?;
+    let data = first_level(&dds).map_err(|e| format!("{name}: {e}"))?;
     let (bw, bh) = (w.div_ceil(4) as usize, h.div_ceil(4) as usize);
     let need = match kind {
         Kind::Bc1 => bw * bh * 8,
@@ -190,24 +226,34 @@ fn decode_dds(name: &str, bytes: &[u8]) -> Result<Rgba8, String> {
     })
 }
 
-/// Finds `name` (a file name, maybe with a relative path) in `dirs`, ignoring case.
-pub fn find(name: &str, dirs: &[&Path]) -> Option<PathBuf> {
-    let file = Path::new(name)
-        .file_name()?
-        .to_string_lossy()
-        .to_lowercase();
+/// Finds `name` (a file name, maybe with a relative path) in `dirs`, ignoring case. A name
+/// that is absolute or climbs out of a folder with `..` is not looked up there (the error
+/// says why); nothing outside `dirs` is read.
+pub fn find(name: &str, dirs: &[&Path]) -> Result<Option<PathBuf>, crate::file::Escape> {
+    let Some(file) = Path::new(name).file_name() else {
+        return Ok(None);
+    };
+    let file = file.to_string_lossy().to_lowercase();
     for dir in dirs {
-        let exact = dir.join(name);
+        let exact = crate::file::resolve_inside(dir, name)?;
         if exact.is_file() {
-            return Some(exact);
+            return Ok(Some(exact));
         }
-        if let Ok(entries) = std::fs::read_dir(dir) {
+        // The same name in another case, in the folder the name points into.
+        let folder = exact.parent().unwrap_or(dir);
+        if let Ok(entries) = std::fs::read_dir(folder) {
             for e in entries.flatten() {
                 if e.file_name().to_string_lossy().to_lowercase() == file && e.path().is_file() {
-                    return Some(e.path());
+                    let rel = e.path();
+                    let rel = rel
+                        .strip_prefix(dir)
+                        .unwrap_or(&rel)
+                        .to_string_lossy()
+                        .into_owned();
+                    return Ok(Some(crate::file::resolve_inside(dir, &rel)?));
                 }
             }
         }
     }
-    None
+    Ok(None)
 }

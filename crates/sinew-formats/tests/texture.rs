@@ -72,8 +72,58 @@ fn lookup_ignores_case() {
     std::fs::write(dir.join("upbody_norm.dds"), b"x").unwrap();
     assert_eq!(
         find("upBody_norm.dds", &[dir.as_path()]),
-        Some(dir.join("upbody_norm.dds"))
+        Ok(Some(dir.join("upbody_norm.dds")))
     );
-    assert_eq!(find("missing.dds", &[dir.as_path()]), None);
+    assert_eq!(find("missing.dds", &[dir.as_path()]), Ok(None));
+    // Names that leave the folder are not looked up, even when the file exists.
+    std::fs::write(dir.with_extension("secret.png"), b"x").unwrap();
+    let outside = format!(
+        "../{}",
+        dir.with_extension("secret.png")
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+    );
+    assert!(find(&outside, &[dir.as_path()]).is_err());
+    assert!(find("/etc/passwd", &[dir.as_path()]).is_err());
+    std::fs::remove_file(dir.with_extension("secret.png")).ok();
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A DDS header claiming 4 billion mip levels (and one claiming a volume) is answered at once
+/// from the first level, never by walking the mip chain.
+#[test]
+fn hostile_dds_headers_are_answered_at_once() {
+    let mut bytes = dds(DxgiFormat::R8G8B8A8_UNorm, 4, 4, &[7; 64]);
+    // DDS_HEADER starts after the 4-byte magic: flags at 8, mipMapCount at 28 (file offsets).
+    bytes[28..32].copy_from_slice(&u32::MAX.to_le_bytes());
+    let flags = u32::from_le_bytes(bytes[8..12].try_into().unwrap()) | 0x20000;
+    bytes[8..12].copy_from_slice(&flags.to_le_bytes());
+    let t = std::time::Instant::now();
+    let img = decode("mips.dds", &bytes).unwrap();
+    assert_eq!((img.width, img.height, img.pixels[0]), (4, 4, 7));
+    assert!(t.elapsed().as_secs() < 5, "took {:?}", t.elapsed());
+    let mut vol = dds(DxgiFormat::R8G8B8A8_UNorm, 4, 4, &[7; 64]);
+    // depth at 24, DDSD_DEPTH flag 0x800000
+    vol[24..28].copy_from_slice(&4u32.to_le_bytes());
+    let flags = u32::from_le_bytes(vol[8..12].try_into().unwrap()) | 0x800000;
+    vol[8..12].copy_from_slice(&flags.to_le_bytes());
+    let e = decode("volume.dds", &vol).unwrap_err();
+    assert!(e.contains("depth 4"), "{e}");
+}
+
+/// Sides past MAX_SIDE are refused from the header (no pixel buffer is made).
+#[test]
+fn oversized_images_are_refused_before_decoding() {
+    let side = sinew_formats::texture::MAX_SIDE + 1;
+    let mut png = Vec::new();
+    image::GrayImage::new(side, 1)
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    assert_eq!(
+        sinew_formats::texture::dimensions("wide.png", &png),
+        Ok((side, 1))
+    );
+    let e = decode("wide.png", &png).unwrap_err();
+    assert!(e.starts_with("wide.png: "), "{e}");
 }

@@ -60,7 +60,9 @@ impl Gpu {
             // adapter has them.
             required_features: adapter.features()
                 & (wgpu::Features::POLYGON_MODE_LINE | wgpu::Features::TEXTURE_COMPRESSION_BC),
-            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            // Exactly what the adapter has: GL adapters (llvmpipe through EGL) sit below
+            // wgpu's downlevel defaults in places, and any request above them fails.
+            required_limits: adapter.limits(),
             experimental_features: wgpu::ExperimentalFeatures::disabled(),
             memory_hints: wgpu::MemoryHints::Performance,
             trace: wgpu::Trace::Off,
@@ -87,6 +89,46 @@ impl Gpu {
             .flags
             .contains(wgpu::DownlevelFlags::VERTEX_STORAGE)
             && self.device.limits().max_storage_buffers_per_shader_stage > 0
+    }
+
+    /// True when a texture may be viewed in a format other than its own (sRGB as UNORM);
+    /// GL adapters lack it.
+    pub fn view_formats(&self) -> bool {
+        self.adapter
+            .get_downlevel_capabilities()
+            .flags
+            .contains(wgpu::DownlevelFlags::VIEW_FORMATS)
+    }
+
+    /// The largest MSAA sample count up to `want` that the adapter renders to in every format
+    /// of `formats` (1 when none).
+    pub fn sample_count(&self, want: u32, formats: &[wgpu::TextureFormat]) -> u32 {
+        [16, 8, 4, 2]
+            .into_iter()
+            .filter(|n| *n <= want)
+            .find(|n| {
+                formats.iter().all(|f| {
+                    self.adapter
+                        .get_texture_format_features(*f)
+                        .flags
+                        .sample_count_supported(*n)
+                })
+            })
+            .unwrap_or(1)
+    }
+
+    /// Runs `make` inside validation and out-of-memory error scopes: a request the device
+    /// refuses comes back as an error instead of wgpu's panic.
+    pub fn guarded<T>(&self, what: &str, make: impl FnOnce() -> T) -> Result<T, RenderError> {
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let invalid = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let value = make();
+        let e1 = pollster::block_on(invalid.pop());
+        let e2 = pollster::block_on(oom.pop());
+        match e1.or(e2) {
+            None => Ok(value),
+            Some(e) => Err(RenderError::Device(format!("{what}: {e}"))),
+        }
     }
 
     /// Waits for the queue's work to finish.

@@ -19,4 +19,4 @@ pub mod viewer;
 pub use gpu::{Gpu, RenderError};
 pub use renderer::{ModelGpu, RenderOptions, Renderer};
 pub use scene::{Camera, bounds_over_clip, facing};
-pub use texture::Image;
+pub use texture::{Image, Textures};

@@ -9,10 +9,11 @@ use wgpu::util::DeviceExt;
 
 use crate::gpu::{Gpu, RenderError};
 use crate::scene::{Camera, SceneUniform, scene_uniform};
-use crate::texture::{self, Image};
+use crate::texture::{self, Textures};
 
 const COLOR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
+/// MSAA samples wanted; fewer where the adapter cannot render them ([`Gpu::sample_count`]).
 const SAMPLES: u32 = 4;
 /// Joints a uniform-buffer palette holds (used where vertex shaders cannot read storage).
 pub const UNIFORM_PALETTE_JOINTS: usize = 256;
@@ -75,6 +76,7 @@ impl Default for RenderOptions {
     }
 }
 
+/// One mesh on the GPU (`None` in [`ModelGpu::meshes`] for a mesh with nothing to draw).
 struct MeshGpu {
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
@@ -87,22 +89,28 @@ struct MeshGpu {
 
 /// A model's meshes, materials and palettes on the GPU.
 pub struct ModelGpu {
-    meshes: Vec<MeshGpu>,
+    meshes: Vec<Option<MeshGpu>>,
     front_ccw: bool,
     lines: wgpu::Buffer,
     line_capacity: usize,
     /// Bones drawn by the overlay and the bone each connects to.
     bone_links: Vec<(usize, Option<usize>)>,
     size: f32,
+    /// What the upload left out (textures the adapter refused, empty meshes), for the caller
+    /// to report.
+    pub warnings: Vec<String>,
 }
 
 struct Target {
     size: (u32, u32),
-    msaa: wgpu::TextureView,
+    /// The multisampled colour target (`None` without MSAA: draws go to `resolve`).
+    msaa: Option<wgpu::TextureView>,
     depth: wgpu::TextureView,
     resolve: wgpu::Texture,
     resolve_view: wgpu::TextureView,
     encoded_view: wgpu::TextureView,
+    /// Where views in another format are unsupported (GL): a UNORM copy of `resolve`.
+    encoded_copy: Option<wgpu::Texture>,
     readback: wgpu::Buffer,
     padded_row: u32,
 }
@@ -124,6 +132,7 @@ pub struct Renderer {
     white: wgpu::TextureView,
     flat_normal: wgpu::TextureView,
     storage_palette: bool,
+    samples: u32,
     target: Option<Target>,
     lines_scratch: Vec<LineVertex>,
 }
@@ -157,6 +166,7 @@ impl Renderer {
     }
 
     fn with_palette(gpu: Gpu, storage_palette: bool) -> Result<Self, RenderError> {
+        let samples = gpu.sample_count(SAMPLES, &[COLOR, DEPTH]);
         let device = &gpu.device;
         let palette_decl = if storage_palette {
             "@group(2) @binding(0) var<storage, read> palette: array<mat4x4<f32>>;\nfn palette_at(i: u32) -> mat4x4<f32> { return palette[i]; }"
@@ -257,7 +267,7 @@ impl Renderer {
             }
         };
         let ms = wgpu::MultisampleState {
-            count: SAMPLES,
+            count: samples,
             mask: !0,
             alpha_to_coverage_enabled: false,
         };
@@ -454,6 +464,7 @@ impl Renderer {
             white,
             flat_normal,
             storage_palette,
+            samples,
             target: None,
             lines_scratch: Vec::new(),
             gpu,
@@ -470,30 +481,40 @@ impl Renderer {
         self.storage_palette
     }
 
-    /// Uploads a model. `textures` maps material map names to decoded images (a name without
-    /// an image is drawn with the material colour).
-    pub fn upload(
-        &self,
-        model: &Model,
-        textures: &HashMap<String, Image>,
-    ) -> Result<ModelGpu, RenderError> {
+    /// Uploads a model. `textures` maps material map names to decoded images; a name without
+    /// an image, or whose image the adapter cannot hold, is drawn with the material colour
+    /// (and named in [`ModelGpu::warnings`]). Each distinct image is uploaded once.
+    pub fn upload(&self, model: &Model, textures: &Textures) -> Result<ModelGpu, RenderError> {
         let device = &self.gpu.device;
         let queue = &self.gpu.queue;
-        let mut views: HashMap<(String, bool), wgpu::TextureView> = HashMap::new();
-        let mut view = |name: &Option<String>, srgb: bool| -> Option<wgpu::TextureView> {
+        let mut warnings = Vec::new();
+        let mut views: HashMap<(usize, bool), Option<wgpu::TextureView>> = HashMap::new();
+        let mut view = |name: &Option<String>, srgb: bool, warnings: &mut Vec<String>| {
             let name = name.as_ref()?;
             let img = textures.get(name)?;
-            Some(
-                views
-                    .entry((name.clone(), srgb))
-                    .or_insert_with(|| texture::upload(device, queue, img, srgb, name))
-                    .clone(),
-            )
+            views
+                .entry((std::sync::Arc::as_ptr(img) as usize, srgb))
+                .or_insert_with(|| match texture::upload(device, queue, img, srgb, name) {
+                    Ok(v) => Some(v),
+                    Err(e) => {
+                        warnings.push(format!("{e}; using the material colour"));
+                        None
+                    }
+                })
+                .clone()
         };
         let mut meshes = Vec::new();
         let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
         for mesh in &model.meshes {
             let n = mesh.vertex_count();
+            if n == 0 || mesh.indices.is_empty() {
+                warnings.push(format!(
+                    "mesh '{}' has no triangles: nothing to draw",
+                    mesh.name
+                ));
+                meshes.push(None);
+                continue;
+            }
             let normals = if mesh.normals.len() == n {
                 mesh.normals.clone()
             } else {
@@ -569,14 +590,15 @@ impl Renderer {
                 let metal = mat.metallic.clamp(0.0, 1.0);
                 let base = mat.diffuse;
                 let r0 = mat.fresnel_r0.lerp(base.truncate(), metal);
-                let dview = view(&mat.diffuse_map, true);
-                let nview = view(&mat.normal_map, false);
+                let dview = view(&mat.diffuse_map, true, &mut warnings);
+                let nview = view(&mat.normal_map, false, &mut warnings);
                 // 2: a two-channel BC5 normal map sampled as is (the shader rebuilds z).
                 let two_channel = mat
                     .normal_map
                     .as_ref()
                     .and_then(|n| textures.get(n))
                     .is_some_and(|img| {
+                        let img: &texture::Image = img;
                         matches!(img.bc, Some((5, _))) && texture::uses_bc(device, img)
                     });
                 let normal_flag = if nview.is_none() {
@@ -636,7 +658,7 @@ impl Renderer {
                 });
                 draws.push((3 * s.face_start, 3 * s.face_count, group));
             }
-            meshes.push(MeshGpu {
+            meshes.push(Some(MeshGpu {
                 vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("vertices"),
                     contents: bytemuck::cast_slice(&verts),
@@ -651,7 +673,7 @@ impl Renderer {
                 palette_group,
                 palette_len,
                 draws,
-            });
+            }));
         }
         // Bone overlay: joints of any skin (all bones when there is no skin), each linked to
         // its nearest drawn ancestor.
@@ -689,6 +711,7 @@ impl Renderer {
             line_capacity,
             bone_links,
             size: (hi - lo).max_element().max(1e-6),
+            warnings,
         })
     }
 
@@ -700,7 +723,8 @@ impl Renderer {
                 height: h,
                 depth_or_array_layers: 1,
             };
-            let tex = |format, samples, usage| {
+            let view_formats = self.gpu.view_formats();
+            let tex = |format, samples, usage, views: &[wgpu::TextureFormat]| {
                 device.create_texture(&wgpu::TextureDescriptor {
                     label: None,
                     size,
@@ -709,30 +733,52 @@ impl Renderer {
                     dimension: wgpu::TextureDimension::D2,
                     format,
                     usage,
-                    view_formats: if format == COLOR {
-                        &[wgpu::TextureFormat::Rgba8Unorm]
-                    } else {
-                        &[]
-                    },
+                    view_formats: views,
                 })
             };
-            let msaa = tex(COLOR, SAMPLES, wgpu::TextureUsages::RENDER_ATTACHMENT)
-                .create_view(&Default::default());
-            let depth = tex(DEPTH, SAMPLES, wgpu::TextureUsages::RENDER_ATTACHMENT)
-                .create_view(&Default::default());
+            let encoded_format = [wgpu::TextureFormat::Rgba8Unorm];
+            let msaa = (self.samples > 1).then(|| {
+                tex(
+                    COLOR,
+                    self.samples,
+                    wgpu::TextureUsages::RENDER_ATTACHMENT,
+                    &[],
+                )
+                .create_view(&Default::default())
+            });
+            let depth = tex(
+                DEPTH,
+                self.samples,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+                &[],
+            )
+            .create_view(&Default::default());
             let resolve = tex(
                 COLOR,
                 1,
                 wgpu::TextureUsages::RENDER_ATTACHMENT
                     | wgpu::TextureUsages::COPY_SRC
                     | wgpu::TextureUsages::TEXTURE_BINDING,
+                if view_formats { &encoded_format } else { &[] },
             );
             let resolve_view = resolve.create_view(&Default::default());
             // The same bytes seen as plain UNORM: gamma-encoded values, as egui expects them.
-            let encoded_view = resolve.create_view(&wgpu::TextureViewDescriptor {
-                format: Some(wgpu::TextureFormat::Rgba8Unorm),
-                ..Default::default()
-            });
+            // Without view formats (GL) they are copied into a UNORM texture per frame.
+            let (encoded_view, encoded_copy) = if view_formats {
+                let v = resolve.create_view(&wgpu::TextureViewDescriptor {
+                    format: Some(wgpu::TextureFormat::Rgba8Unorm),
+                    ..Default::default()
+                });
+                (v, None)
+            } else {
+                let t = tex(
+                    wgpu::TextureFormat::Rgba8Unorm,
+                    1,
+                    wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::TEXTURE_BINDING,
+                    &[],
+                );
+                (t.create_view(&Default::default()), Some(t))
+            };
             let padded_row = (4 * w).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
                 * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
             let readback = device.create_buffer(&wgpu::BufferDescriptor {
@@ -748,6 +794,7 @@ impl Renderer {
                 resolve,
                 resolve_view,
                 encoded_view,
+                encoded_copy,
                 readback,
                 padded_row,
             });
@@ -759,6 +806,7 @@ impl Renderer {
     pub fn update(&mut self, gpu: &ModelGpu, model: &Model, frame: &Frame) {
         let queue = &self.gpu.queue;
         for (mesh, mg) in model.meshes.iter().zip(&gpu.meshes) {
+            let Some(mg) = mg else { continue };
             match mesh.skin.filter(|_| mesh.is_skinned()) {
                 // Model-space skinning matrices (jointWorld * IBM): the mesh node's own
                 // transform does not apply to a skinned mesh.
@@ -913,15 +961,18 @@ impl Renderer {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("render"),
             });
-        self.encode(
-            &mut enc,
-            &t.msaa,
-            Some(&t.resolve_view),
-            &t.depth,
-            gpu,
-            opts,
-            line_count,
-        );
+        let (view, resolve) = match &t.msaa {
+            Some(m) => (m, Some(&t.resolve_view)),
+            None => (&t.resolve_view, None),
+        };
+        self.encode(&mut enc, view, resolve, &t.depth, gpu, opts, line_count);
+        if let Some(copy) = &t.encoded_copy {
+            enc.copy_texture_to_texture(
+                t.resolve.as_image_copy(),
+                copy.as_image_copy(),
+                t.resolve.size(),
+            );
+        }
         self.gpu.queue.submit([enc.finish()]);
         &t.encoded_view
     }
@@ -1014,7 +1065,7 @@ pub(crate) fn influences(mesh: &sinew::Mesh, skinned: bool, v: usize) -> ([u32; 
 
 /// Draws every subset of every mesh with the pipeline already set (groups 1 and 2 per draw).
 fn draw_meshes(pass: &mut wgpu::RenderPass<'_>, gpu: &ModelGpu) {
-    for m in &gpu.meshes {
+    for m in gpu.meshes.iter().flatten() {
         pass.set_bind_group(2, &m.palette_group, &[]);
         pass.set_vertex_buffer(0, m.vertices.slice(..));
         pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);

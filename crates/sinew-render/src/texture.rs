@@ -14,6 +14,10 @@ pub struct Image {
     pub bc: Option<(u8, Vec<u8>)>,
 }
 
+/// Decoded images by material map name; names that refer to the same image share one
+/// decoded copy (and one GPU texture).
+pub type Textures = std::collections::HashMap<String, std::sync::Arc<Image>>;
+
 /// True when `image` will be uploaded as BC blocks on `device`.
 pub fn uses_bc(device: &wgpu::Device, image: &Image) -> bool {
     image.bc.is_some()
@@ -24,24 +28,70 @@ pub fn uses_bc(device: &wgpu::Device, image: &Image) -> bool {
         && image.height % 4 == 0
 }
 
-/// Uploads an image; `srgb` for colour maps (sampled as linear values in the shader).
+/// Uploads an image; `srgb` for colour maps (sampled as linear values in the shader). BC
+/// blocks go up as they are where [`uses_bc`] says so, RGBA8 otherwise. An image larger than
+/// the device's largest texture, with the wrong number of bytes, or whose allocation the
+/// device refuses is an error (the caller falls back to the material colour), never a panic.
 pub fn upload(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     image: &Image,
     srgb: bool,
     label: &str,
-) -> wgpu::TextureView {
+) -> Result<wgpu::TextureView, String> {
+    let max = device.limits().max_texture_dimension_2d;
+    if image.width == 0 || image.height == 0 || image.width > max || image.height > max {
+        return Err(format!(
+            "texture '{label}' is {}x{}: this adapter takes 1..={max} pixels a side",
+            image.width, image.height
+        ));
+    }
     let size = wgpu::Extent3d {
-        width: image.width.max(1),
-        height: image.height.max(1),
+        width: image.width,
+        height: image.height,
         depth_or_array_layers: 1,
     };
-    let format = if srgb {
-        wgpu::TextureFormat::Rgba8UnormSrgb
-    } else {
-        wgpu::TextureFormat::Rgba8Unorm
+    let (format, bytes, bytes_per_row, rows) = match &image.bc {
+        Some((bc, blocks)) if uses_bc(device, image) => {
+            let (format, block) = match (bc, srgb) {
+                (1, true) => (wgpu::TextureFormat::Bc1RgbaUnormSrgb, 8),
+                (1, false) => (wgpu::TextureFormat::Bc1RgbaUnorm, 8),
+                (3, true) => (wgpu::TextureFormat::Bc3RgbaUnormSrgb, 16),
+                (3, false) => (wgpu::TextureFormat::Bc3RgbaUnorm, 16),
+                (5, _) => (wgpu::TextureFormat::Bc5RgUnorm, 16),
+                (other, _) => return Err(format!("texture '{label}': BC{other} is not uploaded")),
+            };
+            (
+                format,
+                &blocks[..],
+                image.width / 4 * block,
+                image.height / 4,
+            )
+        }
+        _ if srgb => (
+            wgpu::TextureFormat::Rgba8UnormSrgb,
+            &image.rgba[..],
+            4 * image.width,
+            image.height,
+        ),
+        _ => (
+            wgpu::TextureFormat::Rgba8Unorm,
+            &image.rgba[..],
+            4 * image.width,
+            image.height,
+        ),
     };
+    if bytes.len() as u64 != bytes_per_row as u64 * rows as u64 {
+        return Err(format!(
+            "texture '{label}': {} bytes for a {}x{} {format:?} image (expected {})",
+            bytes.len(),
+            image.width,
+            image.height,
+            bytes_per_row as u64 * rows as u64
+        ));
+    }
+    let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+    let invalid = device.push_error_scope(wgpu::ErrorFilter::Validation);
     let tex = device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
         size,
@@ -52,6 +102,13 @@ pub fn upload(
         usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
         view_formats: &[],
     });
+    let refused = pollster::block_on(invalid.pop()).or(pollster::block_on(oom.pop()));
+    if let Some(e) = refused {
+        return Err(format!(
+            "texture '{label}' ({}x{}): the device refused it: {e}",
+            image.width, image.height
+        ));
+    }
     queue.write_texture(
         wgpu::TexelCopyTextureInfo {
             texture: &tex,
@@ -59,15 +116,28 @@ pub fn upload(
             origin: wgpu::Origin3d::ZERO,
             aspect: wgpu::TextureAspect::All,
         },
-        &image.rgba,
+        bytes,
         wgpu::TexelCopyBufferLayout {
             offset: 0,
-            bytes_per_row: Some(4 * size.width),
-            rows_per_image: Some(size.height),
+            bytes_per_row: Some(bytes_per_row),
+            rows_per_image: Some(rows),
         },
         size,
     );
-    tex.create_view(&wgpu::TextureViewDescriptor::default())
+    Ok(tex.create_view(&wgpu::TextureViewDescriptor::default()))
+}
+
+/// The format `image` is uploaded in on `device` (for tests and diagnostics).
+pub fn upload_format(device: &wgpu::Device, image: &Image, srgb: bool) -> &'static str {
+    match (&image.bc, uses_bc(device, image), srgb) {
+        (Some((bc, _)), true, _) => match bc {
+            1 => "BC1",
+            3 => "BC3",
+            _ => "BC5",
+        },
+        (_, _, true) => "RGBA8 sRGB",
+        _ => "RGBA8",
+    }
 }
 
 /// A 1x1 texture of one colour.
@@ -89,4 +159,5 @@ pub fn solid(
         srgb,
         "solid",
     )
+    .expect("every adapter holds a 1x1 RGBA8 texture")
 }

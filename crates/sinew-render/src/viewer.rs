@@ -5,7 +5,6 @@
 //! frame time, and a path field to open another model (dropping a file on the window works
 //! too). The 3D view is rendered offscreen and shown as an egui image.
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
@@ -20,7 +19,7 @@ use winit::window::{Window, WindowId};
 use crate::gpu::{Gpu, RenderError};
 use crate::renderer::{ModelGpu, RenderOptions, Renderer};
 use crate::scene::{Camera, bounds_over_clip, facing};
-use crate::texture::Image;
+use crate::texture::Textures;
 
 /// A model to show: its name, the model and its decoded textures.
 pub struct ViewerModel {
@@ -29,7 +28,7 @@ pub struct ViewerModel {
     /// The model.
     pub model: Model,
     /// Decoded textures by material map name.
-    pub textures: HashMap<String, Image>,
+    pub textures: Textures,
 }
 
 /// Loads a model file for the viewer (the renderer itself never parses files).

@@ -231,6 +231,16 @@ pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, G
     let mut meshes: Vec<Value> = Vec::new();
     let mut mesh_of_node: Vec<Option<usize>> = vec![None; s.len()];
     for m in &model.meshes {
+        if m.vertex_count() == 0 || m.triangle_count() == 0 {
+            warnings.push(format!(
+                "mesh '{}' has no triangles: not written (glTF accessors hold at least one element)",
+                m.name
+            ));
+            continue;
+        }
+        let (m, notes) = super::repair::gltf_ready(m);
+        warnings.extend(notes);
+        let m = m.as_ref();
         // One primitive per subset (each has one material). A subset whose triangles stay in
         // its own vertex range gets just those vertices; otherwise it shares the whole arrays.
         let whole = [sinew::Subset {
@@ -248,7 +258,7 @@ pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, G
         };
         let mut prims = Vec::new();
         let mut shared: Option<serde_json::Map<String, Value>> = None;
-        for sub in subsets {
+        for sub in subsets.iter().filter(|s| s.face_count > 0) {
             let idx = &m.indices
                 [3 * sub.face_start as usize..3 * (sub.face_start + sub.face_count) as usize];
             let (lo, hi) = (sub.vertex_start, sub.vertex_start + sub.vertex_count);
@@ -270,6 +280,9 @@ pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, G
                 p["material"] = json!(sub.material);
             }
             prims.push(p);
+        }
+        if prims.is_empty() {
+            continue;
         }
         let node = match m.node {
             Some(n) => n,

@@ -88,6 +88,11 @@ case("trailing_data", base + "surprise\n", len(lines), "expected end of file")
 raw = base.encode().replace(b"Name: mat_a", b"Name: mat_\xff\xfe")
 cases.append(("name_not_utf8", raw, line_of("Name: mat_a"), "non-UTF-8"))
 t, l = replace_on("BoneOffset1", "BoneOffset1", "Offset1"); case("offset_label_wrong", t, l, "expected 'BoneOffset1'")
+t, l = replace_on("BlendWeights: 0.75 0.25 0 0", "0.75 0.25", "1.25 -0.25"); case("negative_weight", t, l, "expected blend weights >= 0, found -0.25")
+t, l = replace_on("BlendWeights: 0.5 0.5 0 0", "0.5 0.5", "3e38 3e38"); case("weight_sum_overflows", t, l, "with a finite sum")
+t, l = replace_on("Time: 0 Pos: 0 0 0", "Time: 0", "Time: -3e38"); case("key_time_huge", t, l, "expected a key time within")
+t, l = replace_on("Time: 1 Pos: 0 0.5 0", "Time: 1", "Time: 3e38"); case("key_time_far", t, l, "expected a key time within")
+t, l = replace_on("BoneOffset1", "BoneOffset1 1 0 0 0 0 1 0 0 0 0 1", "BoneOffset1 1e-30 0 0 0 0 1e-30 0 0 0 0 1e-30"); case("offset_scale_tiny", t, l, "bone 1: the bind pose implied by this offset matrix is not finite")
 
 here = os.path.dirname(os.path.abspath(__file__))
 for f in os.listdir(here):

@@ -1,0 +1,149 @@
+//! Texture loading for `render` and `view`: each map a material names, from the model's
+//! embedded images or from files inside the model's folder (or `--textures`), each distinct
+//! image decoded once, all of them within a decoded-memory budget.
+
+use std::collections::HashMap;
+use std::hash::{Hash, Hasher};
+use std::path::Path;
+use std::sync::Arc;
+
+use sinew::Model;
+use sinew_render::texture::{Image, Textures};
+
+/// Decoded texture memory one model may use, in bytes (RGBA8 plus BC blocks); images past
+/// it are drawn with their material colour, with a warning.
+pub const MAX_TEXTURE_BYTES: u64 = 1 << 30;
+
+/// Decoded textures for every map a material names; problems are warnings (the colour is
+/// used), printed to stderr.
+pub fn load_textures(model: &Model, model_path: Option<&Path>, extra: Option<&Path>) -> Textures {
+    let mut warn = |w: String| eprintln!("warning: {w}");
+    load_textures_within(model, model_path, extra, MAX_TEXTURE_BYTES, &mut warn)
+}
+
+/// [`load_textures`] with a chosen budget and warning sink.
+pub fn load_textures_within(
+    model: &Model,
+    model_path: Option<&Path>,
+    extra: Option<&Path>,
+    budget: u64,
+    warn: &mut dyn FnMut(String),
+) -> Textures {
+    let mut dirs: Vec<&Path> = Vec::new();
+    if let Some(d) = model_path.and_then(Path::parent) {
+        dirs.push(if d.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            d
+        });
+    }
+    if let Some(d) = extra {
+        dirs.push(d);
+    }
+    let mut out = Textures::new();
+    // Decoded images by content: names that reach the same bytes share one decode.
+    let mut by_content: HashMap<(u64, usize), Option<Arc<Image>>> = HashMap::new();
+    let mut used = 0u64;
+    let names = model
+        .materials
+        .iter()
+        .flat_map(|m| [&m.diffuse_map, &m.normal_map])
+        .flatten();
+    for name in names {
+        if out.contains_key(name) {
+            continue;
+        }
+        let bytes: Option<std::borrow::Cow<[u8]>> =
+            match model.images.iter().find(|i| &i.name == name) {
+                Some(img) => Some((&img.bytes[..]).into()),
+                None => match sinew_formats::texture::find(name, &dirs) {
+                    Err(e) => {
+                        warn(format!("texture {e}; using the material colour"));
+                        continue;
+                    }
+                    Ok(None) => None,
+                    Ok(Some(p)) => match sinew_formats::file::read_regular(
+                        &p,
+                        sinew_formats::file::MAX_IMAGE_FILE_BYTES,
+                    ) {
+                        Ok(b) => Some(b.into()),
+                        Err(e) => {
+                            warn(format!(
+                                "texture '{name}' ({}): {e}; using the material colour",
+                                p.display()
+                            ));
+                            continue;
+                        }
+                    },
+                },
+            };
+        let Some(bytes) = bytes else {
+            warn(format!(
+                "texture '{name}' not found (looked in {}); using the material colour",
+                dirs.iter()
+                    .map(|d| d.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+            continue;
+        };
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        bytes.hash(&mut h);
+        let key = (h.finish(), bytes.len());
+        let image = match by_content.get(&key) {
+            Some(done) => done.clone(),
+            None => {
+                let img = decode_within(name, &bytes, budget, &mut used, warn);
+                by_content.insert(key, img.clone());
+                img
+            }
+        };
+        if let Some(img) = image {
+            out.insert(name.clone(), img);
+        }
+    }
+    out
+}
+
+/// Decodes one image if it fits what is left of the budget (checked from its header).
+fn decode_within(
+    name: &str,
+    bytes: &[u8],
+    budget: u64,
+    used: &mut u64,
+    warn: &mut dyn FnMut(String),
+) -> Option<Arc<Image>> {
+    let (w, h) = match sinew_formats::texture::dimensions(name, bytes) {
+        Ok(d) => d,
+        Err(e) => {
+            warn(format!("texture {e}; using the material colour"));
+            return None;
+        }
+    };
+    // RGBA8, plus at most as much again for BC blocks kept beside it.
+    let cost = 4 * w as u64 * h as u64 * if bytes.starts_with(b"DDS ") { 2 } else { 1 };
+    if *used + cost > budget {
+        warn(format!(
+            "texture '{name}' ({w}x{h}) would take decoded texture memory past {budget} bytes ({} used); using the material colour",
+            *used
+        ));
+        return None;
+    }
+    match sinew_formats::texture::decode(name, bytes) {
+        Ok(t) => {
+            *used += cost;
+            // BC1/BC3/BC5 DDS blocks go to the GPU as they are where it samples them.
+            let bc = sinew_formats::texture::dds_blocks(bytes).map(|x| (x.bc, x.blocks));
+            Some(Arc::new(Image {
+                width: t.width,
+                height: t.height,
+                rgba: t.pixels,
+                bc,
+            }))
+        }
+        Err(e) => {
+            warn(format!("texture {e}; using the material colour"));
+            None
+        }
+    }
+}
