@@ -8,7 +8,7 @@ use thiserror::Error;
 pub enum RenderError {
     /// No adapter: no GPU and no software driver (install mesa-vulkan-drivers).
     #[error(
-        "no GPU adapter found ({0}); on a machine without a GPU install Mesa's software drivers (mesa-vulkan-drivers libvulkan1)"
+        "no GPU adapter found ({0}); on a machine without a GPU install Mesa's software drivers: `apt-get install mesa-vulkan-drivers libvulkan1` (Vulkan) or `apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri` (OpenGL, chosen with WGPU_BACKEND=gl)"
     )]
     NoAdapter(String),
     /// The device could not be created.

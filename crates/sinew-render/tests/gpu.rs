@@ -2,65 +2,75 @@
 //! against the CPU, rendered silhouettes against the CPU-skinned mesh projected with the same
 //! camera, facing (culling and winding), animation, and mirroring.
 
-use std::collections::HashMap;
-use std::path::PathBuf;
 
 use glam::{Mat4, Vec3, Vec4};
 use sinew::skin::{SkinnedVertices, skin_mesh};
 use sinew::{Frame, Model, demo};
 use sinew_render::compute::ComputeSkinner;
-use sinew_render::{Camera, RenderOptions, Renderer, bounds_over_clip, facing};
+use sinew_render::{Camera, RenderOptions, Renderer, Textures, bounds_over_clip, facing};
 
-/// A renderer, or `None` with a SKIPPED line; under CI a missing adapter fails the test.
-fn renderer(test: &str) -> Option<Renderer> {
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-        let d = std::env::temp_dir().join("sinew-xdg");
-        let _ = std::fs::create_dir_all(&d);
-        // SAFETY: set before any thread of this test reads the environment.
-        unsafe { std::env::set_var("XDG_RUNTIME_DIR", d) };
-    }
-    match Renderer::headless() {
-        Ok(r) => Some(r),
-        Err(e) if std::env::var("CI").as_deref() == Ok("true") => panic!("{test}: CI=true but {e}"),
-        Err(e) => {
-            eprintln!("SKIPPED {test}: {e}");
-            None
-        }
-    }
+#[path = "../../test_support/harness.rs"]
+mod harness;
+
+use harness::{Outcome, Skip};
+
+fn main() {
+    harness::run(&[
+        ("compute_skinning_matches_the_cpu", compute_skinning_matches_the_cpu),
+        (
+            "silhouettes_match_the_cpu_projection_and_faces_point_at_the_eye",
+            silhouettes_match_the_cpu_projection_and_faces_point_at_the_eye,
+        ),
+        (
+            "walk_frames_differ_and_the_right_hand_waves_on_the_right",
+            walk_frames_differ_and_the_right_hand_waves_on_the_right,
+        ),
+        (
+            "uniform_palette_fallback_draws_the_same_picture",
+            uniform_palette_fallback_draws_the_same_picture,
+        ),
+        (
+            "bc_textures_upload_compressed_and_look_like_the_decoded_ones",
+            bc_textures_upload_compressed_and_look_like_the_decoded_ones,
+        ),
+        ("empty_meshes_and_oversized_textures_are_warnings", empty_meshes_and_oversized_textures_are_warnings),
+    ])
 }
 
-fn shared(rel: &str) -> Option<Model> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data")
-        .join(rel);
-    if !p.exists() {
-        assert!(
-            std::env::var("CI").as_deref() != Ok("true"),
-            "CI=true but {} is missing",
-            p.display()
-        );
-        eprintln!("SKIPPED: {} not found", p.display());
-        return None;
-    }
-    Some(if rel.ends_with(".m3d") {
-        sinew_formats::read_m3d_file(&p).unwrap()
-    } else {
-        sinew_formats::read_gltf_file(&p).unwrap()
-    })
+/// A renderer on the adapter `WGPU_BACKEND` picks, or a skip naming why there is none.
+fn renderer() -> Result<Renderer, Skip> {
+    Renderer::headless().map_err(|e| Skip(e.to_string()))
 }
 
-fn models() -> Vec<(String, Model)> {
+/// The demo, and the shared models that are present; the skip names those that are not.
+fn models() -> (Vec<(String, Model)>, Option<Skip>) {
     let mut v = vec![("demo".to_string(), demo::build())];
+    let mut missing = Vec::new();
     for rel in [
         "soldier/soldier.m3d",
         "gltf/CesiumMan/CesiumMan.glb",
         "gltf/RiggedFigure/RiggedFigure.glb",
     ] {
-        if let Some(m) = shared(rel) {
-            v.push((rel.to_string(), m));
+        match harness::shared_file(rel) {
+            Ok(p) => v.push((
+                rel.to_string(),
+                if rel.ends_with(".m3d") {
+                    sinew_formats::read_m3d_file(&p).unwrap()
+                } else {
+                    sinew_formats::read_gltf_file(&p).unwrap()
+                },
+            )),
+            Err(Skip(why)) => missing.push(why),
         }
     }
-    v
+    let skip = (!missing.is_empty())
+        .then(|| Skip(format!("the demo was checked; {}", missing.join("; "))));
+    (v, skip)
+}
+
+/// `Ok` when every model was there, else the skip that says which were not.
+fn done(skip: Option<Skip>) -> Outcome {
+    skip.map_or(Ok(()), Err)
 }
 
 fn size(m: &Model) -> f32 {
@@ -68,13 +78,11 @@ fn size(m: &Model) -> f32 {
     (hi - lo).max_element()
 }
 
-#[test]
-fn compute_skinning_matches_the_cpu() {
-    let Some(r) = renderer("compute_skinning_matches_the_cpu") else {
-        return;
-    };
+fn compute_skinning_matches_the_cpu() -> Outcome {
+    let r = renderer()?;
     let skinner = ComputeSkinner::new(&r.gpu);
-    for (name, m) in models() {
+    let (models, skip) = models();
+    for (name, m) in models {
         let model_size = size(&m);
         let tol = 1e-4 * model_size;
         let mut frame = Frame::new(&m);
@@ -124,6 +132,7 @@ fn compute_skinning_matches_the_cpu() {
             );
         }
     }
+    done(skip)
 }
 
 /// CPU mask: every triangle of the CPU-skinned meshes projected with `view_proj` and
@@ -207,7 +216,7 @@ fn shoot(
             sinew::Handedness::Left
         };
     }
-    let gpu = r.upload(&model, &HashMap::new()).unwrap();
+    let gpu = r.upload(&model, &Textures::new()).unwrap();
     let opts = RenderOptions {
         width: w,
         height: h,
@@ -238,13 +247,11 @@ fn shoot(
     s
 }
 
-#[test]
-fn silhouettes_match_the_cpu_projection_and_faces_point_at_the_eye() {
-    let Some(mut r) = renderer("silhouettes") else {
-        return;
-    };
+fn silhouettes_match_the_cpu_projection_and_faces_point_at_the_eye() -> Outcome {
+    let mut r = renderer()?;
     let (w, h) = (512u32, 512u32);
-    for (name, m) in models() {
+    let (models, skip) = models();
+    for (name, m) in models {
         let clips: Vec<Option<usize>> = if m.clips.is_empty() {
             vec![None]
         } else {
@@ -299,13 +306,11 @@ fn silhouettes_match_the_cpu_projection_and_faces_point_at_the_eye() {
             "{name}: the facing check did not notice the wrong winding ({ok:.2})"
         );
     }
+    done(skip)
 }
 
-#[test]
-fn walk_frames_differ_and_the_right_hand_waves_on_the_right() {
-    let Some(mut r) = renderer("walk frames") else {
-        return;
-    };
+fn walk_frames_differ_and_the_right_hand_waves_on_the_right() -> Outcome {
+    let mut r = renderer()?;
     let m = demo::build();
     let (w, h) = (200u32, 200u32);
     let bounds = bounds_over_clip(&m, Some(0));
@@ -352,17 +357,17 @@ fn walk_frames_differ_and_the_right_hand_waves_on_the_right() {
         .filter(|(x, y)| *x >= 0 && *y >= 0 && (*x as u32) < w && (*y as u32) < h)
         .any(|(x, y)| shot.covered[(y as u32 * w + x as u32) as usize]);
     assert!(near, "nothing drawn at the raised right hand");
+    Ok(())
 }
 
-#[test]
-fn uniform_palette_fallback_draws_the_same_picture() {
-    let Some(mut storage) = renderer("uniform palette") else {
-        return;
-    };
+fn uniform_palette_fallback_draws_the_same_picture() -> Outcome {
+    let mut storage = renderer()?;
+    // Compared with itself the test would prove nothing: it needs both paths.
     if !storage.uses_storage_palette() {
-        eprintln!(
-            "this adapter has no vertex storage: the default path is already the uniform one"
-        );
+        return Err(Skip(format!(
+            "{} has no storage buffers in vertex shaders: only the uniform palette path exists there",
+            storage.gpu.describe()
+        )));
     }
     let mut uniform =
         Renderer::with_uniform_palette(sinew_render::Gpu::headless().unwrap()).unwrap();
@@ -379,7 +384,7 @@ fn uniform_palette_fallback_draws_the_same_picture() {
     };
     let a = storage
         .render(
-            &storage.upload(&m, &HashMap::new()).unwrap(),
+            &storage.upload(&m, &Textures::new()).unwrap(),
             &m,
             &frame,
             &camera,
@@ -389,7 +394,7 @@ fn uniform_palette_fallback_draws_the_same_picture() {
         .unwrap();
     let b = uniform
         .render(
-            &uniform.upload(&m, &HashMap::new()).unwrap(),
+            &uniform.upload(&m, &Textures::new()).unwrap(),
             &m,
             &frame,
             &camera,
@@ -406,13 +411,11 @@ fn uniform_palette_fallback_draws_the_same_picture() {
         differ < 20,
         "{differ} pixels differ between the storage and uniform palettes"
     );
+    Ok(())
 }
 
-#[test]
-fn bc_textures_upload_compressed_and_look_like_the_decoded_ones() {
-    let Some(mut r) = renderer("bc textures") else {
-        return;
-    };
+fn bc_textures_upload_compressed_and_look_like_the_decoded_ones() -> Outcome {
+    let mut r = renderer()?;
     // An 8x8 BC1 texture: four blocks of red, green, blue and white endpoints (index 0).
     let colours: [u16; 4] = [0xF800, 0x07E0, 0x001F, 0xFFFF];
     let mut blocks = Vec::new();
@@ -456,15 +459,24 @@ fn bc_textures_upload_compressed_and_look_like_the_decoded_ones() {
         rgba,
         bc: Some((1, blocks)),
     };
-    let tex = |img: sinew_render::Image| HashMap::from([("checker.dds".to_string(), img)]);
+    let tex = |img: sinew_render::Image| {
+        Textures::from([("checker.dds".to_string(), std::sync::Arc::new(img))])
+    };
+    // Compared with itself the test would prove nothing: it needs the BC path.
+    if sinew_render::texture::upload_format(&r.gpu.device, &compressed, true) != "BC1" {
+        return Err(Skip(format!(
+            "{} cannot sample BC textures: only the decoded upload exists there",
+            r.gpu.describe()
+        )));
+    }
+    assert_eq!(
+        sinew_render::texture::upload_format(&r.gpu.device, &decoded, true),
+        "RGBA8 sRGB"
+    );
     let a = r.upload(&m, &tex(decoded)).unwrap();
     let a = r.render(&a, &m, &frame, &camera, bounds, &opts).unwrap();
-    let uses = sinew_render::texture::uses_bc(&r.gpu.device, &compressed);
     let b = r.upload(&m, &tex(compressed)).unwrap();
     let b = r.render(&b, &m, &frame, &camera, bounds, &opts).unwrap();
-    if !uses {
-        eprintln!("this adapter cannot sample BC textures: both paths used the decoded image");
-    }
     let differ = a
         .pixels()
         .zip(b.pixels())
@@ -475,10 +487,66 @@ fn bc_textures_upload_compressed_and_look_like_the_decoded_ones() {
         "{differ} pixels differ between the compressed and decoded uploads"
     );
     // The texture is really used: the shirt is no longer its plain blue.
-    let plain = r.upload(&m, &HashMap::new()).unwrap();
+    let plain = r.upload(&m, &Textures::new()).unwrap();
     let c = r
         .render(&plain, &m, &frame, &camera, bounds, &opts)
         .unwrap();
     let changed = a.pixels().zip(c.pixels()).filter(|(x, y)| x != y).count();
     assert!(changed > 200, "the texture changed only {changed} pixels");
+    Ok(())
+}
+
+/// A model whose only mesh has no vertices draws the ground alone with a warning; a texture
+/// wider than the adapter's limit falls back to the material colour with a warning.
+fn empty_meshes_and_oversized_textures_are_warnings() -> Outcome {
+    let mut r = renderer()?;
+    let mut empty = demo::build();
+    for mesh in &mut empty.meshes {
+        *mesh = sinew::Mesh {
+            name: mesh.name.clone(),
+            skin: mesh.skin,
+            ..Default::default()
+        };
+    }
+    let g = r.upload(&empty, &Textures::new()).unwrap();
+    assert!(g.warnings.iter().any(|w| w.contains("no triangles")), "{:?}", g.warnings);
+    let mut frame = Frame::new(&empty);
+    frame.evaluate(&empty, None, 0.0, false).unwrap();
+    let (lo, hi) = (Vec3::splat(-1.0), Vec3::splat(1.0));
+    let camera = Camera::framing(lo, hi, 1.0, facing(&empty));
+    let opts = RenderOptions {
+        width: 64,
+        height: 64,
+        ..Default::default()
+    };
+    r.render(&g, &empty, &frame, &camera, (lo, hi), &opts).unwrap();
+
+    let m = demo::build();
+    let max = r.gpu.device.limits().max_texture_dimension_2d;
+    let wide = sinew_render::Image {
+        width: max + 1,
+        height: 4,
+        rgba: vec![255; (max as usize + 1) * 16],
+        bc: None,
+    };
+    let mut m2 = m.clone();
+    m2.materials[1].diffuse_map = Some("wide.png".into());
+    let g = r
+        .upload(&m2, &Textures::from([("wide.png".to_string(), std::sync::Arc::new(wide))]))
+        .unwrap();
+    assert!(
+        g.warnings.iter().any(|w| w.contains("wide.png") && w.contains("material colour")),
+        "{:?}",
+        g.warnings
+    );
+    // Drawn, with the material colour: the same picture as without the texture.
+    let mut frame = Frame::new(&m2);
+    frame.evaluate(&m2, None, 0.0, false).unwrap();
+    let bounds = bounds_over_clip(&m2, None);
+    let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m2));
+    let a = r.render(&g, &m2, &frame, &camera, bounds, &opts).unwrap();
+    let plain = r.upload(&m, &Textures::new()).unwrap();
+    let b = r.render(&plain, &m, &frame, &camera, bounds, &opts).unwrap();
+    assert_eq!(a, b);
+    Ok(())
 }
