@@ -5,6 +5,42 @@ use std::process::Command;
 
 use serde_json::Value;
 
+#[path = "../../test_support/harness.rs"]
+mod harness;
+
+use harness::Outcome;
+
+fn main() {
+    harness::run(&[
+        ("info_lists_the_demo", info_lists_the_demo),
+        (
+            "sample_json_follows_the_contract",
+            sample_json_follows_the_contract,
+        ),
+        (
+            "sample_without_clip_is_the_rest_pose",
+            sample_without_clip_is_the_rest_pose,
+        ),
+        (
+            "sample_soldier_matches_the_book",
+            sample_soldier_matches_the_book,
+        ),
+        (
+            "convert_writes_m3d_that_reads_back",
+            convert_writes_m3d_that_reads_back,
+        ),
+        (
+            "errors_are_reported_not_panicked",
+            errors_are_reported_not_panicked,
+        ),
+        (
+            "gltf_sample_carries_nodes_and_primitives",
+            gltf_sample_carries_nodes_and_primitives,
+        ),
+        ("convert_between_m3d_and_glb", convert_between_m3d_and_glb),
+    ])
+}
+
 fn sinew(args: &[&str]) -> (bool, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_sinew"))
         .args(args)
@@ -17,22 +53,6 @@ fn sinew(args: &[&str]) -> (bool, String, String) {
     )
 }
 
-fn data(rel: &str) -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data")
-        .join(rel);
-    if p.exists() {
-        return Some(p);
-    }
-    assert!(
-        std::env::var("CI").as_deref() != Ok("true"),
-        "CI=true but {} is missing",
-        p.display()
-    );
-    eprintln!("SKIPPED: {} not found", p.display());
-    None
-}
-
 fn floats(v: &Value) -> Vec<f32> {
     v.as_array()
         .unwrap()
@@ -41,8 +61,7 @@ fn floats(v: &Value) -> Vec<f32> {
         .collect()
 }
 
-#[test]
-fn info_lists_the_demo() {
+fn info_lists_the_demo() -> Outcome {
     let (ok, out, _) = sinew(&["info", "--json"]);
     assert!(ok);
     let v: Value = serde_json::from_str(&out).unwrap();
@@ -57,10 +76,10 @@ fn info_lists_the_demo() {
     assert_eq!(clips, ["walk", "wave"]);
     let (ok, text, _) = sinew(&["info"]);
     assert!(ok && text.contains("bone tree") && text.contains("upperarm_l"));
+    Ok(())
 }
 
-#[test]
-fn sample_json_follows_the_contract() {
+fn sample_json_follows_the_contract() -> Outcome {
     let (ok, out, err) = sinew(&[
         "sample", "--clip", "walk", "--time", "0.25", "--time", "-1", "--json",
     ]);
@@ -99,10 +118,10 @@ fn sample_json_follows_the_contract() {
     let (_, out0, _) = sinew(&["sample", "--clip", "0", "--time", "0"]);
     let v0: Value = serde_json::from_str(&out0).unwrap();
     assert_eq!(v0["frames"][0]["bones"], frames[1]["bones"]);
+    Ok(())
 }
 
-#[test]
-fn sample_without_clip_is_the_rest_pose() {
+fn sample_without_clip_is_the_rest_pose() -> Outcome {
     let (ok, out, _) = sinew(&["sample", "--time", "0"]);
     assert!(ok);
     let v: Value = serde_json::from_str(&out).unwrap();
@@ -114,16 +133,12 @@ fn sample_without_clip_is_the_rest_pose() {
             assert!((x - id).abs() < 1e-5, "{m:?}");
         }
     }
+    Ok(())
 }
 
-#[test]
-fn sample_soldier_matches_the_book() {
-    let Some(model) = data("soldier/soldier.m3d") else {
-        return;
-    };
-    let Some(reference) = data("soldier/reference_t0.5.json") else {
-        return;
-    };
+fn sample_soldier_matches_the_book() -> Outcome {
+    let model = harness::shared_file("soldier/soldier.m3d")?;
+    let reference = harness::shared_file("soldier/reference_t0.5.json")?;
     let (ok, out, err) = sinew(&[
         "sample",
         model.to_str().unwrap(),
@@ -152,10 +167,10 @@ fn sample_soldier_matches_the_book() {
             }
         }
     }
+    Ok(())
 }
 
-#[test]
-fn convert_writes_m3d_that_reads_back() {
+fn convert_writes_m3d_that_reads_back() -> Outcome {
     let dir = std::env::temp_dir().join(format!("sinew-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let out = dir.join("demo.m3d");
@@ -183,10 +198,10 @@ fn convert_writes_m3d_that_reads_back() {
         b["frames"][0]["meshes"][0]["positions"]
     );
     std::fs::remove_dir_all(&dir).ok();
+    Ok(())
 }
 
-#[test]
-fn errors_are_reported_not_panicked() {
+fn errors_are_reported_not_panicked() -> Outcome {
     let bad = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../sinew-formats/tests/malformed/parent_cycle.m3d");
     let (ok, _, err) = sinew(&["info", bad.to_str().unwrap()]);
@@ -199,13 +214,11 @@ fn errors_are_reported_not_panicked() {
     assert!(!ok && err.contains("no clip 'run'"), "{err}");
     let (ok, _, err) = sinew(&["info", "model.obj"]);
     assert!(!ok && err.contains("unknown model format"), "{err}");
+    Ok(())
 }
 
-#[test]
-fn gltf_sample_carries_nodes_and_primitives() {
-    let Some(p) = data("gltf/CesiumMan/CesiumMan.glb") else {
-        return;
-    };
+fn gltf_sample_carries_nodes_and_primitives() -> Outcome {
+    let p = harness::shared_file("gltf/CesiumMan/CesiumMan.glb")?;
     let (ok, out, err) = sinew(&[
         "sample",
         p.to_str().unwrap(),
@@ -234,9 +247,7 @@ fn gltf_sample_carries_nodes_and_primitives() {
     );
     assert_eq!(mesh["positions"].as_array().unwrap().len(), 3273);
     // Node animation without a skin samples too.
-    let Some(it) = data("gltf/InterpolationTest/InterpolationTest.glb") else {
-        return;
-    };
+    let it = harness::shared_file("gltf/InterpolationTest/InterpolationTest.glb")?;
     let (ok, out, err) = sinew(&[
         "sample",
         it.to_str().unwrap(),
@@ -250,10 +261,10 @@ fn gltf_sample_carries_nodes_and_primitives() {
     let v: Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["clip"], "Step Translation");
     assert!(v["frames"][0]["skins"].as_array().unwrap().is_empty());
+    Ok(())
 }
 
-#[test]
-fn convert_between_m3d_and_glb() {
+fn convert_between_m3d_and_glb() -> Outcome {
     let dir = std::env::temp_dir().join(format!("sinew-cli-glb-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let glb = dir.join("demo.glb");
@@ -286,4 +297,5 @@ fn convert_between_m3d_and_glb() {
         }
     }
     std::fs::remove_dir_all(&dir).ok();
+    Ok(())
 }

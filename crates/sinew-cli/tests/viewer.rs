@@ -11,15 +11,23 @@ fn have(cmd: &str) -> bool {
         .is_ok_and(|o| o.status.success())
 }
 
-#[test]
-fn viewer_opens_under_xvfb_and_shows_the_character() {
+#[path = "../../test_support/harness.rs"]
+mod harness;
+
+use harness::{Outcome, Skip};
+
+fn main() {
+    harness::run(&[(
+        "viewer_opens_under_xvfb_and_shows_the_character",
+        viewer_opens_under_xvfb_and_shows_the_character,
+    )])
+}
+
+fn viewer_opens_under_xvfb_and_shows_the_character() -> Outcome {
     if !have("xvfb-run") {
-        assert!(
-            std::env::var("CI").as_deref() != Ok("true"),
-            "CI=true but xvfb-run is missing (.ci/run installs xvfb)"
-        );
-        eprintln!("SKIPPED viewer test: xvfb-run not found (apt-get install xvfb xauth)");
-        return;
+        return Err(Skip(
+            "xvfb-run not found (apt-get install xvfb xauth; .ci/run installs it)".into(),
+        ));
     }
     let dir = std::env::temp_dir().join(format!("sinew-viewer-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -72,4 +80,5 @@ fn viewer_opens_under_xvfb_and_shows_the_character() {
         100.0 * share
     );
     std::fs::remove_dir_all(&dir).ok();
+    Ok(())
 }

@@ -2,7 +2,24 @@
 //! skinned asset an independent f64 implementation of the glTF spec (node animation,
 //! world matrices, joint matrices, skinning) over the `gltf` crate's own accessor readers.
 
-mod common;
+#[path = "../../test_support/harness.rs"]
+mod harness;
+
+use harness::Outcome;
+
+fn main() {
+    harness::run(&[
+        ("cesium_man_matches_three_js", cesium_man_matches_three_js),
+        (
+            "every_skinned_asset_matches_an_independent_f64_implementation",
+            every_skinned_asset_matches_an_independent_f64_implementation,
+        ),
+        (
+            "joint_and_weight_component_types_skin_identically",
+            joint_and_weight_component_types_skin_identically,
+        ),
+    ])
+}
 
 use std::path::Path;
 
@@ -57,15 +74,9 @@ fn size(m: &Model) -> f32 {
     (hi - lo).max_element().max(1e-6)
 }
 
-#[test]
-fn cesium_man_matches_three_js() {
-    let Some(p) = common::shared_file("gltf/CesiumMan/CesiumMan.glb", "CesiumMan") else {
-        return;
-    };
-    let Some(rp) = common::shared_file("gltf/CesiumMan/reference.json", "CesiumMan reference")
-    else {
-        return;
-    };
+fn cesium_man_matches_three_js() -> Outcome {
+    let p = harness::shared_file("gltf/CesiumMan/CesiumMan.glb")?;
+    let rp = harness::shared_file("gltf/CesiumMan/reference.json")?;
     let r: Value = serde_json::from_slice(&std::fs::read(rp).unwrap()).unwrap();
     let m = read_gltf_file(&p).unwrap();
     let tol = 1e-5 * size(&m) as f64;
@@ -110,6 +121,7 @@ fn cesium_man_matches_three_js() {
             "t={t}: positions off by {worst} (tolerance {tol})"
         );
     }
+    Ok(())
 }
 
 /// glTF spec sampling in f64 from the gltf crate's readers.
@@ -329,13 +341,10 @@ fn world(r: &Reference, anim: Option<usize>, t: f64) -> Vec<DMat4> {
         .collect()
 }
 
-#[test]
-fn every_skinned_asset_matches_an_independent_f64_implementation() {
+fn every_skinned_asset_matches_an_independent_f64_implementation() -> Outcome {
     let mut checked = 0;
     for rel in SKINNED {
-        let Some(path) = common::shared_file(&format!("gltf/{rel}"), rel) else {
-            continue;
-        };
+        let path = harness::shared_file(&format!("gltf/{rel}"))?;
         let m = read_gltf_file(&path).unwrap_or_else(|e| panic!("{e}"));
         let r = reference(&path);
         let tol = 1e-5 * size(&m) as f64;
@@ -403,26 +412,18 @@ fn every_skinned_asset_matches_an_independent_f64_implementation() {
     if checked > 0 {
         assert_eq!(checked, SKINNED.len());
     }
+    Ok(())
 }
 
-#[test]
-fn joint_and_weight_component_types_skin_identically() {
-    let Some(base) = common::shared_file(
-        "gltf/AssetGenerator_Animation_Skin/Animation_Skin_00.gltf",
-        "SkinType",
-    ) else {
-        return;
-    };
+fn joint_and_weight_component_types_skin_identically() -> Outcome {
+    let base = harness::shared_file("gltf/AssetGenerator_Animation_Skin/Animation_Skin_00.gltf")?;
     let b = read_gltf_file(&base).unwrap();
     let mut fb = Frame::new(&b);
     fb.evaluate(&b, None, 0.0, false).unwrap();
     for i in 0..4 {
-        let Some(p) = common::shared_file(
-            &format!("gltf/AssetGenerator_Animation_SkinType/Animation_SkinType_0{i}.gltf"),
-            "SkinType",
-        ) else {
-            return;
-        };
+        let p = harness::shared_file(&format!(
+            "gltf/AssetGenerator_Animation_SkinType/Animation_SkinType_0{i}.gltf"
+        ))?;
         let m = read_gltf_file(&p).unwrap();
         let mut f = Frame::new(&m);
         f.evaluate(&m, None, 0.0, false).unwrap();
@@ -433,4 +434,5 @@ fn joint_and_weight_component_types_skin_identically() {
             );
         }
     }
+    Ok(())
 }

@@ -1,6 +1,28 @@
 //! Round trips through GLB export: glTF → sinew → glb → sinew, M3D → glb → M3D, glTF → M3D.
 
-mod common;
+#[path = "../../test_support/harness.rs"]
+mod harness;
+
+use harness::Outcome;
+
+fn main() {
+    harness::run(&[
+        (
+            "gltf_through_glb_gives_the_same_results",
+            gltf_through_glb_gives_the_same_results,
+        ),
+        ("soldier_m3d_to_glb_to_m3d", soldier_m3d_to_glb_to_m3d),
+        ("demo_m3d_to_glb_to_m3d", demo_m3d_to_glb_to_m3d),
+        (
+            "gltf_to_m3d_keeps_the_animation",
+            gltf_to_m3d_keeps_the_animation,
+        ),
+        (
+            "a_node_with_skinned_and_rigid_primitives_exports",
+            a_node_with_skinned_and_rigid_primitives_exports,
+        ),
+    ])
+}
 
 use glam::{Mat4, Vec3};
 use sinew::{Frame, Model, demo};
@@ -60,12 +82,9 @@ fn glb(m: &Model) -> Vec<u8> {
     bytes
 }
 
-#[test]
-fn gltf_through_glb_gives_the_same_results() {
+fn gltf_through_glb_gives_the_same_results() -> Outcome {
     for rel in ASSETS {
-        let Some(p) = common::shared_file(&format!("gltf/{rel}"), rel) else {
-            continue;
-        };
+        let p = harness::shared_file(&format!("gltf/{rel}"))?;
         let a = read_gltf_file(&p).unwrap();
         let b = read_gltf("exported.glb", &glb(&a), None).unwrap();
         assert_eq!(a.meshes.len(), b.meshes.len(), "{rel}");
@@ -91,6 +110,7 @@ fn gltf_through_glb_gives_the_same_results() {
             }
         }
     }
+    Ok(())
 }
 
 fn facing_fraction(m: &Model) -> f64 {
@@ -155,25 +175,20 @@ fn soldier_like_round_trip(m: &Model, what: &str) {
     }
 }
 
-#[test]
-fn soldier_m3d_to_glb_to_m3d() {
-    let Some(p) = common::shared_file("soldier/soldier.m3d", "soldier glb") else {
-        return;
-    };
+fn soldier_m3d_to_glb_to_m3d() -> Outcome {
+    let p = harness::shared_file("soldier/soldier.m3d")?;
     soldier_like_round_trip(&read_m3d_file(&p).unwrap(), "soldier");
+    Ok(())
 }
 
-#[test]
-fn demo_m3d_to_glb_to_m3d() {
+fn demo_m3d_to_glb_to_m3d() -> Outcome {
     soldier_like_round_trip(&demo::build(), "demo");
+    Ok(())
 }
 
-#[test]
-fn gltf_to_m3d_keeps_the_animation() {
+fn gltf_to_m3d_keeps_the_animation() -> Outcome {
     for rel in ASSETS.iter().filter(|r| !r.contains("Interpolation")) {
-        let Some(p) = common::shared_file(&format!("gltf/{rel}"), rel) else {
-            continue;
-        };
+        let p = harness::shared_file(&format!("gltf/{rel}"))?;
         let g = read_gltf_file(&p).unwrap();
         let (m, notes) = prepare_for_m3d(&g).unwrap();
         let m = read_m3d("converted.m3d", write_m3d(&m).unwrap().as_bytes()).unwrap();
@@ -209,10 +224,10 @@ fn gltf_to_m3d_keeps_the_animation() {
             }
         }
     }
+    Ok(())
 }
 
-#[test]
-fn a_node_with_skinned_and_rigid_primitives_exports() {
+fn a_node_with_skinned_and_rigid_primitives_exports() -> Outcome {
     // Found by fuzzing: primitives of one node, one with JOINTS_0 and one without.
     let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/tiny.glb")).unwrap();
     let mut m = read_gltf("tiny.glb", &bytes, None).unwrap();
@@ -226,4 +241,5 @@ fn a_node_with_skinned_and_rigid_primitives_exports() {
     fa.evaluate(&m, Some(0), 0.5, false).unwrap();
     fb.evaluate(&back, Some(0), 0.5, false).unwrap();
     assert_eq!(model_space(&m, &fa), model_space(&back, &fb));
+    Ok(())
 }

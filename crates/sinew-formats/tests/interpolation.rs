@@ -3,7 +3,17 @@
 //! key, LINEAR passes through the midpoint, CUBICSPLINE passes through every key and follows
 //! the Hermite basis between them.
 
-mod common;
+#[path = "../../test_support/harness.rs"]
+mod harness;
+
+use harness::Outcome;
+
+fn main() {
+    harness::run(&[(
+        "step_linear_and_cubic_spline_follow_their_keys",
+        step_linear_and_cubic_spline_follow_their_keys,
+    )])
+}
 
 use gltf::animation::util::ReadOutputs;
 use sinew::Frame;
@@ -29,14 +39,8 @@ fn keys(
     (ch.target().node().index(), times, values)
 }
 
-#[test]
-fn step_linear_and_cubic_spline_follow_their_keys() {
-    let Some(p) = common::shared_file(
-        "gltf/InterpolationTest/InterpolationTest.glb",
-        "InterpolationTest",
-    ) else {
-        return;
-    };
+fn step_linear_and_cubic_spline_follow_their_keys() -> Outcome {
+    let p = harness::shared_file("gltf/InterpolationTest/InterpolationTest.glb")?;
     let m = read_gltf_file(&p).unwrap();
     let (doc, buffers, _) = gltf::import(&p).unwrap();
     let mut f = Frame::new(&m);
@@ -98,4 +102,5 @@ fn step_linear_and_cubic_spline_follow_their_keys() {
             clip.name
         );
     }
+    Ok(())
 }

@@ -1,21 +1,56 @@
 //! The book's soldier against the reference frame made by the book's own C++ code, and
 //! against an independent double-precision recomputation at many times.
 
-mod common;
+#[path = "../../test_support/harness.rs"]
+mod harness;
+
+use harness::Outcome;
+
+fn main() {
+    harness::run(&[
+        (
+            "soldier_counts_match_the_format_notes",
+            soldier_counts_match_the_format_notes,
+        ),
+        (
+            "soldier_matches_the_book_reference_frame",
+            soldier_matches_the_book_reference_frame,
+        ),
+        (
+            "soldier_stays_within_tolerance_at_any_time",
+            soldier_stays_within_tolerance_at_any_time,
+        ),
+        (
+            "soldier_rest_pose_skins_to_the_bind_pose",
+            soldier_rest_pose_skins_to_the_bind_pose,
+        ),
+        (
+            "soldier_round_trips_through_m3d_bit_for_bit",
+            soldier_round_trips_through_m3d_bit_for_bit,
+        ),
+        (
+            "soldier_skinned_bounds_match_the_notes",
+            soldier_skinned_bounds_match_the_notes,
+        ),
+        (
+            "book_port_and_runtime_paths_agree_with_the_reference_on_soldier",
+            book_port_and_runtime_paths_agree_with_the_reference_on_soldier,
+        ),
+    ])
+}
 
 use glam::{DMat4, DQuat, DVec3, Mat4, Vec3};
 use sinew::Frame;
 use sinew::skin::SkinnedVertices;
 use sinew_formats::{read_m3d, read_m3d_file, write_m3d};
 
-fn soldier() -> Option<sinew::Model> {
-    let p = common::shared_file("soldier/soldier.m3d", "soldier")?;
-    Some(read_m3d_file(&p).expect("soldier.m3d loads"))
+fn soldier() -> Result<sinew::Model, harness::Skip> {
+    let p = harness::shared_file("soldier/soldier.m3d")?;
+    Ok(read_m3d_file(&p).expect("soldier.m3d loads"))
 }
 
-#[test]
-fn soldier_counts_match_the_format_notes() {
-    let Some(m) = soldier() else { return };
+fn soldier_counts_match_the_format_notes() -> Outcome {
+    let m = soldier()?;
     assert_eq!(m.materials.len(), 5);
     assert_eq!(m.meshes[0].subsets.len(), 5);
     assert_eq!(m.vertex_count(), 13748);
@@ -44,14 +79,12 @@ fn soldier_counts_match_the_format_notes() {
             .enumerate()
             .all(|(k, p)| p.is_none_or(|p| p < k))
     );
+    Ok(())
 }
 
-#[test]
-fn soldier_matches_the_book_reference_frame() {
-    let Some(m) = soldier() else { return };
-    let Some(rp) = common::shared_file("soldier/reference_t0.5.json", "soldier reference") else {
-        return;
-    };
+fn soldier_matches_the_book_reference_frame() -> Outcome {
+    let m = soldier()?;
+    let rp = harness::shared_file("soldier/reference_t0.5.json")?;
     let r: serde_json::Value = serde_json::from_slice(&std::fs::read(rp).unwrap()).unwrap();
     let t = r["t"].as_f64().unwrap() as f32;
     let mut frame = Frame::new(&m);
@@ -93,6 +126,7 @@ fn soldier_matches_the_book_reference_frame() {
     }
     assert!(ep <= 5e-4, "position error {ep}");
     assert!(en <= 5e-5, "normal error {en}");
+    Ok(())
 }
 
 /// DirectXMath's slerp switches to plain weights (1-s, s) at this cosine; the result is not
@@ -156,9 +190,8 @@ fn reference_palette(m: &sinew::Model, t: f64) -> Vec<DMat4> {
         .collect()
 }
 
-#[test]
-fn soldier_stays_within_tolerance_at_any_time() {
-    let Some(m) = soldier() else { return };
+fn soldier_stays_within_tolerance_at_any_time() -> Outcome {
+    let m = soldier()?;
     let mut frame = Frame::new(&m);
     let mesh = &m.meshes[0];
     for step in 0..=60 {
@@ -193,11 +226,11 @@ fn soldier_stays_within_tolerance_at_any_time() {
             assert!(d <= 5e-4, "t={t} vertex {v}: off by {d}");
         }
     }
+    Ok(())
 }
 
-#[test]
-fn soldier_rest_pose_skins_to_the_bind_pose() {
-    let Some(m) = soldier() else { return };
+fn soldier_rest_pose_skins_to_the_bind_pose() -> Outcome {
+    let m = soldier()?;
     let mut frame = Frame::new(&m);
     frame.evaluate(&m, None, 0.0, false).unwrap();
     for p in &frame.palettes[0] {
@@ -210,11 +243,11 @@ fn soldier_rest_pose_skins_to_the_bind_pose() {
         .map(|(a, b)| (*a - *b).abs().max_element())
         .fold(0f32, f32::max);
     assert!(d < 1e-3, "rest pose moved a vertex by {d}");
+    Ok(())
 }
 
-#[test]
-fn soldier_round_trips_through_m3d_bit_for_bit() {
-    let Some(m) = soldier() else { return };
+fn soldier_round_trips_through_m3d_bit_for_bit() -> Outcome {
+    let m = soldier()?;
     let text = write_m3d(&m).unwrap();
     let back = read_m3d("soldier-written.m3d", text.as_bytes()).unwrap();
     assert_eq!(back, m);
@@ -231,11 +264,11 @@ fn soldier_round_trips_through_m3d_bit_for_bit() {
             .collect()
     };
     assert_eq!(bits(&back), bits(&m));
+    Ok(())
 }
 
-#[test]
-fn soldier_skinned_bounds_match_the_notes() {
-    let Some(m) = soldier() else { return };
+fn soldier_skinned_bounds_match_the_notes() -> Outcome {
+    let m = soldier()?;
     let mut frame = Frame::new(&m);
     frame.evaluate(&m, Some(0), 0.0, false).unwrap();
     let SkinnedVertices { positions, .. } = &frame.skinned[0];
@@ -247,11 +280,11 @@ fn soldier_skinned_bounds_match_the_notes() {
         "height {lo} {hi}"
     );
     assert!(lo.x > -15.0 && hi.x < 15.0, "x {lo} {hi}");
+    Ok(())
 }
 
-#[test]
-fn book_port_and_runtime_paths_agree_with_the_reference_on_soldier() {
-    let Some(m) = soldier() else { return };
+fn book_port_and_runtime_paths_agree_with_the_reference_on_soldier() -> Outcome {
+    let m = soldier()?;
     let anim = sinew::animation::Animation::new(&m.clips[0]);
     let mut cursor = anim.cursor();
     let fast = sinew::fast_skin::FastSkin::new(&m.meshes[0]);
@@ -329,4 +362,5 @@ fn book_port_and_runtime_paths_agree_with_the_reference_on_soldier() {
             );
         }
     }
+    Ok(())
 }

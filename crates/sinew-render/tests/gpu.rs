@@ -2,7 +2,6 @@
 //! against the CPU, rendered silhouettes against the CPU-skinned mesh projected with the same
 //! camera, facing (culling and winding), animation, and mirroring.
 
-
 use glam::{Mat4, Vec3, Vec4};
 use sinew::skin::{SkinnedVertices, skin_mesh};
 use sinew::{Frame, Model, demo};
@@ -16,7 +15,10 @@ use harness::{Outcome, Skip};
 
 fn main() {
     harness::run(&[
-        ("compute_skinning_matches_the_cpu", compute_skinning_matches_the_cpu),
+        (
+            "compute_skinning_matches_the_cpu",
+            compute_skinning_matches_the_cpu,
+        ),
         (
             "silhouettes_match_the_cpu_projection_and_faces_point_at_the_eye",
             silhouettes_match_the_cpu_projection_and_faces_point_at_the_eye,
@@ -33,7 +35,10 @@ fn main() {
             "bc_textures_upload_compressed_and_look_like_the_decoded_ones",
             bc_textures_upload_compressed_and_look_like_the_decoded_ones,
         ),
-        ("empty_meshes_and_oversized_textures_are_warnings", empty_meshes_and_oversized_textures_are_warnings),
+        (
+            "empty_meshes_and_oversized_textures_are_warnings",
+            empty_meshes_and_oversized_textures_are_warnings,
+        ),
     ])
 }
 
@@ -509,7 +514,11 @@ fn empty_meshes_and_oversized_textures_are_warnings() -> Outcome {
         };
     }
     let g = r.upload(&empty, &Textures::new()).unwrap();
-    assert!(g.warnings.iter().any(|w| w.contains("no triangles")), "{:?}", g.warnings);
+    assert!(
+        g.warnings.iter().any(|w| w.contains("no triangles")),
+        "{:?}",
+        g.warnings
+    );
     let mut frame = Frame::new(&empty);
     frame.evaluate(&empty, None, 0.0, false).unwrap();
     let (lo, hi) = (Vec3::splat(-1.0), Vec3::splat(1.0));
@@ -519,7 +528,8 @@ fn empty_meshes_and_oversized_textures_are_warnings() -> Outcome {
         height: 64,
         ..Default::default()
     };
-    r.render(&g, &empty, &frame, &camera, (lo, hi), &opts).unwrap();
+    r.render(&g, &empty, &frame, &camera, (lo, hi), &opts)
+        .unwrap();
 
     let m = demo::build();
     let max = r.gpu.device.limits().max_texture_dimension_2d;
@@ -532,10 +542,15 @@ fn empty_meshes_and_oversized_textures_are_warnings() -> Outcome {
     let mut m2 = m.clone();
     m2.materials[1].diffuse_map = Some("wide.png".into());
     let g = r
-        .upload(&m2, &Textures::from([("wide.png".to_string(), std::sync::Arc::new(wide))]))
+        .upload(
+            &m2,
+            &Textures::from([("wide.png".to_string(), std::sync::Arc::new(wide))]),
+        )
         .unwrap();
     assert!(
-        g.warnings.iter().any(|w| w.contains("wide.png") && w.contains("material colour")),
+        g.warnings
+            .iter()
+            .any(|w| w.contains("wide.png") && w.contains("material colour")),
         "{:?}",
         g.warnings
     );
@@ -546,7 +561,9 @@ fn empty_meshes_and_oversized_textures_are_warnings() -> Outcome {
     let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m2));
     let a = r.render(&g, &m2, &frame, &camera, bounds, &opts).unwrap();
     let plain = r.upload(&m, &Textures::new()).unwrap();
-    let b = r.render(&plain, &m, &frame, &camera, bounds, &opts).unwrap();
+    let b = r
+        .render(&plain, &m, &frame, &camera, bounds, &opts)
+        .unwrap();
     assert_eq!(a, b);
     Ok(())
 }
