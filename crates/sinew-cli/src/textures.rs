@@ -147,3 +147,94 @@ fn decode_within(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn png(w: u32, h: u32, shade: u8) -> Vec<u8> {
+        let mut out = Vec::new();
+        image::RgbaImage::from_pixel(w, h, image::Rgba([shade, 0, 0, 255]))
+            .write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png)
+            .unwrap();
+        out
+    }
+
+    /// The demo with `names` as its materials' diffuse maps, each an embedded image.
+    fn model_with(images: &[(&str, Vec<u8>)]) -> Model {
+        let mut m = sinew::demo::build();
+        let template = m.materials[0].clone();
+        m.materials = images
+            .iter()
+            .map(|(n, _)| sinew::Material {
+                diffuse_map: Some(n.to_string()),
+                ..template.clone()
+            })
+            .collect();
+        m.images = images
+            .iter()
+            .map(|(n, b)| sinew::Image {
+                name: n.to_string(),
+                mime: "image/png".into(),
+                bytes: b.clone(),
+            })
+            .collect();
+        m
+    }
+
+    #[test]
+    fn one_image_under_many_names_is_decoded_once() {
+        let big = png(64, 64, 9);
+        let names: Vec<String> = (0..20).map(|i| format!("copy{i}.png")).collect();
+        let imgs: Vec<(&str, Vec<u8>)> = names.iter().map(|n| (n.as_str(), big.clone())).collect();
+        let m = model_with(&imgs);
+        let mut warnings = Vec::new();
+        // A budget that holds the image once but not twice.
+        let t = load_textures_within(&m, None, None, 4 * 64 * 64 + 100, &mut |w| warnings.push(w));
+        assert_eq!(t.len(), 20, "{warnings:?}");
+        assert!(warnings.is_empty(), "{warnings:?}");
+        let first = &t["copy0.png"];
+        assert!(t.values().all(|i| Arc::ptr_eq(i, first)));
+    }
+
+    #[test]
+    fn files_under_other_spellings_of_one_path_are_decoded_once() {
+        let dir = std::env::temp_dir().join(format!("sinew-tex-once-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("x.png"), png(32, 32, 1)).unwrap();
+        let mut m = sinew::demo::build();
+        let template = m.materials[0].clone();
+        m.materials = ["x.png", "./x.png", "././x.png"]
+            .iter()
+            .map(|n| sinew::Material {
+                diffuse_map: Some(n.to_string()),
+                ..template.clone()
+            })
+            .collect();
+        let mut warnings = Vec::new();
+        let t = load_textures_within(
+            &m,
+            Some(&dir.join("model.m3d")),
+            None,
+            4 * 32 * 32,
+            &mut |w| warnings.push(w),
+        );
+        assert_eq!(t.len(), 3, "{warnings:?}");
+        assert!(Arc::ptr_eq(&t["x.png"], &t["././x.png"]));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn past_the_budget_images_fall_back_with_a_warning() {
+        let m = model_with(&[("a.png", png(64, 64, 1)), ("b.png", png(64, 64, 2))]);
+        let mut warnings = Vec::new();
+        let t = load_textures_within(&m, None, None, 4 * 64 * 64, &mut |w| warnings.push(w));
+        assert_eq!(t.len(), 1);
+        assert!(
+            warnings
+                .iter()
+                .any(|w| w.contains("b.png") && w.contains("material colour")),
+            "{warnings:?}"
+        );
+    }
+}
