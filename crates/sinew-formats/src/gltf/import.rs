@@ -14,6 +14,9 @@ use sinew::{
 use super::GltfError;
 use super::accessor::Buffers;
 
+/// Most vertices one imported model may hold, over all the nodes its meshes are placed at.
+pub const MAX_MODEL_VERTICES: usize = 1 << 24;
+
 /// One JOINTS_n/WEIGHTS_n pair: four joint indices and four weights per vertex.
 type InfluenceSet = (Vec<[u16; 4]>, Vec<[f32; 4]>);
 
@@ -535,6 +538,28 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
 
     // Meshes: one per triangle primitive of each mesh node.
     let mut meshes = Vec::new();
+    // Each node that uses a mesh gets its own copy of the vertices (meshes are not instanced
+    // yet): the sum is bounded before anything is decoded, so a small file naming one mesh
+    // from thousands of nodes cannot make the importer allocate without limit.
+    let mut total_vertices = 0usize;
+    for node in doc.nodes() {
+        let Some(gmesh) = node.mesh() else { continue };
+        for prim in gmesh.primitives() {
+            let count = prim
+                .get(&gltf::Semantic::Positions)
+                .map_or(0, |a| a.count());
+            total_vertices = total_vertices.saturating_add(count);
+            if total_vertices > MAX_MODEL_VERTICES {
+                return Err(GltfError::new(
+                    name,
+                    format!("/nodes/{}/mesh", node.index()),
+                    format!(
+                        "the meshes placed at the nodes up to this one hold {total_vertices} vertices, more than the {MAX_MODEL_VERTICES} one model may have (a mesh used by many nodes counts once per node)"
+                    ),
+                ));
+            }
+        }
+    }
     for node in doc.nodes() {
         let Some(gmesh) = node.mesh() else { continue };
         let skin = node.skin().map(|s| s.index());
