@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Writes the generated fuzz seeds (git-ignored, under fuzz/seeds_gen/): a large valid file of
 each format, so that -max_len does not hide size-driven bugs, besides the small committed
-seeds in fuzz/seeds/. Run from the repository root after `cargo build --release`:
+seeds in fuzz/seeds/. Run from the repository root after `cargo build` (or --release):
 python3 fuzz/make_seeds.py"""
 import os, struct, subprocess, zlib
 
@@ -11,6 +11,8 @@ models, textures = os.path.join(out, "models"), os.path.join(out, "textures")
 os.makedirs(models, exist_ok=True)
 os.makedirs(textures, exist_ok=True)
 sinew = os.path.join(root, "target", "release", "sinew")
+if not os.path.exists(sinew):
+    sinew = os.path.join(root, "target", "debug", "sinew")
 for name in ["demo.m3d", "demo.glb"]:
     path = os.path.join(models, name)
     if os.path.exists(path):

@@ -101,7 +101,7 @@ impl Mesh {
         if !self.extra_joints.is_empty() && self.joints.is_empty() {
             return Err("extra joints without the first four".into());
         }
-        if self.indices.len() % 3 != 0 {
+        if !self.indices.len().is_multiple_of(3) {
             return Err(format!(
                 "{} indices is not a whole number of triangles",
                 self.indices.len()
