@@ -23,8 +23,11 @@ pub fn ci() -> bool {
     std::env::var("CI").is_ok_and(|v| v == "true")
 }
 
+/// One test: its name and its function.
+pub type Test = (&'static str, fn() -> Outcome);
+
 /// Runs the named tests (filters and flags as `cargo test` passes them) and exits.
-pub fn run(tests: &[(&'static str, fn() -> Outcome)]) -> ! {
+pub fn run(tests: &[Test]) -> ! {
     let args = Arguments::from_args();
     let trials = tests
         .iter()

@@ -129,7 +129,7 @@ fn sample_without_clip_is_the_rest_pose() -> Outcome {
     for m in v["frames"][0]["skins"][0]["matrices"].as_array().unwrap() {
         let m = floats(m);
         for (i, x) in m.iter().enumerate() {
-            let id = if i % 5 == 0 { 1.0 } else { 0.0 };
+            let id = if i.is_multiple_of(5) { 1.0 } else { 0.0 };
             assert!((x - id).abs() < 1e-5, "{m:?}");
         }
     }

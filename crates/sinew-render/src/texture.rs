@@ -24,8 +24,8 @@ pub fn uses_bc(device: &wgpu::Device, image: &Image) -> bool {
         && device
             .features()
             .contains(wgpu::Features::TEXTURE_COMPRESSION_BC)
-        && image.width % 4 == 0
-        && image.height % 4 == 0
+        && image.width.is_multiple_of(4)
+        && image.height.is_multiple_of(4)
 }
 
 /// Uploads an image; `srgb` for colour maps (sampled as linear values in the shader). BC

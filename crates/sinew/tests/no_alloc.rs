@@ -57,7 +57,7 @@ fn a_frame_allocates_nothing() {
         walk.advance(1.0 / 60.0);
         wave.advance(1.0 / 60.0);
         frame
-            .evaluate(&model, Some(walk.clip), walk.time(), i % 2 == 0)
+            .evaluate(&model, Some(walk.clip), walk.time(), i.is_multiple_of(2))
             .unwrap();
         // A cross-fade of two clips into the frame's local pose, then the rest of the chain.
         sample_clip(&model.clips[0], &model.skeleton.rest, walk.time(), &mut a).unwrap();

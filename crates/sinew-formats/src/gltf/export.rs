@@ -22,7 +22,7 @@ struct Out {
 
 impl Out {
     fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let mut v = json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()});
@@ -390,7 +390,7 @@ pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, G
         animations.push(json!({"name": clip.name, "samplers": samplers, "channels": channels}));
     }
 
-    while o.bin.len() % 4 != 0 {
+    while !o.bin.len().is_multiple_of(4) {
         o.bin.push(0);
     }
     let mut root = json!({
@@ -417,7 +417,7 @@ pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, G
         root["samplers"] = json!([{}]);
     }
     let mut json_bytes = serde_json::to_vec(&root).map_err(|e| err(e.to_string()))?;
-    while json_bytes.len() % 4 != 0 {
+    while !json_bytes.len().is_multiple_of(4) {
         json_bytes.push(b' ');
     }
     let total = 12 + 8 + json_bytes.len() + 8 + o.bin.len();

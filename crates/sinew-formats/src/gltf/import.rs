@@ -114,15 +114,15 @@ fn read_uri(base: Option<&Path>, uri: &str, limit: u64, exact: bool) -> Result<V
     let b = uri.as_bytes();
     let mut i = 0;
     while i < b.len() {
-        if b[i] == b'%' && i + 2 < b.len() {
-            if let Some(v) = std::str::from_utf8(&b[i + 1..i + 3])
+        if b[i] == b'%'
+            && i + 2 < b.len()
+            && let Some(v) = std::str::from_utf8(&b[i + 1..i + 3])
                 .ok()
                 .and_then(|h| u8::from_str_radix(h, 16).ok())
-            {
-                decoded.push(v);
-                i += 3;
-                continue;
-            }
+        {
+            decoded.push(v);
+            i += 3;
+            continue;
         }
         decoded.push(b[i]);
         i += 1;
@@ -319,7 +319,7 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
                 format!("expected {} bytes, the data has {}", b.length(), data.len()),
             ));
         }
-        while data.len() % 4 != 0 {
+        while !data.len().is_multiple_of(4) {
             data.push(0);
         }
         buffers.push(gltf::buffer::Data(data));
@@ -687,7 +687,7 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
                 }
                 None => (0..n as u32).collect(),
             };
-            if indices.len() % 3 != 0 {
+            if !indices.len().is_multiple_of(3) {
                 return Err(GltfError::new(
                     name,
                     format!("{ppath}/indices"),
