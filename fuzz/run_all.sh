@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Runs each fuzz target for up to RUNS executions or SECONDS seconds (whichever comes
+# first), from the committed small seeds and the generated large ones (fuzz/make_seeds.py).
+# Usage, from fuzz/: RUNS=10000000 SECONDS_EACH=1800 ./run_all.sh [target ...]
+set -euo pipefail
+cd "$(dirname "$0")"
+runs=${RUNS:-10000000}
+secs=${SECONDS_EACH:-1800}
+targets=("$@")
+[ ${#targets[@]} -gt 0 ] || targets=(texture_decode m3d_read gltf_read)
+for t in "${targets[@]}"; do
+  case $t in
+    texture_decode) seeds=(seeds_gen/textures); len=65536 ;;
+    *) seeds=(seeds seeds_gen/models); len=262144 ;;
+  esac
+  mkdir -p "corpus/$t"
+  echo "== $t: up to $runs runs or $secs s, -max_len=$len"
+  RUSTC_BOOTSTRAP=1 cargo fuzz run -s none "$t" "corpus/$t" "${seeds[@]}" -- \
+    -runs="$runs" -max_total_time="$secs" -max_len="$len" -print_final_stats=1 2>&1 \
+    | grep -E "^(#[0-9]+\s+(DONE|INITED)|Done|stat::|==|SUMMARY|panicked|thread)" || true
+done
