@@ -119,6 +119,12 @@ impl ComputeSkinner {
     ) -> Result<SkinJob, RenderError> {
         let device = &gpu.device;
         let n = mesh.vertex_count();
+        if n == 0 || instances == 0 || joints == 0 {
+            return Err(RenderError::Model(format!(
+                "mesh '{}': nothing to skin ({n} vertices, {joints} joints, {instances} instances)",
+                mesh.name
+            )));
+        }
         let skinned = crate::renderer::gpu_skinned(mesh)?;
         let verts: Vec<InVertex> = (0..n)
             .map(|v| {

@@ -513,6 +513,8 @@ fn empty_meshes_and_oversized_textures_are_warnings() -> Outcome {
             ..Default::default()
         };
     }
+    let skinner = ComputeSkinner::new(&r.gpu);
+    assert!(skinner.prepare(&r.gpu, &empty.meshes[0], 22, 1).is_err());
     let g = r.upload(&empty, &Textures::new()).unwrap();
     assert!(
         g.warnings.iter().any(|w| w.contains("no triangles")),
