@@ -157,16 +157,23 @@ fn devices_pipes_and_links_to_them_are_not_read() {
     }
 }
 
-/// A glTF whose buffer is the demo's GLB binary chunk under `uri`.
-fn gltf_with_buffer_uri(uri: &str, image_uri: Option<&str>) -> String {
-    let mut w = Vec::new();
+/// The demo as GLB: its JSON and its binary chunk.
+fn demo_glb_parts() -> (serde_json::Value, Vec<u8>) {
     let glb = sinew_formats::write_glb(
         &sinew_formats::convert::to_right_handed(&demo::build()),
-        &mut w,
+        &mut Vec::new(),
     )
     .unwrap();
     let jlen = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
-    let mut j: serde_json::Value = serde_json::from_slice(&glb[20..20 + jlen]).unwrap();
+    (
+        serde_json::from_slice(&glb[20..20 + jlen]).unwrap(),
+        glb[28 + jlen..].to_vec(),
+    )
+}
+
+/// A glTF whose buffer is the demo's GLB binary chunk under `uri`.
+fn gltf_with_buffer_uri(uri: &str, image_uri: Option<&str>) -> String {
+    let (mut j, _) = demo_glb_parts();
     j["buffers"][0]["uri"] = serde_json::json!(uri);
     if let Some(img) = image_uri {
         j["images"] = serde_json::json!([{"uri": img, "mimeType": "image/png"}]);
@@ -197,14 +204,7 @@ fn references_outside_the_model_folder_are_refused() {
         );
     }
     // An image outside the folder is a warning, and the GLB written embeds nothing of it.
-    let mut w = Vec::new();
-    let glb = sinew_formats::write_glb(
-        &sinew_formats::convert::to_right_handed(&demo::build()),
-        &mut w,
-    )
-    .unwrap();
-    let jlen = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
-    std::fs::write(models.join("buf.bin"), &glb[28 + jlen..]).unwrap();
+    std::fs::write(models.join("buf.bin"), demo_glb_parts().1).unwrap();
     std::fs::write(
         models.join("img.gltf"),
         gltf_with_buffer_uri("buf.bin", Some("../secret.txt")),
@@ -232,14 +232,7 @@ fn a_byte_order_mark_is_accepted() {
     assert!(ok, "{err}");
     let mut json = b"\xEF\xBB\xBF".to_vec();
     json.extend(gltf_with_buffer_uri("buf.bin", None).into_bytes());
-    let mut w = Vec::new();
-    let glb = sinew_formats::write_glb(
-        &sinew_formats::convert::to_right_handed(&demo::build()),
-        &mut w,
-    )
-    .unwrap();
-    let jlen = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
-    std::fs::write(d.join("buf.bin"), &glb[28 + jlen..]).unwrap();
+    std::fs::write(d.join("buf.bin"), demo_glb_parts().1).unwrap();
     std::fs::write(d.join("bom.gltf"), json).unwrap();
     let (ok, _, err) = sinew_in(&d, &["info", "bom.gltf"]);
     assert!(ok, "{err}");
