@@ -10,8 +10,10 @@
 
 pub mod compute;
 pub mod gpu;
+mod pipelines;
 pub mod renderer;
 pub mod scene;
+mod target;
 pub mod texture;
 #[cfg(feature = "window")]
 pub mod viewer;

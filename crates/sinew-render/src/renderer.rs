@@ -8,11 +8,13 @@ use sinew::{Frame, Handedness, Model};
 use wgpu::util::DeviceExt;
 
 use crate::gpu::{Gpu, RenderError};
+use crate::pipelines::Pipelines;
 use crate::scene::{Camera, SceneUniform, scene_uniform};
+use crate::target::Target;
 use crate::texture::{self, Textures};
 
-const COLOR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
-const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
+pub(crate) const COLOR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+pub(crate) const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
 /// MSAA samples wanted; fewer where the adapter cannot render them ([`Gpu::sample_count`]).
 const SAMPLES: u32 = 4;
 /// Joints a uniform-buffer palette holds (used where vertex shaders cannot read storage).
@@ -41,7 +43,7 @@ struct MaterialUniform {
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
-struct LineVertex {
+pub(crate) struct LineVertex {
     position: [f32; 3],
     color: [f32; 4],
 }
@@ -101,31 +103,11 @@ pub struct ModelGpu {
     pub warnings: Vec<String>,
 }
 
-struct Target {
-    size: (u32, u32),
-    /// The multisampled colour target (`None` without MSAA: draws go to `resolve`).
-    msaa: Option<wgpu::TextureView>,
-    depth: wgpu::TextureView,
-    resolve: wgpu::Texture,
-    resolve_view: wgpu::TextureView,
-    encoded_view: wgpu::TextureView,
-    /// Where views in another format are unsupported (GL): a UNORM copy of `resolve`.
-    encoded_copy: Option<wgpu::Texture>,
-    readback: wgpu::Buffer,
-    padded_row: u32,
-}
-
 /// Pipelines and shared resources; draws [`ModelGpu`]s posed by a [`Frame`].
 pub struct Renderer {
     /// The device in use.
     pub gpu: Gpu,
-    material_layout: wgpu::BindGroupLayout,
-    palette_layout: wgpu::BindGroupLayout,
-    skinned: [wgpu::RenderPipeline; 2],
-    wire: Option<[wgpu::RenderPipeline; 2]>,
-    shadow: wgpu::RenderPipeline,
-    ground: wgpu::RenderPipeline,
-    lines: wgpu::RenderPipeline,
+    pipes: Pipelines,
     scene: wgpu::Buffer,
     scene_group: wgpu::BindGroup,
     sampler: wgpu::Sampler,
@@ -137,7 +119,7 @@ pub struct Renderer {
     lines_scratch: Vec<LineVertex>,
 }
 
-fn vertex_layout() -> wgpu::VertexBufferLayout<'static> {
+pub(crate) fn vertex_layout() -> wgpu::VertexBufferLayout<'static> {
     const ATTRS: [wgpu::VertexAttribute; 6] = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4, 4 => Uint32x4, 5 => Float32x4];
     wgpu::VertexBufferLayout {
         array_stride: size_of::<GpuVertex>() as u64,
@@ -168,265 +150,7 @@ impl Renderer {
     fn with_palette(gpu: Gpu, storage_palette: bool) -> Result<Self, RenderError> {
         let samples = gpu.sample_count(SAMPLES, &[COLOR, DEPTH]);
         let device = &gpu.device;
-        let palette_decl = if storage_palette {
-            "@group(2) @binding(0) var<storage, read> palette: array<mat4x4<f32>>;\nfn palette_at(i: u32) -> mat4x4<f32> { return palette[i]; }"
-        } else {
-            "@group(2) @binding(0) var<uniform> palette: array<mat4x4<f32>, 256>;\nfn palette_at(i: u32) -> mat4x4<f32> { return palette[min(i, 255u)]; }"
-        };
-        let skinned_src =
-            include_str!("shaders/skinned.wgsl").replace("//PALETTE_DECL", palette_decl);
-        let skinned = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("skinned"),
-            source: wgpu::ShaderSource::Wgsl(skinned_src.into()),
-        });
-        let ground_sh = device.create_shader_module(wgpu::include_wgsl!("shaders/ground.wgsl"));
-        let lines_sh = device.create_shader_module(wgpu::include_wgsl!("shaders/lines.wgsl"));
-
-        let uniform_entry = |binding, visibility| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-        let vf = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
-        let scene_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("scene"),
-            entries: &[uniform_entry(0, vf)],
-        });
-        let tex_entry = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        };
-        let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("material"),
-            entries: &[
-                uniform_entry(0, vf),
-                tex_entry(1),
-                tex_entry(2),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 3,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
-        });
-        let palette_ty = if storage_palette {
-            wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only: true },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            }
-        } else {
-            wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            }
-        };
-        let palette_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("palette"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX,
-                ty: palette_ty,
-                count: None,
-            }],
-        });
-        let mesh_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("mesh"),
-            bind_group_layouts: &[
-                Some(&scene_layout),
-                Some(&material_layout),
-                Some(&palette_layout),
-            ],
-            immediate_size: 0,
-        });
-        let scene_only = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("scene only"),
-            bind_group_layouts: &[Some(&scene_layout)],
-            immediate_size: 0,
-        });
-        let depth = |write: bool, compare: wgpu::CompareFunction, stencil: wgpu::StencilState| {
-            wgpu::DepthStencilState {
-                format: DEPTH,
-                depth_write_enabled: Some(write),
-                depth_compare: Some(compare),
-                stencil,
-                bias: wgpu::DepthBiasState::default(),
-            }
-        };
-        let ms = wgpu::MultisampleState {
-            count: samples,
-            mask: !0,
-            alpha_to_coverage_enabled: false,
-        };
-        let target = |blend: Option<wgpu::BlendState>| {
-            [Some(wgpu::ColorTargetState {
-                format: COLOR,
-                blend,
-                write_mask: wgpu::ColorWrites::ALL,
-            })]
-        };
-        let opaque = target(None);
-        let mk_skinned = |front_face: wgpu::FrontFace, polygon_mode: wgpu::PolygonMode| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("skinned"),
-                layout: Some(&mesh_layout),
-                vertex: wgpu::VertexState {
-                    module: &skinned,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[Some(vertex_layout())],
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology: wgpu::PrimitiveTopology::TriangleList,
-                    front_face,
-                    cull_mode: Some(wgpu::Face::Back),
-                    polygon_mode,
-                    ..Default::default()
-                },
-                depth_stencil: Some(depth(
-                    true,
-                    wgpu::CompareFunction::Less,
-                    wgpu::StencilState::default(),
-                )),
-                multisample: ms,
-                fragment: Some(wgpu::FragmentState {
-                    module: &skinned,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets: &opaque,
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        };
-        let skinned_pipes = [
-            mk_skinned(wgpu::FrontFace::Ccw, wgpu::PolygonMode::Fill),
-            mk_skinned(wgpu::FrontFace::Cw, wgpu::PolygonMode::Fill),
-        ];
-        let wire = device
-            .features()
-            .contains(wgpu::Features::POLYGON_MODE_LINE)
-            .then(|| {
-                [
-                    mk_skinned(wgpu::FrontFace::Ccw, wgpu::PolygonMode::Line),
-                    mk_skinned(wgpu::FrontFace::Cw, wgpu::PolygonMode::Line),
-                ]
-            });
-        // Shadow: each pixel darkened once (stencil 0 -> 1), over the ground, under the body.
-        let once = wgpu::StencilFaceState {
-            compare: wgpu::CompareFunction::Equal,
-            fail_op: wgpu::StencilOperation::Keep,
-            depth_fail_op: wgpu::StencilOperation::Keep,
-            pass_op: wgpu::StencilOperation::IncrementClamp,
-        };
-        let shadow_stencil = wgpu::StencilState {
-            front: once,
-            back: once,
-            read_mask: 0xff,
-            write_mask: 0xff,
-        };
-        let blended = target(Some(wgpu::BlendState::ALPHA_BLENDING));
-        let shadow = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("shadow"),
-            layout: Some(&mesh_layout),
-            vertex: wgpu::VertexState {
-                module: &skinned,
-                entry_point: Some("vs_shadow"),
-                compilation_options: Default::default(),
-                buffers: &[Some(vertex_layout())],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: Some(depth(
-                false,
-                wgpu::CompareFunction::LessEqual,
-                shadow_stencil,
-            )),
-            multisample: ms,
-            fragment: Some(wgpu::FragmentState {
-                module: &skinned,
-                entry_point: Some("fs_shadow"),
-                compilation_options: Default::default(),
-                targets: &blended,
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        let ground = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("ground"),
-            layout: Some(&scene_only),
-            vertex: wgpu::VertexState {
-                module: &ground_sh,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: Some(depth(
-                true,
-                wgpu::CompareFunction::Less,
-                wgpu::StencilState::default(),
-            )),
-            multisample: ms,
-            fragment: Some(wgpu::FragmentState {
-                module: &ground_sh,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &opaque,
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        const LINE_ATTRS: [wgpu::VertexAttribute; 2] =
-            wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4];
-        let lines = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("bones"),
-            layout: Some(&scene_only),
-            vertex: wgpu::VertexState {
-                module: &lines_sh,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: size_of::<LineVertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &LINE_ATTRS,
-                })],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::LineList,
-                ..Default::default()
-            },
-            depth_stencil: Some(depth(
-                false,
-                wgpu::CompareFunction::Always,
-                wgpu::StencilState::default(),
-            )),
-            multisample: ms,
-            fragment: Some(wgpu::FragmentState {
-                module: &lines_sh,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &opaque,
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let pipes = Pipelines::new(device, storage_palette, samples);
         let scene = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("scene"),
             size: size_of::<SceneUniform>() as u64,
@@ -435,7 +159,7 @@ impl Renderer {
         });
         let scene_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("scene"),
-            layout: &scene_layout,
+            layout: &pipes.scene_layout,
             entries: &[wgpu::BindGroupEntry {
                 binding: 0,
                 resource: scene.as_entire_binding(),
@@ -451,13 +175,7 @@ impl Renderer {
         let white = texture::solid(device, &gpu.queue, [255; 4], true);
         let flat_normal = texture::solid(device, &gpu.queue, [128, 128, 255, 255], false);
         Ok(Self {
-            material_layout,
-            palette_layout,
-            skinned: skinned_pipes,
-            wire,
-            shadow,
-            ground,
-            lines,
+            pipes,
             scene,
             scene_group,
             sampler,
@@ -473,7 +191,7 @@ impl Renderer {
 
     /// True when the wireframe view is available.
     pub fn has_wireframe(&self) -> bool {
-        self.wire.is_some()
+        self.pipes.wire.is_some()
     }
 
     /// True when palettes are read from storage buffers in the vertex shader.
@@ -565,7 +283,7 @@ impl Renderer {
             });
             let palette_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("palette"),
-                layout: &self.palette_layout,
+                layout: &self.pipes.palette_layout,
                 entries: &[wgpu::BindGroupEntry {
                     binding: 0,
                     resource: palette.as_entire_binding(),
@@ -632,7 +350,7 @@ impl Renderer {
                 });
                 let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some("material"),
-                    layout: &self.material_layout,
+                    layout: &self.pipes.material_layout,
                     entries: &[
                         wgpu::BindGroupEntry {
                             binding: 0,
@@ -717,87 +435,7 @@ impl Renderer {
 
     fn target(&mut self, w: u32, h: u32) -> &Target {
         if self.target.as_ref().is_none_or(|t| t.size != (w, h)) {
-            let device = &self.gpu.device;
-            let size = wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            };
-            let view_formats = self.gpu.view_formats();
-            let tex = |format, samples, usage, views: &[wgpu::TextureFormat]| {
-                device.create_texture(&wgpu::TextureDescriptor {
-                    label: None,
-                    size,
-                    mip_level_count: 1,
-                    sample_count: samples,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage,
-                    view_formats: views,
-                })
-            };
-            let encoded_format = [wgpu::TextureFormat::Rgba8Unorm];
-            let msaa = (self.samples > 1).then(|| {
-                tex(
-                    COLOR,
-                    self.samples,
-                    wgpu::TextureUsages::RENDER_ATTACHMENT,
-                    &[],
-                )
-                .create_view(&Default::default())
-            });
-            let depth = tex(
-                DEPTH,
-                self.samples,
-                wgpu::TextureUsages::RENDER_ATTACHMENT,
-                &[],
-            )
-            .create_view(&Default::default());
-            let resolve = tex(
-                COLOR,
-                1,
-                wgpu::TextureUsages::RENDER_ATTACHMENT
-                    | wgpu::TextureUsages::COPY_SRC
-                    | wgpu::TextureUsages::TEXTURE_BINDING,
-                if view_formats { &encoded_format } else { &[] },
-            );
-            let resolve_view = resolve.create_view(&Default::default());
-            // The same bytes seen as plain UNORM: gamma-encoded values, as egui expects them.
-            // Without view formats (GL) they are copied into a UNORM texture per frame.
-            let (encoded_view, encoded_copy) = if view_formats {
-                let v = resolve.create_view(&wgpu::TextureViewDescriptor {
-                    format: Some(wgpu::TextureFormat::Rgba8Unorm),
-                    ..Default::default()
-                });
-                (v, None)
-            } else {
-                let t = tex(
-                    wgpu::TextureFormat::Rgba8Unorm,
-                    1,
-                    wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::TEXTURE_BINDING,
-                    &[],
-                );
-                (t.create_view(&Default::default()), Some(t))
-            };
-            let padded_row = (4 * w).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
-                * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-            let readback = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("readback"),
-                size: (padded_row * h) as u64,
-                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                mapped_at_creation: false,
-            });
-            self.target = Some(Target {
-                size: (w, h),
-                msaa,
-                depth,
-                resolve,
-                resolve_view,
-                encoded_view,
-                encoded_copy,
-                readback,
-                padded_row,
-            });
+            self.target = Some(Target::new(&self.gpu, w, h, self.samples));
         }
         self.target.as_ref().expect("set above")
     }
@@ -899,20 +537,20 @@ impl Renderer {
         });
         pass.set_bind_group(0, &self.scene_group, &[]);
         if opts.ground && !opts.facing_debug {
-            pass.set_pipeline(&self.ground);
+            pass.set_pipeline(&self.pipes.ground);
             pass.draw(0..6, 0..1);
-            pass.set_pipeline(&self.shadow);
+            pass.set_pipeline(&self.pipes.shadow);
             pass.set_stencil_reference(0);
             draw_meshes(&mut pass, gpu);
         }
-        let pipes = match (&self.wire, opts.wireframe) {
+        let pipes = match (&self.pipes.wire, opts.wireframe) {
             (Some(w), true) => w,
-            _ => &self.skinned,
+            _ => &self.pipes.skinned,
         };
         pass.set_pipeline(&pipes[if gpu.front_ccw { 0 } else { 1 }]);
         draw_meshes(&mut pass, gpu);
         if opts.skeleton && line_count > 0 {
-            pass.set_pipeline(&self.lines);
+            pass.set_pipeline(&self.pipes.lines);
             pass.set_vertex_buffer(0, gpu.lines.slice(..));
             pass.draw(0..line_count, 0..1);
         }
@@ -979,50 +617,10 @@ impl Renderer {
 
     /// Reads the last offscreen picture back as an RGBA8 image.
     pub fn read_target(&self) -> Result<image::RgbaImage, RenderError> {
-        let t = self
-            .target
+        self.target
             .as_ref()
-            .ok_or_else(|| RenderError::Readback("nothing rendered yet".into()))?;
-        let (w, h) = t.size;
-        let mut enc = self
-            .gpu
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("read back"),
-            });
-        enc.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: &t.resolve,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &t.readback,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(t.padded_row),
-                    rows_per_image: Some(h),
-                },
-            },
-            wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-        );
-        self.gpu.queue.submit([enc.finish()]);
-        let data = self.gpu.read_buffer(&t.readback)?;
-        let mut img = image::RgbaImage::new(w, h);
-        for (y, row) in data
-            .chunks_exact(t.padded_row as usize)
-            .take(h as usize)
-            .enumerate()
-        {
-            img.as_mut()[y * 4 * w as usize..(y + 1) * 4 * w as usize]
-                .copy_from_slice(&row[..4 * w as usize]);
-        }
-        Ok(img)
+            .ok_or_else(|| RenderError::Readback("nothing rendered yet".into()))?
+            .read(&self.gpu)
     }
 
     /// Renders `frame` of `model` (uploaded as `gpu`) to an RGBA8 image (sRGB).

@@ -11,6 +11,7 @@
 mod accessor;
 mod export;
 mod import;
+mod parse;
 mod repair;
 
 use std::fmt;
