@@ -198,6 +198,44 @@ pub fn write_atomic(target: &Path, bytes: &[u8]) -> std::io::Result<()> {
 mod tests {
     use super::*;
 
+    fn temp(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("sinew-file-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn an_unfinished_write_leaves_the_old_file_and_no_temporary() {
+        let d = temp("atomic");
+        let target = d.join("model.m3d");
+        std::fs::write(&target, "old").unwrap();
+        {
+            let mut f = AtomicFile::create(&target).unwrap();
+            f.write_all(b"half of the new").unwrap();
+            // Dropped without commit: as when an encoder or the disk fails midway.
+        }
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "old");
+        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1, "a temporary was left");
+        write_atomic(&target, b"new").unwrap();
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "new");
+        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1);
+        std::fs::remove_dir_all(&d).ok();
+    }
+
+    #[test]
+    fn reads_stop_at_the_limit_and_refuse_what_is_not_a_file() {
+        let d = temp("read");
+        std::fs::write(d.join("ten"), [7u8; 10]).unwrap();
+        assert_eq!(read_regular(&d.join("ten"), 10).unwrap().len(), 10);
+        assert!(read_regular(&d.join("ten"), 9).is_err());
+        assert_eq!(read_regular_prefix(&d.join("ten"), 4).unwrap(), [7; 4]);
+        assert!(read_regular(&d, 100).is_err());
+        #[cfg(unix)]
+        assert!(read_regular(Path::new("/dev/zero"), 100).is_err());
+        std::fs::remove_dir_all(&d).ok();
+    }
+
     #[test]
     fn references_stay_inside_the_folder() {
         let d = Path::new("models");
