@@ -216,7 +216,11 @@ mod tests {
             // Dropped without commit: as when an encoder or the disk fails midway.
         }
         assert_eq!(std::fs::read_to_string(&target).unwrap(), "old");
-        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1, "a temporary was left");
+        assert_eq!(
+            std::fs::read_dir(&d).unwrap().count(),
+            1,
+            "a temporary was left"
+        );
         write_atomic(&target, b"new").unwrap();
         assert_eq!(std::fs::read_to_string(&target).unwrap(), "new");
         assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1);

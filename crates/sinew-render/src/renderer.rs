@@ -222,6 +222,7 @@ impl Renderer {
                 .clone()
         };
         let mut meshes = Vec::new();
+        let mut uploaded: HashMap<[usize; 8], (wgpu::Buffer, wgpu::Buffer)> = HashMap::new();
         let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
         for mesh in &model.meshes {
             let n = mesh.vertex_count();
@@ -233,27 +234,41 @@ impl Renderer {
                 meshes.push(None);
                 continue;
             }
-            let normals = if mesh.normals.len() == n {
-                mesh.normals.clone()
-            } else {
-                face_normals(mesh)
-            };
             let skinned = gpu_skinned(mesh)?;
-            let verts: Vec<GpuVertex> = (0..n)
-                .map(|v| {
-                    lo = lo.min(mesh.positions[v]);
-                    hi = hi.max(mesh.positions[v]);
-                    let (joints, weights) = influences(mesh, skinned, v);
-                    GpuVertex {
-                        position: mesh.positions[v].to_array(),
-                        normal: normals[v].to_array(),
-                        uv: mesh.uvs.get(v).map_or([0.0; 2], |u| u.to_array()),
-                        tangent: mesh.tangents.get(v).map_or([0.0; 4], |t| t.to_array()),
-                        joints,
-                        weights,
-                    }
+            for p in &mesh.positions {
+                lo = lo.min(*p);
+                hi = hi.max(*p);
+            }
+            // Meshes sharing their arrays (one glTF mesh placed at many nodes) share the
+            // vertex and index buffers too: uploaded once.
+            let key = [
+                mesh.positions.id(),
+                mesh.normals.id(),
+                mesh.uvs.id(),
+                mesh.tangents.id(),
+                mesh.joints.id(),
+                mesh.weights.id(),
+                mesh.indices.id(),
+                skinned as usize,
+            ];
+            let (vertices, indices) = uploaded
+                .entry(key)
+                .or_insert_with(|| {
+                    let verts = gpu_vertices(mesh, skinned);
+                    (
+                        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                            label: Some("vertices"),
+                            contents: bytemuck::cast_slice(&verts),
+                            usage: wgpu::BufferUsages::VERTEX,
+                        }),
+                        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                            label: Some("indices"),
+                            contents: bytemuck::cast_slice(&mesh.indices),
+                            usage: wgpu::BufferUsages::INDEX,
+                        }),
+                    )
                 })
-                .collect();
+                .clone();
             let palette_len = if skinned {
                 model.skins[mesh.skin.unwrap_or(0)].joints.len()
             } else {
@@ -377,16 +392,8 @@ impl Renderer {
                 draws.push((3 * s.face_start, 3 * s.face_count, group));
             }
             meshes.push(Some(MeshGpu {
-                vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("vertices"),
-                    contents: bytemuck::cast_slice(&verts),
-                    usage: wgpu::BufferUsages::VERTEX,
-                }),
-                indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("indices"),
-                    contents: bytemuck::cast_slice(&mesh.indices),
-                    usage: wgpu::BufferUsages::INDEX,
-                }),
+                vertices,
+                indices,
                 palette,
                 palette_group,
                 palette_len,
@@ -659,6 +666,32 @@ pub(crate) fn influences(mesh: &sinew::Mesh, skinned: bool, v: usize) -> ([u32; 
     } else {
         ([0; 4], [1.0, 0.0, 0.0, 0.0])
     }
+}
+
+/// The vertices of `mesh` as the skinning vertex shader reads them (face normals where the
+/// mesh has none).
+fn gpu_vertices(mesh: &sinew::Mesh, skinned: bool) -> Vec<GpuVertex> {
+    let n = mesh.vertex_count();
+    let computed;
+    let normals: &[Vec3] = if mesh.normals.len() == n {
+        &mesh.normals
+    } else {
+        computed = face_normals(mesh);
+        &computed
+    };
+    (0..n)
+        .map(|v| {
+            let (joints, weights) = influences(mesh, skinned, v);
+            GpuVertex {
+                position: mesh.positions[v].to_array(),
+                normal: normals[v].to_array(),
+                uv: mesh.uvs.get(v).map_or([0.0; 2], |u| u.to_array()),
+                tangent: mesh.tangents.get(v).map_or([0.0; 4], |t| t.to_array()),
+                joints,
+                weights,
+            }
+        })
+        .collect()
 }
 
 /// Draws every subset of every mesh with the pipeline already set (groups 1 and 2 per draw).

@@ -31,7 +31,7 @@ pub mod transform;
 pub use clip::{Channel, Clip, Interpolation, Track};
 pub use error::JobError;
 pub use frame::Frame;
-pub use mesh::{Mesh, Subset};
+pub use mesh::{Mesh, Shared, Subset};
 pub use model::{Handedness, Image, Material, Model, ModelError, Skin};
 pub use player::{LoopMode, Player};
 pub use skeleton::{Skeleton, SkeletonError};

@@ -1,5 +1,7 @@
 //! Triangle meshes with per-vertex skinning influences.
 
+use std::sync::Arc;
+
 use glam::{Vec2, Vec3, Vec4};
 
 /// A range of triangles drawn with one material (the M3D subset table).
@@ -22,6 +24,69 @@ pub struct Subset {
     pub material: usize,
 }
 
+/// A per-vertex (or index) array that meshes holding the same data share: a glTF mesh placed
+/// at many nodes is decoded once. Cloning is O(1); writing through it copies the array first
+/// if another mesh shares it (copy on write), so it reads and writes like the `Vec` it holds.
+#[derive(Clone, Default)]
+pub struct Shared<T>(Arc<Vec<T>>);
+
+impl<T> Shared<T> {
+    /// True when `a` and `b` are the same array (not merely equal).
+    pub fn ptr_eq(a: &Self, b: &Self) -> bool {
+        Arc::ptr_eq(&a.0, &b.0)
+    }
+
+    /// An address identifying the shared array (for caches keyed by it).
+    pub fn id(&self) -> usize {
+        Arc::as_ptr(&self.0) as usize
+    }
+}
+
+impl<T> std::ops::Deref for Shared<T> {
+    type Target = Vec<T>;
+    fn deref(&self) -> &Vec<T> {
+        &self.0
+    }
+}
+
+impl<T: Clone> std::ops::DerefMut for Shared<T> {
+    fn deref_mut(&mut self) -> &mut Vec<T> {
+        Arc::make_mut(&mut self.0)
+    }
+}
+
+impl<T> From<Vec<T>> for Shared<T> {
+    fn from(v: Vec<T>) -> Self {
+        Self(Arc::new(v))
+    }
+}
+
+impl<T> FromIterator<T> for Shared<T> {
+    fn from_iter<I: IntoIterator<Item = T>>(iter: I) -> Self {
+        Self(Arc::new(iter.into_iter().collect()))
+    }
+}
+
+impl<'a, T> IntoIterator for &'a Shared<T> {
+    type Item = &'a T;
+    type IntoIter = std::slice::Iter<'a, T>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.0.iter()
+    }
+}
+
+impl<T: PartialEq> PartialEq for Shared<T> {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0) || self.0 == other.0
+    }
+}
+
+impl<T: std::fmt::Debug> std::fmt::Debug for Shared<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
 /// A mesh in its bind pose, in the model's own space (see [`crate::Handedness`]).
 ///
 /// Every per-vertex array has the same length, except that `tangents`, `uvs`, `joints` and
@@ -34,28 +99,28 @@ pub struct Mesh {
     /// Skin (index into the model's skins) that deforms this mesh; `None` for a rigid mesh.
     pub skin: Option<usize>,
     /// Bind-pose positions.
-    pub positions: Vec<Vec3>,
+    pub positions: Shared<Vec3>,
     /// Bind-pose normals.
-    pub normals: Vec<Vec3>,
+    pub normals: Shared<Vec3>,
     /// Bind-pose tangents: xyz and the handedness sign w (kept even where the book drops it).
-    pub tangents: Vec<Vec4>,
+    pub tangents: Shared<Vec4>,
     /// Texture coordinates.
-    pub uvs: Vec<Vec2>,
+    pub uvs: Shared<Vec2>,
     /// Up to 4 joint indices per vertex (into the skin's joints); unused slots have weight 0.
-    pub joints: Vec<[u16; 4]>,
+    pub joints: Shared<[u16; 4]>,
     /// The 4 weights per vertex, as read from the file (skinning normalises a set whose sum is off).
-    pub weights: Vec<[f32; 4]>,
+    pub weights: Shared<[f32; 4]>,
     /// Influences 5..8 (glTF `JOINTS_1`/`WEIGHTS_1`); empty for at most 4 influences.
-    pub extra_joints: Vec<[u16; 4]>,
+    pub extra_joints: Shared<[u16; 4]>,
     /// Weights of influences 5..8; empty or one per vertex.
-    pub extra_weights: Vec<[f32; 4]>,
+    pub extra_weights: Shared<[f32; 4]>,
     /// Bone whose space the mesh's own positions are in (a glTF mesh node); `None` means
     /// model space (M3D). Skinned results are expressed in this bone's bind-free space.
     pub node: Option<usize>,
     /// Where the mesh came from in its file: glTF (node, mesh, primitive) indices.
     pub source: Option<[usize; 3]>,
     /// Triangle list, three absolute vertex indices per triangle.
-    pub indices: Vec<u32>,
+    pub indices: Shared<u32>,
     /// Material ranges; empty means one range over the whole mesh with material 0.
     pub subsets: Vec<Subset>,
 }

@@ -125,8 +125,8 @@ fn eight_influence_demo() -> sinew::Model {
     let bones = m.skins[0].joints.len() as u16;
     let mesh = &mut m.meshes[0];
     let n = mesh.vertex_count();
-    mesh.extra_joints = vec![[0; 4]; n];
-    mesh.extra_weights = vec![[0.0; 4]; n];
+    mesh.extra_joints = vec![[0; 4]; n].into();
+    mesh.extra_weights = vec![[0.0; 4]; n].into();
     for v in (0..n).step_by(3) {
         let j: [u16; 8] = std::array::from_fn(|k| (v as u16 + 3 * k as u16) % bones);
         mesh.joints[v] = [j[0], j[1], j[2], j[3]];

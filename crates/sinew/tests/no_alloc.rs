@@ -53,7 +53,7 @@ fn a_frame_allocates_nothing() {
     let fast = FastSkin::new(&model.meshes[0]);
     let mut out = fast.output();
     let before = ALLOCATIONS.load(Ordering::Relaxed);
-    for i in 0..200 {
+    for i in 0..200u32 {
         walk.advance(1.0 / 60.0);
         wave.advance(1.0 / 60.0);
         frame

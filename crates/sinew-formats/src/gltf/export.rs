@@ -230,6 +230,8 @@ pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, G
     // Meshes, grouped by the node they are placed at (model-space meshes on a new root).
     let mut meshes: Vec<Value> = Vec::new();
     let mut mesh_of_node: Vec<Option<usize>> = vec![None; s.len()];
+    type Prims = Vec<(Vec<sinew::Subset>, Vec<Value>)>;
+    let mut written: std::collections::HashMap<[usize; 8], Prims> = Default::default();
     for m in &model.meshes {
         if m.vertex_count() == 0 || m.triangle_count() == 0 {
             warnings.push(format!(
@@ -238,49 +240,75 @@ pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, G
             ));
             continue;
         }
-        let (m, notes) = super::repair::gltf_ready(m);
-        warnings.extend(notes);
-        let m = m.as_ref();
-        // One primitive per subset (each has one material). A subset whose triangles stay in
-        // its own vertex range gets just those vertices; otherwise it shares the whole arrays.
-        let whole = [sinew::Subset {
-            id: 0,
-            vertex_start: 0,
-            vertex_count: m.vertex_count() as u32,
-            face_start: 0,
-            face_count: m.triangle_count() as u32,
-            material: 0,
-        }];
-        let subsets = if m.subsets.is_empty() {
-            &whole[..]
-        } else {
-            &m.subsets[..]
-        };
-        let mut prims = Vec::new();
-        let mut shared: Option<serde_json::Map<String, Value>> = None;
-        for sub in subsets.iter().filter(|s| s.face_count > 0) {
-            let idx = &m.indices
-                [3 * sub.face_start as usize..3 * (sub.face_start + sub.face_count) as usize];
-            let (lo, hi) = (sub.vertex_start, sub.vertex_start + sub.vertex_count);
-            let own = idx.iter().all(|i| (lo..hi).contains(i));
-            let (attrs, rebased): (serde_json::Map<String, Value>, Vec<u32>) = if own {
-                (
-                    attributes(&mut o, m, lo as usize..hi as usize),
-                    idx.iter().map(|i| i - lo).collect(),
-                )
-            } else {
-                let a = shared
-                    .get_or_insert_with(|| attributes(&mut o, m, 0..m.vertex_count()))
-                    .clone();
-                (a, idx.to_vec())
-            };
-            let a = o.indices(&rebased);
-            let mut p = json!({"attributes": attrs, "indices": a, "mode": 4});
-            if sub.material < materials.len() {
-                p["material"] = json!(sub.material);
+        // Meshes that share their arrays (one glTF mesh placed at many nodes) share their
+        // accessors too: written once.
+        let key = [
+            m.positions.id(),
+            m.normals.id(),
+            m.tangents.id(),
+            m.uvs.id(),
+            m.joints.id(),
+            m.weights.id(),
+            m.extra_weights.id(),
+            m.indices.id(),
+        ];
+        let cached = written
+            .get(&key)
+            .and_then(|v| v.iter().find(|(subs, _)| *subs == m.subsets))
+            .map(|w| w.1.clone());
+        let prims = match cached {
+            Some(p) => p,
+            None => {
+                let (r, notes) = super::repair::gltf_ready(m);
+                warnings.extend(notes);
+                let r = r.as_ref();
+                // One primitive per subset (each has one material). A subset whose triangles stay in
+                // its own vertex range gets just those vertices; otherwise it shares the whole arrays.
+                let whole = [sinew::Subset {
+                    id: 0,
+                    vertex_start: 0,
+                    vertex_count: r.vertex_count() as u32,
+                    face_start: 0,
+                    face_count: r.triangle_count() as u32,
+                    material: 0,
+                }];
+                let subsets = if r.subsets.is_empty() {
+                    &whole[..]
+                } else {
+                    &r.subsets[..]
+                };
+                let mut prims = Vec::new();
+                let mut shared: Option<serde_json::Map<String, Value>> = None;
+                for sub in subsets.iter().filter(|s| s.face_count > 0) {
+                    let idx = &r.indices[3 * sub.face_start as usize
+                        ..3 * (sub.face_start + sub.face_count) as usize];
+                    let (lo, hi) = (sub.vertex_start, sub.vertex_start + sub.vertex_count);
+                    let own = idx.iter().all(|i| (lo..hi).contains(i));
+                    let (attrs, rebased): (serde_json::Map<String, Value>, Vec<u32>) = if own {
+                        (
+                            attributes(&mut o, r, lo as usize..hi as usize),
+                            idx.iter().map(|i| i - lo).collect(),
+                        )
+                    } else {
+                        let a = shared
+                            .get_or_insert_with(|| attributes(&mut o, r, 0..r.vertex_count()))
+                            .clone();
+                        (a, idx.to_vec())
+                    };
+                    let a = o.indices(&rebased);
+                    let mut p = json!({"attributes": attrs, "indices": a, "mode": 4});
+                    if sub.material < materials.len() {
+                        p["material"] = json!(sub.material);
+                    }
+                    prims.push(p);
+                }
+                written
+                    .entry(key)
+                    .or_default()
+                    .push((m.subsets.clone(), prims.clone()));
+                prims
             }
-            prims.push(p);
-        }
+        };
         if prims.is_empty() {
             continue;
         }

@@ -14,8 +14,9 @@ use super::GltfError;
 use super::accessor::Buffers;
 use super::parse::{decode_data_uri, read_uri};
 
-/// Most vertices one imported model may hold, over all the nodes its meshes are placed at.
-pub const MAX_MODEL_VERTICES: usize = 1 << 24;
+/// Most vertices one imported model may place, counting a mesh once per node that uses it:
+/// the arrays are shared, but each placement is skinned and drawn on its own.
+pub const MAX_MODEL_VERTICES: usize = 1 << 25;
 
 /// One JOINTS_n/WEIGHTS_n pair: four joint indices and four weights per vertex.
 type InfluenceSet = (Vec<[u16; 4]>, Vec<[f32; 4]>);
@@ -26,6 +27,15 @@ pub fn read_gltf_file(path: &Path) -> Result<Model, GltfError> {
     let bytes = crate::file::read_regular(path, crate::file::MAX_MODEL_BYTES)
         .map_err(|e| GltfError::new(&name, "", e.to_string()))?;
     read_gltf(&name, &bytes, path.parent())
+}
+
+/// `name#primitive` of a glTF mesh's primitive (`mesh{index}` when it has no name).
+fn mesh_name(mesh: &gltf::Mesh, primitive: usize) -> String {
+    format!(
+        "{}#{primitive}",
+        mesh.name()
+            .map_or_else(|| format!("mesh{}", mesh.index()), str::to_string)
+    )
 }
 
 fn convert_interp(i: GInterp) -> Interpolation {
@@ -293,10 +303,10 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
     let mut need_default = false;
 
     // Meshes: one per triangle primitive of each mesh node.
-    let mut meshes = Vec::new();
-    // Each node that uses a mesh gets its own copy of the vertices (meshes are not instanced
-    // yet): the sum is bounded before anything is decoded, so a small file naming one mesh
-    // from thousands of nodes cannot make the importer allocate without limit.
+    let mut meshes: Vec<Mesh> = Vec::new();
+    // Each node that uses a mesh places it once more (skinned and drawn on its own, its
+    // arrays shared): the sum is bounded before anything is decoded, so a small file naming
+    // one mesh from millions of nodes cannot make the later steps allocate without limit.
     let mut total_vertices = 0usize;
     for node in doc.nodes() {
         let Some(gmesh) = node.mesh() else { continue };
@@ -316,11 +326,41 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
             }
         }
     }
+    // A primitive placed at several nodes (with the same skin) is decoded once; the other
+    // nodes share its arrays (see `sinew::Shared`).
+    // Keyed by what the mesh is made of (accessors, material, skin), so that glTF meshes that
+    // repeat the same accessors share too.
+    type Key = (
+        Option<usize>,
+        Option<usize>,
+        Option<usize>,
+        Vec<(String, usize)>,
+    );
+    let mut decoded: std::collections::HashMap<Key, usize> = std::collections::HashMap::new();
     for node in doc.nodes() {
         let Some(gmesh) = node.mesh() else { continue };
         let skin = node.skin().map(|s| s.index());
         for prim in gmesh.primitives() {
             let ppath = format!("/meshes/{}/primitives/{}", gmesh.index(), prim.index());
+            let mut attrs: Vec<(String, usize)> = prim
+                .attributes()
+                .map(|(sem, a)| (sem.to_string(), a.index()))
+                .collect();
+            attrs.sort();
+            let key: Key = (
+                skin,
+                prim.indices().map(|a| a.index()),
+                prim.material().index(),
+                attrs,
+            );
+            if let Some(&first) = decoded.get(&key) {
+                let mut m: Mesh = meshes[first].clone();
+                m.name = mesh_name(&gmesh, prim.index());
+                m.node = Some(remap[node.index()]);
+                m.source = Some([node.index(), gmesh.index(), prim.index()]);
+                meshes.push(m);
+                continue;
+            }
             if prim.mode() != gltf::mesh::Mode::Triangles {
                 warnings.push(format!(
                     "{ppath}: mode {:?} skipped (only triangles are drawn)",
@@ -465,13 +505,7 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
             let (extra_joints, extra_weights) = sets.next().unwrap_or_default();
             let skinned = !joints.is_empty();
             meshes.push(Mesh {
-                name: format!(
-                    "{}#{}",
-                    gmesh
-                        .name()
-                        .map_or_else(|| format!("mesh{}", gmesh.index()), str::to_string),
-                    prim.index()
-                ),
+                name: mesh_name(&gmesh, prim.index()),
                 skin: if skinned { skin } else { None },
                 subsets: vec![Subset {
                     id: 0,
@@ -481,18 +515,19 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
                     face_count: (indices.len() / 3) as u32,
                     material,
                 }],
-                positions,
-                normals,
-                tangents,
-                uvs,
-                joints,
-                weights,
-                extra_joints,
-                extra_weights,
+                positions: positions.into(),
+                normals: normals.into(),
+                tangents: tangents.into(),
+                uvs: uvs.into(),
+                joints: joints.into(),
+                weights: weights.into(),
+                extra_joints: extra_joints.into(),
+                extra_weights: extra_weights.into(),
                 node: Some(remap[node.index()]),
                 source: Some([node.index(), gmesh.index(), prim.index()]),
-                indices,
+                indices: indices.into(),
             });
+            decoded.insert(key, meshes.len() - 1);
         }
     }
     if need_default {

@@ -140,13 +140,13 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
     let mut mesh = Mesh {
         name: "mesh".into(),
         skin: Some(0),
-        positions: Vec::with_capacity(cap),
-        normals: Vec::with_capacity(cap),
-        tangents: Vec::with_capacity(cap),
-        uvs: Vec::with_capacity(cap),
-        joints: Vec::with_capacity(cap),
-        weights: Vec::with_capacity(cap),
-        indices: Vec::new(),
+        positions: Vec::with_capacity(cap).into(),
+        normals: Vec::with_capacity(cap).into(),
+        tangents: Vec::with_capacity(cap).into(),
+        uvs: Vec::with_capacity(cap).into(),
+        joints: Vec::with_capacity(cap).into(),
+        weights: Vec::with_capacity(cap).into(),
+        indices: Vec::new().into(),
         subsets,
         ..Mesh::default()
     };

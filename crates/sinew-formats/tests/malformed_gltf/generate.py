@@ -123,9 +123,9 @@ j = gltf(base)
 j["accessors"].append({"bufferView": j["accessors"][1]["bufferView"], "componentType": 5126, "count": 1000000, "type": "VEC3", "min": [0, 0, 0], "max": [0, 0, 0]})
 j["meshes"].append({"primitives": [{"attributes": {"POSITION": len(j["accessors"]) - 1}}]})
 first = len(j["nodes"])
-j["nodes"] += [{"mesh": len(j["meshes"]) - 1} for _ in range(17)]
-j["scenes"][0]["nodes"] += list(range(first, first + 17))
-add("one_mesh_many_nodes.gltf", j, f"/nodes/{first + 16}/mesh", "more than the 16777216 one model may have")
+j["nodes"] += [{"mesh": len(j["meshes"]) - 1} for _ in range(34)]
+j["scenes"][0]["nodes"] += list(range(first, first + 34))
+add("one_mesh_many_nodes.gltf", j, f"/nodes/{first + 33}/mesh", "more than the 33554432 one model may have")
 j = gltf(base); j["asset"]["version"] = "1.0"
 add("asset_version_1.gltf", j, "/asset/version", "expected glTF version 2.x, found '1.0'")
 # References outside the model's folder are refused, never read (nor embedded on export).
