@@ -39,8 +39,9 @@ pub type Loader = Box<dyn Fn(&Path) -> Result<ViewerModel, String>>;
 pub struct ViewerOptions {
     /// Close after this many frames (for scripted runs and tests).
     pub exit_after: Option<u32>,
-    /// Save the 3D view to this PNG when closing after `exit_after` frames.
-    pub screenshot: Option<PathBuf>,
+    /// Read the 3D view back when closing after `exit_after` frames ([`run`] returns it; the
+    /// caller writes it, the renderer never writes files).
+    pub screenshot: bool,
 }
 
 struct Shown {
@@ -90,6 +91,7 @@ struct App {
     opts: ViewerOptions,
     running: Option<Running>,
     error: Option<RenderError>,
+    shot: Option<image::RgbaImage>,
 }
 
 fn show(renderer: &Renderer, vm: ViewerModel, mode: LoopMode) -> Result<Shown, RenderError> {
@@ -509,16 +511,9 @@ impl ApplicationHandler for App {
                     return;
                 }
                 if self.opts.exit_after.is_some_and(|n| r.frames >= n) {
-                    if let Some(p) = &self.opts.screenshot {
+                    if self.opts.screenshot {
                         match r.renderer.read_target() {
-                            Ok(img) => {
-                                if let Err(e) = img.save(p) {
-                                    self.error = Some(RenderError::Readback(format!(
-                                        "{}: {e}",
-                                        p.display()
-                                    )));
-                                }
-                            }
+                            Ok(img) => self.shot = Some(img),
                             Err(e) => self.error = Some(e),
                         }
                     }
@@ -536,8 +531,13 @@ impl ApplicationHandler for App {
     }
 }
 
-/// Opens the viewer window on `initial` and runs until it is closed.
-pub fn run(initial: ViewerModel, loader: Loader, opts: ViewerOptions) -> Result<(), RenderError> {
+/// Opens the viewer window on `initial` and runs until it is closed; returns the screenshot
+/// when [`ViewerOptions::screenshot`] asked for one.
+pub fn run(
+    initial: ViewerModel,
+    loader: Loader,
+    opts: ViewerOptions,
+) -> Result<Option<image::RgbaImage>, RenderError> {
     let event_loop = EventLoop::new().map_err(|e| {
         RenderError::Device(format!(
             "cannot start the window system (is there a display?): {e}"
@@ -549,12 +549,13 @@ pub fn run(initial: ViewerModel, loader: Loader, opts: ViewerOptions) -> Result<
         opts,
         running: None,
         error: None,
+        shot: None,
     };
     event_loop
         .run_app(&mut app)
         .map_err(|e| RenderError::Device(e.to_string()))?;
     match app.error {
         Some(e) => Err(e),
-        None => Ok(()),
+        None => Ok(app.shot),
     }
 }
