@@ -240,19 +240,7 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), String> {
         }
         let face_base = out.triangle_count() as u32;
         out.indices.extend(m.indices.iter().map(|i| i + base));
-        let whole = [Subset {
-            id: 0,
-            vertex_start: 0,
-            vertex_count: n as u32,
-            face_start: 0,
-            face_count: m.triangle_count() as u32,
-            material: 0,
-        }];
-        for s in if m.subsets.is_empty() {
-            &whole[..]
-        } else {
-            &m.subsets[..]
-        } {
+        for s in m.draw_subsets().iter() {
             let mut mat = src.materials.get(s.material).cloned().unwrap_or_default();
             mat.name = token(&mat.name, "material");
             mat.kind = token(&mat.kind, "Skinned");

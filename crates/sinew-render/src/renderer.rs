@@ -304,21 +304,9 @@ impl Renderer {
                     resource: palette.as_entire_binding(),
                 }],
             });
-            let whole = [sinew::Subset {
-                id: 0,
-                vertex_start: 0,
-                vertex_count: n as u32,
-                face_start: 0,
-                face_count: mesh.triangle_count() as u32,
-                material: 0,
-            }];
-            let subsets = if mesh.subsets.is_empty() {
-                &whole[..]
-            } else {
-                &mesh.subsets[..]
-            };
+            let subsets = mesh.draw_subsets();
             let mut draws = Vec::new();
-            for s in subsets {
+            for s in subsets.iter() {
                 let mat = model.materials.get(s.material).cloned().unwrap_or_default();
                 let metal = mat.metallic.clamp(0.0, 1.0);
                 let base = mat.diffuse;

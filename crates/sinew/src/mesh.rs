@@ -136,6 +136,23 @@ impl Mesh {
         self.indices.len() / 3
     }
 
+    /// The material ranges to draw: the subsets, or one range over the whole mesh with
+    /// material 0 when it has none.
+    pub fn draw_subsets(&self) -> std::borrow::Cow<'_, [Subset]> {
+        if self.subsets.is_empty() {
+            std::borrow::Cow::Owned(vec![Subset {
+                id: 0,
+                vertex_start: 0,
+                vertex_count: self.vertex_count() as u32,
+                face_start: 0,
+                face_count: self.triangle_count() as u32,
+                material: 0,
+            }])
+        } else {
+            std::borrow::Cow::Borrowed(&self.subsets)
+        }
+    }
+
     /// True when the mesh carries skinning influences.
     pub fn is_skinned(&self) -> bool {
         !self.joints.is_empty()

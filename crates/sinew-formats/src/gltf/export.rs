@@ -264,19 +264,7 @@ pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, G
                 let r = r.as_ref();
                 // One primitive per subset (each has one material). A subset whose triangles stay in
                 // its own vertex range gets just those vertices; otherwise it shares the whole arrays.
-                let whole = [sinew::Subset {
-                    id: 0,
-                    vertex_start: 0,
-                    vertex_count: r.vertex_count() as u32,
-                    face_start: 0,
-                    face_count: r.triangle_count() as u32,
-                    material: 0,
-                }];
-                let subsets = if r.subsets.is_empty() {
-                    &whole[..]
-                } else {
-                    &r.subsets[..]
-                };
+                let subsets = r.draw_subsets();
                 let mut prims = Vec::new();
                 let mut shared: Option<serde_json::Map<String, Value>> = None;
                 for sub in subsets.iter().filter(|s| s.face_count > 0) {
