@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs each fuzz target for up to RUNS executions or SECONDS seconds (whichever comes
 # first), from the committed small seeds and the generated large ones (fuzz/make_seeds.py).
-# Usage, from fuzz/: RUNS=10000000 SECONDS_EACH=1800 ./run_all.sh [target ...]
+# Usage, from fuzz/: RUNS=10000000 SECONDS_EACH=1800 [MAX_LEN=N] ./run_all.sh [target ...]
 set -euo pipefail
 cd "$(dirname "$0")"
 runs=${RUNS:-10000000}
@@ -10,8 +10,9 @@ targets=("$@")
 [ ${#targets[@]} -gt 0 ] || targets=(texture_decode m3d_read gltf_read)
 for t in "${targets[@]}"; do
   case $t in
-    texture_decode) seeds=(seeds_gen/textures); len=65536 ;;
-    *) seeds=(seeds seeds_gen/models); len=262144 ;;
+    texture_decode) seeds=(seeds_gen/textures); len=${MAX_LEN:-65536} ;;
+    # Large enough for the generated seeds whole (demo.m3d ~3 MB, demo.glb ~1.2 MB).
+    *) seeds=(seeds seeds_gen/models); len=${MAX_LEN:-4194304} ;;
   esac
   mkdir -p "corpus/$t"
   echo "== $t: up to $runs runs or $secs s, -max_len=$len"
