@@ -1,17 +1,17 @@
 //! The renderer: pipelines, a model's GPU resources, and drawing a posed frame to an image.
 
-use std::collections::HashMap;
-
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
-use sinew::{Frame, Handedness, Model};
-use wgpu::util::DeviceExt;
+use sinew::{Frame, Model};
 
 use crate::gpu::{Gpu, RenderError};
 use crate::pipelines::Pipelines;
 use crate::scene::{Camera, SceneUniform, scene_uniform};
 use crate::target::Target;
-use crate::texture::{self, Textures};
+
+mod upload;
+use crate::texture;
+pub(crate) use upload::{gpu_skinned, influences};
 
 pub(crate) const COLOR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 pub(crate) const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
@@ -197,235 +197,6 @@ impl Renderer {
     /// True when palettes are read from storage buffers in the vertex shader.
     pub fn uses_storage_palette(&self) -> bool {
         self.storage_palette
-    }
-
-    /// Uploads a model. `textures` maps material map names to decoded images; a name without
-    /// an image, or whose image the adapter cannot hold, is drawn with the material colour
-    /// (and named in [`ModelGpu::warnings`]). Each distinct image is uploaded once.
-    pub fn upload(&self, model: &Model, textures: &Textures) -> Result<ModelGpu, RenderError> {
-        let device = &self.gpu.device;
-        let queue = &self.gpu.queue;
-        let mut warnings = Vec::new();
-        let mut views: HashMap<(usize, bool), Option<wgpu::TextureView>> = HashMap::new();
-        let mut view = |name: &Option<String>, srgb: bool, warnings: &mut Vec<String>| {
-            let name = name.as_ref()?;
-            let img = textures.get(name)?;
-            views
-                .entry((std::sync::Arc::as_ptr(img) as usize, srgb))
-                .or_insert_with(|| match texture::upload(device, queue, img, srgb, name) {
-                    Ok(v) => Some(v),
-                    Err(e) => {
-                        warnings.push(format!("{e}; using the material colour"));
-                        None
-                    }
-                })
-                .clone()
-        };
-        let mut meshes = Vec::new();
-        let mut uploaded: HashMap<[usize; 8], (wgpu::Buffer, wgpu::Buffer)> = HashMap::new();
-        let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
-        for mesh in &model.meshes {
-            let n = mesh.vertex_count();
-            if n == 0 || mesh.indices.is_empty() {
-                warnings.push(format!(
-                    "mesh '{}' has no triangles: nothing to draw",
-                    mesh.name
-                ));
-                meshes.push(None);
-                continue;
-            }
-            let skinned = gpu_skinned(mesh)?;
-            for p in &mesh.positions {
-                lo = lo.min(*p);
-                hi = hi.max(*p);
-            }
-            // Meshes sharing their arrays (one glTF mesh placed at many nodes) share the
-            // vertex and index buffers too: uploaded once.
-            let key = [
-                mesh.positions.id(),
-                mesh.normals.id(),
-                mesh.uvs.id(),
-                mesh.tangents.id(),
-                mesh.joints.id(),
-                mesh.weights.id(),
-                mesh.indices.id(),
-                skinned as usize,
-            ];
-            let (vertices, indices) = uploaded
-                .entry(key)
-                .or_insert_with(|| {
-                    let verts = gpu_vertices(mesh, skinned);
-                    (
-                        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                            label: Some("vertices"),
-                            contents: bytemuck::cast_slice(&verts),
-                            usage: wgpu::BufferUsages::VERTEX,
-                        }),
-                        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                            label: Some("indices"),
-                            contents: bytemuck::cast_slice(&mesh.indices),
-                            usage: wgpu::BufferUsages::INDEX,
-                        }),
-                    )
-                })
-                .clone();
-            let palette_len = if skinned {
-                model.skins[mesh.skin.unwrap_or(0)].joints.len()
-            } else {
-                1
-            };
-            if !self.storage_palette && palette_len > UNIFORM_PALETTE_JOINTS {
-                return Err(RenderError::Model(format!(
-                    "mesh '{}': {palette_len} joints do not fit the uniform palette ({UNIFORM_PALETTE_JOINTS})",
-                    mesh.name
-                )));
-            }
-            let palette_bytes = if self.storage_palette {
-                palette_len.max(1) * 64
-            } else {
-                UNIFORM_PALETTE_JOINTS * 64
-            };
-            let usage = if self.storage_palette {
-                wgpu::BufferUsages::STORAGE
-            } else {
-                wgpu::BufferUsages::UNIFORM
-            };
-            let palette = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("palette"),
-                size: palette_bytes as u64,
-                usage: usage | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            let palette_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("palette"),
-                layout: &self.pipes.palette_layout,
-                entries: &[wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: palette.as_entire_binding(),
-                }],
-            });
-            let subsets = mesh.draw_subsets();
-            let mut draws = Vec::new();
-            for s in subsets.iter() {
-                let mat = model.materials.get(s.material).cloned().unwrap_or_default();
-                let metal = mat.metallic.clamp(0.0, 1.0);
-                let base = mat.diffuse;
-                let r0 = mat.fresnel_r0.lerp(base.truncate(), metal);
-                let dview = view(&mat.diffuse_map, true, &mut warnings);
-                let nview = view(&mat.normal_map, false, &mut warnings);
-                // 2: a two-channel BC5 normal map sampled as is (the shader rebuilds z).
-                let two_channel = mat
-                    .normal_map
-                    .as_ref()
-                    .and_then(|n| textures.get(n))
-                    .is_some_and(|img| {
-                        let img: &texture::Image = img;
-                        matches!(img.bc, Some((5, _))) && texture::uses_bc(device, img)
-                    });
-                let normal_flag = if nview.is_none() {
-                    0.0
-                } else if two_channel {
-                    2.0
-                } else {
-                    1.0
-                };
-                let u = MaterialUniform {
-                    diffuse: (base.truncate() * (1.0 - metal * 0.8))
-                        .extend(base.w)
-                        .to_array(),
-                    fresnel_r0: r0.extend(mat.roughness.clamp(0.0, 1.0)).to_array(),
-                    flags: [
-                        dview.is_some() as u32 as f32,
-                        normal_flag,
-                        (model.handedness == Handedness::Right) as u32 as f32,
-                        if mat.alpha_clip {
-                            mat.alpha_cutoff
-                        } else {
-                            0.0
-                        },
-                    ],
-                    model: Mat4::IDENTITY.to_cols_array(),
-                };
-                let ubuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("material"),
-                    contents: bytemuck::bytes_of(&u),
-                    usage: wgpu::BufferUsages::UNIFORM,
-                });
-                let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("material"),
-                    layout: &self.pipes.material_layout,
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 0,
-                            resource: ubuf.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: wgpu::BindingResource::TextureView(
-                                dview.as_ref().unwrap_or(&self.white),
-                            ),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 2,
-                            resource: wgpu::BindingResource::TextureView(
-                                nview.as_ref().unwrap_or(&self.flat_normal),
-                            ),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 3,
-                            resource: wgpu::BindingResource::Sampler(&self.sampler),
-                        },
-                    ],
-                });
-                draws.push((3 * s.face_start, 3 * s.face_count, group));
-            }
-            meshes.push(Some(MeshGpu {
-                vertices,
-                indices,
-                palette,
-                palette_group,
-                palette_len,
-                draws,
-            }));
-        }
-        // Bone overlay: joints of any skin (all bones when there is no skin), each linked to
-        // its nearest drawn ancestor.
-        let bones = model.skeleton.len();
-        let mut drawn = vec![model.skins.is_empty(); bones];
-        for s in &model.skins {
-            for j in &s.joints {
-                drawn[*j] = true;
-            }
-        }
-        let bone_links: Vec<(usize, Option<usize>)> = (0..bones)
-            .filter(|b| drawn[*b])
-            .map(|b| {
-                let mut p = model.skeleton.parents[b];
-                while let Some(q) = p {
-                    if drawn[q] {
-                        break;
-                    }
-                    p = model.skeleton.parents[q];
-                }
-                (b, p)
-            })
-            .collect();
-        let line_capacity = bone_links.len() * 8;
-        let lines = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("bone lines"),
-            size: (line_capacity.max(2) * size_of::<LineVertex>()) as u64,
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        Ok(ModelGpu {
-            meshes,
-            front_ccw: model.handedness == Handedness::Right,
-            lines,
-            line_capacity,
-            bone_links,
-            size: (hi - lo).max_element().max(1e-6),
-            warnings,
-        })
     }
 
     fn target(&mut self, w: u32, h: u32) -> &Target {
@@ -633,55 +404,6 @@ impl Renderer {
     }
 }
 
-/// Whether the GPU skins `mesh` with its palette (`false`: a rigid mesh, drawn with a
-/// one-matrix palette). The GPU paths blend 4 influences: meshes with more are refused
-/// rather than skinned with some influences dropped.
-pub(crate) fn gpu_skinned(mesh: &sinew::Mesh) -> Result<bool, RenderError> {
-    if !mesh.extra_joints.is_empty() {
-        return Err(RenderError::Model(format!(
-            "mesh '{}' has more than 4 influences per vertex: the GPU paths blend 4",
-            mesh.name
-        )));
-    }
-    Ok(mesh.skin.is_some() && mesh.is_skinned())
-}
-
-/// Joint indices and weights of vertex `v` as the GPU reads them; rigid meshes bind every
-/// vertex to joint 0 (their node's matrix) with weight 1.
-pub(crate) fn influences(mesh: &sinew::Mesh, skinned: bool, v: usize) -> ([u32; 4], [f32; 4]) {
-    if skinned {
-        (mesh.joints[v].map(u32::from), mesh.weights[v])
-    } else {
-        ([0; 4], [1.0, 0.0, 0.0, 0.0])
-    }
-}
-
-/// The vertices of `mesh` as the skinning vertex shader reads them (face normals where the
-/// mesh has none).
-fn gpu_vertices(mesh: &sinew::Mesh, skinned: bool) -> Vec<GpuVertex> {
-    let n = mesh.vertex_count();
-    let computed;
-    let normals: &[Vec3] = if mesh.normals.len() == n {
-        &mesh.normals
-    } else {
-        computed = face_normals(mesh);
-        &computed
-    };
-    (0..n)
-        .map(|v| {
-            let (joints, weights) = influences(mesh, skinned, v);
-            GpuVertex {
-                position: mesh.positions[v].to_array(),
-                normal: normals[v].to_array(),
-                uv: mesh.uvs.get(v).map_or([0.0; 2], |u| u.to_array()),
-                tangent: mesh.tangents.get(v).map_or([0.0; 4], |t| t.to_array()),
-                joints,
-                weights,
-            }
-        })
-        .collect()
-}
-
 /// Draws every subset of every mesh with the pipeline already set (groups 1 and 2 per draw).
 fn draw_meshes(pass: &mut wgpu::RenderPass<'_>, gpu: &ModelGpu) {
     for m in gpu.meshes.iter().flatten() {
@@ -693,17 +415,4 @@ fn draw_meshes(pass: &mut wgpu::RenderPass<'_>, gpu: &ModelGpu) {
             pass.draw_indexed(*first..first + count, 0, 0..1);
         }
     }
-}
-
-/// Area-weighted vertex normals from the triangles (for meshes that have none).
-fn face_normals(mesh: &sinew::Mesh) -> Vec<Vec3> {
-    let mut n = vec![Vec3::ZERO; mesh.vertex_count()];
-    for t in mesh.indices.chunks_exact(3) {
-        let [a, b, c] = [t[0], t[1], t[2]].map(|i| mesh.positions[i as usize]);
-        let f = (b - a).cross(c - a);
-        for i in t {
-            n[*i as usize] += f;
-        }
-    }
-    n.iter().map(|v| v.normalize_or(Vec3::Y)).collect()
 }
