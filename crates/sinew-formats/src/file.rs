@@ -16,18 +16,11 @@ pub const MAX_IMAGE_FILE_BYTES: u64 = 256 << 20;
 /// (and links to them) are refused before they are opened, so `/dev/zero` or a pipe can
 /// neither hang the reader nor feed it without end.
 pub fn read_regular(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
-    let meta = std::fs::metadata(path)?;
-    if !meta.is_file() {
-        return Err(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "not a regular file (devices, pipes and folders are not read)",
-        ));
+    let (file, len) = open_regular(path)?;
+    if len > limit {
+        return Err(too_large(len, limit));
     }
-    if meta.len() > limit {
-        return Err(too_large(meta.len(), limit));
-    }
-    let file = File::open(path)?;
-    let mut out = Vec::with_capacity(meta.len() as usize);
+    let mut out = Vec::with_capacity(len as usize);
     // A file that grows while it is read still stops at the limit.
     file.take(limit + 1).read_to_end(&mut out)?;
     if out.len() as u64 > limit {
@@ -39,6 +32,15 @@ pub fn read_regular(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
 /// Reads at most the first `limit` bytes of a regular file (a glTF buffer file is read to
 /// its declared `byteLength`, whatever follows it).
 pub fn read_regular_prefix(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
+    let (file, len) = open_regular(path)?;
+    let mut out = Vec::with_capacity(len.min(limit) as usize);
+    file.take(limit).read_to_end(&mut out)?;
+    Ok(out)
+}
+
+/// Opens `path` if it is a regular file (checked before opening: a FIFO would block the
+/// open itself), with its length.
+fn open_regular(path: &Path) -> std::io::Result<(File, u64)> {
     let meta = std::fs::metadata(path)?;
     if !meta.is_file() {
         return Err(std::io::Error::new(
@@ -46,9 +48,7 @@ pub fn read_regular_prefix(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> 
             "not a regular file (devices, pipes and folders are not read)",
         ));
     }
-    let mut out = Vec::with_capacity(meta.len().min(limit) as usize);
-    File::open(path)?.take(limit).read_to_end(&mut out)?;
-    Ok(out)
+    Ok((File::open(path)?, meta.len()))
 }
 
 fn too_large(len: u64, limit: u64) -> std::io::Error {

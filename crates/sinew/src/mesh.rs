@@ -153,6 +153,22 @@ impl Mesh {
         }
     }
 
+    /// Identifies the mesh's shared arrays ([`Shared::id`] of each, in field order): meshes
+    /// with equal keys hold the very same data (caches of uploads and exports key on it).
+    pub fn data_key(&self) -> [usize; 9] {
+        [
+            self.positions.id(),
+            self.normals.id(),
+            self.tangents.id(),
+            self.uvs.id(),
+            self.joints.id(),
+            self.weights.id(),
+            self.extra_joints.id(),
+            self.extra_weights.id(),
+            self.indices.id(),
+        ]
+    }
+
     /// True when the mesh carries skinning influences.
     pub fn is_skinned(&self) -> bool {
         !self.joints.is_empty()

@@ -231,7 +231,7 @@ pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, G
     let mut meshes: Vec<Value> = Vec::new();
     let mut mesh_of_node: Vec<Option<usize>> = vec![None; s.len()];
     type Prims = Vec<(Vec<sinew::Subset>, Vec<Value>)>;
-    let mut written: std::collections::HashMap<[usize; 8], Prims> = Default::default();
+    let mut written: std::collections::HashMap<[usize; 9], Prims> = Default::default();
     for m in &model.meshes {
         if m.vertex_count() == 0 || m.triangle_count() == 0 {
             warnings.push(format!(
@@ -242,16 +242,7 @@ pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, G
         }
         // Meshes that share their arrays (one glTF mesh placed at many nodes) share their
         // accessors too: written once.
-        let key = [
-            m.positions.id(),
-            m.normals.id(),
-            m.tangents.id(),
-            m.uvs.id(),
-            m.joints.id(),
-            m.weights.id(),
-            m.extra_weights.id(),
-            m.indices.id(),
-        ];
+        let key = m.data_key();
         let cached = written
             .get(&key)
             .and_then(|v| v.iter().find(|(subs, _)| *subs == m.subsets))

@@ -37,7 +37,8 @@ impl Renderer {
                 .clone()
         };
         let mut meshes = Vec::new();
-        let mut uploaded: HashMap<[usize; 8], (wgpu::Buffer, wgpu::Buffer)> = HashMap::new();
+        let mut uploaded: HashMap<([usize; 9], bool), (wgpu::Buffer, wgpu::Buffer)> =
+            HashMap::new();
         let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
         for mesh in &model.meshes {
             let n = mesh.vertex_count();
@@ -56,16 +57,7 @@ impl Renderer {
             }
             // Meshes sharing their arrays (one glTF mesh placed at many nodes) share the
             // vertex and index buffers too: uploaded once.
-            let key = [
-                mesh.positions.id(),
-                mesh.normals.id(),
-                mesh.uvs.id(),
-                mesh.tangents.id(),
-                mesh.joints.id(),
-                mesh.weights.id(),
-                mesh.indices.id(),
-                skinned as usize,
-            ];
+            let key = (mesh.data_key(), skinned);
             let (vertices, indices) = uploaded
                 .entry(key)
                 .or_insert_with(|| {
