@@ -8,7 +8,6 @@ use anyhow::{Result, bail};
 use glam::{Mat4, Vec3, Vec4};
 use serde_json::json;
 use sinew::LoopMode;
-use sinew::animation::Animation;
 use sinew::crowd::{Instance, update_crowd, update_crowd_parallel};
 use sinew::fast_skin::FastSkin;
 use sinew::pose::{local_to_model, skinning_matrices};
@@ -88,12 +87,12 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     };
 
     // Pose: runtime animation, advancing one 60 Hz frame per call, then to-root and palette.
-    let anims: Vec<Animation> = model.clips.iter().map(Animation::new).collect();
+    let rig = sinew::Rig::new(&model);
+    let anims = &rig.animations;
     let mut scratch = sinew::crowd::Scratch::default();
-    let mut inst = Instance::new(&model, &anims, 0, 0.0, 1.0, LoopMode::Loop);
+    let mut inst = Instance::new(&model, &rig, 0, 0.0, 1.0, LoopMode::Loop)?;
     let pose_ns = median_ns(|| {
-        inst.update(&model, &anims, 1.0 / 60.0, &mut scratch)
-            .unwrap();
+        inst.update(&model, &rig, 1.0 / 60.0, &mut scratch).unwrap();
         black_box(&inst.palettes);
     });
     let palette = inst.palettes[skin].clone();
@@ -196,7 +195,7 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
             if t > end {
                 t = start;
             }
-            sinew::book::final_transforms(
+            crate::book::final_transforms(
                 clip,
                 &model.skeleton.parents,
                 &model.skins[0].inverse_binds,
@@ -211,7 +210,7 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
             vec![Vec4::ZERO; n],
         );
         let bs = median_ns(|| {
-            sinew::book::skin(mesh, &palette, &mut p, &mut nn, &mut tt);
+            crate::book::skin(mesh, &palette, &mut p, &mut nn, &mut tt);
             black_box(&p);
         });
         (Some(bp), Some(bs))
@@ -227,7 +226,7 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
             .iter()
             .map(|s| s.joints.len() * std::mem::size_of::<glam::Mat4>() + 24)
             .sum::<usize>()
-        + 64 * anims.iter().map(|a| a.time_line_count()).max().unwrap_or(0);
+        + inst.mixer.heap_bytes();
     let need = per_instance as u64 * instances as u64;
     if need > MAX_CROWD_BYTES {
         bail!(
@@ -240,18 +239,18 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
             let (s, e) = model.clips[c].time_range();
             Instance::new(
                 &model,
-                &anims,
+                &rig,
                 c,
                 s + (e - s) * ((i * 7919) % 1000) as f32 / 1000.0,
                 0.5 + (i % 5) as f32 * 0.25,
                 LoopMode::Loop,
             )
         })
-        .collect();
+        .collect::<Result<_, _>>()?;
     let crowd_ns =
-        median_ns(|| update_crowd_parallel(&model, &anims, &mut crowd, 1.0 / 60.0).unwrap());
+        median_ns(|| update_crowd_parallel(&model, &rig, &mut crowd, 1.0 / 60.0).unwrap());
     let crowd_serial_ns =
-        median_ns(|| update_crowd(&model, &anims, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap());
+        median_ns(|| update_crowd(&model, &rig, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap());
 
     let ratio = |a: Option<f64>, b: f64| a.map(|a| a / b);
     let v = json!({

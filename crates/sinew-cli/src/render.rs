@@ -121,6 +121,7 @@ pub fn run(a: Args) -> Result<()> {
         ..Default::default()
     };
     let mut frame = Frame::new(&model);
+    let frame_rig = sinew::Rig::new(&model);
     if gif {
         let bar = indicatif::ProgressBar::new(n as u64)
             .with_message(format!("rendering {}", a.out.display()));
@@ -136,7 +137,7 @@ pub fn run(a: Args) -> Result<()> {
         enc.set_repeat(Repeat::Infinite)?;
         for i in 0..n {
             let t = (start as f64 + (end as f64 - start as f64) * i as f64 / n as f64) as f32;
-            frame.pose(&model, clip, t)?;
+            frame.pose(&model, &frame_rig, clip, t)?;
             let img = renderer.render(&gpu, &model, &frame, &camera, bounds, &opts)?;
             enc.encode_frame(GifFrame::from_parts(
                 img,
@@ -158,7 +159,7 @@ pub fn run(a: Args) -> Result<()> {
         );
     } else {
         let t = a.time.unwrap_or(start + (end - start) / 3.0);
-        frame.pose(&model, clip, t)?;
+        frame.pose(&model, &frame_rig, clip, t)?;
         let img = renderer.render(&gpu, &model, &frame, &camera, bounds, &opts)?;
         let mut png = Vec::new();
         img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)

@@ -69,10 +69,11 @@ pub fn run(path: Option<&Path>, clip: Option<&str>, times: &[f32]) -> Result<()>
         })?),
     };
     let mut frame = Frame::new(&model);
+    let frame_rig = sinew::Rig::new(&model);
     let mut frames = Vec::with_capacity(times.len());
     for &t in times {
         frame
-            .evaluate(&model, clip_index, t, true)
+            .evaluate(&model, &frame_rig, clip_index, t, true)
             .context("evaluating the pose")?;
         let s = &model.skeleton;
         frames.push(FrameOut {

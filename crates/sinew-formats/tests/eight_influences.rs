@@ -101,7 +101,8 @@ fn all_eight_influences_are_blended_and_kept() {
     let m = model();
     m.validate().unwrap();
     let mut f = Frame::new(&m);
-    f.evaluate(&m, Some(0), 0.7, false).unwrap();
+    let f_rig = sinew::Rig::new(&m);
+    f.evaluate(&m, &f_rig, Some(0), 0.7, false).unwrap();
     for v in 0..24 {
         assert!(
             (f.skinned[0].positions[v].as_dvec3() - expected(&m, &f, v))
@@ -115,7 +116,8 @@ fn all_eight_influences_are_blended_and_kept() {
     four.meshes[0].extra_joints.clear();
     four.meshes[0].extra_weights.clear();
     let mut f4 = Frame::new(&four);
-    f4.evaluate(&four, Some(0), 0.7, false).unwrap();
+    let f4_rig = sinew::Rig::new(&four);
+    f4.evaluate(&four, &f4_rig, Some(0), 0.7, false).unwrap();
     let moved = f4.skinned[0]
         .positions
         .iter()
@@ -129,7 +131,8 @@ fn all_eight_influences_are_blended_and_kept() {
     assert_eq!(back.meshes[0].extra_joints, m.meshes[0].extra_joints);
     assert_eq!(back.meshes[0].extra_weights, m.meshes[0].extra_weights);
     let mut fb = Frame::new(&back);
-    fb.evaluate(&back, Some(0), 0.7, false).unwrap();
+    let fb_rig = sinew::Rig::new(&back);
+    fb.evaluate(&back, &fb_rig, Some(0), 0.7, false).unwrap();
     assert_eq!(fb.skinned[0].positions, f.skinned[0].positions);
 
     let (m3d, notes) = prepare_for_m3d(&m).unwrap();

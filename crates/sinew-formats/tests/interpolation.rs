@@ -44,6 +44,7 @@ fn step_linear_and_cubic_spline_follow_their_keys() -> Outcome {
     let m = read_gltf_file(&p).unwrap();
     let (doc, buffers, _) = gltf::import(&p).unwrap();
     let mut f = Frame::new(&m);
+    let f_rig = sinew::Rig::new(&m);
     for (a, clip) in m.clips.iter().enumerate() {
         let (node, times, values) = keys(&doc, &buffers, a);
         let bone = m.bone_nodes.iter().position(|n| *n == node).unwrap();
@@ -64,7 +65,7 @@ fn step_linear_and_cubic_spline_follow_their_keys() -> Outcome {
         };
         for i in 0..times.len() - 1 {
             // At each key: the key's value.
-            f.pose(&m, Some(a), times[i]).unwrap();
+            f.pose(&m, &f_rig, Some(a), times[i]).unwrap();
             assert!(
                 close(prop(&f), val(i), 1e-5),
                 "{} key {i}: {:?} vs {:?}",
@@ -73,7 +74,7 @@ fn step_linear_and_cubic_spline_follow_their_keys() -> Outcome {
                 val(i)
             );
             let mid = 0.5 * (times[i] + times[i + 1]);
-            f.pose(&m, Some(a), mid).unwrap();
+            f.pose(&m, &f_rig, Some(a), mid).unwrap();
             let got = prop(&f);
             if clip.name.starts_with("Step") {
                 assert_eq!(got, val(i), "{} holds key {i}", clip.name);
@@ -95,7 +96,8 @@ fn step_linear_and_cubic_spline_follow_their_keys() -> Outcome {
             }
         }
         // Past the end: the last key.
-        f.pose(&m, Some(a), times[times.len() - 1] + 1.0).unwrap();
+        f.pose(&m, &f_rig, Some(a), times[times.len() - 1] + 1.0)
+            .unwrap();
         assert!(
             close(prop(&f), val(times.len() - 1), 1e-6),
             "{} after the end",

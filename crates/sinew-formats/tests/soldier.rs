@@ -4,6 +4,10 @@
 #[path = "../../test_support/harness.rs"]
 mod harness;
 
+#[path = "../../sinew-cli/src/book.rs"]
+#[allow(dead_code)]
+mod book;
+
 use harness::Outcome;
 
 fn main() {
@@ -88,7 +92,10 @@ fn soldier_matches_the_book_reference_frame() -> Outcome {
     let r: serde_json::Value = serde_json::from_slice(&std::fs::read(rp).unwrap()).unwrap();
     let t = r["t"].as_f64().unwrap() as f32;
     let mut frame = Frame::new(&m);
-    frame.evaluate(&m, m.find_clip("Take1"), t, false).unwrap();
+    let frame_rig = sinew::Rig::new(&m);
+    frame
+        .evaluate(&m, &frame_rig, m.find_clip("Take1"), t, false)
+        .unwrap();
     let finals = r["final_transforms"].as_array().unwrap();
     assert_eq!(finals.len(), 58);
     let (mut e3, mut et) = (0f32, 0f32);
@@ -193,10 +200,13 @@ fn reference_palette(m: &sinew::Model, t: f64) -> Vec<DMat4> {
 fn soldier_stays_within_tolerance_at_any_time() -> Outcome {
     let m = soldier()?;
     let mut frame = Frame::new(&m);
+    let frame_rig = sinew::Rig::new(&m);
     let mesh = &m.meshes[0];
     for step in 0..=60 {
         let t = -0.1 + step as f64 * (1.45 / 60.0);
-        frame.evaluate(&m, Some(0), t as f32, false).unwrap();
+        frame
+            .evaluate(&m, &frame_rig, Some(0), t as f32, false)
+            .unwrap();
         let refp = reference_palette(&m, t as f32 as f64);
         for (k, (a, b)) in frame.palettes[0].iter().zip(&refp).enumerate() {
             let (a, b) = (a.to_cols_array(), b.to_cols_array());
@@ -232,7 +242,8 @@ fn soldier_stays_within_tolerance_at_any_time() -> Outcome {
 fn soldier_rest_pose_skins_to_the_bind_pose() -> Outcome {
     let m = soldier()?;
     let mut frame = Frame::new(&m);
-    frame.evaluate(&m, None, 0.0, false).unwrap();
+    let frame_rig = sinew::Rig::new(&m);
+    frame.evaluate(&m, &frame_rig, None, 0.0, false).unwrap();
     for p in &frame.palettes[0] {
         assert!(p.abs_diff_eq(Mat4::IDENTITY, 1e-4), "{p}");
     }
@@ -270,7 +281,8 @@ fn soldier_round_trips_through_m3d_bit_for_bit() -> Outcome {
 fn soldier_skinned_bounds_match_the_notes() -> Outcome {
     let m = soldier()?;
     let mut frame = Frame::new(&m);
-    frame.evaluate(&m, Some(0), 0.0, false).unwrap();
+    let frame_rig = sinew::Rig::new(&m);
+    frame.evaluate(&m, &frame_rig, Some(0), 0.0, false).unwrap();
     let SkinnedVertices { positions, .. } = &frame.skinned[0];
     let (lo, hi) = positions
         .iter()
@@ -291,6 +303,7 @@ fn book_port_and_runtime_paths_agree_with_the_reference_on_soldier() -> Outcome 
     let mut out = fast.output();
     let mut file = vec![Vec3::ZERO; fast.len()];
     let mut frame = Frame::new(&m);
+    let frame_rig = sinew::Rig::new(&m);
     let mut book = Vec::new();
     let n = m.vertex_count();
     let (mut bp, mut bn, mut bt) = (
@@ -300,8 +313,8 @@ fn book_port_and_runtime_paths_agree_with_the_reference_on_soldier() -> Outcome 
     );
     for step in 0..=40 {
         let t = -0.05 + step as f32 * 0.035;
-        frame.evaluate(&m, Some(0), t, false).unwrap();
-        sinew::book::final_transforms(
+        frame.evaluate(&m, &frame_rig, Some(0), t, false).unwrap();
+        book::final_transforms(
             &m.clips[0],
             &m.skeleton.parents,
             &m.skins[0].inverse_binds,
@@ -343,7 +356,7 @@ fn book_port_and_runtime_paths_agree_with_the_reference_on_soldier() -> Outcome 
                 );
             }
         }
-        sinew::book::skin(&m.meshes[0], &book, &mut bp, &mut bn, &mut bt);
+        book::skin(&m.meshes[0], &book, &mut bp, &mut bn, &mut bt);
         fast.skin_full(
             &fast_palette,
             0,

@@ -51,12 +51,14 @@ fn main() {
         .collect();
     // Palettes for every instance at its own time.
     let mut frame = Frame::new(&model);
+    let frame_rig = sinew::Rig::new(&model);
     let (s, e) = model.clips.first().map_or((0.0, 0.0), |c| c.time_range());
     let mut palettes = Vec::with_capacity(instances as usize * joints);
     for i in 0..instances {
         frame
             .pose(
                 &model,
+                &frame_rig,
                 (!model.clips.is_empty()).then_some(0),
                 s + (e - s) * (i % 97) as f32 / 97.0,
             )

@@ -2,17 +2,18 @@
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
-use sinew::{Frame, Model};
+use sinew::{Frame, Model, Rig};
 
 /// Model-space bounds of every mesh's skinned vertices over a whole clip (24 samples; the rest
 /// pose when `clip` is `None`), as the renderer draws them (mesh nodes applied).
 pub fn bounds_over_clip(model: &Model, clip: Option<usize>) -> (Vec3, Vec3) {
     let mut frame = Frame::new(model);
+    let rig = Rig::new(model);
     let (start, end) = clip.map_or((0.0, 0.0), |c| model.clips[c].time_range());
     let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
     for k in 0..24 {
         let t = start + (end - start) * k as f32 / 23.0;
-        if frame.evaluate(model, clip, t, false).is_err() {
+        if frame.evaluate(model, &rig, clip, t, false).is_err() {
             continue;
         }
         for (mesh, s) in model.meshes.iter().zip(&frame.skinned) {

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use glam::Vec3;
-use sinew::{Frame, LoopMode, Model, Player};
+use sinew::{Frame, LoopMode, Model, Player, Rig};
 use winit::application::ApplicationHandler;
 use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, EventLoop};
@@ -47,6 +47,7 @@ pub struct ViewerOptions {
 struct Shown {
     vm: ViewerModel,
     gpu: ModelGpu,
+    rig: Rig,
     frame: Frame,
     clip: Option<usize>,
     player: Option<Player>,
@@ -103,11 +104,13 @@ fn show(renderer: &Renderer, vm: ViewerModel, mode: LoopMode) -> Result<Shown, R
     };
     let bounds = bounds_over_clip(&vm.model, clip);
     let home = Camera::framing(bounds.0, bounds.1, 1.0, facing(&vm.model));
-    let player = clip.map(|c| Player::new(c, &vm.model.clips[c], mode));
+    let player = clip.and_then(|c| Player::new(&vm.model.clips, c, mode).ok());
     let frame = Frame::new(&vm.model);
+    let rig = Rig::new(&vm.model);
     Ok(Shown {
         vm,
         gpu,
+        rig,
         frame,
         clip,
         player,
@@ -263,7 +266,7 @@ impl Running {
         }
         let t = s.player.as_ref().map_or(0.0, Player::time);
         s.frame
-            .pose(&s.vm.model, s.clip, t)
+            .pose(&s.vm.model, &s.rig, s.clip, t)
             .map_err(|e| RenderError::Model(e.to_string()))?;
 
         // The 3D view at the size the panel had last frame.
@@ -331,7 +334,7 @@ impl Running {
                     for (i, name) in clips.iter().enumerate() {
                         if ui.radio(shown.clip == Some(i), name).clicked() {
                             shown.clip = Some(i);
-                            shown.player = Some(Player::new(i, &shown.vm.model.clips[i], c.mode));
+                            shown.player = Player::new(&shown.vm.model.clips, i, c.mode).ok();
                             shown.bounds = bounds_over_clip(&shown.vm.model, shown.clip);
                         }
                     }
@@ -363,7 +366,7 @@ impl Running {
                     if let Some(p) = &mut shown.player {
                         let mut t = p.time();
                         let r = ui.add(
-                            egui::Slider::new(&mut t, p.start..=p.end.max(p.start + 1e-3))
+                            egui::Slider::new(&mut t, p.start()..=p.end().max(p.start() + 1e-3))
                                 .text("time"),
                         );
                         if r.changed() {

@@ -91,6 +91,7 @@ fn compute_skinning_matches_the_cpu() -> Outcome {
         let model_size = size(&m);
         let tol = 1e-4 * model_size;
         let mut frame = Frame::new(&m);
+        let frame_rig = sinew::Rig::new(&m);
         for (mi, mesh) in m
             .meshes
             .iter()
@@ -107,7 +108,7 @@ fn compute_skinning_matches_the_cpu() -> Outcome {
             let mut palettes: Vec<Mat4> = Vec::new();
             let mut cpu: Vec<SkinnedVertices> = Vec::new();
             for t in times {
-                frame.pose(&m, clip, t).unwrap();
+                frame.pose(&m, &frame_rig, clip, t).unwrap();
                 palettes.extend_from_slice(&frame.palettes[s]);
                 let mut out = SkinnedVertices::for_mesh(mesh);
                 skin_mesh(&frame.palettes[s], mesh, false, &mut out).unwrap();
@@ -270,7 +271,8 @@ fn silhouettes_match_the_cpu_projection_and_faces_point_at_the_eye() -> Outcome 
             for k in [0.2f32, 0.6] {
                 let t = t0 + (t1 - t0) * k;
                 let mut frame = Frame::new(&m);
-                frame.evaluate(&m, clip, t, false).unwrap();
+                let frame_rig = sinew::Rig::new(&m);
+                frame.evaluate(&m, &frame_rig, clip, t, false).unwrap();
                 let shot = shoot(&mut r, &m, &frame, &camera, w, h, false);
                 let cpu = cpu_mask(&m, &frame, view_proj, w, h);
                 let inter = shot
@@ -303,7 +305,8 @@ fn silhouettes_match_the_cpu_projection_and_faces_point_at_the_eye() -> Outcome 
         let bounds = bounds_over_clip(&m, None);
         let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
         let mut frame = Frame::new(&m);
-        frame.evaluate(&m, None, 0.0, false).unwrap();
+        let frame_rig = sinew::Rig::new(&m);
+        frame.evaluate(&m, &frame_rig, None, 0.0, false).unwrap();
         let wrong = shoot(&mut r, &m, &frame, &camera, w, h, true);
         let ok = wrong.green as f64 / (wrong.green + wrong.red).max(1) as f64;
         assert!(
@@ -321,9 +324,12 @@ fn walk_frames_differ_and_the_right_hand_waves_on_the_right() -> Outcome {
     let bounds = bounds_over_clip(&m, Some(0));
     let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
     let mut frame = Frame::new(&m);
-    frame.evaluate(&m, Some(0), 0.1, false).unwrap();
+    let frame_rig = sinew::Rig::new(&m);
+    frame.evaluate(&m, &frame_rig, Some(0), 0.1, false).unwrap();
     let a = shoot(&mut r, &m, &frame, &camera, w, h, false);
-    frame.evaluate(&m, Some(0), 0.45, false).unwrap();
+    frame
+        .evaluate(&m, &frame_rig, Some(0), 0.45, false)
+        .unwrap();
     let b = shoot(&mut r, &m, &frame, &camera, w, h, false);
     let differ = a
         .covered
@@ -341,7 +347,9 @@ fn walk_frames_differ_and_the_right_hand_waves_on_the_right() -> Outcome {
     let wave = m.find_clip("wave").unwrap();
     let bounds = bounds_over_clip(&m, Some(wave));
     let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
-    frame.evaluate(&m, Some(wave), 0.9, false).unwrap();
+    frame
+        .evaluate(&m, &frame_rig, Some(wave), 0.9, false)
+        .unwrap();
     let shot = shoot(&mut r, &m, &frame, &camera, w, h, false);
     let hand = m.skeleton.find("hand_r").unwrap();
     let head = m.skeleton.find("head").unwrap();
@@ -381,7 +389,8 @@ fn uniform_palette_fallback_draws_the_same_picture() -> Outcome {
     let bounds = bounds_over_clip(&m, Some(1));
     let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
     let mut frame = Frame::new(&m);
-    frame.evaluate(&m, Some(1), 0.8, false).unwrap();
+    let frame_rig = sinew::Rig::new(&m);
+    frame.evaluate(&m, &frame_rig, Some(1), 0.8, false).unwrap();
     let opts = RenderOptions {
         width: 160,
         height: 160,
@@ -446,7 +455,8 @@ fn bc_textures_upload_compressed_and_look_like_the_decoded_ones() -> Outcome {
     let bounds = bounds_over_clip(&m, None);
     let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
     let mut frame = Frame::new(&m);
-    frame.evaluate(&m, None, 0.0, false).unwrap();
+    let frame_rig = sinew::Rig::new(&m);
+    frame.evaluate(&m, &frame_rig, None, 0.0, false).unwrap();
     let opts = RenderOptions {
         width: 128,
         height: 128,
@@ -522,7 +532,10 @@ fn empty_meshes_and_oversized_textures_are_warnings() -> Outcome {
         g.warnings
     );
     let mut frame = Frame::new(&empty);
-    frame.evaluate(&empty, None, 0.0, false).unwrap();
+    let frame_rig = sinew::Rig::new(&empty);
+    frame
+        .evaluate(&empty, &frame_rig, None, 0.0, false)
+        .unwrap();
     let (lo, hi) = (Vec3::splat(-1.0), Vec3::splat(1.0));
     let camera = Camera::framing(lo, hi, 1.0, facing(&empty));
     let opts = RenderOptions {
@@ -558,7 +571,8 @@ fn empty_meshes_and_oversized_textures_are_warnings() -> Outcome {
     );
     // Drawn, with the material colour: the same picture as without the texture.
     let mut frame = Frame::new(&m2);
-    frame.evaluate(&m2, None, 0.0, false).unwrap();
+    let frame_rig = sinew::Rig::new(&m2);
+    frame.evaluate(&m2, &frame_rig, None, 0.0, false).unwrap();
     let bounds = bounds_over_clip(&m2, None);
     let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m2));
     let a = r.render(&g, &m2, &frame, &camera, bounds, &opts).unwrap();

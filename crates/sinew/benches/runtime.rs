@@ -5,25 +5,29 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::{Mat4, Vec3, Vec4};
-use sinew::animation::Animation;
 use sinew::crowd::{Instance, Scratch, update_crowd};
 use sinew::fast_skin::FastSkin;
 use sinew::{Frame, LoopMode, demo};
 
+#[path = "../../sinew-cli/src/book.rs"]
+#[allow(dead_code)]
+mod book;
+
 fn benches(c: &mut Criterion) {
     let m = demo::build();
-    let anims: Vec<Animation> = m.clips.iter().map(Animation::new).collect();
+    let rig = sinew::Rig::new(&m);
     let mut scratch = Scratch::default();
-    let mut inst = Instance::new(&m, &anims, 0, 0.0, 1.0, LoopMode::Loop);
+    let mut inst = Instance::new(&m, &rig, 0, 0.0, 1.0, LoopMode::Loop).unwrap();
     c.bench_function("pose/runtime (sample+root+palette)", |b| {
-        b.iter(|| inst.update(&m, &anims, 1.0 / 60.0, &mut scratch).unwrap())
+        b.iter(|| inst.update(&m, &rig, 1.0 / 60.0, &mut scratch).unwrap())
     });
     let mut frame = Frame::new(&m);
+    let frame_rig = sinew::Rig::new(&m);
     let mut t = 0.0f32;
-    c.bench_function("pose/reference", |b| {
+    c.bench_function("pose/frame (sample+root+palettes)", |b| {
         b.iter(|| {
             t = (t + 1.0 / 60.0) % 1.0;
-            frame.pose(&m, Some(0), t).unwrap()
+            frame.pose(&m, &frame_rig, Some(0), t).unwrap()
         })
     });
     let palette = inst.palettes[0].clone();
@@ -62,9 +66,9 @@ fn benches(c: &mut Criterion) {
                 .unwrap()
         })
     });
-    frame.pose(&m, Some(0), 0.3).unwrap();
+    frame.pose(&m, &frame_rig, Some(0), 0.3).unwrap();
     c.bench_function("skin/reference full", |b| {
-        b.iter(|| frame.skin(&m, false).unwrap())
+        b.iter(|| frame.skin(&m, &frame_rig, false).unwrap())
     });
     let n = m.vertex_count();
     let (mut p, mut nn, mut tt) = (
@@ -73,12 +77,12 @@ fn benches(c: &mut Criterion) {
         vec![Vec4::ZERO; n],
     );
     c.bench_function("skin/book port full", |b| {
-        b.iter(|| sinew::book::skin(&m.meshes[0], black_box(&palette), &mut p, &mut nn, &mut tt))
+        b.iter(|| book::skin(&m.meshes[0], black_box(&palette), &mut p, &mut nn, &mut tt))
     });
     let mut finals: Vec<Mat4> = Vec::new();
     c.bench_function("pose/book port", |b| {
         b.iter(|| {
-            sinew::book::final_transforms(
+            book::final_transforms(
                 &m.clips[0],
                 &m.skeleton.parents,
                 &m.skins[0].inverse_binds,
@@ -94,10 +98,10 @@ fn benches(c: &mut Criterion) {
         b.iter(|| dst.copy_from_slice(black_box(&src)))
     });
     let mut crowd: Vec<Instance> = (0..1000)
-        .map(|i| Instance::new(&m, &anims, i % 2, 0.001 * i as f32, 1.0, LoopMode::Loop))
+        .map(|i| Instance::new(&m, &rig, i % 2, 0.001 * i as f32, 1.0, LoopMode::Loop).unwrap())
         .collect();
     c.bench_function("crowd/1000 instances, one thread", |b| {
-        b.iter(|| update_crowd(&m, &anims, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap())
+        b.iter(|| update_crowd(&m, &rig, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap())
     });
 }
 

@@ -88,11 +88,23 @@ struct Slot {
     at: u32,
 }
 
+/// A named point in a clip's time line, reported as an event each time playback passes it
+/// (see [`crate::mixer`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Marker {
+    /// The event's name ("foot_down_l").
+    pub name: String,
+    /// Clip time in seconds (the clip's own time line).
+    pub time: f32,
+}
+
 /// A clip in playback form (see the module note). Build with [`Animation::new`].
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Animation {
     /// The clip's name.
     pub name: String,
+    /// Event markers, in any order (none from the loaders; add your own).
+    pub markers: Vec<Marker>,
     /// Earliest key time (seconds).
     pub start: f32,
     /// Latest key time (seconds).
@@ -104,12 +116,36 @@ pub struct Animation {
     quats: Vec<Quat>,
 }
 
-/// Per-instance sampling state: the current key segment of each time line of one animation.
+/// Per-instance sampling state: the current key segment of each time line of an animation.
+///
+/// A cursor only speeds sampling up; it never changes the result. One cursor with room for
+/// the most time lines of a set of animations ([`crate::Rig::cursor`]) can sample any of
+/// them: after a switch the first sample just searches.
 #[derive(Clone, Debug, Default)]
 pub struct Cursor {
     keys: Vec<u32>,
     /// Per time line: key index and fraction; a negative fraction means "exactly this key".
     segs: Vec<(u32, f32)>,
+}
+
+impl Cursor {
+    /// A cursor with room for `lines` time lines (fits any animation with at most that many).
+    pub fn with_lines(lines: usize) -> Self {
+        Self {
+            keys: vec![0; lines],
+            segs: vec![(0, -1.0); lines],
+        }
+    }
+
+    /// Bytes this cursor holds on the heap.
+    pub fn heap_bytes(&self) -> usize {
+        self.keys.capacity() * size_of::<u32>() + self.segs.capacity() * size_of::<(u32, f32)>()
+    }
+
+    /// How many time lines this cursor has room for.
+    pub fn lines(&self) -> usize {
+        self.keys.len()
+    }
 }
 
 impl Animation {
@@ -211,10 +247,7 @@ impl Animation {
 
     /// A cursor for sampling this animation (one per playing instance).
     pub fn cursor(&self) -> Cursor {
-        Cursor {
-            keys: vec![0; self.lines.len()],
-            segs: vec![(0, -1.0); self.lines.len()],
-        }
+        Cursor::with_lines(self.lines.len())
     }
 
     /// Samples every bone at time `t` into `out` (local transforms), moving `cursor`.
@@ -228,11 +261,13 @@ impl Animation {
     ) -> Result<(), JobError> {
         check_len("Animation::sample rest", self.slots.len(), rest.len())?;
         check_len("Animation::sample output", self.slots.len(), out.len())?;
-        check_len(
-            "Animation::sample cursor",
-            self.lines.len(),
-            cursor.keys.len(),
-        )?;
+        if cursor.keys.len() < self.lines.len() || cursor.segs.len() < self.lines.len() {
+            return Err(JobError::Length {
+                what: "Animation::sample cursor (time lines, at least)",
+                expected: self.lines.len(),
+                got: cursor.keys.len().min(cursor.segs.len()),
+            });
+        }
         for (l, &(off, len)) in self.lines.iter().enumerate() {
             let ts = &self.times[off as usize..(off + len) as usize];
             cursor.segs[l] = segment(ts, t, &mut cursor.keys[l]);
@@ -243,6 +278,61 @@ impl Animation {
             o.scale = self.eval(&self.vec3s, slots[2], r.scale, cursor);
         }
         Ok(())
+    }
+
+    /// Samples one bone at `t` without a cursor (a binary search per time line it uses);
+    /// `rest` is that bone's rest transform. `None` when `bone` is out of range.
+    pub fn sample_bone(&self, bone: usize, rest: &Transform, t: f32) -> Option<Transform> {
+        let slots = self.slots.get(bone)?;
+        let mut keys = [0u32; 3];
+        let mut segs = [(0u32, -1.0f32); 3];
+        for (c, slot) in slots.iter().enumerate() {
+            if let Kind::Keyed(line, _) = slot.kind {
+                let (off, len) = self.lines[line as usize];
+                let ts = &self.times[off as usize..(off + len) as usize];
+                segs[c] = segment(ts, t, &mut keys[c]);
+            }
+        }
+        let one = |c: usize| match slots[c].kind {
+            Kind::Keyed(line, interp) => {
+                let (i, s) = segs[c];
+                (line, interp, i, s)
+            }
+            _ => (0, Interpolation::Linear, 0, -1.0),
+        };
+        let vec3 = |c: usize, rest: Vec3| match slots[c].kind {
+            Kind::Rest => rest,
+            Kind::Constant => self.vec3s[slots[c].at as usize],
+            Kind::Keyed(..) => {
+                let (line, interp, i, s) = one(c);
+                keyed(
+                    &self.vec3s[slots[c].at as usize..],
+                    i as usize,
+                    s,
+                    interp,
+                    || self.dt(line, i),
+                )
+            }
+        };
+        let rotation = match slots[1].kind {
+            Kind::Rest => rest.rotation,
+            Kind::Constant => self.quats[slots[1].at as usize],
+            Kind::Keyed(..) => {
+                let (line, interp, i, s) = one(1);
+                let v = &self.quats[slots[1].at as usize..];
+                match interp {
+                    Interpolation::Linear if s >= 0.0 => {
+                        slerp_fast(v[i as usize], v[i as usize + 1], s)
+                    }
+                    _ => keyed(v, i as usize, s, interp, || self.dt(line, i)),
+                }
+            }
+        };
+        Some(Transform {
+            translation: vec3(0, rest.translation),
+            rotation,
+            scale: vec3(2, rest.scale),
+        })
     }
 
     #[inline]

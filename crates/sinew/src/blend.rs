@@ -1,8 +1,174 @@
-//! Blending jobs: mixing local poses (e.g. cross-fading two clips).
+//! Blending jobs: normal layers (weighted, with per-joint masks) and additive layers mixed
+//! into one local pose, with ozz-animation's `BlendingJob` semantics.
+//!
+//! Per joint `j`, a normal layer of weight `w` and joint weights `m` contributes with
+//! `e = w * m[j]` (layers with `e <= 0` are skipped there). Translations and scales are the
+//! `e`-weighted sums; rotations are summed as 4-vectors, each negated when its dot with the
+//! running sum is negative (so all lie in one hemisphere). When the summed weight `E` is
+//! below the threshold, the rest pose is added with weight `threshold - E`. Then
+//! translation and scale are divided by `max(E, threshold)` and the rotation normalised.
+//!
+//! Additive layers (deltas made by [`crate::additive`]) are applied after, in order, with
+//! `e = w * m[j]`: `t += e * t_d`; `q = q * normalize(lerp(identity, q_d', |e|))` (its
+//! conjugate for `e < 0`; `q_d'` sign-fixed to `w >= 0`); `s *= 1 + e * (s_d - 1)` (divided
+//! by `1 + |e| * (s_d - 1)` for `e < 0`). A negative weight subtracts the delta.
+
+use glam::{Quat, Vec3, Vec4};
 
 use crate::error::{JobError, check_len};
 use crate::sample::{lerp, slerp};
 use crate::transform::Transform;
+
+/// The blend threshold ozz-animation uses by default: below this total weight the rest pose
+/// fills in.
+pub const DEFAULT_THRESHOLD: f32 = 0.1;
+
+/// One layer of a blend: a local pose (one transform per joint), its weight and optional
+/// per-joint weights (a mask, see [`crate::mask`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Layer<'a> {
+    /// Local (to-parent) transforms, one per joint; for additive layers, deltas.
+    pub pose: &'a [Transform],
+    /// Layer weight: normal layers use `> 0`; additive layers may be negative (subtract).
+    pub weight: f32,
+    /// Per-joint weight multipliers (`None`: 1 for every joint).
+    pub joint_weights: Option<&'a [f32]>,
+}
+
+impl<'a> Layer<'a> {
+    /// A layer over every joint.
+    pub fn new(pose: &'a [Transform], weight: f32) -> Self {
+        Self {
+            pose,
+            weight,
+            joint_weights: None,
+        }
+    }
+
+    /// The same layer restricted by per-joint weights.
+    pub fn masked(self, joint_weights: &'a [f32]) -> Self {
+        Self {
+            joint_weights: Some(joint_weights),
+            ..self
+        }
+    }
+
+    #[inline]
+    fn effective(&self, j: usize) -> f32 {
+        match self.joint_weights {
+            Some(m) => self.weight * m[j],
+            None => self.weight,
+        }
+    }
+}
+
+/// Blends `layers` (normal) and then `additive` layers into `out` (see the module note).
+///
+/// `rest` is the skeleton's rest pose (it fills in below `threshold`, which must be finite
+/// and > 0). All poses and joint weights must have `rest.len()` entries. Checks inputs once,
+/// then allocates nothing.
+pub fn blend_layers(
+    rest: &[Transform],
+    layers: &[Layer],
+    additive: &[Layer],
+    threshold: f32,
+    out: &mut [Transform],
+) -> Result<(), JobError> {
+    let n = rest.len();
+    check_len("blend_layers output", n, out.len())?;
+    if !(threshold.is_finite() && threshold > 0.0) {
+        return Err(JobError::Value {
+            what: "blend threshold (must be finite and > 0)",
+            value: threshold,
+        });
+    }
+    for l in layers.iter().chain(additive) {
+        check_len("blend_layers layer pose", n, l.pose.len())?;
+        if let Some(m) = l.joint_weights {
+            check_len("blend_layers joint weights", n, m.len())?;
+        }
+        if !l.weight.is_finite() {
+            return Err(JobError::Value {
+                what: "layer weight (must be finite)",
+                value: l.weight,
+            });
+        }
+    }
+    for j in 0..n {
+        let mut acc = Acc::default();
+        for l in layers {
+            let e = l.effective(j);
+            if e > 0.0 {
+                acc.add(&l.pose[j], e);
+            }
+        }
+        if acc.total < threshold {
+            acc.add(&rest[j], threshold - acc.total);
+        }
+        let Acc { t, s, q, total } = acc;
+        let inv = 1.0 / total;
+        let mut r = Transform {
+            translation: t * inv,
+            rotation: Quat::from_vec4(q).normalize(),
+            scale: s * inv,
+        };
+        for l in additive {
+            let e = l.effective(j);
+            if e != 0.0 {
+                apply_additive(&mut r, &l.pose[j], e);
+            }
+        }
+        out[j] = r;
+    }
+    Ok(())
+}
+
+/// Running weighted sums of one joint's normal layers.
+#[derive(Default)]
+struct Acc {
+    t: Vec3,
+    s: Vec3,
+    q: Vec4,
+    total: f32,
+}
+
+impl Acc {
+    #[inline]
+    fn add(&mut self, x: &Transform, e: f32) {
+        self.t += x.translation * e;
+        self.s += x.scale * e;
+        let r = Vec4::from(x.rotation);
+        // Keep every rotation in the running sum's hemisphere.
+        self.q += if self.q.dot(r) < 0.0 { -r * e } else { r * e };
+        self.total += e;
+    }
+}
+
+/// Applies one additive delta `d` with weight `e` to `x` (the module note's formulas).
+#[inline]
+pub fn apply_additive(x: &mut Transform, d: &Transform, e: f32) {
+    let qd = if d.rotation.w < 0.0 {
+        -d.rotation
+    } else {
+        d.rotation
+    };
+    let a = e.abs();
+    let part = Quat::from_vec4(lerp4(Vec4::from(Quat::IDENTITY), Vec4::from(qd), a)).normalize();
+    let ds = Vec3::ONE + (d.scale - Vec3::ONE) * a;
+    x.translation += d.translation * e;
+    if e > 0.0 {
+        x.rotation = x.rotation * part;
+        x.scale *= ds;
+    } else {
+        x.rotation = x.rotation * part.conjugate();
+        x.scale /= ds;
+    }
+}
+
+#[inline]
+fn lerp4(a: Vec4, b: Vec4, s: f32) -> Vec4 {
+    a + (b - a) * s
+}
 
 /// `out = (1 - w) * a + w * b` per bone: lerp translation and scale, shortest-arc slerp
 /// rotation, renormalised. Local (to-parent) poses of the same skeleton. Allocates nothing.

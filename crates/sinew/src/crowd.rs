@@ -1,18 +1,19 @@
-//! Many instances of one model, each with its own clip, time and speed, posed per frame.
+//! Many instances of one model, each with its own layer stack (clips, times, speeds, fades,
+//! root motion), posed per frame, serially or on rayon's pool.
 //!
-//! An instance keeps only what outlives a frame: its player, sampling cursor and skinning
-//! palettes. Local transforms and to-root matrices are per-thread scratch ([`Scratch`]),
+//! An instance keeps only what outlives a frame: its [`Mixer`] and skinning palettes. Local transforms and to-root matrices are per-thread scratch ([`Scratch`]),
 //! so a frame of 10,000 soldiers writes 10,000 palettes and nothing else.
 
 use std::cell::RefCell;
 
 use glam::Mat4;
 
-use crate::animation::{Animation, Cursor};
 use crate::error::JobError;
+use crate::mixer::Mixer;
 use crate::model::Model;
-use crate::player::{LoopMode, Player};
+use crate::player::LoopMode;
 use crate::pose::{local_to_model, model_and_palette, skinning_matrices};
+use crate::rig::Rig;
 use crate::transform::Transform;
 
 /// Working buffers for posing one instance at a time (sized on first use, then reused).
@@ -33,60 +34,54 @@ impl Scratch {
     }
 }
 
-/// One character instance: its player, sampling cursor and skinning palettes.
+/// One character instance: its layer stack (players, cursors, fades, root motion) and its
+/// skinning palettes.
 #[derive(Clone, Debug)]
 pub struct Instance {
-    /// Playback state (clip index into the animations, time, speed, loop mode).
-    pub player: Player,
-    /// Sampling cursor for the player's animation.
-    pub cursor: Cursor,
+    /// Animation state: layers, events, root motion and world placement.
+    pub mixer: Mixer,
     /// Skinning matrices of each skin (`to_root * inverse_bind`), column vectors.
     pub palettes: Vec<Vec<Mat4>>,
 }
 
 impl Instance {
-    /// An instance playing `animations[clip]` from time `start`, at `speed`.
+    /// An instance playing animation `clip` of `rig` from clip time `start`, at `speed`.
     pub fn new(
         model: &Model,
-        animations: &[Animation],
+        rig: &Rig,
         clip: usize,
         start: f32,
         speed: f32,
         mode: LoopMode,
-    ) -> Self {
-        let mut player = Player::new(clip, &model.clips[clip], mode);
-        player.speed = speed;
-        player.seek(start);
-        Self {
-            player,
-            cursor: animations[clip].cursor(),
+    ) -> Result<Self, JobError> {
+        let mut mixer = Mixer::new(model);
+        let layer = mixer.play(rig, clip, mode)?;
+        if let Some(l) = mixer.layer_mut(layer) {
+            l.player.speed = speed;
+            l.player.seek(start);
+        }
+        Ok(Self {
+            mixer,
             palettes: model
                 .skins
                 .iter()
                 .map(|s| vec![Mat4::IDENTITY; s.joints.len()])
                 .collect(),
-        }
+        })
     }
 
-    /// Advances the player by `dt` and computes the palettes: sample → to-root → palette.
-    /// `scratch` receives the local and to-root transforms. Allocates nothing once
+    /// Advances the layers by `dt` and computes the palettes: sample and blend → to-root →
+    /// palette. `scratch` receives the local and to-root transforms. Allocates nothing once
     /// `scratch` has been used for this model.
     pub fn update(
         &mut self,
         model: &Model,
-        animations: &[Animation],
+        rig: &Rig,
         dt: f32,
         scratch: &mut Scratch,
     ) -> Result<(), JobError> {
-        self.player.advance(dt);
         scratch.fit(model.skeleton.len());
-        let anim = &animations[self.player.clip];
-        anim.sample(
-            &mut self.cursor,
-            &model.skeleton.rest,
-            self.player.time(),
-            &mut scratch.locals,
-        )?;
+        self.mixer.update(model, rig, dt, &mut scratch.locals)?;
         // One pass when the only skin's joints are the bones in order (M3D-shaped models).
         if let ([skin], [palette]) = (model.skins.as_slice(), self.palettes.as_mut_slice())
             && skin.joints.len() == scratch.model.len()
@@ -116,14 +111,14 @@ impl Instance {
 /// Poses every instance for one frame on the calling thread.
 pub fn update_crowd(
     model: &Model,
-    animations: &[Animation],
+    rig: &Rig,
     instances: &mut [Instance],
     dt: f32,
     scratch: &mut Scratch,
 ) -> Result<(), JobError> {
     instances
         .iter_mut()
-        .try_for_each(|i| i.update(model, animations, dt, scratch))
+        .try_for_each(|i| i.update(model, rig, dt, scratch))
 }
 
 thread_local! {
@@ -135,7 +130,7 @@ thread_local! {
 #[cfg(feature = "rayon")]
 pub fn update_crowd_parallel(
     model: &Model,
-    animations: &[Animation],
+    rig: &Rig,
     instances: &mut [Instance],
     dt: f32,
 ) -> Result<(), JobError> {
@@ -145,7 +140,7 @@ pub fn update_crowd_parallel(
             let mut s = s.borrow_mut();
             chunk
                 .iter_mut()
-                .try_for_each(|i| i.update(model, animations, dt, &mut s))
+                .try_for_each(|i| i.update(model, rig, dt, &mut s))
         })
     })
 }

@@ -3,7 +3,7 @@
 use thiserror::Error;
 
 /// A job's inputs do not fit together (checked once, before the job runs).
-#[derive(Debug, Error, Clone, PartialEq, Eq)]
+#[derive(Debug, Error, Clone, PartialEq)]
 pub enum JobError {
     /// A buffer has the wrong number of elements.
     #[error("{what}: expected {expected} elements, got {got}")]
@@ -24,6 +24,14 @@ pub enum JobError {
         index: usize,
         /// The length of what it indexes.
         len: usize,
+    },
+    /// A numeric parameter is out of its range (not finite, or outside what the job takes).
+    #[error("{what}: got {value}")]
+    Value {
+        /// Which parameter and what it must be.
+        what: &'static str,
+        /// The offending value.
+        value: f32,
     },
 }
 

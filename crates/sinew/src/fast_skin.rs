@@ -226,7 +226,7 @@ impl FastSkin {
         if self.simd {
             // SAFETY: `check` proved every joint index < palette.len() and the range in bounds;
             // `simd` is only set where AVX2 and FMA were detected.
-            unsafe { avx2::skin::<false>(self, palette, start, out, &mut [], &mut []) };
+            unsafe { avx2::skin::<false, false>(self, palette, start, out, &mut [], &mut []) };
             return Ok(());
         }
         self.run(palette, start, out.len(), |i, m| {
@@ -251,7 +251,9 @@ impl FastSkin {
         #[cfg(target_arch = "x86_64")]
         if self.simd {
             // SAFETY: as in `skin_positions`; `check` also proved the output lengths.
-            unsafe { avx2::skin::<true>(self, palette, start, positions, normals, tangents) };
+            unsafe {
+                avx2::skin::<true, false>(self, palette, start, positions, normals, tangents)
+            };
             return Ok(());
         }
         self.run(palette, start, n, |i, m| {
@@ -261,6 +263,50 @@ impl FastSkin {
             tangents[o] = transform_vector(m, self.tangents[i])
                 .truncate()
                 .extend(self.tangent_w[i]);
+        });
+        Ok(())
+    }
+
+    /// Skins the whole mesh into `out` in the mesh's own (file) vertex order: positions, and
+    /// normals and tangents where `out` has them (sized by [`SkinnedVertices::for_mesh`]);
+    /// normals and tangents are not renormalised. The same kernels as
+    /// [`FastSkin::skin_full`], writing each vertex where the index buffer expects it.
+    /// Allocates nothing.
+    pub fn skin_mesh_order(
+        &self,
+        palette: &[Mat4],
+        out: &mut SkinnedVertices,
+    ) -> Result<(), JobError> {
+        let n = self.len();
+        self.check(palette, 0, n, out.positions.len())?;
+        for (what, len) in [
+            ("FastSkin normals output", out.normals.len()),
+            ("FastSkin tangents output", out.tangents.len()),
+        ] {
+            if len != 0 {
+                check_len(what, n, len)?;
+            }
+        }
+        let (p, nn, t) = (&mut out.positions, &mut out.normals, &mut out.tangents);
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            // SAFETY: as in `skin_full`; `order` is a permutation of 0..n and every output
+            // has n entries or none (the scattered writes are bounds-checked besides).
+            unsafe { avx2::skin::<true, true>(self, palette, 0, p, nn, t) };
+            return Ok(());
+        }
+        let (with_n, with_t) = (!nn.is_empty(), !t.is_empty());
+        self.run(palette, 0, n, |i, m| {
+            let o = self.order[i] as usize;
+            p[o] = transform_point(m, self.positions[i]).truncate();
+            if with_n {
+                nn[o] = transform_vector(m, self.normals[i]).truncate();
+            }
+            if with_t {
+                t[o] = transform_vector(m, self.tangents[i])
+                    .truncate()
+                    .extend(self.tangent_w[i]);
+            }
         });
         Ok(())
     }
@@ -412,10 +458,21 @@ mod avx2 {
         }
     }
 
-    /// One influence group `K` (8: two blends of 4) over sorted vertices `lo..hi`.
+    /// Writes the xyz lanes of `v` to `out[o]` exactly (12 bytes; for scattered writes).
+    #[inline(always)]
+    unsafe fn store3_exact(out: &mut [Vec3], o: usize, v: __m128) {
+        let mut t = [0f32; 4];
+        // SAFETY: `t` has room for 4 floats.
+        unsafe { _mm_storeu_ps(t.as_mut_ptr(), v) };
+        out[o] = Vec3::new(t[0], t[1], t[2]);
+    }
+
+    /// One influence group `K` (8: two blends of 4) over sorted vertices `lo..hi`. Output
+    /// index: `out0 + k` in sorted order, or the file index `order[lo + k]` with `SCATTER`
+    /// (then normals and tangents are written only where their output is not empty).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    unsafe fn group<const K: usize, const FULL: bool>(
+    unsafe fn group<const K: usize, const FULL: bool, const SCATTER: bool>(
         skin: &FastSkin,
         pal: *const f32,
         lo: usize,
@@ -428,6 +485,7 @@ mod avx2 {
         let js = &skin.joints[lo..hi];
         let ws = &skin.weights[lo..hi];
         let ps = &skin.positions[lo..hi];
+        let order = &skin.order[lo..hi];
         let blended = |k: usize, j: &[u16; 4], w: &[f32; 4]| {
             // SAFETY: the caller guarantees the palette reads (see `blend`) and AVX2 + FMA.
             unsafe {
@@ -441,34 +499,52 @@ mod avx2 {
                 }
             }
         };
+        let (with_n, with_t) = (!SCATTER || !n.is_empty(), !SCATTER || !t.is_empty());
         if FULL {
             let ns = &skin.normals[lo..hi];
             let ts = &skin.tangents[lo..hi];
             let tws = &skin.tangent_w[lo..hi];
-            let to = &mut t[out0..out0 + (hi - lo)];
-            for (k, (((((j, w), pos), nrm), tan), (tw, tout))) in js
+            for (k, (((j, w), pos), ((nrm, tan), tw))) in js
                 .iter()
                 .zip(ws)
                 .zip(ps)
-                .zip(ns)
-                .zip(ts)
-                .zip(tws.iter().zip(to.iter_mut()))
+                .zip(ns.iter().zip(ts).zip(tws))
                 .enumerate()
             {
                 let (a, b) = blended(k, j, w);
-                // SAFETY: AVX2 is enabled by the caller; `tout` is a whole Vec4.
+                let o = if SCATTER { order[k] as usize } else { out0 + k };
+                // SAFETY: AVX2 is enabled by the caller; indexing below is bounds-checked.
                 unsafe {
-                    store3(p, out0 + k, apply(a, b, pos));
-                    store3(n, out0 + k, apply(a, b, nrm));
-                    let tv = _mm_blend_ps(apply(a, b, tan), _mm_set1_ps(*tw), 0b1000);
-                    _mm_storeu_ps(tout as *mut Vec4 as *mut f32, tv);
+                    if SCATTER {
+                        store3_exact(p, o, apply(a, b, pos));
+                    } else {
+                        store3(p, o, apply(a, b, pos));
+                    }
+                    if with_n {
+                        if SCATTER {
+                            store3_exact(n, o, apply(a, b, nrm));
+                        } else {
+                            store3(n, o, apply(a, b, nrm));
+                        }
+                    }
+                    if with_t {
+                        let tv = _mm_blend_ps(apply(a, b, tan), _mm_set1_ps(*tw), 0b1000);
+                        let tout: &mut Vec4 = &mut t[o];
+                        _mm_storeu_ps(tout as *mut Vec4 as *mut f32, tv);
+                    }
                 }
             }
         } else {
             for (k, ((j, w), pos)) in js.iter().zip(ws).zip(ps).enumerate() {
                 let (a, b) = blended(k, j, w);
                 // SAFETY: AVX2 is enabled by the caller.
-                unsafe { store3(p, out0 + k, apply(a, b, pos)) };
+                unsafe {
+                    if SCATTER {
+                        store3_exact(p, order[k] as usize, apply(a, b, pos));
+                    } else {
+                        store3(p, out0 + k, apply(a, b, pos));
+                    }
+                }
             }
         }
     }
@@ -478,8 +554,10 @@ mod avx2 {
     /// # Safety
     /// AVX2 and FMA must be available; every joint index must be < `palette.len()`;
     /// `start + p.len() <= skin.len()` and, with `FULL`, `n` and `t` at least `p.len()` long.
+    /// With `SCATTER`, output is in file order (`start` must be 0 and `p` as long as the
+    /// mesh).
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn skin<const FULL: bool>(
+    pub(super) unsafe fn skin<const FULL: bool, const SCATTER: bool>(
         skin: &FastSkin,
         palette: &[Mat4],
         start: usize,
@@ -497,11 +575,11 @@ mod avx2 {
                 // SAFETY: forwarded from this function's contract.
                 unsafe {
                     match g {
-                        0 => group::<1, FULL>(skin, pal, lo, hi, o, p, n, t),
-                        1 => group::<2, FULL>(skin, pal, lo, hi, o, p, n, t),
-                        2 => group::<3, FULL>(skin, pal, lo, hi, o, p, n, t),
-                        3 => group::<4, FULL>(skin, pal, lo, hi, o, p, n, t),
-                        _ => group::<8, FULL>(skin, pal, lo, hi, o, p, n, t),
+                        0 => group::<1, FULL, SCATTER>(skin, pal, lo, hi, o, p, n, t),
+                        1 => group::<2, FULL, SCATTER>(skin, pal, lo, hi, o, p, n, t),
+                        2 => group::<3, FULL, SCATTER>(skin, pal, lo, hi, o, p, n, t),
+                        3 => group::<4, FULL, SCATTER>(skin, pal, lo, hi, o, p, n, t),
+                        _ => group::<8, FULL, SCATTER>(skin, pal, lo, hi, o, p, n, t),
                     }
                 }
             }

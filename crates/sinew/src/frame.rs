@@ -1,12 +1,15 @@
-//! Per-instance buffers and the whole per-frame chain: sample → to-root → palette → skin.
+//! Per-instance buffers and the whole per-frame chain: sample (or a [`crate::Mixer`]'s
+//! blend) → to-root → palette → skin, on the runtime path ([`Rig`]'s animations and
+//! [`crate::fast_skin::FastSkin`]s).
 
 use glam::Mat4;
 
+use crate::animation::Cursor;
 use crate::error::JobError;
 use crate::model::Model;
 use crate::pose::{local_to_model, skinning_matrices};
-use crate::sample::sample_clip;
-use crate::skin::{SkinnedVertices, skin_mesh};
+use crate::rig::Rig;
+use crate::skin::SkinnedVertices;
 use crate::transform::Transform;
 
 /// Everything one character instance needs per frame, allocated once for a model.
@@ -23,6 +26,8 @@ pub struct Frame {
     /// Per mesh placed at a node (glTF): its skin's palette in the node's space,
     /// `inverse(model[node]) * palette` (the glTF spec's joint matrices); empty otherwise.
     pub mesh_palettes: Vec<Vec<Mat4>>,
+    /// Sampling cursor for [`Frame::pose`] (room for any animation of the model).
+    pub cursor: Cursor,
 }
 
 impl Frame {
@@ -46,20 +51,32 @@ impl Frame {
                     _ => Vec::new(),
                 })
                 .collect(),
+            // An animation has at most one time line per channel: room for any clip.
+            cursor: Cursor::with_lines(3 * bones),
         }
     }
 
-    /// Samples `clip` at `t` (or the rest pose for `None`) and computes the to-root matrices
-    /// and every skin's palette. Allocates nothing.
-    pub fn pose(&mut self, model: &Model, clip: Option<usize>, t: f32) -> Result<(), JobError> {
+    /// Samples animation `clip` of `rig` at `t` (or the rest pose for `None`) and computes the
+    /// to-root matrices and every skin's palette. Allocates nothing after the first call.
+    pub fn pose(
+        &mut self,
+        model: &Model,
+        rig: &Rig,
+        clip: Option<usize>,
+        t: f32,
+    ) -> Result<(), JobError> {
         match clip {
             Some(c) => {
-                let clip = model.clips.get(c).ok_or(JobError::Index {
-                    what: "clip",
-                    index: c,
-                    len: model.clips.len(),
-                })?;
-                sample_clip(clip, &model.skeleton.rest, t, &mut self.locals)?
+                let anim = rig.animation(c)?;
+                if self.cursor.lines() < rig.time_lines() {
+                    self.cursor = rig.cursor();
+                }
+                let rest = if rig.additive[c] {
+                    &rig.identity
+                } else {
+                    &model.skeleton.rest
+                };
+                anim.sample(&mut self.cursor, rest, t, &mut self.locals)?
             }
             None => self.locals.copy_from_slice(&model.skeleton.rest),
         }
@@ -82,13 +99,20 @@ impl Frame {
     }
 
     /// Skins every mesh with its skin's palette (rigid meshes are copied), into model space,
-    /// or into the mesh node's space for meshes placed at a node. Allocates nothing.
-    pub fn skin(&mut self, model: &Model, normalize: bool) -> Result<(), JobError> {
-        for ((mesh, out), local) in model
+    /// or into the mesh node's space for meshes placed at a node, in each mesh's own vertex
+    /// order. With `normalize`, normals and tangents are renormalised. Allocates nothing.
+    pub fn skin(&mut self, model: &Model, rig: &Rig, normalize: bool) -> Result<(), JobError> {
+        crate::error::check_len(
+            "Frame::skin rig meshes",
+            model.meshes.len(),
+            rig.skins.len(),
+        )?;
+        for (((mesh, out), local), fast) in model
             .meshes
             .iter()
             .zip(&mut self.skinned)
             .zip(&mut self.mesh_palettes)
+            .zip(&rig.skins)
         {
             let palette: &[Mat4] = match (mesh.skin, mesh.node) {
                 (Some(s), Some(node)) => {
@@ -101,7 +125,31 @@ impl Frame {
                 (Some(s), None) => &self.palettes[s],
                 (None, _) => &[],
             };
-            skin_mesh(palette, mesh, normalize, out)?;
+            match fast {
+                Some(fast) if mesh.is_skinned() => {
+                    if out.positions.len() != fast.len() {
+                        return Err(JobError::Length {
+                            what: "Frame::skin rig mesh vertices",
+                            expected: out.positions.len(),
+                            got: fast.len(),
+                        });
+                    }
+                    fast.skin_mesh_order(palette, out)?;
+                    if normalize {
+                        out.normals
+                            .iter_mut()
+                            .for_each(|n| *n = n.normalize_or_zero());
+                        for t in &mut out.tangents {
+                            *t = t.truncate().normalize_or_zero().extend(t.w);
+                        }
+                    }
+                }
+                _ => {
+                    out.positions.copy_from_slice(&mesh.positions);
+                    out.normals.copy_from_slice(&mesh.normals);
+                    out.tangents.copy_from_slice(&mesh.tangents);
+                }
+            }
         }
         Ok(())
     }
@@ -110,11 +158,12 @@ impl Frame {
     pub fn evaluate(
         &mut self,
         model: &Model,
+        rig: &Rig,
         clip: Option<usize>,
         t: f32,
         normalize: bool,
     ) -> Result<(), JobError> {
-        self.pose(model, clip, t)?;
-        self.skin(model, normalize)
+        self.pose(model, rig, clip, t)?;
+        self.skin(model, rig, normalize)
     }
 }

@@ -10,19 +10,24 @@
 //! Quaternions are (x, y, z, w). Handedness is the file's own and recorded in
 //! [`model::Handedness`]; nothing here converts it silently.
 
+pub mod additive;
 pub mod animation;
 pub mod blend;
-pub mod book;
 pub mod clip;
 pub mod crowd;
 pub mod demo;
 pub mod error;
 pub mod fast_skin;
 pub mod frame;
+pub mod ik;
+pub mod mask;
 pub mod mesh;
+pub mod mixer;
 pub mod model;
 pub mod player;
 pub mod pose;
+pub mod rig;
+pub mod root_motion;
 pub mod sample;
 pub mod skeleton;
 pub mod skin;
@@ -32,8 +37,10 @@ pub use clip::{Channel, Clip, Interpolation, Track};
 pub use error::JobError;
 pub use frame::Frame;
 pub use mesh::{Mesh, Shared, Subset};
+pub use mixer::Mixer;
 pub use model::{Handedness, Image, Material, Model, ModelError, Skin};
-pub use player::{LoopMode, Player};
+pub use player::{LoopMode, Player, Step};
+pub use rig::Rig;
 pub use skeleton::{Skeleton, SkeletonError};
 pub use transform::Transform;
 

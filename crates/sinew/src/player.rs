@@ -1,6 +1,39 @@
 //! Playback state of one character instance: which clip, where in it, how fast, how it loops.
 
+use crate::animation::Animation;
 use crate::clip::Clip;
+use crate::error::JobError;
+
+/// Something with a time range a [`Player`] can play: a [`Clip`] or an [`Animation`].
+pub trait Timeline {
+    /// `(start, end)` in seconds.
+    fn time_range(&self) -> (f32, f32);
+}
+
+impl Timeline for Clip {
+    fn time_range(&self) -> (f32, f32) {
+        Clip::time_range(self)
+    }
+}
+
+impl Timeline for Animation {
+    fn time_range(&self) -> (f32, f32) {
+        (self.start, self.end)
+    }
+}
+
+/// What one [`Player::advance`] did, as *unwrapped* phases (seconds since the clip's start):
+/// with [`LoopMode::Loop`] and [`LoopMode::PingPong`] the phase runs on past the end (and
+/// below 0 backwards) instead of wrapping, so the step says how many loops it crossed; with
+/// [`LoopMode::Clamp`] it stops at the ends; with [`LoopMode::Reset`] a wrap ends the step at
+/// the end it wrapped from (`duration` forward, 0 backward).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Step {
+    /// Unwrapped phase before the step.
+    pub from: f64,
+    /// Unwrapped phase after the step.
+    pub to: f64,
+}
 
 /// What happens at the ends of a clip.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -23,12 +56,11 @@ pub enum LoopMode {
 /// not lose precision; [`Player::time`] is the clip-time to sample, always in `[start, end]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Player {
-    /// Index of the clip in the model.
-    pub clip: usize,
+    clip: usize,
     /// Clip start time (seconds).
-    pub start: f32,
+    start: f32,
     /// Clip end time (seconds).
-    pub end: f32,
+    end: f32,
     /// Playback rate: 1 is real time, negative plays backwards.
     pub speed: f32,
     /// End behaviour.
@@ -37,17 +69,81 @@ pub struct Player {
 }
 
 impl Player {
-    /// A player at the start of `clip` (index `index`), speed 1.
-    pub fn new(index: usize, clip: &Clip, mode: LoopMode) -> Self {
-        let (start, end) = clip.time_range();
-        Self {
-            clip: index,
-            start,
-            end,
+    /// A player at the start of `clips[index]`, speed 1; an error when there is no such clip.
+    pub fn new<T: Timeline>(clips: &[T], index: usize, mode: LoopMode) -> Result<Self, JobError> {
+        let mut p = Self {
+            clip: 0,
+            start: 0.0,
+            end: 0.0,
             speed: 1.0,
             mode,
             phase: 0.0,
+        };
+        p.set_clip(clips, index)?;
+        Ok(p)
+    }
+
+    /// Switches to `clips[index]` from its start (an error, and no change, when there is no
+    /// such clip). Sampling cursors need no reset (see [`crate::animation::Cursor`]).
+    pub fn set_clip<T: Timeline>(&mut self, clips: &[T], index: usize) -> Result<(), JobError> {
+        let clip = clips.get(index).ok_or(JobError::Index {
+            what: "clip",
+            index,
+            len: clips.len(),
+        })?;
+        (self.start, self.end) = clip.time_range();
+        self.clip = index;
+        self.phase = 0.0;
+        Ok(())
+    }
+
+    /// Index of the clip being played.
+    pub fn clip(&self) -> usize {
+        self.clip
+    }
+
+    /// Clip start time (seconds).
+    pub fn start(&self) -> f32 {
+        self.start
+    }
+
+    /// Clip end time (seconds).
+    pub fn end(&self) -> f32 {
+        self.end
+    }
+
+    /// Seconds since the clip's start, in `[0, duration]` (`[0, 2 * duration)` ping-ponging).
+    pub fn phase(&self) -> f64 {
+        self.phase
+    }
+
+    /// Position in the clip as a fraction of its length, in `[0, 1]` (for synchronising
+    /// clips of different lengths).
+    pub fn normalized_time(&self) -> f32 {
+        let len = self.duration();
+        if len <= 0.0 {
+            0.0
+        } else {
+            ((self.time() as f64 - self.start as f64) / len).clamp(0.0, 1.0) as f32
         }
+    }
+
+    /// The clip time shown at unwrapped phase `phase` (see [`Step`]) under this player's
+    /// loop mode.
+    pub fn time_at(&self, phase: f64) -> f32 {
+        let len = self.duration();
+        if len <= 0.0 || !phase.is_finite() {
+            return self.start;
+        }
+        let local = match self.mode {
+            LoopMode::Loop if phase >= len || phase < 0.0 => phase.rem_euclid(len),
+            LoopMode::PingPong => {
+                let v = phase.rem_euclid(2.0 * len);
+                if v > len { 2.0 * len - v } else { v }
+            }
+            _ => phase.clamp(0.0, len),
+        };
+        (self.start as f64 + local) as f32
     }
 
     /// Clip length in seconds.
@@ -72,24 +168,45 @@ impl Player {
                 || (self.speed < 0.0 && self.phase <= 0.0))
     }
 
-    /// Moves time forward by `dt * speed` seconds (wall-clock `dt`), applying the loop mode.
-    /// A non-finite step (NaN or infinite `dt` or speed) leaves the time where it is.
-    pub fn advance(&mut self, dt: f32) {
-        let delta = dt as f64 * self.speed as f64;
+    /// Moves time forward by `dt * speed` seconds (wall-clock `dt`), applying the loop mode,
+    /// and says what the step covered. A non-finite step (NaN or infinite `dt` or speed)
+    /// leaves the time where it is.
+    pub fn advance(&mut self, dt: f32) -> Step {
+        self.advance_by(dt as f64 * self.speed as f64)
+    }
+
+    /// Moves the phase by `delta` seconds of clip time (speed not applied); see
+    /// [`Player::advance`].
+    pub fn advance_by(&mut self, delta: f64) -> Step {
+        let from = self.phase;
         if !delta.is_finite() {
-            return;
+            return Step { from, to: from };
         }
-        if self.mode == LoopMode::Reset {
-            let len = self.duration();
-            self.phase += delta;
-            if self.phase > len {
-                self.phase = 0.0;
-            } else if self.phase < 0.0 {
-                self.phase = len;
+        let len = self.duration();
+        let raw = from + delta;
+        let to = match self.mode {
+            LoopMode::Reset => {
+                if raw > len {
+                    self.phase = 0.0;
+                    len.max(from)
+                } else if raw < 0.0 {
+                    self.phase = len;
+                    0.0
+                } else {
+                    self.phase = raw;
+                    raw
+                }
             }
-        } else {
-            self.set_phase(self.phase + delta);
-        }
+            LoopMode::Clamp => {
+                self.set_phase(raw);
+                self.phase
+            }
+            LoopMode::Loop | LoopMode::PingPong => {
+                self.set_phase(raw);
+                if len > 0.0 { raw } else { 0.0 }
+            }
+        };
+        Step { from, to }
     }
 
     /// Jumps to clip time `t` (seconds, the clip's own time line), heading forward: as if

@@ -35,6 +35,46 @@ pub fn local_to_model(
     Ok(())
 }
 
+/// [`local_to_model`] for the subtree of bone `from` only, after its locals changed (IK):
+/// bones before `from` and bones outside its subtree are left as they are in `out`, which
+/// must hold the model-space matrices of the rest of the skeleton already.
+///
+/// Visits bones `from..n` and recomputes `from` and each bone whose parent is `>= from`:
+/// with parents before children every bone of the subtree is among them, and the others
+/// recomputed from an up-to-date parent get their same value. Allocates nothing.
+pub fn local_to_model_from(
+    parents: &[Option<usize>],
+    locals: &[Transform],
+    root: Mat4,
+    from: usize,
+    out: &mut [Mat4],
+) -> Result<(), JobError> {
+    check_len("local_to_model_from locals", parents.len(), locals.len())?;
+    check_len("local_to_model_from output", parents.len(), out.len())?;
+    if from >= parents.len() {
+        return Err(JobError::Index {
+            what: "local_to_model_from first bone",
+            index: from,
+            len: parents.len(),
+        });
+    }
+    for k in from..parents.len() {
+        match parents[k] {
+            Some(p) if p >= k => {
+                return Err(JobError::Index {
+                    what: "parent (must precede its child)",
+                    index: p,
+                    len: k,
+                });
+            }
+            Some(p) if k == from || p >= from => out[k] = out[p] * locals[k].to_mat4(),
+            None if k == from => out[k] = root * locals[k].to_mat4(),
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
 /// Skinning matrices `out[j] = model[joints[j]] * inverse_binds[j]` (column vectors).
 ///
 /// `inverse_binds[j]` maps bind-pose model space to joint j's bone space (the M3D

@@ -68,11 +68,12 @@ fn demo_is_a_standing_figure_wound_like_the_soldier() {
 fn demo_clips_move_the_mesh_and_stay_finite() {
     let m = demo::build();
     let mut f = Frame::new(&m);
+    let f_rig = sinew::Rig::new(&m);
     for (c, clip) in m.clips.iter().enumerate() {
         let mut previous: Option<Vec<Vec3>> = None;
         for i in 0..8 {
             let t = clip.start_time() + clip.duration() * (i as f32 + 0.37) / 8.0;
-            f.evaluate(&m, Some(c), t, true).unwrap();
+            f.evaluate(&m, &f_rig, Some(c), t, true).unwrap();
             let p = f.skinned[0].positions.clone();
             assert!(p.iter().all(|v| v.is_finite()));
             if let Some(q) = previous {
@@ -90,9 +91,11 @@ fn demo_clips_move_the_mesh_and_stay_finite() {
             previous = Some(p);
         }
         // Looping clips start and end in the same pose.
-        f.evaluate(&m, Some(c), clip.start_time(), false).unwrap();
+        f.evaluate(&m, &f_rig, Some(c), clip.start_time(), false)
+            .unwrap();
         let a = f.skinned[0].positions.clone();
-        f.evaluate(&m, Some(c), clip.end_time(), false).unwrap();
+        f.evaluate(&m, &f_rig, Some(c), clip.end_time(), false)
+            .unwrap();
         let d = a
             .iter()
             .zip(&f.skinned[0].positions)
@@ -101,7 +104,7 @@ fn demo_clips_move_the_mesh_and_stay_finite() {
         assert!(d < 1e-4, "{} does not loop: {d}", clip.name);
     }
     // Rest pose: skinning matrices are the identity, vertices stay in the bind pose.
-    f.evaluate(&m, None, 0.0, false).unwrap();
+    f.evaluate(&m, &f_rig, None, 0.0, false).unwrap();
     let d = f.skinned[0]
         .positions
         .iter()

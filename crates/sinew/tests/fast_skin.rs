@@ -23,12 +23,13 @@ fn check(m: &sinew::Model, fast: &FastSkin) {
     assert_eq!(fast.group_ends[4], mesh.vertex_count());
     assert!(fast.group_ends.windows(2).all(|w| w[0] <= w[1]));
     let mut frame = Frame::new(m);
+    let frame_rig = sinew::Rig::new(m);
     let mut out = fast.output();
     let mut file = vec![Vec3::ZERO; fast.len()];
     let mut file_n = vec![Vec3::ZERO; fast.len()];
     let mut file_t = vec![Vec4::ZERO; fast.len()];
     for (c, t) in [(0, 0.13f32), (0, 0.77), (1, 1.1)] {
-        frame.evaluate(m, Some(c), t, false).unwrap();
+        frame.evaluate(m, &frame_rig, Some(c), t, false).unwrap();
         let palette = &frame.palettes[0];
         fast.skin_full(
             palette,
@@ -107,7 +108,8 @@ fn a_start_that_would_wrap_is_an_error() {
     let m = demo::build();
     let fast = FastSkin::new(&m.meshes[0]);
     let mut frame = Frame::new(&m);
-    frame.evaluate(&m, Some(0), 0.2, false).unwrap();
+    let frame_rig = sinew::Rig::new(&m);
+    frame.evaluate(&m, &frame_rig, Some(0), 0.2, false).unwrap();
     let mut out = vec![Vec3::ZERO; 2];
     for start in [usize::MAX, usize::MAX - 1, fast.len(), fast.len() - 1] {
         assert!(

@@ -4,7 +4,6 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use sinew::animation::Animation;
 use sinew::blend::blend_poses;
 use sinew::crowd::{Instance, Scratch, update_crowd};
 use sinew::fast_skin::FastSkin;
@@ -40,16 +39,26 @@ static GLOBAL: Counting = Counting;
 fn a_frame_allocates_nothing() {
     let model = demo::build();
     let mut frame = Frame::new(&model);
-    let mut walk = Player::new(0, &model.clips[0], LoopMode::Loop);
-    let mut wave = Player::new(1, &model.clips[1], LoopMode::PingPong);
+    let frame_rig = sinew::Rig::new(&model);
+    let mut walk = Player::new(&model.clips, 0, LoopMode::Loop).unwrap();
+    let mut wave = Player::new(&model.clips, 1, LoopMode::PingPong).unwrap();
     let mut a = model.skeleton.rest.clone();
     let mut b = model.skeleton.rest.clone();
-    let anims: Vec<Animation> = model.clips.iter().map(Animation::new).collect();
     let mut crowd: Vec<Instance> = (0..50)
-        .map(|i| Instance::new(&model, &anims, i % 2, 0.1 * i as f32, 1.0, LoopMode::Loop))
+        .map(|i| {
+            Instance::new(
+                &model,
+                &frame_rig,
+                i % 2,
+                0.1 * i as f32,
+                1.0,
+                LoopMode::Loop,
+            )
+            .unwrap()
+        })
         .collect();
     let mut scratch = Scratch::default();
-    update_crowd(&model, &anims, &mut crowd, 0.0, &mut scratch).unwrap();
+    update_crowd(&model, &frame_rig, &mut crowd, 0.0, &mut scratch).unwrap();
     let fast = FastSkin::new(&model.meshes[0]);
     let mut out = fast.output();
     let before = ALLOCATIONS.load(Ordering::Relaxed);
@@ -57,16 +66,22 @@ fn a_frame_allocates_nothing() {
         walk.advance(1.0 / 60.0);
         wave.advance(1.0 / 60.0);
         frame
-            .evaluate(&model, Some(walk.clip), walk.time(), i.is_multiple_of(2))
+            .evaluate(
+                &model,
+                &frame_rig,
+                Some(walk.clip()),
+                walk.time(),
+                i.is_multiple_of(2),
+            )
             .unwrap();
         // A cross-fade of two clips into the frame's local pose, then the rest of the chain.
         sample_clip(&model.clips[0], &model.skeleton.rest, walk.time(), &mut a).unwrap();
         sample_clip(&model.clips[1], &model.skeleton.rest, wave.time(), &mut b).unwrap();
         blend_poses(&a, &b, 0.3, &mut frame.locals).unwrap();
         frame.pose_from_locals(&model).unwrap();
-        frame.skin(&model, true).unwrap();
+        frame.skin(&model, &frame_rig, true).unwrap();
         // The runtime forms: a crowd, and the grouped skinning of one instance.
-        update_crowd(&model, &anims, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap();
+        update_crowd(&model, &frame_rig, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap();
         fast.skin_full(
             &crowd[0].palettes[0],
             0,
@@ -84,13 +99,15 @@ fn a_frame_allocates_nothing() {
     let mut expected = model.skeleton.rest.clone();
     blend_poses(&a, &b, 0.3, &mut expected).unwrap();
     let mut check = Frame::new(&model);
+    let check_rig = sinew::Rig::new(&model);
     check.locals.copy_from_slice(&expected);
     check.pose_from_locals(&model).unwrap();
-    check.skin(&model, true).unwrap();
+    check.skin(&model, &check_rig, true).unwrap();
     assert_eq!(check.skinned[0].positions, frame.skinned[0].positions);
     let mut walk_only = Frame::new(&model);
+    let walk_only_rig = sinew::Rig::new(&model);
     walk_only
-        .evaluate(&model, Some(walk.clip), walk.time(), true)
+        .evaluate(&model, &walk_only_rig, Some(walk.clip()), walk.time(), true)
         .unwrap();
     assert_ne!(walk_only.skinned[0].positions, frame.skinned[0].positions);
     assert_eq!(

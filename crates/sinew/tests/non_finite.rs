@@ -40,7 +40,10 @@ fn both_samplers_hold_non_finite_times_at_the_ends() {
         }
     }
     let mut frame = Frame::new(&m);
-    frame.evaluate(&m, Some(0), f32::NAN, true).unwrap();
+    let frame_rig = sinew::Rig::new(&m);
+    frame
+        .evaluate(&m, &frame_rig, Some(0), f32::NAN, true)
+        .unwrap();
     assert!(frame.skinned[0].positions.iter().all(|p| p.is_finite()));
 }
 
@@ -53,7 +56,7 @@ fn a_non_finite_step_leaves_every_player_where_it_is() {
         LoopMode::PingPong,
         LoopMode::Reset,
     ] {
-        let mut p = Player::new(0, &m.clips[0], mode);
+        let mut p = Player::new(&m.clips, 0, mode).unwrap();
         p.advance(0.3);
         let before = p.time();
         for dt in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {

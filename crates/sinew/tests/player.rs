@@ -40,7 +40,7 @@ fn many_small_and_large_steps_agree_with_the_closed_form() {
             (1e-4, 1.0, 30000),
             (1.0 / 60.0, -0.5, 777),
         ] {
-            let mut p = Player::new(0, &c, mode);
+            let mut p = Player::new(std::slice::from_ref(&c), 0, mode).unwrap();
             p.speed = speed;
             let mut played = 0.0f64;
             for _ in 0..steps {
@@ -61,7 +61,7 @@ fn many_small_and_large_steps_agree_with_the_closed_form() {
 #[test]
 fn clamp_stops_at_the_end_and_at_the_start_backwards() {
     let c = clip(0.0, 1.0);
-    let mut p = Player::new(0, &c, LoopMode::Clamp);
+    let mut p = Player::new(std::slice::from_ref(&c), 0, LoopMode::Clamp).unwrap();
     p.advance(5.0);
     assert_eq!(p.time(), 1.0);
     assert!(p.is_finished());
@@ -77,7 +77,7 @@ fn clamp_stops_at_the_end_and_at_the_start_backwards() {
 #[test]
 fn ping_pong_bounces() {
     let c = clip(0.0, 1.0);
-    let mut p = Player::new(0, &c, LoopMode::PingPong);
+    let mut p = Player::new(std::slice::from_ref(&c), 0, LoopMode::PingPong).unwrap();
     p.advance(1.25);
     assert!((p.time() - 0.75).abs() < 1e-6);
     p.advance(1.0);
@@ -90,7 +90,7 @@ fn ping_pong_bounces() {
 fn reset_mode_is_the_books_jump_to_zero() {
     // The book: TimePos += dt; if TimePos > end: TimePos = 0 (leftover dropped).
     let c = clip(0.0, 1.25);
-    let mut p = Player::new(0, &c, LoopMode::Reset);
+    let mut p = Player::new(std::slice::from_ref(&c), 0, LoopMode::Reset).unwrap();
     let mut book = 0.0f32;
     for _ in 0..500 {
         p.advance(0.1);
@@ -105,7 +105,7 @@ fn reset_mode_is_the_books_jump_to_zero() {
 #[test]
 fn loop_keeps_precision_over_hours() {
     let c = clip(0.0, 1.0);
-    let mut p = Player::new(0, &c, LoopMode::Loop);
+    let mut p = Player::new(std::slice::from_ref(&c), 0, LoopMode::Loop).unwrap();
     for _ in 0..(3600 * 60) {
         p.advance(1.0 / 60.0);
     }
@@ -116,7 +116,7 @@ fn loop_keeps_precision_over_hours() {
 #[test]
 fn zero_length_clip_stays_at_start() {
     let c = clip(2.0, 2.0);
-    let mut p = Player::new(0, &c, LoopMode::Loop);
+    let mut p = Player::new(std::slice::from_ref(&c), 0, LoopMode::Loop).unwrap();
     p.advance(1.0);
     assert_eq!(p.time(), 2.0);
 }
@@ -126,7 +126,7 @@ proptest! {
     fn seek_then_advance_matches_closed_form(t0 in -10f32..10.0, dt in -3f32..3.0, speed in -4f32..4.0) {
         let c = clip(0.25, 1.75);
         for mode in [LoopMode::Loop, LoopMode::Clamp, LoopMode::PingPong] {
-            let mut p = Player::new(0, &c, mode);
+            let mut p = Player::new(std::slice::from_ref(&c), 0, mode).unwrap();
             p.speed = speed;
             p.seek(t0);
             // Seeking means "as if played from the start for t0 - start seconds" (clamped for

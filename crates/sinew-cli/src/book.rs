@@ -4,12 +4,15 @@
 //! Linear key scan per bone, `std::vector`-like buffers made on every call, DirectXMath's
 //! slerp with `sin`/`atan2`, row-vector matrices multiplied as the book does, and the
 //! 4-weight loop over every vertex. Column-vector glam types hold the same numbers.
+//!
+//! Not library API: it lives with `sinew bench` (and the criterion bench includes this file),
+//! and it indexes as the book does (it expects M3D-shaped clips: every track keyed).
 
 use glam::{Mat4, Quat, Vec3, Vec4};
 
-use crate::clip::Clip;
-use crate::mesh::Mesh;
-use crate::sample::{lerp, slerp};
+use sinew::Mesh;
+use sinew::clip::Clip;
+use sinew::sample::{lerp, slerp};
 
 /// `BoneAnimation::Interpolate`: the local matrix of one bone at `t` (linear key scan).
 fn interpolate(clip: &Clip, bone: usize, t: f32) -> Mat4 {

@@ -1,0 +1,676 @@
+//! The per-character animation state a game holds: a stack of layers, each played by its
+//! own [`Player`], blended into one local pose every update, with cross-fades, phase-synced
+//! locomotion, events and root motion.
+//!
+//! ```
+//! use sinew::mixer::{CrossFade, Mixer};
+//! use sinew::{LoopMode, Rig, demo};
+//!
+//! let model = demo::build();
+//! let rig = Rig::new(&model);
+//! let mut mixer = Mixer::new(&model);
+//! let walk = model.find_clip("walk").unwrap();
+//! let wave = model.find_clip("wave").unwrap();
+//! mixer.play(&rig, walk, LoopMode::Loop).unwrap();
+//! let mut locals = model.skeleton.rest.clone();
+//! mixer.update(&model, &rig, 1.0 / 60.0, &mut locals).unwrap();
+//! // Fade to the wave over a quarter second, keeping the phase.
+//! mixer.cross_fade(&rig, wave, CrossFade::new(0.25).synced()).unwrap();
+//! for _ in 0..30 {
+//!     mixer.update(&model, &rig, 1.0 / 60.0, &mut locals).unwrap();
+//! }
+//! assert_eq!(mixer.layers().len(), 1); // the walk faded out and was removed
+//! ```
+
+use std::sync::Arc;
+
+use glam::{Quat, Vec4};
+
+use crate::animation::Cursor;
+use crate::blend::{DEFAULT_THRESHOLD, Layer, blend_layers};
+use crate::error::{JobError, check_len};
+use crate::model::Model;
+use crate::player::{LoopMode, Player, Step};
+use crate::rig::Rig;
+use crate::root_motion::{Motion, RootMotion};
+use crate::transform::Transform;
+
+/// Most layers a mixer holds (normal and additive together).
+pub const MAX_LAYERS: usize = 16;
+
+/// Most events one update reports; more are counted in [`Mixer::dropped_events`].
+pub const MAX_EVENTS: usize = 256;
+
+/// Event room reserved up front (it grows, up to [`MAX_EVENTS`], only when an update reports
+/// more at once).
+const EVENTS_RESERVED: usize = 16;
+
+/// How a fade's weight moves from its start to its end.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Ramp {
+    /// Straight line.
+    Linear,
+    /// Smoothstep `3x² - 2x³` (no jerk at either end).
+    #[default]
+    Smooth,
+}
+
+impl Ramp {
+    fn at(self, x: f32) -> f32 {
+        let x = x.clamp(0.0, 1.0);
+        match self {
+            Ramp::Linear => x,
+            Ramp::Smooth => x * x * (3.0 - 2.0 * x),
+        }
+    }
+}
+
+/// A cross-fade's settings (see [`Mixer::cross_fade`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CrossFade {
+    /// Seconds (wall clock) the fade takes; 0 switches at once.
+    pub duration: f32,
+    /// Shape of the weight ramps.
+    pub ramp: Ramp,
+    /// Start the new clip at the old one's normalised time and advance all synced layers by
+    /// one normalised phase (walk → run keeps the foot phase).
+    pub sync: bool,
+    /// Loop mode of the new clip.
+    pub mode: LoopMode,
+}
+
+impl CrossFade {
+    /// A smooth, unsynced fade into a looping clip.
+    pub fn new(duration: f32) -> Self {
+        Self {
+            duration,
+            ramp: Ramp::Smooth,
+            sync: false,
+            mode: LoopMode::Loop,
+        }
+    }
+
+    /// The same fade, phase-synced.
+    pub fn synced(self) -> Self {
+        Self { sync: true, ..self }
+    }
+
+    /// The same fade with a linear ramp.
+    pub fn linear(self) -> Self {
+        Self {
+            ramp: Ramp::Linear,
+            ..self
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Fade {
+    from: f32,
+    to: f32,
+    elapsed: f32,
+    duration: f32,
+    ramp: Ramp,
+    remove: bool,
+}
+
+/// Settings of a new layer (see [`Mixer::add_layer`]).
+#[derive(Clone, Debug)]
+pub struct LayerOptions {
+    /// Layer weight (normal layers: > 0 counts; additive: negative subtracts).
+    pub weight: f32,
+    /// Loop mode.
+    pub mode: LoopMode,
+    /// Playback rate.
+    pub speed: f32,
+    /// Per-joint weights (see [`crate::mask::build_mask`]), shared between characters.
+    pub mask: Option<Arc<[f32]>>,
+    /// Advance with the other synced layers by normalised phase.
+    pub sync: bool,
+}
+
+impl Default for LayerOptions {
+    fn default() -> Self {
+        Self {
+            weight: 1.0,
+            mode: LoopMode::Loop,
+            speed: 1.0,
+            mask: None,
+            sync: false,
+        }
+    }
+}
+
+/// One layer of a [`Mixer`]: a player over one animation of the rig, its weight and mask.
+#[derive(Clone, Debug)]
+pub struct MixLayer {
+    /// Playback state; its clip index is the rig's animation index.
+    pub player: Player,
+    /// Sampling cursor (fits every animation of the rig).
+    pub cursor: Cursor,
+    /// Current weight (moved by a running fade).
+    pub weight: f32,
+    /// Per-joint weights.
+    pub mask: Option<Arc<[f32]>>,
+    /// Advance by normalised phase with the other synced layers.
+    pub sync: bool,
+    additive: bool,
+    fade: Option<Fade>,
+    pose: Vec<Transform>,
+    step: Step,
+}
+
+impl MixLayer {
+    /// True for a layer playing an additive (delta) animation.
+    pub fn is_additive(&self) -> bool {
+        self.additive
+    }
+
+    /// True while a fade moves this layer's weight.
+    pub fn is_fading(&self) -> bool {
+        self.fade.is_some()
+    }
+
+    /// The local pose sampled at the last update (deltas for an additive layer); not kept
+    /// when the layer is the mixer's only one at full weight (it is sampled straight into
+    /// the output then).
+    pub fn pose(&self) -> &[Transform] {
+        &self.pose
+    }
+
+    /// What the last update's player step covered.
+    pub fn last_step(&self) -> Step {
+        self.step
+    }
+
+    fn mask_at(&self, bone: usize) -> f32 {
+        self.mask.as_ref().map_or(1.0, |m| m[bone])
+    }
+}
+
+/// What happened during an update.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EventKind {
+    /// Playback passed marker `i` of the animation (`rig.animations[a].markers[i]`).
+    Marker(usize),
+    /// The player wrapped around (loop, reset) or bounced (ping-pong).
+    Looped,
+    /// A clamped player reached its end.
+    Finished,
+}
+
+/// One event of an update: which layer, which animation, what, and the layer's weight then.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Event {
+    /// Layer index at the time of the update.
+    pub layer: usize,
+    /// Animation index in the rig.
+    pub animation: usize,
+    /// What happened.
+    pub kind: EventKind,
+    /// The layer's weight during the update (filter out faded layers' events with it).
+    pub weight: f32,
+}
+
+/// A character's layer stack (see the module note). Built once per character; updates
+/// allocate nothing once the layers exist.
+#[derive(Clone, Debug)]
+pub struct Mixer {
+    layers: Vec<MixLayer>,
+    spare: Vec<MixLayer>,
+    /// Blend threshold (see [`crate::blend`]).
+    pub threshold: f32,
+    /// Root motion extraction, off by default.
+    pub root_motion: Option<RootMotion>,
+    /// The character's placement, moved by root motion at each update.
+    pub world: Motion,
+    motion: Motion,
+    events: Vec<Event>,
+    dropped: usize,
+    bones: usize,
+}
+
+impl Mixer {
+    /// An empty stack for `model` (it poses the rest pose until a layer is added).
+    pub fn new(model: &Model) -> Self {
+        Self {
+            layers: Vec::with_capacity(2),
+            spare: Vec::new(),
+            threshold: DEFAULT_THRESHOLD,
+            root_motion: None,
+            world: Motion::IDENTITY,
+            motion: Motion::IDENTITY,
+            events: Vec::with_capacity(EVENTS_RESERVED),
+            dropped: 0,
+            bones: model.skeleton.len(),
+        }
+    }
+
+    /// The layers, bottom first.
+    pub fn layers(&self) -> &[MixLayer] {
+        &self.layers
+    }
+
+    /// One layer, to change its weight, speed, mask or time.
+    pub fn layer_mut(&mut self, index: usize) -> Option<&mut MixLayer> {
+        self.layers.get_mut(index)
+    }
+
+    /// Events of the last update.
+    pub fn events(&self) -> &[Event] {
+        &self.events
+    }
+
+    /// Events the last update could not report (past [`MAX_EVENTS`]).
+    pub fn dropped_events(&self) -> usize {
+        self.dropped
+    }
+
+    /// Bytes this mixer holds on the heap (layers, poses, cursors, event room).
+    pub fn heap_bytes(&self) -> usize {
+        let layer =
+            |l: &MixLayer| l.pose.capacity() * size_of::<Transform>() + l.cursor.heap_bytes();
+        (self.layers.capacity() + self.spare.capacity()) * size_of::<MixLayer>()
+            + self
+                .layers
+                .iter()
+                .chain(&self.spare)
+                .map(layer)
+                .sum::<usize>()
+            + self.events.capacity() * size_of::<Event>()
+    }
+
+    /// Root motion of the last update (identity when off), in the character's frame.
+    pub fn motion(&self) -> Motion {
+        self.motion
+    }
+
+    /// Adds a layer playing animation `animation` of `rig` from its start; returns its index.
+    pub fn add_layer(
+        &mut self,
+        rig: &Rig,
+        animation: usize,
+        options: LayerOptions,
+    ) -> Result<usize, JobError> {
+        if self.layers.len() >= MAX_LAYERS {
+            return Err(JobError::Index {
+                what: "mixer layer (too many)",
+                index: self.layers.len(),
+                len: MAX_LAYERS,
+            });
+        }
+        if !options.weight.is_finite() {
+            return Err(JobError::Value {
+                what: "layer weight (must be finite)",
+                value: options.weight,
+            });
+        }
+        if let Some(m) = &options.mask {
+            check_len("layer mask", self.bones, m.len())?;
+        }
+        let mut player = Player::new(&rig.animations, animation, options.mode)?;
+        player.speed = options.speed;
+        let mut layer = match self.spare.pop() {
+            Some(l) if l.cursor_fits(rig) => l,
+            _ => MixLayer {
+                player,
+                cursor: rig.cursor(),
+                weight: 0.0,
+                mask: None,
+                sync: false,
+                additive: false,
+                fade: None,
+                pose: Vec::new(),
+                step: Step::default(),
+            },
+        };
+        layer.player = player;
+        layer.weight = options.weight;
+        layer.mask = options.mask;
+        layer.sync = options.sync;
+        layer.additive = rig.additive.get(animation).copied().unwrap_or(false);
+        layer.fade = None;
+        layer.step = Step::default();
+        self.layers.push(layer);
+        // A lone layer is sampled straight into the output; blending needs a pose per layer.
+        if self.layers.len() > 1 {
+            for l in &mut self.layers {
+                l.pose.resize(self.bones, Transform::IDENTITY);
+            }
+        }
+        Ok(self.layers.len() - 1)
+    }
+
+    /// Removes layer `index` (its buffers are kept for the next layer added).
+    pub fn remove_layer(&mut self, index: usize) -> Option<()> {
+        if index >= self.layers.len() {
+            return None;
+        }
+        let l = self.layers.remove(index);
+        self.spare.push(l);
+        Some(())
+    }
+
+    /// Replaces every layer with one playing `animation` at weight 1.
+    pub fn play(&mut self, rig: &Rig, animation: usize, mode: LoopMode) -> Result<usize, JobError> {
+        rig.animation(animation)?;
+        while !self.layers.is_empty() {
+            self.remove_layer(self.layers.len() - 1);
+        }
+        self.add_layer(
+            rig,
+            animation,
+            LayerOptions {
+                mode,
+                ..Default::default()
+            },
+        )
+    }
+
+    /// Fades every normal layer out (each removed when it reaches 0) and a new layer playing
+    /// `animation` in to weight 1, over `fade.duration` seconds; returns the new layer's
+    /// index. With `fade.sync`, the new layer starts at the normalised time of the heaviest
+    /// normal layer and they advance together by normalised phase.
+    pub fn cross_fade(
+        &mut self,
+        rig: &Rig,
+        animation: usize,
+        fade: CrossFade,
+    ) -> Result<usize, JobError> {
+        if !(fade.duration.is_finite() && fade.duration >= 0.0) {
+            return Err(JobError::Value {
+                what: "cross-fade duration (must be finite and >= 0)",
+                value: fade.duration,
+            });
+        }
+        let lead = self
+            .layers
+            .iter()
+            .filter(|l| !l.additive)
+            .max_by(|a, b| a.weight.total_cmp(&b.weight))
+            .map(|l| l.player.normalized_time());
+        let index = self.add_layer(
+            rig,
+            animation,
+            LayerOptions {
+                weight: 0.0,
+                mode: fade.mode,
+                sync: fade.sync,
+                ..Default::default()
+            },
+        )?;
+        if fade.sync
+            && let Some(x) = lead
+        {
+            let p = &mut self.layers[index].player;
+            p.seek(p.start() + x * (p.end() - p.start()));
+        }
+        for (i, l) in self.layers.iter_mut().enumerate() {
+            if l.additive {
+                continue;
+            }
+            let (to, remove) = if i == index {
+                (1.0, false)
+            } else {
+                (0.0, true)
+            };
+            if fade.sync {
+                l.sync = true;
+            }
+            l.fade = Some(Fade {
+                from: l.weight,
+                to,
+                elapsed: 0.0,
+                duration: fade.duration,
+                ramp: fade.ramp,
+                remove,
+            });
+        }
+        self.advance_fades(0.0);
+        // Removals keep the order, and the new layer was pushed last.
+        Ok(self.layers.len() - 1)
+    }
+
+    /// Moves every fade by `dt` seconds; removes layers whose fade-out ended.
+    fn advance_fades(&mut self, dt: f32) {
+        for l in &mut self.layers {
+            if let Some(f) = &mut l.fade {
+                f.elapsed += dt.max(0.0);
+                let x = if f.duration > 0.0 {
+                    f.elapsed / f.duration
+                } else {
+                    1.0
+                };
+                l.weight = f.from + (f.to - f.from) * f.ramp.at(x);
+                if x >= 1.0 {
+                    l.weight = f.to;
+                    if !f.remove {
+                        l.fade = None;
+                    }
+                }
+            }
+        }
+        let mut i = 0;
+        while i < self.layers.len() {
+            let l = &self.layers[i];
+            if l.fade.is_some_and(|f| f.remove && l.weight == f.to) {
+                self.remove_layer(i);
+            } else {
+                i += 1;
+            }
+        }
+    }
+
+    /// Advances every layer by `dt` seconds (wall clock), samples them, extracts root motion
+    /// and blends normal then additive layers into `out` (local transforms, one per bone).
+    /// Allocates nothing.
+    pub fn update(
+        &mut self,
+        model: &Model,
+        rig: &Rig,
+        dt: f32,
+        out: &mut [Transform],
+    ) -> Result<(), JobError> {
+        check_len("Mixer::update output", self.bones, out.len())?;
+        check_len(
+            "Mixer::update model bones",
+            self.bones,
+            model.skeleton.len(),
+        )?;
+        if let Some(rm) = &self.root_motion
+            && rm.bone >= self.bones
+        {
+            return Err(JobError::Index {
+                what: "root motion bone",
+                index: rm.bone,
+                len: self.bones,
+            });
+        }
+        self.events.clear();
+        self.dropped = 0;
+        // Fades first; a layer faded out stays for this update's events.
+        self.advance_fades(dt);
+        let (mut sw, mut sl) = (0.0f64, 0.0f64);
+        for l in self.layers.iter().filter(|l| l.sync && l.weight > 0.0) {
+            sw += l.weight as f64;
+            sl += l.weight as f64 * l.player.duration();
+        }
+        let sync_len = if sw > 0.0 { sl / sw } else { 0.0 };
+        let rest = &model.skeleton.rest;
+        // One full-weight, unmasked normal layer: sampled straight into `out`, exactly.
+        let direct = matches!(self.layers.as_slice(), [l] if !l.additive && l.mask.is_none()
+            && l.weight >= self.threshold);
+        let mut motion_t = glam::Vec3::ZERO;
+        let mut motion_q = Vec4::ZERO;
+        let mut motion_w = 0.0f32;
+        for (li, l) in self.layers.iter_mut().enumerate() {
+            let anim = rig.animation(l.player.clip())?;
+            let was_finished = l.player.is_finished();
+            l.step = if l.sync && sync_len > 0.0 {
+                let d = dt as f64 * l.player.speed as f64 * l.player.duration() / sync_len;
+                l.player.advance_by(d)
+            } else {
+                l.player.advance(dt)
+            };
+            let push = |events: &mut Vec<Event>, dropped: &mut usize, kind, n: u64| {
+                for _ in 0..n {
+                    if events.len() < MAX_EVENTS {
+                        events.push(Event {
+                            layer: li,
+                            animation: l.player.clip(),
+                            kind,
+                            weight: l.weight,
+                        });
+                    } else {
+                        *dropped += 1;
+                    }
+                }
+            };
+            for (m, marker) in anim.markers.iter().enumerate() {
+                let n = marker_passes(&l.player, l.step, marker.time);
+                push(&mut self.events, &mut self.dropped, EventKind::Marker(m), n);
+            }
+            let wraps = wraps(&l.player, l.step);
+            push(
+                &mut self.events,
+                &mut self.dropped,
+                EventKind::Looped,
+                wraps,
+            );
+            if !was_finished && l.player.is_finished() {
+                push(&mut self.events, &mut self.dropped, EventKind::Finished, 1);
+            }
+            let base = if l.additive { &rig.identity } else { rest };
+            let root_weight = self
+                .root_motion
+                .as_ref()
+                .map_or(0.0, |rm| l.weight * l.mask_at(rm.bone));
+            if !direct && l.pose.len() != out.len() {
+                // Only after layers were removed down to a lone, muted one.
+                l.pose.resize(out.len(), Transform::IDENTITY);
+            }
+            let pose: &mut [Transform] = if direct { &mut *out } else { &mut l.pose };
+            anim.sample(&mut l.cursor, base, l.player.time(), pose)?;
+            if let Some(rm) = &self.root_motion
+                && !l.additive
+            {
+                let e = root_weight;
+                if e > 0.0 {
+                    let d = rm.step(anim, &rest[rm.bone], &l.player, l.step);
+                    motion_t += d.translation * e;
+                    let q = Vec4::from(d.rotation);
+                    motion_q += if motion_q.dot(q) < 0.0 { -q * e } else { q * e };
+                    motion_w += e;
+                }
+                rm.in_place(anim, &rest[rm.bone], pose);
+            }
+        }
+        self.motion = if self.root_motion.is_some() {
+            if motion_w < self.threshold {
+                motion_q += Vec4::from(Quat::IDENTITY) * (self.threshold - motion_w);
+                motion_w = self.threshold;
+            }
+            Motion {
+                translation: motion_t / motion_w,
+                rotation: Quat::from_vec4(motion_q).normalize(),
+            }
+        } else {
+            Motion::IDENTITY
+        };
+        self.world = self.world.then(self.motion);
+        if direct {
+            return Ok(());
+        }
+        self.blend(rest, out)
+    }
+
+    /// Blends the layers' sampled poses into `out` (no advancing or sampling).
+    fn blend(&self, rest: &[Transform], out: &mut [Transform]) -> Result<(), JobError> {
+        let empty = Layer::new(&[], 0.0);
+        let mut normal = [empty; MAX_LAYERS];
+        let mut additive = [empty; MAX_LAYERS];
+        let (mut n, mut a) = (0, 0);
+        for l in &self.layers {
+            let mut layer = Layer::new(&l.pose, l.weight);
+            if let Some(m) = &l.mask {
+                layer = layer.masked(m);
+            }
+            if l.additive {
+                additive[a] = layer;
+                a += 1;
+            } else {
+                normal[n] = layer;
+                n += 1;
+            }
+        }
+        blend_layers(rest, &normal[..n], &additive[..a], self.threshold, out)
+    }
+}
+
+impl MixLayer {
+    fn cursor_fits(&self, rig: &Rig) -> bool {
+        self.cursor.lines() >= rig.time_lines()
+    }
+}
+
+/// How many times the step passed clip time `time` (markers outside the clip never fire).
+/// A marker exactly at the step's end fires now, at its start it fired the step before.
+pub fn marker_passes(player: &Player, step: Step, time: f32) -> u64 {
+    let len = player.duration();
+    let pm = time as f64 - player.start() as f64;
+    if !(0.0..=len).contains(&pm) || step.from == step.to {
+        return 0;
+    }
+    let (u0, u1) = (step.from, step.to);
+    // Passes of the points pm + k * period inside (u0, u1] (forward) or [u1, u0).
+    let count = |pm: f64, period: f64| -> u64 {
+        let n = if u1 > u0 {
+            ((u1 - pm) / period).floor() - ((u0 - pm) / period).floor()
+        } else {
+            ((u0 - pm) / period).ceil() - ((u1 - pm) / period).ceil()
+        };
+        n.clamp(0.0, u64::MAX as f64) as u64
+    };
+    match player.mode {
+        _ if len <= 0.0 => 0,
+        LoopMode::Loop => count(pm, len),
+        LoopMode::PingPong => {
+            let there = count(pm, 2.0 * len);
+            // The way back passes 2 * len - pm, unless that is the same turning point.
+            let back = if pm == 0.0 || pm == len {
+                0
+            } else {
+                count(2.0 * len - pm, 2.0 * len)
+            };
+            there + back
+        }
+        LoopMode::Clamp | LoopMode::Reset => {
+            let inside = if u1 > u0 {
+                u0 < pm && pm <= u1
+            } else {
+                u1 <= pm && pm < u0
+            };
+            inside as u64
+        }
+    }
+}
+
+/// How many loop wraps (or ping-pong bounces) the step made.
+fn wraps(player: &Player, step: Step) -> u64 {
+    let len = player.duration();
+    if len <= 0.0 {
+        return 0;
+    }
+    match player.mode {
+        LoopMode::Loop | LoopMode::PingPong => {
+            let k = (step.to / len).floor() - (step.from / len).floor();
+            k.abs().min(u64::MAX as f64) as u64
+        }
+        LoopMode::Reset => {
+            let forward = player.phase() == 0.0 && step.to >= len && step.from < len;
+            let backward = player.phase() == len && step.to == 0.0 && step.from >= 0.0;
+            (forward || backward) as u64
+        }
+        LoopMode::Clamp => 0,
+    }
+}

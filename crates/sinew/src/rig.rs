@@ -1,0 +1,85 @@
+//! The runtime (playback) form of a whole [`Model`], built once and shared by every
+//! instance: its clips as [`Animation`]s and its skinned meshes as [`FastSkin`]s.
+
+use crate::additive::{Reference, make_additive};
+use crate::animation::{Animation, Cursor};
+use crate::error::JobError;
+use crate::fast_skin::FastSkin;
+use crate::model::Model;
+use crate::transform::Transform;
+
+/// A model's runtime data (see the module note). Clip `i` of the model is animation `i`;
+/// additive animations made with [`Rig::add_additive`] follow.
+#[derive(Clone, Debug, Default)]
+pub struct Rig {
+    /// Playback form of each clip (then of each added additive clip).
+    pub animations: Vec<Animation>,
+    /// Whether each animation holds deltas (made by [`Rig::add_additive`]).
+    pub additive: Vec<bool>,
+    /// Sorted skinning form of each mesh (`None` for rigid meshes).
+    pub skins: Vec<Option<FastSkin>>,
+    /// The identity pose (one identity transform per bone), for sampling deltas.
+    pub identity: Vec<Transform>,
+    lines: usize,
+}
+
+impl Rig {
+    /// Builds the runtime form of `model` (which should have passed [`Model::validate`]).
+    pub fn new(model: &Model) -> Self {
+        let animations: Vec<Animation> = model.clips.iter().map(Animation::new).collect();
+        Self {
+            lines: animations
+                .iter()
+                .map(Animation::time_line_count)
+                .max()
+                .unwrap_or(0),
+            additive: vec![false; animations.len()],
+            animations,
+            skins: model
+                .meshes
+                .iter()
+                .map(|m| m.is_skinned().then(|| FastSkin::new(m)))
+                .collect(),
+            identity: vec![Transform::IDENTITY; model.skeleton.len()],
+        }
+    }
+
+    /// Adds the additive (delta) form of clip `clip` against `reference` (see
+    /// [`crate::additive`]) and returns its animation index.
+    pub fn add_additive(
+        &mut self,
+        model: &Model,
+        clip: usize,
+        reference: Reference,
+    ) -> Result<usize, JobError> {
+        let c = model.clips.get(clip).ok_or(JobError::Index {
+            what: "clip",
+            index: clip,
+            len: model.clips.len(),
+        })?;
+        let anim = Animation::new(&make_additive(c, &model.skeleton.rest, reference));
+        self.lines = self.lines.max(anim.time_line_count());
+        self.animations.push(anim);
+        self.additive.push(true);
+        Ok(self.animations.len() - 1)
+    }
+
+    /// A sampling cursor that fits every animation of this rig.
+    pub fn cursor(&self) -> Cursor {
+        Cursor::with_lines(self.lines)
+    }
+
+    /// The most time lines of any animation (what a cursor needs room for).
+    pub fn time_lines(&self) -> usize {
+        self.lines
+    }
+
+    /// The animation at `index`, or an error naming the range.
+    pub fn animation(&self, index: usize) -> Result<&Animation, JobError> {
+        self.animations.get(index).ok_or(JobError::Index {
+            what: "animation",
+            index,
+            len: self.animations.len(),
+        })
+    }
+}
