@@ -157,10 +157,10 @@ pub fn apply_additive(x: &mut Transform, d: &Transform, e: f32) {
     let ds = Vec3::ONE + (d.scale - Vec3::ONE) * a;
     x.translation += d.translation * e;
     if e > 0.0 {
-        x.rotation = x.rotation * part;
+        x.rotation *= part;
         x.scale *= ds;
     } else {
-        x.rotation = x.rotation * part.conjugate();
+        x.rotation *= part.conjugate();
         x.scale /= ds;
     }
 }
