@@ -488,7 +488,7 @@ impl Mixer {
         }
         self.events.clear();
         self.dropped = 0;
-        // Fades first; a layer faded out stays for this update's events.
+        // Fades first: a layer whose fade-out ends now (weight 0) is removed before it plays.
         self.advance_fades(dt);
         let (mut sw, mut sl) = (0.0f64, 0.0f64);
         for l in self.layers.iter().filter(|l| l.sync && l.weight > 0.0) {
@@ -662,9 +662,15 @@ fn wraps(player: &Player, step: Step) -> u64 {
         return 0;
     }
     match player.mode {
+        // Loop points k * len inside (from, to] forward, [to, from) backward.
         LoopMode::Loop | LoopMode::PingPong => {
-            let k = (step.to / len).floor() - (step.from / len).floor();
-            k.abs().min(u64::MAX as f64) as u64
+            let (u0, u1) = (step.from / len, step.to / len);
+            let k = if u1 > u0 {
+                u1.floor() - u0.floor()
+            } else {
+                u0.ceil() - u1.ceil()
+            };
+            k.clamp(0.0, u64::MAX as f64) as u64
         }
         LoopMode::Reset => {
             let forward = player.phase() == 0.0 && step.to >= len && step.from < len;
