@@ -7,6 +7,8 @@ mod harness;
 #[path = "../../sinew-cli/src/book.rs"]
 #[allow(dead_code)]
 mod book;
+#[path = "../../test_support/reference.rs"]
+mod reference;
 
 use harness::Outcome;
 
@@ -314,6 +316,7 @@ fn book_port_and_runtime_paths_agree_with_the_reference_on_soldier() -> Outcome 
     for step in 0..=40 {
         let t = -0.05 + step as f32 * 0.035;
         frame.evaluate(&m, &frame_rig, Some(0), t, false).unwrap();
+        let reference = reference::evaluate(&m, Some(0), t, false);
         book::final_transforms(
             &m.clips[0],
             &m.skeleton.parents,
@@ -341,7 +344,7 @@ fn book_port_and_runtime_paths_agree_with_the_reference_on_soldier() -> Outcome 
         .unwrap();
         for k in 0..58 {
             let (r, b, f) = (
-                frame.palettes[0][k].to_cols_array(),
+                reference.palettes[0][k].to_cols_array(),
                 book[k].to_cols_array(),
                 fast_palette[k].to_cols_array(),
             );
@@ -367,10 +370,12 @@ fn book_port_and_runtime_paths_agree_with_the_reference_on_soldier() -> Outcome 
         .unwrap();
         fast.scatter(&out.positions, &mut file);
         for v in 0..n {
-            let r = frame.skinned[0].positions[v];
+            let r = reference.skinned[0].positions[v];
+            let runtime = frame.skinned[0].positions[v];
             assert!(
                 (r - bp[v]).abs().max_element() <= 5e-4
-                    && (r - file[v]).abs().max_element() <= 5e-4,
+                    && (r - file[v]).abs().max_element() <= 5e-4
+                    && (r - runtime).abs().max_element() <= 5e-4,
                 "t={t} v{v}"
             );
         }

@@ -4,6 +4,9 @@ use glam::{Vec3, Vec4};
 use sinew::fast_skin::FastSkin;
 use sinew::{Frame, demo};
 
+#[path = "../../test_support/reference.rs"]
+mod reference;
+
 #[test]
 fn fast_skin_matches_reference_on_every_vertex() {
     let m = demo::build();
@@ -22,15 +25,14 @@ fn check(m: &sinew::Model, fast: &FastSkin) {
     // Groups are ordered and cover everything.
     assert_eq!(fast.group_ends[4], mesh.vertex_count());
     assert!(fast.group_ends.windows(2).all(|w| w[0] <= w[1]));
-    let mut frame = Frame::new(m);
-    let frame_rig = sinew::Rig::new(m);
     let mut out = fast.output();
     let mut file = vec![Vec3::ZERO; fast.len()];
     let mut file_n = vec![Vec3::ZERO; fast.len()];
     let mut file_t = vec![Vec4::ZERO; fast.len()];
+    let mut in_order = sinew::skin::SkinnedVertices::for_mesh(mesh);
     for (c, t) in [(0, 0.13f32), (0, 0.77), (1, 1.1)] {
-        frame.evaluate(m, &frame_rig, Some(c), t, false).unwrap();
-        let palette = &frame.palettes[0];
+        let r = reference::evaluate(m, Some(c), t, false);
+        let palette = &r.palettes[0];
         fast.skin_full(
             palette,
             0,
@@ -42,7 +44,12 @@ fn check(m: &sinew::Model, fast: &FastSkin) {
         fast.scatter(&out.positions, &mut file);
         fast.scatter(&out.normals, &mut file_n);
         fast.scatter(&out.tangents, &mut file_t);
-        let r = &frame.skinned[0];
+        // Written straight in the mesh's order: the same numbers as the scatter.
+        fast.skin_mesh_order(palette, &mut in_order).unwrap();
+        assert_eq!(in_order.positions, file);
+        assert_eq!(in_order.normals, file_n);
+        assert_eq!(in_order.tangents, file_t);
+        let r = &r.skinned[0];
         for v in 0..fast.len() {
             assert!(
                 (file[v] - r.positions[v]).abs().max_element() < 2e-6,
