@@ -6,6 +6,7 @@ mod bench;
 mod book;
 mod info;
 mod load;
+mod pose_spec;
 mod render;
 mod sample;
 mod textures;
@@ -37,13 +38,26 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Samples a clip at the given times: bone matrices, skinning matrices, skinned vertices.
+    /// Samples a clip (or a layer stack) at the given times: local transforms, bone matrices,
+    /// skinning matrices, skinned vertices.
     Sample {
         /// Model file (.m3d, .gltf, .glb); the built-in demo character when absent.
         model: Option<PathBuf>,
         /// Clip name or index; the rest pose when absent.
         #[arg(long)]
         clip: Option<String>,
+        /// Evaluate a layer stack from a JSON spec (layers with masks, additive layers, IK)
+        /// instead of one clip; see the README.
+        #[arg(long)]
+        pose: Option<PathBuf>,
+        /// Play --clip from its start for each --time seconds, looping, and report the root
+        /// motion accumulated (the bones are the in-place pose).
+        #[arg(long)]
+        root_motion: bool,
+        /// The bone whose horizontal motion is extracted (default: the shallowest bone whose
+        /// translation the clip animates).
+        #[arg(long)]
+        root_bone: Option<String>,
         /// Time in seconds on the clip's own time line (repeatable; finite).
         #[arg(long = "time", required = true, allow_hyphen_values = true, value_parser = finite_f32)]
         times: Vec<f32>,
@@ -84,6 +98,9 @@ enum Command {
         /// Another folder to look for texture files in (names match without regard to case).
         #[arg(long)]
         textures: Option<PathBuf>,
+        /// A still of a layer stack from a JSON spec (as `sample --pose`); PNG only.
+        #[arg(long)]
+        pose: Option<PathBuf>,
     },
     /// Opens the interactive viewer (orbit, clips, play/pause, speed, scrubber, loop mode,
     /// skeleton and wireframe; drop a file on the window or type a path to open another).
@@ -167,6 +184,7 @@ fn main() -> ExitCode {
             force,
             skeleton,
             textures,
+            pose,
         } => render::run(render::Args {
             model,
             clip,
@@ -179,13 +197,24 @@ fn main() -> ExitCode {
             force,
             skeleton,
             textures,
+            pose,
         }),
         Command::Sample {
             model,
             clip,
+            pose,
+            root_motion,
+            root_bone,
             times,
             json: _,
-        } => sample::run(model.as_deref(), clip.as_deref(), &times),
+        } => sample::run(&sample::Args {
+            model: model.as_deref(),
+            clip: clip.as_deref(),
+            times: &times,
+            pose: pose.as_deref(),
+            root_motion,
+            root_bone: root_bone.as_deref(),
+        }),
         Command::Bench {
             model,
             instances,

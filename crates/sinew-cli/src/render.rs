@@ -7,7 +7,7 @@ use image::codecs::gif::{GifEncoder, Repeat};
 use image::{Delay, Frame as GifFrame};
 use sinew::Frame;
 use sinew_formats::file::AtomicFile;
-use sinew_render::{Camera, RenderOptions, Renderer, bounds_over_clip};
+use sinew_render::{Camera, RenderOptions, Renderer, bounds_of_frame, bounds_over_clip};
 
 use crate::load::{load, model_name};
 use crate::textures::load_textures;
@@ -26,6 +26,8 @@ pub struct Args {
     pub force: bool,
     pub skeleton: bool,
     pub textures: Option<PathBuf>,
+    /// A layer-stack spec for a still (see `pose_spec`).
+    pub pose: Option<PathBuf>,
 }
 
 /// Most frames one GIF may hold (at the default 25 fps, 400 s of animation).
@@ -79,8 +81,18 @@ pub fn run(a: Args) -> Result<()> {
             a.out.display()
         ),
     };
+    if a.pose.is_some() && (gif || a.clip.is_some() || a.time.is_some()) {
+        bail!(
+            "--pose renders one still of its own layers: it takes a .png --out and neither --clip nor --time"
+        );
+    }
     crate::load::check_output(&a.out, a.out_named, a.force)?;
     let model = load(a.model.as_deref())?;
+    let mut frame_rig = sinew::Rig::new(&model);
+    let mut spec = match &a.pose {
+        Some(p) => Some(crate::pose_spec::load(p, &model, &mut frame_rig)?),
+        None => None,
+    };
     let clip = match &a.clip {
         Some(c) => Some(
             model
@@ -107,7 +119,16 @@ pub fn run(a: Args) -> Result<()> {
     for w in &gpu.warnings {
         eprintln!("warning: {w}");
     }
-    let bounds = bounds_over_clip(&model, clip);
+    let mut frame = Frame::new(&model);
+    // A still of a layer stack is framed on that pose; a clip on its whole motion.
+    let bounds = match &mut spec {
+        Some(spec) => {
+            spec.evaluate(&model, &frame_rig, &mut frame)?;
+            frame.skin(&model, &frame_rig, false)?;
+            bounds_of_frame(&model, &frame)
+        }
+        None => bounds_over_clip(&model, clip),
+    };
     let camera = Camera::framing(
         bounds.0,
         bounds.1,
@@ -120,8 +141,6 @@ pub fn run(a: Args) -> Result<()> {
         skeleton: a.skeleton,
         ..Default::default()
     };
-    let mut frame = Frame::new(&model);
-    let frame_rig = sinew::Rig::new(&model);
     if gif {
         let bar = indicatif::ProgressBar::new(n as u64)
             .with_message(format!("rendering {}", a.out.display()));
@@ -159,15 +178,22 @@ pub fn run(a: Args) -> Result<()> {
         );
     } else {
         let t = a.time.unwrap_or(start + (end - start) / 3.0);
-        frame.pose(&model, &frame_rig, clip, t)?;
+        match &mut spec {
+            Some(spec) => spec.evaluate(&model, &frame_rig, &mut frame)?,
+            None => frame.pose(&model, &frame_rig, clip, t)?,
+        }
         let img = renderer.render(&gpu, &model, &frame, &camera, bounds, &opts)?;
         let mut png = Vec::new();
         img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
             .context("encoding the PNG")?;
         sinew_formats::file::write_atomic(&a.out, &png)
             .with_context(|| format!("writing {}", a.out.display()))?;
+        let what = match &a.pose {
+            Some(p) => format!("pose {}", p.display()),
+            None => format!("t = {t}"),
+        };
         eprintln!(
-            "wrote {} (t = {t}, {w}x{h}, {})",
+            "wrote {} ({what}, {w}x{h}, {})",
             a.out.display(),
             renderer.gpu.describe()
         );

@@ -3,9 +3,11 @@
 use std::io::Write;
 use std::path::Path;
 
-use anyhow::{Context, Result, anyhow};
+use anyhow::{Context, Result, anyhow, bail};
 use serde::Serialize;
-use sinew::Frame;
+use sinew::mixer::Mixer;
+use sinew::root_motion::RootMotion;
+use sinew::{Frame, LoopMode, Model, Rig, Transform};
 
 use crate::load::{load, model_name};
 
@@ -13,12 +15,43 @@ use crate::load::{load, model_name};
 struct Output<'a> {
     model: String,
     clip: Option<&'a str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pose: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    root_bone: Option<&'a str>,
     frames: Vec<FrameOut<'a>>,
+}
+
+#[derive(Serialize)]
+struct MotionOut {
+    translation: [f32; 3],
+    rotation: [f32; 4],
+}
+
+#[derive(Serialize)]
+struct LocalOut {
+    translation: [f32; 3],
+    rotation: [f32; 4],
+    scale: [f32; 3],
+}
+
+impl From<&Transform> for LocalOut {
+    fn from(t: &Transform) -> Self {
+        Self {
+            translation: t.translation.to_array(),
+            rotation: t.rotation.to_array(),
+            scale: t.scale.to_array(),
+        }
+    }
 }
 
 #[derive(Serialize)]
 struct FrameOut<'a> {
     time: f32,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    root_motion: Option<MotionOut>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ik_reached: Option<Vec<bool>>,
     bones: Vec<BoneOut<'a>>,
     skins: Vec<SkinOut<'a>>,
     meshes: Vec<MeshOut<'a>>,
@@ -30,6 +63,7 @@ struct BoneOut<'a> {
     parent: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     node: Option<usize>,
+    local: LocalOut,
     model: [f32; 16],
 }
 
@@ -54,10 +88,40 @@ struct MeshOut<'a> {
     tangents: Vec<[f32; 4]>,
 }
 
-/// `sinew sample [MODEL] [--clip C] --time T...`.
-pub fn run(path: Option<&Path>, clip: Option<&str>, times: &[f32]) -> Result<()> {
+/// What `sinew sample` was asked for.
+pub struct Args<'a> {
+    /// Model path (the demo when absent).
+    pub model: Option<&'a Path>,
+    /// Clip name or index.
+    pub clip: Option<&'a str>,
+    /// Times to sample.
+    pub times: &'a [f32],
+    /// A layer-stack spec evaluated instead of one clip.
+    pub pose: Option<&'a Path>,
+    /// Play from 0 to each time with looping, extracting root motion.
+    pub root_motion: bool,
+    /// The bone carrying the root motion.
+    pub root_bone: Option<&'a str>,
+}
+
+/// The default root-motion bone: the shallowest bone whose translation the clip animates
+/// (the first bone when none does).
+fn default_root_bone(model: &Model, clip: usize) -> usize {
+    let tracks = &model.clips[clip].tracks;
+    (0..model.skeleton.len())
+        .filter(|&b| {
+            let c = &tracks[b].translation;
+            c.values.windows(2).any(|w| w[0] != w[1])
+        })
+        .min_by_key(|&b| (model.skeleton.depth(b), b))
+        .unwrap_or(0)
+}
+
+/// `sinew sample [MODEL] [--clip C | --pose SPEC.json] [--root-motion] --time T...`.
+pub fn run(a: &Args) -> Result<()> {
+    let path = a.model;
     let model = load(path)?;
-    let clip_index = match clip {
+    let clip_index = match a.clip {
         None => None,
         Some(c) => Some(model.find_clip(c).ok_or_else(|| {
             let names: Vec<_> = model.clips.iter().map(|c| c.name.as_str()).collect();
@@ -68,21 +132,74 @@ pub fn run(path: Option<&Path>, clip: Option<&str>, times: &[f32]) -> Result<()>
             )
         })?),
     };
+    if a.pose.is_some() && (a.clip.is_some() || a.root_motion) {
+        bail!("--pose evaluates its own layers: it takes neither --clip nor --root-motion");
+    }
+    let mut rig = Rig::new(&model);
+    let mut spec = match a.pose {
+        Some(p) => Some(crate::pose_spec::load(p, &model, &mut rig)?),
+        None => None,
+    };
+    let root = if a.root_motion {
+        let Some(c) = clip_index else {
+            bail!("--root-motion needs --clip");
+        };
+        Some(match a.root_bone {
+            Some(name) => model.skeleton.find(name).ok_or_else(|| {
+                anyhow!(
+                    "--root-bone: no bone named '{name}' in {}",
+                    model_name(path)
+                )
+            })?,
+            None => default_root_bone(&model, c),
+        })
+    } else {
+        if a.root_bone.is_some() {
+            bail!("--root-bone goes with --root-motion");
+        }
+        None
+    };
     let mut frame = Frame::new(&model);
-    let frame_rig = sinew::Rig::new(&model);
-    let mut frames = Vec::with_capacity(times.len());
-    for &t in times {
-        frame
-            .evaluate(&model, &frame_rig, clip_index, t, true)
-            .context("evaluating the pose")?;
+    let mut frames = Vec::with_capacity(a.times.len());
+    for &t in a.times {
+        let mut root_motion = None;
+        match (&mut spec, root, clip_index) {
+            (Some(spec), _, _) => {
+                spec.evaluate(&model, &rig, &mut frame)?;
+                frame.skin(&model, &rig, true)?;
+            }
+            (None, Some(bone), Some(c)) => {
+                // Played from the clip's start for `t` seconds, looping, in one step.
+                let mut mixer = Mixer::new(&model);
+                mixer.root_motion = Some(RootMotion::new(bone));
+                mixer.play(&rig, c, LoopMode::Loop)?;
+                let dt = t - 0.0;
+                mixer.update(&model, &rig, dt, &mut frame.locals)?;
+                frame.pose_from_locals(&model)?;
+                frame.skin(&model, &rig, true)?;
+                root_motion = Some(MotionOut {
+                    translation: mixer.world.translation.to_array(),
+                    rotation: mixer.world.rotation.to_array(),
+                });
+            }
+            _ => frame
+                .evaluate(&model, &rig, clip_index, t, true)
+                .context("evaluating the pose")?,
+        }
         let s = &model.skeleton;
         frames.push(FrameOut {
             time: t,
+            root_motion,
+            ik_reached: spec
+                .as_ref()
+                .filter(|s| !s.ik_reached.is_empty())
+                .map(|s| s.ik_reached.clone()),
             bones: (0..s.len())
                 .map(|b| BoneOut {
                     name: &s.names[b],
                     parent: s.parents[b],
                     node: model.bone_nodes.get(b).copied(),
+                    local: LocalOut::from(&frame.locals[b]),
                     model: frame.model[b].to_cols_array(),
                 })
                 .collect(),
@@ -115,6 +232,8 @@ pub fn run(path: Option<&Path>, clip: Option<&str>, times: &[f32]) -> Result<()>
     let out = Output {
         model: model_name(path),
         clip: clip_index.map(|c| model.clips[c].name.as_str()),
+        pose: a.pose.map(|p| p.display().to_string()),
+        root_bone: root.map(|b| model.skeleton.names[b].as_str()),
         frames,
     };
     let stdout = std::io::stdout();

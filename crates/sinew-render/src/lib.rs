@@ -20,5 +20,5 @@ pub mod viewer;
 
 pub use gpu::{Gpu, RenderError};
 pub use renderer::{ModelGpu, RenderOptions, Renderer};
-pub use scene::{Camera, bounds_over_clip, facing};
+pub use scene::{Camera, bounds_of_frame, bounds_over_clip, facing};
 pub use texture::{Image, Textures};

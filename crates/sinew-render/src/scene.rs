@@ -16,15 +16,30 @@ pub fn bounds_over_clip(model: &Model, clip: Option<usize>) -> (Vec3, Vec3) {
         if frame.evaluate(model, &rig, clip, t, false).is_err() {
             continue;
         }
-        for (mesh, s) in model.meshes.iter().zip(&frame.skinned) {
-            let to_model = mesh.node.map_or(Mat4::IDENTITY, |n| frame.model[n]);
-            for p in &s.positions {
-                let p = to_model.transform_point3(*p);
-                lo = lo.min(p);
-                hi = hi.max(p);
-            }
+        grow(model, &frame, &mut lo, &mut hi);
+    }
+    finish(lo, hi)
+}
+
+/// Model-space bounds of a frame whose vertices are skinned ([`Frame::skin`]), as drawn.
+pub fn bounds_of_frame(model: &Model, frame: &Frame) -> (Vec3, Vec3) {
+    let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+    grow(model, frame, &mut lo, &mut hi);
+    finish(lo, hi)
+}
+
+fn grow(model: &Model, frame: &Frame, lo: &mut Vec3, hi: &mut Vec3) {
+    for (mesh, s) in model.meshes.iter().zip(&frame.skinned) {
+        let to_model = mesh.node.map_or(Mat4::IDENTITY, |n| frame.model[n]);
+        for p in &s.positions {
+            let p = to_model.transform_point3(*p);
+            *lo = lo.min(p);
+            *hi = hi.max(p);
         }
     }
+}
+
+fn finish(lo: Vec3, hi: Vec3) -> (Vec3, Vec3) {
     if lo.x > hi.x {
         return (Vec3::splat(-1.0), Vec3::splat(1.0));
     }
