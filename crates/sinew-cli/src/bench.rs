@@ -48,6 +48,41 @@ fn cpu_name() -> String {
         .unwrap_or_else(|| std::env::consts::ARCH.to_string())
 }
 
+/// One two-bone and one aim IK job on the pose in `scratch`, in ns; `None` without a chain of
+/// three bones.
+fn ik_bench(model: &sinew::Model, scratch: &sinew::crowd::Scratch) -> Result<Option<f64>> {
+    use sinew::ik::{AimIk, TwoBoneIk, aim, two_bone};
+    let s = &model.skeleton;
+    let Some(end) = (0..s.len())
+        .filter(|&b| s.depth(b) >= 2)
+        .max_by_key(|&b| (s.depth(b), b))
+    else {
+        return Ok(None);
+    };
+    let mid = s.parents[end].unwrap_or(0);
+    let start = s.parents[mid].unwrap_or(0);
+    let (mut locals, mut mats) = (scratch.locals.clone(), scratch.model.clone());
+    let p = |b: usize| mats[b].w_axis.truncate();
+    let (a, c) = (p(start), p(end));
+    // A target a little closer than the end is now, bending toward an arbitrary side.
+    let leg = TwoBoneIk::new(start, mid, end, a + (c - a) * 0.8, Vec3::new(0.3, 0.2, 1.0));
+    let look = AimIk::new(
+        start,
+        Vec3::Z,
+        Vec3::Y,
+        Vec3::Y,
+        a + Vec3::new(1.0, 0.5, 2.0),
+    );
+    let parents = &s.parents;
+    two_bone(parents, &leg, &mut locals, &mut mats)?;
+    aim(parents, &look, &mut locals, &mut mats)?;
+    Ok(Some(median_ns(|| {
+        two_bone(parents, black_box(&leg), &mut locals, &mut mats).unwrap();
+        aim(parents, black_box(&look), &mut locals, &mut mats).unwrap();
+        black_box(&mats);
+    })))
+}
+
 /// Memory the crowd benchmark may use (2 GiB).
 const MAX_CROWD_BYTES: u64 = 2 << 30;
 
@@ -96,6 +131,36 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         black_box(&inst.palettes);
     });
     let palette = inst.palettes[skin].clone();
+    // Layers: two normal layers (clip 0 and the second clip, or clip 0 at another phase)
+    // and one additive layer (the second clip's delta from its start), sample to palette.
+    let second = 1 % model.clips.len();
+    let mut layered_rig = sinew::Rig::new(&model);
+    let delta = layered_rig.add_additive(&model, second, sinew::additive::Reference::Start)?;
+    let mut layered = Instance::new(&model, &layered_rig, 0, 0.0, 1.0, LoopMode::Loop)?;
+    let options = |weight| sinew::mixer::LayerOptions {
+        weight,
+        ..Default::default()
+    };
+    let l = layered
+        .mixer
+        .add_layer(&layered_rig, second, options(0.5))?;
+    if second == 0
+        && let Some(layer) = layered.mixer.layer_mut(l)
+    {
+        layer
+            .player
+            .seek(0.5 * (layer.player.start() + layer.player.end()));
+    }
+    layered.mixer.add_layer(&layered_rig, delta, options(0.7))?;
+    let blend2_ns = median_ns(|| {
+        layered
+            .update(&model, &layered_rig, 1.0 / 60.0, &mut scratch)
+            .unwrap();
+        black_box(&layered.palettes);
+    });
+    // IK: a two-bone chain ending at the deepest bone and an aim at the same chain's start,
+    // each re-running to-root from its first joint (on the last posed skeleton).
+    let ik_ns = ik_bench(&model, &scratch)?;
     // The three steps of a pose, alone (same buffers).
     let mut cursor = anims[0].cursor();
     let (start, end) = model.clips[0].time_range();
@@ -265,6 +330,9 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         "pose_sample_ns": sample_ns,
         "pose_to_root_ns": to_root_ns,
         "pose_palette_ns": palette_ns,
+        "blend2_ns": blend2_ns,
+        "blend2_over_pose": blend2_ns / pose_ns,
+        "ik_ns": ik_ns,
         "skin_positions_ns": skin_positions_ns,
         "skin_full_ns": skin_full_ns,
         "skin_full_threads_ns": skin_full_threads_ns,
@@ -310,6 +378,15 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         us(to_root_ns),
         us(palette_ns)
     );
+    println!(
+        "  two layers + additive pose {}   ({:.2}x the pose)",
+        us(blend2_ns),
+        blend2_ns / pose_ns
+    );
+    match ik_ns {
+        Some(ns) => println!("  IK two-bone + aim          {}", us(ns)),
+        None => println!("  IK two-bone + aim          n/a (no chain of three bones)"),
+    }
     println!(
         "  skin positions             {}   {:.2} ns/vertex",
         us(skin_positions_ns),

@@ -97,6 +97,61 @@ fn benches(c: &mut Criterion) {
     c.bench_function("baseline/memcpy of the skin's bytes", |b| {
         b.iter(|| dst.copy_from_slice(black_box(&src)))
     });
+    // Layers: walk + wave (upper body) + an additive nod, sampling to palettes.
+    let mut layered_rig = sinew::Rig::new(&m);
+    let nod = layered_rig
+        .add_additive(&m, 1, sinew::additive::Reference::Start)
+        .unwrap();
+    let mut layered = Instance::new(&m, &layered_rig, 0, 0.0, 1.0, LoopMode::Loop).unwrap();
+    let opts = |weight| sinew::mixer::LayerOptions {
+        weight,
+        ..Default::default()
+    };
+    layered.mixer.add_layer(&layered_rig, 1, opts(0.5)).unwrap();
+    layered
+        .mixer
+        .add_layer(&layered_rig, nod, opts(0.7))
+        .unwrap();
+    c.bench_function(
+        "pose/two layers + additive (sample+blend+root+palette)",
+        |b| {
+            b.iter(|| {
+                layered
+                    .update(&m, &layered_rig, 1.0 / 60.0, &mut scratch)
+                    .unwrap()
+            })
+        },
+    );
+    let f = |n| m.skeleton.find(n).unwrap();
+    inst.update(&m, &rig, 1.0 / 60.0, &mut scratch).unwrap();
+    let (mut locals, mut mats) = (scratch.locals.clone(), scratch.model.clone());
+    let leg = sinew::ik::TwoBoneIk::new(
+        f("thigh_l"),
+        f("shin_l"),
+        f("foot_l"),
+        Vec3::new(0.12, 0.25, 0.15),
+        Vec3::Z,
+    );
+    let look = sinew::ik::AimIk::new(
+        f("head"),
+        Vec3::Z,
+        Vec3::Y,
+        Vec3::Y,
+        Vec3::new(1.0, 1.5, 2.0),
+    );
+    c.bench_function("ik/two-bone + aim (with partial to-root)", |b| {
+        b.iter(|| {
+            sinew::ik::two_bone(&m.skeleton.parents, black_box(&leg), &mut locals, &mut mats)
+                .unwrap();
+            sinew::ik::aim(
+                &m.skeleton.parents,
+                black_box(&look),
+                &mut locals,
+                &mut mats,
+            )
+            .unwrap();
+        })
+    });
     let mut crowd: Vec<Instance> = (0..1000)
         .map(|i| Instance::new(&m, &rig, i % 2, 0.001 * i as f32, 1.0, LoopMode::Loop).unwrap())
         .collect();

@@ -13,7 +13,7 @@
 //! conjugate for `e < 0`; `q_d'` sign-fixed to `w >= 0`); `s *= 1 + e * (s_d - 1)` (divided
 //! by `1 + |e| * (s_d - 1)` for `e < 0`). A negative weight subtracts the delta.
 
-use glam::{Quat, Vec3, Vec4};
+use glam::{Quat, Vec3, Vec3A, Vec4};
 
 use crate::error::{JobError, check_len};
 use crate::sample::{lerp, slerp};
@@ -108,9 +108,9 @@ pub fn blend_layers(
         let Acc { t, s, q, total } = acc;
         let inv = 1.0 / total;
         let mut r = Transform {
-            translation: t * inv,
+            translation: Vec3::from(t * inv),
             rotation: Quat::from_vec4(q).normalize(),
-            scale: s * inv,
+            scale: Vec3::from(s * inv),
         };
         for l in additive {
             let e = l.effective(j);
@@ -126,8 +126,8 @@ pub fn blend_layers(
 /// Running weighted sums of one joint's normal layers.
 #[derive(Default)]
 struct Acc {
-    t: Vec3,
-    s: Vec3,
+    t: Vec3A,
+    s: Vec3A,
     q: Vec4,
     total: f32,
 }
@@ -135,8 +135,8 @@ struct Acc {
 impl Acc {
     #[inline]
     fn add(&mut self, x: &Transform, e: f32) {
-        self.t += x.translation * e;
-        self.s += x.scale * e;
+        self.t += Vec3A::from(x.translation) * e;
+        self.s += Vec3A::from(x.scale) * e;
         let r = Vec4::from(x.rotation);
         // Keep every rotation in the running sum's hemisphere.
         self.q += if self.q.dot(r) < 0.0 { -r * e } else { r * e };

@@ -107,8 +107,14 @@ fn check_value(what: &'static str, ok: bool, value: f32) -> Result<(), JobError>
 }
 
 fn check_vec(what: &'static str, v: Vec3, nonzero: bool) -> Result<(), JobError> {
-    let ok = v.is_finite() && (!nonzero || v.length_squared() > 0.0);
-    check_value(what, ok, v.length())
+    if v.is_finite() && (!nonzero || v.length_squared() > 0.0) {
+        Ok(())
+    } else {
+        Err(JobError::Value {
+            what,
+            value: v.length(),
+        })
+    }
 }
 
 /// True when `ancestor` is `bone` or one of its ancestors.
@@ -134,10 +140,15 @@ fn check_pose(
     crate::error::check_len("IK model matrices", parents.len(), model.len())
 }
 
-/// The rotation part of a model-space matrix (scale divided out).
+/// The rotation part of a model-space matrix (scale divided out; no mirroring or shear).
 #[inline]
 fn rotation_of(m: &Mat4) -> Quat {
-    m.to_scale_rotation_translation().1
+    let c = |v: glam::Vec4| v.truncate().normalize_or_zero();
+    Quat::from_mat3(&glam::Mat3::from_cols(
+        c(m.x_axis),
+        c(m.y_axis),
+        c(m.z_axis),
+    ))
 }
 
 /// The model rotation of `bone`'s parent (identity for a root).
@@ -312,11 +323,18 @@ pub fn aim(
     let up = r1 * (qm * job.up.normalize());
     let perp = |v: Vec3| v - axis * v.dot(axis);
     let (up_p, pole_p) = (perp(up), perp(job.pole));
-    let r = if up_p.length_squared() > 1e-12 && pole_p.length_squared() > 1e-12 {
-        let angle = up_p.cross(pole_p).dot(axis).atan2(up_p.dot(pole_p));
-        Quat::from_axis_angle(axis, angle) * r1
-    } else {
-        r1
+    let r = match (up_p.try_normalize(), pole_p.try_normalize()) {
+        (Some(u), Some(p)) => {
+            // Both lie across the aiming line: the arc between them turns about that line
+            // (a half turn about it where they are opposite).
+            let twist = if u.dot(p) < -1.0 + 1e-6 {
+                Quat::from_xyzw(axis.x, axis.y, axis.z, 0.0)
+            } else {
+                Quat::from_rotation_arc(u, p)
+            };
+            twist * r1
+        }
+        _ => r1,
     };
     let qp = parent_rotation(parents, model, job.joint);
     let full = turned(locals[job.joint].rotation, qp, r);

@@ -35,13 +35,16 @@ pub fn local_to_model(
     Ok(())
 }
 
+/// Bones a partial to-root tracks exactly (a bitset on the stack); past this many bones
+/// after `from`, it also recomputes bones outside the subtree (same results, more work).
+const SUBTREE_BITS: usize = 4096;
+
 /// [`local_to_model`] for the subtree of bone `from` only, after its locals changed (IK):
 /// bones before `from` and bones outside its subtree are left as they are in `out`, which
 /// must hold the model-space matrices of the rest of the skeleton already.
 ///
-/// Visits bones `from..n` and recomputes `from` and each bone whose parent is `>= from`:
-/// with parents before children every bone of the subtree is among them, and the others
-/// recomputed from an up-to-date parent get their same value. Allocates nothing.
+/// With parents before children, a bone is in the subtree when its parent is; one pass over
+/// `from..n` marks and recomputes exactly those. Allocates nothing.
 pub fn local_to_model_from(
     parents: &[Option<usize>],
     locals: &[Transform],
@@ -58,8 +61,11 @@ pub fn local_to_model_from(
             len: parents.len(),
         });
     }
+    let mut marked = [0u64; SUBTREE_BITS / 64];
+    let exact = parents.len() - from <= SUBTREE_BITS;
+    let is_marked = |m: &[u64], i: usize| !exact || m[i / 64] & (1 << (i % 64)) != 0;
     for k in from..parents.len() {
-        match parents[k] {
+        let update = match parents[k] {
             Some(p) if p >= k => {
                 return Err(JobError::Index {
                     what: "parent (must precede its child)",
@@ -67,12 +73,29 @@ pub fn local_to_model_from(
                     len: k,
                 });
             }
-            Some(p) if k == from || p >= from => out[k] = out[p] * locals[k].to_mat4(),
-            None if k == from => out[k] = root * locals[k].to_mat4(),
-            _ => {}
+            _ if k == from => true,
+            Some(p) => p >= from && is_marked(&marked, p - from),
+            None => false,
+        };
+        if !update {
+            continue;
         }
+        if exact {
+            let i = k - from;
+            marked[i / 64] |= 1 << (i % 64);
+        }
+        out[k] = match parents[k] {
+            // 3x4 affine products (the bottom rows stay (0, 0, 0, 1)).
+            Some(p) => Mat4::from(Affine3A::from_mat4(out[p]) * affine(&locals[k])),
+            None => root * locals[k].to_mat4(),
+        };
     }
     Ok(())
+}
+
+#[inline]
+fn affine(l: &Transform) -> Affine3A {
+    Affine3A::from_scale_rotation_translation(l.scale, l.rotation, l.translation)
 }
 
 /// Skinning matrices `out[j] = model[joints[j]] * inverse_binds[j]` (column vectors).

@@ -148,3 +148,44 @@ fn aim_puts_the_target_on_the_forward_ray_with_up_toward_the_pole() {
         }
     }
 }
+
+#[test]
+fn partial_to_root_equals_a_full_one_on_random_hierarchies() {
+    // Parents before children but subtrees interleaved; 5000 bones also takes the path
+    // past the exact bitset (4096 bones after `from`).
+    for (n, seed) in [(300usize, 7u64), (5000, 11)] {
+        let mut x = seed;
+        let mut rnd = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let parents: Vec<Option<usize>> = (0..n)
+            .map(|k| (k > 0).then(|| (rnd() as usize) % k))
+            .collect();
+        let mut locals: Vec<Transform> = (0..n)
+            .map(|k| Transform {
+                translation: Vec3::new(0.1, (k % 7) as f32 * 0.01, 0.0),
+                rotation: glam::Quat::from_rotation_z(0.01 * (k % 5) as f32),
+                scale: Vec3::ONE,
+            })
+            .collect();
+        let mut model = vec![Mat4::IDENTITY; n];
+        local_to_model(&parents, &locals, Mat4::IDENTITY, &mut model).unwrap();
+        for from in [1usize, n / 3, n - 1] {
+            locals[from].rotation = glam::Quat::from_rotation_x(0.3) * locals[from].rotation;
+            sinew::pose::local_to_model_from(&parents, &locals, Mat4::IDENTITY, from, &mut model)
+                .unwrap();
+            let mut full = vec![Mat4::IDENTITY; n];
+            local_to_model(&parents, &locals, Mat4::IDENTITY, &mut full).unwrap();
+            for (k, (a, b)) in model.iter().zip(&full).enumerate() {
+                assert!(a.abs_diff_eq(*b, 1e-4), "n {n} from {from} bone {k}");
+            }
+        }
+        assert!(
+            sinew::pose::local_to_model_from(&parents, &locals, Mat4::IDENTITY, n, &mut model)
+                .is_err()
+        );
+    }
+}
