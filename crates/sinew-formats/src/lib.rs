@@ -3,6 +3,23 @@
 //!
 //! Loaders produce a [`sinew::Model`] in the file's own coordinate system; nothing is
 //! converted silently. Parse errors name the file, line and column and what was expected.
+//!
+//! ```
+//! // Writing then reading gives the same keys and vertices back (M3D stores no bone names).
+//! let model = sinew::demo::build();
+//! let text = sinew_formats::write_m3d(&model)?;
+//! let back = sinew_formats::read_m3d("demo.m3d", text.as_bytes())?;
+//! assert_eq!(back.skeleton.parents, model.skeleton.parents);
+//! assert_eq!(back.clips, model.clips);
+//! assert_eq!(*back.meshes[0].positions, *model.meshes[0].positions);
+//! # Ok::<(), sinew_formats::M3dError>(())
+//! ```
+//! Files by path (their textures and buffers are read only from beside them):
+//! ```no_run
+//! let fox = sinew_formats::read_gltf_file(std::path::Path::new("Fox.glb"))?;
+//! let soldier = sinew_formats::read_m3d_file(std::path::Path::new("soldier.m3d"))?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod convert;
 pub mod file;

@@ -1,14 +1,101 @@
 //! sinew: a data-oriented skeletal animation runtime.
 //!
 //! Plain data ([`Skeleton`], [`Clip`], [`Model`]) is kept apart from the jobs that transform
-//! slices of it ([`sample`], [`pose`], [`skin`]). Every job takes inputs it does not own and
-//! writes into buffers the caller owns, so a frame allocates nothing.
+//! slices of it. Every job takes inputs it does not own and writes into buffers the caller
+//! owns, so a frame allocates nothing.
 //!
 //! Conventions (see the README): glam, f32, **column vectors** (`M * v`). A bone's local
 //! (to-parent) transform is `T * R * S`; to-root (model space) is `to_root[parent] * local`;
 //! a skinning matrix is `to_root * inverse_bind` (the book's row-vector `offset · toRoot`).
 //! Quaternions are (x, y, z, w). Handedness is the file's own and recorded in
 //! [`model::Handedness`]; nothing here converts it silently.
+//!
+//! # The modules, as ozz-animation groups them
+//! - data: [`skeleton`], [`clip`] (editable keys), [`mesh`], [`model`], [`demo`];
+//! - runtime forms, built once per model: [`rig`] ([`animation`] per clip with cursors,
+//!   [`fast_skin`] per mesh);
+//! - runtime jobs over slices: sampling ([`animation`]), [`blend`] (normal and additive
+//!   layers, masks from [`mask`]), [`ik`] (two-bone, aim), [`pose`] (to-root, partial
+//!   to-root, palettes), skinning ([`fast_skin`]), [`root_motion`];
+//! - per-character state: [`player`], [`mixer`] (layer stack, cross-fades, events, root
+//!   motion), [`frame`] (the buffers of one instance), [`crowd`];
+//! - offline builders: [`additive`] (delta clips);
+//! - the reference oracle the tests compare against: [`sample`] (`sample_clip`) and
+//!   [`skin`] (`skin_mesh`), straightforward and slow on purpose.
+//!
+//! # Play a character
+//! Load a model (here the built-in one; `sinew_formats::read_gltf_file` or
+//! `read_m3d_file` for files), build its runtime form once, and give each character a
+//! [`Mixer`] and a [`Frame`]:
+//! ```
+//! use sinew::{Frame, LoopMode, Mixer, Rig, demo};
+//!
+//! let model = demo::build();
+//! let rig = Rig::new(&model);
+//! let mut mixer = Mixer::new(&model);
+//! let mut frame = Frame::new(&model);
+//! mixer.play(&rig, model.find_clip("walk").unwrap(), LoopMode::Loop)?;
+//! for _ in 0..60 {
+//!     // Per frame: advance and blend the layers, then to-root, palettes and skinning.
+//!     mixer.update(&model, &rig, 1.0 / 60.0, &mut frame.locals)?;
+//!     frame.pose_from_locals(&model)?;
+//!     frame.skin(&model, &rig, true)?;
+//! }
+//! // Skinned vertices, in the mesh's own order (its index buffer draws them as is).
+//! assert_eq!(frame.skinned[0].positions.len(), model.meshes[0].vertex_count());
+//! # Ok::<(), sinew::JobError>(())
+//! ```
+//!
+//! # Cross-fade, layer and aim
+//! ```
+//! use sinew::ik::{AimIk, aim};
+//! use sinew::mask::build_mask;
+//! use sinew::mixer::{CrossFade, LayerOptions, Mixer};
+//! use sinew::{Frame, LoopMode, Rig, demo};
+//!
+//! let model = demo::build();
+//! let rig = Rig::new(&model);
+//! let (walk, wave) = (model.find_clip("walk").unwrap(), model.find_clip("wave").unwrap());
+//! let mut mixer = Mixer::new(&model);
+//! let mut frame = Frame::new(&model);
+//! mixer.play(&rig, walk, LoopMode::Loop)?;
+//! // Walk → wave (your run) over 0.3 s, keeping the phase of the feet.
+//! mixer.cross_fade(&rig, wave, CrossFade::new(0.3).synced())?;
+//! // And the wave's upper body on top at half weight, whatever the legs do.
+//! let upper = build_mask(&model.skeleton, 0.0, &[("spine", 1.0)]).unwrap();
+//! let options = LayerOptions { weight: 0.5, mask: Some(upper.into()), ..Default::default() };
+//! mixer.add_layer(&rig, wave, options)?;
+//! let head = model.skeleton.find("head").unwrap();
+//! let look = AimIk::new(head, glam::Vec3::Z, glam::Vec3::Y, glam::Vec3::Y, glam::vec3(1.0, 1.6, 2.0));
+//! for _ in 0..30 {
+//!     mixer.update(&model, &rig, 1.0 / 60.0, &mut frame.locals)?;
+//!     frame.pose_from_locals(&model)?;
+//!     aim(&model.skeleton.parents, &look, &mut frame.locals, &mut frame.model)?;
+//!     frame.pose_from_locals(&model)?;
+//! }
+//! assert_eq!(mixer.layers().len(), 2); // the walk faded out
+//! # Ok::<(), sinew::JobError>(())
+//! ```
+//!
+//! # Skin 100 characters per frame
+//! ```
+//! use sinew::crowd::{Instance, update_crowd_parallel};
+//! use sinew::{LoopMode, Rig, demo};
+//!
+//! let model = demo::build();
+//! let rig = Rig::new(&model);
+//! let mut crowd = (0..100)
+//!     .map(|i| Instance::new(&model, &rig, i % 2, 0.01 * i as f32, 1.0, LoopMode::Loop))
+//!     .collect::<Result<Vec<_>, _>>()?;
+//! let skin = rig.skins[0].as_ref().unwrap();
+//! let mut vertices: Vec<_> = (0..crowd.len()).map(|_| skin.output()).collect();
+//! // One frame: every palette on rayon's pool, then every character's vertices.
+//! update_crowd_parallel(&model, &rig, &mut crowd, 1.0 / 60.0)?;
+//! for (instance, out) in crowd.iter().zip(&mut vertices) {
+//!     skin.skin_mesh_order(&instance.palettes[0], out)?;
+//! }
+//! # Ok::<(), sinew::JobError>(())
+//! ```
 
 pub mod additive;
 pub mod animation;
