@@ -7,7 +7,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use serde::Serialize;
 use sinew::mixer::Mixer;
 use sinew::root_motion::RootMotion;
-use sinew::{Frame, LoopMode, Model, Rig, Transform};
+use sinew::{Frame, LoopMode, Rig, Transform};
 
 use crate::load::{load, model_name};
 
@@ -104,19 +104,6 @@ pub struct Args<'a> {
     pub root_bone: Option<&'a str>,
 }
 
-/// The default root-motion bone: the shallowest bone whose translation the clip animates
-/// (the first bone when none does).
-fn default_root_bone(model: &Model, clip: usize) -> usize {
-    let tracks = &model.clips[clip].tracks;
-    (0..model.skeleton.len())
-        .filter(|&b| {
-            let c = &tracks[b].translation;
-            c.values.windows(2).any(|w| w[0] != w[1])
-        })
-        .min_by_key(|&b| (model.skeleton.depth(b), b))
-        .unwrap_or(0)
-}
-
 /// `sinew sample [MODEL] [--clip C | --pose SPEC.json] [--root-motion] --time T...`.
 pub fn run(a: &Args) -> Result<()> {
     let path = a.model;
@@ -151,7 +138,7 @@ pub fn run(a: &Args) -> Result<()> {
                     model_name(path)
                 )
             })?,
-            None => default_root_bone(&model, c),
+            None => sinew::root_motion::default_bone(&model, c),
         })
     } else {
         if a.root_bone.is_some() {

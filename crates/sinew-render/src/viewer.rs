@@ -1,16 +1,21 @@
 //! The interactive viewer: a winit window with egui controls around the 3D view.
 //!
-//! Left-drag orbits, right-drag pans, the wheel zooms. The panel lists the clips and has
-//! play/pause, speed, a time scrubber, the loop mode, skeleton and wireframe toggles, the
-//! frame time, and a path field to open another model (dropping a file on the window works
-//! too). The 3D view is rendered offscreen and shown as an egui image.
+//! Left-drag orbits, right-drag pans, the wheel zooms. The left panel lists the clips
+//! (choosing one cross-fades to it) and has play/pause, speed, a time scrubber, the loop
+//! mode, skeleton and wireframe toggles, the frame time, and a path field to open another
+//! model (dropping a file on the window works too). The right panel is the layer stack
+//! ([`layers`]): fade time and sync, per-layer clip, weight, mask bone and additive toggle,
+//! and root motion with the camera following. The 3D view is rendered offscreen and shown as
+//! an egui image.
+
+mod layers;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
 use glam::Vec3;
-use sinew::{Frame, LoopMode, Model, Player, Rig};
+use sinew::{Frame, LoopMode, Model};
 use winit::application::ApplicationHandler;
 use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, EventLoop};
@@ -47,10 +52,8 @@ pub struct ViewerOptions {
 struct Shown {
     vm: ViewerModel,
     gpu: ModelGpu,
-    rig: Rig,
+    anim: layers::Animator,
     frame: Frame,
-    clip: Option<usize>,
-    player: Option<Player>,
     bounds: (Vec3, Vec3),
     home: Camera,
 }
@@ -104,16 +107,13 @@ fn show(renderer: &Renderer, vm: ViewerModel, mode: LoopMode) -> Result<Shown, R
     };
     let bounds = bounds_over_clip(&vm.model, clip);
     let home = Camera::framing(bounds.0, bounds.1, 1.0, facing(&vm.model));
-    let player = clip.and_then(|c| Player::new(&vm.model.clips, c, mode).ok());
+    let anim = layers::Animator::new(&vm.model, mode);
     let frame = Frame::new(&vm.model);
-    let rig = Rig::new(&vm.model);
     Ok(Shown {
         vm,
         gpu,
-        rig,
+        anim,
         frame,
-        clip,
-        player,
         bounds,
         home,
     })
@@ -243,9 +243,11 @@ impl Running {
             .shown
             .home
             .orbit(self.controls.yaw, self.controls.pitch, self.controls.zoom);
+        // The camera follows the character wherever root motion takes it.
+        let follow = self.controls.pan + self.shown.anim.offset();
         Camera {
-            eye: c.eye + self.controls.pan,
-            target: c.target + self.controls.pan,
+            eye: c.eye + follow,
+            target: c.target + follow,
             ..c
         }
     }
@@ -257,16 +259,16 @@ impl Running {
         self.last = now;
         self.controls.frame_ms = 0.9 * self.controls.frame_ms + 0.1 * dt * 1000.0;
         let s = &mut self.shown;
-        if let Some(p) = &mut s.player {
-            p.mode = self.controls.mode;
-            p.speed = self.controls.speed;
-            if self.controls.playing {
-                p.advance(dt);
-            }
-        }
-        let t = s.player.as_ref().map_or(0.0, Player::time);
-        s.frame
-            .pose(&s.vm.model, &s.rig, s.clip, t)
+        let step = if self.controls.playing { dt } else { 0.0 };
+        s.anim
+            .update(
+                &s.vm.model,
+                step,
+                self.controls.speed,
+                self.controls.mode,
+                &mut s.frame.locals,
+            )
+            .and_then(|()| s.frame.pose_from_locals(&s.vm.model))
             .map_err(|e| RenderError::Model(e.to_string()))?;
 
         // The 3D view at the size the panel had last frame.
@@ -280,9 +282,12 @@ impl Running {
         };
         let camera = self.camera();
         let s = &self.shown;
+        // The ground and shadow go where the character is.
+        let offset = s.anim.offset();
+        let bounds = (s.bounds.0 + offset, s.bounds.1 + offset);
         let view = self
             .renderer
-            .render_offscreen(&s.gpu, &s.vm.model, &s.frame, &camera, s.bounds, &opts)
+            .render_offscreen(&s.gpu, &s.vm.model, &s.frame, &camera, bounds, &opts)
             .clone();
         let device = &self.renderer.gpu.device;
         match self.view_tex {
@@ -332,10 +337,9 @@ impl Running {
                         .map(|c| c.name.clone())
                         .collect();
                     for (i, name) in clips.iter().enumerate() {
-                        if ui.radio(shown.clip == Some(i), name).clicked() {
-                            shown.clip = Some(i);
-                            shown.player = Player::new(&shown.vm.model.clips, i, c.mode).ok();
-                            shown.bounds = bounds_over_clip(&shown.vm.model, shown.clip);
+                        if ui.radio(shown.anim.clip == Some(i), name).clicked() {
+                            shown.anim.choose(i, c.mode);
+                            shown.bounds = bounds_over_clip(&shown.vm.model, shown.anim.clip);
                         }
                     }
                     if clips.is_empty() {
@@ -363,7 +367,7 @@ impl Running {
                             });
                     });
                     ui.add(egui::Slider::new(&mut c.speed, -2.0..=2.0).text("speed"));
-                    if let Some(p) = &mut shown.player {
+                    if let Some(p) = shown.anim.base_layer().map(|l| &mut l.player) {
                         let mut t = p.time();
                         let r = ui.add(
                             egui::Slider::new(&mut t, p.start()..=p.end().max(p.start() + 1e-3))
@@ -392,6 +396,14 @@ impl Running {
                         shown.vm.model.skeleton.len()
                     ));
                     ui.label(egui::RichText::new(&c.status).small());
+                });
+            egui::Panel::right("layers")
+                .resizable(false)
+                .exact_size(230.0)
+                .show(ui, |ui| {
+                    egui::ScrollArea::vertical().show(ui, |ui| {
+                        shown.anim.ui(ui, &shown.vm.model);
+                    });
                 });
             egui::CentralPanel::no_frame().show(ui, |ui| {
                 let avail = ui.available_size();

@@ -17,8 +17,8 @@
 //! - runtime jobs over slices: sampling ([`animation`]), [`blend`] (normal and additive
 //!   layers, masks from [`mask`]), [`ik`] (two-bone, aim), [`pose`] (to-root, partial
 //!   to-root, palettes), skinning ([`fast_skin`]), [`root_motion`];
-//! - per-character state: [`player`], [`mixer`] (layer stack, cross-fades, events, root
-//!   motion), [`frame`] (the buffers of one instance), [`crowd`];
+//! - per-character state: [`player`], [`mixer`] (layer stack, cross-fades, root motion) and
+//!   its [`events`], [`frame`] (the buffers of one instance), [`crowd`];
 //! - offline builders: [`additive`] (delta clips);
 //! - the reference oracle the tests compare against: [`sample`] (`sample_clip`) and
 //!   [`skin`] (`skin_mesh`), straightforward and slow on purpose.
@@ -104,6 +104,8 @@ pub mod clip;
 pub mod crowd;
 pub mod demo;
 pub mod error;
+pub mod events;
+pub mod fade;
 pub mod fast_skin;
 pub mod frame;
 pub mod ik;

@@ -29,6 +29,10 @@ use glam::{Quat, Vec4};
 use crate::animation::Cursor;
 use crate::blend::{DEFAULT_THRESHOLD, Layer, blend_layers};
 use crate::error::{JobError, check_len};
+use crate::events::wraps;
+pub use crate::events::{Event, EventKind, marker_passes};
+use crate::fade::Fade;
+pub use crate::fade::{CrossFade, Ramp};
 use crate::model::Model;
 use crate::player::{LoopMode, Player, Step};
 use crate::rig::Rig;
@@ -44,75 +48,6 @@ pub const MAX_EVENTS: usize = 256;
 /// Event room reserved up front (it grows, up to [`MAX_EVENTS`], only when an update reports
 /// more at once).
 const EVENTS_RESERVED: usize = 16;
-
-/// How a fade's weight moves from its start to its end.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Ramp {
-    /// Straight line.
-    Linear,
-    /// Smoothstep `3x² - 2x³` (no jerk at either end).
-    #[default]
-    Smooth,
-}
-
-impl Ramp {
-    fn at(self, x: f32) -> f32 {
-        let x = x.clamp(0.0, 1.0);
-        match self {
-            Ramp::Linear => x,
-            Ramp::Smooth => x * x * (3.0 - 2.0 * x),
-        }
-    }
-}
-
-/// A cross-fade's settings (see [`Mixer::cross_fade`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CrossFade {
-    /// Seconds (wall clock) the fade takes; 0 switches at once.
-    pub duration: f32,
-    /// Shape of the weight ramps.
-    pub ramp: Ramp,
-    /// Start the new clip at the old one's normalised time and advance all synced layers by
-    /// one normalised phase (walk → run keeps the foot phase).
-    pub sync: bool,
-    /// Loop mode of the new clip.
-    pub mode: LoopMode,
-}
-
-impl CrossFade {
-    /// A smooth, unsynced fade into a looping clip.
-    pub fn new(duration: f32) -> Self {
-        Self {
-            duration,
-            ramp: Ramp::Smooth,
-            sync: false,
-            mode: LoopMode::Loop,
-        }
-    }
-
-    /// The same fade, phase-synced.
-    pub fn synced(self) -> Self {
-        Self { sync: true, ..self }
-    }
-
-    /// The same fade with a linear ramp.
-    pub fn linear(self) -> Self {
-        Self {
-            ramp: Ramp::Linear,
-            ..self
-        }
-    }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Fade {
-    from: f32,
-    to: f32,
-    elapsed: f32,
-    duration: f32,
-    ramp: Ramp,
-    remove: bool,
-}
 
 /// Settings of a new layer (see [`Mixer::add_layer`]).
 #[derive(Clone, Debug)]
@@ -186,30 +121,6 @@ impl MixLayer {
     fn mask_at(&self, bone: usize) -> f32 {
         self.mask.as_ref().map_or(1.0, |m| m[bone])
     }
-}
-
-/// What happened during an update.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum EventKind {
-    /// Playback passed marker `i` of the animation (`rig.animations[a].markers[i]`).
-    Marker(usize),
-    /// The player wrapped around (loop, reset) or bounced (ping-pong).
-    Looped,
-    /// A clamped player reached its end.
-    Finished,
-}
-
-/// One event of an update: which layer, which animation, what, and the layer's weight then.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Event {
-    /// Layer index at the time of the update.
-    pub layer: usize,
-    /// Animation index in the rig.
-    pub animation: usize,
-    /// What happened.
-    pub kind: EventKind,
-    /// The layer's weight during the update (filter out faded layers' events with it).
-    pub weight: f32,
 }
 
 /// A character's layer stack (see the module note). Built once per character; updates
@@ -349,6 +260,28 @@ impl Mixer {
         let l = self.layers.remove(index);
         self.spare.push(l);
         Some(())
+    }
+
+    /// Switches layer `index` to another animation of `rig` (a clip or its additive form),
+    /// at the same normalised time; weight, mask and fade are kept.
+    pub fn set_animation(
+        &mut self,
+        rig: &Rig,
+        index: usize,
+        animation: usize,
+    ) -> Result<(), JobError> {
+        let layers = self.layers.len();
+        let l = self.layers.get_mut(index).ok_or(JobError::Index {
+            what: "mixer layer",
+            index,
+            len: layers,
+        })?;
+        let x = l.player.normalized_time();
+        l.player.set_clip(&rig.animations, animation)?;
+        let p = &mut l.player;
+        p.seek(p.start() + x * (p.end() - p.start()));
+        l.additive = rig.additive.get(animation).copied().unwrap_or(false);
+        Ok(())
     }
 
     /// Replaces every layer with one playing `animation` at weight 1.
@@ -610,73 +543,5 @@ impl Mixer {
 impl MixLayer {
     fn cursor_fits(&self, rig: &Rig) -> bool {
         self.cursor.lines() >= rig.time_lines()
-    }
-}
-
-/// How many times the step passed clip time `time` (markers outside the clip never fire).
-/// A marker exactly at the step's end fires now, at its start it fired the step before.
-pub fn marker_passes(player: &Player, step: Step, time: f32) -> u64 {
-    let len = player.duration();
-    let pm = time as f64 - player.start() as f64;
-    if !(0.0..=len).contains(&pm) || step.from == step.to {
-        return 0;
-    }
-    let (u0, u1) = (step.from, step.to);
-    // Passes of the points pm + k * period inside (u0, u1] (forward) or [u1, u0).
-    let count = |pm: f64, period: f64| -> u64 {
-        let n = if u1 > u0 {
-            ((u1 - pm) / period).floor() - ((u0 - pm) / period).floor()
-        } else {
-            ((u0 - pm) / period).ceil() - ((u1 - pm) / period).ceil()
-        };
-        n.clamp(0.0, u64::MAX as f64) as u64
-    };
-    match player.mode {
-        _ if len <= 0.0 => 0,
-        LoopMode::Loop => count(pm, len),
-        LoopMode::PingPong => {
-            let there = count(pm, 2.0 * len);
-            // The way back passes 2 * len - pm, unless that is the same turning point.
-            let back = if pm == 0.0 || pm == len {
-                0
-            } else {
-                count(2.0 * len - pm, 2.0 * len)
-            };
-            there + back
-        }
-        LoopMode::Clamp | LoopMode::Reset => {
-            let inside = if u1 > u0 {
-                u0 < pm && pm <= u1
-            } else {
-                u1 <= pm && pm < u0
-            };
-            inside as u64
-        }
-    }
-}
-
-/// How many loop wraps (or ping-pong bounces) the step made.
-fn wraps(player: &Player, step: Step) -> u64 {
-    let len = player.duration();
-    if len <= 0.0 {
-        return 0;
-    }
-    match player.mode {
-        // Loop points k * len inside (from, to] forward, [to, from) backward.
-        LoopMode::Loop | LoopMode::PingPong => {
-            let (u0, u1) = (step.from / len, step.to / len);
-            let k = if u1 > u0 {
-                u1.floor() - u0.floor()
-            } else {
-                u0.ceil() - u1.ceil()
-            };
-            k.clamp(0.0, u64::MAX as f64) as u64
-        }
-        LoopMode::Reset => {
-            let forward = player.phase() == 0.0 && step.to >= len && step.from < len;
-            let backward = player.phase() == len && step.to == 0.0 && step.from >= 0.0;
-            (forward || backward) as u64
-        }
-        LoopMode::Clamp => 0,
     }
 }

@@ -26,6 +26,25 @@ pub struct RootMotion {
     pub yaw: bool,
 }
 
+/// The bone that usually carries a clip's travel: the shallowest bone whose translation
+/// `clip` animates (ties to the lower index; bone 0 when none moves or `clip` is out of
+/// range).
+pub fn default_bone(model: &crate::Model, clip: usize) -> usize {
+    let Some(c) = model.clips.get(clip) else {
+        return 0;
+    };
+    (0..model.skeleton.len().min(c.tracks.len()))
+        .filter(|&b| {
+            c.tracks[b]
+                .translation
+                .values
+                .windows(2)
+                .any(|w| w[0] != w[1])
+        })
+        .min_by_key(|&b| (model.skeleton.depth(b), b))
+        .unwrap_or(0)
+}
+
 impl RootMotion {
     /// Horizontal translation of `bone`, up = +Y, no yaw.
     pub fn new(bone: usize) -> Self {
