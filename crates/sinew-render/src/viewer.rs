@@ -119,6 +119,15 @@ fn show(renderer: &Renderer, vm: ViewerModel, mode: LoopMode) -> Result<Shown, R
     })
 }
 
+impl Shown {
+    /// Frames the camera on the chosen clip as it plays now (in place with root motion).
+    fn reframe(&mut self) {
+        self.bounds = self.anim.bounds_in_place(&self.vm.model);
+        let (lo, hi) = self.bounds;
+        self.home = Camera::framing(lo, hi, 1.0, facing(&self.vm.model));
+    }
+}
+
 impl App {
     fn start(&mut self, event_loop: &ActiveEventLoop) -> Result<Running, RenderError> {
         let attrs = Window::default_attributes()
@@ -339,7 +348,7 @@ impl Running {
                     for (i, name) in clips.iter().enumerate() {
                         if ui.radio(shown.anim.clip == Some(i), name).clicked() {
                             shown.anim.choose(i, c.mode);
-                            shown.bounds = bounds_over_clip(&shown.vm.model, shown.anim.clip);
+                            shown.reframe();
                         }
                     }
                     if clips.is_empty() {
@@ -401,9 +410,12 @@ impl Running {
                 .resizable(false)
                 .exact_size(230.0)
                 .show(ui, |ui| {
-                    egui::ScrollArea::vertical().show(ui, |ui| {
-                        shown.anim.ui(ui, &shown.vm.model);
-                    });
+                    let reframe = egui::ScrollArea::vertical()
+                        .show(ui, |ui| shown.anim.ui(ui, &shown.vm.model))
+                        .inner;
+                    if reframe {
+                        shown.reframe();
+                    }
                 });
             egui::CentralPanel::no_frame().show(ui, |ui| {
                 let avail = ui.available_size();

@@ -139,8 +139,40 @@ impl Animator {
             .map_or(animation, |(c, _)| *c)
     }
 
-    /// The "Layers" panel.
-    pub fn ui(&mut self, ui: &mut egui::Ui, model: &Model) {
+    /// Bounds of the base clip played in place (root motion taken out), over one loop, for
+    /// framing a character that walks across the ground.
+    pub fn bounds_in_place(&self, model: &Model) -> (Vec3, Vec3) {
+        let (Some(clip), Some(rm)) = (self.clip, self.mixer.root_motion) else {
+            return crate::scene::bounds_over_clip(model, self.clip);
+        };
+        let mut mixer = Mixer::new(model);
+        mixer.root_motion = Some(rm);
+        let mut frame = sinew::Frame::new(model);
+        let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+        if mixer.play(&self.rig, clip, LoopMode::Loop).is_err() {
+            return crate::scene::bounds_over_clip(model, self.clip);
+        }
+        let len = model.clips[clip].duration().max(1e-3);
+        for _ in 0..24 {
+            let posed = mixer
+                .update(model, &self.rig, len / 24.0, &mut frame.locals)
+                .and_then(|()| frame.pose_from_locals(model))
+                .and_then(|()| frame.skin(model, &self.rig, false));
+            if posed.is_ok() {
+                let (a, b) = crate::scene::bounds_of_frame(model, &frame);
+                (lo, hi) = (lo.min(a), hi.max(b));
+            }
+        }
+        if lo.x > hi.x {
+            (Vec3::splat(-1.0), Vec3::splat(1.0))
+        } else {
+            (lo, hi)
+        }
+    }
+
+    /// The "Layers" panel; returns true when the framing should be redone (root motion was
+    /// switched).
+    pub fn ui(&mut self, ui: &mut egui::Ui, model: &Model) -> bool {
         ui.heading("Layers");
         ui.horizontal(|ui| {
             ui.label("fade");
@@ -154,7 +186,7 @@ impl Animator {
         });
         if model.clips.is_empty() {
             ui.label("(no clips)");
-            return;
+            return false;
         }
         let names: Vec<&str> = model.clips.iter().map(|c| c.name.as_str()).collect();
         let bones = &model.skeleton.names;
@@ -258,5 +290,6 @@ impl Animator {
             let t = self.mixer.world.translation;
             ui.label(format!("travelled ({:.2}, {:.2}, {:.2})", t.x, t.y, t.z));
         }
+        self.root_motion != was
     }
 }
