@@ -104,6 +104,20 @@ fn key_together(track: &Track, rest: &sinew::Transform) -> (Track, bool) {
     )
 }
 
+/// Why a model cannot be prepared for M3D.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum ConvertError {
+    /// The model holds what M3D cannot store, even converted.
+    #[error("{0}")]
+    Unsupported(String),
+    /// The source model's rest pose could not be posed.
+    #[error("{0}")]
+    Job(sinew::JobError),
+    /// The converted model is inconsistent (a bug in the conversion; please report it).
+    #[error("the converted model is inconsistent: {0}")]
+    Model(#[from] sinew::ModelError),
+}
+
 /// Fits any model into what M3D holds, saying what changed: one left-handed mesh skinned by
 /// one skin over all bones, one material per subset, 4 influences, clips keyed together.
 ///
@@ -111,7 +125,7 @@ fn key_together(track: &Track, rest: &sinew::Transform) -> (Track, bool) {
 /// bones (meshes of a skin that disagrees are dropped); rigid meshes are bound with weight 1
 /// to their node's bone. Bones that are no joint get the inverse of their rest-pose to-root
 /// matrix as offset; nodes no vertex depends on are dropped.
-pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), String> {
+pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertError> {
     let mut notes = Vec::new();
     let src = to_left_handed(model);
     let bones = src.skeleton.len();
@@ -122,7 +136,7 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), String> {
         Mat4::IDENTITY,
         &mut rest_world,
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(ConvertError::Job)?;
     let chosen = src.meshes.iter().find_map(|m| m.skin);
     let mut offsets: Vec<Mat4> = rest_world.iter().map(|m| m.inverse()).collect();
     // Another skin fits when its inverse binds agree with the offsets set for the same bones.
@@ -149,10 +163,10 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), String> {
         ..Mesh::default()
     };
     if bones > u16::MAX as usize + 1 {
-        return Err(format!(
+        return Err(ConvertError::Unsupported(format!(
             "{bones} bones: M3D blend indices address at most {} bones in sinew (16-bit joint indices); nothing written",
             u16::MAX as usize + 1
-        ));
+        )));
     }
     let mut materials: Vec<Material> = Vec::new();
     let (mut dropped, mut over4) = (0, 0);
@@ -291,9 +305,9 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), String> {
         ));
     }
     if let Some(i) = out.indices.iter().find(|i| **i > u16::MAX as u32) {
-        return Err(format!(
+        return Err(ConvertError::Unsupported(format!(
             "vertex index {i} does not fit M3D's 16-bit triangle indices"
-        ));
+        )));
     }
     let mut clips = Vec::new();
     for c in &src.clips {
@@ -391,6 +405,6 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), String> {
         clips,
         ..Model::default()
     };
-    model.validate().map_err(|e| e.to_string())?;
+    model.validate()?;
     Ok((model, notes))
 }

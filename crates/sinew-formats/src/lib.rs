@@ -27,5 +27,5 @@ pub mod gltf;
 pub mod m3d;
 pub mod texture;
 
-pub use gltf::{GltfError, read_gltf, read_gltf_file, write_glb, write_glb_file};
-pub use m3d::{M3dError, read_m3d, read_m3d_file, write_m3d, write_m3d_file};
+pub use gltf::{GltfError, GltfErrorKind, read_gltf, read_gltf_file, write_glb, write_glb_file};
+pub use m3d::{M3dError, M3dErrorKind, read_m3d, read_m3d_file, write_m3d, write_m3d_file};

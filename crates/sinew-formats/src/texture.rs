@@ -6,6 +6,37 @@ use std::path::{Path, PathBuf};
 
 use ddsfile::{D3DFormat, Dds, DxgiFormat};
 
+/// What kind of texture error.
+#[derive(Debug, thiserror::Error, Clone, PartialEq, Eq)]
+pub enum TextureErrorKind {
+    /// The bytes are not a valid image of their format.
+    #[error("{0}")]
+    Corrupt(String),
+    /// A format or layout sinew does not decode.
+    #[error("{0}")]
+    Unsupported(String),
+    /// Larger than sinew decodes.
+    #[error("{0}")]
+    Limit(String),
+}
+
+/// A texture could not be read: the texture's name and what is wrong.
+#[derive(Debug, thiserror::Error, Clone, PartialEq, Eq)]
+#[error("{name}: {kind}")]
+pub struct TextureError {
+    /// The texture (file or material map name).
+    pub name: String,
+    /// What is wrong.
+    pub kind: TextureErrorKind,
+}
+
+fn corrupt(name: &str, e: impl std::fmt::Display) -> TextureError {
+    TextureError {
+        name: name.to_string(),
+        kind: TextureErrorKind::Corrupt(e.to_string()),
+    }
+}
+
 /// Largest texture side accepted (a header cannot make the decoder allocate more).
 pub const MAX_SIDE: u32 = 16384;
 
@@ -71,45 +102,55 @@ pub fn dds_blocks(bytes: &[u8]) -> Option<BcImage> {
 /// The bytes from the first mip level of the first layer on (the level is at the start of
 /// the data). `Dds::get_data` walks the header's mip count, which a hostile file sets to
 /// 4 billion; only the header's depth is checked here, sizes by the caller.
-fn first_level(dds: &Dds) -> Result<&[u8], String> {
+fn first_level(dds: &Dds) -> Result<&[u8], TextureErrorKind> {
     if dds.get_depth() > 1 {
-        return Err(format!(
+        return Err(TextureErrorKind::Unsupported(format!(
             "DDS volume texture (depth {}): expected a 2D texture",
             dds.get_depth()
-        ));
+        )));
     }
     Ok(&dds.data)
 }
 
 /// Width and height from an image's header, without decoding it (PNG, JPEG, DDS).
-pub fn dimensions(name: &str, bytes: &[u8]) -> Result<(u32, u32), String> {
+pub fn dimensions(name: &str, bytes: &[u8]) -> Result<(u32, u32), TextureError> {
     if bytes.starts_with(b"DDS ") {
-        let dds = Dds::read(bytes).map_err(|e| format!("{name}: invalid DDS: {e}"))?;
+        let dds = Dds::read(bytes).map_err(|e| corrupt(name, format!("invalid DDS: {e}")))?;
         return Ok((dds.get_width(), dds.get_height()));
     }
     image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
-        .map_err(|e| format!("{name}: {e}"))?
+        .map_err(|e| corrupt(name, e))?
         .into_dimensions()
-        .map_err(|e| format!("{name}: {e}"))
+        .map_err(|e| corrupt(name, e))
 }
 
 /// Decodes texture file bytes (the format comes from the bytes; `name` is for messages).
 /// Sides past [`MAX_SIDE`] are refused before any pixel is allocated.
-pub fn decode(name: &str, bytes: &[u8]) -> Result<Rgba8, String> {
+pub fn decode(name: &str, bytes: &[u8]) -> Result<Rgba8, TextureError> {
     if bytes.starts_with(b"DDS ") {
         return decode_dds(name, bytes);
     }
     let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
-        .map_err(|e| format!("{name}: {e}"))?;
+        .map_err(|e| corrupt(name, e))?;
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(MAX_SIDE);
     limits.max_image_height = Some(MAX_SIDE);
     // The decoded RGBA8 image and the decoder's own buffer of the same size.
     limits.max_alloc = Some(2 * 4 * MAX_SIDE as u64 * MAX_SIDE as u64);
     reader.limits(limits);
-    let img = reader.decode().map_err(|e| format!("{name}: {e}"))?;
+    let img = reader.decode().map_err(|e| {
+        let kind = match e {
+            image::ImageError::Limits(_) => TextureErrorKind::Limit(e.to_string()),
+            image::ImageError::Unsupported(_) => TextureErrorKind::Unsupported(e.to_string()),
+            _ => TextureErrorKind::Corrupt(e.to_string()),
+        };
+        TextureError {
+            name: name.to_string(),
+            kind,
+        }
+    })?;
     let rgba = img.to_rgba8();
     Ok(Rgba8 {
         width: rgba.width(),
@@ -126,13 +167,17 @@ enum Kind {
     Bgra,
 }
 
-fn decode_dds(name: &str, bytes: &[u8]) -> Result<Rgba8, String> {
-    let dds = Dds::read(bytes).map_err(|e| format!("{name}: invalid DDS: {e}"))?;
+fn decode_dds(name: &str, bytes: &[u8]) -> Result<Rgba8, TextureError> {
+    let err = |kind| TextureError {
+        name: name.to_string(),
+        kind,
+    };
+    let dds = Dds::read(bytes).map_err(|e| corrupt(name, format!("invalid DDS: {e}")))?;
     let (w, h) = (dds.get_width(), dds.get_height());
     if w == 0 || h == 0 || w > MAX_SIDE || h > MAX_SIDE {
-        return Err(format!(
-            "{name}: DDS size {w}x{h} is outside 1..={MAX_SIDE}"
-        ));
+        return Err(err(TextureErrorKind::Limit(format!(
+            "DDS size {w}x{h} is outside 1..={MAX_SIDE}"
+        ))));
     }
     let kind = match (dds.get_dxgi_format(), dds.get_d3d_format()) {
         (
@@ -151,12 +196,12 @@ fn decode_dds(name: &str, bytes: &[u8]) -> Result<Rgba8, String> {
         (Some(DxgiFormat::B8G8R8A8_UNorm | DxgiFormat::B8G8R8A8_UNorm_sRGB), _)
         | (_, Some(D3DFormat::A8R8G8B8 | D3DFormat::X8R8G8B8)) => Kind::Bgra,
         (d, f) => {
-            return Err(format!(
-                "{name}: unsupported DDS format (dxgi {d:?}, d3d {f:?}); expected BC1, BC3, BC5 or 8-bit RGBA"
-            ));
+            return Err(err(TextureErrorKind::Unsupported(format!(
+                "unsupported DDS format (dxgi {d:?}, d3d {f:?}); expected BC1, BC3, BC5 or 8-bit RGBA"
+            ))));
         }
     };
-    let data = first_level(&dds).map_err(|e| format!("{name}: {e}"))?;
+    let data = first_level(&dds).map_err(err)?;
     let (bw, bh) = (w.div_ceil(4) as usize, h.div_ceil(4) as usize);
     let need = match kind {
         Kind::Bc1 => bw * bh * 8,
@@ -164,10 +209,10 @@ fn decode_dds(name: &str, bytes: &[u8]) -> Result<Rgba8, String> {
         Kind::Rgba | Kind::Bgra => (w * h * 4) as usize,
     };
     if data.len() < need {
-        return Err(format!(
-            "{name}: DDS data has {} bytes, the first mip level of {w}x{h} needs {need}",
+        return Err(err(TextureErrorKind::Corrupt(format!(
+            "DDS data has {} bytes, the first mip level of {w}x{h} needs {need}",
             data.len()
-        ));
+        ))));
     }
     let (w, h) = (w as usize, h as usize);
     let mut px = vec![0u8; w * h * 4];

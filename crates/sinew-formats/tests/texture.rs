@@ -2,7 +2,7 @@
 //! case-insensitive lookup the soldier's `upBody_norm.dds` needs.
 
 use ddsfile::{AlphaMode, D3D10ResourceDimension, Dds, DxgiFormat, NewDxgiParams};
-use sinew_formats::texture::{decode, find};
+use sinew_formats::texture::{TextureErrorKind, decode, find};
 
 fn dds(format: DxgiFormat, w: u32, h: u32, data: &[u8]) -> Vec<u8> {
     let mut d = Dds::new_dxgi(NewDxgiParams {
@@ -60,7 +60,9 @@ fn rgba_dds_and_png_decode() {
 fn bad_textures_are_errors_not_panics() {
     let short = dds(DxgiFormat::BC1_UNorm, 64, 64, &[0; 16]);
     let e = decode("short.dds", &short).unwrap_err();
-    assert!(e.starts_with("short.dds: "), "{e}");
+    assert_eq!(e.name, "short.dds");
+    assert!(matches!(e.kind, TextureErrorKind::Corrupt(_)), "{e}");
+    assert!(e.to_string().starts_with("short.dds: "), "{e}");
     assert!(decode("junk.dds", b"DDS \x01\x02").is_err());
     assert!(decode("junk.png", b"\x89PNG\r\n\x1a\nnope").is_err());
 }
@@ -109,7 +111,8 @@ fn hostile_dds_headers_are_answered_at_once() {
     let flags = u32::from_le_bytes(vol[8..12].try_into().unwrap()) | 0x800000;
     vol[8..12].copy_from_slice(&flags.to_le_bytes());
     let e = decode("volume.dds", &vol).unwrap_err();
-    assert!(e.contains("depth 4"), "{e}");
+    assert!(matches!(e.kind, TextureErrorKind::Unsupported(_)), "{e}");
+    assert!(e.to_string().contains("depth 4"), "{e}");
 }
 
 /// Sides past MAX_SIDE are refused from the header (no pixel buffer is made).
@@ -125,5 +128,6 @@ fn oversized_images_are_refused_before_decoding() {
         Ok((side, 1))
     );
     let e = decode("wide.png", &png).unwrap_err();
-    assert!(e.starts_with("wide.png: "), "{e}");
+    assert!(matches!(e.kind, TextureErrorKind::Limit(_)), "{e}");
+    assert!(e.to_string().starts_with("wide.png: "), "{e}");
 }

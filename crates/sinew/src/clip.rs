@@ -1,6 +1,78 @@
 //! Animation clips in their editable ("raw") form: per-bone keyframe channels.
 
 use glam::{Quat, Vec3};
+use thiserror::Error;
+
+/// What is wrong with one channel's keys.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum KeyError {
+    /// The value count does not fit the key count.
+    #[error("{values} values for {keys} keys (expected {expected})")]
+    Values {
+        /// Values given.
+        values: usize,
+        /// Keys given.
+        keys: usize,
+        /// Values needed (three per key for cubic splines).
+        expected: usize,
+    },
+    /// A key time is NaN or infinite.
+    #[error("key {key}: time {time} is not finite")]
+    TimeNotFinite {
+        /// Key index.
+        key: usize,
+        /// The time.
+        time: f32,
+    },
+    /// A key time is beyond [`MAX_KEY_TIME`].
+    #[error("key {key}: time {time} is outside ±{MAX_KEY_TIME} s")]
+    TimeOutOfRange {
+        /// Key index.
+        key: usize,
+        /// The time.
+        time: f32,
+    },
+    /// Key times do not strictly increase.
+    #[error("key {key}: time {time} is not after the previous key's time {previous}")]
+    NotIncreasing {
+        /// Key index.
+        key: usize,
+        /// The time.
+        time: f32,
+        /// The previous key's time.
+        previous: f32,
+    },
+    /// A value is NaN or infinite.
+    #[error("values: not finite")]
+    ValueNotFinite,
+}
+
+/// What is wrong with a clip, and where.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ClipError {
+    /// The clip does not have one track per bone.
+    #[error("clip '{clip}' has {tracks} tracks for {bones} bones")]
+    TrackCount {
+        /// Clip name.
+        clip: String,
+        /// Tracks in the clip.
+        tracks: usize,
+        /// Bones in the skeleton.
+        bones: usize,
+    },
+    /// A channel's keys are invalid.
+    #[error("clip '{clip}', bone {bone}, {channel}: {problem}")]
+    Keys {
+        /// Clip name.
+        clip: String,
+        /// Bone (track) index.
+        bone: usize,
+        /// `translation`, `rotation` or `scale`.
+        channel: &'static str,
+        /// What is wrong.
+        problem: KeyError,
+    },
+}
 
 /// Largest key time magnitude accepted, in seconds (about 11.6 days). Loaders refuse keys
 /// beyond it, so a clip's span and any frame count derived from it stay finite and small
@@ -61,33 +133,34 @@ impl<T: Copy> Channel<T> {
         }
     }
 
-    /// Checks lengths and that times are finite and strictly increasing.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks lengths and that times are finite, within [`MAX_KEY_TIME`] and strictly
+    /// increasing.
+    pub fn validate(&self) -> Result<(), KeyError> {
         let per_key = if self.interpolation == Interpolation::CubicSpline {
             3
         } else {
             1
         };
         if self.values.len() != per_key * self.times.len() {
-            return Err(format!(
-                "{} values for {} keys (expected {})",
-                self.values.len(),
-                self.times.len(),
-                per_key * self.times.len()
-            ));
+            return Err(KeyError::Values {
+                values: self.values.len(),
+                keys: self.times.len(),
+                expected: per_key * self.times.len(),
+            });
         }
-        for (i, t) in self.times.iter().enumerate() {
-            if !t.is_finite() {
-                return Err(format!("key {i}: time {t} is not finite"));
+        for (key, &time) in self.times.iter().enumerate() {
+            if !time.is_finite() {
+                return Err(KeyError::TimeNotFinite { key, time });
             }
-            if t.abs() > MAX_KEY_TIME {
-                return Err(format!("key {i}: time {t} is outside ±{MAX_KEY_TIME} s"));
+            if time.abs() > MAX_KEY_TIME {
+                return Err(KeyError::TimeOutOfRange { key, time });
             }
-            if i > 0 && *t <= self.times[i - 1] {
-                return Err(format!(
-                    "key {i}: time {t} is not after the previous key's time {}",
-                    self.times[i - 1]
-                ));
+            if key > 0 && time <= self.times[key - 1] {
+                return Err(KeyError::NotIncreasing {
+                    key,
+                    time,
+                    previous: self.times[key - 1],
+                });
             }
         }
         Ok(())
@@ -190,31 +263,40 @@ impl Clip {
             .sum()
     }
 
-    /// Checks every channel (lengths, finite, strictly increasing times, finite values are
-    /// the loader's job).
-    pub fn validate(&self, bone_count: usize) -> Result<(), String> {
+    /// Checks every channel (lengths, finite and strictly increasing times, finite values).
+    pub fn validate(&self, bone_count: usize) -> Result<(), ClipError> {
         if self.tracks.len() != bone_count {
-            return Err(format!(
-                "clip '{}' has {} tracks for {} bones",
-                self.name,
-                self.tracks.len(),
-                bone_count
-            ));
+            return Err(ClipError::TrackCount {
+                clip: self.name.clone(),
+                tracks: self.tracks.len(),
+                bones: bone_count,
+            });
         }
-        for (b, t) in self.tracks.iter().enumerate() {
-            let ctx =
-                |what: &str, e: String| format!("clip '{}', bone {b}, {what}: {e}", self.name);
-            t.translation
-                .validate()
-                .map_err(|e| ctx("translation", e))?;
-            t.rotation.validate().map_err(|e| ctx("rotation", e))?;
-            t.scale.validate().map_err(|e| ctx("scale", e))?;
-            if !t.translation.values.iter().all(|v| v.is_finite())
-                || !t.rotation.values.iter().all(|v| v.is_finite())
-                || !t.scale.values.iter().all(|v| v.is_finite())
-            {
-                return Err(ctx("values", "not finite".into()));
-            }
+        for (bone, t) in self.tracks.iter().enumerate() {
+            let at = |channel: &'static str| {
+                move |problem| ClipError::Keys {
+                    clip: self.name.clone(),
+                    bone,
+                    channel,
+                    problem,
+                }
+            };
+            t.translation.validate().map_err(at("translation"))?;
+            t.rotation.validate().map_err(at("rotation"))?;
+            t.scale.validate().map_err(at("scale"))?;
+            let finite = |ok: bool, channel| {
+                if ok {
+                    Ok(())
+                } else {
+                    Err(at(channel)(KeyError::ValueNotFinite))
+                }
+            };
+            finite(
+                t.translation.values.iter().all(|v| v.is_finite()),
+                "translation",
+            )?;
+            finite(t.rotation.values.iter().all(|v| v.is_finite()), "rotation")?;
+            finite(t.scale.values.iter().all(|v| v.is_finite()), "scale")?;
         }
         Ok(())
     }

@@ -122,12 +122,12 @@ pub mod skeleton;
 pub mod skin;
 pub mod transform;
 
-pub use clip::{Channel, Clip, Interpolation, Track};
+pub use clip::{Channel, Clip, ClipError, Interpolation, KeyError, Track};
 pub use error::JobError;
 pub use frame::Frame;
-pub use mesh::{Mesh, Shared, Subset};
+pub use mesh::{Mesh, MeshError, Shared, Subset};
 pub use mixer::Mixer;
-pub use model::{Handedness, Image, Material, Model, ModelError, Skin};
+pub use model::{Handedness, Image, Material, Model, ModelError, Skin, SkinError};
 pub use player::{LoopMode, Player, Step};
 pub use rig::Rig;
 pub use skeleton::{Skeleton, SkeletonError};

@@ -175,14 +175,18 @@ impl Mesh {
     }
 
     /// Checks array lengths, index ranges and subset ranges; `joint_count` is the skin's
-    /// joint count (0 for a rigid mesh). Returns a message naming the first problem.
-    pub fn validate(&self, joint_count: usize, material_count: usize) -> Result<(), String> {
+    /// joint count (0 for a rigid mesh). Names the first problem.
+    pub fn validate(&self, joint_count: usize, material_count: usize) -> Result<(), MeshError> {
         let n = self.positions.len();
-        let same = |what: &str, len: usize, optional: bool| {
+        let same = |what: &'static str, len: usize, optional: bool| {
             if len == n || (optional && len == 0) {
                 Ok(())
             } else {
-                Err(format!("{what}: {len} entries for {n} vertices"))
+                Err(MeshError::Length {
+                    what,
+                    len,
+                    vertices: n,
+                })
             }
         };
         same("normals", self.normals.len(), true)?;
@@ -197,13 +201,12 @@ impl Mesh {
             self.extra_joints.is_empty(),
         )?;
         if !self.extra_joints.is_empty() && self.joints.is_empty() {
-            return Err("extra joints without the first four".into());
+            return Err(MeshError::ExtraWithoutFirst);
         }
         if !self.indices.len().is_multiple_of(3) {
-            return Err(format!(
-                "{} indices is not a whole number of triangles",
-                self.indices.len()
-            ));
+            return Err(MeshError::PartialTriangle {
+                indices: self.indices.len(),
+            });
         }
         if let Some((i, v)) = self
             .indices
@@ -211,10 +214,11 @@ impl Mesh {
             .enumerate()
             .find(|(_, v)| **v as usize >= n)
         {
-            return Err(format!(
-                "triangle {}: vertex index {v} >= vertex count {n}",
-                i / 3
-            ));
+            return Err(MeshError::IndexOutOfRange {
+                triangle: i / 3,
+                index: *v,
+                vertices: n,
+            });
         }
         let all = self
             .joints
@@ -222,39 +226,138 @@ impl Mesh {
             .zip(&self.weights)
             .chain(self.extra_joints.iter().zip(&self.extra_weights));
         for (i, (js, ws)) in all.enumerate() {
-            let v = i % n.max(1);
+            let vertex = i % n.max(1);
             for (j, w) in js.iter().zip(ws) {
                 if *j as usize >= joint_count {
-                    return Err(format!(
-                        "vertex {v}: joint index {j} >= joint count {joint_count}"
-                    ));
+                    return Err(MeshError::JointOutOfRange {
+                        vertex,
+                        joint: *j,
+                        joints: joint_count,
+                    });
                 }
                 if !w.is_finite() {
-                    return Err(format!("vertex {v}: weight {w} is not finite"));
+                    return Err(MeshError::WeightNotFinite { vertex, weight: *w });
                 }
             }
         }
         let faces = self.triangle_count() as u64;
-        for (i, s) in self.subsets.iter().enumerate() {
+        for (subset, s) in self.subsets.iter().enumerate() {
             if s.vertex_start as u64 + s.vertex_count as u64 > n as u64 {
-                return Err(format!(
-                    "subset {i}: vertices {}+{} exceed {n}",
-                    s.vertex_start, s.vertex_count
-                ));
+                return Err(MeshError::SubsetVertices {
+                    subset,
+                    start: s.vertex_start,
+                    count: s.vertex_count,
+                    vertices: n,
+                });
             }
             if s.face_start as u64 + s.face_count as u64 > faces {
-                return Err(format!(
-                    "subset {i}: faces {}+{} exceed {faces}",
-                    s.face_start, s.face_count
-                ));
+                return Err(MeshError::SubsetFaces {
+                    subset,
+                    start: s.face_start,
+                    count: s.face_count,
+                    faces,
+                });
             }
             if s.material >= material_count.max(1) {
-                return Err(format!(
-                    "subset {i}: material {} >= material count {material_count}",
-                    s.material
-                ));
+                return Err(MeshError::SubsetMaterial {
+                    subset,
+                    material: s.material,
+                    materials: material_count,
+                });
             }
         }
         Ok(())
     }
+}
+
+/// What is wrong with a mesh, and where.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum MeshError {
+    /// A vertex array's length differs from the position count.
+    #[error("{what}: {len} entries for {vertices} vertices")]
+    Length {
+        /// Which array.
+        what: &'static str,
+        /// Its length.
+        len: usize,
+        /// The vertex (position) count.
+        vertices: usize,
+    },
+    /// Influences 5..8 without the first four.
+    #[error("extra joints without the first four")]
+    ExtraWithoutFirst,
+    /// The index count is not a multiple of 3.
+    #[error("{indices} indices is not a whole number of triangles")]
+    PartialTriangle {
+        /// The index count.
+        indices: usize,
+    },
+    /// A triangle refers to a vertex past the end.
+    #[error("triangle {triangle}: vertex index {index} >= vertex count {vertices}")]
+    IndexOutOfRange {
+        /// Triangle number.
+        triangle: usize,
+        /// The index.
+        index: u32,
+        /// The vertex count.
+        vertices: usize,
+    },
+    /// A vertex refers to a joint past the skin's end.
+    #[error("vertex {vertex}: joint index {joint} >= joint count {joints}")]
+    JointOutOfRange {
+        /// The vertex.
+        vertex: usize,
+        /// The joint index.
+        joint: u16,
+        /// The skin's joint count.
+        joints: usize,
+    },
+    /// A blend weight is NaN or infinite.
+    #[error("vertex {vertex}: weight {weight} is not finite")]
+    WeightNotFinite {
+        /// The vertex.
+        vertex: usize,
+        /// The weight.
+        weight: f32,
+    },
+    /// A subset's vertex range runs past the end.
+    #[error("subset {subset}: vertices {start}+{count} exceed {vertices}")]
+    SubsetVertices {
+        /// Subset index.
+        subset: usize,
+        /// First vertex.
+        start: u32,
+        /// Vertex count.
+        count: u32,
+        /// The mesh's vertex count.
+        vertices: usize,
+    },
+    /// A subset's face range runs past the end.
+    #[error("subset {subset}: faces {start}+{count} exceed {faces}")]
+    SubsetFaces {
+        /// Subset index.
+        subset: usize,
+        /// First face.
+        start: u32,
+        /// Face count.
+        count: u32,
+        /// The mesh's face count.
+        faces: u64,
+    },
+    /// A subset's material does not exist.
+    #[error("subset {subset}: material {material} >= material count {materials}")]
+    SubsetMaterial {
+        /// Subset index.
+        subset: usize,
+        /// Its material.
+        material: usize,
+        /// Materials in the model.
+        materials: usize,
+    },
+    /// The mesh names a skin the model lacks.
+    #[error("skin {0} does not exist")]
+    NoSuchSkin(usize),
+    /// The mesh has joints but no skin.
+    #[error("has joints but no skin")]
+    JointsWithoutSkin,
 }

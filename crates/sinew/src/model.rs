@@ -3,8 +3,9 @@
 use glam::{Mat4, Vec3, Vec4};
 use thiserror::Error;
 
-use crate::clip::Clip;
+use crate::clip::{Clip, ClipError};
 use crate::mesh::Mesh;
+use crate::mesh::MeshError;
 use crate::skeleton::{Skeleton, SkeletonError};
 
 /// The coordinate system a model's numbers are in (loaders never convert silently).
@@ -93,6 +94,30 @@ pub struct Skin {
     pub inverse_binds: Vec<Mat4>,
 }
 
+/// What is wrong with a skin.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum SkinError {
+    /// Joint and inverse-bind counts differ.
+    #[error("{joints} joints but {inverse_binds} inverse bind matrices")]
+    Counts {
+        /// Joints.
+        joints: usize,
+        /// Inverse bind matrices.
+        inverse_binds: usize,
+    },
+    /// A joint names a bone past the skeleton's end.
+    #[error("joint bone {joint} >= bone count {bones}")]
+    JointOutOfRange {
+        /// The joint's bone.
+        joint: usize,
+        /// Bones in the skeleton.
+        bones: usize,
+    },
+    /// An inverse bind matrix has NaN or infinite entries.
+    #[error("an inverse bind matrix is not finite")]
+    NotFinite,
+}
+
 /// Why a model's parts do not fit together.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ModelError {
@@ -100,32 +125,32 @@ pub enum ModelError {
     #[error("skeleton: {0}")]
     Skeleton(#[from] SkeletonError),
     /// A skin is inconsistent.
-    #[error("skin {index} ('{name}'): {message}")]
+    #[error("skin {index} ('{name}'): {problem}")]
     Skin {
         /// Skin index.
         index: usize,
         /// Skin name.
         name: String,
         /// What is wrong.
-        message: String,
+        problem: SkinError,
     },
     /// A mesh is inconsistent.
-    #[error("mesh {index} ('{name}'): {message}")]
+    #[error("mesh {index} ('{name}'): {problem}")]
     Mesh {
         /// Mesh index.
         index: usize,
         /// Mesh name.
         name: String,
-        /// What is wrong.
-        message: String,
+        /// What is wrong, and where in the mesh.
+        problem: MeshError,
     },
     /// A clip is inconsistent.
-    #[error("clip {index}: {message}")]
+    #[error("clip {index}: {problem}")]
     Clip {
         /// Clip index.
         index: usize,
-        /// What is wrong.
-        message: String,
+        /// What is wrong, and where in the clip.
+        problem: ClipError,
     },
 }
 
@@ -159,46 +184,45 @@ impl Model {
         self.skeleton.validate()?;
         let bones = self.skeleton.len();
         for (index, s) in self.skins.iter().enumerate() {
-            let err = |message: String| ModelError::Skin {
+            let err = |problem: SkinError| ModelError::Skin {
                 index,
                 name: s.name.clone(),
-                message,
+                problem,
             };
             if s.joints.len() != s.inverse_binds.len() {
-                return Err(err(format!(
-                    "{} joints but {} inverse bind matrices",
-                    s.joints.len(),
-                    s.inverse_binds.len()
-                )));
+                return Err(err(SkinError::Counts {
+                    joints: s.joints.len(),
+                    inverse_binds: s.inverse_binds.len(),
+                }));
             }
             if let Some(j) = s.joints.iter().find(|j| **j >= bones) {
-                return Err(err(format!("joint bone {j} >= bone count {bones}")));
+                return Err(err(SkinError::JointOutOfRange { joint: *j, bones }));
             }
             if !s.inverse_binds.iter().all(|m| m.is_finite()) {
-                return Err(err("an inverse bind matrix is not finite".into()));
+                return Err(err(SkinError::NotFinite));
             }
         }
         for (index, m) in self.meshes.iter().enumerate() {
-            let err = |message: String| ModelError::Mesh {
+            let err = |problem: MeshError| ModelError::Mesh {
                 index,
                 name: m.name.clone(),
-                message,
+                problem,
             };
             let joint_count = match m.skin {
                 Some(s) => self
                     .skins
                     .get(s)
-                    .ok_or_else(|| err(format!("skin {s} does not exist")))?
+                    .ok_or_else(|| err(MeshError::NoSuchSkin(s)))?
                     .joints
                     .len(),
-                None if m.is_skinned() => return Err(err("has joints but no skin".into())),
+                None if m.is_skinned() => return Err(err(MeshError::JointsWithoutSkin)),
                 None => 0,
             };
             m.validate(joint_count, self.materials.len()).map_err(err)?;
         }
         for (index, c) in self.clips.iter().enumerate() {
             c.validate(bones)
-                .map_err(|message| ModelError::Clip { index, message })?;
+                .map_err(|problem| ModelError::Clip { index, problem })?;
         }
         Ok(())
     }

@@ -3,7 +3,7 @@
 
 use gltf::accessor::{DataType, Dimensions};
 
-use super::GltfError;
+use super::{GltfError, GltfErrorKind};
 
 /// Largest element count of an accessor without a buffer view (all zeros).
 const MAX_ZERO_ACCESSOR: usize = 1 << 20;
@@ -63,7 +63,11 @@ impl Buffers<'_> {
         dims: usize,
     ) -> Result<Option<Elements<'s>>, GltfError> {
         if a.sparse().is_some() {
-            return Err(self.err(a, "sparse accessors are not supported"));
+            return Err(GltfError::of(
+                self.file,
+                format!("/accessors/{}", a.index()),
+                GltfErrorKind::Unsupported("sparse accessors are not supported".into()),
+            ));
         }
         if a.dimensions().multiplicity() != dims {
             return Err(self.err(
@@ -78,12 +82,13 @@ impl Buffers<'_> {
         let elem = comp_size(t) * dims;
         let Some(view) = a.view() else {
             if a.count() > MAX_ZERO_ACCESSOR {
-                return Err(self.err(
-                    a,
-                    format!(
+                return Err(GltfError::of(
+                    self.file,
+                    format!("/accessors/{}", a.index()),
+                    GltfErrorKind::Limit(format!(
                         "{} zero elements without a buffer view is more than {MAX_ZERO_ACCESSOR}",
                         a.count()
-                    ),
+                    )),
                 ));
             }
             return Ok(None);

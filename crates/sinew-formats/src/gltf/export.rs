@@ -5,7 +5,7 @@ use std::path::Path;
 use serde_json::{Value, json};
 use sinew::{Channel, Handedness, Interpolation, Model};
 
-use super::GltfError;
+use super::{GltfError, GltfErrorKind};
 
 const ARRAY_BUFFER: u32 = 34962;
 const ELEMENT_ARRAY_BUFFER: u32 = 34963;
@@ -154,10 +154,11 @@ fn attributes(
 /// that match an embedded image embed it. `warnings` receives what could not be written
 /// (textures that are only file names, clips without keys).
 pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, GltfError> {
-    let err = |m: String| GltfError::new("<glb writer>", "", m);
-    model.validate().map_err(|e| err(e.to_string()))?;
+    const WRITER: &str = "<glb writer>";
+    let err = |kind: GltfErrorKind| GltfError::of(WRITER, "", kind);
+    model.validate().map_err(|e| err(GltfErrorKind::Model(e)))?;
     if model.handedness != Handedness::Right {
-        return Err(err("glTF is right-handed: convert the model first (sinew_formats::convert::to_right_handed)".into()));
+        return Err(err(GltfErrorKind::Unsupported("glTF is right-handed: convert the model first (sinew_formats::convert::to_right_handed)".into())));
     }
     let mut o = Out::default();
     let s = &model.skeleton;
@@ -423,13 +424,17 @@ pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, G
         put(&mut root, "textures", textures);
         root["samplers"] = json!([{}]);
     }
-    let mut json_bytes = serde_json::to_vec(&root).map_err(|e| err(e.to_string()))?;
+    let mut json_bytes =
+        serde_json::to_vec(&root).map_err(|e| err(GltfErrorKind::Invalid(e.to_string())))?;
     while !json_bytes.len().is_multiple_of(4) {
         json_bytes.push(b' ');
     }
     let total = 12 + 8 + json_bytes.len() + 8 + o.bin.len();
-    let total32 =
-        u32::try_from(total).map_err(|_| err(format!("{total} bytes is too large for a GLB")))?;
+    let total32 = u32::try_from(total).map_err(|_| {
+        err(GltfErrorKind::Limit(format!(
+            "{total} bytes is too large for a GLB"
+        )))
+    })?;
     let mut glb = Vec::with_capacity(total);
     glb.extend_from_slice(b"glTF");
     glb.extend_from_slice(&2u32.to_le_bytes());
@@ -447,7 +452,12 @@ pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, G
 pub fn write_glb_file(model: &Model, path: &Path) -> Result<Vec<String>, GltfError> {
     let mut warnings = Vec::new();
     let bytes = write_glb(model, &mut warnings)?;
-    crate::file::write_atomic(path, &bytes)
-        .map_err(|e| GltfError::new(&path.display().to_string(), "", e.to_string()))?;
+    crate::file::write_atomic(path, &bytes).map_err(|e| {
+        GltfError::of(
+            &path.display().to_string(),
+            "",
+            GltfErrorKind::Io(e.to_string()),
+        )
+    })?;
     Ok(warnings)
 }

@@ -10,9 +10,9 @@ use sinew::{
     Transform,
 };
 
-use super::GltfError;
 use super::accessor::Buffers;
 use super::parse::{decode_data_uri, read_uri};
+use super::{GltfError, GltfErrorKind};
 
 /// Most vertices one imported model may place, counting a mesh once per node that uses it:
 /// the arrays are shared, but each placement is skinned and drawn on its own.
@@ -25,7 +25,7 @@ type InfluenceSet = (Vec<[u16; 4]>, Vec<[f32; 4]>);
 pub fn read_gltf_file(path: &Path) -> Result<Model, GltfError> {
     let name = path.display().to_string();
     let bytes = crate::file::read_regular(path, crate::file::MAX_MODEL_BYTES)
-        .map_err(|e| GltfError::new(&name, "", e.to_string()))?;
+        .map_err(|e| GltfError::of(&name, "", GltfErrorKind::Io(e.to_string())))?;
     read_gltf(&name, &bytes, path.parent())
 }
 
@@ -70,12 +70,14 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
                     GltfError::new(name, format!("{path}/uri"), "expected a base64 data URI")
                 })?,
             gltf::buffer::Source::Uri(uri) => read_uri(base, uri, b.length() as u64, false)
-                .map_err(|e| {
-                    GltfError::new(
-                        name,
-                        format!("{path}/uri"),
-                        format!("cannot read buffer file '{uri}': {e}"),
-                    )
+                .map_err(|kind| {
+                    let why = |e| format!("cannot read buffer file '{uri}': {e}");
+                    let kind = match kind {
+                        GltfErrorKind::Io(e) => GltfErrorKind::Io(why(e)),
+                        GltfErrorKind::Outside(e) => GltfErrorKind::Outside(why(e)),
+                        other => GltfErrorKind::Unsupported(why(other.to_string())),
+                    };
+                    GltfError::of(name, format!("{path}/uri"), kind)
                 })?,
         };
         if data.len() < b.length() {
@@ -173,10 +175,10 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
             None => vec![Mat4::IDENTITY; joints.len()],
         };
         if joints.len() > u16::MAX as usize {
-            return Err(GltfError::new(
+            return Err(GltfError::of(
                 name,
                 format!("/skins/{}/joints", s.index()),
-                "more than 65535 joints",
+                GltfErrorKind::Limit("more than 65535 joints".into()),
             ));
         }
         skins.push(Skin {
@@ -316,12 +318,12 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
                 .map_or(0, |a| a.count());
             total_vertices = total_vertices.saturating_add(count);
             if total_vertices > MAX_MODEL_VERTICES {
-                return Err(GltfError::new(
+                return Err(GltfError::of(
                     name,
                     format!("/nodes/{}/mesh", node.index()),
-                    format!(
+                    GltfErrorKind::Limit(format!(
                         "the meshes placed at the nodes up to this one hold {total_vertices} vertices, more than the {MAX_MODEL_VERTICES} one model may have (a mesh used by many nodes counts once per node)"
-                    ),
+                    )),
                 ));
             }
         }
@@ -648,6 +650,6 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
     };
     model
         .validate()
-        .map_err(|e| GltfError::new(name, "", e.to_string()))?;
+        .map_err(|e| GltfError::of(name, "", GltfErrorKind::Model(e)))?;
     Ok(model)
 }

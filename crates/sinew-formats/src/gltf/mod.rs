@@ -14,41 +14,68 @@ mod import;
 mod parse;
 mod repair;
 
-use std::fmt;
-
 pub use export::{write_glb, write_glb_file};
 pub use import::{read_gltf, read_gltf_file};
 
+/// What kind of glTF error (each carries the detail for the message).
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum GltfErrorKind {
+    /// Not JSON or not a GLB container as the format lays it out.
+    #[error("{0}")]
+    Syntax(String),
+    /// Valid JSON that breaks the glTF spec or what sinew needs of it.
+    #[error("{0}")]
+    Invalid(String),
+    /// Larger or more than sinew reads (vertex, byte and count limits).
+    #[error("{0}")]
+    Limit(String),
+    /// A feature sinew does not handle (yet), or a model glTF cannot hold.
+    #[error("{0}")]
+    Unsupported(String),
+    /// A file reference that leaves the model's folder.
+    #[error("{0}")]
+    Outside(String),
+    /// A file could not be read or written.
+    #[error("{0}")]
+    Io(String),
+    /// The model to write is inconsistent.
+    #[error("{0}")]
+    Model(#[from] sinew::ModelError),
+}
+
 /// A glTF error: the file, where in it (a JSON pointer such as `/accessors/3`, or a byte
 /// offset), and what was expected.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[error("{}", located(file, path, kind))]
 pub struct GltfError {
     /// The file (or name) the data came from.
     pub file: String,
     /// JSON pointer or `byte N`; empty when not tied to a place.
     pub path: String,
     /// What is wrong.
-    pub message: String,
+    pub kind: GltfErrorKind,
+}
+
+fn located(file: &str, path: &str, kind: &GltfErrorKind) -> String {
+    if path.is_empty() {
+        format!("{file}: {kind}")
+    } else {
+        format!("{file}: {path}: {kind}")
+    }
 }
 
 impl GltfError {
+    /// An [`GltfErrorKind::Invalid`] error at `path`.
     pub(crate) fn new(file: &str, path: impl Into<String>, message: impl Into<String>) -> Self {
+        Self::of(file, path, GltfErrorKind::Invalid(message.into()))
+    }
+
+    /// An error of `kind` at `path`.
+    pub(crate) fn of(file: &str, path: impl Into<String>, kind: GltfErrorKind) -> Self {
         Self {
             file: file.to_string(),
             path: path.into(),
-            message: message.into(),
+            kind,
         }
     }
 }
-
-impl fmt::Display for GltfError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.path.is_empty() {
-            write!(f, "{}: {}", self.file, self.message)
-        } else {
-            write!(f, "{}: {}: {}", self.file, self.path, self.message)
-        }
-    }
-}
-
-impl std::error::Error for GltfError {}

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use base64::Engine as _;
 
-use super::GltfError;
+use super::{GltfError, GltfErrorKind};
 
 /// `accessors[3].bufferView` → `/accessors/3/bufferView`.
 fn pointer(path: &str) -> String {
@@ -33,10 +33,10 @@ fn parse_error(file: &str, e: gltf::Error) -> GltfError {
             };
             GltfError::new(file, pointer(&path.to_string()), format!("{err}{more}"))
         }
-        gltf::Error::Deserialize(j) => GltfError::new(
+        gltf::Error::Deserialize(j) => GltfError::of(
             file,
             format!("JSON line {}, column {}", j.line(), j.column()),
-            format!("invalid JSON: {j}"),
+            GltfErrorKind::Syntax(format!("invalid JSON: {j}")),
         ),
         gltf::Error::Binary(b) => {
             use gltf::binary::Error as B;
@@ -76,7 +76,11 @@ fn parse_error(file: &str, e: gltf::Error) -> GltfError {
                     ("GLB chunk".into(), format!("unknown chunk type {t:02x?}"))
                 }
             };
-            GltfError::new(file, at, format!("invalid GLB: {what}"))
+            GltfError::of(
+                file,
+                at,
+                GltfErrorKind::Syntax(format!("invalid GLB: {what}")),
+            )
         }
         other => GltfError::new(file, "", other.to_string()),
     }
@@ -95,7 +99,7 @@ pub(super) fn read_uri(
     uri: &str,
     limit: u64,
     exact: bool,
-) -> Result<Vec<u8>, String> {
+) -> Result<Vec<u8>, GltfErrorKind> {
     let mut decoded = Vec::with_capacity(uri.len());
     let b = uri.as_bytes();
     let mut i = 0;
@@ -115,20 +119,23 @@ pub(super) fn read_uri(
     }
     let rel = String::from_utf8_lossy(&decoded).into_owned();
     if uri.contains("://") {
-        return Err(format!(
+        return Err(GltfErrorKind::Outside(format!(
             "'{uri}' is not a relative file reference (only files inside the model's folder are read)"
-        ));
+        )));
     }
     let Some(base) = base else {
-        return Err("the model was read from memory, with no folder to resolve it against".into());
+        return Err(GltfErrorKind::Unsupported(
+            "the model was read from memory, with no folder to resolve it against".into(),
+        ));
     };
-    let path = crate::file::resolve_inside(base, &rel).map_err(|e| e.to_string())?;
+    let path = crate::file::resolve_inside(base, &rel)
+        .map_err(|e| GltfErrorKind::Outside(e.to_string()))?;
     let read = if exact {
         crate::file::read_regular(&path, limit)
     } else {
         crate::file::read_regular_prefix(&path, limit)
     };
-    read.map_err(|e| e.to_string())
+    read.map_err(|e| GltfErrorKind::Io(e.to_string()))
 }
 
 /// Parses and validates glTF JSON or GLB bytes (`name` is used in errors).
@@ -142,32 +149,34 @@ pub(super) fn parse(name: &str, bytes: &[u8]) -> Result<gltf::Gltf, GltfError> {
         } else {
             format!("{:02x?}", &bytes[..bytes.len().min(4)])
         };
-        return Err(GltfError::new(
+        return Err(GltfError::of(
             name,
             "byte 0",
-            format!("expected glTF JSON ('{{') or a GLB file (magic 'glTF'), found {found}"),
+            GltfErrorKind::Syntax(format!(
+                "expected glTF JSON ('{{') or a GLB file (magic 'glTF'), found {found}"
+            )),
         ));
     }
     // The gltf crate subtracts the 12-byte header from the declared length unchecked.
     if bytes.starts_with(b"glTF") && bytes.len() >= 12 {
         let length = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
         if length < 20 {
-            return Err(GltfError::new(
+            return Err(GltfError::of(
                 name,
                 "GLB header, byte 8",
-                format!(
+                GltfErrorKind::Syntax(format!(
                     "invalid GLB: declares {length} bytes, less than its 12-byte header and the 8-byte header of the JSON chunk"
-                ),
+                )),
             ));
         }
         if length as usize != bytes.len() {
-            return Err(GltfError::new(
+            return Err(GltfError::of(
                 name,
                 "GLB header, byte 8",
-                format!(
+                GltfErrorKind::Syntax(format!(
                     "invalid GLB: the header declares {length} bytes, the file has {}",
                     bytes.len()
-                ),
+                )),
             ));
         }
     }
@@ -176,10 +185,13 @@ pub(super) fn parse(name: &str, bytes: &[u8]) -> Result<gltf::Gltf, GltfError> {
     // gltf-json's validation indexes `accessors[POSITION]` unchecked: check it first.
     let root = unchecked.document.into_json();
     if !root.asset.version.starts_with("2.") {
-        return Err(GltfError::new(
+        return Err(GltfError::of(
             name,
             "/asset/version",
-            format!("expected glTF version 2.x, found '{}'", root.asset.version),
+            GltfErrorKind::Unsupported(format!(
+                "expected glTF version 2.x, found '{}'",
+                root.asset.version
+            )),
         ));
     }
     for (mi, m) in root.meshes.iter().enumerate() {

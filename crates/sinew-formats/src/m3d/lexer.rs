@@ -1,6 +1,6 @@
 //! Whitespace-separated tokens with their line and column, as the book's `istream >>` reads.
 
-use super::M3dError;
+use super::{M3dError, M3dErrorKind};
 
 /// One token: its bytes and where it starts.
 #[derive(Clone, Copy, Debug)]
@@ -108,7 +108,7 @@ impl<'a> Lexer<'a> {
             file: self.file.to_string(),
             line: tok.line,
             column: tok.column,
-            message: message.into(),
+            kind: M3dErrorKind::Syntax(message.into()),
         }
     }
 
@@ -119,7 +119,7 @@ impl<'a> Lexer<'a> {
             file: self.file.to_string(),
             line: self.line,
             column: self.pos - self.line_start + 1,
-            message: message.into(),
+            kind: M3dErrorKind::Syntax(message.into()),
         }
     }
 

@@ -11,13 +11,29 @@ mod lexer;
 mod read;
 mod write;
 
-use std::fmt;
-
 pub use read::{read_m3d, read_m3d_file};
 pub use write::{write_m3d, write_m3d_file};
 
-/// An M3D error with its location: `file:line:column: message`.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// What kind of M3D error (each carries the detail for the message).
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum M3dErrorKind {
+    /// The text is not what the format says at this place ("expected …, found …").
+    #[error("{0}")]
+    Syntax(String),
+    /// The file could not be read or written (or is larger than sinew reads).
+    #[error("{0}")]
+    Io(String),
+    /// The text parses but its parts do not fit together.
+    #[error("{0}")]
+    Invalid(#[from] sinew::ModelError),
+    /// The model holds something M3D cannot store (when writing).
+    #[error("{0}")]
+    Unsupported(String),
+}
+
+/// An M3D error with its location: `file:line:column: what` (line 0: not tied to a place).
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[error("{}", located(file, *line, *column, kind))]
 pub struct M3dError {
     /// The file (or name) the text came from.
     pub file: String,
@@ -25,22 +41,26 @@ pub struct M3dError {
     pub line: usize,
     /// 1-based column in bytes.
     pub column: usize,
-    /// What was expected and what was found.
-    pub message: String,
+    /// What is wrong.
+    pub kind: M3dErrorKind,
 }
 
-impl fmt::Display for M3dError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.line == 0 {
-            write!(f, "{}: {}", self.file, self.message)
-        } else {
-            write!(
-                f,
-                "{}:{}:{}: {}",
-                self.file, self.line, self.column, self.message
-            )
-        }
+fn located(file: &str, line: usize, column: usize, kind: &M3dErrorKind) -> String {
+    if line == 0 {
+        format!("{file}: {kind}")
+    } else {
+        format!("{file}:{line}:{column}: {kind}")
     }
 }
 
-impl std::error::Error for M3dError {}
+impl M3dError {
+    /// An error not tied to a line: `kind` for `file`.
+    pub(crate) fn whole(file: impl Into<String>, kind: M3dErrorKind) -> Self {
+        Self {
+            file: file.into(),
+            line: 0,
+            column: 0,
+            kind,
+        }
+    }
+}

@@ -6,8 +6,8 @@ use glam::{Mat4, Quat, Vec2, Vec3};
 use sinew::clip::MAX_KEY_TIME;
 use sinew::{Channel, Clip, Handedness, Material, Mesh, Model, Skeleton, Skin, Subset, Track};
 
-use super::M3dError;
 use super::lexer::Lexer;
+use super::{M3dError, M3dErrorKind};
 
 /// Smallest number of bytes one item of each kind takes in a valid file (tokens and
 /// separators); used so that a header count never reserves more than the file could hold.
@@ -21,13 +21,8 @@ fn capacity(count: usize, remaining: usize, min_bytes: usize) -> usize {
 /// Reads an M3D file from disk (the file name appears in error messages).
 pub fn read_m3d_file(path: &Path) -> Result<Model, M3dError> {
     let name = path.display().to_string();
-    let bytes =
-        crate::file::read_regular(path, crate::file::MAX_MODEL_BYTES).map_err(|e| M3dError {
-            file: name.clone(),
-            line: 0,
-            column: 0,
-            message: e.to_string(),
-        })?;
+    let bytes = crate::file::read_regular(path, crate::file::MAX_MODEL_BYTES)
+        .map_err(|e| M3dError::whole(&name, M3dErrorKind::Io(e.to_string())))?;
     read_m3d(&name, &bytes)
 }
 
@@ -349,12 +344,9 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
         clips,
         ..Model::default()
     };
-    model.validate().map_err(|e| M3dError {
-        file: name.to_string(),
-        line: 0,
-        column: 0,
-        message: e.to_string(),
-    })?;
+    model
+        .validate()
+        .map_err(|e| M3dError::whole(name, M3dErrorKind::Invalid(e)))?;
     Ok(model)
 }
 

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use sinew::{Handedness, Model};
 
-use super::M3dError;
+use super::{M3dError, M3dErrorKind};
 
 /// Shortest text that parses back to exactly `v` (plain decimal for ordinary magnitudes,
 /// exponent form for very small or large ones).
@@ -19,12 +19,7 @@ pub fn format_f32(out: &mut String, v: f32) {
 }
 
 fn unsupported(message: impl Into<String>) -> M3dError {
-    M3dError {
-        file: "<m3d writer>".into(),
-        line: 0,
-        column: 0,
-        message: message.into(),
-    }
+    M3dError::whole("<m3d writer>", M3dErrorKind::Unsupported(message.into()))
 }
 
 fn token(what: &str, s: &str) -> Result<(), M3dError> {
@@ -43,7 +38,9 @@ fn token(what: &str, s: &str) -> Result<(), M3dError> {
 /// rotation together (linear). Anything else is refused with a message saying what does
 /// not fit; convert first.
 pub fn write_m3d(model: &Model) -> Result<String, M3dError> {
-    model.validate().map_err(|e| unsupported(e.to_string()))?;
+    model
+        .validate()
+        .map_err(|e| M3dError::whole("<m3d writer>", M3dErrorKind::Invalid(e)))?;
     if model.handedness != Handedness::Left {
         return Err(unsupported(
             "M3D is left-handed: convert the model to left-handed first",
@@ -220,10 +217,6 @@ pub fn write_m3d(model: &Model) -> Result<String, M3dError> {
 /// Writes `model` as an M3D file.
 pub fn write_m3d_file(model: &Model, path: &Path) -> Result<(), M3dError> {
     let text = write_m3d(model)?;
-    crate::file::write_atomic(path, text.as_bytes()).map_err(|e| M3dError {
-        file: path.display().to_string(),
-        line: 0,
-        column: 0,
-        message: e.to_string(),
-    })
+    crate::file::write_atomic(path, text.as_bytes())
+        .map_err(|e| M3dError::whole(path.display().to_string(), M3dErrorKind::Io(e.to_string())))
 }
