@@ -115,7 +115,7 @@ pub enum ConvertError {
     Job(sinew::JobError),
     /// The converted model is inconsistent (a bug in the conversion; please report it).
     #[error("the converted model is inconsistent: {0}")]
-    Model(#[from] sinew::ModelError),
+    Model(Box<sinew::ModelError>),
 }
 
 /// Fits any model into what M3D holds, saying what changed: one left-handed mesh skinned by
@@ -405,6 +405,8 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
         clips,
         ..Model::default()
     };
-    model.validate()?;
+    model
+        .validate()
+        .map_err(|e| ConvertError::Model(Box::new(e)))?;
     Ok((model, notes))
 }

@@ -156,7 +156,9 @@ fn attributes(
 pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, GltfError> {
     const WRITER: &str = "<glb writer>";
     let err = |kind: GltfErrorKind| GltfError::of(WRITER, "", kind);
-    model.validate().map_err(|e| err(GltfErrorKind::Model(e)))?;
+    model
+        .validate()
+        .map_err(|e| err(GltfErrorKind::Model(Box::new(e))))?;
     if model.handedness != Handedness::Right {
         return Err(err(GltfErrorKind::Unsupported("glTF is right-handed: convert the model first (sinew_formats::convert::to_right_handed)".into())));
     }

@@ -650,6 +650,6 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
     };
     model
         .validate()
-        .map_err(|e| GltfError::of(name, "", GltfErrorKind::Model(e)))?;
+        .map_err(|e| GltfError::of(name, "", GltfErrorKind::Model(Box::new(e))))?;
     Ok(model)
 }

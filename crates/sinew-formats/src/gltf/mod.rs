@@ -38,9 +38,9 @@ pub enum GltfErrorKind {
     /// A file could not be read or written.
     #[error("{0}")]
     Io(String),
-    /// The model to write is inconsistent.
+    /// The model read or to write is inconsistent.
     #[error("{0}")]
-    Model(#[from] sinew::ModelError),
+    Model(Box<sinew::ModelError>),
 }
 
 /// A glTF error: the file, where in it (a JSON pointer such as `/accessors/3`, or a byte

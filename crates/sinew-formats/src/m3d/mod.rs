@@ -25,7 +25,7 @@ pub enum M3dErrorKind {
     Io(String),
     /// The text parses but its parts do not fit together.
     #[error("{0}")]
-    Invalid(#[from] sinew::ModelError),
+    Invalid(Box<sinew::ModelError>),
     /// The model holds something M3D cannot store (when writing).
     #[error("{0}")]
     Unsupported(String),

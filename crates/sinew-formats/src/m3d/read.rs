@@ -346,7 +346,7 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
     };
     model
         .validate()
-        .map_err(|e| M3dError::whole(name, M3dErrorKind::Invalid(e)))?;
+        .map_err(|e| M3dError::whole(name, M3dErrorKind::Invalid(Box::new(e))))?;
     Ok(model)
 }
 

@@ -40,7 +40,7 @@ fn token(what: &str, s: &str) -> Result<(), M3dError> {
 pub fn write_m3d(model: &Model) -> Result<String, M3dError> {
     model
         .validate()
-        .map_err(|e| M3dError::whole("<m3d writer>", M3dErrorKind::Invalid(e)))?;
+        .map_err(|e| M3dError::whole("<m3d writer>", M3dErrorKind::Invalid(Box::new(e))))?;
     if model.handedness != Handedness::Left {
         return Err(unsupported(
             "M3D is left-handed: convert the model to left-handed first",
