@@ -79,6 +79,11 @@ pub(crate) fn wraps(player: &Player, step: Step) -> u64 {
     match player.mode {
         // Loop points k * len inside (from, to] forward, [to, from) backward.
         LoopMode::Loop | LoopMode::PingPong => {
+            // Common case first: the step stays inside one loop (or ping-pong half).
+            let lo = if step.from < len { 0.0 } else { len };
+            if step.from >= 0.0 && step.to >= lo && step.to < lo + len {
+                return 0;
+            }
             let (u0, u1) = (step.from / len, step.to / len);
             let k = if u1 > u0 {
                 u1.floor() - u0.floor()

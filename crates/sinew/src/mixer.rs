@@ -498,6 +498,14 @@ impl Mixer {
                 rm.in_place(anim, &rest[rm.bone], pose);
             }
         }
+        if self.root_motion.is_none() {
+            self.motion = Motion::IDENTITY;
+            return if direct {
+                Ok(())
+            } else {
+                self.blend(rest, out)
+            };
+        }
         self.motion = if self.root_motion.is_some() {
             if motion_w < self.threshold {
                 motion_q += Vec4::from(Quat::IDENTITY) * (self.threshold - motion_w);
