@@ -213,7 +213,7 @@ pub fn load(path: &Path, model: &Model, rig: &mut Rig) -> Result<PoseSpec> {
         model.skeleton.find(name).ok_or_else(|| {
             anyhow!(at(format!(
                 "{what}: no bone named '{name}' (bones: {})",
-                first_names(model)
+                model.skeleton.name_list(12)
             )))
         })
     };
@@ -290,20 +290,6 @@ fn layers<'a>(list: &'a LayerList, poses: &'a [Vec<Transform>]) -> Vec<Layer<'a>
             }
         })
         .collect()
-}
-
-fn first_names(model: &Model) -> String {
-    let mut s: Vec<&str> = model
-        .skeleton
-        .names
-        .iter()
-        .take(12)
-        .map(String::as_str)
-        .collect();
-    if model.skeleton.len() > 12 {
-        s.push("…");
-    }
-    s.join(", ")
 }
 
 impl PoseSpec {

@@ -94,6 +94,14 @@ pub fn blend_layers(
             });
         }
     }
+    if layers
+        .iter()
+        .chain(additive)
+        .all(|l| l.joint_weights.is_none())
+    {
+        blend_uniform(rest, layers, additive, threshold, out);
+        return Ok(());
+    }
     for j in 0..n {
         let mut acc = Acc::default();
         for l in layers {
@@ -121,6 +129,42 @@ pub fn blend_layers(
         out[j] = r;
     }
     Ok(())
+}
+
+/// [`blend_layers`] without masks: every joint has the same weights, so the rest pose's share
+/// and the normalising factor are found once.
+fn blend_uniform(
+    rest: &[Transform],
+    layers: &[Layer],
+    additive: &[Layer],
+    threshold: f32,
+    out: &mut [Transform],
+) {
+    let total: f32 = layers.iter().map(|l| l.weight).filter(|w| *w > 0.0).sum();
+    let rest_weight = (threshold - total).max(0.0);
+    let inv = 1.0 / (total + rest_weight);
+    for (j, o) in out.iter_mut().enumerate() {
+        let mut acc = Acc::default();
+        for l in layers {
+            if l.weight > 0.0 {
+                acc.add(&l.pose[j], l.weight);
+            }
+        }
+        if rest_weight > 0.0 {
+            acc.add(&rest[j], rest_weight);
+        }
+        let mut r = Transform {
+            translation: Vec3::from(acc.t * inv),
+            rotation: Quat::from_vec4(acc.q).normalize(),
+            scale: Vec3::from(acc.s * inv),
+        };
+        for l in additive {
+            if l.weight != 0.0 {
+                apply_additive(&mut r, &l.pose[j], l.weight);
+            }
+        }
+        *o = r;
+    }
 }
 
 /// Running weighted sums of one joint's normal layers.
@@ -153,7 +197,12 @@ pub fn apply_additive(x: &mut Transform, d: &Transform, e: f32) {
         d.rotation
     };
     let a = e.abs();
-    let part = Quat::from_vec4(lerp4(Vec4::from(Quat::IDENTITY), Vec4::from(qd), a)).normalize();
+    let part = if a == 1.0 {
+        qd
+    } else {
+        Quat::from_vec4(lerp4(Vec4::from(Quat::IDENTITY), Vec4::from(qd), a))
+    }
+    .normalize();
     let ds = Vec3::ONE + (d.scale - Vec3::ONE) * a;
     x.translation += d.translation * e;
     if e > 0.0 {

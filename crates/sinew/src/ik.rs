@@ -5,8 +5,8 @@
 //! kept), then re-runs to-root for the changed subtree only
 //! ([`crate::pose::local_to_model_from`]). Targets and poles are in model space; the pose's
 //! roots are taken to sit at the model origin (`root = identity`, as [`crate::Frame`] does).
-//! A joint's parent is assumed free of non-uniform scale (a rotation conjugated by it must
-//! stay a rotation). Jobs allocate nothing.
+//! A joint and its parent are assumed free of non-uniform scale (their rotations are read
+//! from the matrices with one scale factor). Jobs allocate nothing.
 
 use glam::{Mat4, Quat, Vec3};
 
@@ -140,15 +140,22 @@ fn check_pose(
     crate::error::check_len("IK model matrices", parents.len(), model.len())
 }
 
-/// The rotation part of a model-space matrix (scale divided out; no mirroring or shear).
+/// The rotation part of a model-space matrix: its 3x3 divided by the first column's length
+/// (the uniform scale the jobs assume; no mirroring or shear).
 #[inline]
 fn rotation_of(m: &Mat4) -> Quat {
-    let c = |v: glam::Vec4| v.truncate().normalize_or_zero();
-    Quat::from_mat3(&glam::Mat3::from_cols(
-        c(m.x_axis),
-        c(m.y_axis),
-        c(m.z_axis),
-    ))
+    let x = m.x_axis.truncate();
+    let len2 = x.length_squared();
+    if len2 <= 0.0 {
+        return Quat::IDENTITY;
+    }
+    let inv = len2.sqrt().recip();
+    let c = glam::Mat3::from_cols(
+        x * inv,
+        m.y_axis.truncate() * inv,
+        m.z_axis.truncate() * inv,
+    );
+    Quat::from_mat3(&c).normalize()
 }
 
 /// The model rotation of `bone`'s parent (identity for a root).

@@ -55,7 +55,7 @@ pub fn build_mask(
         check(name, *w)?;
         let b = skeleton.find(name).ok_or_else(|| MaskError::UnknownBone {
             name: name.to_string(),
-            known: known_names(skeleton),
+            known: skeleton.name_list(12),
         })?;
         named[b] = Some(*w);
     }
@@ -69,13 +69,4 @@ pub fn build_mask(
         };
     }
     Ok(out)
-}
-
-/// Up to 12 bone names joined for an error message.
-pub(crate) fn known_names(skeleton: &Skeleton) -> String {
-    let mut s: Vec<&str> = skeleton.names.iter().take(12).map(String::as_str).collect();
-    if skeleton.len() > 12 {
-        s.push("…");
-    }
-    s.join(", ")
 }

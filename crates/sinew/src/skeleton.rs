@@ -151,6 +151,15 @@ impl Skeleton {
         self.names.iter().position(|n| n == name)
     }
 
+    /// The first `max` bone names joined by commas ("…" when there are more), for messages.
+    pub fn name_list(&self, max: usize) -> String {
+        let mut s: Vec<&str> = self.names.iter().take(max).map(String::as_str).collect();
+        if self.len() > max {
+            s.push("…");
+        }
+        s.join(", ")
+    }
+
     /// The direct children of every bone, each list in index order; O(bones) in all (build
     /// it once rather than scanning the parents per bone).
     pub fn child_lists(&self) -> Vec<Vec<usize>> {
