@@ -25,6 +25,8 @@ pub(super) struct Animator {
     pub fade_seconds: f32,
     pub fade_sync: bool,
     pub root_motion: bool,
+    /// The latest events, newest last (shown in the panel).
+    recent: Vec<String>,
 }
 
 impl Animator {
@@ -45,6 +47,7 @@ impl Animator {
             fade_seconds: 0.25,
             fade_sync: false,
             root_motion: false,
+            recent: Vec::new(),
         }
     }
 
@@ -82,6 +85,17 @@ impl Animator {
             }
         }
         self.mixer.update(model, &self.rig, dt, locals)?;
+        for e in self.mixer.events() {
+            let anim = &self.rig.animations[e.animation];
+            let what = match e.kind {
+                sinew::mixer::EventKind::Marker(m) => anim.markers[m].name.clone(),
+                sinew::mixer::EventKind::Looped => "looped".into(),
+                sinew::mixer::EventKind::Finished => "finished".into(),
+            };
+            self.recent.push(format!("{}: {what}", anim.name));
+        }
+        let keep = self.recent.len().saturating_sub(4);
+        self.recent.drain(..keep);
         if self.root_motion {
             let w = self.mixer.world;
             for (b, parent) in model.skeleton.parents.iter().enumerate() {
@@ -184,6 +198,10 @@ impl Animator {
             );
             ui.checkbox(&mut self.fade_sync, "sync");
         });
+        ui.label(
+            egui::RichText::new("choosing a clip cross-fades to it over this time (0: at once)")
+                .small(),
+        );
         if model.clips.is_empty() {
             ui.label("(no clips)");
             return false;
@@ -289,6 +307,13 @@ impl Animator {
         if self.root_motion {
             let t = self.mixer.world.translation;
             ui.label(format!("travelled ({:.2}, {:.2}, {:.2})", t.x, t.y, t.z));
+        }
+        if !self.recent.is_empty() {
+            ui.separator();
+            ui.label("events");
+            for e in &self.recent {
+                ui.label(egui::RichText::new(e).small());
+            }
         }
         self.root_motion != was
     }
