@@ -48,6 +48,9 @@ impl From<&Transform> for LocalOut {
 #[derive(Serialize)]
 struct FrameOut<'a> {
     time: f32,
+    /// With --root-motion: the clip time the pose was sampled at (time played, looped).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    clip_time: Option<f32>,
     #[serde(skip_serializing_if = "Option::is_none")]
     root_motion: Option<MotionOut>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -150,6 +153,7 @@ pub fn run(a: &Args) -> Result<()> {
     let mut frames = Vec::with_capacity(a.times.len());
     for &t in a.times {
         let mut root_motion = None;
+        let mut clip_time = None;
         match (&mut spec, root, clip_index) {
             (Some(spec), _, _) => {
                 spec.evaluate(&model, &rig, &mut frame)?;
@@ -164,6 +168,7 @@ pub fn run(a: &Args) -> Result<()> {
                 mixer.update(&model, &rig, dt, &mut frame.locals)?;
                 frame.pose_from_locals(&model)?;
                 frame.skin(&model, &rig, true)?;
+                clip_time = mixer.layers().first().map(|l| l.player.time());
                 root_motion = Some(MotionOut {
                     translation: mixer.world.translation.to_array(),
                     rotation: mixer.world.rotation.to_array(),
@@ -176,6 +181,7 @@ pub fn run(a: &Args) -> Result<()> {
         let s = &model.skeleton;
         frames.push(FrameOut {
             time: t,
+            clip_time,
             root_motion,
             ik_reached: spec
                 .as_ref()

@@ -179,6 +179,11 @@ fn root_motion_accumulates_whole_loops() {
     assert_eq!(v["root_bone"], "bone0");
     let start_hips = m.clips[0].tracks[0].translation.values[0];
     for (f, played) in v["frames"].as_array().unwrap().iter().zip([0.25f32, 7.5]) {
+        let clip_time = f["clip_time"].as_f64().unwrap() as f32;
+        assert!(
+            (clip_time - played.rem_euclid(1.0)).abs() < 1e-4,
+            "{clip_time}"
+        );
         let got = v3(&f["root_motion"]["translation"]);
         let want = Vec3::Z * 0.8 * played;
         assert!(got.abs_diff_eq(want, 1e-3), "{played} s: {got} vs {want}");

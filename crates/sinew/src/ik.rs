@@ -253,8 +253,14 @@ pub fn two_bone(
     );
 
     let qp_start = parent_rotation(parents, model, job.start);
-    // The mid joint's parent turns with the start joint's subtree.
-    let qp_mid = r1 * parent_rotation(parents, model, job.mid);
+    // The mid joint's parent turns with the start joint's subtree; when that parent is the
+    // start joint, its model rotation is the start's parent's times its local one.
+    let qp_mid = r1
+        * if parents[job.mid] == Some(job.start) {
+            (qp_start * locals[job.start].rotation).normalize()
+        } else {
+            parent_rotation(parents, model, job.mid)
+        };
     let start_full = turned(locals[job.start].rotation, qp_start, r1);
     let mid_full = turned(locals[job.mid].rotation, qp_mid, r2);
     let w = job.weight;
@@ -305,7 +311,8 @@ pub fn aim(
     }
     let m = model[job.joint];
     let j = m.w_axis.truncate();
-    let qm = rotation_of(&m);
+    let qp = parent_rotation(parents, model, job.joint);
+    let qm = (qp * locals[job.joint].rotation).normalize();
     let forward = qm * job.forward.normalize();
     let offset = m.transform_vector3(job.offset);
     let to_target = job.target - j;
@@ -343,7 +350,6 @@ pub fn aim(
         }
         _ => r1,
     };
-    let qp = parent_rotation(parents, model, job.joint);
     let full = turned(locals[job.joint].rotation, qp, r);
     locals[job.joint].rotation = weighted(locals[job.joint].rotation, full, job.weight);
     local_to_model_from(parents, locals, Mat4::IDENTITY, job.joint, model)?;

@@ -37,7 +37,7 @@ pub fn local_to_model(
 
 /// Bones a partial to-root tracks exactly (a bitset on the stack); past this many bones
 /// after `from`, it also recomputes bones outside the subtree (same results, more work).
-const SUBTREE_BITS: usize = 4096;
+const SUBTREE_BITS: usize = 1024;
 
 /// [`local_to_model`] for the subtree of bone `from` only, after its locals changed (IK):
 /// bones before `from` and bones outside its subtree are left as they are in `out`, which

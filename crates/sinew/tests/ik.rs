@@ -152,7 +152,7 @@ fn aim_puts_the_target_on_the_forward_ray_with_up_toward_the_pole() {
 #[test]
 fn partial_to_root_equals_a_full_one_on_random_hierarchies() {
     // Parents before children but subtrees interleaved; 5000 bones also takes the path
-    // past the exact bitset (4096 bones after `from`).
+    // past the exact bitset (1024 bones after `from`).
     for (n, seed) in [(300usize, 7u64), (5000, 11)] {
         let mut x = seed;
         let mut rnd = || {
