@@ -153,17 +153,29 @@ fn blend_uniform(
         if rest_weight > 0.0 {
             acc.add(&rest[j], rest_weight);
         }
-        let mut r = Transform {
-            translation: Vec3::from(acc.t * inv),
-            rotation: Quat::from_vec4(acc.q).normalize(),
-            scale: Vec3::from(acc.s * inv),
-        };
+        let (mut t, mut s) = (acc.t * inv, acc.s * inv);
+        // One normalisation at the end: |a * b| = |a| |b|, so normalising the product of the
+        // unnormalised factors gives the product of the normalised ones.
+        let mut q = Quat::from_vec4(acc.q);
         for l in additive {
             if l.weight != 0.0 {
-                apply_additive(&mut r, &l.pose[j], l.weight);
+                let d = &l.pose[j];
+                let (part, ds) = additive_parts(d, l.weight.abs());
+                t += Vec3A::from(d.translation) * l.weight;
+                if l.weight > 0.0 {
+                    q = q * part;
+                    s *= ds;
+                } else {
+                    q = q * part.conjugate();
+                    s /= ds;
+                }
             }
         }
-        *o = r;
+        *o = Transform {
+            translation: Vec3::from(t),
+            rotation: q.normalize(),
+            scale: Vec3::from(s),
+        };
     }
 }
 
@@ -188,22 +200,29 @@ impl Acc {
     }
 }
 
-/// Applies one additive delta `d` with weight `e` to `x` (the module note's formulas).
+/// The rotation `lerp(identity, q_d', a)` (not normalised; `q_d'` sign-fixed to `w >= 0`)
+/// and the scale factor `1 + a * (s_d - 1)` of a delta applied with weight magnitude `a`.
 #[inline]
-pub fn apply_additive(x: &mut Transform, d: &Transform, e: f32) {
+fn additive_parts(d: &Transform, a: f32) -> (Quat, Vec3A) {
     let qd = if d.rotation.w < 0.0 {
         -d.rotation
     } else {
         d.rotation
     };
-    let a = e.abs();
     let part = if a == 1.0 {
         qd
     } else {
         Quat::from_vec4(lerp4(Vec4::from(Quat::IDENTITY), Vec4::from(qd), a))
-    }
-    .normalize();
-    let ds = Vec3::ONE + (d.scale - Vec3::ONE) * a;
+    };
+    (part, Vec3A::ONE + (Vec3A::from(d.scale) - Vec3A::ONE) * a)
+}
+
+/// Applies one additive delta `d` with weight `e` to `x` (the module note's formulas).
+#[inline]
+pub fn apply_additive(x: &mut Transform, d: &Transform, e: f32) {
+    let a = e.abs();
+    let (part, ds) = additive_parts(d, a);
+    let (part, ds) = (part.normalize(), Vec3::from(ds));
     x.translation += d.translation * e;
     if e > 0.0 {
         x.rotation *= part;

@@ -134,6 +134,19 @@ proptest! {
             apply_additive(&mut x, d, -e);
             prop_assert!(close(&x, b, 1e-5), "{x:?} vs {b:?}");
         }
+        // The same through the blending job: unmasked (weights found once) and masked with
+        // all-ones masks (weights per joint) agree, and +e then -e leaves the base.
+        let ones = vec![1.0; m.skeleton.len()];
+        let mut unmasked = base.clone();
+        let mut masked = base.clone();
+        let add = [Layer::new(&delta, e), Layer::new(&delta, -e)];
+        let add_masked = [add[0].masked(&ones), add[1].masked(&ones)];
+        blend_layers(&m.skeleton.rest, &[Layer::new(&base, 1.0)], &add, 0.1, &mut unmasked).unwrap();
+        blend_layers(&m.skeleton.rest, &[Layer::new(&base, 1.0).masked(&ones)], &add_masked, 0.1, &mut masked).unwrap();
+        for ((u, k), b) in unmasked.iter().zip(&masked).zip(&base) {
+            prop_assert!(close(u, k, 1e-5), "{u:?} vs {k:?}");
+            prop_assert!(close(u, b, 1e-5), "{u:?} vs {b:?}");
+        }
     }
 }
 
