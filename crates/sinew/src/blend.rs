@@ -163,10 +163,10 @@ fn blend_uniform(
                 let (part, ds) = additive_parts(d, l.weight.abs());
                 t += Vec3A::from(d.translation) * l.weight;
                 if l.weight > 0.0 {
-                    q = q * part;
+                    q *= part;
                     s *= ds;
                 } else {
-                    q = q * part.conjugate();
+                    q *= part.conjugate();
                     s /= ds;
                 }
             }
