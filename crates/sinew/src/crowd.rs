@@ -83,9 +83,8 @@ impl Instance {
         scratch.fit(model.skeleton.len());
         self.mixer.update(model, rig, dt, &mut scratch.locals)?;
         // One pass when the only skin's joints are the bones in order (M3D-shaped models).
-        if let ([skin], [palette]) = (model.skins.as_slice(), self.palettes.as_mut_slice())
-            && skin.joints.len() == scratch.model.len()
-            && skin.joints.iter().enumerate().all(|(i, j)| i == *j)
+        if rig.bones_are_joints()
+            && let ([skin], [palette]) = (model.skins.as_slice(), self.palettes.as_mut_slice())
         {
             return model_and_palette(
                 &model.skeleton.parents,

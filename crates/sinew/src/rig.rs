@@ -21,6 +21,7 @@ pub struct Rig {
     /// The identity pose (one identity transform per bone), for sampling deltas.
     pub identity: Vec<Transform>,
     lines: usize,
+    bones_are_joints: bool,
 }
 
 impl Rig {
@@ -41,7 +42,16 @@ impl Rig {
                 .map(|m| m.is_skinned().then(|| FastSkin::new(m)))
                 .collect(),
             identity: vec![Transform::IDENTITY; model.skeleton.len()],
+            bones_are_joints: matches!(model.skins.as_slice(), [skin]
+                if skin.joints.len() == model.skeleton.len()
+                    && skin.joints.iter().enumerate().all(|(i, j)| i == *j)),
         }
+    }
+
+    /// True when the model has one skin whose joints are its bones in order (M3D-shaped):
+    /// to-root and the palette can then be one pass.
+    pub fn bones_are_joints(&self) -> bool {
+        self.bones_are_joints
     }
 
     /// Adds the additive (delta) form of clip `clip` against `reference` (see
