@@ -29,6 +29,10 @@ use sinew::{Frame, Model, Rig, Transform};
 /// Largest spec file read (a layer stack is a few hundred bytes).
 const MAX_SPEC_BYTES: u64 = 1 << 20;
 
+/// Most layers (normal and additive together) and most IK jobs a spec may hold (each layer
+/// holds a pose of the skeleton, each additive layer a delta clip).
+const MAX_SPEC_LAYERS: usize = 64;
+
 #[derive(Deserialize)]
 #[serde(untagged)]
 enum ClipRef {
@@ -120,6 +124,8 @@ pub struct PoseSpec {
     ik_order: Vec<(bool, usize)>,
     /// Whether each IK job reached its target, after [`PoseSpec::evaluate`].
     pub ik_reached: Vec<bool>,
+    /// The spec file, for messages.
+    file: String,
 }
 
 /// Reads and resolves `path` for `model`, adding the additive animations to `rig`.
@@ -138,6 +144,14 @@ pub fn load(path: &Path, model: &Model, rig: &mut Rig) -> Result<PoseSpec> {
         )
     })?;
     let at = |what: String| format!("{}: {what}", path.display());
+    if spec.layers.len() + spec.additive.len() > MAX_SPEC_LAYERS || spec.ik.len() > MAX_SPEC_LAYERS
+    {
+        bail!(at(format!(
+            "{} layers and {} IK jobs: at most {MAX_SPEC_LAYERS} layers (normal and additive) and {MAX_SPEC_LAYERS} IK jobs",
+            spec.layers.len() + spec.additive.len(),
+            spec.ik.len()
+        )));
+    }
     let threshold = spec.threshold.unwrap_or(DEFAULT_THRESHOLD);
     if !(threshold.is_finite() && threshold > 0.0) {
         bail!(at(format!("threshold {threshold}: expected a number > 0")));
@@ -237,6 +251,14 @@ pub fn load(path: &Path, model: &Model, rig: &mut Rig) -> Result<PoseSpec> {
                     Vec3::from(*target),
                     Vec3::from(*pole),
                 );
+                if !(0.0..=1.0).contains(weight) {
+                    bail!(at(format!("{w}.weight: {weight}, expected 0 to 1")));
+                }
+                if !(*soften > 0.0 && *soften <= 1.0) {
+                    bail!(at(format!(
+                        "{w}.soften: {soften}, expected above 0, at most 1"
+                    )));
+                }
                 job.weight = *weight;
                 job.soften = *soften;
                 order.push((true, two.len()));
@@ -258,6 +280,9 @@ pub fn load(path: &Path, model: &Model, rig: &mut Rig) -> Result<PoseSpec> {
                     Vec3::from(*pole),
                     Vec3::from(*target),
                 );
+                if !(0.0..=1.0).contains(weight) {
+                    bail!(at(format!("{w}.weight: {weight}, expected 0 to 1")));
+                }
                 job.offset = Vec3::from(*offset);
                 job.weight = *weight;
                 order.push((false, aims.len()));
@@ -273,6 +298,7 @@ pub fn load(path: &Path, model: &Model, rig: &mut Rig) -> Result<PoseSpec> {
         aim: aims,
         ik_order: order,
         ik_reached: Vec::new(),
+        file: path.display().to_string(),
     })
 }
 
@@ -336,7 +362,7 @@ impl PoseSpec {
             } else {
                 aim(parents, &self.aim[i], &mut frame.locals, &mut frame.model)
             }
-            .with_context(|| format!("ik[{}]", self.ik_reached.len()))?;
+            .with_context(|| format!("{}: ik[{}]", self.file, self.ik_reached.len()))?;
             self.ik_reached.push(reached);
         }
         if !self.ik_order.is_empty() {

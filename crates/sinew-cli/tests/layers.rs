@@ -215,6 +215,10 @@ fn spec_errors_name_the_file_and_the_place() {
             "layers[0].mask",
         ),
         (r#"{"threshold": 0}"#, "threshold"),
+        (
+            r#"{"ik": [{"type": "two_bone", "start": "thigh_l", "mid": "shin_l", "end": "foot_l", "target": [0,0,0], "pole": [0,0,1], "weight": 1.5}]}"#,
+            "ik[0]",
+        ),
     ] {
         let p = d.join("spec.json");
         std::fs::write(&p, text).unwrap();
@@ -225,5 +229,17 @@ fn spec_errors_name_the_file_and_the_place() {
         );
         assert!(!err.contains("panicked"));
     }
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn a_spec_of_too_many_layers_is_refused() {
+    let d = dir("many");
+    let layer = r#"{"clip": 0, "weight": 0.1}"#;
+    let text = format!(r#"{{"layers": [{}]}}"#, vec![layer; 65].join(","));
+    let p = d.join("many.json");
+    std::fs::write(&p, text).unwrap();
+    let (ok, _, err) = sinew(&["sample", "--pose", p.to_str().unwrap(), "--time", "0"]);
+    assert!(!ok && err.contains("at most 64 layers"), "{err}");
     std::fs::remove_dir_all(&d).ok();
 }
