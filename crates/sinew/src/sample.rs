@@ -1,4 +1,7 @@
-//! Sampling jobs: a clip at a time `t` to a local pose (one [`Transform`] per bone).
+//! The reference sampler: a clip at a time `t` to a local pose (one [`Transform`] per bone),
+//! straightforwardly (binary search per channel, `sin`/`atan2` slerp). It is the oracle the
+//! tests hold the runtime path ([`crate::animation::Animation`] with cursors, used by
+//! [`crate::Rig`], [`crate::Frame`] and [`crate::Mixer`]) to; [`lerp`] and [`slerp`] are shared.
 //!
 //! Semantics (the book's `BoneAnimation::Interpolate`, generalised to glTF samplers):
 //! before the first key the first key's value holds, after the last key the last one;

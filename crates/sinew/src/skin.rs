@@ -1,4 +1,6 @@
-//! CPU vertex blending: bind-pose vertices and skinning matrices to posed vertices.
+//! The reference vertex blending job (one vertex at a time, the tests' oracle for
+//! [`crate::fast_skin::FastSkin`], which is the runtime path): bind-pose vertices and
+//! skinning matrices to posed vertices.
 //!
 //! For each vertex, with up to 4 influences `(j_i, w_i)` and skinning matrices `M`:
 //! `p' = Σ w_i · M[j_i] · (p, 1)`, `n' = Σ w_i · upper3x3(M[j_i]) · n` (no inverse
