@@ -155,7 +155,8 @@ fn rotation_of(m: &Mat4) -> Quat {
         m.y_axis.truncate() * inv,
         m.z_axis.truncate() * inv,
     );
-    Quat::from_mat3(&c).normalize()
+    // Orthonormal columns give a unit quaternion (`turned` normalises its result anyway).
+    Quat::from_mat3(&c)
 }
 
 /// The model rotation of `bone`'s parent (identity for a root).
@@ -242,33 +243,45 @@ pub fn two_bone(
         .map(perp)
         .find(|v| v.length_squared() > eps * eps)
         .map_or_else(|| u.any_orthonormal_vector(), Vec3::normalize);
-    let mid_to = a + (u * cos_a + bend * sin_a) * l1;
+    // Unit directions by construction (u ⊥ bend, both unit; every segment keeps its
+    // length), so no normalisation is needed below.
+    let upper = u * cos_a + bend * sin_a;
+    let mid_to = a + upper * l1;
     let end_to = a + u * dc;
-
-    let r1 = Quat::from_rotation_arc((b - a) / l1, ((mid_to - a) / l1).normalize());
-    let end_after = a + r1 * (c - a);
-    let r2 = Quat::from_rotation_arc(
-        (end_after - mid_to).normalize(),
-        (end_to - mid_to).normalize(),
-    );
+    let (inv_l1, inv_l2) = (l1.recip(), l2.recip());
+    let r1 = Quat::from_rotation_arc((b - a) * inv_l1, upper);
+    // r1 takes the mid joint onto `mid_to`, so the turned lower bone is r1 (c - b).
+    let r2 = Quat::from_rotation_arc((r1 * (c - b)) * inv_l2, (end_to - mid_to) * inv_l2);
 
     let qp_start = parent_rotation(parents, model, job.start);
     // The mid joint's parent turns with the start joint's subtree; when that parent is the
     // start joint, its model rotation is the start's parent's times its local one.
+    let qm_start = qp_start * locals[job.start].rotation;
     let qp_mid = r1
         * if parents[job.mid] == Some(job.start) {
-            (qp_start * locals[job.start].rotation).normalize()
+            qm_start
         } else {
             parent_rotation(parents, model, job.mid)
         };
-    let start_full = turned(locals[job.start].rotation, qp_start, r1);
+    // qp⁻¹ · r1 · qm: the start's new local rotation.
+    let start_full = (qp_start.conjugate() * (r1 * qm_start)).normalize();
     let mid_full = turned(locals[job.mid].rotation, qp_mid, r2);
     let w = job.weight;
     locals[job.start].rotation = weighted(locals[job.start].rotation, start_full, w);
     locals[job.mid].rotation = weighted(locals[job.mid].rotation, mid_full, w);
     local_to_model_from(parents, locals, Mat4::IDENTITY, job.start, model)?;
     let end = model[job.end].w_axis.truncate();
-    Ok(end.distance(job.target) <= 1e-5 * reach)
+    Ok(end.distance_squared(job.target) <= (1e-5 * reach) * (1e-5 * reach))
+}
+
+/// `v` itself when it is unit length already (no square root), else normalised.
+#[inline]
+fn unit(v: Vec3) -> Vec3 {
+    if (v.length_squared() - 1.0).abs() <= 1e-6 {
+        v
+    } else {
+        v.normalize()
+    }
 }
 
 /// `from` slerped toward `to` by `w` (exactly `to` at 1).
@@ -312,29 +325,34 @@ pub fn aim(
     let m = model[job.joint];
     let j = m.w_axis.truncate();
     let qp = parent_rotation(parents, model, job.joint);
-    let qm = (qp * locals[job.joint].rotation).normalize();
-    let forward = qm * job.forward.normalize();
-    let offset = m.transform_vector3(job.offset);
+    let qm = qp * locals[job.joint].rotation;
+    let forward = (qm * unit(job.forward)).normalize();
     let to_target = job.target - j;
     let dist = to_target.length();
     if dist <= 1e-12 {
         return Ok(false);
     }
-    // The point on the offset ray at the target's distance from the joint: turning it onto
-    // the target puts the target on the turned ray.
-    let of = offset.dot(forward);
-    let disc = of * of - offset.length_squared() + dist * dist;
-    if disc < 0.0 {
-        return Ok(false);
-    }
-    let along = -of + disc.sqrt();
-    let Some(aimed) = (offset + forward * along).try_normalize() else {
-        return Ok(false);
+    let aimed = if job.offset == Vec3::ZERO {
+        forward
+    } else {
+        // The point on the offset ray at the target's distance from the joint: turning it
+        // onto the target puts the target on the turned ray.
+        let offset = m.transform_vector3(job.offset);
+        let of = offset.dot(forward);
+        let disc = of * of - offset.length_squared() + dist * dist;
+        if disc < 0.0 {
+            return Ok(false);
+        }
+        let along = -of + disc.sqrt();
+        let Some(aimed) = (offset + forward * along).try_normalize() else {
+            return Ok(false);
+        };
+        aimed
     };
     let axis = to_target / dist;
     let r1 = Quat::from_rotation_arc(aimed, axis);
     // Twist about the aiming line so that `up` turns toward the pole.
-    let up = r1 * (qm * job.up.normalize());
+    let up = r1 * (qm * unit(job.up));
     let perp = |v: Vec3| v - axis * v.dot(axis);
     let (up_p, pole_p) = (perp(up), perp(job.pole));
     let r = match (up_p.try_normalize(), pole_p.try_normalize()) {
@@ -350,7 +368,8 @@ pub fn aim(
         }
         _ => r1,
     };
-    let full = turned(locals[job.joint].rotation, qp, r);
+    // The new local rotation: qp⁻¹ · r · qm (qm = qp · q, the model rotation now).
+    let full = (qp.conjugate() * (r * qm)).normalize();
     locals[job.joint].rotation = weighted(locals[job.joint].rotation, full, job.weight);
     local_to_model_from(parents, locals, Mat4::IDENTITY, job.joint, model)?;
     Ok(true)
