@@ -322,6 +322,19 @@ impl Mixer {
             .filter(|l| !l.additive)
             .max_by(|a, b| a.weight.total_cmp(&b.weight))
             .map(|l| l.player.normalized_time());
+        // Fades started faster than they end: make room by dropping the faintest layer that
+        // is already fading out.
+        if self.layers.len() >= MAX_LAYERS
+            && let Some(i) = self
+                .layers
+                .iter()
+                .enumerate()
+                .filter(|(_, l)| l.fade.is_some_and(|f| f.remove))
+                .min_by(|a, b| a.1.weight.total_cmp(&b.1.weight))
+                .map(|(i, _)| i)
+        {
+            self.remove_layer(i);
+        }
         let index = self.add_layer(
             rig,
             animation,

@@ -284,3 +284,19 @@ fn a_single_layer_mixer_reproduces_the_clip_exactly() {
         }
     }
 }
+
+#[test]
+fn cross_fades_faster_than_they_end_never_run_out_of_layers() {
+    let m = demo::build();
+    let rig = Rig::new(&m);
+    let mut locals = m.skeleton.rest.clone();
+    let mut mixer = Mixer::new(&m);
+    mixer.play(&rig, 0, LoopMode::Loop).unwrap();
+    for i in 0..100 {
+        mixer.cross_fade(&rig, i % 2, CrossFade::new(10.0)).unwrap();
+        mixer.update(&m, &rig, 1.0 / 60.0, &mut locals).unwrap();
+        assert!(mixer.layers().len() <= sinew::mixer::MAX_LAYERS);
+        let total: f32 = mixer.layers().iter().map(|l| l.weight).sum();
+        assert!(total > 0.0 && total.is_finite());
+    }
+}
