@@ -169,7 +169,7 @@ fn parent_rotation(parents: &[Option<usize>], model: &[Mat4], bone: usize) -> Qu
 /// given its parent's model rotation `qp`: `qp⁻¹ · r · qp · q`.
 #[inline]
 fn turned(local: Quat, qp: Quat, r: Quat) -> Quat {
-    (qp.conjugate() * r * qp * local).normalize()
+    unit_quat(qp.conjugate() * r * qp * local)
 }
 
 /// Runs a two-bone IK job on a posed skeleton (see [`TwoBoneIk`]); returns whether the end
@@ -249,9 +249,9 @@ pub fn two_bone(
     let mid_to = a + upper * l1;
     let end_to = a + u * dc;
     let (inv_l1, inv_l2) = (l1.recip(), l2.recip());
-    let r1 = Quat::from_rotation_arc((b - a) * inv_l1, upper);
+    let r1 = arc((b - a) * inv_l1, upper);
     // r1 takes the mid joint onto `mid_to`, so the turned lower bone is r1 (c - b).
-    let r2 = Quat::from_rotation_arc((r1 * (c - b)) * inv_l2, (end_to - mid_to) * inv_l2);
+    let r2 = arc((r1 * (c - b)) * inv_l2, (end_to - mid_to) * inv_l2);
 
     let qp_start = parent_rotation(parents, model, job.start);
     // The mid joint's parent turns with the start joint's subtree; when that parent is the
@@ -264,7 +264,7 @@ pub fn two_bone(
             parent_rotation(parents, model, job.mid)
         };
     // qp⁻¹ · r1 · qm: the start's new local rotation.
-    let start_full = (qp_start.conjugate() * (r1 * qm_start)).normalize();
+    let start_full = unit_quat(qp_start.conjugate() * (r1 * qm_start));
     let mid_full = turned(locals[job.mid].rotation, qp_mid, r2);
     let w = job.weight;
     locals[job.start].rotation = weighted(locals[job.start].rotation, start_full, w);
@@ -272,6 +272,41 @@ pub fn two_bone(
     local_to_model_from(parents, locals, Mat4::IDENTITY, job.start, model)?;
     let end = model[job.end].w_axis.truncate();
     Ok(end.distance_squared(job.target) <= (1e-5 * reach) * (1e-5 * reach))
+}
+
+/// `1 / sqrt(x)`.
+#[inline]
+fn rsqrt(x: f32) -> f32 {
+    x.sqrt().recip()
+}
+
+/// `q` scaled to unit length (identity for a zero quaternion).
+#[inline]
+fn unit_quat(q: Quat) -> Quat {
+    let l2 = q.length_squared();
+    if l2 > 0.0 {
+        q * rsqrt(l2)
+    } else {
+        Quat::IDENTITY
+    }
+}
+
+/// The shortest rotation taking unit vector `from` to unit vector `to` (glam's
+/// `from_rotation_arc`, normalised with [`rsqrt`]: `|(from × to, 1 + from·to)|² =
+/// 2 (1 + from·to)` for unit inputs).
+#[inline]
+fn arc(from: Vec3, to: Vec3) -> Quat {
+    let d = from.dot(to);
+    if d > 1.0 - 2.0 * f32::EPSILON {
+        return Quat::IDENTITY;
+    }
+    if d < -1.0 + 2.0 * f32::EPSILON {
+        let a = from.any_orthonormal_vector();
+        return Quat::from_xyzw(a.x, a.y, a.z, 0.0);
+    }
+    let c = from.cross(to);
+    let w = 1.0 + d;
+    Quat::from_xyzw(c.x, c.y, c.z, w) * rsqrt(2.0 * w)
 }
 
 /// `v` itself when it is unit length already (no square root), else normalised.
@@ -326,7 +361,8 @@ pub fn aim(
     let j = m.w_axis.truncate();
     let qp = parent_rotation(parents, model, job.joint);
     let qm = qp * locals[job.joint].rotation;
-    let forward = (qm * unit(job.forward)).normalize();
+    let forward = qm * unit(job.forward);
+    let forward = forward * rsqrt(forward.length_squared());
     let to_target = job.target - j;
     let dist = to_target.length();
     if dist <= 1e-12 {
@@ -350,7 +386,7 @@ pub fn aim(
         aimed
     };
     let axis = to_target / dist;
-    let r1 = Quat::from_rotation_arc(aimed, axis);
+    let r1 = arc(aimed, axis);
     // Twist about the aiming line so that `up` turns toward the pole.
     let up = r1 * (qm * unit(job.up));
     let perp = |v: Vec3| v - axis * v.dot(axis);
@@ -362,14 +398,14 @@ pub fn aim(
             let twist = if u.dot(p) < -1.0 + 1e-6 {
                 Quat::from_xyzw(axis.x, axis.y, axis.z, 0.0)
             } else {
-                Quat::from_rotation_arc(u, p)
+                arc(u, p)
             };
             twist * r1
         }
         _ => r1,
     };
     // The new local rotation: qp⁻¹ · r · qm (qm = qp · q, the model rotation now).
-    let full = (qp.conjugate() * (r * qm)).normalize();
+    let full = unit_quat(qp.conjugate() * (r * qm));
     locals[job.joint].rotation = weighted(locals[job.joint].rotation, full, job.weight);
     local_to_model_from(parents, locals, Mat4::IDENTITY, job.joint, model)?;
     Ok(true)
