@@ -292,8 +292,7 @@ fn unit_quat(q: Quat) -> Quat {
 }
 
 /// The shortest rotation taking unit vector `from` to unit vector `to` (glam's
-/// `from_rotation_arc`, normalised with [`rsqrt`]: `|(from × to, 1 + from·to)|² =
-/// 2 (1 + from·to)` for unit inputs).
+/// `from_rotation_arc`, with the half-turn case answered without trigonometry).
 #[inline]
 fn arc(from: Vec3, to: Vec3) -> Quat {
     let d = from.dot(to);
@@ -306,7 +305,9 @@ fn arc(from: Vec3, to: Vec3) -> Quat {
     }
     let c = from.cross(to);
     let w = 1.0 + d;
-    Quat::from_xyzw(c.x, c.y, c.z, w) * rsqrt(2.0 * w)
+    // |q|² is 2 (1 + d) for exactly unit inputs; measured, so that inputs a rounding away
+    // from unit do not get amplified near a half turn (where 1 + d is small).
+    Quat::from_xyzw(c.x, c.y, c.z, w) * rsqrt(c.length_squared() + w * w)
 }
 
 /// `v` itself when it is unit length already (no square root), else normalised.

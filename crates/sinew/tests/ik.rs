@@ -189,3 +189,37 @@ fn partial_to_root_equals_a_full_one_on_random_hierarchies() {
         );
     }
 }
+
+#[test]
+fn two_bone_works_through_an_intermediate_twist_bone() {
+    // root → upper → twist (rotated, offset) → lower → end: the mid joint's parent is not
+    // the start joint.
+    let parents = vec![None, Some(0), Some(1), Some(2), Some(3)];
+    let t = |x: f32, y: f32, z: f32, q: glam::Quat| Transform {
+        translation: Vec3::new(x, y, z),
+        rotation: q,
+        scale: Vec3::ONE,
+    };
+    let mut locals = vec![
+        t(0.0, 1.0, 0.0, glam::Quat::IDENTITY),
+        t(0.2, 0.0, 0.0, glam::Quat::from_rotation_z(-0.3)),
+        t(0.25, 0.0, 0.0, glam::Quat::from_rotation_x(0.7)),
+        t(0.25, 0.0, 0.0, glam::Quat::from_rotation_z(0.4)),
+        t(0.45, 0.0, 0.0, glam::Quat::IDENTITY),
+    ];
+    let mut model = vec![Mat4::IDENTITY; 5];
+    local_to_model(&parents, &locals, Mat4::IDENTITY, &mut model).unwrap();
+    let (a, b, c) = (pos(&model, 1), pos(&model, 3), pos(&model, 4));
+    let (l1, l2) = (a.distance(b), b.distance(c));
+    let target = a + Vec3::new(0.3, -0.5, 0.2).normalize() * (l1 + l2) * 0.7;
+    let job = TwoBoneIk::new(1, 3, 4, target, Vec3::new(0.0, 0.0, 1.0));
+    assert!(two_bone(&parents, &job, &mut locals, &mut model).unwrap());
+    let (qa, qb, qc) = (pos(&model, 1), pos(&model, 3), pos(&model, 4));
+    assert!(qc.distance(target) < 1e-5 * (l1 + l2), "{qc} vs {target}");
+    assert!((qa.distance(qb) - l1).abs() < 1e-5 && (qb.distance(qc) - l2).abs() < 1e-5);
+    let mut full = vec![Mat4::IDENTITY; 5];
+    local_to_model(&parents, &locals, Mat4::IDENTITY, &mut full).unwrap();
+    for (x, y) in model.iter().zip(&full) {
+        assert!(x.abs_diff_eq(*y, 1e-5));
+    }
+}
