@@ -519,17 +519,15 @@ impl Mixer {
                 self.blend(rest, out)
             };
         }
-        self.motion = if self.root_motion.is_some() {
-            if motion_w < self.threshold {
-                motion_q += Vec4::from(Quat::IDENTITY) * (self.threshold - motion_w);
-                motion_w = self.threshold;
-            }
-            Motion {
-                translation: motion_t / motion_w,
-                rotation: Quat::from_vec4(motion_q).normalize(),
-            }
-        } else {
-            Motion::IDENTITY
+        // The layers' deltas blended as their poses are: below the threshold, no motion
+        // fills in.
+        if motion_w < self.threshold {
+            motion_q += Vec4::from(Quat::IDENTITY) * (self.threshold - motion_w);
+            motion_w = self.threshold;
+        }
+        self.motion = Motion {
+            translation: motion_t / motion_w,
+            rotation: Quat::from_vec4(motion_q).normalize(),
         };
         self.world = self.world.then(self.motion);
         if direct {
