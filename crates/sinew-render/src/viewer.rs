@@ -413,7 +413,10 @@ impl Running {
                     let reframe = egui::ScrollArea::vertical()
                         .show(ui, |ui| shown.anim.ui(ui, &shown.vm.model))
                         .inner;
-                    if reframe {
+                    if let Some(clip) = shown.anim.pending_fade.take() {
+                        shown.anim.choose(clip, c.mode);
+                        shown.reframe();
+                    } else if reframe {
                         shown.reframe();
                     }
                 });

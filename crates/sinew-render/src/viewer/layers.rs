@@ -27,6 +27,10 @@ pub(super) struct Animator {
     pub root_motion: bool,
     /// The latest events, newest last (shown in the panel).
     recent: Vec<String>,
+    /// The clip the "cross-fade" button fades to.
+    fade_to: usize,
+    /// A cross-fade asked for in the panel, for the viewer to start with its loop mode.
+    pub pending_fade: Option<usize>,
 }
 
 impl Animator {
@@ -48,6 +52,8 @@ impl Animator {
             fade_sync: false,
             root_motion: false,
             recent: Vec::new(),
+            fade_to: 0,
+            pending_fade: None,
         }
     }
 
@@ -198,15 +204,28 @@ impl Animator {
             );
             ui.checkbox(&mut self.fade_sync, "sync");
         });
-        ui.label(
-            egui::RichText::new("choosing a clip cross-fades to it over this time (0: at once)")
-                .small(),
-        );
         if model.clips.is_empty() {
             ui.label("(no clips)");
             return false;
         }
         let names: Vec<&str> = model.clips.iter().map(|c| c.name.as_str()).collect();
+        ui.horizontal(|ui| {
+            if ui.button("cross-fade to").clicked() {
+                self.pending_fade = Some(self.fade_to);
+            }
+            egui::ComboBox::from_id_salt("fade to")
+                .width(100.0)
+                .selected_text(names.get(self.fade_to).copied().unwrap_or("?"))
+                .show_ui(ui, |ui| {
+                    for (c, n) in names.iter().enumerate() {
+                        ui.selectable_value(&mut self.fade_to, c, *n);
+                    }
+                });
+        });
+        ui.label(
+            egui::RichText::new("(choosing a clip on the left fades the same way; 0 s: at once)")
+                .small(),
+        );
         let bones = &model.skeleton.names;
         let mut remove = None;
         for i in 0..self.mixer.layers().len() {
