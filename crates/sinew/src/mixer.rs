@@ -458,19 +458,20 @@ impl Mixer {
             } else {
                 l.player.advance(dt)
             };
+            // At most the room left is pushed; the rest is counted, not looped over (a huge
+            // step can pass a marker billions of times).
             let push = |events: &mut Vec<Event>, dropped: &mut usize, kind, n: u64| {
-                for _ in 0..n {
-                    if events.len() < MAX_EVENTS {
-                        events.push(Event {
-                            layer: li,
-                            animation: l.player.clip(),
-                            kind,
-                            weight: l.weight,
-                        });
-                    } else {
-                        *dropped += 1;
-                    }
+                let room = (MAX_EVENTS - events.len()) as u64;
+                for _ in 0..n.min(room) {
+                    events.push(Event {
+                        layer: li,
+                        animation: l.player.clip(),
+                        kind,
+                        weight: l.weight,
+                    });
                 }
+                let over = usize::try_from(n.saturating_sub(room)).unwrap_or(usize::MAX);
+                *dropped = dropped.saturating_add(over);
             };
             for (m, marker) in anim.markers.iter().enumerate() {
                 let n = marker_passes(&l.player, l.step, marker.time);

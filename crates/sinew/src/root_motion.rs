@@ -97,6 +97,19 @@ impl Motion {
         }
     }
 
+    /// `self` composed `n` times for a whole number `n` given as `f64`: a pure translation is
+    /// scaled (exact for any count), anything that turns is composed by squaring with `n`
+    /// saturated to the `i64` range.
+    pub fn repeat_f64(self, n: f64) -> Motion {
+        if self.rotation == Quat::IDENTITY {
+            return Motion {
+                translation: (self.translation.as_dvec3() * n).as_vec3(),
+                rotation: Quat::IDENTITY,
+            };
+        }
+        self.repeat(n.clamp(-(i64::MAX as f64), i64::MAX as f64) as i64)
+    }
+
     /// `self` composed `n` times (by squaring: O(log n)); negative `n` repeats the inverse.
     pub fn repeat(self, n: i64) -> Motion {
         let (mut base, mut k) = if n < 0 {
@@ -176,14 +189,14 @@ impl RootMotion {
         }
         let (start, end) = (player.start(), player.end());
         let whole = self.between(anim, rest, start, end);
-        let wraps = (kb - ka).clamp(-(i64::MAX as f64), i64::MAX as f64) as i64;
-        if wraps > 0 {
+        let wraps = kb - ka;
+        if wraps > 0.0 {
             self.between(anim, rest, ta, end)
-                .then(whole.repeat(wraps - 1))
+                .then(whole.repeat_f64(wraps - 1.0))
                 .then(self.between(anim, rest, start, tb))
         } else {
             self.between(anim, rest, ta, start)
-                .then(whole.repeat(wraps + 1))
+                .then(whole.repeat_f64(wraps + 1.0))
                 .then(self.between(anim, rest, end, tb))
         }
     }

@@ -126,6 +126,7 @@ fn root_motion_over_many_loops_is_loops_times_the_stride() {
         (1.0f32, 1.0 / 60.0, 60 * 7 + 15),
         (-1.0, 1.0 / 30.0, 30 * 5),
         (1.0, 1000.25, 1),
+        (1.0, 1.0e9 + 0.5, 1),
     ] {
         let mut mixer = Mixer::new(&m);
         mixer.root_motion = Some(RootMotion::new(hips));
@@ -299,4 +300,26 @@ fn cross_fades_faster_than_they_end_never_run_out_of_layers() {
         let total: f32 = mixer.layers().iter().map(|l| l.weight).sum();
         assert!(total > 0.0 && total.is_finite());
     }
+}
+
+#[test]
+fn a_huge_step_reports_what_fits_and_counts_the_rest_at_once() {
+    let m = demo::build();
+    let mut rig = Rig::new(&m);
+    rig.animations[0].markers.push(Marker {
+        name: "step".into(),
+        time: 0.5,
+    });
+    let mut locals = m.skeleton.rest.clone();
+    let mut mixer = Mixer::new(&m);
+    mixer.play(&rig, 0, LoopMode::Loop).unwrap();
+    // 1e12 s of a 1 s loop in one update: passes are counted, not looped over.
+    mixer.update(&m, &rig, 1.0e12, &mut locals).unwrap();
+    assert_eq!(mixer.events().len(), sinew::mixer::MAX_EVENTS);
+    let passes = mixer.dropped_events() + mixer.events().len();
+    // Markers and loop points, about 1e12 of each.
+    assert!(
+        passes as f64 > 1.9e12 && (passes as f64) < 2.1e12,
+        "{passes}"
+    );
 }
