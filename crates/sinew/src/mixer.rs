@@ -432,6 +432,12 @@ impl Mixer {
                 len: self.bones,
             });
         }
+        // Masks can be replaced through `layer_mut`: check them before any is indexed.
+        for l in &self.layers {
+            if let Some(m) = &l.mask {
+                check_len("layer mask", self.bones, m.len())?;
+            }
+        }
         self.events.clear();
         self.dropped = 0;
         // Fades first: a layer whose fade-out ends now (weight 0) is removed before it plays.

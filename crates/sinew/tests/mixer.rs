@@ -323,3 +323,23 @@ fn a_huge_step_reports_what_fits_and_counts_the_rest_at_once() {
         "{passes}"
     );
 }
+
+#[test]
+fn a_mask_of_the_wrong_length_set_later_is_an_error_not_a_panic() {
+    let m = demo::build();
+    let rig = Rig::new(&m);
+    let mut locals = m.skeleton.rest.clone();
+    let mut mixer = Mixer::new(&m);
+    mixer.root_motion = Some(RootMotion::new(5));
+    mixer.play(&rig, 0, LoopMode::Loop).unwrap();
+    mixer.layer_mut(0).unwrap().mask = Some(vec![1.0f32; 3].into());
+    assert!(mixer.update(&m, &rig, 0.1, &mut locals).is_err());
+    // A model of another size is refused too.
+    let mut other = m.clone();
+    other.skeleton.names.pop();
+    other.skeleton.parents.pop();
+    other.skeleton.rest.pop();
+    mixer.layer_mut(0).unwrap().mask = None;
+    assert!(mixer.update(&other, &rig, 0.1, &mut locals).is_err());
+    assert!(mixer.update(&m, &rig, 0.1, &mut locals).is_ok());
+}
