@@ -4,6 +4,7 @@
 
 mod bench;
 mod book;
+mod compress;
 mod info;
 mod load;
 mod pose_spec;
@@ -128,6 +129,28 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Compresses every clip of a model within an error bound and writes a .snw runtime
+    /// file; prints sizes, ratio, errors (virtual and skinned vertices) and the time taken.
+    Compress {
+        /// Input model (.m3d, .gltf, .glb, .snw).
+        input: PathBuf,
+        /// Output .snw file.
+        output: PathBuf,
+        /// Largest error, model units (default 0.01 cm: 1e-4 for glTF's metres; for M3D the
+        /// same fraction of the model's height as 0.01 cm of 1.8 m).
+        #[arg(long, value_parser = positive)]
+        tolerance: Option<f32>,
+        /// Distance of the virtual vertices from each joint, model units (default 3 cm,
+        /// scaled like the tolerance).
+        #[arg(long = "shell-distance", value_parser = positive)]
+        shell_distance: Option<f32>,
+        /// Replace the output if it is the input.
+        #[arg(long)]
+        force: bool,
+        /// Print the report as one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// Converts a model; formats come from the extensions (.m3d, .gltf/.glb in, .m3d/.glb out).
     Convert {
         /// Input model, then output file; with one path, the demo character is written to it
@@ -150,6 +173,19 @@ fn finite_f32(s: &str) -> Result<f32, String> {
         Ok(v)
     } else {
         Err(format!("expected a finite number of seconds, found '{s}'"))
+    }
+}
+
+/// A positive finite number.
+fn positive(s: &str) -> Result<f32, String> {
+    let v: f32 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("expected a positive number, found '{s}'"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("expected a positive finite number, found '{s}'"))
     }
 }
 
@@ -220,6 +256,21 @@ fn main() -> ExitCode {
             instances,
             json,
         } => bench::run(model.as_deref(), instances as usize, json),
+        Command::Compress {
+            input,
+            output,
+            tolerance,
+            shell_distance,
+            force,
+            json,
+        } => compress::run(&compress::Args {
+            input: &input,
+            output: &output,
+            tolerance,
+            shell: shell_distance,
+            force,
+            json,
+        }),
         Command::Convert { paths, force } => {
             let (input, output) = match paths.as_slice() {
                 [out] => (None, out.clone()),

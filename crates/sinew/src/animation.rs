@@ -12,6 +12,7 @@ use std::collections::HashMap;
 use glam::{Quat, Vec3};
 
 use crate::clip::{Channel, Clip, Interpolation};
+use crate::compressed::CompressedClip;
 use crate::error::{JobError, check_len};
 use crate::sample::KeyValue;
 use crate::transform::Transform;
@@ -114,6 +115,8 @@ pub struct Animation {
     slots: Vec<[Slot; 3]>,
     vec3s: Vec<Vec3>,
     quats: Vec<Quat>,
+    /// Set for an animation sampled from a compressed block (the key arrays are then empty).
+    packed: Option<CompressedClip>,
 }
 
 /// Per-instance sampling state: the current key segment of each time line of an animation.
@@ -165,6 +168,38 @@ impl Animation {
             a.slots.push([t, r, s]);
         }
         a
+    }
+
+    /// An animation sampled from a compressed clip (see [`crate::compressed`]): the same
+    /// sampling calls, cursors accepted and not needed.
+    pub fn from_compressed(clip: CompressedClip) -> Self {
+        Animation {
+            name: clip.name.clone(),
+            start: clip.start(),
+            end: clip.end(),
+            packed: Some(clip),
+            ..Default::default()
+        }
+    }
+
+    /// The compressed clip this animation samples, if it is one.
+    pub fn compressed(&self) -> Option<&CompressedClip> {
+        self.packed.as_ref()
+    }
+
+    /// Bytes of key data this animation holds (times, values, tables; or the compressed
+    /// block).
+    pub fn data_bytes(&self) -> usize {
+        match &self.packed {
+            Some(c) => c.byte_len(),
+            None => {
+                self.times.len() * 4
+                    + self.lines.len() * 8
+                    + self.slots.len() * size_of::<[Slot; 3]>()
+                    + self.vec3s.len() * 12
+                    + self.quats.len() * 16
+            }
+        }
     }
 
     fn line(&mut self, times: &[f32], known: &mut HashMap<Vec<u32>, u32>) -> u32 {
@@ -237,7 +272,10 @@ impl Animation {
 
     /// Number of bones (tracks).
     pub fn bone_count(&self) -> usize {
-        self.slots.len()
+        match &self.packed {
+            Some(c) => c.bone_count(),
+            None => self.slots.len(),
+        }
     }
 
     /// Number of distinct key time lines.
@@ -259,6 +297,9 @@ impl Animation {
         t: f32,
         out: &mut [Transform],
     ) -> Result<(), JobError> {
+        if let Some(c) = &self.packed {
+            return c.sample(rest, t, out);
+        }
         check_len("Animation::sample rest", self.slots.len(), rest.len())?;
         check_len("Animation::sample output", self.slots.len(), out.len())?;
         if cursor.keys.len() < self.lines.len() || cursor.segs.len() < self.lines.len() {
@@ -283,6 +324,9 @@ impl Animation {
     /// Samples one bone at `t` without a cursor (a binary search per time line it uses);
     /// `rest` is that bone's rest transform. `None` when `bone` is out of range.
     pub fn sample_bone(&self, bone: usize, rest: &Transform, t: f32) -> Option<Transform> {
+        if let Some(c) = &self.packed {
+            return c.sample_bone(bone, rest, t);
+        }
         let slots = self.slots.get(bone)?;
         let mut keys = [0u32; 3];
         let mut segs = [(0u32, -1.0f32); 3];

@@ -101,6 +101,8 @@ pub mod additive;
 pub mod animation;
 pub mod blend;
 pub mod clip;
+pub mod compress;
+pub mod compressed;
 pub mod crowd;
 pub mod demo;
 pub mod error;

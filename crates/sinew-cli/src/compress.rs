@@ -1,0 +1,200 @@
+//! `sinew compress IN OUT`: every clip compressed within a tolerance, written as a `.snw`
+//! runtime file, with a report of sizes and errors.
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use sinew::compress::{Report, Settings, compress};
+use sinew::{Handedness, Model};
+
+/// Options of `sinew compress`.
+pub struct Args<'a> {
+    pub input: &'a Path,
+    pub output: &'a Path,
+    pub tolerance: Option<f32>,
+    pub shell: Option<f32>,
+    pub force: bool,
+    pub json: bool,
+}
+
+/// The model's height in its own units: the vertical extent of its meshes in the rest pose
+/// (skinned vertices placed by their first joint), or of the skeleton without a mesh.
+pub fn height(model: &Model) -> f32 {
+    let mut to_root = vec![glam::Mat4::IDENTITY; model.skeleton.len()];
+    let _ = sinew::pose::local_to_model(
+        &model.skeleton.parents,
+        &model.skeleton.rest,
+        glam::Mat4::IDENTITY,
+        &mut to_root,
+    );
+    let (mut lo, mut hi) = (f32::MAX, f32::MIN);
+    for m in &model.meshes {
+        let skin = m.skin.and_then(|s| model.skins.get(s));
+        for (v, p) in m.positions.iter().enumerate() {
+            let place = match (skin, m.joints.get(v)) {
+                (Some(s), Some(j)) => s
+                    .joints
+                    .get(j[0] as usize)
+                    .and_then(|&b| Some(*to_root.get(b)? * *s.inverse_binds.get(j[0] as usize)?)),
+                _ => m.node.and_then(|n| to_root.get(n).copied()),
+            };
+            let y = place.unwrap_or(glam::Mat4::IDENTITY).transform_point3(*p).y;
+            lo = lo.min(y);
+            hi = hi.max(y);
+        }
+    }
+    if lo > hi {
+        for m in &to_root {
+            lo = lo.min(m.w_axis.y);
+            hi = hi.max(m.w_axis.y);
+        }
+    }
+    if lo < hi { hi - lo } else { 1.8 }
+}
+
+/// Whether the defaults are metres (glTF of a plausible height, 5 cm to 20 m) or scaled to
+/// the model's height (M3D, which has no unit, and glTF models far outside that, such as
+/// Fox.glb, about 150 units long: centimetres).
+pub fn in_metres(model: &Model) -> bool {
+    model.handedness == Handedness::Right && (0.05..=20.0).contains(&height(model))
+}
+
+/// Settings for `model`: the metre defaults for metre-scale glTF; otherwise scaled to the
+/// model's height as if it were 1.8 m tall (see [`in_metres`]).
+pub fn settings(model: &Model, tolerance: Option<f32>, shell: Option<f32>) -> Settings {
+    let mut s = if in_metres(model) {
+        Settings::default()
+    } else {
+        Settings::for_height(height(model))
+    };
+    if let Some(t) = tolerance {
+        s.tolerance = t;
+    }
+    if let Some(d) = shell {
+        s.shell = d;
+    }
+    s
+}
+
+pub fn run(args: &Args) -> Result<()> {
+    crate::load::check_output(args.output, true, args.force)?;
+    let model = crate::load::load(Some(args.input))?;
+    if model.clips.is_empty() {
+        bail!(
+            "{}: the model has no clips to compress",
+            args.input.display()
+        );
+    }
+    let settings = settings(&model, args.tolerance, args.shell);
+    if !in_metres(&model) && args.tolerance.is_none() {
+        eprintln!(
+            "note: {}: {} units tall and no unit (or not metres): the default tolerance and shell distance are scaled to that height as if it were 1.8 m",
+            args.input.display(),
+            height(&model)
+        );
+    }
+    let started = Instant::now();
+    let mut reports: Vec<(Report, f64)> = Vec::new();
+    let mut clips = Vec::new();
+    for i in 0..model.clips.len() {
+        let t = Instant::now();
+        let (clip, report) = compress(&model, i, &settings)
+            .with_context(|| format!("{}: clip {i}", args.input.display()))?;
+        reports.push((report, t.elapsed().as_secs_f64()));
+        clips.push(clip);
+    }
+    let seconds = started.elapsed().as_secs_f64();
+    print_report(&reports, &settings, seconds, args.json);
+    let _ = clips;
+    Ok(())
+}
+
+fn print_report(reports: &[(Report, f64)], s: &Settings, seconds: f64, json: bool) {
+    let raw: usize = reports.iter().map(|r| r.0.raw_bytes).sum();
+    let packed: usize = reports.iter().map(|r| r.0.compressed_bytes).sum();
+    let consts: usize = reports.iter().map(|r| r.0.after_constants_bytes).sum();
+    let removal: usize = reports.iter().map(|r| r.0.after_removal_bytes).sum();
+    let vmax = reports
+        .iter()
+        .map(|r| r.0.virtual_error.max)
+        .fold(0.0, f32::max);
+    let mmax = reports
+        .iter()
+        .filter_map(|r| r.0.mesh_error.map(|m| m.max))
+        .fold(0.0, f32::max);
+    if json {
+        let clips: Vec<_> = reports
+            .iter()
+            .map(|(r, secs)| {
+                serde_json::json!({
+                    "clip": r.clip, "frames": r.frames, "raw_bytes": r.raw_bytes,
+                    "compressed_bytes": r.compressed_bytes, "ratio": r.ratio(),
+                    "after_constants_bytes": r.after_constants_bytes,
+                    "after_removal_bytes": r.after_removal_bytes,
+                    "rest_channels": r.rest_channels, "constant_channels": r.constant_channels,
+                    "animated_channels": r.animated_channels, "keys_kept": r.keys_kept,
+                    "keys_before": r.keys_before,
+                    "virtual_max": r.virtual_error.max, "virtual_p99": r.virtual_error.p99,
+                    "mesh_max": r.mesh_error.map(|m| m.max), "mesh_p99": r.mesh_error.map(|m| m.p99),
+                    "rounds": r.rounds, "seconds": secs,
+                })
+            })
+            .collect();
+        let v = serde_json::json!({
+            "tolerance": s.tolerance, "shell_distance": s.shell,
+            "raw_bytes": raw, "compressed_bytes": packed,
+            "ratio": raw as f64 / packed.max(1) as f64,
+            "after_constants_bytes": consts, "after_removal_bytes": removal,
+            "virtual_max": vmax, "mesh_max": mmax, "seconds": seconds, "clips": clips,
+        });
+        println!("{v}");
+        return;
+    }
+    println!(
+        "tolerance {:.3e}, shell distance {:.3e} (model units)",
+        s.tolerance, s.shell
+    );
+    println!(
+        "{:<24} {:>6} {:>10} {:>10} {:>7} {:>10} {:>10} {:>10} {:>10} {:>7}",
+        "clip",
+        "frames",
+        "raw B",
+        "packed B",
+        "ratio",
+        "virt max",
+        "virt p99",
+        "mesh max",
+        "mesh p99",
+        "s"
+    );
+    for (r, secs) in reports {
+        let (mm, mp) = r
+            .mesh_error
+            .map(|m| (format!("{:.3e}", m.max), format!("{:.3e}", m.p99)))
+            .unwrap_or(("-".into(), "-".into()));
+        println!(
+            "{:<24} {:>6} {:>10} {:>10} {:>6.1}x {:>10.3e} {:>10.3e} {:>10} {:>10} {:>7.3}",
+            r.clip.chars().take(24).collect::<String>(),
+            r.frames,
+            r.raw_bytes,
+            r.compressed_bytes,
+            r.ratio(),
+            r.virtual_error.max,
+            r.virtual_error.p99,
+            mm,
+            mp,
+            secs
+        );
+    }
+    println!(
+        "total: {raw} raw bytes -> {packed} bytes ({:.1}:1): constant/rest channels {:.1}x, key removal {:.1}x, quantisation {:.1}x; max error {:.3e} virtual, {:.3e} mesh; {:.3} s",
+        raw as f64 / packed.max(1) as f64,
+        raw as f64 / consts.max(1) as f64,
+        consts as f64 / removal.max(1) as f64,
+        removal as f64 / packed.max(1) as f64,
+        vmax,
+        mmax,
+        seconds
+    );
+}

@@ -1,0 +1,696 @@
+//! The runtime form of a compressed clip: one validated block of little-endian 32-bit words,
+//! sampled in place (no decoding pass, no per-instance state).
+//!
+//! Built offline by [`crate::compress`] and stored as is in a `.snw` file, so loading is a
+//! bounds check of the block and sampling reads it directly. Layout (all offsets follow
+//! from the counts in the header, so nothing in the block points anywhere):
+//!
+//! | words | what |
+//! |---|---|
+//! | 16 | header: bones, frames F, animated channels A, segments S, constant words C, flags, start, end, 1/step, data bytes, 6 reserved |
+//! | F | frame times (f32 seconds, strictly increasing: the clip's original key times) |
+//! | 3 × bones | per bone and channel (T, R, S): `kind << 30 \| index` (rest, constant word, animated channel) |
+//! | C | constant values (3 words for T/S, 4 for R) |
+//! | A | animated channel: `bone \| channel << 16 \| step << 18` |
+//! | 8 × A | per animated channel its clip range: min\[4\], extent\[4\] (f32) |
+//! | S + 1 | byte offset of each segment in the data (the last is the data length) |
+//! | ⌈(bytes + 8) / 4⌉ | data: the segments, then 8 bytes of padding for unaligned reads |
+//!
+//! Frames are cut into segments of up to [`SEGMENT_FRAMES`] frames, sharing their boundary
+//! frame. A segment holds, per animated channel: a `u32` mask of the frames kept (the first
+//! and last always), 4 × (min, extent) bytes narrowing the clip range, one byte with the bit
+//! count (low 5 bits, 0..=24) and for rotations the dropped component (bits 5..7, 4: none); then the
+//! kept keys' components, bit-packed LSB first, channel after channel. Rotations are stored
+//! as their three smallest components (the largest, made positive per segment, is rebuilt).
+//!
+//! Sampling at any time finds the frame (O(1) on a uniform grid, a binary search otherwise),
+//! then per channel finds the kept keys around it with two bit scans and a popcount: forward,
+//! backward and random playback cost the same, and the [`crate::animation::Cursor`] is not
+//! needed.
+
+use std::sync::Arc;
+
+use glam::{Quat, Vec3};
+use thiserror::Error;
+
+use crate::animation::slerp_fast;
+use crate::error::{JobError, check_len};
+use crate::transform::Transform;
+
+/// Frames per segment at most (a segment's kept-frame mask is one `u32`).
+pub const SEGMENT_FRAMES: usize = 32;
+/// Largest bit count per component.
+pub const MAX_BITS: u32 = 24;
+/// Words in the block's header.
+pub const HEADER_WORDS: usize = 16;
+/// Bytes of padding after the data (bit reads fetch 4 bytes at a time).
+pub const PADDING: usize = 8;
+
+/// Channel kinds in the slot table.
+pub(crate) const REST: u32 = 0;
+pub(crate) const CONSTANT: u32 = 1;
+pub(crate) const ANIMATED: u32 = 2;
+/// Grid flag: frames are evenly spaced.
+pub(crate) const UNIFORM: u32 = 1;
+
+/// What is wrong with a compressed clip's block, and where (a word or byte offset in it).
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum BlockError {
+    /// The block is shorter or longer than its counts say.
+    #[error("block of {got} words, its counts need {expected}")]
+    Size {
+        /// Words the counts imply (saturating).
+        expected: usize,
+        /// Words present.
+        got: usize,
+    },
+    /// A count or value is out of range.
+    #[error("word {word}: {what}")]
+    Invalid {
+        /// Word offset in the block.
+        word: usize,
+        /// What was expected.
+        what: &'static str,
+    },
+    /// A segment's contents do not fit its size.
+    #[error("segment {segment} (data byte {byte}): {what}")]
+    Segment {
+        /// Segment index.
+        segment: usize,
+        /// Byte offset of the segment in the data.
+        byte: usize,
+        /// What was expected.
+        what: &'static str,
+    },
+}
+
+/// Word offsets of the arrays in a validated block.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Layout {
+    bones: usize,
+    frames: usize,
+    animated: usize,
+    segments: usize,
+    constants: usize,
+    uniform: bool,
+    start: f32,
+    end: f32,
+    inv_step: f32,
+    data_bytes: usize,
+    times: usize,
+    slots: usize,
+    consts: usize,
+    channels: usize,
+    ranges: usize,
+    segs: usize,
+    data: usize,
+}
+
+/// A compressed clip (see the module note). Cloning shares the block.
+#[derive(Clone, PartialEq)]
+pub struct CompressedClip {
+    /// The clip's name.
+    pub name: String,
+    words: Arc<Vec<u32>>,
+    first: usize,
+    len: usize,
+    at: Layout,
+}
+
+impl std::fmt::Debug for CompressedClip {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CompressedClip")
+            .field("name", &self.name)
+            .field("bones", &self.at.bones)
+            .field("frames", &self.at.frames)
+            .field("animated", &self.at.animated)
+            .field("bytes", &self.byte_len())
+            .finish()
+    }
+}
+
+/// The clip range and segment range of one component as the base and step of its values:
+/// a stored integer `q` decodes to `base + step * q`. The builder and the sampler share it.
+#[inline]
+pub(crate) fn dequant(min: f32, extent: f32, smin: u8, sext: u8, bits: u32) -> (f32, f32) {
+    let unit = extent * (1.0 / 255.0);
+    if bits == 0 {
+        return (min + unit * (smin as f32 + 0.5 * sext as f32), 0.0);
+    }
+    let levels = ((1u32 << bits) - 1) as f32;
+    (min + unit * smin as f32, unit * sext as f32 / levels)
+}
+
+/// A rotation from its stored components: three and the index of the dropped (largest,
+/// non-negative) one, or with `drop == 4` all four (normalised here).
+#[inline]
+pub(crate) fn rebuild(v: [f32; 4], drop: u32) -> Quat {
+    let w = (1.0 - (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]))
+        .max(0.0)
+        .sqrt();
+    match drop {
+        0 => Quat::from_xyzw(w, v[0], v[1], v[2]),
+        1 => Quat::from_xyzw(v[0], w, v[1], v[2]),
+        2 => Quat::from_xyzw(v[0], v[1], w, v[2]),
+        3 => Quat::from_xyzw(v[0], v[1], v[2], w),
+        _ => Quat::from_array(v).normalize(),
+    }
+}
+
+/// Components stored per key: 3, or 4 for a rotation segment that keeps them all (`drop`
+/// 4: no component keeps its sign through the segment, so none can be rebuilt).
+#[inline]
+pub(crate) fn stored_comps(rotation: bool, drop: u32) -> usize {
+    if rotation && drop == 4 { 4 } else { 3 }
+}
+
+/// Index in xyzw of stored component `c`.
+#[inline]
+pub(crate) fn comp_index(rotation: bool, drop: u32, c: usize) -> usize {
+    if rotation && c as u32 >= drop {
+        c + 1
+    } else {
+        c
+    }
+}
+
+/// `bits` bits at bit `pos` of `data` (LSB first). `pos / 8 + 4 <= data.len()` and
+/// `bits <= 24` hold in a validated block.
+#[inline]
+fn read_bits(data: &[u8], pos: usize, bits: u32) -> u32 {
+    let b = pos >> 3;
+    let w = u32::from_le_bytes([data[b], data[b + 1], data[b + 2], data[b + 3]]);
+    (w >> (pos & 7)) & ((1u32 << bits) - 1)
+}
+
+/// Bytes of a segment's header for `animated` channels (masks, ranges, bit counts), padded
+/// to 4.
+pub(crate) fn segment_header_bytes(animated: usize) -> usize {
+    (13 * animated).div_ceil(4) * 4
+}
+
+fn word(w: &[u32], i: usize) -> u32 {
+    w.get(i).copied().unwrap_or(0)
+}
+
+impl CompressedClip {
+    /// Validates `words[first..first + len]` as a block and wraps it (no copy). Every count,
+    /// offset, mask and bit count is checked here, so sampling never indexes out of range.
+    pub fn from_block(
+        name: String,
+        words: Arc<Vec<u32>>,
+        first: usize,
+        len: usize,
+    ) -> Result<Self, BlockError> {
+        let all = words
+            .get(first..first.saturating_add(len))
+            .ok_or(BlockError::Size {
+                expected: first.saturating_add(len),
+                got: words.len(),
+            })?;
+        let at = validate(all)?;
+        Ok(Self {
+            name,
+            words,
+            first,
+            len,
+            at,
+        })
+    }
+
+    /// The block as words (what a `.snw` file stores).
+    pub fn block(&self) -> &[u32] {
+        &self.words[self.first..self.first + self.len]
+    }
+
+    /// Size of the block in bytes (what the clip costs in memory and on disk).
+    pub fn byte_len(&self) -> usize {
+        self.len * 4
+    }
+
+    /// Number of bones (tracks).
+    pub fn bone_count(&self) -> usize {
+        self.at.bones
+    }
+
+    /// Number of frames (the clip's key times).
+    pub fn frame_count(&self) -> usize {
+        self.at.frames
+    }
+
+    /// Number of animated (not rest, not constant) channels.
+    pub fn animated_count(&self) -> usize {
+        self.at.animated
+    }
+
+    /// Earliest key time (seconds).
+    pub fn start(&self) -> f32 {
+        self.at.start
+    }
+
+    /// Latest key time (seconds).
+    pub fn end(&self) -> f32 {
+        self.at.end
+    }
+
+    /// The frame times (seconds).
+    pub fn times(&self) -> &[f32] {
+        bytemuck::cast_slice(&self.block()[self.at.times..self.at.times + self.at.frames])
+    }
+
+    fn slots(&self) -> &[u32] {
+        &self.block()[self.at.slots..self.at.slots + 3 * self.at.bones]
+    }
+
+    fn consts(&self) -> &[f32] {
+        bytemuck::cast_slice(&self.block()[self.at.consts..self.at.consts + self.at.constants])
+    }
+
+    fn channels(&self) -> &[u32] {
+        &self.block()[self.at.channels..self.at.channels + self.at.animated]
+    }
+
+    fn ranges(&self) -> &[f32] {
+        bytemuck::cast_slice(&self.block()[self.at.ranges..self.at.ranges + 8 * self.at.animated])
+    }
+
+    fn segs(&self) -> &[u32] {
+        &self.block()[self.at.segs..self.at.segs + self.at.segments + 1]
+    }
+
+    fn data(&self) -> &[u8] {
+        bytemuck::cast_slice(&self.block()[self.at.data..])
+    }
+
+    /// The segment and fraction of `t`: frame `f` in `0..frames - 1` and `s` in `[0, 1]`.
+    #[inline]
+    fn frame(&self, t: f32) -> (usize, f32) {
+        let ts = self.times();
+        let n = ts.len();
+        if n < 2 || t.is_nan() || t <= ts[0] {
+            return (0, 0.0);
+        }
+        if t >= ts[n - 1] {
+            return (n - 2, 1.0);
+        }
+        let mut f = if self.at.uniform {
+            (((t - ts[0]) * self.at.inv_step) as usize).min(n - 2)
+        } else {
+            ts.partition_point(|&k| k <= t).saturating_sub(1).min(n - 2)
+        };
+        while f > 0 && ts[f] > t {
+            f -= 1;
+        }
+        while f + 2 < n && ts[f + 1] <= t {
+            f += 1;
+        }
+        (f, (t - ts[f]) / (ts[f + 1] - ts[f]))
+    }
+
+    /// Samples every bone at time `t` (seconds, clamped to the keys) into `out` (local
+    /// transforms); channels the clip does not animate take `rest`. Allocates nothing.
+    pub fn sample(
+        &self,
+        rest: &[Transform],
+        t: f32,
+        out: &mut [Transform],
+    ) -> Result<(), JobError> {
+        check_len("CompressedClip::sample rest", self.at.bones, rest.len())?;
+        check_len("CompressedClip::sample output", self.at.bones, out.len())?;
+        let (slots, consts) = (self.slots(), self.consts());
+        for ((o, r), s) in out.iter_mut().zip(rest).zip(slots.chunks_exact(3)) {
+            o.translation = vec3_slot(s[0], consts, r.translation);
+            o.rotation = quat_slot(s[1], consts, r.rotation);
+            o.scale = vec3_slot(s[2], consts, r.scale);
+        }
+        if self.at.animated == 0 {
+            return Ok(());
+        }
+        let mut decoder = self.decoder(t);
+        for (a, &ch) in self.channels().iter().enumerate() {
+            let v = decoder.next(a, ch);
+            let o = &mut out[(ch & 0xffff) as usize];
+            match (ch >> 16) & 3 {
+                0 => o.translation = Vec3::new(v[0], v[1], v[2]),
+                1 => o.rotation = Quat::from_array(v),
+                _ => o.scale = Vec3::new(v[0], v[1], v[2]),
+            }
+        }
+        Ok(())
+    }
+
+    /// Samples one bone at `t` (its rest transform `rest`); `None` when `bone` is out of range.
+    pub fn sample_bone(&self, bone: usize, rest: &Transform, t: f32) -> Option<Transform> {
+        let s = self.slots().get(3 * bone..3 * bone + 3)?;
+        let consts = self.consts();
+        let mut o = Transform {
+            translation: vec3_slot(s[0], consts, rest.translation),
+            rotation: quat_slot(s[1], consts, rest.rotation),
+            scale: vec3_slot(s[2], consts, rest.scale),
+        };
+        if s.iter().any(|s| s >> 30 == ANIMATED) {
+            let mut decoder = self.decoder(t);
+            for (a, &ch) in self.channels().iter().enumerate() {
+                if (ch & 0xffff) as usize != bone {
+                    decoder.skip(a);
+                    continue;
+                }
+                let v = decoder.next(a, ch);
+                match (ch >> 16) & 3 {
+                    0 => o.translation = Vec3::new(v[0], v[1], v[2]),
+                    1 => o.rotation = Quat::from_array(v),
+                    _ => o.scale = Vec3::new(v[0], v[1], v[2]),
+                }
+            }
+        }
+        Some(o)
+    }
+
+    fn decoder(&self, t: f32) -> Decoder<'_> {
+        let (f, s) = self.frame(t);
+        let k = (f / (SEGMENT_FRAMES - 1)).min(self.at.segments - 1);
+        let first = k * (SEGMENT_FRAMES - 1);
+        let segs = self.segs();
+        let data = &self.data()[segs[k] as usize..];
+        let a = self.at.animated;
+        Decoder {
+            t: if s >= 1.0 { self.times()[f + 1] } else { t },
+            j: (f - first) as u32,
+            times: &self.times()[first..],
+            masks: &data[..4 * a],
+            seg_ranges: &data[4 * a..12 * a],
+            bits: &data[12 * a..13 * a],
+            keys: &data[segment_header_bytes(a)..],
+            pos: 0,
+            ranges: self.ranges(),
+        }
+    }
+}
+
+/// Walks one segment's channels in order, decoding each at one time.
+struct Decoder<'a> {
+    t: f32,
+    j: u32,
+    times: &'a [f32],
+    masks: &'a [u8],
+    seg_ranges: &'a [u8],
+    bits: &'a [u8],
+    keys: &'a [u8],
+    pos: usize,
+    ranges: &'a [f32],
+}
+
+impl Decoder<'_> {
+    #[inline]
+    fn mask(&self, a: usize) -> u32 {
+        let m = &self.masks[4 * a..4 * a + 4];
+        u32::from_le_bytes([m[0], m[1], m[2], m[3]])
+    }
+
+    #[inline]
+    fn skip(&mut self, a: usize) {
+        let byte = self.bits[a];
+        let comps = stored_comps(true, (byte >> 5) as u32);
+        self.pos += self.mask(a).count_ones() as usize * comps * (byte & 31) as usize;
+    }
+
+    /// Channel `a` (word `ch`) at the decoder's time, as xyz(w).
+    #[inline]
+    fn next(&mut self, a: usize, ch: u32) -> [f32; 4] {
+        let m = self.mask(a);
+        let byte = self.bits[a];
+        let b = (byte & 31) as u32;
+        let below = m & ((2u32 << self.j) - 1);
+        let lo = 31 - below.leading_zeros();
+        let hi = (m & !((2u32 << self.j) - 1)).trailing_zeros().min(31);
+        let (t0, t1) = (self.times[lo as usize], self.times[hi as usize]);
+        let u = if ch & (1 << 18) != 0 {
+            if self.t >= t1 { 1.0 } else { 0.0 }
+        } else {
+            ((self.t - t0) / (t1 - t0)).clamp(0.0, 1.0)
+        };
+        let rotation = (ch >> 16) & 3 == 1;
+        let drop = (byte >> 5) as u32;
+        let comps = stored_comps(rotation, drop);
+        let stride = comps * b as usize;
+        let at = self.pos + (below.count_ones() as usize - 1) * stride;
+        self.pos += m.count_ones() as usize * stride;
+        let r = &self.ranges[8 * a..8 * a + 8];
+        let sr = &self.seg_ranges[8 * a..8 * a + 8];
+        let mut k0 = [0.0; 4];
+        let mut k1 = [0.0; 4];
+        for c in 0..comps {
+            let comp = comp_index(rotation, drop, c);
+            let (base, step) = dequant(r[comp], r[4 + comp], sr[2 * c], sr[2 * c + 1], b);
+            k0[c] = base + step * read_bits(self.keys, at + c * b as usize, b) as f32;
+            k1[c] = base + step * read_bits(self.keys, at + stride + c * b as usize, b) as f32;
+        }
+        mix(rotation, k0, k1, u, drop)
+    }
+}
+
+/// The value between two decoded keys at fraction `u`: lerp, or for rotations the runtime's
+/// slerp ([`slerp_fast`]) between the rebuilt keys. The builder and the sampler share it.
+#[inline]
+pub(crate) fn mix(rotation: bool, k0: [f32; 4], k1: [f32; 4], u: f32, drop: u32) -> [f32; 4] {
+    if rotation {
+        let (q0, q1) = (rebuild(k0, drop), rebuild(k1, drop));
+        if u <= 0.0 {
+            q0.to_array()
+        } else if u >= 1.0 {
+            q1.to_array()
+        } else {
+            slerp_fast(q0, q1, u).to_array()
+        }
+    } else {
+        let v = Vec3::new(k0[0], k0[1], k0[2]).lerp(Vec3::new(k1[0], k1[1], k1[2]), u);
+        [v.x, v.y, v.z, 0.0]
+    }
+}
+
+#[inline]
+fn vec3_slot(slot: u32, consts: &[f32], rest: Vec3) -> Vec3 {
+    if slot >> 30 == CONSTANT {
+        let i = (slot & 0x3fff_ffff) as usize;
+        Vec3::new(consts[i], consts[i + 1], consts[i + 2])
+    } else {
+        rest
+    }
+}
+
+#[inline]
+fn quat_slot(slot: u32, consts: &[f32], rest: Quat) -> Quat {
+    if slot >> 30 == CONSTANT {
+        let i = (slot & 0x3fff_ffff) as usize;
+        Quat::from_xyzw(consts[i], consts[i + 1], consts[i + 2], consts[i + 3])
+    } else {
+        rest
+    }
+}
+
+fn invalid(word: usize, what: &'static str) -> BlockError {
+    BlockError::Invalid { word, what }
+}
+
+/// Checks a whole block and returns where its arrays are.
+fn validate(w: &[u32]) -> Result<Layout, BlockError> {
+    if cfg!(target_endian = "big") {
+        return Err(invalid(
+            0,
+            "a little-endian machine (blocks are little-endian words)",
+        ));
+    }
+    if w.len() < HEADER_WORDS {
+        return Err(BlockError::Size {
+            expected: HEADER_WORDS,
+            got: w.len(),
+        });
+    }
+    let f32_at = |i: usize| f32::from_bits(word(w, i));
+    let mut at = Layout {
+        bones: w[0] as usize,
+        frames: w[1] as usize,
+        animated: w[2] as usize,
+        segments: w[3] as usize,
+        constants: w[4] as usize,
+        uniform: w[5] & UNIFORM != 0,
+        start: f32_at(6),
+        end: f32_at(7),
+        inv_step: f32_at(8),
+        data_bytes: w[9] as usize,
+        ..Default::default()
+    };
+    if at.bones > 0xffff {
+        return Err(invalid(0, "at most 65535 bones"));
+    }
+    if at.frames == 0 {
+        return Err(invalid(1, "at least one frame"));
+    }
+    let expected_segments = if at.animated == 0 {
+        0
+    } else {
+        (at.frames.saturating_sub(1)).div_ceil(SEGMENT_FRAMES - 1)
+    };
+    if at.animated > 0 && at.frames < 2 {
+        return Err(invalid(2, "no animated channels in a one-frame clip"));
+    }
+    if at.segments != expected_segments {
+        return Err(invalid(3, "one segment per 31 frame intervals"));
+    }
+    if w[5] & !UNIFORM != 0 || w[10..HEADER_WORDS].iter().any(|&x| x != 0) {
+        return Err(invalid(5, "known flags and zero reserved words"));
+    }
+    // Array offsets, saturating: a wrong count shows as a size mismatch, never an overflow.
+    let mut o = HEADER_WORDS;
+    let mut next = |n: usize| {
+        let here = o;
+        o = o.saturating_add(n);
+        here
+    };
+    at.times = next(at.frames);
+    at.slots = next(at.bones.saturating_mul(3));
+    at.consts = next(at.constants);
+    at.channels = next(at.animated);
+    at.ranges = next(at.animated.saturating_mul(8));
+    at.segs = next(at.segments.saturating_add(1));
+    at.data = next(at.data_bytes.saturating_add(PADDING).div_ceil(4));
+    if o != w.len() {
+        return Err(BlockError::Size {
+            expected: o,
+            got: w.len(),
+        });
+    }
+    let times: &[f32] = bytemuck::cast_slice(&w[at.times..at.times + at.frames]);
+    for (i, t) in times.iter().enumerate() {
+        if !t.is_finite() || (i > 0 && *t <= times[i - 1]) {
+            return Err(invalid(
+                at.times + i,
+                "finite, strictly increasing frame times",
+            ));
+        }
+    }
+    if at.start != times[0] || at.end != times[at.frames - 1] {
+        return Err(invalid(
+            6,
+            "start and end equal to the first and last frame times",
+        ));
+    }
+    if at.uniform {
+        // The O(1) frame search is off by at most one frame: check that it is.
+        let even = at.inv_step.is_finite()
+            && at.inv_step > 0.0
+            && times
+                .iter()
+                .enumerate()
+                .all(|(i, t)| ((t - times[0]) * at.inv_step - i as f32).abs() < 0.5);
+        if !even {
+            return Err(invalid(
+                8,
+                "frames evenly spaced at 1/step on a uniform grid",
+            ));
+        }
+    }
+    let consts: &[f32] = bytemuck::cast_slice(&w[at.consts..at.consts + at.constants]);
+    if let Some(i) = consts.iter().position(|c| !c.is_finite()) {
+        return Err(invalid(at.consts + i, "finite constant values"));
+    }
+    let channels = &w[at.channels..at.channels + at.animated];
+    for i in 0..at.bones * 3 {
+        let s = w[at.slots + i];
+        let index = (s & 0x3fff_ffff) as usize;
+        let channel = (i % 3) as u32;
+        let ok = match s >> 30 {
+            REST => index == 0,
+            CONSTANT => index + if channel == 1 { 4 } else { 3 } <= at.constants,
+            ANIMATED => channels
+                .get(index)
+                .is_some_and(|&c| c & 0x3ffff == (i / 3) as u32 | channel << 16),
+            _ => false,
+        };
+        if !ok {
+            return Err(invalid(
+                at.slots + i,
+                "a rest, constant or animated slot that fits",
+            ));
+        }
+    }
+    for (a, &c) in channels.iter().enumerate() {
+        let (bone, channel) = ((c & 0xffff) as usize, (c >> 16) & 3);
+        if c >> 19 != 0 || channel > 2 || bone >= at.bones {
+            return Err(invalid(
+                at.channels + a,
+                "a channel word naming a bone and T, R or S",
+            ));
+        }
+        if w[at.slots + 3 * bone + channel as usize] != ANIMATED << 30 | a as u32 {
+            return Err(invalid(
+                at.channels + a,
+                "the slot of an animated channel pointing back at it",
+            ));
+        }
+    }
+    let ranges: &[f32] = bytemuck::cast_slice(&w[at.ranges..at.ranges + 8 * at.animated]);
+    for (i, r) in ranges.iter().enumerate() {
+        if !r.is_finite() || (i % 8 >= 4 && *r < 0.0) {
+            return Err(invalid(
+                at.ranges + i,
+                "finite clip ranges with non-negative extents",
+            ));
+        }
+    }
+    let segs = &w[at.segs..at.segs + at.segments + 1];
+    if at.segments > 0 && (segs[0] != 0 || segs[at.segments] as usize != at.data_bytes) {
+        return Err(invalid(
+            at.segs,
+            "segments from data byte 0 to the data length",
+        ));
+    }
+    let data: &[u8] = bytemuck::cast_slice(&w[at.data..]);
+    let header = segment_header_bytes(at.animated);
+    for k in 0..at.segments {
+        let (s0, s1) = (segs[k] as usize, segs[k + 1] as usize);
+        let err = |what| BlockError::Segment {
+            segment: k,
+            byte: s0,
+            what,
+        };
+        if s1 < s0 || s1 - s0 < header || s0 % 4 != 0 {
+            return Err(err("a 4-aligned segment holding its header"));
+        }
+        let n = (at.frames - k * (SEGMENT_FRAMES - 1)).min(SEGMENT_FRAMES);
+        let seg = &data[s0..s1];
+        let mut bits_total = 0usize;
+        for (a, &c) in channels.iter().enumerate() {
+            let m =
+                u32::from_le_bytes([seg[4 * a], seg[4 * a + 1], seg[4 * a + 2], seg[4 * a + 3]]);
+            let must = 1 | 1u32 << (n - 1);
+            if m & must != must || (n < 32 && m >> n != 0) {
+                return Err(err(
+                    "masks keeping the first and last frame, none past the end",
+                ));
+            }
+            let byte = seg[12 * at.animated + a];
+            let (b, drop) = (byte & 31, byte >> 5);
+            let rotation = (c >> 16) & 3 == 1;
+            if b as u32 > MAX_BITS || drop > 4 || (!rotation && drop != 0) {
+                return Err(err(
+                    "bit counts up to 24 and a dropped component only on rotations",
+                ));
+            }
+            let comps = stored_comps(rotation, drop as u32);
+            let r = &seg[4 * at.animated + 8 * a..][..8];
+            if r.chunks_exact(2).any(|p| p[0] as u32 + p[1] as u32 > 255)
+                || r[2 * comps..].iter().any(|&x| x != 0)
+            {
+                return Err(err(
+                    "segment ranges inside the clip range, unused ones zero",
+                ));
+            }
+            bits_total += m.count_ones() as usize * comps * b as usize;
+        }
+        if header + bits_total.div_ceil(8) > s1 - s0 {
+            return Err(err("room for every kept key"));
+        }
+    }
+    Ok(at)
+}
