@@ -15,7 +15,7 @@ use sinew::pose::{local_to_model, skinning_matrices};
 use crate::load::{load, model_name};
 
 /// Median time of one call of `f`, in ns: batches of calls sized to ~2 ms, 21 batches.
-fn median_ns(mut f: impl FnMut()) -> f64 {
+pub fn median_ns(mut f: impl FnMut()) -> f64 {
     f();
     let t = Instant::now();
     let mut reps = 0u64;
@@ -317,6 +317,8 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     let crowd_serial_ns =
         median_ns(|| update_crowd(&model, &rig, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap());
 
+    let snw = crate::bench_snw::run(&model, &rig)?;
+
     let ratio = |a: Option<f64>, b: f64| a.map(|a| a / b);
     let v = json!({
         "model": model_name(path),
@@ -348,6 +350,18 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         "pose_speedup_over_book": ratio(book_pose_ns, pose_ns),
         "skin_speedup_over_book": ratio(book_skin_full_ns, skin_full_ns),
         "influence_groups": fast.group_ends,
+        "raw_bytes": snw.raw_bytes,
+        "compressed_bytes": snw.compressed_bytes,
+        "compression_ratio": snw.raw_bytes as f64 / snw.compressed_bytes.max(1) as f64,
+        "compress_s": snw.compress_s,
+        "raw_sample_ns": snw.raw_sample_ns,
+        "compressed_sample_ns": snw.compressed_sample_ns,
+        "compressed_backward_ns": snw.compressed_backward_ns,
+        "compressed_random_ns": snw.compressed_random_ns,
+        "compressed_over_raw_sample": snw.compressed_sample_ns / snw.raw_sample_ns,
+        "snw_bytes": snw.snw_bytes,
+        "snw_load_ns": snw.snw_load_ns,
+        "snw_load_over_load": snw.snw_load_ns / load_ns,
     });
     if as_json {
         println!("{}", serde_json::to_string(&v)?);
@@ -413,6 +427,27 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         "  crowd of {instances}, one frame    {} on {threads} threads, {} on one",
         us(crowd_ns),
         us(crowd_serial_ns)
+    );
+    println!(
+        "  compression (all clips)    {} -> {} bytes ({:.1}:1) in {:.3} s",
+        snw.raw_bytes,
+        snw.compressed_bytes,
+        snw.raw_bytes as f64 / snw.compressed_bytes.max(1) as f64,
+        snw.compress_s
+    );
+    println!(
+        "  sample clip 0: raw {}, compressed {} ({:.2}x); backward {}, random {}",
+        us(snw.raw_sample_ns),
+        us(snw.compressed_sample_ns),
+        snw.compressed_sample_ns / snw.raw_sample_ns,
+        us(snw.compressed_backward_ns),
+        us(snw.compressed_random_ns)
+    );
+    println!(
+        "  .snw load ({} bytes)       {}  ({:.3}x the load above)",
+        snw.snw_bytes,
+        us(snw.snw_load_ns),
+        snw.snw_load_ns / load_ns
     );
     Ok(())
 }

@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use sinew::compress::{Report, Settings, compress};
+use sinew::compressed::CompressedClip;
 use sinew::{Handedness, Model};
 
 /// Options of `sinew compress`.
@@ -77,8 +78,53 @@ pub fn settings(model: &Model, tolerance: Option<f32>, shell: Option<f32>) -> Se
     s
 }
 
+/// Compresses every clip of `model` (settings from [`settings`]); with `quiet` unset,
+/// prints the note about units. Returns the clips and a report (with seconds) per clip.
+pub fn compress_all(
+    model: &Model,
+    tolerance: Option<f32>,
+    shell: Option<f32>,
+    note: bool,
+) -> Result<(Vec<CompressedClip>, Vec<(Report, f64)>)> {
+    let settings = settings(model, tolerance, shell);
+    if note && !in_metres(model) && tolerance.is_none() {
+        eprintln!(
+            "note: {} units tall and no unit (or not metres): the default tolerance and shell distance are scaled to that height as if it were 1.8 m",
+            height(model)
+        );
+    }
+    let mut reports = Vec::new();
+    let mut clips = Vec::new();
+    for i in 0..model.clips.len() {
+        let t = Instant::now();
+        let (clip, report) = compress(model, i, &settings)
+            .with_context(|| format!("clip {i} ('{}')", model.clips[i].name))?;
+        reports.push((report, t.elapsed().as_secs_f64()));
+        clips.push(clip);
+    }
+    Ok((clips, reports))
+}
+
 pub fn run(args: &Args) -> Result<()> {
+    if crate::load::extension(args.output) != "snw" {
+        bail!(
+            "{}: the output of compress is a .snw file",
+            args.output.display()
+        );
+    }
     crate::load::check_output(args.output, true, args.force)?;
+    if args
+        .input
+        .canonicalize()
+        .ok()
+        .is_some_and(|c| args.output.canonicalize().ok() == Some(c))
+        && !args.force
+    {
+        bail!(
+            "{} is both the input and the output: pass --force to rewrite it in place",
+            args.input.display()
+        );
+    }
     let model = crate::load::load(Some(args.input))?;
     if model.clips.is_empty() {
         bail!(
@@ -86,27 +132,27 @@ pub fn run(args: &Args) -> Result<()> {
             args.input.display()
         );
     }
-    let settings = settings(&model, args.tolerance, args.shell);
-    if !in_metres(&model) && args.tolerance.is_none() {
-        eprintln!(
-            "note: {}: {} units tall and no unit (or not metres): the default tolerance and shell distance are scaled to that height as if it were 1.8 m",
-            args.input.display(),
-            height(&model)
+    let started = Instant::now();
+    let (clips, reports) = compress_all(&model, args.tolerance, args.shell, true)
+        .with_context(|| args.input.display().to_string())?;
+    let seconds = started.elapsed().as_secs_f64();
+    print_report(
+        &reports,
+        &settings(&model, args.tolerance, args.shell),
+        seconds,
+        args.json,
+    );
+    let mut runtime = model.clone();
+    runtime.clips.clear();
+    sinew_formats::write_snw_file(&runtime, &clips, args.output)?;
+    let size = std::fs::metadata(args.output).map(|m| m.len()).unwrap_or(0);
+    if !args.json {
+        println!(
+            "wrote {} ({size} bytes: the model and {} compressed clips)",
+            args.output.display(),
+            clips.len()
         );
     }
-    let started = Instant::now();
-    let mut reports: Vec<(Report, f64)> = Vec::new();
-    let mut clips = Vec::new();
-    for i in 0..model.clips.len() {
-        let t = Instant::now();
-        let (clip, report) = compress(&model, i, &settings)
-            .with_context(|| format!("{}: clip {i}", args.input.display()))?;
-        reports.push((report, t.elapsed().as_secs_f64()));
-        clips.push(clip);
-    }
-    let seconds = started.elapsed().as_secs_f64();
-    print_report(&reports, &settings, seconds, args.json);
-    let _ = clips;
     Ok(())
 }
 

@@ -13,7 +13,7 @@ pub fn model_name(path: Option<&Path>) -> String {
     }
 }
 
-fn extension(path: &Path) -> String {
+pub fn extension(path: &Path) -> String {
     path.extension()
         .and_then(|e| e.to_str())
         .unwrap_or("")
@@ -35,12 +35,49 @@ pub fn check_output(path: &Path, named: bool, force: bool) -> Result<()> {
     Ok(())
 }
 
+/// A loaded model, with its compressed clips when it came from a `.snw` file (the model's
+/// `clips` are then decoded from them).
+pub struct Loaded {
+    pub model: Model,
+    pub compressed: Option<Vec<sinew::compressed::CompressedClip>>,
+}
+
+/// The runtime form of `model`: `compressed` clips sampled in place (from a `.snw`), or
+/// the model's own keys.
+pub fn rig(
+    model: &Model,
+    compressed: Option<Vec<sinew::compressed::CompressedClip>>,
+) -> Result<sinew::Rig> {
+    Ok(match compressed {
+        Some(c) => sinew::Rig::with_compressed(model, c)?,
+        None => sinew::Rig::new(model),
+    })
+}
+
+/// Loads a model by extension, keeping a `.snw` file's compressed clips.
+pub fn load_runtime(path: Option<&Path>) -> Result<Loaded> {
+    if let Some(p) = path
+        && extension(p) == "snw"
+    {
+        let snw = sinew_formats::read_snw_file(p)?;
+        return Ok(Loaded {
+            model: snw.model_with_clips(),
+            compressed: Some(snw.clips),
+        });
+    }
+    Ok(Loaded {
+        model: load(path)?,
+        compressed: None,
+    })
+}
+
 /// Loads a model by extension; `None` or `demo` gives the built-in character.
 pub fn load(path: Option<&Path>) -> Result<Model> {
     let Some(path) = path.filter(|p| p.as_os_str() != "demo") else {
         return Ok(demo::build());
     };
     match extension(path).as_str() {
+        "snw" => Ok(sinew_formats::read_snw_file(path)?.model_with_clips()),
         "m3d" => Ok(sinew_formats::read_m3d_file(path)?),
         "gltf" | "glb" => {
             let m = sinew_formats::read_gltf_file(path)?;
@@ -50,11 +87,11 @@ pub fn load(path: Option<&Path>) -> Result<Model> {
             Ok(m)
         }
         "" => bail!(
-            "{}: the file name has no extension to tell its format (expected .m3d, .gltf or .glb)",
+            "{}: the file name has no extension to tell its format (expected .m3d, .gltf, .glb or .snw)",
             path.display()
         ),
         other => bail!(
-            "{}: unknown model format '.{other}' (expected .m3d, .gltf or .glb)",
+            "{}: unknown model format '.{other}' (expected .m3d, .gltf, .glb or .snw)",
             path.display()
         ),
     }
@@ -111,8 +148,15 @@ pub fn save(model: &Model, path: &Path) -> Result<Written> {
             }
             Ok(Written::of(&right))
         }
+        "snw" => {
+            let (clips, _) = crate::compress::compress_all(model, None, None, false)?;
+            let mut runtime = model.clone();
+            runtime.clips.clear();
+            sinew_formats::write_snw_file(&runtime, &clips, path)?;
+            Ok(Written::of(model))
+        }
         other => bail!(
-            "{}: cannot write format '.{other}' (expected .m3d or .glb)",
+            "{}: cannot write format '.{other}' (expected .m3d, .glb or .snw)",
             path.display()
         ),
     }

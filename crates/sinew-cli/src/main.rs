@@ -3,6 +3,7 @@
 //! Every MODEL argument is optional and defaults to the built-in demo character.
 
 mod bench;
+mod bench_snw;
 mod book;
 mod compress;
 mod info;

@@ -9,7 +9,7 @@ use sinew::Frame;
 use sinew_formats::file::AtomicFile;
 use sinew_render::{Camera, RenderOptions, Renderer, bounds_of_frame, bounds_over_clip};
 
-use crate::load::{load, model_name};
+use crate::load::model_name;
 use crate::textures::load_textures;
 
 /// Arguments of `sinew render`.
@@ -87,8 +87,8 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     crate::load::check_output(&a.out, a.out_named, a.force)?;
-    let model = load(a.model.as_deref())?;
-    let mut frame_rig = sinew::Rig::new(&model);
+    let crate::load::Loaded { model, compressed } = crate::load::load_runtime(a.model.as_deref())?;
+    let mut frame_rig = crate::load::rig(&model, compressed)?;
     let mut spec = match &a.pose {
         Some(p) => Some(crate::pose_spec::load(p, &model, &mut frame_rig)?),
         None => None,

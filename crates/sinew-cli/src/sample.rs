@@ -7,9 +7,9 @@ use anyhow::{Context, Result, anyhow, bail};
 use serde::Serialize;
 use sinew::mixer::Mixer;
 use sinew::root_motion::RootMotion;
-use sinew::{Frame, LoopMode, Rig, Transform};
+use sinew::{Frame, LoopMode, Transform};
 
-use crate::load::{load, model_name};
+use crate::load::model_name;
 
 #[derive(Serialize)]
 struct Output<'a> {
@@ -110,7 +110,7 @@ pub struct Args<'a> {
 /// `sinew sample [MODEL] [--clip C | --pose SPEC.json] [--root-motion] --time T...`.
 pub fn run(a: &Args) -> Result<()> {
     let path = a.model;
-    let model = load(path)?;
+    let crate::load::Loaded { model, compressed } = crate::load::load_runtime(path)?;
     let clip_index = match a.clip {
         None => None,
         Some(c) => Some(model.find_clip(c).ok_or_else(|| {
@@ -125,7 +125,7 @@ pub fn run(a: &Args) -> Result<()> {
     if a.pose.is_some() && (a.clip.is_some() || a.root_motion) {
         bail!("--pose evaluates its own layers: it takes neither --clip nor --root-motion");
     }
-    let mut rig = Rig::new(&model);
+    let mut rig = crate::load::rig(&model, compressed)?;
     let mut spec = match a.pose {
         Some(p) => Some(crate::pose_spec::load(p, &model, &mut rig)?),
         None => None,

@@ -25,7 +25,9 @@ pub mod convert;
 pub mod file;
 pub mod gltf;
 pub mod m3d;
+pub mod snw;
 pub mod texture;
 
 pub use gltf::{GltfError, GltfErrorKind, read_gltf, read_gltf_file, write_glb, write_glb_file};
 pub use m3d::{M3dError, M3dErrorKind, read_m3d, read_m3d_file, write_m3d, write_m3d_file};
+pub use snw::{Snw, SnwError, SnwErrorKind, read_snw, read_snw_file, write_snw, write_snw_file};

@@ -34,6 +34,7 @@ use glam::{Quat, Vec3};
 use thiserror::Error;
 
 use crate::animation::slerp_fast;
+use crate::clip::{Channel, Clip, Interpolation, Track};
 use crate::error::{JobError, check_len};
 use crate::transform::Transform;
 
@@ -364,6 +365,93 @@ impl CompressedClip {
             }
         }
         Some(o)
+    }
+
+    /// The editable form: per channel, linear (or step) keys at the frames this clip kept,
+    /// with the decoded values; constant channels get one key, rest channels none. Sampling
+    /// it gives this clip's values at those keys (and, between them, the reference slerp
+    /// instead of the runtime's approximation of it, within about 1e-7).
+    pub fn to_clip(&self) -> Clip {
+        let bones = self.at.bones;
+        let mut tracks = vec![Track::default(); bones];
+        let consts = self.consts();
+        let times = self.times();
+        let t0 = self.at.start;
+        for (bone, track) in tracks.iter_mut().enumerate() {
+            for c in 0..3 {
+                let slot = self.slots()[3 * bone + c];
+                let index = (slot & 0x3fff_ffff) as usize;
+                let (keys, step): (Vec<f32>, bool) = match slot >> 30 {
+                    CONSTANT => (vec![t0], false),
+                    ANIMATED => {
+                        let ch = self.channels()[index];
+                        let segs = self.segs();
+                        let data = self.data();
+                        let mut frames: Vec<usize> = Vec::new();
+                        for k in 0..self.at.segments {
+                            let seg = &data[segs[k] as usize..];
+                            let m = &seg[4 * index..4 * index + 4];
+                            let mask = u32::from_le_bytes([m[0], m[1], m[2], m[3]]);
+                            let first = k * (SEGMENT_FRAMES - 1);
+                            for j in 0..SEGMENT_FRAMES {
+                                if mask >> j & 1 == 1 && frames.last() != Some(&(first + j)) {
+                                    frames.push(first + j);
+                                }
+                            }
+                        }
+                        (
+                            frames.iter().map(|&f| times[f]).collect(),
+                            ch & (1 << 18) != 0,
+                        )
+                    }
+                    _ => continue,
+                };
+                let interpolation = if step {
+                    Interpolation::Step
+                } else {
+                    Interpolation::Linear
+                };
+                let value = |t: f32| {
+                    if slot >> 30 == CONSTANT {
+                        Transform {
+                            translation: vec3_slot(slot, consts, Vec3::ZERO),
+                            rotation: quat_slot(slot, consts, Quat::IDENTITY),
+                            scale: vec3_slot(slot, consts, Vec3::ONE),
+                        }
+                    } else {
+                        self.sample_bone(bone, &Transform::IDENTITY, t)
+                            .unwrap_or_default()
+                    }
+                };
+                match c {
+                    0 => {
+                        track.translation = Channel {
+                            interpolation,
+                            values: keys.iter().map(|&t| value(t).translation).collect(),
+                            times: keys,
+                        }
+                    }
+                    1 => {
+                        track.rotation = Channel {
+                            interpolation,
+                            values: keys.iter().map(|&t| value(t).rotation).collect(),
+                            times: keys,
+                        }
+                    }
+                    _ => {
+                        track.scale = Channel {
+                            interpolation,
+                            values: keys.iter().map(|&t| value(t).scale).collect(),
+                            times: keys,
+                        }
+                    }
+                }
+            }
+        }
+        Clip {
+            name: self.name.clone(),
+            tracks,
+        }
     }
 
     fn decoder(&self, t: f32) -> Decoder<'_> {

@@ -3,7 +3,8 @@
 
 use crate::additive::{Reference, make_additive};
 use crate::animation::{Animation, Cursor};
-use crate::error::JobError;
+use crate::compressed::CompressedClip;
+use crate::error::{JobError, check_len};
 use crate::fast_skin::FastSkin;
 use crate::model::Model;
 use crate::transform::Transform;
@@ -27,15 +28,40 @@ pub struct Rig {
 impl Rig {
     /// Builds the runtime form of `model` (which should have passed [`Model::validate`]).
     pub fn new(model: &Model) -> Self {
-        let animations: Vec<Animation> = model.clips.iter().map(Animation::new).collect();
+        let mut rig = Rig::new_without_clips(model);
+        rig.animations = model.clips.iter().map(Animation::new).collect();
+        rig.lines = rig
+            .animations
+            .iter()
+            .map(Animation::time_line_count)
+            .max()
+            .unwrap_or(0);
+        rig.additive = vec![false; rig.animations.len()];
+        rig
+    }
+
+    /// The runtime form of `model` with its clips played from compressed clips (one per
+    /// model clip, in order, over the model's bones), as a `.snw` file holds them.
+    pub fn with_compressed(model: &Model, clips: Vec<CompressedClip>) -> Result<Self, JobError> {
+        check_len("Rig::with_compressed clips", model.clips.len(), clips.len())?;
+        for c in &clips {
+            check_len(
+                "Rig::with_compressed clip bones",
+                model.skeleton.len(),
+                c.bone_count(),
+            )?;
+        }
+        let mut rig = Rig::new_without_clips(model);
+        rig.animations = clips.into_iter().map(Animation::from_compressed).collect();
+        rig.additive = vec![false; rig.animations.len()];
+        Ok(rig)
+    }
+
+    fn new_without_clips(model: &Model) -> Self {
         Self {
-            lines: animations
-                .iter()
-                .map(Animation::time_line_count)
-                .max()
-                .unwrap_or(0),
-            additive: vec![false; animations.len()],
-            animations,
+            lines: 0,
+            additive: Vec::new(),
+            animations: Vec::new(),
             skins: model
                 .meshes
                 .iter()

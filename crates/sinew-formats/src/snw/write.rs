@@ -1,0 +1,259 @@
+//! Writing `.snw` files (see the module note of [`super`]).
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use sinew::compressed::CompressedClip;
+use sinew::{Handedness, Model};
+
+use super::{Kind, MAGIC, NONE, SnwError, SnwErrorKind, VERSION, pad};
+
+/// Strings by first use, each stored once.
+#[derive(Default)]
+struct Strings {
+    index: HashMap<String, u32>,
+    list: Vec<String>,
+}
+
+impl Strings {
+    fn add(&mut self, s: &str) -> u32 {
+        if let Some(&i) = self.index.get(s) {
+            return i;
+        }
+        let i = self.list.len() as u32;
+        self.index.insert(s.to_string(), i);
+        self.list.push(s.to_string());
+        i
+    }
+
+    fn opt(&mut self, s: Option<&str>) -> u32 {
+        s.map_or(NONE, |s| self.add(s))
+    }
+}
+
+/// A section being built: 32-bit words.
+#[derive(Default)]
+struct Words(Vec<u32>);
+
+impl Words {
+    fn u(&mut self, v: u32) {
+        self.0.push(v);
+    }
+    fn f(&mut self, v: &[f32]) {
+        self.0.extend(v.iter().map(|x| x.to_bits()));
+    }
+    fn bytes(&mut self, b: &[u8]) {
+        let mut v = b.to_vec();
+        pad(&mut v, 4);
+        self.0.extend(
+            v.chunks_exact(4)
+                .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])),
+        );
+    }
+    fn opt(&mut self, v: Option<usize>) {
+        self.u(v.map_or(NONE, |v| v as u32));
+    }
+}
+
+fn too_big(what: &str) -> SnwError {
+    SnwError {
+        file: String::new(),
+        offset: 0,
+        kind: SnwErrorKind::Invalid(format!(
+            "{what} does not fit a .snw file (4 GiB, 2^32 - 1 items)"
+        )),
+    }
+}
+
+fn count(n: usize, what: &str) -> Result<u32, SnwError> {
+    u32::try_from(n)
+        .ok()
+        .filter(|&n| n != NONE)
+        .ok_or_else(|| too_big(what))
+}
+
+/// The bytes of a `.snw` file holding `model` (its clips are not stored) and `clips`.
+///
+/// Deterministic: the same model and clips give the same bytes, so write → read → write
+/// is byte-identical.
+pub fn write_snw(model: &Model, clips: &[CompressedClip]) -> Result<Vec<u8>, SnwError> {
+    let mut strings = Strings::default();
+    let mut sections: Vec<(Kind, Words)> = Vec::new();
+
+    let mut meta = Words::default();
+    meta.u(match model.handedness {
+        Handedness::Left => 0,
+        Handedness::Right => 1,
+    });
+    meta.u(count(model.bone_nodes.len(), "bone nodes")?);
+    for &n in &model.bone_nodes {
+        meta.u(count(n, "a bone node")?);
+    }
+    sections.push((Kind::Meta, meta));
+
+    let sk = &model.skeleton;
+    let mut s = Words::default();
+    s.u(count(sk.len(), "bones")?);
+    for b in 0..sk.len() {
+        s.opt(sk.parents[b]);
+        s.u(strings.add(&sk.names[b]));
+        let r = &sk.rest[b];
+        s.f(&r.translation.to_array());
+        s.f(&r.rotation.to_array());
+        s.f(&r.scale.to_array());
+    }
+    sections.push((Kind::Skeleton, s));
+
+    let mut m = Words::default();
+    m.u(count(model.materials.len(), "materials")?);
+    for mat in &model.materials {
+        m.u(strings.add(&mat.name));
+        m.f(&mat.diffuse.to_array());
+        m.f(&mat.fresnel_r0.to_array());
+        m.f(&[mat.roughness]);
+        m.u(mat.alpha_clip as u32);
+        m.u(strings.add(&mat.kind));
+        m.u(strings.opt(mat.diffuse_map.as_deref()));
+        m.u(strings.opt(mat.normal_map.as_deref()));
+        m.f(&[mat.metallic]);
+        m.u(strings.opt(mat.metallic_roughness_map.as_deref()));
+        m.f(&[mat.alpha_cutoff]);
+        m.u(mat.alpha_blend as u32);
+        m.u(mat.double_sided as u32);
+    }
+    sections.push((Kind::Materials, m));
+
+    for skin in &model.skins {
+        let mut w = Words::default();
+        w.u(strings.add(&skin.name));
+        w.u(count(skin.joints.len(), "skin joints")?);
+        for &j in &skin.joints {
+            w.u(count(j, "a joint")?);
+        }
+        for ib in &skin.inverse_binds {
+            w.f(&ib.to_cols_array());
+        }
+        sections.push((Kind::Skin, w));
+    }
+
+    for mesh in &model.meshes {
+        let mut w = Words::default();
+        w.u(strings.add(&mesh.name));
+        w.opt(mesh.skin);
+        w.opt(mesh.node);
+        match mesh.source {
+            Some(src) => {
+                w.u(1);
+                for s in src {
+                    w.u(count(s, "a source index")?);
+                }
+            }
+            None => w.0.extend([0, 0, 0, 0]),
+        }
+        for n in [
+            mesh.positions.len(),
+            mesh.normals.len(),
+            mesh.tangents.len(),
+            mesh.uvs.len(),
+            mesh.joints.len(),
+            mesh.weights.len(),
+            mesh.extra_joints.len(),
+            mesh.extra_weights.len(),
+            mesh.indices.len(),
+            mesh.subsets.len(),
+        ] {
+            w.u(count(n, "a mesh array")?);
+        }
+        w.bytes(bytemuck::cast_slice(&mesh.positions));
+        w.bytes(bytemuck::cast_slice(&mesh.normals));
+        w.bytes(bytemuck::cast_slice(&mesh.tangents));
+        w.bytes(bytemuck::cast_slice(&mesh.uvs));
+        w.bytes(bytemuck::cast_slice(&mesh.joints));
+        w.bytes(bytemuck::cast_slice(&mesh.weights));
+        w.bytes(bytemuck::cast_slice(&mesh.extra_joints));
+        w.bytes(bytemuck::cast_slice(&mesh.extra_weights));
+        w.bytes(bytemuck::cast_slice(&mesh.indices));
+        for s in &mesh.subsets {
+            w.0.extend([
+                s.id,
+                s.vertex_start,
+                s.vertex_count,
+                s.face_start,
+                s.face_count,
+            ]);
+            w.u(count(s.material, "a subset material")?);
+        }
+        sections.push((Kind::Mesh, w));
+    }
+
+    for image in &model.images {
+        let mut w = Words::default();
+        w.u(strings.add(&image.name));
+        w.u(strings.add(&image.mime));
+        w.u(count(image.bytes.len(), "an image")?);
+        w.bytes(&image.bytes);
+        sections.push((Kind::Image, w));
+    }
+
+    for clip in clips {
+        let mut w = Words::default();
+        w.u(strings.add(&clip.name));
+        w.0.extend_from_slice(clip.block());
+        sections.push((Kind::Clip, w));
+    }
+
+    // The string table goes first (readers resolve names as they go).
+    let mut st = Words::default();
+    st.u(count(strings.list.len(), "strings")?);
+    let mut text: Vec<u8> = Vec::new();
+    st.u(0);
+    for s in &strings.list {
+        text.extend_from_slice(s.as_bytes());
+        st.u(count(text.len(), "the string table")?);
+    }
+    st.bytes(&text);
+    sections.insert(0, (Kind::Strings, st));
+
+    let table = 16 + 16 * sections.len();
+    let mut out: Vec<u8> = Vec::with_capacity(table);
+    out.extend_from_slice(&MAGIC);
+    out.extend_from_slice(&VERSION.to_le_bytes());
+    out.extend_from_slice(&count(sections.len(), "sections")?.to_le_bytes());
+    out.extend_from_slice(&0u32.to_le_bytes());
+    out.resize(table, 0);
+    pad(&mut out, 16);
+    for (i, (kind, words)) in sections.iter().enumerate() {
+        let start = out.len();
+        // Words are written as little-endian bytes whatever the host.
+        out.extend(words.0.iter().flat_map(|w| w.to_le_bytes()));
+        let crc = crc32fast::hash(&out[start..]);
+        let (offset, len) = (
+            count(start, "the file")?,
+            count(out.len() - start, "a section")?,
+        );
+        let row = 16 + 16 * i;
+        for (j, v) in [*kind as u32, offset, len, crc].into_iter().enumerate() {
+            out[row + 4 * j..row + 4 * j + 4].copy_from_slice(&v.to_le_bytes());
+        }
+        pad(&mut out, 16);
+    }
+    Ok(out)
+}
+
+/// Writes a `.snw` file through a temporary file renamed over `path`.
+pub fn write_snw_file(
+    model: &Model,
+    clips: &[CompressedClip],
+    path: &Path,
+) -> Result<(), SnwError> {
+    let file = path.display().to_string();
+    let bytes = write_snw(model, clips).map_err(|e| SnwError {
+        file: file.clone(),
+        ..e
+    })?;
+    crate::file::write_atomic(path, &bytes).map_err(|e| SnwError {
+        file,
+        offset: 0,
+        kind: SnwErrorKind::Io(e.to_string()),
+    })
+}
