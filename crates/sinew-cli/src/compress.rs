@@ -78,6 +78,9 @@ pub fn settings(model: &Model, tolerance: Option<f32>, shell: Option<f32>) -> Se
     s
 }
 
+/// A clip's report and the seconds its compression took.
+pub type Timed = (Report, f64);
+
 /// Compresses every clip of `model` (settings from [`settings`]); with `quiet` unset,
 /// prints the note about units. Returns the clips and a report (with seconds) per clip.
 pub fn compress_all(
@@ -85,7 +88,7 @@ pub fn compress_all(
     tolerance: Option<f32>,
     shell: Option<f32>,
     note: bool,
-) -> Result<(Vec<CompressedClip>, Vec<(Report, f64)>)> {
+) -> Result<(Vec<CompressedClip>, Vec<Timed>)> {
     let settings = settings(model, tolerance, shell);
     if note && !in_metres(model) && tolerance.is_none() {
         eprintln!(
@@ -156,7 +159,7 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
-fn print_report(reports: &[(Report, f64)], s: &Settings, seconds: f64, json: bool) {
+fn print_report(reports: &[Timed], s: &Settings, seconds: f64, json: bool) {
     let raw: usize = reports.iter().map(|r| r.0.raw_bytes).sum();
     let packed: usize = reports.iter().map(|r| r.0.compressed_bytes).sum();
     let consts: usize = reports.iter().map(|r| r.0.after_constants_bytes).sum();

@@ -130,6 +130,17 @@ impl std::fmt::Debug for CompressedClip {
     }
 }
 
+/// `1 / (2^b - 1)` for each bit count `b` (0 unused).
+const INV_LEVELS: [f32; 32] = {
+    let mut t = [0.0f32; 32];
+    let mut b = 1;
+    while b < 32 {
+        t[b] = 1.0 / ((1u64 << b) - 1) as f32;
+        b += 1;
+    }
+    t
+};
+
 /// The clip range and segment range of one component as the base and step of its values:
 /// a stored integer `q` decodes to `base + step * q`. The builder and the sampler share it.
 #[inline]
@@ -138,8 +149,10 @@ pub(crate) fn dequant(min: f32, extent: f32, smin: u8, sext: u8, bits: u32) -> (
     if bits == 0 {
         return (min + unit * (smin as f32 + 0.5 * sext as f32), 0.0);
     }
-    let levels = ((1u32 << bits) - 1) as f32;
-    (min + unit * smin as f32, unit * sext as f32 / levels)
+    (
+        min + unit * smin as f32,
+        unit * sext as f32 * INV_LEVELS[bits as usize & 31],
+    )
 }
 
 /// A rotation from its stored components: three and the index of the dropped (largest,
@@ -455,6 +468,8 @@ impl CompressedClip {
     }
 
     fn decoder(&self, t: f32) -> Decoder<'_> {
+        // NaN is held at the first key, as the raw sampler does.
+        let t = if t.is_nan() { self.at.start } else { t };
         let (f, s) = self.frame(t);
         let k = (f / (SEGMENT_FRAMES - 1)).min(self.at.segments - 1);
         let first = k * (SEGMENT_FRAMES - 1);
@@ -463,6 +478,7 @@ impl CompressedClip {
         let a = self.at.animated;
         Decoder {
             t: if s >= 1.0 { self.times()[f + 1] } else { t },
+            s: if s >= 1.0 { 1.0 } else { s.clamp(0.0, 1.0) },
             j: (f - first) as u32,
             times: &self.times()[first..],
             masks: &data[..4 * a],
@@ -478,6 +494,8 @@ impl CompressedClip {
 /// Walks one segment's channels in order, decoding each at one time.
 struct Decoder<'a> {
     t: f32,
+    /// The fraction between the frame and the next.
+    s: f32,
     j: u32,
     times: &'a [f32],
     masks: &'a [u8],
@@ -511,10 +529,17 @@ impl Decoder<'_> {
         let below = m & ((2u32 << self.j) - 1);
         let lo = 31 - below.leading_zeros();
         let hi = (m & !((2u32 << self.j) - 1)).trailing_zeros().min(31);
-        let (t0, t1) = (self.times[lo as usize], self.times[hi as usize]);
         let u = if ch & (1 << 18) != 0 {
-            if self.t >= t1 { 1.0 } else { 0.0 }
+            if self.t >= self.times[hi as usize] {
+                1.0
+            } else {
+                0.0
+            }
+        } else if lo == self.j && hi == self.j + 1 {
+            // Both neighbouring frames kept: the frame's own fraction (the same arithmetic).
+            self.s
         } else {
+            let (t0, t1) = (self.times[lo as usize], self.times[hi as usize]);
             ((self.t - t0) / (t1 - t0)).clamp(0.0, 1.0)
         };
         let rotation = (ch >> 16) & 3 == 1;
@@ -527,13 +552,40 @@ impl Decoder<'_> {
         let sr = &self.seg_ranges[8 * a..8 * a + 8];
         let mut k0 = [0.0; 4];
         let mut k1 = [0.0; 4];
-        for c in 0..comps {
-            let comp = comp_index(rotation, drop, c);
-            let (base, step) = dequant(r[comp], r[4 + comp], sr[2 * c], sr[2 * c + 1], b);
-            k0[c] = base + step * read_bits(self.keys, at + c * b as usize, b) as f32;
-            k1[c] = base + step * read_bits(self.keys, at + stride + c * b as usize, b) as f32;
+        let lowmask = (1u64 << b) - 1;
+        if stride <= 57 {
+            // One 8-byte read per key holds all its components.
+            let (w0, w1) = (
+                read_u64(self.keys, at) >> (at & 7),
+                read_u64(self.keys, at + stride) >> ((at + stride) & 7),
+            );
+            for c in 0..comps {
+                let comp = comp_index(rotation, drop, c);
+                let (base, step) = dequant(r[comp], r[4 + comp], sr[2 * c], sr[2 * c + 1], b);
+                let sh = c as u32 * b;
+                k0[c] = base + step * ((w0 >> sh) & lowmask) as f32;
+                k1[c] = base + step * ((w1 >> sh) & lowmask) as f32;
+            }
+        } else {
+            for c in 0..comps {
+                let comp = comp_index(rotation, drop, c);
+                let (base, step) = dequant(r[comp], r[4 + comp], sr[2 * c], sr[2 * c + 1], b);
+                k0[c] = base + step * read_bits(self.keys, at + c * b as usize, b) as f32;
+                k1[c] = base + step * read_bits(self.keys, at + stride + c * b as usize, b) as f32;
+            }
         }
         mix(rotation, k0, k1, u, drop)
+    }
+}
+
+/// 8 bytes from bit `pos`'s byte of `data` (little-endian); in bounds in a validated block
+/// thanks to the padding after the data.
+#[inline]
+fn read_u64(data: &[u8], pos: usize) -> u64 {
+    let b = pos >> 3;
+    match data.get(b..b + 8) {
+        Some(s) => u64::from_le_bytes([s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7]]),
+        None => 0,
     }
 }
 

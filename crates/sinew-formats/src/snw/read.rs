@@ -369,6 +369,7 @@ fn read_words(words: Arc<Vec<u32>>, len: usize, file: &str) -> Result<Snw, SnwEr
         ..Default::default()
     };
     let mut clips = Vec::new();
+    #[allow(clippy::needless_range_loop)] // `open(i)` needs the index too
     for i in 4..sections.len() {
         let mut w = open(i);
         match sections[i].0 {
