@@ -89,7 +89,10 @@ pub fn compress_all(
     shell: Option<f32>,
     note: bool,
 ) -> Result<(Vec<CompressedClip>, Vec<Timed>)> {
-    let settings = settings(model, tolerance, shell);
+    let mut settings = settings(model, tolerance, shell);
+    if std::env::var("SINEW_NO_MESH").is_ok() {
+        settings.check_mesh = false;
+    }
     if note && !in_metres(model) && tolerance.is_none() {
         eprintln!(
             "note: {} units tall and no unit (or not metres): the default tolerance and shell distance are scaled to that height as if it were 1.8 m",

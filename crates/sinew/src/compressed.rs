@@ -8,9 +8,8 @@
 //! | words | what |
 //! |---|---|
 //! | 16 | header: bones, frames F, animated channels A, segments S, constant words C, flags, start, end, 1/step, data bytes, 6 reserved |
-//! | F | frame times (f32 seconds, strictly increasing: the clip's original key times) |
-//! | 3 × bones | per bone and channel (T, R, S): `kind << 30 \| index` (rest, constant word, animated channel) |
-//! | C | constant values (3 words for T/S, 4 for R) |
+//! | F or 0 | frame times (f32 seconds, strictly increasing: the clip's key times); none on a uniform grid (flag 1), whose times are `start + i * step` |
+//! | C | constant channels: `bone \| channel << 16` (channel 0 T, 1 R, 2 S), then 3 values (4 for R) |
 //! | A | animated channel: `bone \| channel << 16 \| step << 18` |
 //! | 8 × A | per animated channel its clip range: min\[4\], extent\[4\] (f32) |
 //! | S + 1 | byte offset of each segment in the data (the last is the data length) |
@@ -47,10 +46,6 @@ pub const HEADER_WORDS: usize = 16;
 /// Bytes of padding after the data (bit reads fetch 4 bytes at a time).
 pub const PADDING: usize = 8;
 
-/// Channel kinds in the slot table.
-pub(crate) const REST: u32 = 0;
-pub(crate) const CONSTANT: u32 = 1;
-pub(crate) const ANIMATED: u32 = 2;
 /// Grid flag: frames are evenly spaced.
 pub(crate) const UNIFORM: u32 = 1;
 
@@ -96,10 +91,10 @@ struct Layout {
     uniform: bool,
     start: f32,
     end: f32,
+    step: f32,
     inv_step: f32,
     data_bytes: usize,
     times: usize,
-    slots: usize,
     consts: usize,
     channels: usize,
     ranges: usize,
@@ -112,6 +107,8 @@ struct Layout {
 pub struct CompressedClip {
     /// The clip's name.
     pub name: String,
+    /// The frame times: the block's, or computed once for a uniform grid (which stores none).
+    grid: Arc<Vec<f32>>,
     words: Arc<Vec<u32>>,
     first: usize,
     len: usize,
@@ -140,6 +137,11 @@ const INV_LEVELS: [f32; 32] = {
     }
     t
 };
+
+/// Frame times of a uniform grid: `start + i * step` (f32; builder and reader share it).
+pub(crate) fn uniform_times(start: f32, step: f32, frames: usize) -> Vec<f32> {
+    (0..frames).map(|i| start + i as f32 * step).collect()
+}
 
 /// The clip range and segment range of one component as the base and step of its values:
 /// a stored integer `q` decodes to `base + step * q`. The builder and the sampler share it.
@@ -223,8 +225,14 @@ impl CompressedClip {
                 got: words.len(),
             })?;
         let at = validate(all)?;
+        let grid = if at.uniform {
+            uniform_times(at.start, at.step, at.frames)
+        } else {
+            bytemuck::cast_slice(&all[at.times..at.times + at.frames]).to_vec()
+        };
         Ok(Self {
             name,
+            grid: Arc::new(grid),
             words,
             first,
             len,
@@ -269,15 +277,14 @@ impl CompressedClip {
 
     /// The frame times (seconds).
     pub fn times(&self) -> &[f32] {
-        bytemuck::cast_slice(&self.block()[self.at.times..self.at.times + self.at.frames])
+        &self.grid
     }
 
-    fn slots(&self) -> &[u32] {
-        &self.block()[self.at.slots..self.at.slots + 3 * self.at.bones]
-    }
-
-    fn consts(&self) -> &[f32] {
-        bytemuck::cast_slice(&self.block()[self.at.consts..self.at.consts + self.at.constants])
+    /// The constant channels: (bone, channel 0 T / 1 R / 2 S, values).
+    fn constants(&self) -> Constants<'_> {
+        Constants {
+            w: &self.block()[self.at.consts..self.at.consts + self.at.constants],
+        }
     }
 
     fn channels(&self) -> &[u32] {
@@ -331,11 +338,9 @@ impl CompressedClip {
     ) -> Result<(), JobError> {
         check_len("CompressedClip::sample rest", self.at.bones, rest.len())?;
         check_len("CompressedClip::sample output", self.at.bones, out.len())?;
-        let (slots, consts) = (self.slots(), self.consts());
-        for ((o, r), s) in out.iter_mut().zip(rest).zip(slots.chunks_exact(3)) {
-            o.translation = vec3_slot(s[0], consts, r.translation);
-            o.rotation = quat_slot(s[1], consts, r.rotation);
-            o.scale = vec3_slot(s[2], consts, r.scale);
+        out.copy_from_slice(rest);
+        for (bone, channel, v) in self.constants() {
+            set_constant(&mut out[bone], channel, v);
         }
         if self.at.animated == 0 {
             return Ok(());
@@ -355,14 +360,20 @@ impl CompressedClip {
 
     /// Samples one bone at `t` (its rest transform `rest`); `None` when `bone` is out of range.
     pub fn sample_bone(&self, bone: usize, rest: &Transform, t: f32) -> Option<Transform> {
-        let s = self.slots().get(3 * bone..3 * bone + 3)?;
-        let consts = self.consts();
-        let mut o = Transform {
-            translation: vec3_slot(s[0], consts, rest.translation),
-            rotation: quat_slot(s[1], consts, rest.rotation),
-            scale: vec3_slot(s[2], consts, rest.scale),
-        };
-        if s.iter().any(|s| s >> 30 == ANIMATED) {
+        if bone >= self.at.bones {
+            return None;
+        }
+        let mut o = *rest;
+        for (b, channel, v) in self.constants() {
+            if b == bone {
+                set_constant(&mut o, channel, v);
+            }
+        }
+        if self
+            .channels()
+            .iter()
+            .any(|&c| (c & 0xffff) as usize == bone)
+        {
             let mut decoder = self.decoder(t);
             for (a, &ch) in self.channels().iter().enumerate() {
                 if (ch & 0xffff) as usize != bone {
@@ -385,81 +396,51 @@ impl CompressedClip {
     /// it gives this clip's values at those keys (and, between them, the reference slerp
     /// instead of the runtime's approximation of it, within about 1e-7).
     pub fn to_clip(&self) -> Clip {
-        let bones = self.at.bones;
-        let mut tracks = vec![Track::default(); bones];
-        let consts = self.consts();
-        let times = self.times();
+        let mut tracks = vec![Track::default(); self.at.bones];
         let t0 = self.at.start;
-        for (bone, track) in tracks.iter_mut().enumerate() {
-            for c in 0..3 {
-                let slot = self.slots()[3 * bone + c];
-                let index = (slot & 0x3fff_ffff) as usize;
-                let (keys, step): (Vec<f32>, bool) = match slot >> 30 {
-                    CONSTANT => (vec![t0], false),
-                    ANIMATED => {
-                        let ch = self.channels()[index];
-                        let segs = self.segs();
-                        let data = self.data();
-                        let mut frames: Vec<usize> = Vec::new();
-                        for k in 0..self.at.segments {
-                            let seg = &data[segs[k] as usize..];
-                            let m = &seg[4 * index..4 * index + 4];
-                            let mask = u32::from_le_bytes([m[0], m[1], m[2], m[3]]);
-                            let first = k * (SEGMENT_FRAMES - 1);
-                            for j in 0..SEGMENT_FRAMES {
-                                if mask >> j & 1 == 1 && frames.last() != Some(&(first + j)) {
-                                    frames.push(first + j);
-                                }
-                            }
-                        }
-                        (
-                            frames.iter().map(|&f| times[f]).collect(),
-                            ch & (1 << 18) != 0,
-                        )
-                    }
-                    _ => continue,
-                };
-                let interpolation = if step {
-                    Interpolation::Step
-                } else {
-                    Interpolation::Linear
-                };
-                let value = |t: f32| {
-                    if slot >> 30 == CONSTANT {
-                        Transform {
-                            translation: vec3_slot(slot, consts, Vec3::ZERO),
-                            rotation: quat_slot(slot, consts, Quat::IDENTITY),
-                            scale: vec3_slot(slot, consts, Vec3::ONE),
-                        }
-                    } else {
-                        self.sample_bone(bone, &Transform::IDENTITY, t)
-                            .unwrap_or_default()
-                    }
-                };
-                match c {
-                    0 => {
-                        track.translation = Channel {
-                            interpolation,
-                            values: keys.iter().map(|&t| value(t).translation).collect(),
-                            times: keys,
-                        }
-                    }
-                    1 => {
-                        track.rotation = Channel {
-                            interpolation,
-                            values: keys.iter().map(|&t| value(t).rotation).collect(),
-                            times: keys,
-                        }
-                    }
-                    _ => {
-                        track.scale = Channel {
-                            interpolation,
-                            values: keys.iter().map(|&t| value(t).scale).collect(),
-                            times: keys,
-                        }
+        for (bone, channel, v) in self.constants() {
+            let mut t = Transform::IDENTITY;
+            set_constant(&mut t, channel, v);
+            set_channel(
+                &mut tracks[bone],
+                channel,
+                Interpolation::Linear,
+                vec![t0],
+                |_| t,
+            );
+        }
+        let times = self.times();
+        let segs = self.segs();
+        let data = self.data();
+        for (a, &ch) in self.channels().iter().enumerate() {
+            let mut keys: Vec<f32> = Vec::new();
+            for k in 0..self.at.segments {
+                let m = &data[segs[k] as usize + 4 * a..][..4];
+                let mask = u32::from_le_bytes([m[0], m[1], m[2], m[3]]);
+                let first = k * (SEGMENT_FRAMES - 1);
+                for j in 0..SEGMENT_FRAMES {
+                    if mask >> j & 1 == 1 && keys.last() != Some(&times[first + j]) {
+                        keys.push(times[first + j]);
                     }
                 }
             }
+            let bone = (ch & 0xffff) as usize;
+            let interpolation = if ch & (1 << 18) != 0 {
+                Interpolation::Step
+            } else {
+                Interpolation::Linear
+            };
+            let value = |t: f32| {
+                self.sample_bone(bone, &Transform::IDENTITY, t)
+                    .unwrap_or_default()
+            };
+            set_channel(
+                &mut tracks[bone],
+                (ch >> 16) & 3,
+                interpolation,
+                keys,
+                value,
+            );
         }
         Clip {
             name: self.name.clone(),
@@ -608,23 +589,68 @@ pub(crate) fn mix(rotation: bool, k0: [f32; 4], k1: [f32; 4], u: f32, drop: u32)
     }
 }
 
-#[inline]
-fn vec3_slot(slot: u32, consts: &[f32], rest: Vec3) -> Vec3 {
-    if slot >> 30 == CONSTANT {
-        let i = (slot & 0x3fff_ffff) as usize;
-        Vec3::new(consts[i], consts[i + 1], consts[i + 2])
-    } else {
-        rest
+/// Walks the constant channels of a validated block.
+struct Constants<'a> {
+    w: &'a [u32],
+}
+
+impl<'a> Iterator for Constants<'a> {
+    type Item = (usize, u32, &'a [f32]);
+
+    #[inline]
+    fn next(&mut self) -> Option<Self::Item> {
+        let (&id, rest) = self.w.split_first()?;
+        let n = if (id >> 16) & 3 == 1 { 4 } else { 3 };
+        let (v, rest) = rest.split_at(n.min(rest.len()));
+        self.w = rest;
+        Some((
+            (id & 0xffff) as usize,
+            (id >> 16) & 3,
+            bytemuck::cast_slice(v),
+        ))
     }
 }
 
 #[inline]
-fn quat_slot(slot: u32, consts: &[f32], rest: Quat) -> Quat {
-    if slot >> 30 == CONSTANT {
-        let i = (slot & 0x3fff_ffff) as usize;
-        Quat::from_xyzw(consts[i], consts[i + 1], consts[i + 2], consts[i + 3])
-    } else {
-        rest
+fn set_constant(o: &mut Transform, channel: u32, v: &[f32]) {
+    match (channel, v) {
+        (0, &[x, y, z, ..]) => o.translation = Vec3::new(x, y, z),
+        (1, &[x, y, z, w, ..]) => o.rotation = Quat::from_xyzw(x, y, z, w),
+        (_, &[x, y, z, ..]) => o.scale = Vec3::new(x, y, z),
+        _ => {}
+    }
+}
+
+/// Sets channel `c` of `track` to keys at `times` with values from `value`.
+fn set_channel(
+    track: &mut Track,
+    c: u32,
+    interpolation: Interpolation,
+    times: Vec<f32>,
+    value: impl Fn(f32) -> Transform,
+) {
+    match c {
+        0 => {
+            track.translation = Channel {
+                interpolation,
+                values: times.iter().map(|&t| value(t).translation).collect(),
+                times,
+            }
+        }
+        1 => {
+            track.rotation = Channel {
+                interpolation,
+                values: times.iter().map(|&t| value(t).rotation).collect(),
+                times,
+            }
+        }
+        _ => {
+            track.scale = Channel {
+                interpolation,
+                values: times.iter().map(|&t| value(t).scale).collect(),
+                times,
+            }
+        }
     }
 }
 
@@ -656,7 +682,7 @@ fn validate(w: &[u32]) -> Result<Layout, BlockError> {
         uniform: w[5] & UNIFORM != 0,
         start: f32_at(6),
         end: f32_at(7),
-        inv_step: f32_at(8),
+        step: f32_at(8),
         data_bytes: w[9] as usize,
         ..Default::default()
     };
@@ -687,8 +713,7 @@ fn validate(w: &[u32]) -> Result<Layout, BlockError> {
         o = o.saturating_add(n);
         here
     };
-    at.times = next(at.frames);
-    at.slots = next(at.bones.saturating_mul(3));
+    at.times = next(if at.uniform { 0 } else { at.frames });
     at.consts = next(at.constants);
     at.channels = next(at.animated);
     at.ranges = next(at.animated.saturating_mul(8));
@@ -700,7 +725,18 @@ fn validate(w: &[u32]) -> Result<Layout, BlockError> {
             got: w.len(),
         });
     }
-    let times: &[f32] = bytemuck::cast_slice(&w[at.times..at.times + at.frames]);
+    let stored: Vec<f32>;
+    let times: &[f32] = if at.uniform {
+        // No times stored: start, step and the computed end must agree.
+        if !(at.step.is_finite() && at.step > 0.0 && at.start.is_finite()) {
+            return Err(invalid(8, "a positive step on a uniform grid"));
+        }
+        stored = uniform_times(at.start, at.step, at.frames);
+        at.inv_step = 1.0 / at.step;
+        &stored
+    } else {
+        bytemuck::cast_slice(&w[at.times..at.times + at.frames])
+    };
     for (i, t) in times.iter().enumerate() {
         if !t.is_finite() || (i > 0 && *t <= times[i - 1]) {
             return Err(invalid(
@@ -715,45 +751,32 @@ fn validate(w: &[u32]) -> Result<Layout, BlockError> {
             "start and end equal to the first and last frame times",
         ));
     }
-    if at.uniform {
-        // The O(1) frame search is off by at most one frame: check that it is.
-        let even = at.inv_step.is_finite()
-            && at.inv_step > 0.0
-            && times
-                .iter()
-                .enumerate()
-                .all(|(i, t)| ((t - times[0]) * at.inv_step - i as f32).abs() < 0.5);
-        if !even {
+    if !at.uniform && w[8] != 0 {
+        return Err(invalid(8, "no step without a uniform grid"));
+    }
+    // Every (bone, channel) at most once, as a constant or an animated channel.
+    let mut seen = vec![false; 3 * at.bones];
+    let mut i = 0;
+    while i < at.constants {
+        let id = w[at.consts + i];
+        let (bone, channel) = ((id & 0xffff) as usize, (id >> 16) & 3);
+        let n = if channel == 1 { 4 } else { 3 };
+        if id >> 18 != 0 || channel > 2 || bone >= at.bones || i + 1 + n > at.constants {
             return Err(invalid(
-                8,
-                "frames evenly spaced at 1/step on a uniform grid",
+                at.consts + i,
+                "a constant naming a bone and T, R or S, with its values",
             ));
         }
-    }
-    let consts: &[f32] = bytemuck::cast_slice(&w[at.consts..at.consts + at.constants]);
-    if let Some(i) = consts.iter().position(|c| !c.is_finite()) {
-        return Err(invalid(at.consts + i, "finite constant values"));
+        if std::mem::replace(&mut seen[3 * bone + channel as usize], true) {
+            return Err(invalid(at.consts + i, "each bone's channel stored once"));
+        }
+        let v: &[f32] = bytemuck::cast_slice(&w[at.consts + i + 1..at.consts + i + 1 + n]);
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(invalid(at.consts + i + 1, "finite constant values"));
+        }
+        i += 1 + n;
     }
     let channels = &w[at.channels..at.channels + at.animated];
-    for i in 0..at.bones * 3 {
-        let s = w[at.slots + i];
-        let index = (s & 0x3fff_ffff) as usize;
-        let channel = (i % 3) as u32;
-        let ok = match s >> 30 {
-            REST => index == 0,
-            CONSTANT => index + if channel == 1 { 4 } else { 3 } <= at.constants,
-            ANIMATED => channels
-                .get(index)
-                .is_some_and(|&c| c & 0x3ffff == (i / 3) as u32 | channel << 16),
-            _ => false,
-        };
-        if !ok {
-            return Err(invalid(
-                at.slots + i,
-                "a rest, constant or animated slot that fits",
-            ));
-        }
-    }
     for (a, &c) in channels.iter().enumerate() {
         let (bone, channel) = ((c & 0xffff) as usize, (c >> 16) & 3);
         if c >> 19 != 0 || channel > 2 || bone >= at.bones {
@@ -762,11 +785,8 @@ fn validate(w: &[u32]) -> Result<Layout, BlockError> {
                 "a channel word naming a bone and T, R or S",
             ));
         }
-        if w[at.slots + 3 * bone + channel as usize] != ANIMATED << 30 | a as u32 {
-            return Err(invalid(
-                at.channels + a,
-                "the slot of an animated channel pointing back at it",
-            ));
+        if std::mem::replace(&mut seen[3 * bone + channel as usize], true) {
+            return Err(invalid(at.channels + a, "each bone's channel stored once"));
         }
     }
     let ranges: &[f32] = bytemuck::cast_slice(&w[at.ranges..at.ranges + 8 * at.animated]);
@@ -794,7 +814,7 @@ fn validate(w: &[u32]) -> Result<Layout, BlockError> {
             byte: s0,
             what,
         };
-        if s1 < s0 || s1 - s0 < header || s0 % 4 != 0 {
+        if s1 < s0 || s1 > at.data_bytes || s1 - s0 < header || s0 % 4 != 0 {
             return Err(err("a 4-aligned segment holding its header"));
         }
         let n = (at.frames - k * (SEGMENT_FRAMES - 1)).min(SEGMENT_FRAMES);

@@ -204,7 +204,10 @@ fn corrupted_blocks_are_refused_or_sample_safely() {
                 Ok(c) => {
                     accepted += 1;
                     for t in [-1.0, 0.0, 0.33, 0.5, 0.99, 5.0, f32::NAN] {
-                        c.sample(rest, t, &mut out).unwrap();
+                        // A changed bone count is a length error (the .snw reader checks
+                        // it against the skeleton); anything else samples.
+                        let r = c.sample(rest, t, &mut out);
+                        assert_eq!(r.is_ok(), c.bone_count() == rest.len());
                     }
                 }
             }

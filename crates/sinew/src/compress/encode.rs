@@ -4,8 +4,8 @@
 use glam::{Quat, Vec3};
 
 use crate::compressed::{
-    ANIMATED, CONSTANT, HEADER_WORDS, MAX_BITS, PADDING, SEGMENT_FRAMES, UNIFORM, comp_index,
-    dequant, mix, segment_header_bytes, stored_comps,
+    HEADER_WORDS, MAX_BITS, PADDING, SEGMENT_FRAMES, UNIFORM, comp_index, dequant, mix,
+    segment_header_bytes, stored_comps, uniform_times,
 };
 
 /// Smallest magnitude a dropped rotation component may reach in its segment.
@@ -346,22 +346,24 @@ pub(crate) fn segment_of(e: usize, frames: usize) -> usize {
 /// T R S per bone), in the layout [`crate::compressed`] describes.
 pub(crate) fn assemble(frames: &[f32], chans: &[Chan], encs: &[Enc], bones: usize) -> Vec<u32> {
     let f = frames.len();
-    let mut slots = vec![0u32; 3 * bones];
-    let mut consts: Vec<f32> = Vec::new();
+    let mut consts: Vec<u32> = Vec::new();
     let mut channels: Vec<u32> = Vec::new();
     let mut ranges: Vec<f32> = Vec::new();
     let mut animated: Vec<(&Chan, &Vec<SegEnc>)> = Vec::new();
     for (c, e) in chans.iter().zip(encs) {
-        let slot = &mut slots[3 * c.bone + c.kind as usize];
+        let id = c.bone as u32 | c.kind << 16;
         match e {
             Enc::Rest => {}
             Enc::Constant(v) => {
-                *slot = CONSTANT << 30 | consts.len() as u32;
-                consts.extend_from_slice(&v[..if c.kind == 1 { 4 } else { 3 }]);
+                consts.push(id);
+                consts.extend(
+                    v[..if c.kind == 1 { 4 } else { 3 }]
+                        .iter()
+                        .map(|x| x.to_bits()),
+                );
             }
             Enc::Animated(segs) => {
-                *slot = ANIMATED << 30 | channels.len() as u32;
-                channels.push(c.bone as u32 | c.kind << 16 | (c.step as u32) << 18);
+                channels.push(id | (c.step as u32) << 18);
                 ranges.extend_from_slice(&c.range);
                 animated.push((c, segs));
             }
@@ -396,17 +398,8 @@ pub(crate) fn assemble(frames: &[f32], chans: &[Chan], encs: &[Enc], bones: usiz
     }
     let data_bytes = data.len();
     data.resize((data_bytes + PADDING).div_ceil(4) * 4, 0);
-    let step = if f > 1 {
-        (frames[f - 1] - frames[0]) / (f - 1) as f32
-    } else {
-        0.0
-    };
-    let uniform = f > 2
-        && step > 0.0
-        && frames
-            .iter()
-            .enumerate()
-            .all(|(i, t)| ((t - frames[0]) / step - i as f32).abs() < 0.01);
+    let step = uniform_step(frames);
+    let uniform = step.is_some();
     let mut w = vec![0u32; HEADER_WORDS];
     w[0] = bones as u32;
     w[1] = f as u32;
@@ -416,11 +409,12 @@ pub(crate) fn assemble(frames: &[f32], chans: &[Chan], encs: &[Enc], bones: usiz
     w[5] = if uniform { UNIFORM } else { 0 };
     w[6] = frames[0].to_bits();
     w[7] = frames[f - 1].to_bits();
-    w[8] = if uniform { (1.0 / step).to_bits() } else { 0 };
+    w[8] = step.map_or(0, f32::to_bits);
     w[9] = data_bytes as u32;
-    w.extend(frames.iter().map(|t| t.to_bits()));
-    w.extend_from_slice(&slots);
-    w.extend(consts.iter().map(|c| c.to_bits()));
+    if !uniform {
+        w.extend(frames.iter().map(|t| t.to_bits()));
+    }
+    w.extend_from_slice(&consts);
     w.extend_from_slice(&channels);
     w.extend(ranges.iter().map(|r| r.to_bits()));
     w.extend_from_slice(&offsets);
@@ -429,6 +423,35 @@ pub(crate) fn assemble(frames: &[f32], chans: &[Chan], encs: &[Enc], bones: usiz
             .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])),
     );
     w
+}
+
+/// The step of `frames` when they are `start + i * step` exactly in f32 (the grid a
+/// uniform block computes instead of storing); see [`uniform_frames`].
+pub(crate) fn uniform_step(frames: &[f32]) -> Option<f32> {
+    let f = frames.len();
+    if f < 3 {
+        return None;
+    }
+    let step = (frames[f - 1] - frames[0]) / (f - 1) as f32;
+    (step > 0.0 && uniform_times(frames[0], step, f) == frames).then_some(step)
+}
+
+/// Key times that are evenly spaced to within 1e-4 of a step, replaced by the computed grid
+/// `start + i * step` (so the block need not store them); other times as they are.
+pub(crate) fn uniform_frames(frames: Vec<f32>) -> Vec<f32> {
+    let f = frames.len();
+    if f < 3 {
+        return frames;
+    }
+    let step = (frames[f - 1] - frames[0]) / (f - 1) as f32;
+    let grid = uniform_times(frames[0], step, f);
+    let even = step > 0.0
+        && grid.windows(2).all(|w| w[0] < w[1])
+        && grid
+            .iter()
+            .zip(&frames)
+            .all(|(g, t)| (g - t).abs() <= 1e-4 * step);
+    if even { grid } else { frames }
 }
 
 /// Packs integers LSB first.

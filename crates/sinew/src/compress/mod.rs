@@ -221,6 +221,7 @@ pub fn compress(
     let bones = skeleton.len();
     clip.validate(bones)?;
     let (frames, original) = frame_times(clip);
+    let frames = encode::uniform_frames(frames);
     let f = frames.len();
     if f.saturating_mul(2).saturating_mul(bones.max(1)) > MAX_SAMPLES {
         return Err(CompressError::TooLarge {
