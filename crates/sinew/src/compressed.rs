@@ -161,16 +161,39 @@ pub(crate) fn dequant(min: f32, extent: f32, smin: u8, sext: u8, bits: u32) -> (
 /// non-negative) one, or with `drop == 4` all four (normalised here).
 #[inline]
 pub(crate) fn rebuild(v: [f32; 4], drop: u32) -> Quat {
-    let w = (1.0 - (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]))
-        .max(0.0)
-        .sqrt();
+    if drop >= 4 {
+        return Quat::from_array(v).normalize();
+    }
+    place(
+        v,
+        (1.0 - (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]))
+            .max(0.0)
+            .sqrt(),
+        drop,
+    )
+}
+
+#[inline]
+fn place(v: [f32; 4], w: f32, drop: u32) -> Quat {
     match drop {
         0 => Quat::from_xyzw(w, v[0], v[1], v[2]),
         1 => Quat::from_xyzw(v[0], w, v[1], v[2]),
         2 => Quat::from_xyzw(v[0], v[1], w, v[2]),
-        3 => Quat::from_xyzw(v[0], v[1], v[2], w),
-        _ => Quat::from_array(v).normalize(),
+        _ => Quat::from_xyzw(v[0], v[1], v[2], w),
     }
+}
+
+/// [`rebuild`] of two keys at once (one SIMD square root for both); the same results.
+#[inline]
+pub(crate) fn rebuild2(k0: [f32; 4], k1: [f32; 4], drop: u32) -> (Quat, Quat) {
+    if drop == 4 {
+        return (rebuild(k0, 4), rebuild(k1, 4));
+    }
+    let d = |v: [f32; 4]| 1.0 - (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    let w = glam::Vec4::new(d(k0), d(k1), 0.0, 0.0)
+        .max(glam::Vec4::ZERO)
+        .sqrt();
+    (place(k0, w.x, drop), place(k1, w.y, drop))
 }
 
 /// Components stored per key: 3, or 4 for a rotation segment that keeps them all (`drop`
@@ -183,11 +206,7 @@ pub(crate) fn stored_comps(rotation: bool, drop: u32) -> usize {
 /// Index in xyzw of stored component `c`.
 #[inline]
 pub(crate) fn comp_index(rotation: bool, drop: u32, c: usize) -> usize {
-    if rotation && c as u32 >= drop {
-        c + 1
-    } else {
-        c
-    }
+    c + (rotation && c as u32 >= drop) as usize
 }
 
 /// `bits` bits at bit `pos` of `data` (LSB first). `pos / 8 + 4 <= data.len()` and
@@ -575,7 +594,7 @@ fn read_u64(data: &[u8], pos: usize) -> u64 {
 #[inline]
 pub(crate) fn mix(rotation: bool, k0: [f32; 4], k1: [f32; 4], u: f32, drop: u32) -> [f32; 4] {
     if rotation {
-        let (q0, q1) = (rebuild(k0, drop), rebuild(k1, drop));
+        let (q0, q1) = rebuild2(k0, k1, drop);
         if u <= 0.0 {
             q0.to_array()
         } else if u >= 1.0 {

@@ -65,6 +65,12 @@ fn too_big(what: &str) -> SnwError {
     }
 }
 
+/// A plain 32-bit value (any, `u32::MAX` included).
+fn value(n: usize, what: &str) -> Result<u32, SnwError> {
+    u32::try_from(n).map_err(|_| too_big(what))
+}
+
+/// A count or an index that may sit beside "none": below `u32::MAX`.
 fn count(n: usize, what: &str) -> Result<u32, SnwError> {
     u32::try_from(n)
         .ok()
@@ -87,7 +93,7 @@ pub fn write_snw(model: &Model, clips: &[CompressedClip]) -> Result<Vec<u8>, Snw
     });
     meta.u(count(model.bone_nodes.len(), "bone nodes")?);
     for &n in &model.bone_nodes {
-        meta.u(count(n, "a bone node")?);
+        meta.u(value(n, "a bone node")?);
     }
     sections.push((Kind::Meta, meta));
 
@@ -128,7 +134,7 @@ pub fn write_snw(model: &Model, clips: &[CompressedClip]) -> Result<Vec<u8>, Snw
         w.u(strings.add(&skin.name));
         w.u(count(skin.joints.len(), "skin joints")?);
         for &j in &skin.joints {
-            w.u(count(j, "a joint")?);
+            w.u(value(j, "a joint")?);
         }
         for ib in &skin.inverse_binds {
             w.f(&ib.to_cols_array());
@@ -145,7 +151,7 @@ pub fn write_snw(model: &Model, clips: &[CompressedClip]) -> Result<Vec<u8>, Snw
             Some(src) => {
                 w.u(1);
                 for s in src {
-                    w.u(count(s, "a source index")?);
+                    w.u(value(s, "a source index")?);
                 }
             }
             None => w.0.extend([0, 0, 0, 0]),
@@ -181,7 +187,7 @@ pub fn write_snw(model: &Model, clips: &[CompressedClip]) -> Result<Vec<u8>, Snw
                 s.face_start,
                 s.face_count,
             ]);
-            w.u(count(s.material, "a subset material")?);
+            w.u(value(s.material, "a subset material")?);
         }
         sections.push((Kind::Mesh, w));
     }

@@ -350,7 +350,11 @@ pub(crate) fn assemble(frames: &[f32], chans: &[Chan], encs: &[Enc], bones: usiz
     let mut channels: Vec<u32> = Vec::new();
     let mut ranges: Vec<f32> = Vec::new();
     let mut animated: Vec<(&Chan, &Vec<SegEnc>)> = Vec::new();
-    for (c, e) in chans.iter().zip(encs) {
+    // Animated channels grouped by kind (translations, rotations, scales): the sampler's
+    // branches on the kind then run in long predictable stretches.
+    let mut order: Vec<usize> = (0..chans.len()).collect();
+    order.sort_by_key(|&i| (matches!(encs[i], Enc::Animated(_)), chans[i].kind, i));
+    for (c, e) in order.iter().map(|&i| (&chans[i], &encs[i])) {
         let id = c.bone as u32 | c.kind << 16;
         match e {
             Enc::Rest => {}
