@@ -17,10 +17,12 @@
 //!
 //! Frames are cut into segments of up to [`SEGMENT_FRAMES`] frames, sharing their boundary
 //! frame. A segment holds, per animated channel: a `u32` mask of the frames kept (the first
-//! and last always), 4 × (min, extent) bytes narrowing the clip range, one byte with the bit
-//! count (low 5 bits, 0..=24) and for rotations the dropped component (bits 5..7, 4: none); then the
-//! kept keys' components, bit-packed LSB first, channel after channel. Rotations are stored
-//! as their three smallest components (the largest, made positive per segment, is rebuilt).
+//! and last always), 4 × (min, extent) bytes narrowing the clip range, and 3 bytes holding
+//! a bit count per component (5 bits each, 0..=24: each component of a segment gets the
+//! bits its own range needs) and for rotations the dropped component (at bit 20; 4: none);
+//! then the kept keys' components, bit-packed LSB first, channel after channel. Rotations are
+//! stored as their three smallest components (the largest, made positive per segment, is
+//! rebuilt).
 //!
 //! Sampling at any time finds the frame (O(1) on a uniform grid, a binary search otherwise),
 //! then per channel finds the kept keys around it with two bit scans and a popcount: forward,
@@ -203,6 +205,12 @@ pub(crate) fn stored_comps(rotation: bool, drop: u32) -> usize {
     if rotation && drop == 4 { 4 } else { 3 }
 }
 
+/// Bits of one key: the sum of the component bit counts in a bit-count word.
+#[inline]
+pub(crate) fn key_bits(bw: u32) -> usize {
+    ((bw & 31) + ((bw >> 5) & 31) + ((bw >> 10) & 31) + ((bw >> 15) & 31)) as usize
+}
+
 /// Index in xyzw of stored component `c`.
 #[inline]
 pub(crate) fn comp_index(rotation: bool, drop: u32, c: usize) -> usize {
@@ -221,7 +229,7 @@ fn read_bits(data: &[u8], pos: usize, bits: u32) -> u32 {
 /// Bytes of a segment's header for `animated` channels (masks, ranges, bit counts), padded
 /// to 4.
 pub(crate) fn segment_header_bytes(animated: usize) -> usize {
-    (13 * animated).div_ceil(4) * 4
+    (15 * animated).div_ceil(4) * 4
 }
 
 fn word(w: &[u32], i: usize) -> u32 {
@@ -483,7 +491,7 @@ impl CompressedClip {
             times: &self.times()[first..],
             masks: &data[..4 * a],
             seg_ranges: &data[4 * a..12 * a],
-            bits: &data[12 * a..13 * a],
+            bits: &data[12 * a..15 * a],
             keys: &data[segment_header_bytes(a)..],
             pos: 0,
             ranges: self.ranges(),
@@ -513,19 +521,23 @@ impl Decoder<'_> {
         u32::from_le_bytes([m[0], m[1], m[2], m[3]])
     }
 
+    /// Channel `a`'s bit counts word: 5 bits per component, the dropped component at 20.
+    #[inline]
+    fn bit_word(&self, a: usize) -> u32 {
+        let b = &self.bits[3 * a..3 * a + 3];
+        u32::from_le_bytes([b[0], b[1], b[2], 0])
+    }
+
     #[inline]
     fn skip(&mut self, a: usize) {
-        let byte = self.bits[a];
-        let comps = stored_comps(true, (byte >> 5) as u32);
-        self.pos += self.mask(a).count_ones() as usize * comps * (byte & 31) as usize;
+        self.pos += self.mask(a).count_ones() as usize * key_bits(self.bit_word(a));
     }
 
     /// Channel `a` (word `ch`) at the decoder's time, as xyz(w).
     #[inline]
     fn next(&mut self, a: usize, ch: u32) -> [f32; 4] {
         let m = self.mask(a);
-        let byte = self.bits[a];
-        let b = (byte & 31) as u32;
+        let bw = self.bit_word(a);
         let below = m & ((2u32 << self.j) - 1);
         let lo = 31 - below.leading_zeros();
         let hi = (m & !((2u32 << self.j) - 1)).trailing_zeros().min(31);
@@ -543,35 +555,40 @@ impl Decoder<'_> {
             ((self.t - t0) / (t1 - t0)).clamp(0.0, 1.0)
         };
         let rotation = (ch >> 16) & 3 == 1;
-        let drop = (byte >> 5) as u32;
+        let drop = bw >> 20;
         let comps = stored_comps(rotation, drop);
-        let stride = comps * b as usize;
+        let stride = key_bits(bw);
         let at = self.pos + (below.count_ones() as usize - 1) * stride;
         self.pos += m.count_ones() as usize * stride;
         let r = &self.ranges[8 * a..8 * a + 8];
         let sr = &self.seg_ranges[8 * a..8 * a + 8];
         let mut k0 = [0.0; 4];
         let mut k1 = [0.0; 4];
-        let lowmask = (1u64 << b) - 1;
         if stride <= 57 {
             // One 8-byte read per key holds all its components.
-            let (w0, w1) = (
+            let (mut w0, mut w1) = (
                 read_u64(self.keys, at) >> (at & 7),
                 read_u64(self.keys, at + stride) >> ((at + stride) & 7),
             );
             for c in 0..comps {
+                let b = (bw >> (5 * c)) & 31;
                 let comp = comp_index(rotation, drop, c);
                 let (base, step) = dequant(r[comp], r[4 + comp], sr[2 * c], sr[2 * c + 1], b);
-                let sh = c as u32 * b;
-                k0[c] = base + step * ((w0 >> sh) & lowmask) as f32;
-                k1[c] = base + step * ((w1 >> sh) & lowmask) as f32;
+                let low = (1u64 << b) - 1;
+                k0[c] = base + step * (w0 & low) as f32;
+                k1[c] = base + step * (w1 & low) as f32;
+                w0 >>= b;
+                w1 >>= b;
             }
         } else {
+            let mut off = 0;
             for c in 0..comps {
+                let b = (bw >> (5 * c)) & 31;
                 let comp = comp_index(rotation, drop, c);
                 let (base, step) = dequant(r[comp], r[4 + comp], sr[2 * c], sr[2 * c + 1], b);
-                k0[c] = base + step * read_bits(self.keys, at + c * b as usize, b) as f32;
-                k1[c] = base + step * read_bits(self.keys, at + stride + c * b as usize, b) as f32;
+                k0[c] = base + step * read_bits(self.keys, at + off, b) as f32;
+                k1[c] = base + step * read_bits(self.keys, at + stride + off, b) as f32;
+                off += b as usize;
             }
         }
         mix(rotation, k0, k1, u, drop)
@@ -848,15 +865,20 @@ fn validate(w: &[u32]) -> Result<Layout, BlockError> {
                     "masks keeping the first and last frame, none past the end",
                 ));
             }
-            let byte = seg[12 * at.animated + a];
-            let (b, drop) = (byte & 31, byte >> 5);
+            let p = &seg[12 * at.animated + 3 * a..][..3];
+            let bw = u32::from_le_bytes([p[0], p[1], p[2], 0]);
+            let drop = bw >> 20;
             let rotation = (c >> 16) & 3 == 1;
-            if b as u32 > MAX_BITS || drop > 4 || (!rotation && drop != 0) {
+            let comps = stored_comps(rotation, drop);
+            let bits_ok = (0..4).all(|i| {
+                let b = (bw >> (5 * i)) & 31;
+                b <= MAX_BITS && (i < comps as u32 || b == 0)
+            });
+            if !bits_ok || drop > 4 || (!rotation && drop != 0) {
                 return Err(err(
-                    "bit counts up to 24 and a dropped component only on rotations",
+                    "bit counts up to 24 (none for unused components) and a dropped component only on rotations",
                 ));
             }
-            let comps = stored_comps(rotation, drop as u32);
             let r = &seg[4 * at.animated + 8 * a..][..8];
             if r.chunks_exact(2).any(|p| p[0] as u32 + p[1] as u32 > 255)
                 || r[2 * comps..].iter().any(|&x| x != 0)
@@ -865,7 +887,7 @@ fn validate(w: &[u32]) -> Result<Layout, BlockError> {
                     "segment ranges inside the clip range, unused ones zero",
                 ));
             }
-            bits_total += m.count_ones() as usize * comps * b as usize;
+            bits_total += m.count_ones() as usize * key_bits(bw);
         }
         if header + bits_total.div_ceil(8) > s1 - s0 {
             return Err(err("room for every kept key"));

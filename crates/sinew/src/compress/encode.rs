@@ -42,8 +42,10 @@ pub(crate) enum Enc {
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct SegEnc {
     pub mask: u32,
-    /// Bit count, and the dropped component << 5.
-    pub byte: u8,
+    /// Bit count per stored component (unused ones 0).
+    pub bits: [u8; 4],
+    /// The dropped rotation component (4: none; 0 for vectors).
+    pub drop: u8,
     pub ranges: [u8; 8],
     /// Three integers per kept key.
     pub q: Vec<u32>,
@@ -212,10 +214,46 @@ impl Chan {
         let mut best_cost = usize::MAX;
         let mut q = vec![[0u32; 4]; n];
         let mut dk = vec![[0.0f32; 4]; n];
-        for bits in (0..=MAX_BITS).chain(std::iter::once(MAX_BITS)) {
-            let last = best.is_none() && bits == MAX_BITS;
-            if 2 * nc * bits as usize >= best_cost {
-                break;
+        // Each component's value range in this segment, and the widest.
+        let mut widths = [0.0f32; 4];
+        for (c, w) in widths.iter_mut().enumerate().take(nc) {
+            let i = self.stored(k, c);
+            *w = self.range[4 + i] * (1.0 / 255.0) * ranges[2 * c + 1] as f32;
+        }
+        let widest = widths.iter().copied().fold(0.0, f32::max);
+        // A ladder of quantisation steps, one per bit count of the widest component; each
+        // component takes the fewest bits whose step is no coarser.
+        for level in (0..=MAX_BITS).chain(std::iter::once(MAX_BITS)) {
+            let last = best.is_none() && level == MAX_BITS;
+            let step = if level == 0 {
+                widest
+            } else {
+                widest / ((1u64 << level) - 1) as f32
+            };
+            let mut bits = [0u32; 4];
+            for c in 0..nc {
+                let w = widths[c];
+                bits[c] = if last {
+                    MAX_BITS
+                } else {
+                    (0..=level)
+                        .find(|&b| {
+                            let s = if b == 0 {
+                                w
+                            } else {
+                                w / ((1u64 << b) - 1) as f32
+                            };
+                            s <= step
+                        })
+                        .unwrap_or(level)
+                };
+            }
+            let per_key: usize = bits.iter().map(|&b| b as usize).sum();
+            if 2 * per_key >= best_cost && !last {
+                if level > 0 {
+                    break;
+                }
+                continue;
             }
             let mut base = [(0.0, 0.0); 4];
             for (c, bc) in base.iter_mut().enumerate().take(nc) {
@@ -225,17 +263,17 @@ impl Chan {
                     self.range[4 + i],
                     ranges[2 * c],
                     ranges[2 * c + 1],
-                    bits,
+                    bits[c],
                 );
             }
-            let levels = if bits == 0 {
-                0.0
-            } else {
-                ((1u32 << bits) - 1) as f32
-            };
             for j in 0..n {
                 for c in 0..nc {
                     let (b0, st) = base[c];
+                    let levels = if bits[c] == 0 {
+                        0.0
+                    } else {
+                        ((1u64 << bits[c]) - 1) as f32
+                    };
                     let v = self.value(k, 2 * (f0 + j), self.stored(k, c));
                     let qi = if st > 0.0 {
                         ((v - b0) / st).round().clamp(0.0, levels)
@@ -258,12 +296,13 @@ impl Chan {
                 }
                 None => continue,
             };
-            let cost = mask.count_ones() as usize * nc * bits as usize;
+            let cost = mask.count_ones() as usize * per_key;
             if cost < best_cost || last {
                 best_cost = cost;
                 best = Some(SegEnc {
                     mask,
-                    byte: bits as u8 | (drop as u8) << 5,
+                    bits: bits.map(|b| b as u8),
+                    drop: drop as u8,
                     ranges,
                     q: (0..n)
                         .filter(|j| mask >> j & 1 == 1)
@@ -384,13 +423,21 @@ pub(crate) fn assemble(frames: &[f32], chans: &[Chan], encs: &[Enc], bones: usiz
             let s = &segs[k];
             data[start + 4 * i..start + 4 * i + 4].copy_from_slice(&s.mask.to_le_bytes());
             data[start + 4 * a + 8 * i..start + 4 * a + 8 * i + 8].copy_from_slice(&s.ranges);
-            data[start + 12 * a + i] = s.byte;
+            let bw = s
+                .bits
+                .iter()
+                .enumerate()
+                .fold(0u32, |w, (c, &b)| w | (b as u32) << (5 * c))
+                | (s.drop as u32) << 20;
+            data[start + 12 * a + 3 * i..start + 12 * a + 3 * i + 3]
+                .copy_from_slice(&bw.to_le_bytes()[..3]);
         }
         let mut bits = BitWriter::default();
         for (_, segs) in &animated {
             let s = &segs[k];
-            for &q in &s.q {
-                bits.push(q, (s.byte & 31) as u32);
+            let nc = s.q.len() / s.mask.count_ones().max(1) as usize;
+            for (i, &q) in s.q.iter().enumerate() {
+                bits.push(q, s.bits[i % nc.max(1)] as u32);
             }
         }
         data.extend_from_slice(&bits.finish());

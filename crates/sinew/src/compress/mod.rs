@@ -196,8 +196,10 @@ const AIM: f32 = 0.9;
 /// Budget share below which a channel is not tightened further (it is then at full
 /// precision: 2^-20 of the tolerance is below f32 resolution for any sane model).
 const MIN_SHARE: f32 = 1e-6;
+/// What a budget share is multiplied by when its channel is blamed.
+const TIGHTEN: f32 = 0.7;
 /// Rounds of measuring and tightening at most.
-const MAX_ROUNDS: usize = 40;
+const MAX_ROUNDS: usize = 60;
 
 /// Compresses clip `index` of `model` (see the module note).
 pub fn compress(
@@ -321,7 +323,7 @@ pub fn compress(
         let mut changed = false;
         for (i, k) in hit {
             if shares[i][k] > MIN_SHARE {
-                shares[i][k] *= 0.5;
+                shares[i][k] *= TIGHTEN;
                 dirty[i] = true;
                 changed = true;
             }
