@@ -71,6 +71,7 @@ pub fn settings(model: &Model, tolerance: Option<f32>, shell: Option<f32>) -> Se
     };
     if let Some(t) = tolerance {
         s.tolerance = t;
+        s.mesh_tolerance = Some(2.0 * t);
     }
     if let Some(d) = shell {
         s.shell = d;
@@ -89,10 +90,7 @@ pub fn compress_all(
     shell: Option<f32>,
     note: bool,
 ) -> Result<(Vec<CompressedClip>, Vec<Timed>)> {
-    let mut settings = settings(model, tolerance, shell);
-    if std::env::var("SINEW_NO_MESH").is_ok() {
-        settings.check_mesh = false;
-    }
+    let settings = settings(model, tolerance, shell);
     if note && !in_metres(model) && tolerance.is_none() {
         eprintln!(
             "note: {} units tall and no unit (or not metres): the default tolerance and shell distance are scaled to that height as if it were 1.8 m",
@@ -194,7 +192,7 @@ fn print_report(reports: &[Timed], s: &Settings, seconds: f64, json: bool) {
             })
             .collect();
         let v = serde_json::json!({
-            "tolerance": s.tolerance, "shell_distance": s.shell,
+            "tolerance": s.tolerance, "shell_distance": s.shell, "mesh_tolerance": s.mesh_tolerance,
             "raw_bytes": raw, "compressed_bytes": packed,
             "ratio": raw as f64 / packed.max(1) as f64,
             "after_constants_bytes": consts, "after_removal_bytes": removal,
@@ -204,8 +202,10 @@ fn print_report(reports: &[Timed], s: &Settings, seconds: f64, json: bool) {
         return;
     }
     println!(
-        "tolerance {:.3e}, shell distance {:.3e} (model units)",
-        s.tolerance, s.shell
+        "tolerance {:.3e}, shell distance {:.3e}, skinned vertices within {:.3e} (model units)",
+        s.tolerance,
+        s.shell,
+        s.mesh_tolerance.unwrap_or(f32::NAN)
     );
     println!(
         "{:<24} {:>6} {:>10} {:>10} {:>7} {:>10} {:>10} {:>10} {:>10} {:>7}",

@@ -177,12 +177,26 @@ pub(crate) fn rebuild(v: [f32; 4], drop: u32) -> Quat {
 
 #[inline]
 fn place(v: [f32; 4], w: f32, drop: u32) -> Quat {
-    match drop {
-        0 => Quat::from_xyzw(w, v[0], v[1], v[2]),
-        1 => Quat::from_xyzw(v[0], w, v[1], v[2]),
-        2 => Quat::from_xyzw(v[0], v[1], w, v[2]),
-        _ => Quat::from_xyzw(v[0], v[1], v[2], w),
-    }
+    // Selects, not branches: the dropped component changes from segment to segment.
+    let (d0, d1, d2) = (drop == 0, drop <= 1, drop <= 2);
+    Quat::from_xyzw(
+        if d0 { w } else { v[0] },
+        if d0 {
+            v[0]
+        } else if d1 {
+            w
+        } else {
+            v[1]
+        },
+        if d1 {
+            v[1]
+        } else if d2 {
+            w
+        } else {
+            v[2]
+        },
+        if d2 { v[2] } else { w },
+    )
 }
 
 /// [`rebuild`] of two keys at once (one SIMD square root for both); the same results.
@@ -226,10 +240,49 @@ fn read_bits(data: &[u8], pos: usize, bits: u32) -> u32 {
     (w >> (pos & 7)) & ((1u32 << bits) - 1)
 }
 
-/// Bytes of a segment's header for `animated` channels (masks, ranges, bit counts), padded
-/// to 4.
-pub(crate) fn segment_header_bytes(animated: usize) -> usize {
-    (15 * animated).div_ceil(4) * 4
+/// Bit 23 of a bit-count word: every frame of the segment is kept (no mask stored).
+pub(crate) const FULL: u32 = 1 << 23;
+
+/// One channel's header in one segment: `[bit counts, dropped component, FULL: 3 bytes]
+/// [kept-frame mask: 4 bytes, absent when FULL] [segment range: (min, extent) bytes per
+/// stored component]`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Head {
+    pub bw: u32,
+    pub mask: u32,
+    pub ranges: [u8; 8],
+    pub len: usize,
+}
+
+/// Parses the header at the start of `h` for a channel (`rotation` or not) in a segment of
+/// `n` frames; `None` when it runs past `h`.
+#[inline]
+pub(crate) fn head(h: &[u8], rotation: bool, n: usize) -> Option<Head> {
+    let b = h.get(..3)?;
+    let bw = u32::from_le_bytes([b[0], b[1], b[2], 0]);
+    let (mask, at) = if bw & FULL != 0 {
+        (if n >= 32 { u32::MAX } else { (1u32 << n) - 1 }, 3)
+    } else {
+        let m = h.get(3..7)?;
+        (u32::from_le_bytes([m[0], m[1], m[2], m[3]]), 7)
+    };
+    let comps = stored_comps(rotation, (bw >> 20) & 7);
+    let r = h.get(at..at + 2 * comps)?;
+    let mut ranges = [0u8; 8];
+    ranges[..2 * comps].copy_from_slice(r);
+    Some(Head {
+        bw,
+        mask,
+        ranges,
+        len: at + 2 * comps,
+    })
+}
+
+/// Where a segment's key bits start: after its header length word and its headers, padded
+/// to 4 bytes.
+#[inline]
+pub(crate) fn keys_start(header_len: usize) -> usize {
+    4 + header_len.div_ceil(4) * 4
 }
 
 fn word(w: &[u32], i: usize) -> u32 {
@@ -404,7 +457,7 @@ impl CompressedClip {
             let mut decoder = self.decoder(t);
             for (a, &ch) in self.channels().iter().enumerate() {
                 if (ch & 0xffff) as usize != bone {
-                    decoder.skip(a);
+                    decoder.skip(ch);
                     continue;
                 }
                 let v = decoder.next(a, ch);
@@ -442,9 +495,22 @@ impl CompressedClip {
         for (a, &ch) in self.channels().iter().enumerate() {
             let mut keys: Vec<f32> = Vec::new();
             for k in 0..self.at.segments {
-                let m = &data[segs[k] as usize + 4 * a..][..4];
-                let mask = u32::from_le_bytes([m[0], m[1], m[2], m[3]]);
+                let seg = &data[segs[k] as usize..];
+                let header_len = u32::from_le_bytes([seg[0], seg[1], seg[2], seg[3]]) as usize;
                 let first = k * (SEGMENT_FRAMES - 1);
+                let n = (self.at.frames - first).min(SEGMENT_FRAMES);
+                let mut at = 4;
+                let mut mask = 0;
+                for &c in &self.channels()[..=a] {
+                    let h = head(&seg[at..4 + header_len], (c >> 16) & 3 == 1, n).unwrap_or(Head {
+                        bw: 0,
+                        mask: 0,
+                        ranges: [0; 8],
+                        len: 0,
+                    });
+                    at += h.len;
+                    mask = h.mask;
+                }
                 for j in 0..SEGMENT_FRAMES {
                     if mask >> j & 1 == 1 && keys.last() != Some(&times[first + j]) {
                         keys.push(times[first + j]);
@@ -483,16 +549,19 @@ impl CompressedClip {
         let first = k * (SEGMENT_FRAMES - 1);
         let segs = self.segs();
         let data = &self.data()[segs[k] as usize..];
-        let a = self.at.animated;
+        let header_len = u32::from_le_bytes([data[0], data[1], data[2], data[3]]) as usize;
         Decoder {
             t: if s >= 1.0 { self.times()[f + 1] } else { t },
             s: if s >= 1.0 { 1.0 } else { s.clamp(0.0, 1.0) },
             j: (f - first) as u32,
+            full: {
+                let n = (self.at.frames - first).min(SEGMENT_FRAMES);
+                if n >= 32 { u32::MAX } else { (1u32 << n) - 1 }
+            },
             times: &self.times()[first..],
-            masks: &data[..4 * a],
-            seg_ranges: &data[4 * a..12 * a],
-            bits: &data[12 * a..15 * a],
-            keys: &data[segment_header_bytes(a)..],
+            heads: &data[4..4 + header_len],
+            hpos: 0,
+            keys: &data[keys_start(header_len)..],
             pos: 0,
             ranges: self.ranges(),
         }
@@ -505,39 +574,44 @@ struct Decoder<'a> {
     /// The fraction between the frame and the next.
     s: f32,
     j: u32,
+    /// The mask of a segment keeping every frame.
+    full: u32,
     times: &'a [f32],
-    masks: &'a [u8],
-    seg_ranges: &'a [u8],
-    bits: &'a [u8],
+    heads: &'a [u8],
+    hpos: usize,
     keys: &'a [u8],
     pos: usize,
     ranges: &'a [f32],
 }
 
 impl Decoder<'_> {
+    /// The next channel's header (channel word `ch`): bit counts, mask, and where its
+    /// segment ranges are in `heads`. The block was validated, so it is there.
     #[inline]
-    fn mask(&self, a: usize) -> u32 {
-        let m = &self.masks[4 * a..4 * a + 4];
-        u32::from_le_bytes([m[0], m[1], m[2], m[3]])
+    fn head(&mut self, ch: u32) -> (u32, u32, usize) {
+        let h = &self.heads[self.hpos..];
+        let bw = u32::from_le_bytes([h[0], h[1], h[2], 0]);
+        let (mask, at) = if bw & FULL != 0 {
+            (self.full, 3)
+        } else {
+            (u32::from_le_bytes([h[3], h[4], h[5], h[6]]), 7)
+        };
+        let comps = stored_comps((ch >> 16) & 3 == 1, (bw >> 20) & 7);
+        let r = self.hpos + at;
+        self.hpos = r + 2 * comps;
+        (bw, mask, r)
     }
 
-    /// Channel `a`'s bit counts word: 5 bits per component, the dropped component at 20.
     #[inline]
-    fn bit_word(&self, a: usize) -> u32 {
-        let b = &self.bits[3 * a..3 * a + 3];
-        u32::from_le_bytes([b[0], b[1], b[2], 0])
-    }
-
-    #[inline]
-    fn skip(&mut self, a: usize) {
-        self.pos += self.mask(a).count_ones() as usize * key_bits(self.bit_word(a));
+    fn skip(&mut self, ch: u32) {
+        let (bw, mask, _) = self.head(ch);
+        self.pos += mask.count_ones() as usize * key_bits(bw);
     }
 
     /// Channel `a` (word `ch`) at the decoder's time, as xyz(w).
     #[inline]
     fn next(&mut self, a: usize, ch: u32) -> [f32; 4] {
-        let m = self.mask(a);
-        let bw = self.bit_word(a);
+        let (bw, m, r_at) = self.head(ch);
         let below = m & ((2u32 << self.j) - 1);
         let lo = 31 - below.leading_zeros();
         let hi = (m & !((2u32 << self.j) - 1)).trailing_zeros().min(31);
@@ -555,13 +629,13 @@ impl Decoder<'_> {
             ((self.t - t0) / (t1 - t0)).clamp(0.0, 1.0)
         };
         let rotation = (ch >> 16) & 3 == 1;
-        let drop = bw >> 20;
+        let drop = (bw >> 20) & 7;
         let comps = stored_comps(rotation, drop);
         let stride = key_bits(bw);
         let at = self.pos + (below.count_ones() as usize - 1) * stride;
         self.pos += m.count_ones() as usize * stride;
         let r = &self.ranges[8 * a..8 * a + 8];
-        let sr = &self.seg_ranges[8 * a..8 * a + 8];
+        let sr = &self.heads[r_at..r_at + 2 * comps];
         let mut k0 = [0.0; 4];
         let mut k1 = [0.0; 4];
         if stride <= 57 {
@@ -842,7 +916,6 @@ fn validate(w: &[u32]) -> Result<Layout, BlockError> {
         ));
     }
     let data: &[u8] = bytemuck::cast_slice(&w[at.data..]);
-    let header = segment_header_bytes(at.animated);
     for k in 0..at.segments {
         let (s0, s1) = (segs[k] as usize, segs[k + 1] as usize);
         let err = |what| BlockError::Segment {
@@ -850,25 +923,32 @@ fn validate(w: &[u32]) -> Result<Layout, BlockError> {
             byte: s0,
             what,
         };
-        if s1 < s0 || s1 > at.data_bytes || s1 - s0 < header || s0 % 4 != 0 {
-            return Err(err("a 4-aligned segment holding its header"));
+        if s1 < s0 || s1 > at.data_bytes || s1 - s0 < 4 || s0 % 4 != 0 {
+            return Err(err("a 4-aligned segment holding its header length"));
         }
-        let n = (at.frames - k * (SEGMENT_FRAMES - 1)).min(SEGMENT_FRAMES);
         let seg = &data[s0..s1];
+        let header_len = u32::from_le_bytes([seg[0], seg[1], seg[2], seg[3]]) as usize;
+        if header_len > seg.len() - 4 {
+            return Err(err("headers inside the segment"));
+        }
+        let heads = &seg[4..4 + header_len];
+        let n = (at.frames - k * (SEGMENT_FRAMES - 1)).min(SEGMENT_FRAMES);
         let mut bits_total = 0usize;
-        for (a, &c) in channels.iter().enumerate() {
-            let m =
-                u32::from_le_bytes([seg[4 * a], seg[4 * a + 1], seg[4 * a + 2], seg[4 * a + 3]]);
+        let mut hpos = 0;
+        for &c in channels {
+            let rotation = (c >> 16) & 3 == 1;
+            let Some(h) = head(&heads[hpos..], rotation, n) else {
+                return Err(err("a header for every animated channel"));
+            };
+            hpos += h.len;
             let must = 1 | 1u32 << (n - 1);
-            if m & must != must || (n < 32 && m >> n != 0) {
+            if h.mask & must != must || (n < 32 && h.mask >> n != 0) {
                 return Err(err(
                     "masks keeping the first and last frame, none past the end",
                 ));
             }
-            let p = &seg[12 * at.animated + 3 * a..][..3];
-            let bw = u32::from_le_bytes([p[0], p[1], p[2], 0]);
-            let drop = bw >> 20;
-            let rotation = (c >> 16) & 3 == 1;
+            let bw = h.bw;
+            let drop = (bw >> 20) & 7;
             let comps = stored_comps(rotation, drop);
             let bits_ok = (0..4).all(|i| {
                 let b = (bw >> (5 * i)) & 31;
@@ -879,17 +959,18 @@ fn validate(w: &[u32]) -> Result<Layout, BlockError> {
                     "bit counts up to 24 (none for unused components) and a dropped component only on rotations",
                 ));
             }
-            let r = &seg[4 * at.animated + 8 * a..][..8];
-            if r.chunks_exact(2).any(|p| p[0] as u32 + p[1] as u32 > 255)
-                || r[2 * comps..].iter().any(|&x| x != 0)
+            if h.ranges
+                .chunks_exact(2)
+                .any(|p| p[0] as u32 + p[1] as u32 > 255)
             {
-                return Err(err(
-                    "segment ranges inside the clip range, unused ones zero",
-                ));
+                return Err(err("segment ranges inside the clip range"));
             }
-            bits_total += m.count_ones() as usize * key_bits(bw);
+            bits_total += h.mask.count_ones() as usize * key_bits(bw);
         }
-        if header + bits_total.div_ceil(8) > s1 - s0 {
+        if hpos != header_len {
+            return Err(err("headers filling exactly their length"));
+        }
+        if keys_start(header_len) + bits_total.div_ceil(8) > seg.len() {
             return Err(err("room for every kept key"));
         }
     }

@@ -52,7 +52,7 @@ fn demo_clips_meet_the_tolerance_at_240_hz() {
         assert!(e <= s.tolerance, "clip {i}: {e} > {}", s.tolerance);
         assert!(report.compressed_bytes < report.raw_bytes / 4, "{report:?}");
         assert!(report.virtual_error.max <= s.tolerance);
-        assert!(report.mesh_error.unwrap().max <= s.tolerance);
+        assert!(report.mesh_error.unwrap().max <= s.mesh_tolerance.unwrap());
     }
 }
 
@@ -122,7 +122,7 @@ fn huge_and_tiny_ranges_constant_step_and_one_key_channels() {
     let s = Settings {
         tolerance: 1e-4,
         shell: 0.03,
-        check_mesh: true,
+        mesh_tolerance: Some(2e-4),
     };
     let (c, report) = compress(&model, 0, &s).unwrap();
     let e = worst_error(&model, &model.clips[0], &c, s.shell);

@@ -4,8 +4,8 @@
 use glam::{Quat, Vec3};
 
 use crate::compressed::{
-    HEADER_WORDS, MAX_BITS, PADDING, SEGMENT_FRAMES, UNIFORM, comp_index, dequant, mix,
-    segment_header_bytes, stored_comps, uniform_times,
+    FULL, HEADER_WORDS, MAX_BITS, PADDING, SEGMENT_FRAMES, UNIFORM, comp_index, dequant, mix,
+    stored_comps, uniform_times,
 };
 
 /// Smallest magnitude a dropped rotation component may reach in its segment.
@@ -417,21 +417,30 @@ pub(crate) fn assemble(frames: &[f32], chans: &[Chan], encs: &[Enc], bones: usiz
     let mut data: Vec<u8> = Vec::new();
     let mut offsets = vec![0u32];
     for k in 0..segments {
-        let start = data.len();
-        data.resize(start + segment_header_bytes(a), 0);
-        for (i, (_, segs)) in animated.iter().enumerate() {
+        let n = segment_frames(k, f).1;
+        let full = if n == 32 { u32::MAX } else { (1u32 << n) - 1 };
+        let mut heads: Vec<u8> = Vec::new();
+        for (c, segs) in &animated {
             let s = &segs[k];
-            data[start + 4 * i..start + 4 * i + 4].copy_from_slice(&s.mask.to_le_bytes());
-            data[start + 4 * a + 8 * i..start + 4 * a + 8 * i + 8].copy_from_slice(&s.ranges);
-            let bw = s
+            let nc = stored_comps(c.kind == 1, s.drop as u32);
+            let mut bw = s
                 .bits
                 .iter()
                 .enumerate()
                 .fold(0u32, |w, (c, &b)| w | (b as u32) << (5 * c))
                 | (s.drop as u32) << 20;
-            data[start + 12 * a + 3 * i..start + 12 * a + 3 * i + 3]
-                .copy_from_slice(&bw.to_le_bytes()[..3]);
+            if s.mask == full {
+                bw |= FULL;
+            }
+            heads.extend_from_slice(&bw.to_le_bytes()[..3]);
+            if s.mask != full {
+                heads.extend_from_slice(&s.mask.to_le_bytes());
+            }
+            heads.extend_from_slice(&s.ranges[..2 * nc]);
         }
+        data.extend_from_slice(&(heads.len() as u32).to_le_bytes());
+        data.extend_from_slice(&heads);
+        data.resize(data.len().div_ceil(4) * 4, 0);
         let mut bits = BitWriter::default();
         for (_, segs) in &animated {
             let s = &segs[k];

@@ -93,7 +93,7 @@ impl<'a> Checker<'a> {
             .collect();
         let frames = times.len().div_ceil(2);
         let mut meshes = Vec::new();
-        if settings.check_mesh {
+        if settings.mesh_tolerance.is_some() {
             for mesh in &model.meshes {
                 let Some(skin) = mesh.skin.filter(|_| mesh.is_skinned()) else {
                     continue;
@@ -217,6 +217,7 @@ impl<'a> Checker<'a> {
         clip: &CompressedClip,
         rest: &[Transform],
         target: f32,
+        mesh_target: Option<f32>,
     ) -> Vec<(usize, usize)> {
         self.sample(clip, rest);
         let b = self.bones.max(1);
@@ -225,7 +226,7 @@ impl<'a> Checker<'a> {
             .map(|i| (i % b, i / b))
             .collect();
         self.each_mesh_error(|bones, e, err| {
-            if err > target {
+            if mesh_target.is_some_and(|m| err > m) {
                 out.extend(bones.iter().map(|&bone| (bone, e)));
             }
         });

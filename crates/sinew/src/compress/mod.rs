@@ -43,8 +43,11 @@ pub struct Settings {
     pub tolerance: f32,
     /// Distance of the virtual vertices from each joint, model units.
     pub shell: f32,
-    /// Also check the model's skinned vertices at every key time (and tighten for them).
-    pub check_mesh: bool,
+    /// Largest error of the model's skinned vertices at every key time, model units (they
+    /// are checked and tightened for too); `None`: not checked. Vertices farther from their
+    /// joints than the shell distance move more than the virtual ones, so the default is
+    /// twice the tolerance.
+    pub mesh_tolerance: Option<f32>,
 }
 
 impl Default for Settings {
@@ -53,7 +56,7 @@ impl Default for Settings {
         Self {
             tolerance: 1e-4,
             shell: 0.03,
-            check_mesh: true,
+            mesh_tolerance: Some(2e-4),
         }
     }
 }
@@ -66,7 +69,7 @@ impl Settings {
         Self {
             tolerance: 1e-4 * k,
             shell: 0.03 * k,
-            check_mesh: true,
+            mesh_tolerance: Some(2e-4 * k),
         }
     }
 }
@@ -210,6 +213,7 @@ pub fn compress(
     for (what, value) in [
         ("tolerance", settings.tolerance),
         ("shell distance", settings.shell),
+        ("mesh tolerance", settings.mesh_tolerance.unwrap_or(1.0)),
     ] {
         if !(value.is_finite() && value > 0.0) {
             return Err(CompressError::Setting { what, value });
@@ -283,7 +287,7 @@ pub fn compress(
         let block = assemble(&frames, &chans, &encs, bones);
         let len = block.len();
         let out = CompressedClip::from_block(clip.name.clone(), Arc::new(block), 0, len)?;
-        let over = checker.over(&out, rest, target);
+        let over = checker.over(&out, rest, target, settings.mesh_tolerance.map(|m| m * AIM));
         if over.is_empty() || rounds >= MAX_ROUNDS {
             break out;
         }
