@@ -8,7 +8,7 @@
 //! | words | what |
 //! |---|---|
 //! | 16 | header: bones, frames F, animated channels A, segments S, constant words C, flags, start, end, 1/step, data bytes, 6 reserved |
-//! | F or 0 | frame times (f32 seconds, strictly increasing: the clip's key times); none on a uniform grid (flag 1), whose times are `start + i * step` |
+//! | F, ⌈F/2⌉ or 0 | frame times (f32 seconds, strictly increasing: the clip's key times); on a grid within a step of `start + i * step` (flag 2), 16-bit offsets from it in units of `step / 32768`; none on a uniform grid (flag 1) |
 //! | C | constant channels: `bone \| channel << 16` (channel 0 T, 1 R, 2 S), then 3 values (4 for R) |
 //! | A | animated channel: `bone \| channel << 16 \| step << 18` |
 //! | 8 × A | per animated channel its clip range: min\[4\], extent\[4\] (f32) |
@@ -50,6 +50,9 @@ pub const PADDING: usize = 8;
 
 /// Grid flag: frames are evenly spaced.
 pub(crate) const UNIFORM: u32 = 1;
+/// Grid flag: frames are within a step of `start + i * step` and stored as 16-bit offsets
+/// from it, in units of `step / 32768`.
+pub(crate) const JITTER: u32 = 2;
 
 /// What is wrong with a compressed clip's block, and where (a word or byte offset in it).
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -91,6 +94,7 @@ struct Layout {
     segments: usize,
     constants: usize,
     uniform: bool,
+    jitter: bool,
     start: f32,
     end: f32,
     step: f32,
@@ -143,6 +147,20 @@ const INV_LEVELS: [f32; 32] = {
 /// Frame times of a uniform grid: `start + i * step` (f32; builder and reader share it).
 pub(crate) fn uniform_times(start: f32, step: f32, frames: usize) -> Vec<f32> {
     (0..frames).map(|i| start + i as f32 * step).collect()
+}
+
+/// Frame times of a jittered grid: `start + i * step + d[i] * step / 32768` (f32; builder
+/// and reader share it).
+pub(crate) fn jitter_times(start: f32, step: f32, d: impl Iterator<Item = i16>) -> Vec<f32> {
+    let unit = step * (1.0 / 32768.0);
+    d.enumerate()
+        .map(|(i, d)| start + i as f32 * step + d as f32 * unit)
+        .collect()
+}
+
+/// The 16-bit offsets of a jittered grid, two per word (low half first).
+fn jitter_offsets(w: &[u32], frames: usize) -> impl Iterator<Item = i16> + '_ {
+    (0..frames).map(move |i| (w[i / 2] >> (16 * (i % 2))) as u16 as i16)
 }
 
 /// The clip range and segment range of one component as the base and step of its values:
@@ -307,6 +325,12 @@ impl CompressedClip {
         let at = validate(all)?;
         let grid = if at.uniform {
             uniform_times(at.start, at.step, at.frames)
+        } else if at.jitter {
+            jitter_times(
+                at.start,
+                at.step,
+                jitter_offsets(&all[at.times..], at.frames),
+            )
         } else {
             bytemuck::cast_slice(&all[at.times..at.times + at.frames]).to_vec()
         };
@@ -394,7 +418,7 @@ impl CompressedClip {
         if t >= ts[n - 1] {
             return (n - 2, 1.0);
         }
-        let mut f = if self.at.uniform {
+        let mut f = if self.at.uniform || self.at.jitter {
             (((t - ts[0]) * self.at.inv_step) as usize).min(n - 2)
         } else {
             ts.partition_point(|&k| k <= t).saturating_sub(1).min(n - 2)
@@ -790,6 +814,7 @@ fn validate(w: &[u32]) -> Result<Layout, BlockError> {
         segments: w[3] as usize,
         constants: w[4] as usize,
         uniform: w[5] & UNIFORM != 0,
+        jitter: w[5] & JITTER != 0,
         start: f32_at(6),
         end: f32_at(7),
         step: f32_at(8),
@@ -813,7 +838,10 @@ fn validate(w: &[u32]) -> Result<Layout, BlockError> {
     if at.segments != expected_segments {
         return Err(invalid(3, "one segment per 31 frame intervals"));
     }
-    if w[5] & !UNIFORM != 0 || w[10..HEADER_WORDS].iter().any(|&x| x != 0) {
+    if w[5] & !(UNIFORM | JITTER) != 0
+        || w[5] == UNIFORM | JITTER
+        || w[10..HEADER_WORDS].iter().any(|&x| x != 0)
+    {
         return Err(invalid(5, "known flags and zero reserved words"));
     }
     // Array offsets, saturating: a wrong count shows as a size mismatch, never an overflow.
@@ -823,7 +851,13 @@ fn validate(w: &[u32]) -> Result<Layout, BlockError> {
         o = o.saturating_add(n);
         here
     };
-    at.times = next(if at.uniform { 0 } else { at.frames });
+    at.times = next(if at.uniform {
+        0
+    } else if at.jitter {
+        at.frames.div_ceil(2)
+    } else {
+        at.frames
+    });
     at.consts = next(at.constants);
     at.channels = next(at.animated);
     at.ranges = next(at.animated.saturating_mul(8));
@@ -844,6 +878,13 @@ fn validate(w: &[u32]) -> Result<Layout, BlockError> {
         stored = uniform_times(at.start, at.step, at.frames);
         at.inv_step = 1.0 / at.step;
         &stored
+    } else if at.jitter {
+        if !(at.step.is_finite() && at.step > 0.0 && at.start.is_finite()) {
+            return Err(invalid(8, "a positive step on a jittered grid"));
+        }
+        stored = jitter_times(at.start, at.step, jitter_offsets(&w[at.times..], at.frames));
+        at.inv_step = 1.0 / at.step;
+        &stored
     } else {
         bytemuck::cast_slice(&w[at.times..at.times + at.frames])
     };
@@ -861,7 +902,7 @@ fn validate(w: &[u32]) -> Result<Layout, BlockError> {
             "start and end equal to the first and last frame times",
         ));
     }
-    if !at.uniform && w[8] != 0 {
+    if !at.uniform && !at.jitter && w[8] != 0 {
         return Err(invalid(8, "no step without a uniform grid"));
     }
     // Every (bone, channel) at most once, as a constant or an animated channel.

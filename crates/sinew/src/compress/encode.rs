@@ -4,8 +4,8 @@
 use glam::{Quat, Vec3};
 
 use crate::compressed::{
-    FULL, HEADER_WORDS, MAX_BITS, PADDING, SEGMENT_FRAMES, UNIFORM, comp_index, dequant, mix,
-    stored_comps, uniform_times,
+    FULL, HEADER_WORDS, JITTER, MAX_BITS, PADDING, SEGMENT_FRAMES, UNIFORM, comp_index, dequant,
+    jitter_times, mix, stored_comps, uniform_times,
 };
 
 /// Smallest magnitude a dropped rotation component may reach in its segment.
@@ -383,7 +383,13 @@ pub(crate) fn segment_of(e: usize, frames: usize) -> usize {
 
 /// The block of a clip with frame times `frames` and channel encodings `encs` (bone-major,
 /// T R S per bone), in the layout [`crate::compressed`] describes.
-pub(crate) fn assemble(frames: &[f32], chans: &[Chan], encs: &[Enc], bones: usize) -> Vec<u32> {
+pub(crate) fn assemble(
+    frames: &[f32],
+    grid: &Grid,
+    chans: &[Chan],
+    encs: &[Enc],
+    bones: usize,
+) -> Vec<u32> {
     let f = frames.len();
     let mut consts: Vec<u32> = Vec::new();
     let mut channels: Vec<u32> = Vec::new();
@@ -458,21 +464,29 @@ pub(crate) fn assemble(frames: &[f32], chans: &[Chan], encs: &[Enc], bones: usiz
     }
     let data_bytes = data.len();
     data.resize((data_bytes + PADDING).div_ceil(4) * 4, 0);
-    let step = uniform_step(frames);
-    let uniform = step.is_some();
     let mut w = vec![0u32; HEADER_WORDS];
     w[0] = bones as u32;
     w[1] = f as u32;
     w[2] = a as u32;
     w[3] = segments as u32;
     w[4] = consts.len() as u32;
-    w[5] = if uniform { UNIFORM } else { 0 };
+    let (flags, step) = match grid {
+        Grid::Explicit => (0, 0.0),
+        Grid::Uniform(s) => (UNIFORM, *s),
+        Grid::Jitter(s, _) => (JITTER, *s),
+    };
+    w[5] = flags;
     w[6] = frames[0].to_bits();
     w[7] = frames[f - 1].to_bits();
-    w[8] = step.map_or(0, f32::to_bits);
+    w[8] = if flags == 0 { 0 } else { step.to_bits() };
     w[9] = data_bytes as u32;
-    if !uniform {
-        w.extend(frames.iter().map(|t| t.to_bits()));
+    match grid {
+        Grid::Explicit => w.extend(frames.iter().map(|t| t.to_bits())),
+        Grid::Uniform(_) => {}
+        Grid::Jitter(_, d) => w
+            .extend(d.chunks(2).map(|p| {
+                p[0] as u16 as u32 | (p.get(1).copied().unwrap_or(0) as u16 as u32) << 16
+            })),
     }
     w.extend_from_slice(&consts);
     w.extend_from_slice(&channels);
@@ -485,33 +499,55 @@ pub(crate) fn assemble(frames: &[f32], chans: &[Chan], encs: &[Enc], bones: usiz
     w
 }
 
-/// The step of `frames` when they are `start + i * step` exactly in f32 (the grid a
-/// uniform block computes instead of storing); see [`uniform_frames`].
-pub(crate) fn uniform_step(frames: &[f32]) -> Option<f32> {
-    let f = frames.len();
-    if f < 3 {
-        return None;
-    }
-    let step = (frames[f - 1] - frames[0]) / (f - 1) as f32;
-    (step > 0.0 && uniform_times(frames[0], step, f) == frames).then_some(step)
+/// How a clip's frame times are stored (see [`crate::compressed`]).
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Grid {
+    /// Every time as f32.
+    Explicit,
+    /// `start + i * step`: nothing stored.
+    Uniform(f32),
+    /// `start + i * step + d[i] * step / 32768`: 16 bits a frame.
+    Jitter(f32, Vec<i16>),
 }
 
-/// Key times that are evenly spaced to within 1e-4 of a step, replaced by the computed grid
-/// `start + i * step` (so the block need not store them); other times as they are.
-pub(crate) fn uniform_frames(frames: Vec<f32>) -> Vec<f32> {
+/// The frame times the block will hold and how: a grid evenly spaced to within 1e-4 of a
+/// step becomes exactly `start + i * step`; one within a step of it keeps each time to
+/// 1/65536 of a step (16-bit offsets); otherwise the times as they are.
+pub(crate) fn grid(frames: Vec<f32>) -> (Vec<f32>, Grid) {
     let f = frames.len();
     if f < 3 {
-        return frames;
+        return (frames, Grid::Explicit);
     }
     let step = (frames[f - 1] - frames[0]) / (f - 1) as f32;
-    let grid = uniform_times(frames[0], step, f);
-    let even = step > 0.0
-        && grid.windows(2).all(|w| w[0] < w[1])
-        && grid
+    if !(step > 0.0 && step.is_finite()) {
+        return (frames, Grid::Explicit);
+    }
+    let increasing = |v: &[f32]| v.windows(2).all(|w| w[0] < w[1]);
+    let even = uniform_times(frames[0], step, f);
+    if increasing(&even)
+        && even
             .iter()
             .zip(&frames)
-            .all(|(g, t)| (g - t).abs() <= 1e-4 * step);
-    if even { grid } else { frames }
+            .all(|(g, t)| (g - t).abs() <= 1e-4 * step)
+    {
+        return (even, Grid::Uniform(step));
+    }
+    let unit = step * (1.0 / 32768.0);
+    let d: Option<Vec<i16>> = even
+        .iter()
+        .zip(&frames)
+        .map(|(g, t)| {
+            let d = ((t - g) / unit).round();
+            (d.abs() <= 32767.0).then_some(d as i16)
+        })
+        .collect();
+    if let Some(d) = d {
+        let times = jitter_times(frames[0], step, d.iter().copied());
+        if increasing(&times) && times[0] == frames[0] {
+            return (times, Grid::Jitter(step, d));
+        }
+    }
+    (frames, Grid::Explicit)
 }
 
 /// Packs integers LSB first.

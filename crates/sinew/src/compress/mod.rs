@@ -227,7 +227,7 @@ pub fn compress(
     let bones = skeleton.len();
     clip.validate(bones)?;
     let (frames, original) = frame_times(clip);
-    let frames = encode::uniform_frames(frames);
+    let (frames, grid) = encode::grid(frames);
     let f = frames.len();
     if f.saturating_mul(2).saturating_mul(bones.max(1)) > MAX_SAMPLES {
         return Err(CompressError::TooLarge {
@@ -284,7 +284,7 @@ pub fn compress(
                 dirty[i] = false;
             }
         }
-        let block = assemble(&frames, &chans, &encs, bones);
+        let block = assemble(&frames, &grid, &chans, &encs, bones);
         let len = block.len();
         let out = CompressedClip::from_block(clip.name.clone(), Arc::new(block), 0, len)?;
         let over = checker.over(&out, rest, target, settings.mesh_tolerance.map(|m| m * AIM));
