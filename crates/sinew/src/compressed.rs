@@ -11,7 +11,7 @@
 //! | F, ⌈F/2⌉ or 0 | frame times (f32 seconds, strictly increasing: the clip's key times); on a grid within a step of `start + i * step` (flag 2), 16-bit offsets from it in units of `step / 32768`; none on a uniform grid (flag 1) |
 //! | C | constant channels: `bone \| channel << 16` (channel 0 T, 1 R, 2 S), then 3 values (4 for R) |
 //! | A | animated channel: `bone \| channel << 16 \| step << 18` |
-//! | 8 × A | per animated channel its clip range: min\[4\], extent\[4\] (f32) |
+//! | 6 per T/S, 2 per R | per animated channel its clip range: for T and S min\[3\], extent\[3\] (f32); for R, bytes min\[4\], extent\[4\] in 255ths of \[-1, 1\] |
 //! | S + 1 | byte offset of each segment in the data (the last is the data length) |
 //! | ⌈(bytes + 8) / 4⌉ | data: the segments, then 8 bytes of padding for unaligned reads |
 //!
@@ -104,6 +104,7 @@ struct Layout {
     consts: usize,
     channels: usize,
     ranges: usize,
+    range_end: usize,
     segs: usize,
     data: usize,
 }
@@ -296,6 +297,48 @@ pub(crate) fn head(h: &[u8], rotation: bool, n: usize) -> Option<Head> {
     })
 }
 
+/// Bytes of a channel's clip range: 8 for a rotation, 24 for a vector.
+#[inline]
+pub(crate) fn range_bytes(rotation: bool) -> usize {
+    if rotation { 8 } else { 24 }
+}
+
+/// A rotation clip range component from its bytes: (min, extent) in 255ths of [-1, 1].
+#[inline]
+pub(crate) fn rotation_range(min: u8, extent: u8) -> (f32, f32) {
+    (
+        -1.0 + (2.0 / 255.0) * min as f32,
+        (2.0 / 255.0) * extent as f32,
+    )
+}
+
+/// Component `comp`'s clip range (min, extent) from a channel's range bytes `r`.
+#[inline]
+fn component_range(r: &[u8], rotation: bool, comp: usize) -> (f32, f32) {
+    if rotation {
+        rotation_range(r[comp], r[4 + comp])
+    } else {
+        let f = |i: usize| f32::from_le_bytes([r[4 * i], r[4 * i + 1], r[4 * i + 2], r[4 * i + 3]]);
+        (f(comp), f(3 + comp))
+    }
+}
+
+/// A channel's clip range (min\[4\], extent\[4\]) from its bytes at the start of `r`.
+#[inline]
+fn clip_range(r: &[u8], rotation: bool) -> [f32; 8] {
+    let mut out = [0.0; 8];
+    if rotation {
+        for c in 0..4 {
+            (out[c], out[4 + c]) = rotation_range(r[c], r[4 + c]);
+        }
+    } else {
+        for (i, c) in [0, 1, 2, 4, 5, 6].into_iter().enumerate() {
+            out[c] = f32::from_le_bytes([r[4 * i], r[4 * i + 1], r[4 * i + 2], r[4 * i + 3]]);
+        }
+    }
+    out
+}
+
 /// Where a segment's key bits start: after its header length word and its headers, padded
 /// to 4 bytes.
 #[inline]
@@ -395,8 +438,8 @@ impl CompressedClip {
         &self.block()[self.at.channels..self.at.channels + self.at.animated]
     }
 
-    fn ranges(&self) -> &[f32] {
-        bytemuck::cast_slice(&self.block()[self.at.ranges..self.at.ranges + 8 * self.at.animated])
+    fn ranges(&self) -> &[u8] {
+        bytemuck::cast_slice(&self.block()[self.at.ranges..self.at.range_end])
     }
 
     fn segs(&self) -> &[u32] {
@@ -450,8 +493,8 @@ impl CompressedClip {
             return Ok(());
         }
         let mut decoder = self.decoder(t);
-        for (a, &ch) in self.channels().iter().enumerate() {
-            let v = decoder.next(a, ch);
+        for &ch in self.channels() {
+            let v = decoder.next(ch);
             let o = &mut out[(ch & 0xffff) as usize];
             match (ch >> 16) & 3 {
                 0 => o.translation = Vec3::new(v[0], v[1], v[2]),
@@ -479,12 +522,12 @@ impl CompressedClip {
             .any(|&c| (c & 0xffff) as usize == bone)
         {
             let mut decoder = self.decoder(t);
-            for (a, &ch) in self.channels().iter().enumerate() {
+            for &ch in self.channels() {
                 if (ch & 0xffff) as usize != bone {
                     decoder.skip(ch);
                     continue;
                 }
-                let v = decoder.next(a, ch);
+                let v = decoder.next(ch);
                 match (ch >> 16) & 3 {
                     0 => o.translation = Vec3::new(v[0], v[1], v[2]),
                     1 => o.rotation = Quat::from_array(v),
@@ -588,6 +631,7 @@ impl CompressedClip {
             keys: &data[keys_start(header_len)..],
             pos: 0,
             ranges: self.ranges(),
+            rpos: 0,
         }
     }
 }
@@ -605,7 +649,8 @@ struct Decoder<'a> {
     hpos: usize,
     keys: &'a [u8],
     pos: usize,
-    ranges: &'a [f32],
+    ranges: &'a [u8],
+    rpos: usize,
 }
 
 impl Decoder<'_> {
@@ -630,11 +675,12 @@ impl Decoder<'_> {
     fn skip(&mut self, ch: u32) {
         let (bw, mask, _) = self.head(ch);
         self.pos += mask.count_ones() as usize * key_bits(bw);
+        self.rpos += range_bytes((ch >> 16) & 3 == 1);
     }
 
     /// Channel `a` (word `ch`) at the decoder's time, as xyz(w).
     #[inline]
-    fn next(&mut self, a: usize, ch: u32) -> [f32; 4] {
+    fn next(&mut self, ch: u32) -> [f32; 4] {
         let (bw, m, r_at) = self.head(ch);
         let below = m & ((2u32 << self.j) - 1);
         let lo = 31 - below.leading_zeros();
@@ -658,7 +704,8 @@ impl Decoder<'_> {
         let stride = key_bits(bw);
         let at = self.pos + (below.count_ones() as usize - 1) * stride;
         self.pos += m.count_ones() as usize * stride;
-        let r = &self.ranges[8 * a..8 * a + 8];
+        let rr = &self.ranges[self.rpos..self.rpos + range_bytes(rotation)];
+        self.rpos += range_bytes(rotation);
         let sr = &self.heads[r_at..r_at + 2 * comps];
         let mut k0 = [0.0; 4];
         let mut k1 = [0.0; 4];
@@ -671,7 +718,8 @@ impl Decoder<'_> {
             for c in 0..comps {
                 let b = (bw >> (5 * c)) & 31;
                 let comp = comp_index(rotation, drop, c);
-                let (base, step) = dequant(r[comp], r[4 + comp], sr[2 * c], sr[2 * c + 1], b);
+                let (min, extent) = component_range(rr, rotation, comp);
+                let (base, step) = dequant(min, extent, sr[2 * c], sr[2 * c + 1], b);
                 let low = (1u64 << b) - 1;
                 k0[c] = base + step * (w0 & low) as f32;
                 k1[c] = base + step * (w1 & low) as f32;
@@ -683,7 +731,8 @@ impl Decoder<'_> {
             for c in 0..comps {
                 let b = (bw >> (5 * c)) & 31;
                 let comp = comp_index(rotation, drop, c);
-                let (base, step) = dequant(r[comp], r[4 + comp], sr[2 * c], sr[2 * c + 1], b);
+                let (min, extent) = component_range(rr, rotation, comp);
+                let (base, step) = dequant(min, extent, sr[2 * c], sr[2 * c + 1], b);
                 k0[c] = base + step * read_bits(self.keys, at + off, b) as f32;
                 k1[c] = base + step * read_bits(self.keys, at + stride + off, b) as f32;
                 off += b as usize;
@@ -835,6 +884,11 @@ fn validate(w: &[u32]) -> Result<Layout, BlockError> {
     if at.animated > 0 && at.frames < 2 {
         return Err(invalid(2, "no animated channels in a one-frame clip"));
     }
+    // Without animated channels only the first and last times matter (and the segment
+    // count bounds the frames otherwise: nothing is allocated past the block's size).
+    if at.animated == 0 && at.frames > 2 {
+        return Err(invalid(1, "at most 2 frames without animated channels"));
+    }
     if at.segments != expected_segments {
         return Err(invalid(3, "one segment per 31 frame intervals"));
     }
@@ -860,7 +914,18 @@ fn validate(w: &[u32]) -> Result<Layout, BlockError> {
     });
     at.consts = next(at.constants);
     at.channels = next(at.animated);
-    at.ranges = next(at.animated.saturating_mul(8));
+    // The range words follow from the channel kinds, which are checked below.
+    if at.animated > w.len() {
+        return Err(BlockError::Size {
+            expected: at.animated,
+            got: w.len(),
+        });
+    }
+    let rotations = (0..at.animated)
+        .filter(|&a| w.get(at.channels + a).is_some_and(|c| (c >> 16) & 3 == 1))
+        .count();
+    at.ranges = next(rotations * 2 + (at.animated - rotations) * 6);
+    at.range_end = at.ranges + rotations * 2 + (at.animated - rotations) * 6;
     at.segs = next(at.segments.saturating_add(1));
     at.data = next(at.data_bytes.saturating_add(PADDING).div_ceil(4));
     if o != w.len() {
@@ -940,14 +1005,24 @@ fn validate(w: &[u32]) -> Result<Layout, BlockError> {
             return Err(invalid(at.channels + a, "each bone's channel stored once"));
         }
     }
-    let ranges: &[f32] = bytemuck::cast_slice(&w[at.ranges..at.ranges + 8 * at.animated]);
-    for (i, r) in ranges.iter().enumerate() {
-        if !r.is_finite() || (i % 8 >= 4 && *r < 0.0) {
+    let ranges: &[u8] = bytemuck::cast_slice(&w[at.ranges..at.range_end]);
+    let mut rpos = 0;
+    for &c in channels {
+        let rotation = (c >> 16) & 3 == 1;
+        let r = &ranges[rpos..rpos + range_bytes(rotation)];
+        let ok = if rotation {
+            (0..4).all(|i| r[i] as u32 + r[4 + i] as u32 <= 255)
+        } else {
+            let v = clip_range(r, false);
+            v.iter().all(|x| x.is_finite()) && v[4..].iter().all(|&e| e >= 0.0)
+        };
+        if !ok {
             return Err(invalid(
-                at.ranges + i,
-                "finite clip ranges with non-negative extents",
+                at.ranges + rpos / 4,
+                "clip ranges: finite, non-negative extents (rotations inside [-1, 1])",
             ));
         }
+        rpos += range_bytes(rotation);
     }
     let segs = &w[at.segs..at.segs + at.segments + 1];
     if at.segments > 0 && (segs[0] != 0 || segs[at.segments] as usize != at.data_bytes) {

@@ -5,7 +5,7 @@ use glam::{Quat, Vec3};
 
 use crate::compressed::{
     FULL, HEADER_WORDS, JITTER, MAX_BITS, PADDING, SEGMENT_FRAMES, UNIFORM, comp_index, dequant,
-    jitter_times, mix, stored_comps, uniform_times,
+    jitter_times, mix, rotation_range, stored_comps, uniform_times,
 };
 
 /// Smallest magnitude a dropped rotation component may reach in its segment.
@@ -26,8 +26,11 @@ pub(crate) struct Chan {
     pub rest: [f32; 4],
     /// Rotations: per segment the dropped component and its sign.
     pub drops: Vec<(u32, f32)>,
-    /// Per component: clip min and extent of what segments store.
+    /// Per component: clip min and extent of what segments store (as the sampler decodes
+    /// them).
     pub range: [f32; 8],
+    /// Rotations: the clip range as stored, min\[4\] and extent\[4\] in 255ths of [-1, 1].
+    pub range_bytes: [u8; 8],
 }
 
 /// How a channel is stored.
@@ -143,8 +146,21 @@ impl Chan {
             } else {
                 (0.0, 0.0)
             };
-            self.range[i] = min;
-            self.range[4 + i] = ext;
+            if self.kind == 1 {
+                // In 255ths of [-1, 1], widened to cover (what the sampler decodes).
+                let m8 = ((min + 1.0) * 127.5).floor().clamp(0.0, 255.0);
+                let top = if lo[i] <= hi[i] {
+                    ((hi[i] + 1.0) * 127.5).ceil().clamp(m8, 255.0)
+                } else {
+                    m8
+                };
+                self.range_bytes[i] = m8 as u8;
+                self.range_bytes[4 + i] = (top - m8) as u8;
+                (self.range[i], self.range[4 + i]) = rotation_range(m8 as u8, (top - m8) as u8);
+            } else {
+                self.range[i] = min;
+                self.range[4 + i] = ext;
+            }
         }
     }
 
@@ -390,10 +406,9 @@ pub(crate) fn assemble(
     encs: &[Enc],
     bones: usize,
 ) -> Vec<u32> {
-    let f = frames.len();
     let mut consts: Vec<u32> = Vec::new();
     let mut channels: Vec<u32> = Vec::new();
-    let mut ranges: Vec<f32> = Vec::new();
+    let mut ranges: Vec<u8> = Vec::new();
     let mut animated: Vec<(&Chan, &Vec<SegEnc>)> = Vec::new();
     // Animated channels grouped by kind (translations, rotations, scales): the sampler's
     // branches on the kind then run in long predictable stretches.
@@ -413,12 +428,27 @@ pub(crate) fn assemble(
             }
             Enc::Animated(segs) => {
                 channels.push(id | (c.step as u32) << 18);
-                ranges.extend_from_slice(&c.range);
+                if c.kind == 1 {
+                    ranges.extend_from_slice(&c.range_bytes);
+                } else {
+                    for i in [0, 1, 2, 4, 5, 6] {
+                        ranges.extend_from_slice(&c.range[i].to_le_bytes());
+                    }
+                }
                 animated.push((c, segs));
             }
         }
     }
     let a = animated.len();
+    // Without animated channels only the clip's first and last times are kept.
+    let ends: Vec<f32>;
+    let (frames, grid) = if a == 0 && frames.len() > 2 {
+        ends = vec![frames[0], frames[frames.len() - 1]];
+        (&ends[..], &Grid::Explicit)
+    } else {
+        (frames, grid)
+    };
+    let f = frames.len();
     let segments = if a == 0 { 0 } else { segment_count(f) };
     let mut data: Vec<u8> = Vec::new();
     let mut offsets = vec![0u32];
@@ -490,7 +520,11 @@ pub(crate) fn assemble(
     }
     w.extend_from_slice(&consts);
     w.extend_from_slice(&channels);
-    w.extend(ranges.iter().map(|r| r.to_bits()));
+    w.extend(
+        ranges
+            .chunks_exact(4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+    );
     w.extend_from_slice(&offsets);
     w.extend(
         data.chunks_exact(4)

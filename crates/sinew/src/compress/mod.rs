@@ -462,6 +462,7 @@ fn channels(
                 rest: rest_v,
                 drops: Vec::new(),
                 range: [0.0; 8],
+                range_bytes: [0; 8],
             };
             c.prepare(frames);
             out.push(c);
