@@ -27,7 +27,7 @@ pub struct Figures {
 /// the same 60 Hz times, and a `.snw` of the model read from a temporary file.
 pub fn run(model: &Model, rig: &Rig) -> Result<Figures> {
     let t = Instant::now();
-    let (clips, reports) = crate::compress::compress_all(model, None, None, false)?;
+    let (clips, reports) = crate::compress::compress_all(model, None, None, None)?;
     let compress_s = t.elapsed().as_secs_f64();
     let raw = &rig.animations[0];
     let packed = Animation::from_compressed(clips[0].clone());

@@ -88,12 +88,16 @@ pub fn compress_all(
     model: &Model,
     tolerance: Option<f32>,
     shell: Option<f32>,
-    note: bool,
+    note: Option<&Path>,
 ) -> Result<(Vec<CompressedClip>, Vec<Timed>)> {
     let settings = settings(model, tolerance, shell);
-    if note && !in_metres(model) && tolerance.is_none() {
+    if let Some(path) = note
+        && !in_metres(model)
+        && tolerance.is_none()
+    {
         eprintln!(
-            "note: {} units tall and no unit (or not metres): the default tolerance and shell distance are scaled to that height as if it were 1.8 m",
+            "note: {}: {} units tall and no unit (or not metres): the default tolerance and shell distance are scaled to that height as if it were 1.8 m",
+            path.display(),
             height(model)
         );
     }
@@ -137,7 +141,7 @@ pub fn run(args: &Args) -> Result<()> {
         );
     }
     let started = Instant::now();
-    let (clips, reports) = compress_all(&model, args.tolerance, args.shell, true)
+    let (clips, reports) = compress_all(&model, args.tolerance, args.shell, Some(args.input))
         .with_context(|| args.input.display().to_string())?;
     let seconds = started.elapsed().as_secs_f64();
     print_report(
@@ -161,6 +165,14 @@ pub fn run(args: &Args) -> Result<()> {
 }
 
 fn print_report(reports: &[Timed], s: &Settings, seconds: f64, json: bool) {
+    for (r, _) in reports {
+        if r.virtual_error.max > s.tolerance {
+            eprintln!(
+                "warning: clip '{}': the tolerance was not met (virtual-vertex error {:.3e} > {:.3e}): it is finer than f32 keys of this model's size can hold",
+                r.clip, r.virtual_error.max, s.tolerance
+            );
+        }
+    }
     let raw: usize = reports.iter().map(|r| r.0.raw_bytes).sum();
     let packed: usize = reports.iter().map(|r| r.0.compressed_bytes).sum();
     let consts: usize = reports.iter().map(|r| r.0.after_constants_bytes).sum();

@@ -149,7 +149,7 @@ pub fn save(model: &Model, path: &Path) -> Result<Written> {
             Ok(Written::of(&right))
         }
         "snw" => {
-            let (clips, _) = crate::compress::compress_all(model, None, None, false)?;
+            let (clips, _) = crate::compress::compress_all(model, None, None, None)?;
             let mut runtime = model.clone();
             runtime.clips.clear();
             sinew_formats::write_snw_file(&runtime, &clips, path)?;
