@@ -30,6 +30,29 @@ fn benches(c: &mut Criterion) {
             frame.pose(&m, &frame_rig, Some(0), t).unwrap()
         })
     });
+    // Sampling one pose: raw keys (cursor, forward) against the compressed clip forward,
+    // backward and at random times (the compressed clip needs no cursor state).
+    let (walk, _) =
+        sinew::compress::compress(&m, 0, &sinew::compress::Settings::for_height(1.8)).unwrap();
+    let packed = sinew::animation::Animation::from_compressed(walk);
+    let raw = &rig.animations[0];
+    let mut locals = m.skeleton.rest.clone();
+    let mut cursor = rig.cursor();
+    for (name, anim, step) in [
+        ("sample/raw forward", raw, 1.0 / 60.0),
+        ("sample/compressed forward", &packed, 1.0 / 60.0),
+        ("sample/compressed backward", &packed, -1.0 / 60.0),
+        ("sample/compressed random", &packed, 0.618_034),
+    ] {
+        let mut t = 0.5f32;
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                t = (t + step).rem_euclid(anim.end);
+                anim.sample(&mut cursor, &m.skeleton.rest, black_box(t), &mut locals)
+                    .unwrap()
+            })
+        });
+    }
     let palette = inst.palettes[0].clone();
     let fast = FastSkin::new(&m.meshes[0]);
     let mut out = fast.output();
