@@ -4,7 +4,7 @@
 //! (choosing one cross-fades to it) and has play/pause, speed, a time scrubber, the loop
 //! mode, skeleton and wireframe toggles, the frame time, and a path field to open another
 //! model (dropping a file on the window works too). The right panel is the layer stack
-//! ([`layers`]): fade time and sync, per-layer clip, weight, mask bone and additive toggle,
+//! (`viewer::layers`): fade time and sync, per-layer clip, weight, mask bone and additive toggle,
 //! and root motion with the camera following. The 3D view is rendered offscreen and shown as
 //! an egui image.
 

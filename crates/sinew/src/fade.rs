@@ -23,7 +23,7 @@ impl Ramp {
     }
 }
 
-/// A cross-fade's settings (see [`Mixer::cross_fade`]).
+/// A cross-fade's settings (see [`crate::mixer::Mixer::cross_fade`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CrossFade {
     /// Seconds (wall clock) the fade takes; 0 switches at once.
