@@ -19,7 +19,8 @@
 //!   to-root, palettes), skinning ([`fast_skin`]), [`root_motion`];
 //! - per-character state: [`player`], [`mixer`] (layer stack, cross-fades, root motion) and
 //!   its [`events`], [`frame`] (the buffers of one instance), [`crowd`];
-//! - offline builders: [`additive`] (delta clips);
+//! - offline builders: [`additive`] (delta clips), [`compress`] (error-bounded compression
+//!   into [`compressed`] blocks, sampled in place by the same jobs);
 //! - the reference oracle the tests compare against: [`sample`] (`sample_clip`) and
 //!   [`skin`] (`skin_mesh`), straightforward and slow on purpose.
 //!
@@ -74,6 +75,31 @@
 //!     frame.pose_from_locals(&model)?;
 //! }
 //! assert_eq!(mixer.layers().len(), 2); // the walk faded out
+//! # Ok::<(), sinew::JobError>(())
+//! ```
+//!
+//! # Compress the clips and play them compressed
+//! ```
+//! use sinew::compress::{Settings, compress};
+//! use sinew::{Frame, LoopMode, Mixer, Rig, demo};
+//!
+//! let model = demo::build();
+//! // 0.01 cm measured 3 cm from every joint, through the whole chain (the demo is in metres).
+//! let settings = Settings::default();
+//! let mut clips = Vec::new();
+//! for i in 0..model.clips.len() {
+//!     let (clip, report) = compress(&model, i, &settings).unwrap();
+//!     assert!(report.virtual_error.max <= settings.tolerance);
+//!     assert!(report.compressed_bytes * 4 < report.raw_bytes);
+//!     clips.push(clip);
+//! }
+//! // The same players, mixer and frame, sampling the compressed blocks.
+//! let rig = Rig::with_compressed(&model, clips)?;
+//! let mut mixer = Mixer::new(&model);
+//! let mut frame = Frame::new(&model);
+//! mixer.play(&rig, 0, LoopMode::Loop)?;
+//! mixer.update(&model, &rig, 1.0 / 60.0, &mut frame.locals)?;
+//! frame.pose_from_locals(&model)?;
 //! # Ok::<(), sinew::JobError>(())
 //! ```
 //!
