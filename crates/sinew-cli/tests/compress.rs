@@ -7,16 +7,15 @@
 
 #[path = "../../test_support/harness.rs"]
 mod harness;
+#[path = "../../test_support/virtual_error.rs"]
+mod virtual_error;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use glam::{Mat4, Vec3};
 use harness::Outcome;
 use serde_json::Value;
 use sinew::Model;
-use sinew::pose::local_to_model;
-use sinew::sample::sample_clip;
 
 fn main() {
     harness::run(&[
@@ -84,32 +83,10 @@ fn check(input: &Path, name: &str) {
     let model = read_model(input);
     let snw = sinew_formats::read_snw_file(&out).unwrap();
     assert_eq!(snw.clips.len(), model.clips.len());
-    let n = model.skeleton.len();
-    let rest = &model.skeleton.rest;
     for (clip, c) in model.clips.iter().zip(&snw.clips) {
-        let (start, end) = clip.time_range();
-        let (mut a, mut b) = (rest.clone(), rest.clone());
-        let (mut ma, mut mb) = (vec![Mat4::IDENTITY; n], vec![Mat4::IDENTITY; n]);
-        let mut worst = 0.0f32;
-        let steps = ((end - start) * 240.0).ceil() as usize;
-        for i in 0..=steps {
-            let t = (start + i as f32 / 240.0).min(end);
-            sample_clip(clip, rest, t, &mut a).unwrap();
-            c.sample(rest, t, &mut b).unwrap();
-            local_to_model(&model.skeleton.parents, &a, Mat4::IDENTITY, &mut ma).unwrap();
-            local_to_model(&model.skeleton.parents, &b, Mat4::IDENTITY, &mut mb).unwrap();
-            for k in 0..n {
-                for axis in 0..3 {
-                    let len = ma[k].col(axis).truncate().length().max(1e-12);
-                    for sign in [-1.0f32, 1.0] {
-                        let mut p = Vec3::ZERO;
-                        p[axis] = sign * shell / len;
-                        let e = (ma[k].transform_point3(p) - mb[k].transform_point3(p)).length();
-                        worst = worst.max(e);
-                    }
-                }
-            }
-        }
+        let worst = virtual_error::worst(&model, clip, shell, |t, out| {
+            c.sample(&model.skeleton.rest, t, out).unwrap()
+        });
         assert!(
             worst <= tol,
             "{name} '{}': {worst} > {tol} at 240 Hz",

@@ -4,42 +4,21 @@
 
 use std::sync::Arc;
 
-use glam::{Mat4, Quat, Vec3};
+use glam::{Quat, Vec3};
 use sinew::compress::{Settings, compress};
 use sinew::compressed::CompressedClip;
-use sinew::pose::local_to_model;
-use sinew::sample::sample_clip;
 use sinew::skeleton::SkeletonBuilder;
 use sinew::{Channel, Clip, Interpolation, Model, Track, Transform, demo};
 
+#[path = "../../test_support/virtual_error.rs"]
+mod virtual_error;
+
 /// The largest virtual-vertex error of `c` against the reference sampling of `clip`, at
-/// 240 Hz over the clip (and its last key): points at `shell` along each bone's ± axes.
+/// 240 Hz.
 fn worst_error(model: &Model, clip: &Clip, c: &CompressedClip, shell: f32) -> f32 {
-    let (start, end) = clip.time_range();
-    let n = model.skeleton.len();
-    let (mut a, mut b) = (model.skeleton.rest.clone(), model.skeleton.rest.clone());
-    let (mut ma, mut mb) = (vec![Mat4::IDENTITY; n], vec![Mat4::IDENTITY; n]);
-    let steps = ((end - start) * 240.0).ceil() as usize;
-    let mut worst = 0.0f32;
-    for i in 0..=steps {
-        let t = (start + i as f32 / 240.0).min(end);
-        sample_clip(clip, &model.skeleton.rest, t, &mut a).unwrap();
-        c.sample(&model.skeleton.rest, t, &mut b).unwrap();
-        local_to_model(&model.skeleton.parents, &a, Mat4::IDENTITY, &mut ma).unwrap();
-        local_to_model(&model.skeleton.parents, &b, Mat4::IDENTITY, &mut mb).unwrap();
-        for k in 0..n {
-            for axis in 0..3 {
-                let len = ma[k].col(axis).truncate().length().max(1e-12);
-                for sign in [-1.0f32, 1.0] {
-                    let mut p = Vec3::ZERO;
-                    p[axis] = sign * shell / len;
-                    let e = (ma[k].transform_point3(p) - mb[k].transform_point3(p)).length();
-                    worst = worst.max(e);
-                }
-            }
-        }
-    }
-    worst
+    virtual_error::worst(model, clip, shell, |t, out| {
+        c.sample(&model.skeleton.rest, t, out).unwrap()
+    })
 }
 
 #[test]
