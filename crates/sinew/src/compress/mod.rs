@@ -19,6 +19,7 @@
 //!    that bone and its ancestors in that segment are halved, and those re-encoded, until
 //!    nothing is over.
 
+mod block;
 mod encode;
 mod measure;
 
@@ -33,7 +34,8 @@ use crate::compressed::{BlockError, CompressedClip};
 use crate::model::Model;
 use crate::transform::Transform;
 
-use encode::{Chan, Enc, assemble, segment_count, segment_frames, segment_of};
+use block::assemble;
+use encode::{Chan, Enc, segment_count, segment_frames, segment_of};
 pub use measure::ErrorStats;
 
 /// Tolerance and shell distance, in the model's units.
@@ -227,7 +229,7 @@ pub fn compress(
     let bones = skeleton.len();
     clip.validate(bones)?;
     let (frames, original) = frame_times(clip);
-    let (frames, grid) = encode::grid(frames);
+    let (frames, grid) = block::grid(frames);
     let f = frames.len();
     if f.saturating_mul(2).saturating_mul(bones.max(1)) > MAX_SAMPLES {
         return Err(CompressError::TooLarge {
