@@ -4,7 +4,8 @@
 use glam::{Quat, Vec3};
 
 use crate::compressed::{
-    MAX_BITS, SEGMENT_FRAMES, comp_index, dequant, mix, rotation_range, stored_comps,
+    MAX_BITS, SEGMENT_FRAMES, comp_index, dequant, dequant_rotation, mix, rotation_range,
+    stored_comps,
 };
 
 /// Smallest magnitude a dropped rotation component may reach in its segment.
@@ -273,13 +274,18 @@ impl Chan {
             let mut base = [(0.0, 0.0); 4];
             for (c, bc) in base.iter_mut().enumerate().take(nc) {
                 let i = self.stored(k, c);
-                *bc = dequant(
-                    self.range[i],
-                    self.range[4 + i],
-                    ranges[2 * c],
-                    ranges[2 * c + 1],
-                    bits[c],
-                );
+                *bc = if self.kind == 1 {
+                    let r = &self.range_bytes;
+                    dequant_rotation(r[i], r[4 + i], ranges[2 * c], ranges[2 * c + 1], bits[c])
+                } else {
+                    dequant(
+                        self.range[i],
+                        self.range[4 + i],
+                        ranges[2 * c],
+                        ranges[2 * c + 1],
+                        bits[c],
+                    )
+                };
             }
             for j in 0..n {
                 for c in 0..nc {

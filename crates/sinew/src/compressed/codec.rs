@@ -36,6 +36,24 @@ pub(super) fn jitter_offsets(w: &[u32], frames: usize) -> impl Iterator<Item = i
     (0..frames).map(move |i| (w[i / 2] >> (16 * (i % 2))) as u16 as i16)
 }
 
+/// [`dequant`] for a rotation component, whose clip range is bytes of [-1, 1]
+/// (`min = -1 + 2 m / 255`, `extent = 2 e / 255`): the same quantities with integer products,
+/// fewer float operations. The builder and the sampler share it.
+#[inline]
+pub(crate) fn dequant_rotation(m: u8, e: u8, smin: u8, sext: u8, bits: u32) -> (f32, f32) {
+    const K: f32 = 2.0 / 65025.0;
+    let (m, e) = (m as u32, e as u32);
+    if bits == 0 {
+        // Twice the position, to keep the half step an integer.
+        let mid = 2 * (255 * m + e * smin as u32) + e * sext as u32;
+        return (-1.0 + 0.5 * K * mid as f32, 0.0);
+    }
+    (
+        -1.0 + K * (255 * m + e * smin as u32) as f32,
+        K * (e * sext as u32) as f32 * INV_LEVELS[bits as usize & 31],
+    )
+}
+
 /// The clip range and segment range of one component as the base and step of its values:
 /// a stored integer `q` decodes to `base + step * q`. The builder and the sampler share it.
 #[inline]
@@ -304,8 +322,12 @@ impl Decoder<'_> {
             for c in 0..comps {
                 let b = (bw >> (5 * c)) & 31;
                 let comp = comp_index(rotation, drop, c);
-                let (min, extent) = component_range(rr, rotation, comp);
-                let (base, step) = dequant(min, extent, sr[2 * c], sr[2 * c + 1], b);
+                let (base, step) = if rotation {
+                    dequant_rotation(rr[comp], rr[4 + comp], sr[2 * c], sr[2 * c + 1], b)
+                } else {
+                    let (min, extent) = component_range(rr, false, comp);
+                    dequant(min, extent, sr[2 * c], sr[2 * c + 1], b)
+                };
                 let low = (1u64 << b) - 1;
                 k0[c] = base + step * (w0 & low) as f32;
                 k1[c] = base + step * (w1 & low) as f32;
@@ -317,8 +339,12 @@ impl Decoder<'_> {
             for c in 0..comps {
                 let b = (bw >> (5 * c)) & 31;
                 let comp = comp_index(rotation, drop, c);
-                let (min, extent) = component_range(rr, rotation, comp);
-                let (base, step) = dequant(min, extent, sr[2 * c], sr[2 * c + 1], b);
+                let (base, step) = if rotation {
+                    dequant_rotation(rr[comp], rr[4 + comp], sr[2 * c], sr[2 * c + 1], b)
+                } else {
+                    let (min, extent) = component_range(rr, false, comp);
+                    dequant(min, extent, sr[2 * c], sr[2 * c + 1], b)
+                };
                 k0[c] = base + step * read_bits(self.keys, at + off, b) as f32;
                 k1[c] = base + step * read_bits(self.keys, at + stride + off, b) as f32;
                 off += b as usize;

@@ -43,7 +43,8 @@ mod validate;
 
 use codec::*;
 pub(crate) use codec::{
-    FULL, comp_index, dequant, jitter_times, mix, rotation_range, stored_comps, uniform_times,
+    FULL, comp_index, dequant, dequant_rotation, jitter_times, mix, rotation_range, stored_comps,
+    uniform_times,
 };
 use validate::validate;
 
