@@ -311,6 +311,18 @@ impl Decoder<'_> {
         let rr = &self.ranges[self.rpos..self.rpos + range_bytes(rotation)];
         self.rpos += range_bytes(rotation);
         let sr = &self.heads[r_at..r_at + 2 * comps];
+        // Component c's bit count and its base and step (clip range then segment range).
+        let param = |c: usize| {
+            let b = (bw >> (5 * c)) & 31;
+            let comp = comp_index(rotation, drop, c);
+            let (base, step) = if rotation {
+                dequant_rotation(rr[comp], rr[4 + comp], sr[2 * c], sr[2 * c + 1], b)
+            } else {
+                let (min, extent) = component_range(rr, false, comp);
+                dequant(min, extent, sr[2 * c], sr[2 * c + 1], b)
+            };
+            (b, base, step)
+        };
         let mut k0 = [0.0; 4];
         let mut k1 = [0.0; 4];
         if stride <= 57 {
@@ -320,14 +332,7 @@ impl Decoder<'_> {
                 read_u64(self.keys, at + stride) >> ((at + stride) & 7),
             );
             for c in 0..comps {
-                let b = (bw >> (5 * c)) & 31;
-                let comp = comp_index(rotation, drop, c);
-                let (base, step) = if rotation {
-                    dequant_rotation(rr[comp], rr[4 + comp], sr[2 * c], sr[2 * c + 1], b)
-                } else {
-                    let (min, extent) = component_range(rr, false, comp);
-                    dequant(min, extent, sr[2 * c], sr[2 * c + 1], b)
-                };
+                let (b, base, step) = param(c);
                 let low = (1u64 << b) - 1;
                 k0[c] = base + step * (w0 & low) as f32;
                 k1[c] = base + step * (w1 & low) as f32;
@@ -337,14 +342,7 @@ impl Decoder<'_> {
         } else {
             let mut off = 0;
             for c in 0..comps {
-                let b = (bw >> (5 * c)) & 31;
-                let comp = comp_index(rotation, drop, c);
-                let (base, step) = if rotation {
-                    dequant_rotation(rr[comp], rr[4 + comp], sr[2 * c], sr[2 * c + 1], b)
-                } else {
-                    let (min, extent) = component_range(rr, false, comp);
-                    dequant(min, extent, sr[2 * c], sr[2 * c + 1], b)
-                };
+                let (b, base, step) = param(c);
                 k0[c] = base + step * read_bits(self.keys, at + off, b) as f32;
                 k1[c] = base + step * read_bits(self.keys, at + stride + off, b) as f32;
                 off += b as usize;
