@@ -31,6 +31,10 @@ fn main() {
         ("brain_stem_within_tolerance", || {
             shared("gltf/BrainStem/BrainStem.glb")
         }),
+        ("interpolation_test_within_tolerance", || {
+            // STEP, LINEAR and CUBICSPLINE translation, rotation and scale clips.
+            shared("gltf/InterpolationTest/InterpolationTest.glb")
+        }),
         ("robot_expressive_within_tolerance", || {
             shared("gltf/RobotExpressive/RobotExpressive.glb")
         }),

@@ -155,8 +155,10 @@ pub(crate) enum Grid {
 
 /// The frame times the block will hold and how: a grid evenly spaced to within 1e-4 of a
 /// step becomes exactly `start + i * step`; one within a step of it keeps each time to
-/// 1/65536 of a step (16-bit offsets); otherwise the times as they are.
-pub(crate) fn grid(frames: Vec<f32>) -> (Vec<f32>, Grid) {
+/// 1/65536 of a step (16-bit offsets); otherwise the times as they are. With `exact` (a clip
+/// with step channels, whose values change at the key times themselves) only a grid that
+/// is exactly even is computed.
+pub(crate) fn grid(frames: Vec<f32>, exact: bool) -> (Vec<f32>, Grid) {
     let f = frames.len();
     if f < 3 {
         return (frames, Grid::Explicit);
@@ -167,6 +169,13 @@ pub(crate) fn grid(frames: Vec<f32>) -> (Vec<f32>, Grid) {
     }
     let increasing = |v: &[f32]| v.windows(2).all(|w| w[0] < w[1]);
     let even = uniform_times(frames[0], step, f);
+    if exact {
+        return if even == frames {
+            (even, Grid::Uniform(step))
+        } else {
+            (frames, Grid::Explicit)
+        };
+    }
     if increasing(&even)
         && even
             .iter()

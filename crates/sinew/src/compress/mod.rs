@@ -25,13 +25,14 @@ mod measure;
 
 use std::sync::Arc;
 
-use glam::{Affine3A, Vec3A};
+use glam::{Affine3A, Vec3, Vec3A};
 use thiserror::Error;
 
 use crate::animation::Animation;
 use crate::clip::{Clip, ClipError, Interpolation};
 use crate::compressed::{BlockError, CompressedClip};
 use crate::model::Model;
+use crate::sample::sample_channel;
 use crate::transform::Transform;
 
 use block::assemble;
@@ -161,23 +162,76 @@ impl Report {
 }
 
 /// The clip's frame times: every key time of every channel, and for cubic-spline channels
-/// three more between keys (the block interpolates linearly). Also the number of original
-/// key times.
-fn frame_times(clip: &Clip) -> (Vec<f32>, usize) {
+/// enough more between keys that the block's linear interpolation follows the spline (each
+/// interval cut in `n` pieces, at most [`MAX_CUTS`], where the spline's distance from its
+/// chord divided by `n²` is a sixteenth of the tolerance at the model's size). Also the
+/// number of original key times.
+fn frame_times(clip: &Clip, model: &Model, settings: &Settings) -> (Vec<f32>, usize) {
+    // The model's size: the rest joints' bounding box diagonal, plus the shell.
+    let mut to_root = vec![glam::Mat4::IDENTITY; model.skeleton.len()];
+    let _ = crate::pose::local_to_model(
+        &model.skeleton.parents,
+        &model.skeleton.rest,
+        glam::Mat4::IDENTITY,
+        &mut to_root,
+    );
+    let (lo, hi) = to_root
+        .iter()
+        .fold((Vec3A::MAX, Vec3A::MIN), |(lo, hi), m| {
+            let p = Vec3A::from(m.w_axis.truncate());
+            (lo.min(p), hi.max(p))
+        });
+    let size = if lo.x <= hi.x {
+        (hi - lo).length()
+    } else {
+        0.0
+    } + settings.shell;
+    let share = settings.tolerance / 16.0;
     let mut keys: Vec<f32> = Vec::new();
     let mut extra: Vec<f32> = Vec::new();
+    let mut cut = |times: &[f32], deviation: &dyn Fn(usize) -> f32, allowed: f32| {
+        for (i, w) in times.windows(2).enumerate() {
+            let d = deviation(i);
+            let n = if d > 0.0 && allowed > 0.0 {
+                ((d / allowed).sqrt().ceil() as usize).clamp(1, MAX_CUTS)
+            } else {
+                1
+            };
+            extra.extend((1..n).map(|k| w[0] + (w[1] - w[0]) * k as f32 / n as f32));
+        }
+    };
     for t in &clip.tracks {
-        for (times, interp) in [
-            (&t.translation.times, t.translation.interpolation),
-            (&t.rotation.times, t.rotation.interpolation),
-            (&t.scale.times, t.scale.interpolation),
-        ] {
-            keys.extend_from_slice(times);
-            if interp == Interpolation::CubicSpline {
-                for w in times.windows(2) {
-                    extra.extend((1..4).map(|i| w[0] + (w[1] - w[0]) * i as f32 / 4.0));
-                }
+        keys.extend_from_slice(&t.translation.times);
+        keys.extend_from_slice(&t.rotation.times);
+        keys.extend_from_slice(&t.scale.times);
+        // The spline's largest distance from its chord, at a quarter, half and three quarters.
+        const AT: [f32; 3] = [0.25, 0.5, 0.75];
+        let when = |times: &[f32], i: usize, s: f32| times[i] + (times[i + 1] - times[i]) * s;
+        for (c, lever) in [(&t.translation, 1.0f32), (&t.scale, size)] {
+            if c.interpolation == Interpolation::CubicSpline {
+                let dev = |i: usize| {
+                    AT.iter()
+                        .map(|&s| {
+                            let v = sample_channel(c, when(&c.times, i, s), Vec3::ZERO);
+                            (v - c.value(i).lerp(c.value(i + 1), s)).length()
+                        })
+                        .fold(0.0, f32::max)
+                };
+                cut(&c.times, &dev, share / lever);
             }
+        }
+        let r = &t.rotation;
+        if r.interpolation == Interpolation::CubicSpline {
+            let dev = |i: usize| {
+                AT.iter()
+                    .map(|&s| {
+                        let q = sample_channel(r, when(&r.times, i, s), glam::Quat::IDENTITY);
+                        let chord = crate::sample::slerp(r.value(i), r.value(i + 1), s);
+                        (q - chord * q.dot(chord).signum()).length()
+                    })
+                    .fold(0.0, f32::max)
+            };
+            cut(&r.times, &dev, share / (2.0 * size));
         }
     }
     let sort = |v: &mut Vec<f32>| {
@@ -198,6 +252,8 @@ fn frame_times(clip: &Clip) -> (Vec<f32>, usize) {
 const FIRST_SHARE: f32 = 1.0;
 /// The tolerance aimed at: a margin for times between the measured ones.
 const AIM: f32 = 0.9;
+/// Pieces a cubic-spline interval is cut into at most.
+const MAX_CUTS: usize = 256;
 /// Budget share below which a channel is not tightened further (it is then at full
 /// precision: 2^-20 of the tolerance is below f32 resolution for any sane model).
 const MIN_SHARE: f32 = 1e-6;
@@ -228,8 +284,17 @@ pub fn compress(
     let skeleton = &model.skeleton;
     let bones = skeleton.len();
     clip.validate(bones)?;
-    let (frames, original) = frame_times(clip);
-    let (frames, grid) = block::grid(frames);
+    let (frames, original) = frame_times(clip, model, settings);
+    // A step changes value exactly at its key: those times are kept as they are.
+    let steps = clip.tracks.iter().any(|t| {
+        [
+            t.translation.interpolation,
+            t.rotation.interpolation,
+            t.scale.interpolation,
+        ]
+        .contains(&Interpolation::Step)
+    });
+    let (frames, grid) = block::grid(frames, steps);
     let f = frames.len();
     if f.saturating_mul(2).saturating_mul(bones.max(1)) > MAX_SAMPLES {
         return Err(CompressError::TooLarge {
