@@ -166,12 +166,29 @@ pub fn run(args: &Args) -> Result<()> {
 
 fn print_report(reports: &[Timed], s: &Settings, seconds: f64, json: bool) {
     for (r, _) in reports {
-        if r.virtual_error.max > s.tolerance {
-            eprintln!(
-                "warning: clip '{}': the tolerance was not met (virtual-vertex error {:.3e} > {:.3e}): it is finer than f32 keys of this model's size can hold",
-                r.clip, r.virtual_error.max, s.tolerance
-            );
+        let mesh_over = r
+            .mesh_error
+            .zip(s.mesh_tolerance)
+            .filter(|(e, m)| e.max > *m);
+        if r.virtual_error.max <= s.tolerance && mesh_over.is_none() {
+            continue;
         }
+        let why = if r.unit_deviation > 1e-5 {
+            format!(
+                "its rotation keys are up to {:.1e} off unit length, and rotations are stored unit length",
+                r.unit_deviation
+            )
+        } else {
+            "it is finer than f32 keys of this model's size can hold".to_string()
+        };
+        eprintln!(
+            "warning: clip '{}': the tolerance was not met (virtual-vertex error {:.3e} for {:.3e}, skinned {}): {why}",
+            r.clip,
+            r.virtual_error.max,
+            s.tolerance,
+            r.mesh_error
+                .map_or("-".into(), |m| format!("{:.3e}", m.max)),
+        );
     }
     let raw: usize = reports.iter().map(|r| r.0.raw_bytes).sum();
     let packed: usize = reports.iter().map(|r| r.0.compressed_bytes).sum();
@@ -199,7 +216,7 @@ fn print_report(reports: &[Timed], s: &Settings, seconds: f64, json: bool) {
                     "keys_before": r.keys_before,
                     "virtual_max": r.virtual_error.max, "virtual_p99": r.virtual_error.p99,
                     "mesh_max": r.mesh_error.map(|m| m.max), "mesh_p99": r.mesh_error.map(|m| m.p99),
-                    "rounds": r.rounds, "seconds": secs,
+                    "rounds": r.rounds, "seconds": secs, "unit_deviation": r.unit_deviation,
                 })
             })
             .collect();

@@ -152,6 +152,10 @@ pub struct Report {
     pub mesh_error: Option<ErrorStats>,
     /// Measure-and-tighten rounds.
     pub rounds: usize,
+    /// The largest `| |q| - 1 |` of the clip's rotation keys: rotations are stored unit
+    /// length, so keys that are not (the raw sampler uses them as stored, scaling the bone by
+    /// `|q|²`) differ by that much whatever the tolerance.
+    pub unit_deviation: f32,
 }
 
 impl Report {
@@ -412,6 +416,12 @@ pub fn compress(
         virtual_error,
         mesh_error,
         rounds,
+        unit_deviation: clip
+            .tracks
+            .iter()
+            .flat_map(|t| t.rotation.values.iter())
+            .map(|q| (q.length() - 1.0).abs())
+            .fold(0.0, f32::max),
         ..Default::default()
     };
     for (c, e) in chans.iter().zip(&encs) {
