@@ -1,6 +1,6 @@
 //! The per-frame path (player → sample → to-root → palette → skin, and a layered character
-//! with masks, an additive layer, cross-fades, events, root motion and IK) allocates
-//! nothing: checked with a counting global allocator.
+//! with masks, an additive layer, cross-fades, events, root motion and IK, and a mixer
+//! playing compressed clips) allocates nothing: checked with a counting global allocator.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -66,6 +66,31 @@ fn a_frame_allocates_nothing() {
         .collect();
     let mut scratch = Scratch::default();
     update_crowd(&model, &frame_rig, &mut crowd, 0.0, &mut scratch).unwrap();
+    // Compressed clips played by a mixer of their own (built before the measurement).
+    let packed: Vec<_> = (0..model.clips.len())
+        .map(|i| {
+            sinew::compress::compress(&model, i, &sinew::compress::Settings::for_height(1.8))
+                .unwrap()
+                .0
+        })
+        .collect();
+    let packed_rig = Rig::with_compressed(&model, packed).unwrap();
+    let mut packed_mixer = Mixer::new(&model);
+    packed_mixer.play(&packed_rig, 0, LoopMode::Loop).unwrap();
+    packed_mixer
+        .add_layer(
+            &packed_rig,
+            1,
+            LayerOptions {
+                weight: 0.5,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+    let mut packed_frame = Frame::new(&model);
+    packed_mixer
+        .update(&model, &packed_rig, 1.0 / 60.0, &mut packed_frame.locals)
+        .unwrap();
     let fast = FastSkin::new(&model.meshes[0]);
     let mut out = fast.output();
     // A layered character: walk, the wave on the upper body, an additive nod, root motion,
@@ -157,11 +182,18 @@ fn a_frame_allocates_nothing() {
         fast.skin_positions(&crowd[1].palettes[0], 0, &mut out.positions)
             .unwrap();
         layered_frame(&mut mixer, 120 + i);
+        packed_mixer
+            .update(&model, &packed_rig, 1.0 / 60.0, &mut packed_frame.locals)
+            .unwrap();
+        packed_frame.pose_from_locals(&model).unwrap();
+        packed_frame.skin(&model, &packed_rig, true).unwrap();
     }
     let after = ALLOCATIONS.load(Ordering::Relaxed);
     // The layered path ran: it moved, reported steps, and kept several layers.
     assert!(mixer.world.translation.is_finite());
     assert!(mixer.layers().len() >= 2);
+    // The compressed path ran too: the walk, not the rest pose.
+    assert_ne!(packed_frame.locals, model.skeleton.rest);
     // The blend reached the skinned vertices: they are the cross-fade of the two clips'
     // poses at the last times, not the walk alone, recomputed here outside the measurement.
     let mut expected = model.skeleton.rest.clone();
