@@ -17,6 +17,29 @@ use crate::error::{JobError, check_len};
 use crate::sample::KeyValue;
 use crate::transform::Transform;
 
+/// Eberly's slerp polynomial coefficients ([`slerp_fast`]), `u_i` and `v_i`.
+const MU: f32 = 1.901_107_5;
+pub(crate) const SLERP_U: [f32; 8] = [
+    1.0 / 3.0,
+    1.0 / 10.0,
+    1.0 / 21.0,
+    1.0 / 36.0,
+    1.0 / 55.0,
+    1.0 / 78.0,
+    1.0 / 105.0,
+    MU / 136.0,
+];
+pub(crate) const SLERP_V: [f32; 8] = [
+    1.0 / 3.0,
+    2.0 / 5.0,
+    3.0 / 7.0,
+    4.0 / 9.0,
+    5.0 / 11.0,
+    6.0 / 13.0,
+    7.0 / 15.0,
+    MU * 8.0 / 17.0,
+];
+
 /// Shortest-arc slerp with DirectXMath's rule (plain weights when `cos >= 1 - 1e-5`), not
 /// renormalised; for keys up to ~91° of rotation apart the sine ratios come from Eberly's
 /// polynomial ("A Fast and Accurate Estimate for SLERP", 2011, error below 2e-8 there)
@@ -37,27 +60,6 @@ pub fn slerp_fast(a: Quat, b: Quat, s: f32) -> Quat {
         // Keys more than ~91° of rotation apart: the polynomial loses accuracy there.
         return crate::sample::slerp(a, b, s);
     }
-    const MU: f32 = 1.901_107_5;
-    const U: [f32; 8] = [
-        1.0 / 3.0,
-        1.0 / 10.0,
-        1.0 / 21.0,
-        1.0 / 36.0,
-        1.0 / 55.0,
-        1.0 / 78.0,
-        1.0 / 105.0,
-        MU / 136.0,
-    ];
-    const V: [f32; 8] = [
-        1.0 / 3.0,
-        2.0 / 5.0,
-        3.0 / 7.0,
-        4.0 / 9.0,
-        5.0 / 11.0,
-        6.0 / 13.0,
-        7.0 / 15.0,
-        MU * 8.0 / 17.0,
-    ];
     let xm1 = x - 1.0;
     let d = 1.0 - s;
     let (s2, d2) = (s * s, d * d);
@@ -66,8 +68,8 @@ pub fn slerp_fast(a: Quat, b: Quat, s: f32) -> Quat {
     // Each term scales the tail by about v * (1 - x): for x >= 0.99 four terms leave < 1e-9.
     let terms = if x >= 0.99 { 4 } else { 8 };
     for i in (0..terms).rev() {
-        ct = 1.0 + (U[i] * s2 - V[i]) * xm1 * ct;
-        cd = 1.0 + (U[i] * d2 - V[i]) * xm1 * cd;
+        ct = 1.0 + (SLERP_U[i] * s2 - SLERP_V[i]) * xm1 * ct;
+        cd = 1.0 + (SLERP_U[i] * d2 - SLERP_V[i]) * xm1 * cd;
     }
     a * (d * cd) + b * (sign * s * ct)
 }

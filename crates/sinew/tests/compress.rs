@@ -232,6 +232,11 @@ fn forward_backward_and_random_sampling_agree() {
         let one = c
             .sample_bone(k % rest.len(), &rest[k % rest.len()], ts[i])
             .unwrap();
-        assert_eq!(one, forward[i][k % rest.len()]);
+        // One bone alone interpolates its rotation on its own rather than four at a time in
+        // SIMD: the same polynomial, so within a few ulps.
+        let all = forward[i][k % rest.len()];
+        assert_eq!(one.translation, all.translation);
+        assert_eq!(one.scale, all.scale);
+        assert!(one.rotation.abs_diff_eq(all.rotation, 1e-6), "{one:?} {all:?}");
     }
 }

@@ -4,7 +4,7 @@
 
 use glam::{Quat, Vec3};
 
-use crate::animation::slerp_fast;
+use crate::animation::{SLERP_U, SLERP_V, slerp_fast};
 
 /// `1 / (2^b - 1)` for each bit count `b` (0 unused).
 pub(super) const INV_LEVELS: [f32; 32] = {
@@ -282,9 +282,17 @@ impl Decoder<'_> {
         self.rpos += range_bytes((ch >> 16) & 3 == 1);
     }
 
-    /// Channel `a` (word `ch`) at the decoder's time, as xyz(w).
+    /// Channel `ch` at the decoder's time, as xyz(w).
     #[inline]
     pub(super) fn next(&mut self, ch: u32) -> [f32; 4] {
+        let (k0, k1, u, drop) = self.keys(ch);
+        mix((ch >> 16) & 3 == 1, k0, k1, u, drop)
+    }
+
+    /// Channel `ch`'s two keys around the decoder's time (stored components), the fraction
+    /// between them and the dropped component.
+    #[inline]
+    pub(super) fn keys(&mut self, ch: u32) -> ([f32; 4], [f32; 4], f32, u32) {
         let (bw, m, r_at) = self.head(ch);
         let below = m & ((2u32 << self.j) - 1);
         let lo = 31 - below.leading_zeros();
@@ -348,7 +356,7 @@ impl Decoder<'_> {
                 off += b as usize;
             }
         }
-        mix(rotation, k0, k1, u, drop)
+        (k0, k1, u, drop)
     }
 }
 
@@ -379,5 +387,120 @@ pub(crate) fn mix(rotation: bool, k0: [f32; 4], k1: [f32; 4], u: f32, drop: u32)
     } else {
         let v = Vec3::new(k0[0], k0[1], k0[2]).lerp(Vec3::new(k1[0], k1[1], k1[2]), u);
         [v.x, v.y, v.z, 0.0]
+    }
+}
+
+/// Up to four rotation channels' keys, interpolated together (SIMD across the channels).
+#[derive(Default)]
+pub(super) struct Rotations {
+    bones: [usize; 4],
+    k0: [[f32; 4]; 4],
+    k1: [[f32; 4]; 4],
+    u: [f32; 4],
+    drop: [u32; 4],
+    n: usize,
+}
+
+impl Rotations {
+    /// Adds a channel's keys; interpolates and writes all four into `out` when full.
+    #[inline]
+    pub(super) fn push(
+        &mut self,
+        bone: usize,
+        keys: ([f32; 4], [f32; 4], f32, u32),
+        out: &mut [crate::Transform],
+    ) {
+        let i = self.n;
+        (self.k0[i], self.k1[i], self.u[i], self.drop[i]) = keys;
+        self.bones[i] = bone;
+        self.n += 1;
+        if self.n == 4 {
+            self.flush(out);
+        }
+    }
+
+    /// Interpolates and writes the channels held.
+    pub(super) fn flush(&mut self, out: &mut [crate::Transform]) {
+        let n = std::mem::take(&mut self.n);
+        if n == 4 && self.drop.iter().all(|&d| d < 4) {
+            let q = self.four();
+            for (lane, &b) in self.bones.iter().enumerate() {
+                out[b].rotation = q[lane];
+            }
+            return;
+        }
+        for i in 0..n {
+            let v = mix(true, self.k0[i], self.k1[i], self.u[i], self.drop[i]);
+            out[self.bones[i]].rotation = Quat::from_array(v);
+        }
+    }
+
+    /// Four rotations at once: rebuilt (three stored components each) and slerped with
+    /// [`slerp_fast`]'s polynomial, lane by lane.
+    fn four(&self) -> [Quat; 4] {
+        use glam::{BVec4A, Vec4};
+        let lanes = |k: &[[f32; 4]; 4], c: usize| Vec4::new(k[0][c], k[1][c], k[2][c], k[3][c]);
+        let d = |f: fn(u32) -> bool| {
+            BVec4A::new(
+                f(self.drop[0]),
+                f(self.drop[1]),
+                f(self.drop[2]),
+                f(self.drop[3]),
+            )
+        };
+        let (d0, d1, d2) = (d(|x| x == 0), d(|x| x <= 1), d(|x| x <= 2));
+        let rebuild = |k: &[[f32; 4]; 4]| {
+            let (v0, v1, v2) = (lanes(k, 0), lanes(k, 1), lanes(k, 2));
+            let w = (Vec4::ONE - (v0 * v0 + v1 * v1 + v2 * v2))
+                .max(Vec4::ZERO)
+                .sqrt();
+            [
+                Vec4::select(d0, w, v0),
+                Vec4::select(d0, v0, Vec4::select(d1, w, v1)),
+                Vec4::select(d1, v1, Vec4::select(d2, w, v2)),
+                Vec4::select(d2, v2, w),
+            ]
+        };
+        let (a, b) = (rebuild(&self.k0), rebuild(&self.k1));
+        let u = Vec4::from_array(self.u);
+        let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
+        let sign = Vec4::ONE.copysign(dot);
+        let x = dot.abs();
+        let near = x.cmpge(Vec4::splat(1.0 - 1e-5));
+        let far = x.cmplt(Vec4::splat(0.7));
+        let terms = if x.cmpge(Vec4::splat(0.99)).all() {
+            4
+        } else {
+            8
+        };
+        let xm1 = x - Vec4::ONE;
+        let s = u;
+        let dd = Vec4::ONE - s;
+        let (s2, d2s) = (s * s, dd * dd);
+        let mut ct = Vec4::ONE;
+        let mut cd = Vec4::ONE;
+        for i in (0..terms).rev() {
+            let (ui, vi) = (Vec4::splat(SLERP_U[i]), Vec4::splat(SLERP_V[i]));
+            ct = Vec4::ONE + (ui * s2 - vi) * xm1 * ct;
+            cd = Vec4::ONE + (ui * d2s - vi) * xm1 * cd;
+        }
+        let w0 = Vec4::select(near, dd, dd * cd);
+        let w1 = Vec4::select(near, s * sign, sign * s * ct);
+        let mut out = [Quat::IDENTITY; 4];
+        for (lane, o) in out.iter_mut().enumerate() {
+            let qa = Quat::from_xyzw(a[0][lane], a[1][lane], a[2][lane], a[3][lane]);
+            let qb = Quat::from_xyzw(b[0][lane], b[1][lane], b[2][lane], b[3][lane]);
+            let ul = self.u[lane];
+            *o = if ul <= 0.0 {
+                qa
+            } else if ul >= 1.0 {
+                qb
+            } else if far.test(lane) {
+                crate::sample::slerp(qa, qb, ul)
+            } else {
+                qa * w0[lane] + qb * w1[lane]
+            };
+        }
+        out
     }
 }

@@ -286,15 +286,21 @@ impl CompressedClip {
             return Ok(());
         }
         let mut decoder = self.decoder(t);
+        let mut rotations = Rotations::default();
         for &ch in self.channels() {
+            let bone = (ch & 0xffff) as usize;
+            if (ch >> 16) & 3 == 1 {
+                rotations.push(bone, decoder.keys(ch), out);
+                continue;
+            }
             let v = decoder.next(ch);
-            let o = &mut out[(ch & 0xffff) as usize];
+            let o = &mut out[bone];
             match (ch >> 16) & 3 {
                 0 => o.translation = Vec3::new(v[0], v[1], v[2]),
-                1 => o.rotation = Quat::from_array(v),
                 _ => o.scale = Vec3::new(v[0], v[1], v[2]),
             }
         }
+        rotations.flush(out);
         Ok(())
     }
 
