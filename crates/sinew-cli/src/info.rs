@@ -6,7 +6,7 @@ use anyhow::Result;
 use serde_json::{Value, json};
 use sinew::Model;
 
-use crate::load::{load, model_name};
+use crate::load::model_name;
 
 fn summary(name: &str, m: &Model) -> Value {
     json!({
@@ -62,10 +62,26 @@ fn tree(m: &Model, out: &mut String) {
 
 /// `sinew info [MODEL] [--json]`.
 pub fn run(path: Option<&Path>, as_json: bool) -> Result<()> {
-    let m = load(path)?;
+    let crate::load::Loaded {
+        model: m,
+        compressed,
+    } = crate::load::load_runtime(path)?;
     let name = model_name(path);
+    // A .snw's clips are compressed: their sizes, frames and animated channels.
+    let packed: Vec<serde_json::Value> = compressed
+        .iter()
+        .flatten()
+        .map(|c| {
+            serde_json::json!({"clip": c.name, "bytes": c.byte_len(), "frames": c.frame_count(),
+                "animated_channels": c.animated_count()})
+        })
+        .collect();
     if as_json {
-        println!("{}", serde_json::to_string_pretty(&summary(&name, &m))?);
+        let mut v = summary(&name, &m);
+        if compressed.is_some() {
+            v["compressed"] = serde_json::Value::Array(packed);
+        }
+        println!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
     }
     let mut o = String::new();
@@ -82,6 +98,21 @@ pub fn run(path: Option<&Path>, as_json: bool) -> Result<()> {
             c.end_time(),
             c.key_count()
         ));
+    }
+    if let Some(clips) = &compressed {
+        let total: usize = clips.iter().map(|c| c.byte_len()).sum();
+        o.push_str(&format!(
+            "\ncompressed clips ({total} bytes; keys above are the kept ones)\n"
+        ));
+        for (i, c) in clips.iter().enumerate() {
+            o.push_str(&format!(
+                "  [{i}] {:<16} {:>8} bytes  {} frames  {} animated channels\n",
+                c.name,
+                c.byte_len(),
+                c.frame_count(),
+                c.animated_count()
+            ));
+        }
     }
     o.push_str("\nmaterials\n");
     for (i, mat) in m.materials.iter().enumerate() {

@@ -210,7 +210,10 @@ fn commands() -> Outcome {
     std::fs::write(&snw, demo_snw()).unwrap();
     let s = snw.to_str().unwrap();
     let (ok, out, e) = sinew(&["info", s]);
-    assert!(ok && out.contains("walk"), "{e}");
+    assert!(
+        ok && out.contains("walk") && out.contains("compressed clips ("),
+        "{e}"
+    );
     let (ok, out, e) = sinew(&["sample", s, "--clip", "walk", "--time", "0.3"]);
     assert!(ok, "{e}");
     let v: Value = serde_json::from_str(&out).unwrap();

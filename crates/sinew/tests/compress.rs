@@ -237,6 +237,9 @@ fn forward_backward_and_random_sampling_agree() {
         let all = forward[i][k % rest.len()];
         assert_eq!(one.translation, all.translation);
         assert_eq!(one.scale, all.scale);
-        assert!(one.rotation.abs_diff_eq(all.rotation, 1e-6), "{one:?} {all:?}");
+        assert!(
+            one.rotation.abs_diff_eq(all.rotation, 1e-6),
+            "{one:?} {all:?}"
+        );
     }
 }
