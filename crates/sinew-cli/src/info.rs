@@ -18,6 +18,8 @@ fn summary(name: &str, m: &Model) -> Value {
         "skins": m.skins.iter().map(|s| json!({"name": s.name, "joints": s.joints.len()})).collect::<Vec<_>>(),
         "meshes": m.meshes.iter().map(|me| json!({
             "name": me.name, "skin": me.skin, "vertices": me.vertex_count(), "triangles": me.triangle_count(),
+            "morph_targets": me.morph_targets.iter().map(|t| t.name.as_str()).collect::<Vec<_>>(),
+            "morph_weights": me.morph_weights,
             "subsets": me.subsets.iter().map(|s| json!({
                 "id": s.id, "vertex_start": s.vertex_start, "vertex_count": s.vertex_count,
                 "face_start": s.face_start, "face_count": s.face_count, "material": s.material})).collect::<Vec<_>>(),
@@ -139,6 +141,23 @@ pub fn run(path: Option<&Path>, as_json: bool) -> Result<()> {
             o.push_str(&format!(
                 "  id {:<3} vertices {:>6} +{:<6} faces {:>6} +{:<6} material {}\n",
                 s.id, s.vertex_start, s.vertex_count, s.face_start, s.face_count, s.material
+            ));
+        }
+        if !mesh.morph_targets.is_empty() {
+            let names: Vec<String> = mesh
+                .morph_targets
+                .iter()
+                .enumerate()
+                .map(|(i, t)| {
+                    let w = mesh.morph_weights.get(i).copied().unwrap_or(0.0);
+                    let n = if t.name.is_empty() { format!("target{i}") } else { t.name.clone() };
+                    format!("{n}={w}")
+                })
+                .collect();
+            o.push_str(&format!(
+                "  morph targets ({}): {}\n",
+                names.len(),
+                names.join(", ")
             ));
         }
     }

@@ -66,6 +66,9 @@ enum Command {
         /// Print JSON (the only output format; accepted for clarity in scripts).
         #[arg(long)]
         json: bool,
+        /// Skinning: 'lbs' (linear blend, the book's) or 'dq' (dual quaternion).
+        #[arg(long, default_value = "lbs")]
+        skinning: sinew::Skinning,
     },
     /// Renders a model on the GPU (software adapters work) to a PNG or an animated GIF.
     Render {
@@ -244,7 +247,9 @@ fn main() -> ExitCode {
             root_bone,
             times,
             json: _,
+            skinning,
         } => sample::run(&sample::Args {
+            skinning,
             model: model.as_deref(),
             clip: clip.as_deref(),
             times: &times,

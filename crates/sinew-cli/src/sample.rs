@@ -86,6 +86,8 @@ struct MeshOut<'a> {
     mesh: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     primitive: Option<usize>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    morph_weights: Vec<f32>,
     positions: Vec<[f32; 3]>,
     normals: Vec<[f32; 3]>,
     tangents: Vec<[f32; 4]>,
@@ -105,6 +107,8 @@ pub struct Args<'a> {
     pub root_motion: bool,
     /// The bone carrying the root motion.
     pub root_bone: Option<&'a str>,
+    /// Linear or dual-quaternion skinning.
+    pub skinning: sinew::Skinning,
 }
 
 /// `sinew sample [MODEL] [--clip C | --pose SPEC.json] [--root-motion] --time T...`.
@@ -150,6 +154,7 @@ pub fn run(a: &Args) -> Result<()> {
         None
     };
     let mut frame = Frame::new(&model);
+    frame.skinning = a.skinning;
     let mut frames = Vec::with_capacity(a.times.len());
     for &t in a.times {
         let mut root_motion = None;
@@ -167,8 +172,9 @@ pub fn run(a: &Args) -> Result<()> {
                 let dt = t - 0.0;
                 mixer.update(&model, &rig, dt, &mut frame.locals)?;
                 frame.pose_from_locals(&model)?;
-                frame.skin(&model, &rig, true)?;
                 clip_time = mixer.layers().first().map(|l| l.player.time());
+                frame.sample_morph_weights(&model, &rig.morph[c], clip_time.unwrap_or(t))?;
+                frame.skin(&model, &rig, true)?;
                 root_motion = Some(MotionOut {
                     translation: mixer.world.translation.to_array(),
                     rotation: mixer.world.rotation.to_array(),
@@ -209,7 +215,9 @@ pub fn run(a: &Args) -> Result<()> {
                 .meshes
                 .iter()
                 .zip(&frame.skinned)
-                .map(|(m, v)| MeshOut {
+                .zip(&frame.morph_weights)
+                .map(|((m, v), w)| MeshOut {
+                    morph_weights: w.clone(),
                     name: &m.name,
                     skin: m.skin,
                     node: m.source.map(|s| s[0]),

@@ -78,10 +78,12 @@ fn main() {
         }],
         clips: vec![
             Clip {
+                morph: Vec::new(),
                 name: "bend".into(),
                 tracks: vec![Track::default(), bend, Track::default()],
             },
             Clip {
+                morph: Vec::new(),
                 name: "walk".into(),
                 tracks: vec![walk, Track::default(), Track::default()],
             },

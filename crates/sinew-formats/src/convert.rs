@@ -329,6 +329,7 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
             ));
         }
         clips.push(Clip {
+            morph: Vec::new(),
             name: token(&c.name, "clip"),
             tracks,
         });

@@ -3,6 +3,8 @@
 use glam::{Quat, Vec3};
 use thiserror::Error;
 
+use crate::morph::{MorphChannel, MorphError};
+
 /// What is wrong with one channel's keys.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum KeyError {
@@ -71,6 +73,16 @@ pub enum ClipError {
         channel: &'static str,
         /// What is wrong.
         problem: KeyError,
+    },
+    /// A morph-weight channel is invalid.
+    #[error("clip '{clip}', morph channel {channel}: {problem}")]
+    Morph {
+        /// Clip name.
+        clip: String,
+        /// Channel index in [`Clip::morph`].
+        channel: usize,
+        /// What is wrong.
+        problem: MorphError,
     },
 }
 
@@ -224,6 +236,8 @@ pub struct Clip {
     pub name: String,
     /// One track per bone (empty tracks hold the rest pose).
     pub tracks: Vec<Track>,
+    /// Animated morph-target weights, per node (see [`crate::morph`]).
+    pub morph: Vec<MorphChannel>,
 }
 
 impl Clip {
@@ -240,7 +254,13 @@ impl Clip {
     /// `(start, end)` in seconds; `(0, 0)` when no track has keys.
     pub fn time_range(&self) -> (f32, f32) {
         let mut out: Option<(f32, f32)> = None;
-        for r in self.tracks.iter().filter_map(Track::time_range) {
+        let morph = self.morph.iter().filter_map(MorphChannel::time_range);
+        for r in self
+            .tracks
+            .iter()
+            .filter_map(Track::time_range)
+            .chain(morph)
+        {
             out = Some(match out {
                 None => r,
                 Some((s, e)) => (s.min(r.0), e.max(r.1)),
@@ -260,7 +280,8 @@ impl Clip {
         self.tracks
             .iter()
             .map(|t| t.translation.len() + t.rotation.len() + t.scale.len())
-            .sum()
+            .sum::<usize>()
+            + self.morph.iter().map(MorphChannel::len).sum::<usize>()
     }
 
     /// Checks every channel (lengths, finite and strictly increasing times, finite values).
@@ -297,6 +318,13 @@ impl Clip {
             )?;
             finite(t.rotation.values.iter().all(|v| v.is_finite()), "rotation")?;
             finite(t.scale.values.iter().all(|v| v.is_finite()), "scale")?;
+        }
+        for (channel, m) in self.morph.iter().enumerate() {
+            m.validate(bone_count).map_err(|problem| ClipError::Morph {
+                clip: self.name.clone(),
+                channel,
+                problem,
+            })?;
         }
         Ok(())
     }

@@ -361,6 +361,7 @@ fn authored(
         })
         .collect();
     Clip {
+        morph: Vec::new(),
         name: name.into(),
         tracks,
     }

@@ -13,7 +13,9 @@
 use glam::{Mat4, Vec3, Vec4};
 
 use crate::error::{JobError, check_len};
+use crate::dual_quat::{normal_matrix, palette_is_similarity};
 use crate::mesh::Mesh;
+use crate::morph::SparseTarget;
 use crate::skin::{SkinnedVertices, effective_weights};
 
 /// A mesh's skinning data in sorted, grouped form (see the module note).
@@ -24,21 +26,31 @@ pub struct FastSkin {
     /// End (exclusive) of the groups of 1, 2, 3, 4 and 5..8 influences, in sorted order.
     pub group_ends: [usize; 5],
     /// Positions with w = 1.
-    positions: Vec<Vec4>,
+    pub(crate) positions: Vec<Vec4>,
     /// Normals with w = 0.
-    normals: Vec<Vec4>,
+    pub(crate) normals: Vec<Vec4>,
     /// Tangent directions with w = 0; the handedness signs are in `tangent_w`.
-    tangents: Vec<Vec4>,
-    tangent_w: Vec<f32>,
+    pub(crate) tangents: Vec<Vec4>,
+    pub(crate) tangent_w: Vec<f32>,
     /// First 4 influences (unused slots: the first joint, weight 0).
-    joints: Vec<[u16; 4]>,
-    weights: Vec<[f32; 4]>,
+    pub(crate) joints: Vec<[u16; 4]>,
+    pub(crate) weights: Vec<[f32; 4]>,
     /// Influences 5..8 of the vertices of the 8-influence group (from `group_ends[3]`).
-    joints_hi: Vec<[u16; 4]>,
-    weights_hi: Vec<[f32; 4]>,
-    max_joint: usize,
+    pub(crate) joints_hi: Vec<[u16; 4]>,
+    pub(crate) weights_hi: Vec<[f32; 4]>,
+    pub(crate) max_joint: usize,
     /// Use the AVX2 + FMA kernels (detected at run time on x86-64).
-    simd: bool,
+    pub(crate) simd: bool,
+    /// The mesh's morph targets in sorted order, moved vertices only.
+    pub(crate) morphs: Vec<SparseTarget>,
+}
+
+/// Bind-pose inputs of a skinning kernel, in sorted order: the mesh's own or morphed ones.
+#[derive(Clone, Copy)]
+pub(crate) struct Src<'a> {
+    pub positions: &'a [Vec4],
+    pub normals: &'a [Vec4],
+    pub tangents: &'a [Vec4],
 }
 
 impl FastSkin {
@@ -128,6 +140,11 @@ impl FastSkin {
             weights_hi: hi.iter().map(|v| last4(&inf[*v as usize].1)).collect(),
             max_joint: inf.iter().flat_map(|x| x.0).max().unwrap_or(0) as usize,
             simd: simd_available(),
+            morphs: mesh
+                .morph_targets
+                .iter()
+                .map(|t| SparseTarget::new(t, &order))
+                .collect(),
             order,
             group_ends,
         }
@@ -226,7 +243,9 @@ impl FastSkin {
         if self.simd {
             // SAFETY: `check` proved every joint index < palette.len() and the range in bounds;
             // `simd` is only set where AVX2 and FMA were detected.
-            unsafe { avx2::skin::<false, false>(self, palette, start, out, &mut [], &mut []) };
+            unsafe {
+                avx2::skin::<false, false>(self, self.src(), palette, start, out, &mut [], &mut [])
+            };
             return Ok(());
         }
         self.run(palette, start, out.len(), |i, m| {
@@ -248,19 +267,29 @@ impl FastSkin {
     ) -> Result<(), JobError> {
         let n = positions.len();
         self.check(palette, start, n, normals.len().min(tangents.len()))?;
+        let exact = palette_is_similarity(palette);
         #[cfg(target_arch = "x86_64")]
-        if self.simd {
+        if self.simd && exact {
             // SAFETY: as in `skin_positions`; `check` also proved the output lengths.
             unsafe {
-                avx2::skin::<true, false>(self, palette, start, positions, normals, tangents)
+                avx2::skin::<true, false>(
+                    self,
+                    self.src(),
+                    palette,
+                    start,
+                    positions,
+                    normals,
+                    tangents,
+                )
             };
             return Ok(());
         }
+        let src = self.src();
         self.run(palette, start, n, |i, m| {
             let o = i - start;
-            positions[o] = transform_point(m, self.positions[i]).truncate();
-            normals[o] = transform_vector(m, self.normals[i]).truncate();
-            tangents[o] = transform_vector(m, self.tangents[i])
+            positions[o] = transform_point(m, src.positions[i]).truncate();
+            normals[o] = skin_normal(m, src.normals[i], exact);
+            tangents[o] = transform_vector(m, src.tangents[i])
                 .truncate()
                 .extend(self.tangent_w[i]);
         });
@@ -287,34 +316,53 @@ impl FastSkin {
                 check_len(what, n, len)?;
             }
         }
+        self.scatter_linear(palette, self.src(), out);
+        Ok(())
+    }
+
+    /// The mesh's own bind-pose inputs.
+    pub(crate) fn src(&self) -> Src<'_> {
+        Src {
+            positions: &self.positions,
+            normals: &self.normals,
+            tangents: &self.tangents,
+        }
+    }
+
+    /// Linear blend of every vertex from `src`, written in file order into `out` (checked
+    /// by the caller: palette, lengths). Normals take the inverse-transpose path when the
+    /// palette is not all similarities.
+    pub(crate) fn scatter_linear(&self, palette: &[Mat4], src: Src<'_>, out: &mut SkinnedVertices) {
+        let n = self.len();
+        let exact = palette_is_similarity(palette);
         let (p, nn, t) = (&mut out.positions, &mut out.normals, &mut out.tangents);
         #[cfg(target_arch = "x86_64")]
-        if self.simd {
-            // SAFETY: as in `skin_full`; `order` is a permutation of 0..n and every output
-            // has n entries or none (the scattered writes are bounds-checked besides).
-            unsafe { avx2::skin::<true, true>(self, palette, 0, p, nn, t) };
-            return Ok(());
+        if self.simd && exact {
+            // SAFETY: the caller checked every joint < palette.len(); `order` is a
+            // permutation of 0..n and every output has n entries or none (the scattered
+            // writes are bounds-checked besides).
+            unsafe { avx2::skin::<true, true>(self, src, palette, 0, p, nn, t) };
+            return;
         }
         let (with_n, with_t) = (!nn.is_empty(), !t.is_empty());
         self.run(palette, 0, n, |i, m| {
             let o = self.order[i] as usize;
-            p[o] = transform_point(m, self.positions[i]).truncate();
+            p[o] = transform_point(m, src.positions[i]).truncate();
             if with_n {
-                nn[o] = transform_vector(m, self.normals[i]).truncate();
+                nn[o] = skin_normal(m, src.normals[i], exact);
             }
             if with_t {
-                t[o] = transform_vector(m, self.tangents[i])
+                t[o] = transform_vector(m, src.tangents[i])
                     .truncate()
                     .extend(self.tangent_w[i]);
             }
         });
-        Ok(())
     }
 
     /// Calls `f(i, blended matrix columns)` for sorted vertices `start..start + n`, with a
     /// loop specialised for each influence count.
     #[inline(always)]
-    fn run(&self, palette: &[Mat4], start: usize, n: usize, mut f: impl FnMut(usize, &[Vec4; 4])) {
+    pub(crate) fn run(&self, palette: &[Mat4], start: usize, n: usize, mut f: impl FnMut(usize, &[Vec4; 4])) {
         let end = start + n;
         let mut lo = start;
         for (g, &ge) in self.group_ends.iter().enumerate() {
@@ -381,6 +429,23 @@ fn transform_vector(c: &[Vec4; 4], v: Vec4) -> Vec4 {
     c[0] * v.x + c[1] * v.y + c[2] * v.z
 }
 
+/// A normal under blended matrix `c`: by `c` itself when the palette is all similarities
+/// (`exact`), else by its inverse transpose ([`normal_matrix`]).
+#[inline(always)]
+fn skin_normal(c: &[Vec4; 4], n: Vec4, exact: bool) -> Vec3 {
+    if exact {
+        transform_vector(c, n).truncate()
+    } else {
+        use glam::Vec3A;
+        let a = glam::Mat3A::from_cols(
+            Vec3A::from_vec4(c[0]),
+            Vec3A::from_vec4(c[1]),
+            Vec3A::from_vec4(c[2]),
+        );
+        Vec3::from(normal_matrix(&a) * Vec3A::from_vec4(n))
+    }
+}
+
 /// True where the AVX2 + FMA kernels can run (x86-64 with both features).
 pub fn simd_available() -> bool {
     #[cfg(target_arch = "x86_64")]
@@ -402,7 +467,7 @@ mod avx2 {
 
     use glam::{Mat4, Vec3, Vec4};
 
-    use super::FastSkin;
+    use super::{FastSkin, Src};
 
     #[inline(always)]
     unsafe fn blend<const K: usize>(
@@ -474,6 +539,7 @@ mod avx2 {
     #[allow(clippy::too_many_arguments)]
     unsafe fn group<const K: usize, const FULL: bool, const SCATTER: bool>(
         skin: &FastSkin,
+        src: Src<'_>,
         pal: *const f32,
         lo: usize,
         hi: usize,
@@ -484,7 +550,7 @@ mod avx2 {
     ) {
         let js = &skin.joints[lo..hi];
         let ws = &skin.weights[lo..hi];
-        let ps = &skin.positions[lo..hi];
+        let ps = &src.positions[lo..hi];
         let order = &skin.order[lo..hi];
         let blended = |k: usize, j: &[u16; 4], w: &[f32; 4]| {
             // SAFETY: the caller guarantees the palette reads (see `blend`) and AVX2 + FMA.
@@ -501,8 +567,8 @@ mod avx2 {
         };
         let (with_n, with_t) = (!SCATTER || !n.is_empty(), !SCATTER || !t.is_empty());
         if FULL {
-            let ns = &skin.normals[lo..hi];
-            let ts = &skin.tangents[lo..hi];
+            let ns = &src.normals[lo..hi];
+            let ts = &src.tangents[lo..hi];
             let tws = &skin.tangent_w[lo..hi];
             for (k, (((j, w), pos), ((nrm, tan), tw))) in js
                 .iter()
@@ -559,6 +625,7 @@ mod avx2 {
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn skin<const FULL: bool, const SCATTER: bool>(
         skin: &FastSkin,
+        src: Src<'_>,
         palette: &[Mat4],
         start: usize,
         p: &mut [Vec3],
@@ -575,11 +642,11 @@ mod avx2 {
                 // SAFETY: forwarded from this function's contract.
                 unsafe {
                     match g {
-                        0 => group::<1, FULL, SCATTER>(skin, pal, lo, hi, o, p, n, t),
-                        1 => group::<2, FULL, SCATTER>(skin, pal, lo, hi, o, p, n, t),
-                        2 => group::<3, FULL, SCATTER>(skin, pal, lo, hi, o, p, n, t),
-                        3 => group::<4, FULL, SCATTER>(skin, pal, lo, hi, o, p, n, t),
-                        _ => group::<8, FULL, SCATTER>(skin, pal, lo, hi, o, p, n, t),
+                        0 => group::<1, FULL, SCATTER>(skin, src, pal, lo, hi, o, p, n, t),
+                        1 => group::<2, FULL, SCATTER>(skin, src, pal, lo, hi, o, p, n, t),
+                        2 => group::<3, FULL, SCATTER>(skin, src, pal, lo, hi, o, p, n, t),
+                        3 => group::<4, FULL, SCATTER>(skin, src, pal, lo, hi, o, p, n, t),
+                        _ => group::<8, FULL, SCATTER>(skin, src, pal, lo, hi, o, p, n, t),
                     }
                 }
             }

@@ -5,8 +5,10 @@
 use glam::Mat4;
 
 use crate::animation::Cursor;
+use crate::deform::{DeformScratch, Skinning};
 use crate::error::JobError;
 use crate::model::Model;
+use crate::morph::{MorphChannel, any_active, default_weights, morph_mesh, sample_weights};
 use crate::pose::{local_to_model, skinning_matrices};
 use crate::rig::Rig;
 use crate::skin::SkinnedVertices;
@@ -28,6 +30,12 @@ pub struct Frame {
     pub mesh_palettes: Vec<Vec<Mat4>>,
     /// Sampling cursor for [`Frame::pose`] (room for any animation of the model).
     pub cursor: Cursor,
+    /// Morph-target weights per mesh (one per target; the defaults until a clip sets them).
+    pub morph_weights: Vec<Vec<f32>>,
+    /// How [`Frame::skin`] blends (linear by default; a per-instance choice).
+    pub skinning: Skinning,
+    /// Scratch of the deformation job, per mesh.
+    scratch: Vec<DeformScratch>,
 }
 
 impl Frame {
@@ -53,6 +61,17 @@ impl Frame {
                 .collect(),
             // An animation has at most one time line per channel: room for any clip.
             cursor: Cursor::with_lines(3 * bones),
+            morph_weights: model
+                .meshes
+                .iter()
+                .map(|m| {
+                    let mut w = vec![0.0; m.morph_targets.len()];
+                    default_weights(m, &mut w);
+                    w
+                })
+                .collect(),
+            skinning: Skinning::Linear,
+            scratch: vec![DeformScratch::default(); model.meshes.len()],
         }
     }
 
@@ -76,11 +95,37 @@ impl Frame {
                 } else {
                     &model.skeleton.rest
                 };
-                anim.sample(&mut self.cursor, rest, t, &mut self.locals)?
+                anim.sample(&mut self.cursor, rest, t, &mut self.locals)?;
+                let channels = rig.morph.get(c).map_or(&[][..], Vec::as_slice);
+                self.sample_morph_weights(model, channels, t)?;
             }
-            None => self.locals.copy_from_slice(&model.skeleton.rest),
+            None => {
+                self.locals.copy_from_slice(&model.skeleton.rest);
+                self.sample_morph_weights(model, &[], 0.0)?;
+            }
         }
         self.pose_from_locals(model)
+    }
+
+    /// Sets [`Frame::morph_weights`] from the weight channels of a clip at `t` (each mesh's
+    /// defaults where no channel drives its node). Allocates nothing.
+    pub fn sample_morph_weights(
+        &mut self,
+        model: &Model,
+        channels: &[MorphChannel],
+        t: f32,
+    ) -> Result<(), JobError> {
+        crate::error::check_len(
+            "Frame morph weights",
+            model.meshes.len(),
+            self.morph_weights.len(),
+        )?;
+        for (mesh, w) in model.meshes.iter().zip(&mut self.morph_weights) {
+            if !w.is_empty() {
+                sample_weights(mesh, channels, t, w)?;
+            }
+        }
+        Ok(())
     }
 
     /// Computes the to-root matrices and every skin's palette from [`Frame::locals`] as they
@@ -107,12 +152,20 @@ impl Frame {
             model.meshes.len(),
             rig.skins.len(),
         )?;
-        for (((mesh, out), local), fast) in model
+        crate::error::check_len(
+            "Frame::skin morph weights",
+            model.meshes.len(),
+            self.morph_weights.len(),
+        )?;
+        let method = self.skinning;
+        for (((((mesh, out), local), fast), weights), scratch) in model
             .meshes
             .iter()
             .zip(&mut self.skinned)
             .zip(&mut self.mesh_palettes)
             .zip(&rig.skins)
+            .zip(&self.morph_weights)
+            .zip(&mut self.scratch)
         {
             let palette: &[Mat4] = match (mesh.skin, mesh.node) {
                 (Some(s), Some(node)) => {
@@ -134,7 +187,8 @@ impl Frame {
                             got: fast.len(),
                         });
                     }
-                    fast.skin_mesh_order(palette, out)?;
+                    let w = if any_active(weights) { &weights[..] } else { &[] };
+                    fast.deform(palette, w, method, scratch, out)?;
                     if normalize {
                         out.normals
                             .iter_mut()
@@ -144,11 +198,13 @@ impl Frame {
                         }
                     }
                 }
-                _ => {
-                    out.positions.copy_from_slice(&mesh.positions);
-                    out.normals.copy_from_slice(&mesh.normals);
-                    out.tangents.copy_from_slice(&mesh.tangents);
-                }
+                _ => morph_mesh(
+                    mesh,
+                    weights,
+                    &mut out.positions,
+                    &mut out.normals,
+                    &mut out.tangents,
+                )?,
             }
         }
         Ok(())

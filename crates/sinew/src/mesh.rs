@@ -4,6 +4,8 @@ use std::sync::Arc;
 
 use glam::{Vec2, Vec3, Vec4};
 
+use crate::morph::{MAX_MORPH_TARGETS, MorphTarget};
+
 /// A range of triangles drawn with one material (the M3D subset table).
 ///
 /// Triangle indices are absolute vertex indices (not relative to `vertex_start`), as in the
@@ -123,6 +125,11 @@ pub struct Mesh {
     pub indices: Shared<u32>,
     /// Material ranges; empty means one range over the whole mesh with material 0.
     pub subsets: Vec<Subset>,
+    /// Blend shapes, applied to the bind pose before skinning (see [`crate::morph`]).
+    pub morph_targets: Vec<MorphTarget>,
+    /// Default weight of each morph target (glTF `mesh.weights`, or the node's); empty or
+    /// one per target (missing weights are 0).
+    pub morph_weights: Vec<f32>,
 }
 
 impl Mesh {
@@ -240,6 +247,56 @@ impl Mesh {
                 }
             }
         }
+        if self.morph_targets.len() > MAX_MORPH_TARGETS {
+            return Err(MeshError::Morph {
+                target: self.morph_targets.len(),
+                problem: format!("more than {MAX_MORPH_TARGETS} morph targets"),
+            });
+        }
+        if self.morph_weights.len() > self.morph_targets.len()
+            || !self.morph_weights.iter().all(|w| w.is_finite())
+        {
+            return Err(MeshError::Morph {
+                target: 0,
+                problem: format!(
+                    "{} default weights for {} targets (or one not finite)",
+                    self.morph_weights.len(),
+                    self.morph_targets.len()
+                ),
+            });
+        }
+        for (target, t) in self.morph_targets.iter().enumerate() {
+            for (what, len, finite) in [
+                (
+                    "positions",
+                    t.positions.len(),
+                    t.positions.iter().all(|v| v.is_finite()),
+                ),
+                (
+                    "normals",
+                    t.normals.len(),
+                    t.normals.iter().all(|v| v.is_finite()),
+                ),
+                (
+                    "tangents",
+                    t.tangents.len(),
+                    t.tangents.iter().all(|v| v.is_finite()),
+                ),
+            ] {
+                if len != 0 && len != n {
+                    return Err(MeshError::Morph {
+                        target,
+                        problem: format!("{len} {what} offsets for {n} vertices"),
+                    });
+                }
+                if !finite {
+                    return Err(MeshError::Morph {
+                        target,
+                        problem: format!("{what} offsets not finite"),
+                    });
+                }
+            }
+        }
         let faces = self.triangle_count() as u64;
         for (subset, s) in self.subsets.iter().enumerate() {
             if s.vertex_start as u64 + s.vertex_count as u64 > n as u64 {
@@ -353,6 +410,14 @@ pub enum MeshError {
         material: usize,
         /// Materials in the model.
         materials: usize,
+    },
+    /// A morph target does not fit the mesh.
+    #[error("morph target {target}: {problem}")]
+    Morph {
+        /// Target index.
+        target: usize,
+        /// What is wrong.
+        problem: String,
     },
     /// The mesh names a skin the model lacks.
     #[error("skin {0} does not exist")]

@@ -7,6 +7,7 @@ use crate::compressed::CompressedClip;
 use crate::error::{JobError, check_len};
 use crate::fast_skin::FastSkin;
 use crate::model::Model;
+use crate::morph::MorphChannel;
 use crate::transform::Transform;
 
 /// A model's runtime data (see the module note). Clip `i` of the model is animation `i`;
@@ -21,6 +22,9 @@ pub struct Rig {
     pub skins: Vec<Option<FastSkin>>,
     /// The identity pose (one identity transform per bone), for sampling deltas.
     pub identity: Vec<Transform>,
+    /// Morph-weight channels of each animation (the clip's [`crate::Clip::morph`]; empty
+    /// for additive animations and clips without any).
+    pub morph: Vec<Vec<MorphChannel>>,
     lines: usize,
     bones_are_joints: bool,
 }
@@ -30,6 +34,7 @@ impl Rig {
     pub fn new(model: &Model) -> Self {
         let mut rig = Rig::new_without_clips(model);
         rig.animations = model.clips.iter().map(Animation::new).collect();
+        rig.morph = model.clips.iter().map(|c| c.morph.clone()).collect();
         rig.lines = rig
             .animations
             .iter()
@@ -53,6 +58,7 @@ impl Rig {
         }
         let mut rig = Rig::new_without_clips(model);
         rig.animations = clips.into_iter().map(Animation::from_compressed).collect();
+        rig.morph = model.clips.iter().map(|c| c.morph.clone()).collect();
         rig.additive = vec![false; rig.animations.len()];
         Ok(rig)
     }
@@ -62,6 +68,7 @@ impl Rig {
             lines: 0,
             additive: Vec::new(),
             animations: Vec::new(),
+            morph: Vec::new(),
             skins: model
                 .meshes
                 .iter()
@@ -97,6 +104,7 @@ impl Rig {
         self.lines = self.lines.max(anim.time_line_count());
         self.animations.push(anim);
         self.additive.push(true);
+        self.morph.push(Vec::new());
         Ok(self.animations.len() - 1)
     }
 

@@ -104,6 +104,7 @@ fn scale_applies_before_rotation_and_translation() {
 fn two_key_clip() -> Clip {
     let times = vec![1.0, 3.0];
     Clip {
+        morph: Vec::new(),
         name: "c".into(),
         tracks: vec![Track {
             translation: Channel::linear(times.clone(), vec![Vec3::ZERO, Vec3::new(4.0, 0.0, 0.0)]),

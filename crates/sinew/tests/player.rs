@@ -13,6 +13,7 @@ fn clip(start: f32, end: f32) -> Clip {
             rotation: Channel::linear(times.clone(), vec![Quat::IDENTITY; 2]),
             scale: Channel::linear(times, vec![Vec3::ONE; 2]),
         }],
+        morph: Vec::new(),
     }
 }
 

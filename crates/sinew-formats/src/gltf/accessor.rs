@@ -62,13 +62,6 @@ impl Buffers<'_> {
         a: &gltf::Accessor,
         dims: usize,
     ) -> Result<Option<Elements<'s>>, GltfError> {
-        if a.sparse().is_some() {
-            return Err(GltfError::of(
-                self.file,
-                format!("/accessors/{}", a.index()),
-                GltfErrorKind::Unsupported("sparse accessors are not supported".into()),
-            ));
-        }
         if a.dimensions().multiplicity() != dims {
             return Err(self.err(
                 a,
@@ -145,6 +138,103 @@ impl Buffers<'_> {
         )))
     }
 
+    /// The bytes of a view's range `offset..offset + len` (checked against view and buffer).
+    fn view_bytes(
+        &self,
+        view: &gltf::buffer::View,
+        offset: usize,
+        len: usize,
+        path: &str,
+    ) -> Result<&[u8], GltfError> {
+        let buffer = self.data.get(view.buffer().index()).ok_or_else(|| {
+            GltfError::new(
+                self.file,
+                path,
+                format!("buffer {} is missing", view.buffer().index()),
+            )
+        })?;
+        let start = view.offset().checked_add(offset);
+        let end = start.and_then(|s| s.checked_add(len));
+        match (start, end) {
+            (Some(s), Some(e))
+                if offset.checked_add(len).is_some_and(|x| x <= view.length())
+                    && e <= buffer.len() =>
+            {
+                Ok(&buffer[s..e])
+            }
+            _ => Err(GltfError::new(
+                self.file,
+                path,
+                format!(
+                    "{len} bytes from offset {offset} do not fit in buffer view {} ({} bytes)",
+                    view.index(),
+                    view.length()
+                ),
+            )),
+        }
+    }
+
+    /// The substitutions of a sparse accessor: (element index, element bytes), each index
+    /// checked against the accessor's count; empty for a dense accessor.
+    fn sparse<'s>(
+        &'s self,
+        a: &gltf::Accessor,
+        elem: usize,
+    ) -> Result<Vec<(usize, &'s [u8])>, GltfError> {
+        let Some(sp) = a.sparse() else {
+            return Ok(Vec::new());
+        };
+        let path = format!("/accessors/{}/sparse", a.index());
+        let count = sp.count() as usize;
+        if count > a.count() {
+            return Err(GltfError::new(
+                self.file,
+                &path,
+                format!("{count} substitutions for {} elements", a.count()),
+            ));
+        }
+        let isize = match sp.indices().index_type() {
+            gltf::accessor::sparse::IndexType::U8 => 1,
+            gltf::accessor::sparse::IndexType::U16 => 2,
+            gltf::accessor::sparse::IndexType::U32 => 4,
+        };
+        let ib = self.view_bytes(
+            &sp.indices().view(),
+            sp.indices().offset() as usize,
+            count * isize,
+            &format!("{path}/indices"),
+        )?;
+        let vb = self.view_bytes(
+            &sp.values().view(),
+            sp.values().offset() as usize,
+            count * elem,
+            &format!("{path}/values"),
+        )?;
+        let mut out = Vec::with_capacity(count);
+        let mut previous = None;
+        for k in 0..count {
+            let b = &ib[k * isize..];
+            let i = match isize {
+                1 => b[0] as usize,
+                2 => u16::from_le_bytes([b[0], b[1]]) as usize,
+                _ => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize,
+            };
+            if i >= a.count() || previous.is_some_and(|p| i <= p) {
+                return Err(GltfError::new(
+                    self.file,
+                    format!("{path}/indices"),
+                    format!(
+                        "index {k} is {i}: expected strictly increasing indices below the count {}",
+                        a.count()
+                    ),
+                ));
+            }
+            previous = Some(i);
+            out.push((i, &vb[k * elem..(k + 1) * elem]));
+        }
+        Ok(out)
+    }
+
     /// Reads an accessor as `N` floats per element (normalised integers mapped per spec).
     pub fn floats<const N: usize>(&self, a: &gltf::Accessor) -> Result<Vec<[f32; N]>, GltfError> {
         let normalized = a.normalized();
@@ -155,15 +245,17 @@ impl Buffers<'_> {
                 format!("expected float or normalised integer components, found {t:?}"),
             ));
         }
-        let out = match self.elements(a, N)? {
+        let cs = comp_size(t);
+        let mut out: Vec<[f32; N]> = match self.elements(a, N)? {
             None => vec![[0.0; N]; a.count()],
-            Some((els, t)) => {
-                let cs = comp_size(t);
-                els.iter()
-                    .map(|e| std::array::from_fn(|k| read_comp(t, normalized, &e[k * cs..])))
-                    .collect()
-            }
+            Some((els, t)) => els
+                .iter()
+                .map(|e| std::array::from_fn(|k| read_comp(t, normalized, &e[k * cs..])))
+                .collect(),
         };
+        for (i, e) in self.sparse(a, cs * N)? {
+            out[i] = std::array::from_fn(|k| read_comp(t, normalized, &e[k * cs..]));
+        }
         if let Some(i) = out.iter().position(|v| v.iter().any(|x| !x.is_finite())) {
             return Err(self.err(a, format!("element {i} is not finite")));
         }
@@ -175,23 +267,25 @@ impl Buffers<'_> {
         if a.normalized() {
             return Err(self.err(a, "expected unsigned integers, found normalised components"));
         }
-        match self.elements(a, N)? {
-            None => Ok(vec![[0; N]; a.count()]),
-            Some((els, t)) => {
-                let cs = comp_size(t);
-                els.iter()
-                    .map(|e| {
-                        let mut v = [0u32; N];
-                        for (k, x) in v.iter_mut().enumerate() {
-                            *x = read_uint(t, &e[k * cs..]).ok_or_else(|| {
-                                self.err(a, format!("expected unsigned integers, found {t:?}"))
-                            })?;
-                        }
-                        Ok(v)
-                    })
-                    .collect()
+        let t = a.data_type();
+        let cs = comp_size(t);
+        let read = |e: &[u8]| {
+            let mut v = [0u32; N];
+            for (k, x) in v.iter_mut().enumerate() {
+                *x = read_uint(t, &e[k * cs..]).ok_or_else(|| {
+                    self.err(a, format!("expected unsigned integers, found {t:?}"))
+                })?;
             }
+            Ok(v)
+        };
+        let mut out: Vec<[u32; N]> = match self.elements(a, N)? {
+            None => vec![[0; N]; a.count()],
+            Some((els, _)) => els.iter().map(|e| read(e)).collect::<Result<_, _>>()?,
+        };
+        for (i, e) in self.sparse(a, cs * N)? {
+            out[i] = read(e)?;
         }
+        Ok(out)
     }
 
     /// Reads a MAT4 float accessor (column-major, as glam stores it).

@@ -8,9 +8,11 @@ use sinew::skeleton::SkeletonBuilder;
 use sinew::{
     Channel, Clip, Handedness, Image, Interpolation, Material, Mesh, Model, Skin, Subset, Track,
     Transform,
+    morph::MorphChannel,
 };
 
 use super::accessor::Buffers;
+use super::morph::read_morphs;
 use super::parse::{decode_data_uri, read_uri};
 use super::{GltfError, GltfErrorKind};
 
@@ -360,6 +362,14 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
                 m.name = mesh_name(&gmesh, prim.index());
                 m.node = Some(remap[node.index()]);
                 m.source = Some([node.index(), gmesh.index(), prim.index()]);
+                if let Some(w) = node.weights().or_else(|| gmesh.weights()) {
+                    m.morph_weights = w
+                        .iter()
+                        .copied()
+                        .take(m.morph_targets.len())
+                        .filter(|x| x.is_finite())
+                        .collect();
+                }
                 meshes.push(m);
                 continue;
             }
@@ -369,12 +379,6 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
                     prim.mode()
                 ));
                 continue;
-            }
-            if prim.morph_targets().len() > 0 {
-                warnings.push(format!(
-                    "{ppath}: {} morph targets ignored (morph targets are not supported yet)",
-                    prim.morph_targets().len()
-                ));
             }
             let attr = |s: gltf::Semantic| prim.get(&s);
             let Some(pos) = attr(gltf::Semantic::Positions) else {
@@ -506,7 +510,10 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
             let (joints, weights) = sets.next().unwrap_or_default();
             let (extra_joints, extra_weights) = sets.next().unwrap_or_default();
             let skinned = !joints.is_empty();
+            let (morph_targets, morph_weights) = read_morphs(&buf, name, &node, &gmesh, &prim, n)?;
             meshes.push(Mesh {
+                morph_targets,
+                morph_weights,
                 name: mesh_name(&gmesh, prim.index()),
                 skin: if skinned { skin } else { None },
                 subsets: vec![Subset {
@@ -547,7 +554,7 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
     for anim in doc.animations() {
         let apath = format!("/animations/{}", anim.index());
         let mut tracks = vec![Track::default(); bones];
-        let mut morph = 0;
+        let mut morph = Vec::new();
         for ch in anim.channels() {
             let s = ch.sampler();
             let spath = format!("{apath}/samplers/{}", s.index());
@@ -622,16 +629,41 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
                         values,
                     };
                 }
-                Property::MorphTargetWeights => morph += 1,
+                Property::MorphTargetWeights => {
+                    let node = ch.target().node();
+                    let targets = node
+                        .mesh()
+                        .and_then(|m| m.primitives().next())
+                        .map_or(0, |p| p.morph_targets().len());
+                    let values: Vec<f32> = buf.floats::<1>(&out)?.into_iter().map(|x| x[0]).collect();
+                    if targets == 0 || values.len() != per_key * targets * times.len() {
+                        return Err(GltfError::new(
+                            name,
+                            format!("{spath}/output"),
+                            format!(
+                                "{} weights for {} keys of node {} with {targets} morph targets (expected {})",
+                                values.len(),
+                                times.len(),
+                                node.index(),
+                                per_key * targets * times.len()
+                            ),
+                        ));
+                    }
+                    morph.push(MorphChannel {
+                        node: bone,
+                        targets,
+                        interpolation,
+                        times,
+                        values,
+                    });
+                }
             }
         }
         let clip_name = anim
             .name()
             .map_or_else(|| format!("animation{}", anim.index()), str::to_string);
-        if morph > 0 {
-            warnings.push(format!("{apath} ('{clip_name}'): {morph} morph-target weight channels skipped (morph targets are not supported yet)"));
-        }
         clips.push(Clip {
+            morph,
             name: clip_name,
             tracks,
         });
@@ -653,3 +685,4 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
         .map_err(|e| GltfError::of(name, "", GltfErrorKind::Model(Box::new(e))))?;
     Ok(model)
 }
+

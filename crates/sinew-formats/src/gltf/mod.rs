@@ -5,12 +5,14 @@
 //! triangle primitive of a mesh node becomes one [`sinew::Mesh`] placed at that node: its
 //! skinned result is in the node's space, `inverse(meshWorld) * jointWorld * IBM * v`, as the
 //! glTF spec defines (the mesh node's own transform cancels out). Animations keep their
-//! samplers' interpolation (LINEAR, STEP, CUBICSPLINE); morph-weight channels are reported in
-//! `Model::warnings` and skipped. The model is right-handed ([`sinew::Handedness::Right`]).
+//! samplers' interpolation (LINEAR, STEP, CUBICSPLINE). Morph targets (dense or sparse
+//! accessors, with `targetNames`) and default weights go to [`sinew::Mesh::morph_targets`];
+//! `weights` channels become [`sinew::Clip::morph`] channels of the node. The model is right-handed ([`sinew::Handedness::Right`]).
 
 mod accessor;
 mod export;
 mod import;
+mod morph;
 mod parse;
 mod repair;
 

@@ -306,7 +306,11 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
             });
         }
         lx.label("}")?;
-        clips.push(Clip { name, tracks });
+        clips.push(Clip {
+            name,
+            tracks,
+            morph: Vec::new(),
+        });
     }
     if let Some(t) = lx.next() {
         return Err(lx.error_at(

@@ -486,6 +486,8 @@ fn read_mesh(w: &mut Section) -> Result<Mesh, SnwError> {
         });
     }
     Ok(Mesh {
+        morph_targets: Vec::new(),
+        morph_weights: Vec::new(),
         name,
         skin,
         positions: positions.into(),

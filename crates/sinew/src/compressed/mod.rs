@@ -402,6 +402,7 @@ impl CompressedClip {
             );
         }
         Clip {
+            morph: Vec::new(),
             name: self.name.clone(),
             tracks,
         }
