@@ -150,7 +150,11 @@ pub fn run(path: Option<&Path>, as_json: bool) -> Result<()> {
                 .enumerate()
                 .map(|(i, t)| {
                     let w = mesh.morph_weights.get(i).copied().unwrap_or(0.0);
-                    let n = if t.name.is_empty() { format!("target{i}") } else { t.name.clone() };
+                    let n = if t.name.is_empty() {
+                        format!("target{i}")
+                    } else {
+                        t.name.clone()
+                    };
                     format!("{n}={w}")
                 })
                 .collect();

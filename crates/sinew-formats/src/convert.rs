@@ -177,6 +177,13 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
             dropped += 1;
             continue;
         }
+        if !m.morph_targets.is_empty() {
+            notes.push(format!(
+                "mesh '{}': {} morph targets not written (M3D has no morph targets); the bind pose is written with the default weights applied",
+                m.name,
+                m.morph_targets.len()
+            ));
+        }
         let base = out.positions.len() as u32;
         let n = m.vertex_count();
         // Rigid meshes: positions in their node's space, bound with weight 1 to it.
@@ -192,6 +199,27 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
                 (offsets[0].inverse(), 0)
             }
             _ => (Mat4::IDENTITY, 0),
+        };
+        // M3D has no morph targets: the bind pose is written with the default weights applied.
+        let morphed;
+        let m: &Mesh = if m.morph_weights.iter().any(|w| *w != 0.0) {
+            let mut c = m.clone();
+            let mut w = vec![0.0; m.morph_targets.len()];
+            sinew::morph::default_weights(m, &mut w);
+            let (mut p, mut nn, mut t) = (
+                m.positions.to_vec(),
+                m.normals.to_vec(),
+                m.tangents.to_vec(),
+            );
+            if sinew::morph::morph_mesh(m, &w, &mut p, &mut nn, &mut t).is_ok() {
+                c.positions = p.into();
+                c.normals = nn.into();
+                c.tangents = t.into();
+            }
+            morphed = c;
+            &morphed
+        } else {
+            m
         };
         // Skinned glTF results are in the mesh node's space; model space is what M3D skins to.
         // jointWorld * IBM * v does not depend on the node, so positions stay as they are.

@@ -89,8 +89,9 @@ pub fn polar(a: Mat3A) -> (Mat3A, Mat3A) {
             return (Mat3A::IDENTITY, a);
         }
         // Frobenius-norm scaling makes the iteration converge in a few steps.
-        let fx = (x.x_axis.length_squared() + x.y_axis.length_squared() + x.z_axis.length_squared())
-            .sqrt();
+        let fx =
+            (x.x_axis.length_squared() + x.y_axis.length_squared() + x.z_axis.length_squared())
+                .sqrt();
         let fi = (inv_t.x_axis.length_squared()
             + inv_t.y_axis.length_squared()
             + inv_t.z_axis.length_squared())
@@ -99,8 +100,7 @@ pub fn polar(a: Mat3A) -> (Mat3A, Mat3A) {
         let next = (x * g + inv_t * (1.0 / g)) * 0.5;
         let d = next - x;
         x = next;
-        if d.x_axis.length_squared() + d.y_axis.length_squared() + d.z_axis.length_squared()
-            < 1e-14
+        if d.x_axis.length_squared() + d.y_axis.length_squared() + d.z_axis.length_squared() < 1e-14
         {
             break;
         }

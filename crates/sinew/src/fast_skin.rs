@@ -12,8 +12,8 @@
 
 use glam::{Mat4, Vec3, Vec4};
 
-use crate::error::{JobError, check_len};
 use crate::dual_quat::{normal_matrix, palette_is_similarity};
+use crate::error::{JobError, check_len};
 use crate::mesh::Mesh;
 use crate::morph::SparseTarget;
 use crate::skin::{SkinnedVertices, effective_weights};
@@ -362,7 +362,13 @@ impl FastSkin {
     /// Calls `f(i, blended matrix columns)` for sorted vertices `start..start + n`, with a
     /// loop specialised for each influence count.
     #[inline(always)]
-    pub(crate) fn run(&self, palette: &[Mat4], start: usize, n: usize, mut f: impl FnMut(usize, &[Vec4; 4])) {
+    pub(crate) fn run(
+        &self,
+        palette: &[Mat4],
+        start: usize,
+        n: usize,
+        mut f: impl FnMut(usize, &[Vec4; 4]),
+    ) {
         let end = start + n;
         let mut lo = start;
         for (g, &ge) in self.group_ends.iter().enumerate() {

@@ -187,7 +187,11 @@ impl Frame {
                             got: fast.len(),
                         });
                     }
-                    let w = if any_active(weights) { &weights[..] } else { &[] };
+                    let w = if any_active(weights) {
+                        &weights[..]
+                    } else {
+                        &[]
+                    };
                     fast.deform(palette, w, method, scratch, out)?;
                     if normalize {
                         out.normals

@@ -149,6 +149,43 @@ fn attributes(
     attrs
 }
 
+/// Morph target accessors of `m` for the vertex range `r` (POSITION with bounds, as glTF
+/// requires; NORMAL and TANGENT where the target has them).
+fn morph_targets(o: &mut Out, m: &sinew::Mesh, r: std::ops::Range<usize>) -> Value {
+    let targets: Vec<Value> = m
+        .morph_targets
+        .iter()
+        .map(|t| {
+            let mut a = serde_json::Map::new();
+            let vecs = |v: &[glam::Vec3]| -> Vec<[f32; 3]> {
+                if v.is_empty() {
+                    vec![[0.0; 3]; r.len()]
+                } else {
+                    v[r.clone()].iter().map(|x| x.to_array()).collect()
+                }
+            };
+            a.insert(
+                "POSITION".into(),
+                json!(o.floats(&vecs(&t.positions), "VEC3", Some(ARRAY_BUFFER), true)),
+            );
+            if !t.normals.is_empty() && !m.normals.is_empty() {
+                a.insert(
+                    "NORMAL".into(),
+                    json!(o.floats(&vecs(&t.normals), "VEC3", Some(ARRAY_BUFFER), false)),
+                );
+            }
+            if !t.tangents.is_empty() && !m.tangents.is_empty() {
+                a.insert(
+                    "TANGENT".into(),
+                    json!(o.floats(&vecs(&t.tangents), "VEC3", Some(ARRAY_BUFFER), false)),
+                );
+            }
+            Value::Object(a)
+        })
+        .collect();
+    json!(targets)
+}
+
 /// Writes `model` as GLB bytes. Bone k becomes node k; each mesh becomes a primitive of the
 /// node it is placed at (a new root node for model-space meshes, as M3D's); texture names
 /// that match an embedded image embed it. `warnings` receives what could not be written
@@ -279,6 +316,14 @@ pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, G
                     };
                     let a = o.indices(&rebased);
                     let mut p = json!({"attributes": attrs, "indices": a, "mode": 4});
+                    if !r.morph_targets.is_empty() {
+                        let range = if own {
+                            lo as usize..hi as usize
+                        } else {
+                            0..r.vertex_count()
+                        };
+                        p["targets"] = morph_targets(&mut o, r, range);
+                    }
                     if sub.material < materials.len() {
                         p["material"] = json!(sub.material);
                     }
@@ -326,6 +371,17 @@ pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, G
             }
             None => {
                 meshes.push(json!({"name": m.name, "primitives": prims, "skin_tmp": m.skin}));
+                if !m.morph_targets.is_empty() {
+                    let gm = meshes.last_mut().expect("pushed above");
+                    let mut w = m.morph_weights.clone();
+                    w.resize(m.morph_targets.len(), 0.0);
+                    gm["weights"] = json!(w);
+                    if m.morph_targets.iter().any(|t| !t.name.is_empty()) {
+                        let names: Vec<&str> =
+                            m.morph_targets.iter().map(|t| t.name.as_str()).collect();
+                        gm["extras"] = json!({ "targetNames": names });
+                    }
+                }
                 mesh_of_node[node] = Some(meshes.len() - 1);
                 nodes[node]["mesh"] = json!(meshes.len() - 1);
                 if let Some(sk) = m.skin {
@@ -389,6 +445,22 @@ pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, G
                 );
                 add("scale", i, v, t.scale.interpolation);
             }
+        }
+        for mc in &clip.morph {
+            let input = o.floats(
+                &mc.times.iter().map(|x| [*x]).collect::<Vec<_>>(),
+                "SCALAR",
+                None,
+                true,
+            );
+            let output = o.floats(
+                &mc.values.iter().map(|x| [*x]).collect::<Vec<_>>(),
+                "SCALAR",
+                None,
+                false,
+            );
+            samplers.push(json!({"input": input, "output": output, "interpolation": interp_name(mc.interpolation)}));
+            channels.push(json!({"sampler": samplers.len() - 1, "target": {"node": mc.node, "path": "weights"}}));
         }
         if channels.is_empty() {
             warnings.push(format!(

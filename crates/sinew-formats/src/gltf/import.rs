@@ -7,8 +7,7 @@ use gltf::animation::{Interpolation as GInterp, Property};
 use sinew::skeleton::SkeletonBuilder;
 use sinew::{
     Channel, Clip, Handedness, Image, Interpolation, Material, Mesh, Model, Skin, Subset, Track,
-    Transform,
-    morph::MorphChannel,
+    Transform, morph::MorphChannel,
 };
 
 use super::accessor::Buffers;
@@ -635,7 +634,8 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
                         .mesh()
                         .and_then(|m| m.primitives().next())
                         .map_or(0, |p| p.morph_targets().len());
-                    let values: Vec<f32> = buf.floats::<1>(&out)?.into_iter().map(|x| x[0]).collect();
+                    let values: Vec<f32> =
+                        buf.floats::<1>(&out)?.into_iter().map(|x| x[0]).collect();
                     if targets == 0 || values.len() != per_key * targets * times.len() {
                         return Err(GltfError::new(
                             name,
@@ -685,4 +685,3 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
         .map_err(|e| GltfError::of(name, "", GltfErrorKind::Model(Box::new(e))))?;
     Ok(model)
 }
-
