@@ -34,20 +34,27 @@ impl Default for DqJoint {
 }
 
 /// Relative tolerance under which a 3×3 counts as a similarity (rotation times one scale):
-/// `|AᵀA − s²I| ≤ TOL · s²`.
-pub const SIMILARITY_TOLERANCE: f32 = 1e-4;
+/// `|AᵀA − s²I| ≤ TOL · s²` entry by entry. Below it, a normal transformed by the matrix
+/// itself is within about 0.06° (1e-3 rad) of the inverse transpose's direction.
+pub const SIMILARITY_TOLERANCE: f32 = 1e-3;
 
 /// True when the 3×3 part of `m` is a rotation times a uniform scale (within
 /// [`SIMILARITY_TOLERANCE`]): its normals then transform by `m` itself.
 #[inline]
 pub fn is_similarity(m: &Mat4) -> bool {
+    is_similarity_within(m, SIMILARITY_TOLERANCE)
+}
+
+/// [`is_similarity`] with another relative tolerance.
+#[inline]
+pub fn is_similarity_within(m: &Mat4, tolerance: f32) -> bool {
     let (a, b, c) = (
         m.x_axis.truncate(),
         m.y_axis.truncate(),
         m.z_axis.truncate(),
     );
     let s2 = (a.length_squared() + b.length_squared() + c.length_squared()) / 3.0;
-    let tol = SIMILARITY_TOLERANCE * s2;
+    let tol = tolerance * s2;
     (a.length_squared() - s2).abs() <= tol
         && (b.length_squared() - s2).abs() <= tol
         && (c.length_squared() - s2).abs() <= tol
@@ -62,7 +69,7 @@ pub fn palette_is_similarity(palette: &[Mat4]) -> bool {
     palette.iter().all(is_similarity)
 }
 
-/// The matrix normals transform by under `a`: the inverse transpose, scaled by `∛det(a)` so
+/// The matrix normals transform by under `a`: the inverse transpose, scaled by `∛det(a)²` so
 /// that a similarity `s·R` gives itself (the same lengths as the fast path). Falls back to
 /// `a` when it is singular.
 #[inline]
@@ -116,14 +123,16 @@ impl DqJoint {
     pub fn from_matrix(m: &Mat4) -> Self {
         let a = Mat3A::from_mat4(*m);
         let t = m.w_axis.truncate();
-        let (r, stretch) = if is_similarity(m) {
+        // Only f32 rounding away from a similarity: anything more goes through the polar
+        // decomposition, so that the stretch keeps every bit of scale.
+        let (r, stretch) = if is_similarity_within(m, 4.0 * f32::EPSILON) {
             let mut s = a.x_axis.length();
             if a.determinant() < 0.0 {
                 s = -s;
             }
             if s == 0.0 {
                 (Mat3A::IDENTITY, a)
-            } else if (s - 1.0).abs() <= SIMILARITY_TOLERANCE {
+            } else if (s - 1.0).abs() <= 4.0 * f32::EPSILON {
                 (a, Mat3A::IDENTITY)
             } else {
                 (a * (1.0 / s), Mat3A::from_diagonal(Vec3::splat(s)))

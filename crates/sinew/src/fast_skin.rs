@@ -268,23 +268,21 @@ impl FastSkin {
         let n = positions.len();
         self.check(palette, start, n, normals.len().min(tangents.len()))?;
         let exact = palette_is_similarity(palette);
+        let src = self.src();
         #[cfg(target_arch = "x86_64")]
-        if self.simd && exact {
+        if self.simd {
             // SAFETY: as in `skin_positions`; `check` also proved the output lengths.
             unsafe {
-                avx2::skin::<true, false>(
-                    self,
-                    self.src(),
-                    palette,
-                    start,
-                    positions,
-                    normals,
-                    tangents,
-                )
+                avx2::skin::<true, false>(self, src, palette, start, positions, normals, tangents)
             };
+            if !exact {
+                // Non-uniform scale: normals again, by the inverse transpose.
+                self.run(palette, start, n, |i, m| {
+                    normals[i - start] = skin_normal(m, src.normals[i], false);
+                });
+            }
             return Ok(());
         }
-        let src = self.src();
         self.run(palette, start, n, |i, m| {
             let o = i - start;
             positions[o] = transform_point(m, src.positions[i]).truncate();
@@ -337,11 +335,17 @@ impl FastSkin {
         let exact = palette_is_similarity(palette);
         let (p, nn, t) = (&mut out.positions, &mut out.normals, &mut out.tangents);
         #[cfg(target_arch = "x86_64")]
-        if self.simd && exact {
+        if self.simd {
             // SAFETY: the caller checked every joint < palette.len(); `order` is a
             // permutation of 0..n and every output has n entries or none (the scattered
             // writes are bounds-checked besides).
             unsafe { avx2::skin::<true, true>(self, src, palette, 0, p, nn, t) };
+            if !exact && !nn.is_empty() {
+                // Non-uniform scale: normals again, by the inverse transpose.
+                self.run(palette, 0, n, |i, m| {
+                    nn[self.order[i] as usize] = skin_normal(m, src.normals[i], false);
+                });
+            }
             return;
         }
         let (with_n, with_t) = (!nn.is_empty(), !t.is_empty());

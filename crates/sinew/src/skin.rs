@@ -3,9 +3,10 @@
 //! skinning matrices to posed vertices.
 //!
 //! For each vertex, with up to 4 influences `(j_i, w_i)` and skinning matrices `M`:
-//! `p' = Σ w_i · M[j_i] · (p, 1)`, `n' = Σ w_i · upper3x3(M[j_i]) · n` (no inverse
-//! transpose: skeletons are assumed free of non-uniform scale, as in the book), tangents like
-//! normals with their w kept. Weights whose sum is off by more than [`WEIGHT_SUM_TOLERANCE`]
+//! `p' = Σ w_i · M[j_i] · (p, 1)` with `M = Σ w_i · M[j_i]`; `n' = upper3x3(M) · n` when every
+//! palette matrix is a rotation times a uniform scale (the book's case), else
+//! `n' = ∛det(A)² · A⁻ᵀ · n` for `A = upper3x3(M)` (the inverse transpose, at the same length
+//! scale); tangents, which lie in the surface, go by `A` with their w kept. Weights whose sum is off by more than [`WEIGHT_SUM_TOLERANCE`]
 //! are L1-normalised; an all-zero set binds the vertex to its first joint.
 
 use glam::{Mat4, Vec3, Vec4};
@@ -134,6 +135,18 @@ pub fn skin_mesh(
         });
     }
     let finish = |v: Vec3| if normalize { v.normalize_or_zero() } else { v };
+    let exact = crate::dual_quat::palette_is_similarity(palette);
+    let normal = |m: &Mat4, n: Vec3| {
+        if exact {
+            return m.transform_vector3(n);
+        }
+        let a = glam::Mat3::from_mat4(*m);
+        let det = a.determinant();
+        if det.abs() < 1e-30 {
+            return a * n;
+        }
+        a.inverse().transpose() * n * (det.cbrt() * det.cbrt())
+    };
     for v in 0..n {
         let m = if eight {
             blend_matrix8(
@@ -146,7 +159,7 @@ pub fn skin_mesh(
         };
         out.positions[v] = m.transform_point3(mesh.positions[v]);
         if let Some(nrm) = mesh.normals.get(v) {
-            out.normals[v] = finish(m.transform_vector3(*nrm));
+            out.normals[v] = finish(normal(&m, *nrm));
         }
         if let Some(t) = mesh.tangents.get(v) {
             out.tangents[v] = finish(m.transform_vector3(t.truncate())).extend(t.w);

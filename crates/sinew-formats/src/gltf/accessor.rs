@@ -185,7 +185,7 @@ impl Buffers<'_> {
             return Ok(Vec::new());
         };
         let path = format!("/accessors/{}/sparse", a.index());
-        let count = sp.count() as usize;
+        let count = sp.count();
         if count > a.count() {
             return Err(GltfError::new(
                 self.file,
@@ -200,13 +200,13 @@ impl Buffers<'_> {
         };
         let ib = self.view_bytes(
             &sp.indices().view(),
-            sp.indices().offset() as usize,
+            sp.indices().offset(),
             count * isize,
             &format!("{path}/indices"),
         )?;
         let vb = self.view_bytes(
             &sp.values().view(),
-            sp.values().offset() as usize,
+            sp.values().offset(),
             count * elem,
             &format!("{path}/values"),
         )?;

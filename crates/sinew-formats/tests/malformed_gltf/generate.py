@@ -80,8 +80,8 @@ j = gltf(base); j["buffers"][0]["uri"] = "data:application/octet-stream;base64,@
 add("bad_data_uri.gltf", j, "/buffers/0/uri", "base64")
 j = gltf(base); j["bufferViews"][1]["byteStride"] = 4
 add("stride_smaller_than_element.gltf", j, "/bufferViews/1", "byteStride 4 is smaller")
-j = gltf(base); j["accessors"][1]["sparse"] = {"count": 1, "indices": {"bufferView": 7, "componentType": 5125}, "values": {"bufferView": 1}}
-add("sparse_accessor.gltf", j, "/accessors/1", "sparse")
+j = gltf(base); j["accessors"][1]["sparse"] = {"count": 100000, "indices": {"bufferView": 7, "componentType": 5125}, "values": {"bufferView": 1}}
+add("sparse_accessor.gltf", j, "/accessors/1/sparse", "substitutions for")
 j = gltf(base); j["accessors"][16]["count"] = 1
 add("animation_output_count.gltf", j, "/animations/0/samplers/0", "values for")
 j = gltf(base); j["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 999
