@@ -1,12 +1,18 @@
-//! Skinning in a compute pass: bind-pose vertices and palettes in, skinned vertices out
-//! (for many instances per dispatch, and to check the GPU against the CPU skinning).
+//! Skinning in a compute pass: a model's meshes for many instances per dispatch, each posed
+//! by its [`Frame`] (linear or dual-quaternion blending, up to 8 influences, morph targets)
+//! and placed by its world transform, the same `deform.wgsl` the vertex shader runs. The
+//! output stays on the GPU for drawing ([`SkinJob::output`]) or comes back to check the GPU
+//! against the CPU ([`ComputeSkinner::read`]).
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
-use sinew::Mesh;
+use sinew::{Frame, Model};
 use wgpu::util::DeviceExt;
 
 use crate::gpu::{Gpu, RenderError};
+use crate::instances::BlockLayout;
+use crate::pipelines::{deform_layout, deform_source};
+use crate::renderer::MeshInfo;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
@@ -16,9 +22,11 @@ struct InVertex {
     tangent: [f32; 4],
     joints: [u32; 4],
     weights: [f32; 4],
+    joints1: [u32; 4],
+    weights1: [f32; 4],
 }
 
-/// One skinned vertex as the compute pass writes it (model space of the palette).
+/// One deformed vertex as the compute pass writes it (world space of its instance).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct OutVertex {
@@ -34,41 +42,70 @@ pub struct OutVertex {
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct Params {
     count: u32,
-    palette_stride: u32,
     instances: u32,
-    pad: u32,
+    pad: [u32; 2],
 }
 
 /// The compute skinning pipeline.
 pub struct ComputeSkinner {
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
+    deform: wgpu::BindGroupLayout,
+    no_morph: wgpu::TextureView,
 }
 
-/// Buffers for skinning one mesh for `instances` palettes per dispatch.
+/// One mesh of a [`SkinJob`].
+struct MeshJob {
+    mesh: usize,
+    count: u32,
+    output: wgpu::Buffer,
+    groups: [wgpu::BindGroup; 2],
+}
+
+/// Buffers for deforming a model's meshes for `instances` instances per dispatch.
 pub struct SkinJob {
-    /// Vertices per instance.
-    pub count: u32,
     /// Instances per dispatch.
     pub instances: u32,
-    /// Joints per palette.
-    pub joints: u32,
-    palette: wgpu::Buffer,
-    output: wgpu::Buffer,
-    readback: wgpu::Buffer,
-    group: wgpu::BindGroup,
+    layout: BlockLayout,
+    blocks: wgpu::Buffer,
+    meshes: Vec<MeshJob>,
+    scratch: Vec<Vec4>,
+}
+
+impl SkinJob {
+    /// The output of mesh `mesh` (a model mesh index): `instances × vertices` [`OutVertex`]s,
+    /// instance-major, usable as a vertex buffer; `None` for a mesh without vertices.
+    pub fn output(&self, mesh: usize) -> Option<&wgpu::Buffer> {
+        self.meshes.iter().find(|m| m.mesh == mesh).map(|m| &m.output)
+    }
+
+    /// Bytes the pass reads and writes per dispatch (bind-pose vertices once per instance,
+    /// the blocks, the output), the floor its time is compared against.
+    pub fn bytes_moved(&self) -> u64 {
+        let v: u64 = self.meshes.iter().map(|m| m.count as u64).sum();
+        let per_vertex = (size_of::<InVertex>() + size_of::<OutVertex>()) as u64;
+        v * self.instances as u64 * per_vertex + self.blocks.size()
+    }
 }
 
 impl ComputeSkinner {
     /// Builds the pipeline.
     pub fn new(gpu: &Gpu) -> Self {
         let device = &gpu.device;
-        let module = device.create_shader_module(wgpu::include_wgsl!("shaders/compute_skin.wgsl"));
-        let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
+        let src = format!(
+            "{}\n{}",
+            deform_source(true, 1),
+            include_str!("shaders/compute_skin.wgsl")
+        );
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("compute skin"),
+            source: wgpu::ShaderSource::Wgsl(src.into()),
+        });
+        let buffer = |binding, ty| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
             ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only },
+                ty,
                 has_dynamic_offset: false,
                 min_binding_size: None,
             },
@@ -77,24 +114,15 @@ impl ComputeSkinner {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("compute skin"),
             entries: &[
-                storage(0, true),
-                storage(1, true),
-                storage(2, false),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 3,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
+                buffer(0, wgpu::BufferBindingType::Storage { read_only: true }),
+                buffer(1, wgpu::BufferBindingType::Storage { read_only: false }),
+                buffer(2, wgpu::BufferBindingType::Uniform),
             ],
         });
+        let deform = deform_layout(device, true, wgpu::ShaderStages::COMPUTE);
         let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("compute skin"),
-            bind_group_layouts: &[Some(&layout)],
+            bind_group_layouts: &[Some(&layout), Some(&deform)],
             immediate_size: 0,
         });
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -105,119 +133,176 @@ impl ComputeSkinner {
             compilation_options: Default::default(),
             cache: None,
         });
-        Self { pipeline, layout }
+        let no_morph = crate::texture::placeholder_rgba32f(device);
+        Self {
+            pipeline,
+            layout,
+            deform,
+            no_morph,
+        }
     }
 
-    /// Uploads `mesh` (at most 4 influences, else an error; rigid meshes bind to joint 0) for `instances`
-    /// palettes of `joints` matrices.
+    /// Uploads `model`'s meshes (every mesh with vertices; rigid ones follow their node) for
+    /// `instances` instances per dispatch.
     pub fn prepare(
         &self,
         gpu: &Gpu,
-        mesh: &Mesh,
-        joints: usize,
+        model: &Model,
         instances: u32,
     ) -> Result<SkinJob, RenderError> {
         let device = &gpu.device;
-        let n = mesh.vertex_count();
-        if n == 0 || instances == 0 || joints == 0 {
+        let layout = BlockLayout::new(model);
+        let block_bytes = layout.stride as u64 * 16 * instances as u64;
+        let limits = device.limits();
+        if instances == 0 || block_bytes > limits.max_storage_buffer_binding_size {
             return Err(RenderError::Model(format!(
-                "mesh '{}': nothing to skin ({n} vertices, {joints} joints, {instances} instances)",
-                mesh.name
+                "{instances} instances need {block_bytes} bytes of palettes (at least one instance, at most {})",
+                limits.max_storage_buffer_binding_size
             )));
         }
-        let skinned = crate::renderer::gpu_skinned(mesh)?;
-        let verts: Vec<InVertex> = (0..n)
-            .map(|v| {
-                let (joints, weights) = crate::renderer::influences(mesh, skinned, v);
-                InVertex {
-                    position: mesh.positions[v].extend(1.0).to_array(),
-                    normal: mesh
-                        .normals
-                        .get(v)
-                        .map_or([0.0; 4], |x| x.extend(0.0).to_array()),
-                    tangent: mesh.tangents.get(v).map_or([0.0; 4], |t| t.to_array()),
-                    joints,
-                    weights,
-                }
-            })
-            .collect();
-        let out_bytes = (n * instances as usize * size_of::<OutVertex>()) as u64;
-        if out_bytes > device.limits().max_storage_buffer_binding_size {
-            return Err(RenderError::Model(format!(
-                "{instances} instances of {n} vertices need {out_bytes} bytes, more than a storage binding holds"
-            )));
-        }
-        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("bind pose"),
-            contents: bytemuck::cast_slice(&verts),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
-        let palette = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("palettes"),
-            size: (joints.max(1) * instances as usize * 64) as u64,
+        let blocks = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("instance blocks"),
+            size: block_bytes,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let output = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("skinned"),
-            size: out_bytes.max(48),
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("skinned readback"),
-            size: out_bytes.max(48),
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        let params = Params {
-            count: n as u32,
-            palette_stride: joints as u32,
-            instances,
-            pad: 0,
-        };
-        let params = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("params"),
-            contents: bytemuck::bytes_of(&params),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("compute skin"),
-            layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: vertices.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: palette.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: output.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: params.as_entire_binding(),
-                },
-            ],
-        });
+        let mut meshes = Vec::new();
+        for (mi, mesh) in model.meshes.iter().enumerate() {
+            let n = mesh.vertex_count();
+            if n == 0 {
+                continue;
+            }
+            let skinned = crate::renderer::gpu_skinned(mesh)?;
+            let verts: Vec<InVertex> = (0..n)
+                .map(|v| {
+                    let (joints, weights, joints1, weights1) =
+                        crate::renderer::influences(mesh, skinned, v);
+                    InVertex {
+                        position: mesh.positions[v].extend(1.0).to_array(),
+                        normal: mesh
+                            .normals
+                            .get(v)
+                            .map_or([0.0; 4], |x| x.extend(0.0).to_array()),
+                        tangent: mesh.tangents.get(v).map_or([0.0; 4], |t| t.to_array()),
+                        joints,
+                        weights,
+                        joints1,
+                        weights1,
+                    }
+                })
+                .collect();
+            let out_bytes = (n * instances as usize * size_of::<OutVertex>()) as u64;
+            if out_bytes > limits.max_storage_buffer_binding_size {
+                return Err(RenderError::Model(format!(
+                    "{instances} instances of {n} vertices need {out_bytes} bytes, more than a storage binding holds"
+                )));
+            }
+            let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("bind pose"),
+                contents: bytemuck::cast_slice(&verts),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+            let output = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("deformed"),
+                size: out_bytes,
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | wgpu::BufferUsages::VERTEX,
+                mapped_at_creation: false,
+            });
+            let params = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("params"),
+                contents: bytemuck::bytes_of(&Params {
+                    count: n as u32,
+                    instances,
+                    pad: [0; 2],
+                }),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let (morph, tex_width) = if mesh.morph_targets.is_empty() {
+                (self.no_morph.clone(), 1)
+            } else {
+                crate::renderer::morph_texture(device, &gpu.queue, mesh)?
+            };
+            let info = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("mesh info"),
+                contents: bytemuck::bytes_of(&MeshInfo {
+                    stride: layout.stride,
+                    palette_base: layout.palette_base[mi],
+                    morph_base: layout.morph_base[mi],
+                    flags: (!skinned) as u32 | ((!mesh.morph_targets.is_empty()) as u32) << 1,
+                    vertex_count: n as u32,
+                    tex_width,
+                    pad: [0; 2],
+                }),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let entry = |binding, resource| wgpu::BindGroupEntry { binding, resource };
+            let g0 = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("compute skin"),
+                layout: &self.layout,
+                entries: &[
+                    entry(0, vertices.as_entire_binding()),
+                    entry(1, output.as_entire_binding()),
+                    entry(2, params.as_entire_binding()),
+                ],
+            });
+            let g1 = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("compute deform"),
+                layout: &self.deform,
+                entries: &[
+                    entry(0, blocks.as_entire_binding()),
+                    entry(1, info.as_entire_binding()),
+                    entry(2, wgpu::BindingResource::TextureView(&morph)),
+                ],
+            });
+            meshes.push(MeshJob {
+                mesh: mi,
+                count: n as u32,
+                output,
+                groups: [g0, g1],
+            });
+        }
         Ok(SkinJob {
-            count: n as u32,
             instances,
-            joints: joints as u32,
-            palette,
-            output,
-            readback,
-            group,
+            scratch: vec![Vec4::ZERO; (layout.stride * instances) as usize],
+            layout,
+            blocks,
+            meshes,
         })
     }
 
-    /// Uploads `palettes` (instances × joints, column vectors) and dispatches the pass.
-    pub fn dispatch(&self, gpu: &Gpu, job: &SkinJob, palettes: &[Mat4]) {
+    /// Writes the instances' blocks (`frames[i]` posed `model`, placed by `worlds[i]`; as
+    /// many as the job holds) and dispatches the pass for every mesh.
+    pub fn dispatch(
+        &self,
+        gpu: &Gpu,
+        job: &mut SkinJob,
+        model: &Model,
+        frames: &[Frame],
+        worlds: &[Mat4],
+    ) -> Result<(), RenderError> {
+        if frames.len() != job.instances as usize || worlds.len() != frames.len() {
+            return Err(RenderError::Model(format!(
+                "the job skins {} instances: got {} frames and {} world transforms",
+                job.instances,
+                frames.len(),
+                worlds.len()
+            )));
+        }
+        let stride = job.layout.stride as usize;
+        for (i, (f, w)) in frames.iter().zip(worlds).enumerate() {
+            job.layout
+                .write(model, f, *w, &mut job.scratch[i * stride..(i + 1) * stride]);
+        }
         gpu.queue
-            .write_buffer(&job.palette, 0, bytemuck::cast_slice(palettes));
+            .write_buffer(&job.blocks, 0, bytemuck::cast_slice(&job.scratch));
+        self.encode_and_submit(gpu, job);
+        Ok(())
+    }
+
+    /// Dispatches the pass again with the blocks already written (for timing).
+    pub fn encode_and_submit(&self, gpu: &Gpu, job: &SkinJob) {
         let mut enc = gpu
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -229,24 +314,40 @@ impl ComputeSkinner {
                 timestamp_writes: None,
             });
             pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &job.group, &[]);
-            pass.dispatch_workgroups(job.count.div_ceil(64), job.instances, 1);
+            for m in &job.meshes {
+                pass.set_bind_group(0, &m.groups[0], &[]);
+                pass.set_bind_group(1, &m.groups[1], &[]);
+                pass.dispatch_workgroups(m.count.div_ceil(64), job.instances, 1);
+            }
         }
         gpu.queue.submit([enc.finish()]);
     }
 
-    /// Copies the skinned vertices back (instance-major).
-    pub fn read(&self, gpu: &Gpu, job: &SkinJob) -> Result<Vec<OutVertex>, RenderError> {
+    /// Copies mesh `mesh`'s deformed vertices back (instance-major).
+    pub fn read(
+        &self,
+        gpu: &Gpu,
+        job: &SkinJob,
+        mesh: usize,
+    ) -> Result<Vec<OutVertex>, RenderError> {
+        let Some(m) = job.meshes.iter().find(|m| m.mesh == mesh) else {
+            return Err(RenderError::Model(format!("mesh {mesh} has no vertices")));
+        };
+        let readback = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("deformed readback"),
+            size: m.output.size(),
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
         let mut enc = gpu
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("readback"),
             });
-        enc.copy_buffer_to_buffer(&job.output, 0, &job.readback, 0, job.output.size());
+        enc.copy_buffer_to_buffer(&m.output, 0, &readback, 0, m.output.size());
         gpu.queue.submit([enc.finish()]);
-        let bytes = gpu.read_buffer(&job.readback)?;
-        let n = (job.count * job.instances) as usize;
-        Ok(bytemuck::cast_slice::<u8, OutVertex>(&bytes)[..n].to_vec())
+        let bytes = gpu.read_buffer(&readback)?;
+        Ok(bytemuck::cast_slice::<u8, OutVertex>(&bytes).to_vec())
     }
 }
 
@@ -254,5 +355,10 @@ impl OutVertex {
     /// The position as a `Vec3`.
     pub fn pos(&self) -> Vec3 {
         Vec4::from(self.position).truncate()
+    }
+
+    /// The normal as a `Vec3`.
+    pub fn nrm(&self) -> Vec3 {
+        Vec4::from(self.normal).truncate()
     }
 }

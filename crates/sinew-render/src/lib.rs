@@ -10,6 +10,7 @@
 
 pub mod compute;
 pub mod gpu;
+pub mod instances;
 mod pipelines;
 pub mod renderer;
 pub mod scene;

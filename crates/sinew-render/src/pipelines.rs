@@ -3,6 +3,76 @@
 
 use crate::renderer::{COLOR, DEPTH, LineVertex, vertex_layout};
 
+/// vec4s the uniform-buffer instance block holds (16 KiB, the smallest uniform binding
+/// adapters give).
+pub const UNIFORM_BLOCK_VEC4S: u32 = 1024;
+
+/// `deform.wgsl` with its instance-block declaration: a storage array indexed by instance,
+/// or a uniform array bound at each instance's offset; its bindings in group `group`.
+pub(crate) fn deform_source(storage: bool, group: u32) -> String {
+    let decl = if storage {
+        "@group(2) @binding(0) var<storage, read> block: array<vec4<f32>>;\nfn blk(i: u32) -> vec4<f32> { return block[i]; }\nfn inst_base(instance: u32) -> u32 { return instance * mesh_info.stride; }".to_string()
+    } else {
+        format!("@group(2) @binding(0) var<uniform> block: array<vec4<f32>, {UNIFORM_BLOCK_VEC4S}>;\nfn blk(i: u32) -> vec4<f32> {{ return block[min(i, {}u)]; }}\nfn inst_base(instance: u32) -> u32 {{ return 0u; }}", UNIFORM_BLOCK_VEC4S - 1)
+    };
+    include_str!("shaders/deform.wgsl")
+        .replace("//BLOCK_DECL", &decl)
+        .replace("@group(2)", &format!("@group({group})"))
+}
+
+/// The bind group layout of `deform.wgsl`: instance blocks (storage, or uniform with a
+/// dynamic offset), the mesh's constants, its morph texture.
+pub(crate) fn deform_layout(
+    device: &wgpu::Device,
+    storage: bool,
+    visibility: wgpu::ShaderStages,
+) -> wgpu::BindGroupLayout {
+    let block = if storage {
+        wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        }
+    } else {
+        wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: true,
+            min_binding_size: wgpu::BufferSize::new(UNIFORM_BLOCK_VEC4S as u64 * 16),
+        }
+    };
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("deform"),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility,
+                ty: block,
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 2,
+                visibility,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            },
+        ],
+    })
+}
+
 /// Layouts and pipelines of a [`crate::Renderer`].
 pub(crate) struct Pipelines {
     pub scene_layout: wgpu::BindGroupLayout,
@@ -20,13 +90,11 @@ pub(crate) struct Pipelines {
 impl Pipelines {
     /// Builds them on `device`: palettes from storage buffers or uniforms, `samples` MSAA.
     pub fn new(device: &wgpu::Device, storage_palette: bool, samples: u32) -> Self {
-        let palette_decl = if storage_palette {
-            "@group(2) @binding(0) var<storage, read> palette: array<mat4x4<f32>>;\nfn palette_at(i: u32) -> mat4x4<f32> { return palette[i]; }"
-        } else {
-            "@group(2) @binding(0) var<uniform> palette: array<mat4x4<f32>, 256>;\nfn palette_at(i: u32) -> mat4x4<f32> { return palette[min(i, 255u)]; }"
-        };
-        let skinned_src =
-            include_str!("shaders/skinned.wgsl").replace("//PALETTE_DECL", palette_decl);
+        let skinned_src = format!(
+            "{}\n{}",
+            deform_source(storage_palette, 2),
+            include_str!("shaders/skinned.wgsl")
+        );
         let skinned = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("skinned"),
             source: wgpu::ShaderSource::Wgsl(skinned_src.into()),
@@ -73,28 +141,7 @@ impl Pipelines {
                 },
             ],
         });
-        let palette_ty = if storage_palette {
-            wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only: true },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            }
-        } else {
-            wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            }
-        };
-        let palette_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("palette"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX,
-                ty: palette_ty,
-                count: None,
-            }],
-        });
+        let palette_layout = deform_layout(device, storage_palette, wgpu::ShaderStages::VERTEX);
         let mesh_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("mesh"),
             bind_group_layouts: &[

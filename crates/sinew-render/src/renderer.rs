@@ -5,22 +5,24 @@ use glam::{Mat4, Vec3};
 use sinew::{Frame, Model};
 
 use crate::gpu::{Gpu, RenderError};
-use crate::pipelines::Pipelines;
+use crate::instances::{BlockLayout, HEADER, SLOT};
+use crate::pipelines::{Pipelines, UNIFORM_BLOCK_VEC4S};
 use crate::scene::{Camera, SceneUniform, scene_uniform};
 use crate::target::Target;
 
 mod upload;
 use crate::texture;
-pub(crate) use upload::{gpu_skinned, influences};
+pub(crate) use upload::{gpu_skinned, influences, morph_texture};
 
 pub(crate) const COLOR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 pub(crate) const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
 /// MSAA samples wanted; fewer where the adapter cannot render them ([`Gpu::sample_count`]).
 const SAMPLES: u32 = 4;
-/// Joints a uniform-buffer palette holds (used where vertex shaders cannot read storage).
-pub const UNIFORM_PALETTE_JOINTS: usize = 256;
+/// Joints one instance block holds in a uniform buffer (used where vertex shaders cannot
+/// read storage), over all of a model's skins.
+pub const UNIFORM_PALETTE_JOINTS: usize = ((UNIFORM_BLOCK_VEC4S - HEADER) / SLOT) as usize;
 
-/// One vertex as the skinning vertex shader reads it (80 bytes).
+/// One vertex as the skinning vertex shader reads it (112 bytes): up to 8 influences.
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 pub struct GpuVertex {
@@ -30,6 +32,21 @@ pub struct GpuVertex {
     tangent: [f32; 4],
     joints: [u32; 4],
     weights: [f32; 4],
+    joints1: [u32; 4],
+    weights1: [f32; 4],
+}
+
+/// A mesh's constants for `deform.wgsl` (its `MeshInfo`).
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+pub(crate) struct MeshInfo {
+    pub stride: u32,
+    pub palette_base: u32,
+    pub morph_base: u32,
+    pub flags: u32,
+    pub vertex_count: u32,
+    pub tex_width: u32,
+    pub pad: [u32; 2],
 }
 
 #[repr(C)]
@@ -82,16 +99,30 @@ impl Default for RenderOptions {
 struct MeshGpu {
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
-    palette: wgpu::Buffer,
-    palette_group: wgpu::BindGroup,
-    palette_len: usize,
+    /// Its `MeshInfo` uniform.
+    info: wgpu::Buffer,
+    /// Its morph target offsets (a 1×1 placeholder without targets).
+    morph: wgpu::TextureView,
+    /// The deform bind group over the model's instance buffer.
+    group: wgpu::BindGroup,
     /// (first index, index count, material bind group)
     draws: Vec<(u32, u32, wgpu::BindGroup)>,
 }
 
-/// A model's meshes, materials and palettes on the GPU.
+/// A model on the GPU: meshes and materials uploaded once, and the per-instance blocks
+/// (palettes, world transforms, morph weights) of as many instances as were last updated.
 pub struct ModelGpu {
     meshes: Vec<Option<MeshGpu>>,
+    /// Where each part of an instance's block lies.
+    pub(crate) layout: BlockLayout,
+    /// The instance blocks.
+    instances: wgpu::Buffer,
+    /// Instances the buffer holds.
+    capacity: u32,
+    /// Bytes from one instance's block to the next.
+    instance_bytes: u64,
+    /// Instances drawn.
+    count: std::cell::Cell<u32>,
     front_ccw: bool,
     lines: wgpu::Buffer,
     line_capacity: usize,
@@ -117,10 +148,12 @@ pub struct Renderer {
     samples: u32,
     target: Option<Target>,
     lines_scratch: Vec<LineVertex>,
+    blocks_scratch: Vec<glam::Vec4>,
+    no_morph: wgpu::TextureView,
 }
 
 pub(crate) fn vertex_layout() -> wgpu::VertexBufferLayout<'static> {
-    const ATTRS: [wgpu::VertexAttribute; 6] = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4, 4 => Uint32x4, 5 => Float32x4];
+    const ATTRS: [wgpu::VertexAttribute; 8] = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4, 4 => Uint32x4, 5 => Float32x4, 6 => Uint32x4, 7 => Float32x4];
     wgpu::VertexBufferLayout {
         array_stride: size_of::<GpuVertex>() as u64,
         step_mode: wgpu::VertexStepMode::Vertex,
@@ -173,6 +206,7 @@ impl Renderer {
             ..Default::default()
         });
         let white = texture::solid(device, &gpu.queue, [255; 4], true);
+        let no_morph = texture::placeholder_rgba32f(device);
         let flat_normal = texture::solid(device, &gpu.queue, [128, 128, 255, 255], false);
         Ok(Self {
             pipes,
@@ -185,6 +219,8 @@ impl Renderer {
             samples,
             target: None,
             lines_scratch: Vec::new(),
+            blocks_scratch: Vec::new(),
+            no_morph,
             gpu,
         })
     }
@@ -206,25 +242,160 @@ impl Renderer {
         self.target.as_ref().expect("set above")
     }
 
-    /// Writes the palettes and bone lines of `frame` (posed `model`) into `gpu`'s buffers.
+    /// Writes one instance, `frame` (posed `model`) at the origin, and the bone lines into
+    /// `gpu`'s buffers; draws will show that one instance.
     pub fn update(&mut self, gpu: &ModelGpu, model: &Model, frame: &Frame) {
-        let queue = &self.gpu.queue;
-        for (mesh, mg) in model.meshes.iter().zip(&gpu.meshes) {
-            let Some(mg) = mg else { continue };
-            match mesh.skin.filter(|_| mesh.is_skinned()) {
-                // Model-space skinning matrices (jointWorld * IBM): the mesh node's own
-                // transform does not apply to a skinned mesh.
-                Some(s) => queue.write_buffer(
-                    &mg.palette,
-                    0,
-                    bytemuck::cast_slice(&frame.palettes[s][..mg.palette_len]),
-                ),
-                None => {
-                    let m = mesh.node.map_or(Mat4::IDENTITY, |n| frame.model[n]);
-                    queue.write_buffer(&mg.palette, 0, bytemuck::bytes_of(&m));
-                }
-            }
+        let mut block = std::mem::take(&mut self.blocks_scratch);
+        block.clear();
+        block.resize(gpu.layout.stride as usize, glam::Vec4::ZERO);
+        gpu.layout.write(model, frame, Mat4::IDENTITY, &mut block);
+        self.gpu
+            .queue
+            .write_buffer(&gpu.instances, 0, bytemuck::cast_slice(&block));
+        self.blocks_scratch = block;
+        gpu.count.set(1);
+        self.update_lines(gpu, frame);
+    }
+
+    /// Writes `frames.len()` instances, each posed by its frame and placed by the world
+    /// transform beside it (model → world, column vectors; rotation, translation and any
+    /// scale), growing the instance buffer as needed; the bone lines follow the first.
+    /// Draws then show every instance from one upload of the meshes.
+    pub fn update_instances(
+        &mut self,
+        gpu: &mut ModelGpu,
+        model: &Model,
+        frames: &[Frame],
+        worlds: &[Mat4],
+    ) -> Result<(), RenderError> {
+        if frames.len() != worlds.len() || frames.is_empty() {
+            return Err(RenderError::Model(format!(
+                "{} frames for {} world transforms (one each, at least one)",
+                frames.len(),
+                worlds.len()
+            )));
         }
+        let n = u32::try_from(frames.len())
+            .map_err(|_| RenderError::Model("too many instances".into()))?;
+        self.reserve_instances(gpu, n)?;
+        let per = (gpu.instance_bytes / 16) as usize;
+        let stride = gpu.layout.stride as usize;
+        let mut block = std::mem::take(&mut self.blocks_scratch);
+        block.clear();
+        block.resize(per * (frames.len() - 1) + stride, glam::Vec4::ZERO);
+        for (i, (f, w)) in frames.iter().zip(worlds).enumerate() {
+            gpu.layout
+                .write(model, f, *w, &mut block[i * per..i * per + stride]);
+        }
+        self.gpu
+            .queue
+            .write_buffer(&gpu.instances, 0, bytemuck::cast_slice(&block));
+        self.blocks_scratch = block;
+        gpu.count.set(n);
+        self.update_lines(gpu, &frames[0]);
+        Ok(())
+    }
+
+    /// Makes room for `n` instances in `gpu` (a new instance buffer and bind groups when it
+    /// grows).
+    pub fn reserve_instances(&self, gpu: &mut ModelGpu, n: u32) -> Result<(), RenderError> {
+        if n <= gpu.capacity {
+            return Ok(());
+        }
+        let (buffer, step) = self.instance_buffer(&gpu.layout, n)?;
+        gpu.instances = buffer;
+        gpu.instance_bytes = step;
+        gpu.capacity = n;
+        for m in gpu.meshes.iter_mut().flatten() {
+            m.group = self.deform_group(&gpu.instances, &m.info, &m.morph);
+        }
+        Ok(())
+    }
+
+    /// A buffer for `n` instance blocks of `layout`, and the bytes from one to the next.
+    pub(crate) fn instance_buffer(
+        &self,
+        layout: &BlockLayout,
+        n: u32,
+    ) -> Result<(wgpu::Buffer, u64), RenderError> {
+        let bytes = layout.stride as u64 * 16;
+        let (step, size) = if self.storage_palette {
+            (bytes, bytes * n as u64)
+        } else {
+            if layout.stride > UNIFORM_BLOCK_VEC4S {
+                return Err(RenderError::Model(format!(
+                    "the model's palettes and morph weights take {} vec4s, more than the {UNIFORM_BLOCK_VEC4S} of a uniform instance block (about {UNIFORM_PALETTE_JOINTS} joints) that this adapter's vertex shaders can read",
+                    layout.stride
+                )));
+            }
+            let align = self.gpu.device.limits().min_uniform_buffer_offset_alignment as u64;
+            let step = bytes.div_ceil(align) * align;
+            (step, step * (n as u64 - 1) + UNIFORM_BLOCK_VEC4S as u64 * 16)
+        };
+        let max = if self.storage_palette {
+            self.gpu.device.limits().max_storage_buffer_binding_size
+        } else {
+            self.gpu.device.limits().max_buffer_size
+        };
+        if size > max {
+            return Err(RenderError::Model(format!(
+                "{n} instances need {size} bytes of palettes, more than the adapter's {max}"
+            )));
+        }
+        let usage = if self.storage_palette {
+            wgpu::BufferUsages::STORAGE
+        } else {
+            wgpu::BufferUsages::UNIFORM
+        };
+        let buffer = self.gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("instance blocks"),
+            size,
+            usage: usage | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Ok((buffer, step))
+    }
+
+    /// The deform bind group of one mesh over `instances`.
+    pub(crate) fn deform_group(
+        &self,
+        instances: &wgpu::Buffer,
+        info: &wgpu::Buffer,
+        morph: &wgpu::TextureView,
+    ) -> wgpu::BindGroup {
+        let block = if self.storage_palette {
+            instances.as_entire_binding()
+        } else {
+            wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                buffer: instances,
+                offset: 0,
+                size: wgpu::BufferSize::new(UNIFORM_BLOCK_VEC4S as u64 * 16),
+            })
+        };
+        self.gpu
+            .device
+            .create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("deform"),
+                layout: &self.pipes.palette_layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: block,
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: info.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: wgpu::BindingResource::TextureView(morph),
+                    },
+                ],
+            })
+    }
+
+    fn update_lines(&mut self, gpu: &ModelGpu, frame: &Frame) {
+        let queue = &self.gpu.queue;
         let s = gpu.size * 0.012;
         // Reused between frames: no allocation once it has grown to the model's size.
         let mut v = std::mem::take(&mut self.lines_scratch);
@@ -307,14 +478,14 @@ impl Renderer {
             pass.draw(0..6, 0..1);
             pass.set_pipeline(&self.pipes.shadow);
             pass.set_stencil_reference(0);
-            draw_meshes(&mut pass, gpu);
+            draw_meshes(&mut pass, gpu, self.storage_palette);
         }
         let pipes = match (&self.pipes.wire, opts.wireframe) {
             (Some(w), true) => w,
             _ => &self.pipes.skinned,
         };
         pass.set_pipeline(&pipes[if gpu.front_ccw { 0 } else { 1 }]);
-        draw_meshes(&mut pass, gpu);
+        draw_meshes(&mut pass, gpu, self.storage_palette);
         if opts.skeleton && line_count > 0 {
             pass.set_pipeline(&self.pipes.lines);
             pass.set_vertex_buffer(0, gpu.lines.slice(..));
@@ -404,15 +575,25 @@ impl Renderer {
     }
 }
 
-/// Draws every subset of every mesh with the pipeline already set (groups 1 and 2 per draw).
-fn draw_meshes(pass: &mut wgpu::RenderPass<'_>, gpu: &ModelGpu) {
+/// Draws every subset of every mesh for every instance with the pipeline already set
+/// (groups 1 and 2 per draw): one instanced draw per subset from storage blocks, or one
+/// draw per instance at its uniform block's offset.
+fn draw_meshes(pass: &mut wgpu::RenderPass<'_>, gpu: &ModelGpu, storage: bool) {
+    let n = gpu.count.get();
     for m in gpu.meshes.iter().flatten() {
-        pass.set_bind_group(2, &m.palette_group, &[]);
         pass.set_vertex_buffer(0, m.vertices.slice(..));
         pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
         for (first, count, group) in &m.draws {
             pass.set_bind_group(1, group, &[]);
-            pass.draw_indexed(*first..first + count, 0, 0..1);
+            if storage {
+                pass.set_bind_group(2, &m.group, &[]);
+                pass.draw_indexed(*first..first + count, 0, 0..n);
+            } else {
+                for i in 0..n {
+                    pass.set_bind_group(2, &m.group, &[(i as u64 * gpu.instance_bytes) as u32]);
+                    pass.draw_indexed(*first..first + count, 0, 0..1);
+                }
+            }
         }
     }
 }

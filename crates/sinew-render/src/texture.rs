@@ -161,3 +161,23 @@ pub fn solid(
     )
     .expect("every adapter holds a 1x1 RGBA8 texture")
 }
+
+/// A 1×1 Rgba32Float texture (zero), bound where a mesh has no morph targets.
+pub(crate) fn placeholder_rgba32f(device: &wgpu::Device) -> wgpu::TextureView {
+    device
+        .create_texture(&wgpu::TextureDescriptor {
+            label: Some("no morph targets"),
+            size: wgpu::Extent3d {
+                width: 1,
+                height: 1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba32Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        })
+        .create_view(&Default::default())
+}

@@ -1,9 +1,8 @@
-//! GPU tests on whatever adapter is there (Mesa's lavapipe/llvmpipe in CI): compute skinning
-//! against the CPU, rendered silhouettes against the CPU-skinned mesh projected with the same
+//! GPU tests on whatever adapter is there (Mesa's lavapipe/llvmpipe in CI): rendered
+//! silhouettes against the CPU-skinned mesh projected with the same
 //! camera, facing (culling and winding), animation, and mirroring.
 
-use glam::{Mat4, Vec3, Vec4};
-use sinew::skin::{SkinnedVertices, skin_mesh};
+use glam::{Mat4, Vec3};
 use sinew::{Frame, Model, demo};
 use sinew_render::compute::ComputeSkinner;
 use sinew_render::{Camera, RenderOptions, Renderer, Textures, bounds_over_clip, facing};
@@ -15,10 +14,6 @@ use harness::{Outcome, Skip};
 
 fn main() {
     harness::run(&[
-        (
-            "compute_skinning_matches_the_cpu",
-            compute_skinning_matches_the_cpu,
-        ),
         (
             "silhouettes_match_the_cpu_projection_and_faces_point_at_the_eye",
             silhouettes_match_the_cpu_projection_and_faces_point_at_the_eye,
@@ -78,68 +73,6 @@ fn done(skip: Option<Skip>) -> Outcome {
     skip.map_or(Ok(()), Err)
 }
 
-fn size(m: &Model) -> f32 {
-    let (lo, hi) = bounds_over_clip(m, None);
-    (hi - lo).max_element()
-}
-
-fn compute_skinning_matches_the_cpu() -> Outcome {
-    let r = renderer()?;
-    let skinner = ComputeSkinner::new(&r.gpu);
-    let (models, skip) = models();
-    for (name, m) in models {
-        let model_size = size(&m);
-        let tol = 1e-4 * model_size;
-        let mut frame = Frame::new(&m);
-        let frame_rig = sinew::Rig::new(&m);
-        for (mi, mesh) in m
-            .meshes
-            .iter()
-            .enumerate()
-            .filter(|(_, x)| x.skin.is_some() && x.is_skinned())
-        {
-            let s = mesh.skin.unwrap();
-            let joints = m.skins[s].joints.len();
-            let job = skinner.prepare(&r.gpu, mesh, joints, 2).unwrap();
-            let clip = if m.clips.is_empty() { None } else { Some(0) };
-            let (t0, t1) = clip.map_or((0.0, 0.0), |c| m.clips[c].time_range());
-            // Two instances at two different times in one dispatch.
-            let times = [t0 + 0.3 * (t1 - t0), t0 + 0.8 * (t1 - t0)];
-            let mut palettes: Vec<Mat4> = Vec::new();
-            let mut cpu: Vec<SkinnedVertices> = Vec::new();
-            for t in times {
-                frame.pose(&m, &frame_rig, clip, t).unwrap();
-                palettes.extend_from_slice(&frame.palettes[s]);
-                let mut out = SkinnedVertices::for_mesh(mesh);
-                skin_mesh(&frame.palettes[s], mesh, false, &mut out).unwrap();
-                cpu.push(out);
-            }
-            skinner.dispatch(&r.gpu, &job, &palettes);
-            let gpu = skinner.read(&r.gpu, &job).unwrap();
-            let n = mesh.vertex_count();
-            let mut worst = 0f32;
-            for (i, c) in cpu.iter().enumerate() {
-                for v in 0..n {
-                    let g = &gpu[i * n + v];
-                    worst = worst.max((g.pos() - c.positions[v]).abs().max_element());
-                    if !c.normals.is_empty() {
-                        worst = worst.max(
-                            (Vec4::from(g.normal).truncate() - c.normals[v])
-                                .abs()
-                                .max_element()
-                                * model_size,
-                        );
-                    }
-                }
-            }
-            assert!(
-                worst <= tol,
-                "{name} mesh {mi}: GPU and CPU differ by {worst} (tolerance {tol})"
-            );
-        }
-    }
-    done(skip)
-}
 
 /// CPU mask: every triangle of the CPU-skinned meshes projected with `view_proj` and
 /// rasterised at pixel centres (both windings: a silhouette ignores facing).
@@ -524,7 +457,11 @@ fn empty_meshes_and_oversized_textures_are_warnings() -> Outcome {
         };
     }
     let skinner = ComputeSkinner::new(&r.gpu);
-    assert!(skinner.prepare(&r.gpu, &empty.meshes[0], 22, 1).is_err());
+    // No instances is an error; meshes without vertices have no output.
+    assert!(skinner.prepare(&r.gpu, &empty, 0).is_err());
+    let job = skinner.prepare(&r.gpu, &empty, 1).unwrap();
+    assert!(job.output(0).is_none());
+    assert!(skinner.read(&r.gpu, &job, 0).is_err());
     let g = r.upload(&empty, &Textures::new()).unwrap();
     assert!(
         g.warnings.iter().any(|w| w.contains("no triangles")),

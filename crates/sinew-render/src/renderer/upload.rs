@@ -7,9 +7,8 @@ use glam::{Mat4, Vec3};
 use sinew::{Handedness, Model};
 use wgpu::util::DeviceExt;
 
-use super::{
-    GpuVertex, LineVertex, MaterialUniform, MeshGpu, ModelGpu, Renderer, UNIFORM_PALETTE_JOINTS,
-};
+use super::{GpuVertex, LineVertex, MaterialUniform, MeshGpu, MeshInfo, ModelGpu, Renderer};
+use crate::instances::BlockLayout;
 use crate::gpu::RenderError;
 use crate::texture::{self, Textures};
 
@@ -36,6 +35,8 @@ impl Renderer {
                 })
                 .clone()
         };
+        let layout = BlockLayout::new(model);
+        let (instances, instance_bytes) = self.instance_buffer(&layout, 1)?;
         let mut meshes = Vec::new();
         let mut uploaded: HashMap<([usize; 9], bool), (wgpu::Buffer, wgpu::Buffer)> =
             HashMap::new();
@@ -76,41 +77,27 @@ impl Renderer {
                     )
                 })
                 .clone();
-            let palette_len = if skinned {
-                model.skins[mesh.skin.unwrap_or(0)].joints.len()
+            let mi = meshes.len();
+            let (morph, tex_width) = if mesh.morph_targets.is_empty() {
+                (self.no_morph.clone(), 1)
             } else {
-                1
+                morph_texture(device, queue, mesh)?
             };
-            if !self.storage_palette && palette_len > UNIFORM_PALETTE_JOINTS {
-                return Err(RenderError::Model(format!(
-                    "mesh '{}': {palette_len} joints do not fit the uniform palette ({UNIFORM_PALETTE_JOINTS})",
-                    mesh.name
-                )));
-            }
-            let palette_bytes = if self.storage_palette {
-                palette_len.max(1) * 64
-            } else {
-                UNIFORM_PALETTE_JOINTS * 64
+            let info = MeshInfo {
+                stride: layout.stride,
+                palette_base: layout.palette_base[mi],
+                morph_base: layout.morph_base[mi],
+                flags: (!skinned) as u32 | ((!mesh.morph_targets.is_empty()) as u32) << 1,
+                vertex_count: n as u32,
+                tex_width,
+                pad: [0; 2],
             };
-            let usage = if self.storage_palette {
-                wgpu::BufferUsages::STORAGE
-            } else {
-                wgpu::BufferUsages::UNIFORM
-            };
-            let palette = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("palette"),
-                size: palette_bytes as u64,
-                usage: usage | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
+            let info = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("mesh info"),
+                contents: bytemuck::bytes_of(&info),
+                usage: wgpu::BufferUsages::UNIFORM,
             });
-            let palette_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("palette"),
-                layout: &self.pipes.palette_layout,
-                entries: &[wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: palette.as_entire_binding(),
-                }],
-            });
+            let group = self.deform_group(&instances, &info, &morph);
             let subsets = mesh.draw_subsets();
             let mut draws = Vec::new();
             for s in subsets.iter() {
@@ -189,9 +176,9 @@ impl Renderer {
             meshes.push(Some(MeshGpu {
                 vertices,
                 indices,
-                palette,
-                palette_group,
-                palette_len,
+                info,
+                morph,
+                group,
                 draws,
             }));
         }
@@ -226,6 +213,11 @@ impl Renderer {
         });
         Ok(ModelGpu {
             meshes,
+            layout,
+            instances,
+            capacity: 1,
+            instance_bytes,
+            count: std::cell::Cell::new(1),
             front_ccw: model.handedness == Handedness::Right,
             lines,
             line_capacity,
@@ -236,27 +228,87 @@ impl Renderer {
     }
 }
 
-/// Whether the GPU skins `mesh` with its palette (`false`: a rigid mesh, drawn with a
-/// one-matrix palette). The GPU paths blend 4 influences: meshes with more are refused
-/// rather than skinned with some influences dropped.
+/// Whether the GPU skins `mesh` with its palette (`false`: a rigid mesh, drawn with its
+/// node's matrix). Both GPU paths blend up to 8 influences.
 pub(crate) fn gpu_skinned(mesh: &sinew::Mesh) -> Result<bool, RenderError> {
-    if !mesh.extra_joints.is_empty() {
-        return Err(RenderError::Model(format!(
-            "mesh '{}' has more than 4 influences per vertex: the GPU paths blend 4",
-            mesh.name
-        )));
-    }
     Ok(mesh.skin.is_some() && mesh.is_skinned())
 }
 
-/// Joint indices and weights of vertex `v` as the GPU reads them; rigid meshes bind every
-/// vertex to joint 0 (their node's matrix) with weight 1.
-pub(crate) fn influences(mesh: &sinew::Mesh, skinned: bool, v: usize) -> ([u32; 4], [f32; 4]) {
+/// Joint indices and weights of vertex `v` as the GPU reads them (influences 1..4, then
+/// 5..8 with zero weights where the mesh has at most 4); rigid meshes bind every vertex to
+/// their node's matrix.
+pub(crate) fn influences(
+    mesh: &sinew::Mesh,
+    skinned: bool,
+    v: usize,
+) -> ([u32; 4], [f32; 4], [u32; 4], [f32; 4]) {
     if skinned {
-        (mesh.joints[v].map(u32::from), mesh.weights[v])
+        let (j1, w1) = match (mesh.extra_joints.get(v), mesh.extra_weights.get(v)) {
+            (Some(j), Some(w)) => (j.map(u32::from), *w),
+            _ => ([0; 4], [0.0; 4]),
+        };
+        (mesh.joints[v].map(u32::from), mesh.weights[v], j1, w1)
     } else {
-        ([0; 4], [1.0, 0.0, 0.0, 0.0])
+        ([0; 4], [1.0, 0.0, 0.0, 0.0], [0; 4], [0.0; 4])
     }
+}
+
+/// The morph target offsets of `mesh` as an Rgba32Float texture read by `textureLoad`:
+/// texel `(target · n + vertex) · 3 + k` holds the position (k = 0), normal (1) and tangent
+/// (2) offset, rows of the returned width.
+pub(crate) fn morph_texture(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    mesh: &sinew::Mesh,
+) -> Result<(wgpu::TextureView, u32), RenderError> {
+    let n = mesh.vertex_count();
+    let texels = mesh.morph_targets.len() * n * 3;
+    let max = device.limits().max_texture_dimension_2d as usize;
+    let width = texels.clamp(1, max);
+    let height = texels.div_ceil(width).max(1);
+    if height > max {
+        return Err(RenderError::Model(format!(
+            "mesh '{}': {} morph targets of {n} vertices need {texels} texels, more than a {max}×{max} texture holds",
+            mesh.name,
+            mesh.morph_targets.len()
+        )));
+    }
+    let mut data = vec![[0f32; 4]; width * height];
+    for (t, target) in mesh.morph_targets.iter().enumerate() {
+        for v in 0..n {
+            let at = (t * n + v) * 3;
+            let get = |a: &[Vec3]| a.get(v).map_or([0.0; 4], |x| x.extend(0.0).to_array());
+            data[at] = get(&target.positions);
+            data[at + 1] = get(&target.normals);
+            data[at + 2] = get(&target.tangents);
+        }
+    }
+    let size = wgpu::Extent3d {
+        width: width as u32,
+        height: height as u32,
+        depth_or_array_layers: 1,
+    };
+    let tex = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("morph targets"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba32Float,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    queue.write_texture(
+        tex.as_image_copy(),
+        bytemuck::cast_slice(&data),
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(width as u32 * 16),
+            rows_per_image: Some(height as u32),
+        },
+        size,
+    );
+    Ok((tex.create_view(&Default::default()), width as u32))
 }
 
 /// The vertices of `mesh` as the skinning vertex shader reads them (face normals where the
@@ -272,8 +324,10 @@ fn gpu_vertices(mesh: &sinew::Mesh, skinned: bool) -> Vec<GpuVertex> {
     };
     (0..n)
         .map(|v| {
-            let (joints, weights) = influences(mesh, skinned, v);
+            let (joints, weights, joints1, weights1) = influences(mesh, skinned, v);
             GpuVertex {
+                joints1,
+                weights1,
                 position: mesh.positions[v].to_array(),
                 normal: normals[v].to_array(),
                 uv: mesh.uvs.get(v).map_or([0.0; 2], |u| u.to_array()),

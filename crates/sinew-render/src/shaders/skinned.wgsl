@@ -1,6 +1,7 @@
-// Skinned, lit mesh: the book's vertex blending (SKINNED path) and Blinn-Phong lighting
-// with Schlick Fresnel, three directional lights and ambient, and normal mapping.
-// Column vectors: world = model * palette-blended bind-pose vertex.
+// Skinned, lit mesh: morph targets and vertex blending (linear or dual quaternion, up to 8
+// influences; `deform.wgsl`, prepended) for each instance, and Blinn-Phong lighting with
+// Schlick Fresnel, three directional lights and ambient, and normal mapping.
+// Column vectors: world = instance world * blended skinning matrix * morphed bind pose.
 
 struct Camera {
     view_proj: mat4x4<f32>,
@@ -17,7 +18,7 @@ struct Material {
     diffuse: vec4<f32>,
     fresnel_r0: vec4<f32>,               // w: roughness
     flags: vec4<f32>,                    // x: has diffuse map, y: normal map (1 rgb, 2 two-channel), z: tangent sign from w, w: alpha cutoff
-    model: mat4x4<f32>,                  // mesh space -> world space
+    model: mat4x4<f32>,                  // unused (kept for the layout)
 };
 
 @group(0) @binding(0) var<uniform> camera: Camera;
@@ -25,15 +26,18 @@ struct Material {
 @group(1) @binding(1) var diffuse_map: texture_2d<f32>;
 @group(1) @binding(2) var normal_map: texture_2d<f32>;
 @group(1) @binding(3) var map_sampler: sampler;
-//PALETTE_DECL
 
 struct VertexIn {
+    @builtin(vertex_index) index: u32,
+    @builtin(instance_index) instance: u32,
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
     @location(3) tangent: vec4<f32>,
     @location(4) joints: vec4<u32>,
     @location(5) weights: vec4<f32>,
+    @location(6) joints1: vec4<u32>,
+    @location(7) weights1: vec4<f32>,
 };
 
 struct VertexOut {
@@ -44,35 +48,28 @@ struct VertexOut {
     @location(3) tangent: vec4<f32>,
 };
 
-fn skin_matrix(j: vec4<u32>, w: vec4<f32>) -> mat4x4<f32> {
-    let sum = w.x + w.y + w.z + w.w;
-    var ww = w;
-    if (abs(sum - 1.0) > 1e-5) {
-        if (sum > 0.0) { ww = w / sum; } else { ww = vec4<f32>(1.0, 0.0, 0.0, 0.0); }
-    }
-    return palette_at(j.x) * ww.x + palette_at(j.y) * ww.y + palette_at(j.z) * ww.z + palette_at(j.w) * ww.w;
+fn deformed(v: VertexIn) -> Deformed {
+    return deform(v.index, inst_base(v.instance), v.position, v.normal, v.tangent.xyz,
+                  v.joints, v.weights, v.joints1, v.weights1);
 }
 
 @vertex
 fn vs_main(v: VertexIn) -> VertexOut {
-    let m = material.model * skin_matrix(v.joints, v.weights);
-    let world = m * vec4<f32>(v.position, 1.0);
+    let d = deformed(v);
     var out: VertexOut;
-    out.clip = camera.view_proj * world;
-    out.world = world.xyz;
-    // No inverse transpose: skeletons are free of non-uniform scale (the book's assumption).
-    out.normal = (m * vec4<f32>(v.normal, 0.0)).xyz;
-    out.tangent = vec4<f32>((m * vec4<f32>(v.tangent.xyz, 0.0)).xyz, v.tangent.w);
+    out.clip = camera.view_proj * vec4<f32>(d.p, 1.0);
+    out.world = d.p;
+    out.normal = d.n;
+    out.tangent = vec4<f32>(d.t, v.tangent.w);
     out.uv = v.uv;
     return out;
 }
 
-// The shadow: skinned vertices projected onto the ground along light 0.
+// The shadow: deformed vertices projected onto the ground along light 0.
 @vertex
 fn vs_shadow(v: VertexIn) -> @builtin(position) vec4<f32> {
-    let m = material.model * skin_matrix(v.joints, v.weights);
-    let world = m * vec4<f32>(v.position, 1.0);
-    let p = camera.shadow * world;
+    let d = deformed(v);
+    let p = camera.shadow * vec4<f32>(d.p, 1.0);
     return camera.view_proj * vec4<f32>(p.xyz / p.w + vec3<f32>(0.0, camera.ground.y, 0.0), 1.0);
 }
 
