@@ -76,7 +76,10 @@ impl SkinJob {
     /// The output of mesh `mesh` (a model mesh index): `instances × vertices` [`OutVertex`]s,
     /// instance-major, usable as a vertex buffer; `None` for a mesh without vertices.
     pub fn output(&self, mesh: usize) -> Option<&wgpu::Buffer> {
-        self.meshes.iter().find(|m| m.mesh == mesh).map(|m| &m.output)
+        self.meshes
+            .iter()
+            .find(|m| m.mesh == mesh)
+            .map(|m| &m.output)
     }
 
     /// Bytes the pass reads and writes per dispatch (bind-pose vertices once per instance,

@@ -13,7 +13,10 @@ pub(crate) fn deform_source(storage: bool, group: u32) -> String {
     let decl = if storage {
         "@group(2) @binding(0) var<storage, read> block: array<vec4<f32>>;\nfn blk(i: u32) -> vec4<f32> { return block[i]; }\nfn inst_base(instance: u32) -> u32 { return instance * mesh_info.stride; }".to_string()
     } else {
-        format!("@group(2) @binding(0) var<uniform> block: array<vec4<f32>, {UNIFORM_BLOCK_VEC4S}>;\nfn blk(i: u32) -> vec4<f32> {{ return block[min(i, {}u)]; }}\nfn inst_base(instance: u32) -> u32 {{ return 0u; }}", UNIFORM_BLOCK_VEC4S - 1)
+        format!(
+            "@group(2) @binding(0) var<uniform> block: array<vec4<f32>, {UNIFORM_BLOCK_VEC4S}>;\nfn blk(i: u32) -> vec4<f32> {{ return block[min(i, {}u)]; }}\nfn inst_base(instance: u32) -> u32 {{ return 0u; }}",
+            UNIFORM_BLOCK_VEC4S - 1
+        )
     };
     include_str!("shaders/deform.wgsl")
         .replace("//BLOCK_DECL", &decl)

@@ -330,7 +330,10 @@ impl Renderer {
             }
             let align = self.gpu.device.limits().min_uniform_buffer_offset_alignment as u64;
             let step = bytes.div_ceil(align) * align;
-            (step, step * (n as u64 - 1) + UNIFORM_BLOCK_VEC4S as u64 * 16)
+            (
+                step,
+                step * (n as u64 - 1) + UNIFORM_BLOCK_VEC4S as u64 * 16,
+            )
         };
         let max = if self.storage_palette {
             self.gpu.device.limits().max_storage_buffer_binding_size
@@ -513,8 +516,21 @@ impl Renderer {
         bounds: (Vec3, Vec3),
         opts: &RenderOptions,
     ) -> &wgpu::TextureView {
-        let (w, h) = (opts.width.max(1), opts.height.max(1));
         self.update(gpu, model, frame);
+        self.draw_offscreen(gpu, camera, bounds, opts)
+    }
+
+    /// Draws `gpu` as last updated (one instance by [`Renderer::update`], or many by
+    /// [`Renderer::update_instances`]) into the renderer's own target; see
+    /// [`Renderer::render_offscreen`].
+    pub fn draw_offscreen(
+        &mut self,
+        gpu: &ModelGpu,
+        camera: &Camera,
+        bounds: (Vec3, Vec3),
+        opts: &RenderOptions,
+    ) -> &wgpu::TextureView {
+        let (w, h) = (opts.width.max(1), opts.height.max(1));
         self.set_scene(
             camera,
             w as f32 / h as f32,
@@ -558,6 +574,19 @@ impl Renderer {
             .as_ref()
             .ok_or_else(|| RenderError::Readback("nothing rendered yet".into()))?
             .read(&self.gpu)
+    }
+
+    /// Draws every instance of `gpu` as last [`Renderer::update_instances`]d to an RGBA8
+    /// image (sRGB).
+    pub fn render_instances(
+        &mut self,
+        gpu: &ModelGpu,
+        camera: &Camera,
+        bounds: (Vec3, Vec3),
+        opts: &RenderOptions,
+    ) -> Result<image::RgbaImage, RenderError> {
+        self.draw_offscreen(gpu, camera, bounds, opts);
+        self.read_target()
     }
 
     /// Renders `frame` of `model` (uploaded as `gpu`) to an RGBA8 image (sRGB).

@@ -8,8 +8,8 @@ use sinew::{Handedness, Model};
 use wgpu::util::DeviceExt;
 
 use super::{GpuVertex, LineVertex, MaterialUniform, MeshGpu, MeshInfo, ModelGpu, Renderer};
-use crate::instances::BlockLayout;
 use crate::gpu::RenderError;
+use crate::instances::BlockLayout;
 use crate::texture::{self, Textures};
 
 impl Renderer {
