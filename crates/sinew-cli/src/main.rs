@@ -106,6 +106,13 @@ enum Command {
         /// A still of a layer stack from a JSON spec (as `sample --pose`); PNG only.
         #[arg(long)]
         pose: Option<PathBuf>,
+        /// Skinning: 'lbs' (linear blend, the book's) or 'dq' (dual quaternion).
+        #[arg(long, default_value = "lbs")]
+        skinning: sinew::Skinning,
+        /// Draw N instances on a grid, each at its own clip time (meshes uploaded once,
+        /// one instanced draw).
+        #[arg(long)]
+        crowd: Option<u32>,
     },
     /// Opens the interactive viewer (orbit, clips, play/pause, speed, scrubber, loop mode,
     /// skeleton and wireframe; drop a file on the window or type a path to open another).
@@ -225,6 +232,8 @@ fn main() -> ExitCode {
             skeleton,
             textures,
             pose,
+            skinning,
+            crowd,
         } => render::run(render::Args {
             model,
             clip,
@@ -238,6 +247,8 @@ fn main() -> ExitCode {
             skeleton,
             textures,
             pose,
+            skinning,
+            crowd,
         }),
         Command::Sample {
             model,

@@ -28,6 +28,34 @@ pub struct Args {
     pub textures: Option<PathBuf>,
     /// A layer-stack spec for a still (see `pose_spec`).
     pub pose: Option<PathBuf>,
+    /// Linear or dual-quaternion skinning.
+    pub skinning: sinew::Skinning,
+    /// Draw this many instances on a grid, each at its own clip time.
+    pub crowd: Option<u32>,
+}
+
+/// Most instances `--crowd` draws.
+pub const MAX_CROWD: u32 = 10_000;
+
+/// The crowd's grid: instance `i`'s world transform and its time offset as a fraction of
+/// the clip (spread by the golden ratio so neighbours differ), for `n` instances of a
+/// character whose bounds are `lo..hi` (y up, facing `front`).
+fn crowd_layout(n: u32, lo: glam::Vec3, hi: glam::Vec3) -> Vec<(glam::Mat4, f32)> {
+    let side = (n as f32).sqrt().ceil() as u32;
+    let ext = hi - lo;
+    let step = 1.25 * ext.x.max(ext.z).max(ext.y * 0.35);
+    let centre = glam::Vec3::new(0.5 * (lo.x + hi.x), 0.0, 0.5 * (lo.z + hi.z));
+    (0..n)
+        .map(|i| {
+            let (col, row) = ((i % side) as f32, (i / side) as f32);
+            let half = (side as f32 - 1.0) * 0.5;
+            let at = glam::Vec3::new((col - half) * step, 0.0, (row - half) * step) - centre;
+            (
+                glam::Mat4::from_translation(at),
+                (i as f32 * 0.618_034).fract(),
+            )
+        })
+        .collect()
 }
 
 /// Most frames one GIF may hold (at the default 25 fps, 400 s of animation).
@@ -86,6 +114,14 @@ pub fn run(a: Args) -> Result<()> {
             "--pose renders one still of its own layers: it takes a .png --out and neither --clip nor --time"
         );
     }
+    if a.crowd.is_some() && a.pose.is_some() {
+        bail!("--crowd plays the clip on every instance: it does not take --pose");
+    }
+    if let Some(c) = a.crowd
+        && !(1..=MAX_CROWD).contains(&c)
+    {
+        bail!("--crowd {c}: expected 1..={MAX_CROWD} instances");
+    }
     crate::load::check_output(&a.out, a.out_named, a.force)?;
     let crate::load::Loaded { model, compressed } = crate::load::load_runtime(a.model.as_deref())?;
     let mut frame_rig = crate::load::rig(&model, compressed)?;
@@ -115,11 +151,12 @@ pub fn run(a: Args) -> Result<()> {
     };
     let textures = load_textures(&model, a.model.as_deref(), a.textures.as_deref());
     let mut renderer = Renderer::headless()?;
-    let gpu = renderer.upload(&model, &textures)?;
+    let mut gpu = renderer.upload(&model, &textures)?;
     for w in &gpu.warnings {
         eprintln!("warning: {w}");
     }
     let mut frame = Frame::new(&model);
+    frame.skinning = a.skinning;
     // A still of a layer stack is framed on that pose; a clip on its whole motion.
     let bounds = match &mut spec {
         Some(spec) => {
@@ -128,6 +165,31 @@ pub fn run(a: Args) -> Result<()> {
             bounds_of_frame(&model, &frame)
         }
         None => bounds_over_clip(&model, clip),
+    };
+    let crowd = a.crowd.map(|n| crowd_layout(n, bounds.0, bounds.1));
+    let mut crowd_frames: Vec<Frame> = crowd.as_ref().map_or_else(Vec::new, |c| {
+        c.iter()
+            .map(|_| {
+                let mut f = Frame::posing_only(&model);
+                f.skinning = a.skinning;
+                f
+            })
+            .collect()
+    });
+    let worlds: Vec<glam::Mat4> = crowd
+        .as_ref()
+        .map_or_else(Vec::new, |c| c.iter().map(|x| x.0).collect());
+    let bounds = match &crowd {
+        Some(c) => {
+            let (mut lo, mut hi) = bounds;
+            for (m, _) in c {
+                let t = m.w_axis.truncate();
+                lo = lo.min(bounds.0 + t);
+                hi = hi.max(bounds.1 + t);
+            }
+            (lo, hi)
+        }
+        None => bounds,
     };
     let camera = Camera::framing(
         bounds.0,
@@ -156,8 +218,17 @@ pub fn run(a: Args) -> Result<()> {
         enc.set_repeat(Repeat::Infinite)?;
         for i in 0..n {
             let t = (start as f64 + (end as f64 - start as f64) * i as f64 / n as f64) as f32;
-            frame.pose(&model, &frame_rig, clip, t)?;
-            let img = renderer.render(&gpu, &model, &frame, &camera, bounds, &opts)?;
+            let img = if let Some(c) = &crowd {
+                for (f, (_, k)) in crowd_frames.iter_mut().zip(c) {
+                    let tk = start + ((t - start) / (end - start).max(1e-6) + k).fract() * (end - start);
+                    f.pose(&model, &frame_rig, clip, tk)?;
+                }
+                renderer.update_instances(&mut gpu, &model, &crowd_frames, &worlds)?;
+                renderer.render_instances(&gpu, &camera, bounds, &opts)?
+            } else {
+                frame.pose(&model, &frame_rig, clip, t)?;
+                renderer.render(&gpu, &model, &frame, &camera, bounds, &opts)?
+            };
             enc.encode_frame(GifFrame::from_parts(
                 img,
                 0,
@@ -178,19 +249,28 @@ pub fn run(a: Args) -> Result<()> {
         );
     } else {
         let t = a.time.unwrap_or(start + (end - start) / 3.0);
-        match &mut spec {
-            Some(spec) => spec.evaluate(&model, &frame_rig, &mut frame)?,
-            None => frame.pose(&model, &frame_rig, clip, t)?,
-        }
-        let img = renderer.render(&gpu, &model, &frame, &camera, bounds, &opts)?;
+        let img = if let Some(c) = &crowd {
+            for (f, (_, k)) in crowd_frames.iter_mut().zip(c) {
+                f.pose(&model, &frame_rig, clip, start + k * (end - start))?;
+            }
+            renderer.update_instances(&mut gpu, &model, &crowd_frames, &worlds)?;
+            renderer.render_instances(&gpu, &camera, bounds, &opts)?
+        } else {
+            match &mut spec {
+                Some(spec) => spec.evaluate(&model, &frame_rig, &mut frame)?,
+                None => frame.pose(&model, &frame_rig, clip, t)?,
+            }
+            renderer.render(&gpu, &model, &frame, &camera, bounds, &opts)?
+        };
         let mut png = Vec::new();
         img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
             .context("encoding the PNG")?;
         sinew_formats::file::write_atomic(&a.out, &png)
             .with_context(|| format!("writing {}", a.out.display()))?;
-        let what = match &a.pose {
-            Some(p) => format!("pose {}", p.display()),
-            None => format!("t = {t}"),
+        let what = match (&a.pose, a.crowd) {
+            (Some(p), _) => format!("pose {}", p.display()),
+            (None, Some(n)) => format!("{n} instances, each at its own time"),
+            (None, None) => format!("t = {t}"),
         };
         eprintln!(
             "wrote {} ({what}, {w}x{h}, {})",

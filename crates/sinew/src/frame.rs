@@ -41,8 +41,14 @@ pub struct Frame {
 impl Frame {
     /// Buffers sized for `model`.
     pub fn new(model: &Model) -> Self {
+        let mut f = Self::default();
+        f.size_for(model, true);
+        f
+    }
+
+    fn size_for(&mut self, model: &Model, vertices: bool) {
         let bones = model.skeleton.len();
-        Self {
+        *self = Self {
             locals: model.skeleton.rest.clone(),
             model: vec![Mat4::IDENTITY; bones],
             palettes: model
@@ -50,12 +56,18 @@ impl Frame {
                 .iter()
                 .map(|s| vec![Mat4::IDENTITY; s.joints.len()])
                 .collect(),
-            skinned: model.meshes.iter().map(SkinnedVertices::for_mesh).collect(),
+            skinned: if vertices {
+                model.meshes.iter().map(SkinnedVertices::for_mesh).collect()
+            } else {
+                Vec::new()
+            },
             mesh_palettes: model
                 .meshes
                 .iter()
                 .map(|m| match (m.node, m.skin) {
-                    (Some(_), Some(s)) => vec![Mat4::IDENTITY; model.skins[s].joints.len()],
+                    (Some(_), Some(s)) if vertices => {
+                        vec![Mat4::IDENTITY; model.skins[s].joints.len()]
+                    }
                     _ => Vec::new(),
                 })
                 .collect(),
@@ -71,8 +83,23 @@ impl Frame {
                 })
                 .collect(),
             skinning: Skinning::Linear,
-            scratch: vec![DeformScratch::default(); model.meshes.len()],
-        }
+            scratch: if vertices {
+                vec![DeformScratch::default(); model.meshes.len()]
+            } else {
+                Vec::new()
+            },
+        };
+    }
+
+    /// Buffers for posing `model` without the skinned-vertex outputs (for instances the GPU
+    /// skins): [`Frame::skin`] refuses such a frame.
+    pub fn posing_only(model: &Model) -> Self {
+        let mut f = Self {
+            skinned: Vec::new(),
+            ..Self::default()
+        };
+        f.size_for(model, false);
+        f
     }
 
     /// Samples animation `clip` of `rig` at `t` (or the rest pose for `None`) and computes the
@@ -151,6 +178,11 @@ impl Frame {
             "Frame::skin rig meshes",
             model.meshes.len(),
             rig.skins.len(),
+        )?;
+        crate::error::check_len(
+            "Frame::skin outputs (a Frame::posing_only frame has none)",
+            model.meshes.len(),
+            self.skinned.len(),
         )?;
         crate::error::check_len(
             "Frame::skin morph weights",
