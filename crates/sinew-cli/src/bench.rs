@@ -214,6 +214,38 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         .unwrap();
         black_box(&out.positions);
     });
+    // The deformation job in the mesh's order: linear, dual quaternion, and linear after
+    // morph targets (every target at weight 0.5, each moving every vertex, where the mesh
+    // has none of its own).
+    let mut in_order = sinew::skin::SkinnedVertices::for_mesh(mesh);
+    let mut deform_scratch = sinew::deform::DeformScratch::for_skin(&fast, palette.len());
+    let mut deform_ns = |f: &FastSkin, w: &[f32], method: sinew::Skinning| {
+        median_ns(|| {
+            f.deform(&palette, w, method, &mut deform_scratch, &mut in_order)
+                .unwrap();
+            black_box(&in_order.positions);
+        })
+    };
+    let lbs_ns = deform_ns(&fast, &[], sinew::Skinning::Linear);
+    let dq_ns = deform_ns(&fast, &[], sinew::Skinning::DualQuaternion);
+    let mut morphed = mesh.clone();
+    if morphed.morph_targets.is_empty() {
+        morphed.morph_targets = (0..4)
+            .map(|k| sinew::morph::MorphTarget {
+                name: format!("bench{k}"),
+                positions: mesh.normals.iter().map(|n| *n * 0.01).collect(),
+                normals: mesh.normals.iter().map(|n| *n * 0.1).collect(),
+                tangents: Vec::new().into(),
+            })
+            .collect();
+    }
+    let morph_fast = FastSkin::new(&morphed);
+    let morph_targets = morphed.morph_targets.len();
+    let morph_ns = deform_ns(
+        &morph_fast,
+        &vec![0.5; morph_targets],
+        sinew::Skinning::Linear,
+    );
     // The same mesh split over rayon's threads (contiguous ranges of the sorted order).
     let threads = rayon::current_num_threads();
     let skin_full_threads_ns = {
@@ -336,6 +368,12 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         "blend2_over_pose": blend2_ns / pose_ns,
         "ik_ns": ik_ns,
         "skin_positions_ns": skin_positions_ns,
+        "deform_lbs_ns": lbs_ns,
+        "deform_dq_ns": dq_ns,
+        "deform_dq_over_lbs": dq_ns / lbs_ns,
+        "deform_morph_targets": morph_targets,
+        "deform_morph_lbs_ns": morph_ns,
+        "deform_morph_over_lbs": morph_ns / lbs_ns,
         "skin_full_ns": skin_full_ns,
         "skin_full_threads_ns": skin_full_threads_ns,
         "crowd_ns": crowd_ns,
@@ -417,6 +455,14 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     println!(
         "  skin full, {threads} threads       {}",
         us(skin_full_threads_ns)
+    );
+    println!(
+        "  deform (mesh order): LBS {}, dual quaternion {} ({:.2}x), LBS + {morph_targets} morph targets {} ({:.2}x)",
+        us(lbs_ns),
+        us(dq_ns),
+        dq_ns / lbs_ns,
+        us(morph_ns),
+        morph_ns / lbs_ns
     );
     println!(
         "  book port skin full        {}  ({:.1}x)",

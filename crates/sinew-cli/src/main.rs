@@ -2,7 +2,11 @@
 //!
 //! Every MODEL argument is optional and defaults to the built-in demo character.
 
+// The bench report is one json! object of many fields.
+#![recursion_limit = "256"]
+
 mod bench;
+mod bench_gpu;
 mod bench_snw;
 mod book;
 mod compress;
@@ -133,12 +137,16 @@ enum Command {
     Bench {
         /// Model file; the built-in demo character when absent.
         model: Option<PathBuf>,
-        /// Instances in the crowd figure (1 to 1,000,000).
-        #[arg(long, default_value_t = 10_000, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
-        instances: u32,
+        /// Instances in the crowd figure (1 to 1,000,000; default 10,000, or 1,000 with --gpu).
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+        instances: Option<u32>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
+        /// Time the GPU instead: N instances skinned by the compute pass and drawn
+        /// instanced, on the adapter found, against a GPU copy of the same bytes.
+        #[arg(long)]
+        gpu: bool,
     },
     /// Compresses every clip of a model within an error bound and writes a .snw runtime
     /// file; prints sizes, ratio, errors (virtual and skinned vertices) and the time taken.
@@ -272,7 +280,14 @@ fn main() -> ExitCode {
             model,
             instances,
             json,
-        } => bench::run(model.as_deref(), instances as usize, json),
+            gpu: true,
+        } => bench_gpu::run(model.as_deref(), instances.unwrap_or(1000) as usize, json),
+        Command::Bench {
+            model,
+            instances,
+            json,
+            gpu: false,
+        } => bench::run(model.as_deref(), instances.unwrap_or(10_000) as usize, json),
         Command::Compress {
             input,
             output,

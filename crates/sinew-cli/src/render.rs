@@ -220,7 +220,8 @@ pub fn run(a: Args) -> Result<()> {
             let t = (start as f64 + (end as f64 - start as f64) * i as f64 / n as f64) as f32;
             let img = if let Some(c) = &crowd {
                 for (f, (_, k)) in crowd_frames.iter_mut().zip(c) {
-                    let tk = start + ((t - start) / (end - start).max(1e-6) + k).fract() * (end - start);
+                    let tk =
+                        start + ((t - start) / (end - start).max(1e-6) + k).fract() * (end - start);
                     f.pose(&model, &frame_rig, clip, tk)?;
                 }
                 renderer.update_instances(&mut gpu, &model, &crowd_frames, &worlds)?;

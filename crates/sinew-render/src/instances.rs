@@ -123,7 +123,7 @@ impl BlockLayout {
                 for (t, w) in weights.iter().enumerate() {
                     if *w != 0.0 && t < mesh.morph_targets.len() {
                         let slot = &mut out[o + 1 + k / 2];
-                        if k % 2 == 0 {
+                        if k.is_multiple_of(2) {
                             slot.x = t as f32;
                             slot.y = *w;
                         } else {

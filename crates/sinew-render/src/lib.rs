@@ -23,3 +23,5 @@ pub use gpu::{Gpu, RenderError};
 pub use renderer::{ModelGpu, RenderOptions, Renderer};
 pub use scene::{Camera, bounds_of_frame, bounds_over_clip, facing};
 pub use texture::{Image, Textures};
+/// The wgpu version the renderer is built on (for callers that record their own commands).
+pub use wgpu;

@@ -38,6 +38,9 @@ impl Default for DqJoint {
 /// itself is within about 0.06° (1e-3 rad) of the inverse transpose's direction.
 pub const SIMILARITY_TOLERANCE: f32 = 1e-3;
 
+/// A stretch whose entries are all within this of the identity's is taken as the identity.
+pub const STRETCH_IDENTITY: f32 = 1e-5;
+
 /// True when the 3×3 part of `m` is a rotation times a uniform scale (within
 /// [`SIMILARITY_TOLERANCE`]): its normals then transform by `m` itself.
 #[inline]
@@ -123,22 +126,43 @@ impl DqJoint {
     pub fn from_matrix(m: &Mat4) -> Self {
         let a = Mat3A::from_mat4(*m);
         let t = m.w_axis.truncate();
-        // Only f32 rounding away from a similarity: anything more goes through the polar
-        // decomposition, so that the stretch keeps every bit of scale.
-        let (r, stretch) = if is_similarity_within(m, 4.0 * f32::EPSILON) {
-            let mut s = a.x_axis.length();
+        // Within STRETCH_IDENTITY of a similarity (f32 noise of a rigid or uniformly scaled
+        // joint): rotation and scale directly; anything more goes through the polar
+        // decomposition, so that the stretch keeps its scale and shear.
+        let (r, stretch) = if is_similarity_within(m, STRETCH_IDENTITY) {
+            let mut s = ((a.x_axis.length_squared()
+                + a.y_axis.length_squared()
+                + a.z_axis.length_squared())
+                / 3.0)
+                .sqrt();
             if a.determinant() < 0.0 {
                 s = -s;
             }
             if s == 0.0 {
                 (Mat3A::IDENTITY, a)
-            } else if (s - 1.0).abs() <= 4.0 * f32::EPSILON {
+            } else if (s - 1.0).abs() <= STRETCH_IDENTITY {
                 (a, Mat3A::IDENTITY)
             } else {
                 (a * (1.0 / s), Mat3A::from_diagonal(Vec3::splat(s)))
             }
         } else {
             polar(a)
+        };
+        // A stretch within f32 noise of the identity is the identity: the stretch blend and
+        // its normal matrix are then skipped (the position moves by under 1e-5 of its
+        // distance from the joint).
+        let off = stretch - Mat3A::IDENTITY;
+        let stretch = if off
+            .x_axis
+            .abs()
+            .max_element()
+            .max(off.y_axis.abs().max_element())
+            .max(off.z_axis.abs().max_element())
+            <= STRETCH_IDENTITY
+        {
+            Mat3A::IDENTITY
+        } else {
+            stretch
         };
         let q = Quat::from_mat3a(&r).normalize();
         let d = Quat::from_xyzw(t.x, t.y, t.z, 0.0) * q * 0.5;

@@ -1,0 +1,169 @@
+//! `sinew bench --gpu`: N instances of a model, each at its own clip time, skinned by the
+//! compute pass and drawn by the instanced vertex-shader path, on the adapter found; with a
+//! GPU buffer copy of the same bytes as the baseline measured in the same run.
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Result, bail};
+use glam::{Mat4, Vec3};
+use serde_json::json;
+use sinew::{Frame, Rig};
+use sinew_render::compute::{ComputeSkinner, SkinJob};
+use sinew_render::wgpu;
+use sinew_render::{Camera, RenderOptions, Renderer, Textures, bounds_over_clip, facing};
+
+use crate::load::model_name;
+
+/// Median of `runs` wall-clock timings of `f` in milliseconds (after one warm-up call).
+fn median_ms(runs: usize, mut f: impl FnMut() -> Result<()>) -> Result<f64> {
+    f()?;
+    let mut t = Vec::with_capacity(runs);
+    for _ in 0..runs {
+        let s = Instant::now();
+        f()?;
+        t.push(s.elapsed().as_secs_f64() * 1e3);
+    }
+    t.sort_by(f64::total_cmp);
+    Ok(t[t.len() / 2])
+}
+
+/// `sinew bench --gpu [MODEL] [--instances N] [--json]`.
+pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
+    let crate::load::Loaded { model, compressed } = crate::load::load_runtime(path)?;
+    let rig: Rig = crate::load::rig(&model, compressed)?;
+    if model.vertex_count() == 0 {
+        bail!("{} has no vertices to skin", model_name(path));
+    }
+    let mut renderer = Renderer::headless()?;
+    let skinner = ComputeSkinner::new(&renderer.gpu);
+    let clip = (!model.clips.is_empty()).then_some(0);
+    let (t0, t1) = clip.map_or((0.0, 0.0), |c| model.clips[c].time_range());
+    let (lo, hi) = bounds_over_clip(&model, clip);
+    let step = 1.25 * (hi - lo).max_element();
+    let side = (instances as f32).sqrt().ceil() as usize;
+    let mut frames = Vec::with_capacity(instances);
+    let mut worlds = Vec::with_capacity(instances);
+    for i in 0..instances {
+        let mut f = Frame::posing_only(&model);
+        f.pose(
+            &model,
+            &rig,
+            clip,
+            t0 + (t1 - t0) * (i as f32 * 0.618_034).fract(),
+        )?;
+        frames.push(f);
+        worlds.push(Mat4::from_translation(Vec3::new(
+            (i % side) as f32 * step,
+            0.0,
+            (i / side) as f32 * step,
+        )));
+    }
+    // Batches whose output fits one storage binding.
+    let gpu = &renderer.gpu;
+    let per_instance = model.vertex_count() as u64 * 48;
+    let limit = gpu.device.limits().max_storage_buffer_binding_size;
+    let batch = ((limit / per_instance).max(1) as usize).min(instances);
+    let mut jobs: Vec<(usize, SkinJob)> = Vec::new();
+    for at in (0..instances).step_by(batch) {
+        let n = batch.min(instances - at);
+        jobs.push((at, skinner.prepare(gpu, &model, n as u32)?));
+    }
+    let runs = 9;
+    // Blocks written (palettes, world transforms, morph weights), dispatched, waited for.
+    let upload_compute_ms = median_ms(runs, || {
+        for (at, job) in &mut jobs {
+            let n = job.instances as usize;
+            skinner.dispatch(
+                gpu,
+                job,
+                &model,
+                &frames[*at..*at + n],
+                &worlds[*at..*at + n],
+            )?;
+        }
+        gpu.wait()?;
+        Ok(())
+    })?;
+    // The pass alone (blocks already on the GPU).
+    let compute_ms = median_ms(runs, || {
+        for (_, job) in &jobs {
+            skinner.encode_and_submit(gpu, job);
+        }
+        gpu.wait()?;
+        Ok(())
+    })?;
+    let moved: u64 = jobs.iter().map(|j| j.1.bytes_moved()).sum();
+    // Baseline: a GPU copy of half the bytes the pass moves (read + write = the same total).
+    let half = (moved / 2).div_ceil(4) * 4;
+    let chunk = half.min(gpu.device.limits().max_buffer_size / 4 * 4).max(4);
+    let mk = |usage| {
+        gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("bandwidth baseline"),
+            size: chunk,
+            usage,
+            mapped_at_creation: false,
+        })
+    };
+    let src = mk(wgpu::BufferUsages::COPY_SRC);
+    let dst = mk(wgpu::BufferUsages::COPY_DST);
+    let copies = half.div_ceil(chunk);
+    let copy_ms = median_ms(runs, || {
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        for _ in 0..copies {
+            enc.copy_buffer_to_buffer(&src, 0, &dst, 0, chunk);
+        }
+        gpu.queue.submit([enc.finish()]);
+        gpu.wait()?;
+        Ok(())
+    })?;
+    // Drawn: every instance by the instanced vertex-shader path, 1280x720, no read-back.
+    let mut model_gpu = renderer.upload(&model, &Textures::new())?;
+    renderer.update_instances(&mut model_gpu, &model, &frames, &worlds)?;
+    let far = worlds.last().map_or(Vec3::ZERO, |w| w.w_axis.truncate());
+    let bounds = (lo, hi + far);
+    let camera = Camera::framing(bounds.0, bounds.1, 16.0 / 9.0, facing(&model));
+    let opts = RenderOptions {
+        width: 1280,
+        height: 720,
+        ..Default::default()
+    };
+    let draw_ms = median_ms(runs, || {
+        renderer.draw_offscreen(&model_gpu, &camera, bounds, &opts);
+        renderer.gpu.wait()?;
+        Ok(())
+    })?;
+    let adapter = renderer.gpu.describe();
+    let v = json!({
+        "model": model_name(path),
+        "adapter": adapter,
+        "instances": instances,
+        "vertices_per_instance": model.vertex_count(),
+        "dispatch_batches": jobs.len(),
+        "gpu_compute_ms": compute_ms,
+        "gpu_upload_compute_ms": upload_compute_ms,
+        "gpu_bytes_moved": moved,
+        "gpu_copy_same_bytes_ms": copy_ms,
+        "gpu_compute_over_copy": compute_ms / copy_ms,
+        "gpu_draw_ms": draw_ms,
+        "gpu_compute_and_draw_ms": upload_compute_ms + draw_ms,
+    });
+    if as_json {
+        println!("{}", serde_json::to_string(&v)?);
+        return Ok(());
+    }
+    println!(
+        "{} on {adapter}: {instances} instances x {} vertices ({} dispatch batches)",
+        model_name(path),
+        model.vertex_count(),
+        jobs.len()
+    );
+    println!(
+        "  compute skinning          {compute_ms:.3} ms ({:.1} MB moved; a GPU copy of the same bytes: {copy_ms:.3} ms, {:.2}x)",
+        moved as f64 / 1e6,
+        compute_ms / copy_ms
+    );
+    println!("  palettes uploaded + skin  {upload_compute_ms:.3} ms");
+    println!("  drawn (instanced, 720p)   {draw_ms:.3} ms");
+    Ok(())
+}
