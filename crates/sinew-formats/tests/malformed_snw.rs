@@ -95,8 +95,8 @@ fn every_malformed_file_gives_its_located_error() {
         ),
         (
             "version",
-            Box::new(|b| set(b, 4, 2)),
-            e("version", 4..5, "version 2"),
+            Box::new(|b| set(b, 4, 3)),
+            e("version", 4..5, "version 3"),
         ),
         (
             "too many sections",

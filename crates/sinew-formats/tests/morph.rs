@@ -32,6 +32,10 @@ fn main() {
             "morphs_survive_a_glb_round_trip",
             morphs_survive_a_glb_round_trip,
         ),
+        (
+            "morphs_survive_a_snw_round_trip",
+            morphs_survive_a_snw_round_trip,
+        ),
     ])
 }
 
@@ -319,6 +323,59 @@ fn morphs_survive_a_glb_round_trip() -> Outcome {
                     (&x.times, &x.values, x.interpolation, x.targets),
                     (&y.times, &y.values, y.interpolation, y.targets)
                 );
+            }
+        }
+    }
+    Ok(())
+}
+
+fn morphs_survive_a_snw_round_trip() -> Outcome {
+    let mut models = vec![("demo".to_string(), morphed_demo())];
+    for rel in [
+        "gltf/AnimatedMorphCube/AnimatedMorphCube.glb",
+        "gltf/RobotExpressive/RobotExpressive.glb",
+    ] {
+        match harness::shared_file(rel) {
+            Ok(p) => models.push((rel.into(), read_gltf_file(&p).unwrap())),
+            Err(s) if harness::ci() => return Err(s),
+            Err(_) => {}
+        }
+    }
+    for (name, m) in &models {
+        let clips: Vec<_> = (0..m.clips.len())
+            .map(|i| {
+                sinew::compress::compress(m, i, &sinew::compress::Settings::default())
+                    .unwrap()
+                    .0
+            })
+            .collect();
+        let bytes = sinew_formats::write_snw(m, &clips).unwrap();
+        let snw = sinew_formats::read_snw(&bytes, name).unwrap();
+        for (a, b) in m.meshes.iter().zip(&snw.model.meshes) {
+            assert_eq!(a.morph_targets, b.morph_targets, "{name} {}", a.name);
+            assert_eq!(a.morph_weights, b.morph_weights, "{name} {}", a.name);
+        }
+        for (a, b) in m.clips.iter().zip(&snw.clips) {
+            assert_eq!(a.morph, b.morph, "{name} clip {}", a.name);
+        }
+        // Written again from what was read: the same bytes.
+        assert_eq!(
+            sinew_formats::write_snw(&snw.model, &snw.clips).unwrap(),
+            bytes,
+            "{name}"
+        );
+        // Played from the file, the weights are the clip's.
+        let played = snw.model_with_clips();
+        let rig = Rig::with_compressed(&played, snw.clips.clone()).unwrap();
+        let raw = Rig::new(m);
+        let (mut fa, mut fb) = (Frame::new(m), Frame::new(&played));
+        for c in 0..m.clips.len() {
+            let (t0, t1) = m.clips[c].time_range();
+            for k in [0.1f32, 0.5, 0.9] {
+                let t = t0 + k * (t1 - t0);
+                fa.pose(m, &raw, Some(c), t).unwrap();
+                fb.pose(&played, &rig, Some(c), t).unwrap();
+                assert_eq!(fa.morph_weights, fb.morph_weights, "{name} clip {c} t={t}");
             }
         }
     }

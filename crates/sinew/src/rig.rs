@@ -57,8 +57,8 @@ impl Rig {
             )?;
         }
         let mut rig = Rig::new_without_clips(model);
+        rig.morph = clips.iter().map(|c| c.morph.clone()).collect();
         rig.animations = clips.into_iter().map(Animation::from_compressed).collect();
-        rig.morph = model.clips.iter().map(|c| c.morph.clone()).collect();
         rig.additive = vec![false; rig.animations.len()];
         Ok(rig)
     }

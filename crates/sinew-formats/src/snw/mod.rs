@@ -17,7 +17,11 @@
 //! Sections ([`Kind`]), all made of 32-bit words: `Strings` (count, count + 1 byte offsets,
 //! UTF-8 bytes) once, then `Meta` (handedness, glTF node of each bone), `Skeleton` (per
 //! bone: parent or -1, name, rest translation, rotation, scale), `Materials`, one `Skin`, `Mesh`,
-//! `Image` or `Clip` (name, then the compressed block) section each. Strings are indices
+//! `Image` or `Clip` (name, then the compressed block) section each; since version 2 a
+//! `Morph` section per mesh with morph targets (mesh index, default weights, then per target
+//! its name and position, normal and tangent offsets) and a `ClipMorph` section per clip
+//! with morph-weight channels (clip index, then per channel node, targets, interpolation,
+//! key times and weights). Strings are indices
 //! into the string table; `u32::MAX` means none.
 //!
 //! Reading checks the header, every section's bounds, alignment and checksum, then every
@@ -35,8 +39,8 @@ use sinew::compressed::BlockError;
 
 /// The file's first four bytes.
 pub const MAGIC: [u8; 4] = *b"SNW\0";
-/// The format version this crate reads and writes.
-pub const VERSION: u32 = 1;
+/// The format version this crate writes (it reads 1 and 2; 2 added morph targets).
+pub const VERSION: u32 = 2;
 /// Sections in a file at most.
 pub const MAX_SECTIONS: usize = 1 << 16;
 /// "No string / no index".
@@ -62,6 +66,10 @@ pub enum Kind {
     Image = 7,
     /// One compressed clip.
     Clip = 8,
+    /// The morph targets and default weights of one mesh (version 2).
+    Morph = 9,
+    /// The morph-weight channels of one clip (version 2).
+    ClipMorph = 10,
 }
 
 impl Kind {
@@ -75,6 +83,8 @@ impl Kind {
             6 => Kind::Mesh,
             7 => Kind::Image,
             8 => Kind::Clip,
+            9 => Kind::Morph,
+            10 => Kind::ClipMorph,
             _ => return None,
         })
     }

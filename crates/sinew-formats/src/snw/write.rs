@@ -4,7 +4,7 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use sinew::compressed::CompressedClip;
-use sinew::{Handedness, Model};
+use sinew::{Handedness, Interpolation, Model};
 
 use super::{Kind, MAGIC, NONE, SnwError, SnwErrorKind, VERSION, pad};
 
@@ -78,7 +78,8 @@ fn count(n: usize, what: &str) -> Result<u32, SnwError> {
         .ok_or_else(|| too_big(what))
 }
 
-/// The bytes of a `.snw` file holding `model` (its clips are not stored) and `clips`.
+/// The bytes of a `.snw` file holding `model` (its clips are not stored) and `clips` (each
+/// with its morph-weight channels).
 ///
 /// Deterministic: the same model and clips give the same bytes, so write → read → write
 /// is byte-identical.
@@ -192,6 +193,27 @@ pub fn write_snw(model: &Model, clips: &[CompressedClip]) -> Result<Vec<u8>, Snw
         sections.push((Kind::Mesh, w));
     }
 
+    for (mi, mesh) in model.meshes.iter().enumerate() {
+        if mesh.morph_targets.is_empty() && mesh.morph_weights.is_empty() {
+            continue;
+        }
+        let mut w = Words::default();
+        w.u(value(mi, "a mesh index")?);
+        w.u(count(mesh.morph_weights.len(), "morph weights")?);
+        w.f(&mesh.morph_weights);
+        w.u(count(mesh.morph_targets.len(), "morph targets")?);
+        for t in &mesh.morph_targets {
+            w.u(strings.add(&t.name));
+            for a in [&t.positions, &t.normals, &t.tangents] {
+                w.u(count(a.len(), "morph offsets")?);
+            }
+            for a in [&t.positions, &t.normals, &t.tangents] {
+                w.bytes(bytemuck::cast_slice(a));
+            }
+        }
+        sections.push((Kind::Morph, w));
+    }
+
     for image in &model.images {
         let mut w = Words::default();
         w.u(strings.add(&image.name));
@@ -206,6 +228,29 @@ pub fn write_snw(model: &Model, clips: &[CompressedClip]) -> Result<Vec<u8>, Snw
         w.u(strings.add(&clip.name));
         w.0.extend_from_slice(clip.block());
         sections.push((Kind::Clip, w));
+    }
+
+    for (ci, clip) in clips.iter().enumerate() {
+        if clip.morph.is_empty() {
+            continue;
+        }
+        let mut w = Words::default();
+        w.u(value(ci, "a clip index")?);
+        w.u(count(clip.morph.len(), "morph channels")?);
+        for c in &clip.morph {
+            w.u(value(c.node, "a morph node")?);
+            w.u(count(c.targets, "morph targets")?);
+            w.u(match c.interpolation {
+                Interpolation::Linear => 0,
+                Interpolation::Step => 1,
+                Interpolation::CubicSpline => 2,
+            });
+            w.u(count(c.times.len(), "morph keys")?);
+            w.u(count(c.values.len(), "morph values")?);
+            w.f(&c.times);
+            w.f(&c.values);
+        }
+        sections.push((Kind::ClipMorph, w));
     }
 
     // The string table goes first (readers resolve names as they go).

@@ -446,6 +446,9 @@ pub fn compress(
         }
     }
     report.rest_channels += 3 * bones - chans.len();
+    // Morph weights are few a key: kept exactly, beside the block.
+    let mut clip_out = clip_out;
+    clip_out.morph = clip.morph.clone();
     Ok((clip_out, report))
 }
 

@@ -123,6 +123,9 @@ struct Layout {
 pub struct CompressedClip {
     /// The clip's name.
     pub name: String,
+    /// The clip's morph-weight channels, kept as they are beside the block (a few weights a
+    /// key; see [`crate::morph`]).
+    pub morph: Vec<crate::morph::MorphChannel>,
     /// The frame times: the block's, or computed once for a uniform grid (which stores none).
     grid: Arc<Vec<f32>>,
     words: Arc<Vec<u32>>,
@@ -172,6 +175,7 @@ impl CompressedClip {
         };
         Ok(Self {
             name,
+            morph: Vec::new(),
             grid: Arc::new(grid),
             words,
             first,
@@ -402,7 +406,7 @@ impl CompressedClip {
             );
         }
         Clip {
-            morph: Vec::new(),
+            morph: self.morph.clone(),
             name: self.name.clone(),
             tracks,
         }
