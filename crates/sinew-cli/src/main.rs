@@ -132,6 +132,10 @@ enum Command {
         /// With --exit-after: save the 3D view to this PNG before closing.
         #[arg(long)]
         screenshot: Option<PathBuf>,
+        /// Start with 'lbs' (linear blend) or 'dq' (dual quaternion) skinning; the panel
+        /// toggles it.
+        #[arg(long, default_value = "lbs")]
+        skinning: sinew::Skinning,
     },
     /// Times load, pose, skinning and a crowd, with a memcpy and a book-port baseline.
     Bench {
@@ -227,7 +231,14 @@ fn main() -> ExitCode {
             textures,
             exit_after,
             screenshot,
-        } => view::run(model.as_deref(), textures, exit_after, screenshot),
+            skinning,
+        } => view::run(
+            model.as_deref(),
+            textures,
+            exit_after,
+            screenshot,
+            skinning,
+        ),
         Command::Render {
             model,
             clip,

@@ -24,6 +24,7 @@ pub fn run(
     textures: Option<PathBuf>,
     exit_after: Option<u32>,
     screenshot: Option<PathBuf>,
+    skinning: sinew::Skinning,
 ) -> Result<()> {
     if let Some(p) = &screenshot
         && !p.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"))
@@ -41,6 +42,7 @@ pub fn run(
         ViewerOptions {
             exit_after,
             screenshot: screenshot.is_some(),
+            dual_quaternion: skinning == sinew::Skinning::DualQuaternion,
         },
     )?;
     if let (Some(p), Some(img)) = (&screenshot, shot) {

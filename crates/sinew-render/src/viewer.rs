@@ -47,6 +47,8 @@ pub struct ViewerOptions {
     /// Read the 3D view back when closing after `exit_after` frames ([`run`] returns it; the
     /// caller writes it, the renderer never writes files).
     pub screenshot: bool,
+    /// Start with dual-quaternion skinning (the panel toggles it).
+    pub dual_quaternion: bool,
 }
 
 struct Shown {
@@ -71,6 +73,64 @@ struct Controls {
     path: String,
     status: String,
     frame_ms: f32,
+    /// Dual-quaternion skinning instead of linear.
+    dual_quaternion: bool,
+    /// Morph weights set by the sliders (else the clips play them).
+    morph_by_hand: bool,
+}
+
+/// A slider per morph target of each mesh that has them; moving one takes the weights
+/// from the clips until "play from clips" is ticked again.
+fn morph_sliders(ui: &mut egui::Ui, shown: &mut Shown, c: &mut Controls) {
+    let model = &shown.vm.model;
+    if model.meshes.iter().all(|m| m.morph_targets.is_empty()) {
+        return;
+    }
+    ui.separator();
+    ui.horizontal(|ui| {
+        ui.label("Morph targets");
+        let mut play = !c.morph_by_hand;
+        if ui.checkbox(&mut play, "play from clips").changed() {
+            c.morph_by_hand = !play;
+        }
+    });
+    egui::ScrollArea::vertical()
+        .id_salt("morphs")
+        .max_height(160.0)
+        .show(ui, |ui| {
+            let mut seen: Vec<(Vec<String>, usize)> = Vec::new();
+            for (mi, mesh) in model.meshes.iter().enumerate() {
+                let names: Vec<String> = mesh
+                    .morph_targets
+                    .iter()
+                    .enumerate()
+                    .map(|(i, t)| {
+                        if t.name.is_empty() {
+                            format!("target {i}")
+                        } else {
+                            t.name.clone()
+                        }
+                    })
+                    .collect();
+                if names.is_empty() {
+                    continue;
+                }
+                // Primitives of one glTF mesh share their targets: one set of sliders.
+                if let Some(&(_, first)) = seen.iter().find(|s| s.0 == names) {
+                    let w = shown.frame.morph_weights[first].clone();
+                    shown.frame.morph_weights[mi].copy_from_slice(&w);
+                    continue;
+                }
+                seen.push((names.clone(), mi));
+                ui.label(egui::RichText::new(&mesh.name).small());
+                for (i, name) in names.iter().enumerate() {
+                    let w = &mut shown.frame.morph_weights[mi][i];
+                    if ui.add(egui::Slider::new(w, 0.0..=1.0).text(name)).changed() {
+                        c.morph_by_hand = true;
+                    }
+                }
+            }
+        });
 }
 
 struct Running {
@@ -209,6 +269,8 @@ impl App {
             path: String::new(),
             status: format!("adapter: {}", renderer.gpu.describe()),
             frame_ms: 0.0,
+            dual_quaternion: self.opts.dual_quaternion,
+            morph_by_hand: false,
         };
         Ok(Running {
             window,
@@ -279,6 +341,16 @@ impl Running {
             )
             .and_then(|()| s.frame.pose_from_locals(&s.vm.model))
             .map_err(|e| RenderError::Model(e.to_string()))?;
+        s.frame.skinning = if self.controls.dual_quaternion {
+            sinew::Skinning::DualQuaternion
+        } else {
+            sinew::Skinning::Linear
+        };
+        if !self.controls.morph_by_hand {
+            s.frame
+                .morph_weights_from_mixer(&s.vm.model, &s.anim.rig, &s.anim.mixer)
+                .map_err(|e| RenderError::Model(e.to_string()))?;
+        }
 
         // The 3D view at the size the panel had last frame.
         let (w, h) = self.view_size;
@@ -390,6 +462,12 @@ impl Running {
                     ui.separator();
                     ui.checkbox(&mut c.skeleton, "skeleton");
                     ui.add_enabled(has_wire, egui::Checkbox::new(&mut c.wireframe, "wireframe"));
+                    ui.horizontal(|ui| {
+                        ui.label("skinning");
+                        ui.radio_value(&mut c.dual_quaternion, false, "linear");
+                        ui.radio_value(&mut c.dual_quaternion, true, "dual quat.");
+                    });
+                    morph_sliders(ui, shown, c);
                     if ui.button("Reset view").clicked() {
                         (c.yaw, c.pitch, c.zoom, c.pan) = (0.0, 0.0, 1.0, Vec3::ZERO);
                     }

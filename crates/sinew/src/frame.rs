@@ -155,6 +155,53 @@ impl Frame {
         Ok(())
     }
 
+    /// Sets [`Frame::morph_weights`] from a mixer's normal layers: each layer's clip sampled
+    /// at its player's time (the mesh's defaults where its clip has no channel for it),
+    /// averaged by layer weight; additive layers do not move morph weights. Allocates
+    /// nothing.
+    pub fn morph_weights_from_mixer(
+        &mut self,
+        model: &Model,
+        rig: &Rig,
+        mixer: &crate::Mixer,
+    ) -> Result<(), JobError> {
+        crate::error::check_len(
+            "Frame morph weights",
+            model.meshes.len(),
+            self.morph_weights.len(),
+        )?;
+        for (mesh, out) in model.meshes.iter().zip(&mut self.morph_weights) {
+            let n = out.len();
+            if n == 0 {
+                continue;
+            }
+            out.iter_mut().for_each(|w| *w = 0.0);
+            let mut total = 0.0;
+            let mut tmp = [0f32; crate::morph::MAX_MORPH_TARGETS];
+            for l in mixer
+                .layers()
+                .iter()
+                .filter(|l| !l.is_additive() && l.weight > 0.0)
+            {
+                let channels = rig
+                    .morph
+                    .get(l.player.clip())
+                    .map_or(&[][..], Vec::as_slice);
+                sample_weights(mesh, channels, l.player.time(), &mut tmp[..n])?;
+                for (o, t) in out.iter_mut().zip(&tmp[..n]) {
+                    *o += l.weight * t;
+                }
+                total += l.weight;
+            }
+            if total > 0.0 {
+                out.iter_mut().for_each(|w| *w /= total);
+            } else {
+                default_weights(mesh, out);
+            }
+        }
+        Ok(())
+    }
+
     /// Computes the to-root matrices and every skin's palette from [`Frame::locals`] as they
     /// are (after a blend written into them, say). Allocates nothing.
     pub fn pose_from_locals(&mut self, model: &Model) -> Result<(), JobError> {

@@ -411,3 +411,93 @@ fn morphs_on_the_runtime_path_equal_the_reference() {
         .count();
     assert!(moved >= n / 8, "{moved} of {n} vertices moved");
 }
+
+/// A one-bone model with a rigid quad at the bone, two morph targets, and two clips whose
+/// weight channels ramp differently.
+fn morph_clip_model() -> sinew::Model {
+    use sinew::morph::MorphChannel;
+    let mut m = sinew::Model::default();
+    m.skeleton.names = vec!["root".into()];
+    m.skeleton.parents = vec![None];
+    m.skeleton.rest = vec![sinew::Transform::IDENTITY];
+    let quad = vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
+    m.meshes.push(Mesh {
+        name: "quad".into(),
+        node: Some(0),
+        positions: quad.clone().into(),
+        indices: vec![0, 1, 2, 0, 2, 3].into(),
+        morph_targets: vec![
+            MorphTarget {
+                positions: vec![Vec3::Z; 4].into(),
+                ..Default::default()
+            },
+            MorphTarget {
+                positions: vec![Vec3::X; 4].into(),
+                ..Default::default()
+            },
+        ],
+        morph_weights: vec![0.25, 0.0],
+        ..Default::default()
+    });
+    let ramp = |a: [f32; 2], b: [f32; 2]| MorphChannel {
+        node: 0,
+        targets: 2,
+        interpolation: sinew::Interpolation::Linear,
+        times: vec![0.0, 1.0],
+        values: vec![a[0], a[1], b[0], b[1]],
+    };
+    for (name, morph) in [
+        ("up", vec![ramp([0.0, 0.0], [1.0, 0.5])]),
+        ("still", vec![]),
+    ] {
+        m.clips.push(sinew::Clip {
+            name: name.into(),
+            tracks: vec![sinew::Track {
+                translation: sinew::Channel::linear(vec![0.0, 1.0], vec![Vec3::ZERO; 2]),
+                ..Default::default()
+            }],
+            morph,
+        });
+    }
+    m.validate().unwrap();
+    m
+}
+
+#[test]
+fn a_mixer_blends_morph_weights_by_layer_weight() {
+    let m = morph_clip_model();
+    let rig = sinew::Rig::new(&m);
+    let mut frame = sinew::Frame::new(&m);
+    // One layer: the clip's own weights, as Frame::pose samples them.
+    let mut mixer = sinew::Mixer::new(&m);
+    mixer.play(&rig, 0, sinew::LoopMode::Clamp).unwrap();
+    mixer.update(&m, &rig, 0.5, &mut frame.locals).unwrap();
+    frame.morph_weights_from_mixer(&m, &rig, &mixer).unwrap();
+    assert_eq!(frame.morph_weights[0], vec![0.5, 0.25]);
+    let mut posed = sinew::Frame::new(&m);
+    posed.pose(&m, &rig, Some(0), 0.5).unwrap();
+    assert_eq!(posed.morph_weights, frame.morph_weights);
+    // Half-way through a cross-fade to a clip without channels: halfway to the defaults.
+    mixer
+        .cross_fade(&rig, 1, sinew::fade::CrossFade::new(1.0).linear())
+        .unwrap();
+    mixer.update(&m, &rig, 0.5, &mut frame.locals).unwrap();
+    frame.morph_weights_from_mixer(&m, &rig, &mixer).unwrap();
+    let l = mixer.layers();
+    let (w0, w1) = (l[0].weight, l[1].weight);
+    let t = l[0].player.time();
+    let expect = [(w0 * t + w1 * 0.25) / (w0 + w1), (w0 * 0.5 * t) / (w0 + w1)];
+    for (a, b) in frame.morph_weights[0].iter().zip(expect) {
+        assert!(
+            (a - b).abs() < 1e-6,
+            "{:?} vs {expect:?}",
+            frame.morph_weights[0]
+        );
+    }
+    assert!(w0 > 0.0 && w1 > 0.0);
+    // The morphed quad through Frame::skin: the rigid path applies the weights.
+    frame.pose_from_locals(&m).unwrap();
+    frame.skin(&m, &rig, false).unwrap();
+    let w = &frame.morph_weights[0];
+    assert!((frame.skinned[0].positions[0] - Vec3::new(w[1], 0.0, w[0])).length() < 1e-6);
+}
