@@ -232,13 +232,7 @@ fn main() -> ExitCode {
             exit_after,
             screenshot,
             skinning,
-        } => view::run(
-            model.as_deref(),
-            textures,
-            exit_after,
-            screenshot,
-            skinning,
-        ),
+        } => view::run(model.as_deref(), textures, exit_after, screenshot, skinning),
         Command::Render {
             model,
             clip,

@@ -133,12 +133,16 @@ fn decode_within(
         Ok(t) => {
             *used += cost;
             // BC1/BC3/BC5 DDS blocks go to the GPU as they are where it samples them.
-            let bc = sinew_formats::texture::dds_blocks(bytes).map(|x| (x.bc, x.blocks));
+            let (bc, bc_mips) = match sinew_formats::texture::dds_blocks(bytes) {
+                Some(x) => (Some((x.bc, x.blocks)), x.mips),
+                None => (None, Vec::new()),
+            };
             Some(Arc::new(Image {
                 width: t.width,
                 height: t.height,
                 rgba: t.pixels,
                 bc,
+                bc_mips,
             }))
         }
         Err(e) => {

@@ -62,6 +62,9 @@ pub struct BcImage {
     pub height: u32,
     /// The 4x4 blocks, row by row (8 bytes each for BC1, 16 for BC3 and BC5).
     pub blocks: Vec<u8>,
+    /// The blocks of mip levels 1, 2, … that the file carries after the first (each half
+    /// the size of the one before, at least one block), in order; empty without mips.
+    pub mips: Vec<Vec<u8>>,
 }
 
 /// The compressed blocks of a BC1/BC3/BC5 DDS file (`None` for anything else), for GPUs
@@ -89,13 +92,32 @@ pub fn dds_blocks(bytes: &[u8]) -> Option<BcImage> {
         (Some(DxgiFormat::BC5_UNorm | DxgiFormat::BC5_Typeless), _) => 5,
         _ => return None,
     };
-    let n = w.div_ceil(4) as usize * h.div_ceil(4) as usize * if bc == 1 { 8 } else { 16 };
+    let block = if bc == 1 { 8 } else { 16 };
+    let size = |w: u32, h: u32| w.div_ceil(4) as usize * h.div_ceil(4) as usize * block;
+    let n = size(w, h);
     let data = first_level(&dds).ok()?;
-    (data.len() >= n).then(|| BcImage {
+    if data.len() < n {
+        return None;
+    }
+    // Levels the header claims, no more than the full chain, each checked against the data.
+    let full = 32 - w.max(h).leading_zeros();
+    let levels = dds.get_num_mipmap_levels().clamp(1, full);
+    let mut mips = Vec::new();
+    let mut at = n;
+    for k in 1..levels {
+        let m = size((w >> k).max(1), (h >> k).max(1));
+        if data.len() < at + m {
+            break;
+        }
+        mips.push(data[at..at + m].to_vec());
+        at += m;
+    }
+    Some(BcImage {
         bc,
         width: w,
         height: h,
         blocks: data[..n].to_vec(),
+        mips,
     })
 }
 

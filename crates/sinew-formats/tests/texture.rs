@@ -5,12 +5,16 @@ use ddsfile::{AlphaMode, D3D10ResourceDimension, Dds, DxgiFormat, NewDxgiParams}
 use sinew_formats::texture::{TextureErrorKind, decode, find};
 
 fn dds(format: DxgiFormat, w: u32, h: u32, data: &[u8]) -> Vec<u8> {
+    dds_mips(format, w, h, 1, data)
+}
+
+fn dds_mips(format: DxgiFormat, w: u32, h: u32, levels: u32, data: &[u8]) -> Vec<u8> {
     let mut d = Dds::new_dxgi(NewDxgiParams {
         height: h,
         width: w,
         depth: None,
         format,
-        mipmap_levels: Some(1),
+        mipmap_levels: Some(levels),
         array_layers: None,
         caps2: None,
         is_cubemap: false,
@@ -39,6 +43,33 @@ fn bc1_blocks_decode_to_their_endpoint_colours() {
         assert_eq!(px(1, y), [255, 0, 0, 255]);
         assert_eq!(px(6, y), [0, 0, 255, 255]);
     }
+}
+
+#[test]
+fn bc_mip_levels_in_the_file_are_kept() {
+    // 16x8 BC1: levels of 4x2, 2x1, 1x1, 1x1 and 1x1 blocks (16x8, 8x4, 4x2, 2x1, 1x1),
+    // each block numbered so that each level's bytes are recognisable.
+    let sizes = [8usize, 2, 1, 1, 1];
+    let mut data = Vec::new();
+    for (level, n) in sizes.iter().enumerate() {
+        for k in 0..*n {
+            data.extend_from_slice(&[level as u8, k as u8, 0, 0, 0, 0, 0, 0]);
+        }
+    }
+    let file = dds_mips(DxgiFormat::BC1_UNorm, 16, 8, 5, &data);
+    let bc = sinew_formats::texture::dds_blocks(&file).unwrap();
+    assert_eq!(bc.blocks.len(), 8 * 8);
+    assert_eq!(bc.mips.len(), 4);
+    for (i, m) in bc.mips.iter().enumerate() {
+        assert_eq!(m.len(), 8 * sizes[i + 1], "level {}", i + 1);
+        assert_eq!(m[0], i as u8 + 1);
+    }
+    // A header claiming more levels than the data holds keeps the whole ones only.
+    let short = dds_mips(DxgiFormat::BC1_UNorm, 16, 8, 5, &data[..8 * 10]);
+    assert_eq!(sinew_formats::texture::dds_blocks(&short).unwrap().mips.len(), 1);
+    // Without mips: none.
+    let one = dds(DxgiFormat::BC1_UNorm, 16, 8, &data[..64]);
+    assert!(sinew_formats::texture::dds_blocks(&one).unwrap().mips.is_empty());
 }
 
 #[test]

@@ -150,6 +150,7 @@ pub struct Renderer {
     lines_scratch: Vec<LineVertex>,
     blocks_scratch: Vec<glam::Vec4>,
     no_morph: wgpu::TextureView,
+    mipmaps: bool,
 }
 
 pub(crate) fn vertex_layout() -> wgpu::VertexBufferLayout<'static> {
@@ -203,6 +204,7 @@ impl Renderer {
             address_mode_v: wgpu::AddressMode::Repeat,
             mag_filter: wgpu::FilterMode::Linear,
             min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
             ..Default::default()
         });
         let white = texture::solid(device, &gpu.queue, [255; 4], true);
@@ -221,8 +223,15 @@ impl Renderer {
             lines_scratch: Vec::new(),
             blocks_scratch: Vec::new(),
             no_morph,
+            mipmaps: true,
             gpu,
         })
+    }
+
+    /// Whether uploads build mip chains (on by default: textures the file gives no mips
+    /// get generated ones). Off uploads level 0 only (for comparisons).
+    pub fn set_mipmaps(&mut self, on: bool) {
+        self.mipmaps = on;
     }
 
     /// True when the wireframe view is available.

@@ -35,6 +35,10 @@ fn main() {
             bc_textures_upload_compressed_and_look_like_the_decoded_ones,
         ),
         (
+            "mipmaps_keep_a_fine_texture_from_shimmering",
+            mipmaps_keep_a_fine_texture_from_shimmering,
+        ),
+        (
             "empty_meshes_and_oversized_textures_are_warnings",
             empty_meshes_and_oversized_textures_are_warnings,
         ),
@@ -254,26 +258,50 @@ fn uniform_palette_fallback_draws_the_same_picture() -> Outcome {
 
 fn bc_textures_upload_compressed_and_look_like_the_decoded_ones() -> Outcome {
     let mut r = renderer()?;
-    // An 8x8 BC1 texture: four blocks of red, green, blue and white endpoints (index 0).
-    let colours: [u16; 4] = [0xF800, 0x07E0, 0x001F, 0xFFFF];
+    // An 8x8 BC1 texture: a checker of red and white 4x4 blocks (endpoint colours, index
+    // 0), so that every mip level is exactly a BC1 block too.
+    let (red, white) = (0xF800u16, 0xFFFFu16);
+    let block = |c0: u16, c1: u16, indices: u32| {
+        let mut b = c0.to_le_bytes().to_vec();
+        b.extend_from_slice(&c1.to_le_bytes());
+        b.extend_from_slice(&indices.to_le_bytes());
+        b
+    };
     let mut blocks = Vec::new();
-    for c in colours {
-        blocks.extend_from_slice(&c.to_le_bytes());
-        blocks.extend_from_slice(&0u16.to_le_bytes());
-        blocks.extend_from_slice(&[0; 4]);
+    for c in [red, white, white, red] {
+        blocks.extend(block(c, c, 0));
     }
     let mut rgba = vec![0u8; 8 * 8 * 4];
     for y in 0..8 {
         for x in 0..8 {
-            let c = match (x / 4, y / 4) {
-                (0, 0) => [255, 0, 0],
-                (1, 0) => [0, 255, 0],
-                (0, 1) => [0, 0, 255],
-                _ => [255, 255, 255],
+            let c = if (x / 4 + y / 4) % 2 == 0 {
+                [255, 0, 0]
+            } else {
+                [255, 255, 255]
             };
             rgba[(y * 8 + x) * 4..][..4].copy_from_slice(&[c[0], c[1], c[2], 255]);
         }
     }
+    // Index bits (2 a texel, texel 0 lowest) picking c0 = red or c1 = white by quadrant.
+    let pick = |side: u32| {
+        let mut bits = 0u32;
+        for y in 0..side.min(4) {
+            for x in 0..side.min(4) {
+                let q = side / 2;
+                if (x / q.max(1) + y / q.max(1)) % 2 == 1 {
+                    bits |= 1 << (2 * (y * 4 + x));
+                }
+            }
+        }
+        bits
+    };
+    // 1x1: red and white averaged in linear light (sRGB 255, 188, 188).
+    let pink: u16 = (31 << 11) | (46 << 5) | 23;
+    let bc_mips = vec![
+        block(red, white, pick(4)),
+        block(red, white, pick(2)),
+        block(pink, pink, 0),
+    ];
     let mut m = demo::build();
     m.materials[1].diffuse_map = Some("checker.dds".into());
     let bounds = bounds_over_clip(&m, None);
@@ -291,13 +319,25 @@ fn bc_textures_upload_compressed_and_look_like_the_decoded_ones() -> Outcome {
         height: 8,
         rgba: rgba.clone(),
         bc: None,
+        bc_mips: Vec::new(),
     };
+    // Its mips as a DDS file carries them: one block a level for 4x4, 2x2 and 1x1.
     let compressed = sinew_render::Image {
         width: 8,
         height: 8,
         rgba,
         bc: Some((1, blocks)),
+        bc_mips,
     };
+    // Without its mips a BC texture goes up decoded, with generated ones.
+    let no_mips = sinew_render::Image {
+        bc_mips: Vec::new(),
+        ..compressed.clone()
+    };
+    assert_eq!(
+        sinew_render::texture::upload_format(&r.gpu.device, &no_mips, true),
+        "RGBA8 sRGB"
+    );
     let tex = |img: sinew_render::Image| {
         Textures::from([("checker.dds".to_string(), std::sync::Arc::new(img))])
     };
@@ -381,6 +421,7 @@ fn empty_meshes_and_oversized_textures_are_warnings() -> Outcome {
         height: 4,
         rgba: vec![255; (max as usize + 1) * 16],
         bc: None,
+        bc_mips: Vec::new(),
     };
     let mut m2 = m.clone();
     m2.materials[1].diffuse_map = Some("wide.png".into());
@@ -409,5 +450,77 @@ fn empty_meshes_and_oversized_textures_are_warnings() -> Outcome {
         .render(&plain, &m, &frame, &camera, bounds, &opts)
         .unwrap();
     assert_eq!(a, b);
+    Ok(())
+}
+
+/// A one-texel black-and-white checker on the shirt, drawn small: with generated mipmaps
+/// the shirt's pixels are an even grey; with level 0 only they alias into noise.
+fn mipmaps_keep_a_fine_texture_from_shimmering() -> Outcome {
+    let mut r = renderer()?;
+    let n = 256u32;
+    let rgba: Vec<u8> = (0..n * n)
+        .flat_map(|i| {
+            let v = if (i % n + i / n) % 2 == 0 { 0 } else { 255 };
+            [v, v, v, 255]
+        })
+        .collect();
+    let image = sinew_render::Image {
+        width: n,
+        height: n,
+        rgba,
+        bc: None,
+        bc_mips: Vec::new(),
+    };
+    let mut m = demo::build();
+    m.materials[1].diffuse_map = Some("checker.png".into());
+    let textures = Textures::from([("checker.png".to_string(), std::sync::Arc::new(image))]);
+    let bounds = bounds_over_clip(&m, None);
+    let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
+    let mut frame = Frame::new(&m);
+    let rig = sinew::Rig::new(&m);
+    frame.evaluate(&m, &rig, None, 0.0, false).unwrap();
+    let opts = RenderOptions {
+        width: 96,
+        height: 96,
+        ground: false,
+        ..Default::default()
+    };
+    let plain = r.upload(&m, &Textures::new()).unwrap();
+    let plain = r
+        .render(&plain, &m, &frame, &camera, bounds, &opts)
+        .unwrap();
+    let mut shots = Vec::new();
+    for on in [true, false] {
+        r.set_mipmaps(on);
+        let g = r.upload(&m, &textures).unwrap();
+        shots.push(r.render(&g, &m, &frame, &camera, bounds, &opts).unwrap());
+    }
+    r.set_mipmaps(true);
+    // The shirt: pixels the plain render draws in the shirt's blue.
+    let shirt: Vec<(u32, u32)> = plain
+        .enumerate_pixels()
+        .filter(|(_, _, p)| p.0[2] as i32 > p.0[0] as i32 + 40 && p.0[2] > 90)
+        .map(|(x, y, _)| (x, y))
+        .collect();
+    assert!(shirt.len() > 150, "the shirt covers {} pixels", shirt.len());
+    // Roughness: mean difference from the right-hand neighbour, over shirt pixels.
+    let rough = |img: &image::RgbaImage| {
+        let mut sum = 0.0;
+        let mut k = 0;
+        for &(x, y) in &shirt {
+            if shirt.binary_search(&(x + 1, y)).is_ok() || shirt.contains(&(x + 1, y)) {
+                let a = img.get_pixel(x, y).0[1] as f32;
+                let b = img.get_pixel(x + 1, y).0[1] as f32;
+                sum += (a - b).abs();
+                k += 1;
+            }
+        }
+        sum / k.max(1) as f32
+    };
+    let (with, without) = (rough(&shots[0]), rough(&shots[1]));
+    assert!(
+        with < 0.5 * without && with < 12.0,
+        "neighbour differences {with:.1} with mipmaps, {without:.1} without"
+    );
     Ok(())
 }

@@ -26,11 +26,13 @@ impl Renderer {
             let img = textures.get(name)?;
             views
                 .entry((std::sync::Arc::as_ptr(img) as usize, srgb))
-                .or_insert_with(|| match texture::upload(device, queue, img, srgb, name) {
-                    Ok(v) => Some(v),
-                    Err(e) => {
-                        warnings.push(format!("{e}; using the material colour"));
-                        None
+                .or_insert_with(|| {
+                    match texture::upload(device, queue, img, srgb, name, self.mipmaps) {
+                        Ok(v) => Some(v),
+                        Err(e) => {
+                            warnings.push(format!("{e}; using the material colour"));
+                            None
+                        }
                     }
                 })
                 .clone()
@@ -114,7 +116,8 @@ impl Renderer {
                     .and_then(|n| textures.get(n))
                     .is_some_and(|img| {
                         let img: &texture::Image = img;
-                        matches!(img.bc, Some((5, _))) && texture::uses_bc(device, img)
+                        matches!(img.bc, Some((5, _)))
+                            && texture::uploads_as_bc(device, img, self.mipmaps)
                     });
                 let normal_flag = if nview.is_none() {
                     0.0
