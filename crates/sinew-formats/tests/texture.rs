@@ -66,10 +66,21 @@ fn bc_mip_levels_in_the_file_are_kept() {
     }
     // A header claiming more levels than the data holds keeps the whole ones only.
     let short = dds_mips(DxgiFormat::BC1_UNorm, 16, 8, 5, &data[..8 * 10]);
-    assert_eq!(sinew_formats::texture::dds_blocks(&short).unwrap().mips.len(), 1);
+    assert_eq!(
+        sinew_formats::texture::dds_blocks(&short)
+            .unwrap()
+            .mips
+            .len(),
+        1
+    );
     // Without mips: none.
     let one = dds(DxgiFormat::BC1_UNorm, 16, 8, &data[..64]);
-    assert!(sinew_formats::texture::dds_blocks(&one).unwrap().mips.is_empty());
+    assert!(
+        sinew_formats::texture::dds_blocks(&one)
+            .unwrap()
+            .mips
+            .is_empty()
+    );
 }
 
 #[test]

@@ -12,8 +12,10 @@ use glam::{Mat3A, Mat4, Quat, Vec3, Vec3A, Vec4};
 
 use crate::error::{JobError, check_len};
 
-/// One joint of a dual-quaternion palette.
+/// One joint of a dual-quaternion palette (`repr(C)`: real then dual, 32 bytes, which the
+/// SIMD kernel loads as one 256-bit value).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
 pub struct DqJoint {
     /// Rotation part (unit quaternion, x y z w).
     pub real: Vec4,

@@ -61,7 +61,16 @@ fn cylinder(len: f32, r: f32, rings: usize, sides: usize) -> Mesh {
 }
 
 fn deform(mesh: &Mesh, palette: &[Mat4], weights: &[f32], method: Skinning) -> SkinnedVertices {
-    let fast = FastSkin::new(mesh);
+    deform_with(FastSkin::new(mesh), mesh, palette, weights, method)
+}
+
+fn deform_with(
+    fast: FastSkin,
+    mesh: &Mesh,
+    palette: &[Mat4],
+    weights: &[f32],
+    method: Skinning,
+) -> SkinnedVertices {
     let mut out = SkinnedVertices::for_mesh(mesh);
     let mut scratch = DeformScratch::for_skin(&fast, palette.len());
     fast.deform(palette, weights, method, &mut scratch, &mut out)
@@ -208,6 +217,24 @@ fn dual_quaternions_match_an_f64_implementation_of_the_paper() {
             })
             .collect();
         let out = deform(&mesh, &palette, &[], Skinning::DualQuaternion);
+        // The SIMD kernel (where this CPU has it) and the portable loop agree.
+        let mut portable = FastSkin::new(&mesh);
+        portable.force_portable();
+        let slow = deform_with(portable, &mesh, &palette, &[], Skinning::DualQuaternion);
+        for v in 0..mesh.vertex_count() {
+            assert!(
+                (out.positions[v] - slow.positions[v]).length() < 1e-5,
+                "kind {kind} vertex {v}"
+            );
+            assert!(
+                (out.normals[v] - slow.normals[v]).length() < 1e-5,
+                "kind {kind} vertex {v}"
+            );
+            assert!(
+                (out.tangents[v] - slow.tangents[v]).length() < 1e-5,
+                "kind {kind} vertex {v}"
+            );
+        }
         let refs: Vec<_> = palette
             .iter()
             .map(|m| dq_reference::joint(&m.as_dmat4()))

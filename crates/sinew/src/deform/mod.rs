@@ -15,6 +15,9 @@ use crate::error::{JobError, check_len};
 use crate::fast_skin::{FastSkin, Src};
 use crate::skin::SkinnedVertices;
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+
 /// How skinning matrices are blended per vertex.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Skinning {
@@ -152,6 +155,14 @@ impl FastSkin {
     }
 
     fn scatter_dq(&self, dq: &[DqJoint], stretched: bool, src: Src<'_>, out: &mut SkinnedVertices) {
+        let mut from = 0;
+        #[cfg(target_arch = "x86_64")]
+        if self.simd && !stretched {
+            // SAFETY: `deform` checked every joint < palette.len() == dq.len() and the output
+            // lengths; `simd` is only set where AVX2 and FMA were detected.
+            unsafe { avx2::skin(self, dq, src, out) };
+            from = self.group_ends[3];
+        }
         let (p, nn, t) = (&mut out.positions, &mut out.normals, &mut out.tangents);
         let (with_n, with_t) = (!nn.is_empty(), !t.is_empty());
         let mut emit = |i: usize, b: crate::dual_quat::DqBlend| {
@@ -168,7 +179,7 @@ impl FastSkin {
         let ends = self.group_ends;
         let mut lo = 0;
         for (g, &hi) in ends.iter().enumerate() {
-            for i in lo..hi {
+            for i in lo.max(from)..hi {
                 let (j, w) = (&self.joints[i], &self.weights[i]);
                 let b = if g < 4 {
                     blend(dq, &j[..=g], &w[..=g], stretched)
