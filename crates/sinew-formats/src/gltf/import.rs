@@ -3,14 +3,12 @@
 use std::path::Path;
 
 use glam::{Mat4, Quat, Vec2, Vec3, Vec4};
-use gltf::animation::{Interpolation as GInterp, Property};
+use gltf::animation::Interpolation as GInterp;
 use sinew::skeleton::SkeletonBuilder;
-use sinew::{
-    Channel, Clip, Handedness, Image, Interpolation, Material, Mesh, Model, Skin, Subset, Track,
-    Transform, morph::MorphChannel,
-};
+use sinew::{Handedness, Image, Interpolation, Material, Mesh, Model, Skin, Subset, Transform};
 
 use super::accessor::Buffers;
+use super::animation::read_clips;
 use super::morph::read_morphs;
 use super::parse::{decode_data_uri, read_uri};
 use super::{GltfError, GltfErrorKind};
@@ -39,7 +37,7 @@ fn mesh_name(mesh: &gltf::Mesh, primitive: usize) -> String {
     )
 }
 
-fn convert_interp(i: GInterp) -> Interpolation {
+pub(crate) fn convert_interp(i: GInterp) -> Interpolation {
     match i {
         GInterp::Linear => Interpolation::Linear,
         GInterp::Step => Interpolation::Step,
@@ -548,126 +546,7 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
     }
 
     // Animations.
-    let bones = skeleton.len();
-    let mut clips = Vec::new();
-    for anim in doc.animations() {
-        let apath = format!("/animations/{}", anim.index());
-        let mut tracks = vec![Track::default(); bones];
-        let mut morph = Vec::new();
-        for ch in anim.channels() {
-            let s = ch.sampler();
-            let spath = format!("{apath}/samplers/{}", s.index());
-            let bone = remap[ch.target().node().index()];
-            let times: Vec<f32> = buf
-                .floats::<1>(&s.input())?
-                .into_iter()
-                .map(|x| x[0])
-                .collect();
-            for i in 1..times.len() {
-                if times[i] <= times[i - 1] {
-                    return Err(GltfError::new(
-                        name,
-                        format!("{spath}/input"),
-                        format!(
-                            "key {i}: time {} is not after {} (key times must increase)",
-                            times[i],
-                            times[i - 1]
-                        ),
-                    ));
-                }
-            }
-            let interpolation = convert_interp(s.interpolation());
-            let per_key = if interpolation == Interpolation::CubicSpline {
-                3
-            } else {
-                1
-            };
-            let out = s.output();
-            let expect = |len: usize| {
-                if len == per_key * times.len() {
-                    Ok(())
-                } else {
-                    Err(GltfError::new(
-                        name,
-                        format!("{spath}/output"),
-                        format!(
-                            "{len} values for {} keys (expected {})",
-                            times.len(),
-                            per_key * times.len()
-                        ),
-                    ))
-                }
-            };
-            let track = &mut tracks[bone];
-            match ch.target().property() {
-                Property::Translation | Property::Scale => {
-                    let values: Vec<Vec3> =
-                        buf.floats::<3>(&out)?.into_iter().map(Vec3::from).collect();
-                    expect(values.len())?;
-                    let c = Channel {
-                        interpolation,
-                        times,
-                        values,
-                    };
-                    if ch.target().property() == Property::Translation {
-                        track.translation = c
-                    } else {
-                        track.scale = c
-                    }
-                }
-                Property::Rotation => {
-                    let values: Vec<Quat> = buf
-                        .floats::<4>(&out)?
-                        .into_iter()
-                        .map(Quat::from_array)
-                        .collect();
-                    expect(values.len())?;
-                    track.rotation = Channel {
-                        interpolation,
-                        times,
-                        values,
-                    };
-                }
-                Property::MorphTargetWeights => {
-                    let node = ch.target().node();
-                    let targets = node
-                        .mesh()
-                        .and_then(|m| m.primitives().next())
-                        .map_or(0, |p| p.morph_targets().len());
-                    let values: Vec<f32> =
-                        buf.floats::<1>(&out)?.into_iter().map(|x| x[0]).collect();
-                    if targets == 0 || values.len() != per_key * targets * times.len() {
-                        return Err(GltfError::new(
-                            name,
-                            format!("{spath}/output"),
-                            format!(
-                                "{} weights for {} keys of node {} with {targets} morph targets (expected {})",
-                                values.len(),
-                                times.len(),
-                                node.index(),
-                                per_key * targets * times.len()
-                            ),
-                        ));
-                    }
-                    morph.push(MorphChannel {
-                        node: bone,
-                        targets,
-                        interpolation,
-                        times,
-                        values,
-                    });
-                }
-            }
-        }
-        let clip_name = anim
-            .name()
-            .map_or_else(|| format!("animation{}", anim.index()), str::to_string);
-        clips.push(Clip {
-            morph,
-            name: clip_name,
-            tracks,
-        });
-    }
+    let clips = read_clips(doc, &buf, name, &remap, skeleton.len())?;
 
     let model = Model {
         handedness: Handedness::Right,

@@ -10,6 +10,7 @@
 //! `weights` channels become [`sinew::Clip::morph`] channels of the node. The model is right-handed ([`sinew::Handedness::Right`]).
 
 mod accessor;
+mod animation;
 mod export;
 mod import;
 mod morph;
