@@ -93,6 +93,24 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         gpu.wait()?;
         Ok(())
     })?;
+    // The same with dual quaternions (blocks rewritten once, then the pass alone).
+    for f in &mut frames {
+        f.skinning = sinew::Skinning::DualQuaternion;
+    }
+    for (at, job) in &mut jobs {
+        let n = job.instances as usize;
+        skinner.dispatch(gpu, job, &model, &frames[*at..*at + n], &worlds[*at..*at + n])?;
+    }
+    let compute_dq_ms = median_ms(runs, || {
+        for (_, job) in &jobs {
+            skinner.encode_and_submit(gpu, job);
+        }
+        gpu.wait()?;
+        Ok(())
+    })?;
+    for f in &mut frames {
+        f.skinning = sinew::Skinning::Linear;
+    }
     let moved: u64 = jobs.iter().map(|j| j.1.bytes_moved()).sum();
     // Baseline: a GPU copy of half the bytes the pass moves (read + write = the same total).
     let half = (moved / 2).div_ceil(4) * 4;
@@ -141,6 +159,8 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         "vertices_per_instance": model.vertex_count(),
         "dispatch_batches": jobs.len(),
         "gpu_compute_ms": compute_ms,
+        "gpu_compute_dq_ms": compute_dq_ms,
+        "gpu_dq_over_lbs": compute_dq_ms / compute_ms,
         "gpu_upload_compute_ms": upload_compute_ms,
         "gpu_bytes_moved": moved,
         "gpu_copy_same_bytes_ms": copy_ms,
@@ -162,6 +182,10 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         "  compute skinning          {compute_ms:.3} ms ({:.1} MB moved; a GPU copy of the same bytes: {copy_ms:.3} ms, {:.2}x)",
         moved as f64 / 1e6,
         compute_ms / copy_ms
+    );
+    println!(
+        "  compute, dual quaternion  {compute_dq_ms:.3} ms ({:.2}x linear)",
+        compute_dq_ms / compute_ms
     );
     println!("  palettes uploaded + skin  {upload_compute_ms:.3} ms");
     println!("  drawn (instanced, 720p)   {draw_ms:.3} ms");

@@ -197,6 +197,12 @@ pub fn run(a: Args) -> Result<()> {
         w as f32 / h as f32,
         sinew_render::facing(&model),
     );
+    // A crowd's box is wide and flat: its bounding sphere frames it from too far.
+    let camera = if crowd.is_some() {
+        camera.orbit(0.0, 0.2, 0.8)
+    } else {
+        camera
+    };
     let opts = RenderOptions {
         width: w,
         height: h,

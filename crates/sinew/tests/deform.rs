@@ -96,6 +96,7 @@ fn twisted_cylinder_keeps_its_radius_with_dual_quaternions() {
         };
         let dq = radius(&deform(&mesh, &palette, &[], Skinning::DualQuaternion));
         let lbs = radius(&deform(&mesh, &palette, &[], Skinning::Linear));
+        eprintln!("{degrees}°: smallest radius / r: DQ {dq:.4}, LBS {lbs:.4}");
         assert!((dq - 1.0).abs() <= 0.02, "{degrees}°: DQ radius {dq}");
         if degrees == 180.0 {
             assert!(lbs < 0.2, "180°: LBS radius {lbs} (the candy wrapper)");
