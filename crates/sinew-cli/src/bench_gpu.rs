@@ -99,7 +99,13 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     }
     for (at, job) in &mut jobs {
         let n = job.instances as usize;
-        skinner.dispatch(gpu, job, &model, &frames[*at..*at + n], &worlds[*at..*at + n])?;
+        skinner.dispatch(
+            gpu,
+            job,
+            &model,
+            &frames[*at..*at + n],
+            &worlds[*at..*at + n],
+        )?;
     }
     let compute_dq_ms = median_ms(runs, || {
         for (_, job) in &jobs {
