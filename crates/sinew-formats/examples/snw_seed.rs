@@ -1,5 +1,6 @@
-//! Writes a tiny `.snw` (3 bones, one skinned quad, a material, an image, two clips) to the
-//! path given: the fuzz target's seed (`fuzz/seeds/tiny.snw`).
+//! Writes a tiny `.snw` (3 bones, one skinned quad with two morph targets, a material, an
+//! image, two clips, one with a morph-weight channel) to the path given: the fuzz target's
+//! seed (`fuzz/seeds/tiny.snw`).
 
 use glam::{Mat4, Quat, Vec2, Vec3};
 use sinew::compress::{Settings, compress};
@@ -53,6 +54,21 @@ fn main() {
         ]
         .into(),
         indices: vec![0, 1, 2, 0, 2, 3].into(),
+        node: Some(0),
+        morph_targets: vec![
+            sinew::morph::MorphTarget {
+                name: "up".into(),
+                positions: vec![Vec3::Y; 4].into(),
+                normals: vec![Vec3::X * 0.1; 4].into(),
+                ..Default::default()
+            },
+            sinew::morph::MorphTarget {
+                name: "out".into(),
+                positions: vec![Vec3::Z, Vec3::ZERO, Vec3::ZERO, Vec3::Z].into(),
+                ..Default::default()
+            },
+        ],
+        morph_weights: vec![0.5, 0.0],
         ..Default::default()
     };
     let mut model = Model {
@@ -78,7 +94,16 @@ fn main() {
         }],
         clips: vec![
             Clip {
-                morph: Vec::new(),
+                morph: vec![sinew::morph::MorphChannel {
+                    node: 0,
+                    targets: 2,
+                    interpolation: sinew::Interpolation::CubicSpline,
+                    times: vec![0.0, 0.5, 1.0],
+                    values: vec![
+                        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.5, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        0.0, 0.0, 0.0,
+                    ],
+                }],
                 name: "bend".into(),
                 tracks: vec![Track::default(), bend, Track::default()],
             },
