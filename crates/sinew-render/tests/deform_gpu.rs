@@ -186,12 +186,14 @@ fn compute_matches_the_cpu_for_every_deformation() -> Outcome {
     ];
     for (name, m) in &cases {
         let rig = Rig::new(m);
-        let tol = 1e-4 * size(m) * 1.5;
+        let model_size = size(m);
+        let tol = 1e-4 * model_size;
         for method in [Skinning::Linear, Skinning::DualQuaternion] {
             let fs = frames(m, &rig, method);
             let mut job = skinner.prepare(&r.gpu, m, 2).unwrap();
             skinner.dispatch(&r.gpu, &mut job, m, &fs, &worlds).unwrap();
             let mut checked = 0;
+            let mut worst = 0f32;
             for (mi, mesh) in m.meshes.iter().enumerate() {
                 if mesh.vertex_count() == 0 {
                     continue;
@@ -205,6 +207,7 @@ fn compute_matches_the_cpu_for_every_deformation() -> Outcome {
                     for v in 0..n {
                         let g = &out[i * n + v];
                         let p = to_world.transform_point3(cpu.positions[v]);
+                        worst = worst.max((g.pos() - p).abs().max_element() / model_size);
                         assert!(
                             (g.pos() - p).abs().max_element() <= tol,
                             "{name} {method:?} mesh {mi} instance {i} vertex {v}: GPU {} vs CPU {p}",
@@ -223,6 +226,7 @@ fn compute_matches_the_cpu_for_every_deformation() -> Outcome {
                 checked += 1;
             }
             assert!(checked > 0, "{name}");
+            eprintln!("{name} {method:?}: largest position difference {worst:.2e} of the model's size");
         }
     }
     harness_done(skip)
