@@ -140,6 +140,24 @@ w_at = accessor_bytes_offset(base, w0)
 with_bin("negative_weight.gltf", lambda b: b.__setitem__(slice(w_at, w_at + 4), struct.pack("<f", -0.5)), f"/meshes/0/primitives/0/attributes/WEIGHTS_0", "vertex 0: expected weights >= 0")
 with_bin("weights_sum_overflows.gltf", lambda b: b.__setitem__(slice(w_at, w_at + 8), struct.pack("<ff", 3e38, 3e38)), f"/meshes/0/primitives/0/attributes/WEIGHTS_0", "with a finite sum")
 
+# Morph targets: an offset count that differs from the vertices', a weight channel whose
+# values do not fit its keys and the mesh's targets, more targets than supported.
+mesh_node = next(i for i, n in enumerate(base["nodes"]) if "mesh" in n)
+j = gltf(base)
+j["meshes"][0]["primitives"][0]["targets"] = [{"POSITION": 16}]
+j["meshes"][0]["primitives"][1]["targets"] = [{"POSITION": 8}]
+add("morph_target_count.gltf", j, "/meshes/0/primitives/0/targets/0/POSITION", "2 elements, POSITION has 3")
+j = gltf(base)
+for p_ in j["meshes"][0]["primitives"]:
+    p_["targets"] = [{"POSITION": 1}, {"POSITION": 8}]
+j["animations"][0]["samplers"].append({"input": 15, "output": 17, "interpolation": "LINEAR"})
+j["animations"][0]["channels"].append({"sampler": len(j["animations"][0]["samplers"]) - 1, "target": {"node": mesh_node, "path": "weights"}})
+add("morph_weight_count.gltf", j, f"/animations/0/samplers/{len(j['animations'][0]['samplers']) - 1}/output", "with 2 morph targets (expected 4)")
+j = gltf(base)
+for p_ in j["meshes"][0]["primitives"]:
+    p_["targets"] = [{"POSITION": 1}] * 65
+add("too_many_morph_targets.gltf", j, "/meshes/0/primitives/0/targets", "65 morph targets, more than the 64")
+
 for f in os.listdir(here):
     if f.endswith((".gltf", ".glb", ".bin")):
         os.remove(os.path.join(here, f))
