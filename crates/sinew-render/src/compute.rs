@@ -12,7 +12,6 @@ use wgpu::util::DeviceExt;
 use crate::gpu::{Gpu, RenderError};
 use crate::instances::BlockLayout;
 use crate::pipelines::{deform_layout, deform_source};
-use crate::renderer::MeshInfo;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
@@ -222,24 +221,15 @@ impl ComputeSkinner {
                 }),
                 usage: wgpu::BufferUsages::UNIFORM,
             });
-            let (morph, tex_width) = if mesh.morph_targets.is_empty() {
-                (self.no_morph.clone(), 1)
-            } else {
-                crate::renderer::morph_texture(device, &gpu.queue, mesh)?
-            };
-            let info = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("mesh info"),
-                contents: bytemuck::bytes_of(&MeshInfo {
-                    stride: layout.stride,
-                    palette_base: layout.palette_base[mi],
-                    morph_base: layout.morph_base[mi],
-                    flags: (!skinned) as u32 | ((!mesh.morph_targets.is_empty()) as u32) << 1,
-                    vertex_count: n as u32,
-                    tex_width,
-                    pad: [0; 2],
-                }),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
+            let (info, morph) = crate::renderer::mesh_constants(
+                device,
+                &gpu.queue,
+                &layout,
+                mi,
+                mesh,
+                skinned,
+                &self.no_morph,
+            )?;
             let entry = |binding, resource| wgpu::BindGroupEntry { binding, resource };
             let g0 = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("compute skin"),

@@ -13,7 +13,7 @@ use crate::target::Target;
 mod instances;
 mod upload;
 use crate::texture;
-pub(crate) use upload::{gpu_skinned, influences, morph_texture};
+pub(crate) use upload::{gpu_skinned, influences, mesh_constants};
 
 pub(crate) const COLOR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 pub(crate) const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;

@@ -226,7 +226,9 @@ fn compute_matches_the_cpu_for_every_deformation() -> Outcome {
                 checked += 1;
             }
             assert!(checked > 0, "{name}");
-            eprintln!("{name} {method:?}: largest position difference {worst:.2e} of the model's size");
+            eprintln!(
+                "{name} {method:?}: largest position difference {worst:.2e} of the model's size"
+            );
         }
     }
     harness_done(skip)

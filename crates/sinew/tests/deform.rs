@@ -356,37 +356,25 @@ fn morphs_on_the_runtime_path_equal_the_reference() {
     let mesh = &mut model.meshes[0];
     let n = mesh.vertex_count();
     let mut rng = Lcg(5);
+    // Each target moves a different quarter of the vertices (sparse), with normals and
+    // tangents.
+    let mut sparse = |k: usize, scale: f32| -> sinew::Shared<Vec3> {
+        (0..n)
+            .map(|v| {
+                if v % 4 == k {
+                    rng.unit() * scale
+                } else {
+                    Vec3::ZERO
+                }
+            })
+            .collect()
+    };
     mesh.morph_targets = (0..4)
         .map(|k| MorphTarget {
             name: format!("t{k}"),
-            // Each target moves a different part of the mesh (sparse), with normals and tangents.
-            positions: (0..n)
-                .map(|v| {
-                    if v % 4 == k {
-                        rng.unit() * 0.05
-                    } else {
-                        Vec3::ZERO
-                    }
-                })
-                .collect(),
-            normals: (0..n)
-                .map(|v| {
-                    if v % 4 == k {
-                        rng.unit() * 0.1
-                    } else {
-                        Vec3::ZERO
-                    }
-                })
-                .collect(),
-            tangents: (0..n)
-                .map(|v| {
-                    if v % 4 == k {
-                        rng.unit() * 0.1
-                    } else {
-                        Vec3::ZERO
-                    }
-                })
-                .collect(),
+            positions: sparse(k, 0.05),
+            normals: sparse(k, 0.1),
+            tangents: sparse(k, 0.1),
         })
         .collect();
     let rig = sinew::Rig::new(&model);

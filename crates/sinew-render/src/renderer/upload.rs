@@ -80,25 +80,8 @@ impl Renderer {
                 })
                 .clone();
             let mi = meshes.len();
-            let (morph, tex_width) = if mesh.morph_targets.is_empty() {
-                (self.no_morph.clone(), 1)
-            } else {
-                morph_texture(device, queue, mesh)?
-            };
-            let info = MeshInfo {
-                stride: layout.stride,
-                palette_base: layout.palette_base[mi],
-                morph_base: layout.morph_base[mi],
-                flags: (!skinned) as u32 | ((!mesh.morph_targets.is_empty()) as u32) << 1,
-                vertex_count: n as u32,
-                tex_width,
-                pad: [0; 2],
-            };
-            let info = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("mesh info"),
-                contents: bytemuck::bytes_of(&info),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
+            let (info, morph) =
+                mesh_constants(device, queue, &layout, mi, mesh, skinned, &self.no_morph)?;
             let group = self.deform_group(&instances, &info, &morph);
             let subsets = mesh.draw_subsets();
             let mut draws = Vec::new();
@@ -256,10 +239,44 @@ pub(crate) fn influences(
     }
 }
 
+/// Mesh `mi`'s `MeshInfo` uniform (where its parts lie in `layout`'s blocks, whether it is
+/// rigid or morphed) and its morph-offset texture (`none` without targets), for the
+/// renderer and the compute pass alike.
+pub(crate) fn mesh_constants(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    layout: &BlockLayout,
+    mi: usize,
+    mesh: &sinew::Mesh,
+    skinned: bool,
+    none: &wgpu::TextureView,
+) -> Result<(wgpu::Buffer, wgpu::TextureView), RenderError> {
+    let (morph, tex_width) = if mesh.morph_targets.is_empty() {
+        (none.clone(), 1)
+    } else {
+        morph_texture(device, queue, mesh)?
+    };
+    let info = MeshInfo {
+        stride: layout.stride,
+        palette_base: layout.palette_base[mi],
+        morph_base: layout.morph_base[mi],
+        flags: (!skinned) as u32 | ((!mesh.morph_targets.is_empty()) as u32) << 1,
+        vertex_count: mesh.vertex_count() as u32,
+        tex_width,
+        pad: [0; 2],
+    };
+    let info = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("mesh info"),
+        contents: bytemuck::bytes_of(&info),
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    Ok((info, morph))
+}
+
 /// The morph target offsets of `mesh` as an Rgba32Float texture read by `textureLoad`:
 /// texel `(target · n + vertex) · 3 + k` holds the position (k = 0), normal (1) and tangent
 /// (2) offset, rows of the returned width.
-pub(crate) fn morph_texture(
+fn morph_texture(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     mesh: &sinew::Mesh,
