@@ -70,50 +70,34 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         jobs.push((at, skinner.prepare(gpu, &model, n as u32)?));
     }
     let runs = 9;
-    // Blocks written (palettes, world transforms, morph weights), dispatched, waited for.
-    let upload_compute_ms = median_ms(runs, || {
-        for (at, job) in &mut jobs {
+    // Writes every batch's blocks and dispatches them.
+    let upload = |jobs: &mut [(usize, SkinJob)], frames: &[Frame]| -> Result<()> {
+        for (at, job) in jobs {
             let n = job.instances as usize;
-            skinner.dispatch(
-                gpu,
-                job,
-                &model,
-                &frames[*at..*at + n],
-                &worlds[*at..*at + n],
-            )?;
+            let (f, w) = (&frames[*at..*at + n], &worlds[*at..*at + n]);
+            skinner.dispatch(gpu, job, &model, f, w)?;
         }
-        gpu.wait()?;
         Ok(())
-    })?;
-    // The pass alone (blocks already on the GPU).
-    let compute_ms = median_ms(runs, || {
-        for (_, job) in &jobs {
+    };
+    // The pass alone (blocks already on the GPU), waited for.
+    let pass = |jobs: &[(usize, SkinJob)]| -> Result<()> {
+        for (_, job) in jobs {
             skinner.encode_and_submit(gpu, job);
         }
-        gpu.wait()?;
-        Ok(())
+        Ok(gpu.wait()?)
+    };
+    // Blocks written (palettes, world transforms, morph weights), dispatched, waited for.
+    let upload_compute_ms = median_ms(runs, || {
+        upload(&mut jobs, &frames)?;
+        Ok(gpu.wait()?)
     })?;
+    let compute_ms = median_ms(runs, || pass(&jobs))?;
     // The same with dual quaternions (blocks rewritten once, then the pass alone).
     for f in &mut frames {
         f.skinning = sinew::Skinning::DualQuaternion;
     }
-    for (at, job) in &mut jobs {
-        let n = job.instances as usize;
-        skinner.dispatch(
-            gpu,
-            job,
-            &model,
-            &frames[*at..*at + n],
-            &worlds[*at..*at + n],
-        )?;
-    }
-    let compute_dq_ms = median_ms(runs, || {
-        for (_, job) in &jobs {
-            skinner.encode_and_submit(gpu, job);
-        }
-        gpu.wait()?;
-        Ok(())
-    })?;
+    upload(&mut jobs, &frames)?;
+    let compute_dq_ms = median_ms(runs, || pass(&jobs))?;
     for f in &mut frames {
         f.skinning = sinew::Skinning::Linear;
     }
