@@ -79,6 +79,13 @@ pub fn load(path: Option<&Path>) -> Result<Model> {
     match extension(path).as_str() {
         "snw" => Ok(sinew_formats::read_snw_file(path)?.model_with_clips()),
         "m3d" => Ok(sinew_formats::read_m3d_file(path)?),
+        "bvh" => {
+            let m = sinew_formats::read_bvh_file(path)?;
+            for w in &m.warnings {
+                eprintln!("note: {}: {w}", path.display());
+            }
+            Ok(m)
+        }
         "gltf" | "glb" => {
             let m = sinew_formats::read_gltf_file(path)?;
             for w in &m.warnings {
@@ -87,11 +94,11 @@ pub fn load(path: Option<&Path>) -> Result<Model> {
             Ok(m)
         }
         "" => bail!(
-            "{}: the file name has no extension to tell its format (expected .m3d, .gltf, .glb or .snw)",
+            "{}: the file name has no extension to tell its format (expected .m3d, .gltf, .glb, .snw or .bvh)",
             path.display()
         ),
         other => bail!(
-            "{}: unknown model format '.{other}' (expected .m3d, .gltf, .glb or .snw)",
+            "{}: unknown model format '.{other}' (expected .m3d, .gltf, .glb, .snw or .bvh)",
             path.display()
         ),
     }
@@ -155,8 +162,35 @@ pub fn save(model: &Model, path: &Path) -> Result<Written> {
             sinew_formats::write_snw_file(&runtime, &clips, path)?;
             Ok(Written::of(model))
         }
+        "bvh" => {
+            if model.clips.is_empty() {
+                bail!(
+                    "{}: BVH holds a motion: the model has no clip to write",
+                    path.display()
+                );
+            }
+            if model.clips.len() > 1 {
+                eprintln!(
+                    "note: BVH holds one motion: clip 0 ('{}') written, {} others left out",
+                    model.clips[0].name,
+                    model.clips.len() - 1
+                );
+            }
+            if !model.meshes.is_empty() {
+                eprintln!("note: BVH holds no mesh: the skeleton and its motion only");
+            }
+            let right = sinew_formats::convert::to_right_handed(model);
+            for n in sinew_formats::write_bvh_file(&right, 0, None, path)? {
+                eprintln!("note: {n}");
+            }
+            Ok(Written {
+                vertices: 0,
+                bones: model.skeleton.len(),
+                clips: 1,
+            })
+        }
         other => bail!(
-            "{}: cannot write format '.{other}' (expected .m3d, .glb or .snw)",
+            "{}: cannot write format '.{other}' (expected .m3d, .glb, .snw or .bvh)",
             path.display()
         ),
     }

@@ -21,6 +21,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod bvh;
 pub mod convert;
 pub mod file;
 pub mod gltf;
@@ -28,6 +29,7 @@ pub mod m3d;
 pub mod snw;
 pub mod texture;
 
+pub use bvh::{BvhError, BvhErrorKind, read_bvh, read_bvh_file, write_bvh, write_bvh_file};
 pub use gltf::{GltfError, GltfErrorKind, read_gltf, read_gltf_file, write_glb, write_glb_file};
 pub use m3d::{M3dError, M3dErrorKind, read_m3d, read_m3d_file, write_m3d, write_m3d_file};
 pub use snw::{Snw, SnwError, SnwErrorKind, read_snw, read_snw_file, write_snw, write_snw_file};

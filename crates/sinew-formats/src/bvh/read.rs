@@ -1,0 +1,388 @@
+//! Reading BVH files (see the module note of [`super`]).
+
+use std::path::Path;
+
+use glam::{Quat, Vec3};
+use sinew::skeleton::SkeletonBuilder;
+use sinew::{Channel, Clip, Handedness, Model, Track, Transform};
+
+use super::{BvhError, BvhErrorKind, MAX_JOINTS, unit_note};
+
+/// One whitespace-separated token and where it starts (1-based).
+#[derive(Clone, Copy)]
+struct Tok<'a> {
+    text: &'a str,
+    line: usize,
+    column: usize,
+}
+
+/// A channel of a joint, as named in `CHANNELS`.
+#[derive(Clone, Copy, PartialEq)]
+enum Chan {
+    Pos(usize),
+    Rot(Vec3),
+}
+
+struct Joint {
+    name: String,
+    parent: Option<usize>,
+    offset: Vec3,
+    channels: Vec<Chan>,
+}
+
+struct Parser<'a> {
+    file: &'a str,
+    toks: Vec<Tok<'a>>,
+    at: usize,
+}
+
+impl<'a> Parser<'a> {
+    fn err_at(&self, t: Option<Tok<'_>>, kind: BvhErrorKind) -> BvhError {
+        let (line, column) = t.map_or((0, 0), |t| (t.line, t.column));
+        BvhError {
+            file: self.file.to_string(),
+            line,
+            column,
+            kind,
+        }
+    }
+
+    fn syntax(&self, t: Option<Tok<'_>>, m: String) -> BvhError {
+        self.err_at(t, BvhErrorKind::Syntax(m))
+    }
+
+    fn peek(&self) -> Option<Tok<'a>> {
+        self.toks.get(self.at).copied()
+    }
+
+    fn next(&mut self, what: &str) -> Result<Tok<'a>, BvhError> {
+        match self.peek() {
+            Some(t) => {
+                self.at += 1;
+                Ok(t)
+            }
+            None => {
+                let last = self.toks.last().copied();
+                Err(self.syntax(last, format!("expected {what}, found the end of the file")))
+            }
+        }
+    }
+
+    fn expect(&mut self, word: &str) -> Result<Tok<'a>, BvhError> {
+        let t = self.next(&format!("'{word}'"))?;
+        if t.text == word {
+            Ok(t)
+        } else {
+            Err(self.syntax(Some(t), format!("expected '{word}', found '{}'", t.text)))
+        }
+    }
+
+    fn number(&mut self, what: &str) -> Result<f32, BvhError> {
+        let t = self.next(what)?;
+        match t.text.parse::<f32>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => Err(self.syntax(
+                Some(t),
+                format!("expected {what} (a finite number), found '{}'", t.text),
+            )),
+        }
+    }
+
+    fn vec3(&mut self, what: &str) -> Result<Vec3, BvhError> {
+        Ok(Vec3::new(
+            self.number(what)?,
+            self.number(what)?,
+            self.number(what)?,
+        ))
+    }
+
+    /// The rest of the line after `kw` (a joint's name may hold spaces).
+    fn name(&mut self, kw: Tok<'a>) -> Result<String, BvhError> {
+        let mut parts = Vec::new();
+        while let Some(t) = self.peek() {
+            if t.line != kw.line || t.text == "{" {
+                break;
+            }
+            parts.push(t.text);
+            self.at += 1;
+        }
+        if parts.is_empty() {
+            return Err(self.syntax(Some(kw), format!("expected a name after '{}'", kw.text)));
+        }
+        Ok(parts.join(" "))
+    }
+}
+
+fn tokens(text: &str) -> Vec<Tok<'_>> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut out = Vec::new();
+    for (l, line) in text.split('\n').enumerate() {
+        let mut col = 0;
+        for part in line.split(|c: char| c.is_ascii_whitespace()) {
+            if !part.is_empty() {
+                out.push(Tok {
+                    text: part,
+                    line: l + 1,
+                    column: col + 1,
+                });
+            }
+            col += part.len() + 1;
+        }
+    }
+    out
+}
+
+/// Reads a BVH file from its text; `file` names it in errors.
+pub fn read_bvh(file: &str, text: &str) -> Result<Model, BvhError> {
+    let mut p = Parser {
+        file,
+        toks: tokens(text),
+        at: 0,
+    };
+    p.expect("HIERARCHY")?;
+    let mut joints: Vec<Joint> = Vec::new();
+    let mut open: Vec<usize> = Vec::new();
+    loop {
+        let t = p.next("'ROOT', 'JOINT', 'End Site', '}' or 'MOTION'")?;
+        match t.text {
+            "MOTION" if open.is_empty() && !joints.is_empty() => break,
+            "ROOT" | "JOINT" if (t.text == "ROOT") == open.is_empty() => {
+                let name = p.name(t)?;
+                p.expect("{")?;
+                p.expect("OFFSET")?;
+                let offset = p.vec3("an OFFSET component")?;
+                let mut channels = Vec::new();
+                if p.peek().is_some_and(|t| t.text == "CHANNELS") {
+                    p.at += 1;
+                    let nt = p.next("a channel count")?;
+                    let n: usize = nt
+                        .text
+                        .parse()
+                        .ok()
+                        .filter(|n| (1..=6).contains(n))
+                        .ok_or_else(|| {
+                            p.syntax(
+                                Some(nt),
+                                format!("expected a channel count of 1 to 6, found '{}'", nt.text),
+                            )
+                        })?;
+                    for _ in 0..n {
+                        let c = p.next("a channel name")?;
+                        channels.push(match c.text {
+                            "Xposition" => Chan::Pos(0),
+                            "Yposition" => Chan::Pos(1),
+                            "Zposition" => Chan::Pos(2),
+                            "Xrotation" => Chan::Rot(Vec3::X),
+                            "Yrotation" => Chan::Rot(Vec3::Y),
+                            "Zrotation" => Chan::Rot(Vec3::Z),
+                            other => {
+                                return Err(p.syntax(
+                                    Some(c),
+                                    format!("expected a channel (Xposition … Zrotation), found '{other}'"),
+                                ));
+                            }
+                        });
+                    }
+                }
+                joints.push(Joint {
+                    name,
+                    parent: open.last().copied(),
+                    offset,
+                    channels,
+                });
+                open.push(joints.len() - 1);
+            }
+            "End" if !open.is_empty() => {
+                p.expect("Site")?;
+                p.expect("{")?;
+                p.expect("OFFSET")?;
+                let offset = p.vec3("an OFFSET component")?;
+                p.expect("}")?;
+                let parent = *open.last().expect("checked above");
+                joints.push(Joint {
+                    name: format!("{} End", joints[parent].name),
+                    parent: Some(parent),
+                    offset,
+                    channels: Vec::new(),
+                });
+            }
+            "}" if !open.is_empty() => {
+                open.pop();
+            }
+            other => {
+                let expected = if open.is_empty() {
+                    "'ROOT' or 'MOTION'"
+                } else {
+                    "'JOINT', 'End Site' or '}'"
+                };
+                return Err(p.syntax(Some(t), format!("expected {expected}, found '{other}'")));
+            }
+        }
+        if joints.len() > MAX_JOINTS {
+            return Err(p.err_at(
+                Some(t),
+                BvhErrorKind::Limit(format!("more than {MAX_JOINTS} joints")),
+            ));
+        }
+    }
+
+    // MOTION
+    p.expect("Frames:")?;
+    let ft = p.next("a frame count")?;
+    let frames: usize = ft.text.parse().map_err(|_| {
+        p.syntax(
+            Some(ft),
+            format!("expected a frame count, found '{}'", ft.text),
+        )
+    })?;
+    p.expect("Frame")?;
+    p.expect("Time:")?;
+    let tt = p.peek();
+    let dt = p.number("the frame time")?;
+    if dt <= 0.0 {
+        return Err(p.syntax(tt, format!("expected a frame time above 0, found {dt}")));
+    }
+    let per_frame: usize = joints.iter().map(|j| j.channels.len()).sum();
+    let left = p.toks.len() - p.at;
+    // Counts never allocate more than the file holds: every value is a token.
+    if frames.saturating_mul(per_frame) > left {
+        return Err(p.err_at(
+            Some(ft),
+            BvhErrorKind::Limit(format!(
+                "{frames} frames of {per_frame} channels need {} values, the file has {left}",
+                frames.saturating_mul(per_frame)
+            )),
+        ));
+    }
+    if (frames as f64) * (dt as f64) > sinew::clip::MAX_KEY_TIME as f64 {
+        return Err(p.err_at(
+            Some(ft),
+            BvhErrorKind::Limit(format!(
+                "{frames} frames of {dt} s last past {} s",
+                sinew::clip::MAX_KEY_TIME
+            )),
+        ));
+    }
+    let times: Vec<f32> = (0..frames).map(|i| (i as f64 * dt as f64) as f32).collect();
+    let mut rot: Vec<Vec<Quat>> = joints.iter().map(|_| Vec::with_capacity(frames)).collect();
+    let mut pos: Vec<Vec<Vec3>> = joints.iter().map(|_| Vec::new()).collect();
+    for _ in 0..frames {
+        for (j, joint) in joints.iter().enumerate() {
+            if joint.channels.is_empty() {
+                continue;
+            }
+            let mut q = Quat::IDENTITY;
+            let mut t = joint.offset;
+            for c in &joint.channels {
+                let v = p.number("a channel value")?;
+                match c {
+                    Chan::Pos(k) => t[*k] += v,
+                    Chan::Rot(axis) => q *= Quat::from_axis_angle(*axis, v.to_radians()),
+                }
+            }
+            rot[j].push(q);
+            if joint.channels.iter().any(|c| matches!(c, Chan::Pos(_))) {
+                pos[j].push(t);
+            }
+        }
+    }
+    if let Some(t) = p.peek() {
+        return Err(p.syntax(
+            Some(t),
+            format!(
+                "expected the end of the file after {frames} frames, found '{}'",
+                t.text
+            ),
+        ));
+    }
+
+    let mut b = SkeletonBuilder::new();
+    for j in &joints {
+        b.add(
+            &j.name,
+            j.parent,
+            Transform {
+                translation: j.offset,
+                ..Transform::IDENTITY
+            },
+        );
+    }
+    let (skeleton, _) = b
+        .build()
+        .map_err(|e| p.err_at(None, BvhErrorKind::Syntax(e.to_string())))?;
+    let has_rotation = |j: &Joint| j.channels.iter().any(|c| matches!(c, Chan::Rot(_)));
+    let tracks: Vec<Track> = joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| Track {
+            translation: if pos[i].is_empty() || frames == 0 {
+                Channel::default()
+            } else {
+                Channel::linear(times.clone(), std::mem::take(&mut pos[i]))
+            },
+            rotation: if has_rotation(j) && frames > 0 {
+                Channel::linear(times.clone(), std::mem::take(&mut rot[i]))
+            } else {
+                Channel::default()
+            },
+            scale: Channel::default(),
+        })
+        .collect();
+    let stem = Path::new(file)
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("motion")
+        .to_string();
+    let mut model = Model {
+        handedness: Handedness::Right,
+        skeleton,
+        clips: if frames > 0 {
+            vec![Clip {
+                name: stem,
+                tracks,
+                morph: Vec::new(),
+            }]
+        } else {
+            Vec::new()
+        },
+        ..Model::default()
+    };
+    model.warnings.push(unit_note(rest_height(&model)));
+    model
+        .validate()
+        .map_err(|e| p.err_at(None, BvhErrorKind::Syntax(e.to_string())))?;
+    Ok(model)
+}
+
+/// Height (y extent) of the rest pose's joints.
+fn rest_height(model: &Model) -> f32 {
+    let mut to_root = vec![glam::Mat4::IDENTITY; model.skeleton.len()];
+    let _ = sinew::pose::local_to_model(
+        &model.skeleton.parents,
+        &model.skeleton.rest,
+        glam::Mat4::IDENTITY,
+        &mut to_root,
+    );
+    let ys = to_root.iter().map(|m| m.w_axis.y);
+    let (lo, hi) = ys.fold((f32::MAX, f32::MIN), |(a, b), y| (a.min(y), b.max(y)));
+    (hi - lo).max(0.0)
+}
+
+/// Reads a BVH file by path (a regular file of at most [`crate::file::MAX_MODEL_BYTES`]).
+pub fn read_bvh_file(path: &Path) -> Result<Model, BvhError> {
+    let file = path.display().to_string();
+    let bytes =
+        crate::file::read_regular(path, crate::file::MAX_MODEL_BYTES).map_err(|e| BvhError {
+            file: file.clone(),
+            line: 0,
+            column: 0,
+            kind: BvhErrorKind::Io(e.to_string()),
+        })?;
+    let text = std::str::from_utf8(&bytes).map_err(|e| BvhError {
+        file: file.clone(),
+        line: 0,
+        column: 0,
+        kind: BvhErrorKind::Syntax(format!("byte {}: expected UTF-8 text", e.valid_up_to())),
+    })?;
+    read_bvh(&file, text)
+}

@@ -1,0 +1,206 @@
+//! Writing BVH files (see the module note of [`super`]).
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use glam::{EulerRot, Quat, Vec3};
+use sinew::sample::sample_track;
+use sinew::{Model, Transform};
+
+use super::{BvhError, BvhErrorKind};
+
+fn unsupported(m: String) -> BvhError {
+    BvhError {
+        file: "<bvh writer>".into(),
+        line: 0,
+        column: 0,
+        kind: BvhErrorKind::Unsupported(m),
+    }
+}
+
+/// Most frames written.
+pub const MAX_FRAMES: usize = 1_000_000;
+
+/// The frame time to write `clip` at: the shortest key interval of its channels (at most
+/// 1/1000 s apart), else 1/30 s.
+fn frame_time(model: &Model, clip: usize) -> f32 {
+    let mut best = f32::MAX;
+    for t in &model.clips[clip].tracks {
+        for times in [&t.translation.times, &t.rotation.times, &t.scale.times] {
+            for w in times.windows(2) {
+                best = best.min(w[1] - w[0]);
+            }
+        }
+    }
+    if (1e-3..f32::MAX).contains(&best) {
+        best.min(1.0)
+    } else {
+        1.0 / 30.0
+    }
+}
+
+/// `model`'s skeleton and clip `clip` as BVH text, sampled every `dt` seconds (default: the
+/// clip's shortest key interval, at most 1 s) over the clip's span (at most [`super::MAX_FRAMES`]
+/// frames), with the notes of what BVH cannot
+/// hold (scale keys, rest rotations folded into the frames).
+///
+/// Each root and each bone whose translation is animated gets `Xposition Yposition
+/// Zposition` (its translation minus its OFFSET); every joint gets `Zrotation Xrotation
+/// Yrotation` (`Rz · Rx · Ry`) of its whole local rotation. Leaves named `… End` with no
+/// keys become End Sites. Numbers are written in full f32 precision.
+pub fn write_bvh(
+    model: &Model,
+    clip: usize,
+    dt: Option<f32>,
+) -> Result<(String, Vec<String>), BvhError> {
+    let sk = &model.skeleton;
+    let c = model
+        .clips
+        .get(clip)
+        .ok_or_else(|| unsupported(format!("no clip {clip} to write")))?;
+    if sk.is_empty() {
+        return Err(unsupported("a skeleton without bones".into()));
+    }
+    let dt = dt.unwrap_or_else(|| frame_time(model, clip));
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(unsupported(format!(
+            "frame time {dt}: expected a positive number"
+        )));
+    }
+    let (t0, t1) = c.time_range();
+    let span = ((t1 - t0) / dt).round() as f64;
+    if span >= MAX_FRAMES as f64 {
+        return Err(unsupported(format!(
+            "{span} frames of {dt} s: more than the {MAX_FRAMES} a BVH file is written with"
+        )));
+    }
+    let frames = span as usize + 1;
+    let mut notes = Vec::new();
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); sk.len()];
+    for (b, p) in sk.parents.iter().enumerate() {
+        if let Some(p) = p {
+            children[*p].push(b);
+        }
+    }
+    let end_site = |b: usize| {
+        children[b].is_empty()
+            && sk.names[b].ends_with(" End")
+            && c.tracks[b].is_empty()
+            && sk.parents[b].is_some()
+    };
+    let with_pos: Vec<bool> = (0..sk.len())
+        .map(|b| sk.parents[b].is_none() || !c.tracks[b].translation.is_empty())
+        .collect();
+    let unit = |s: &Vec3| (*s - Vec3::ONE).abs().max_element() <= 1e-5;
+    if c.tracks.iter().any(|t| !t.scale.values.iter().all(unit)) {
+        notes.push("scale keys other than 1 not written (BVH has no scale channels)".into());
+    }
+    if !sk.rest.iter().all(|r| unit(&r.scale)) {
+        notes.push("rest scales other than 1 not written (BVH has no scale)".into());
+    }
+    let mut out = String::from("HIERARCHY\n");
+    // Depth-first, children in bone order: the file order the reader gives back.
+    let mut order: Vec<usize> = Vec::with_capacity(sk.len());
+    let mut stack: Vec<(usize, bool)> = sk
+        .parents
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.is_none())
+        .map(|(b, _)| (b, false))
+        .rev()
+        .collect();
+    while let Some((b, closing)) = stack.pop() {
+        let depth = {
+            let mut d = 0;
+            let mut p = sk.parents[b];
+            while let Some(q) = p {
+                d += 1;
+                p = sk.parents[q];
+            }
+            d
+        };
+        let pad = "  ".repeat(depth);
+        if closing {
+            let _ = writeln!(out, "{pad}}}");
+            continue;
+        }
+        let o = sk.rest[b].translation;
+        if end_site(b) {
+            let _ = writeln!(
+                out,
+                "{pad}End Site\n{pad}{{\n{pad}  OFFSET {} {} {}\n{pad}}}",
+                o.x, o.y, o.z
+            );
+            continue;
+        }
+        let kw = if sk.parents[b].is_none() {
+            "ROOT"
+        } else {
+            "JOINT"
+        };
+        let name = if sk.names[b].trim().is_empty() {
+            format!("bone{b}")
+        } else {
+            sk.names[b].split_whitespace().collect::<Vec<_>>().join("_")
+        };
+        let _ = writeln!(
+            out,
+            "{pad}{kw} {name}\n{pad}{{\n{pad}  OFFSET {} {} {}",
+            o.x, o.y, o.z
+        );
+        if with_pos[b] {
+            let _ = writeln!(
+                out,
+                "{pad}  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"
+            );
+        } else {
+            let _ = writeln!(out, "{pad}  CHANNELS 3 Zrotation Xrotation Yrotation");
+        }
+        order.push(b);
+        stack.push((b, true));
+        for ch in children[b].iter().rev() {
+            stack.push((*ch, false));
+        }
+    }
+    let _ = writeln!(out, "MOTION\nFrames: {frames}\nFrame Time: {dt}");
+    for i in 0..frames {
+        let t = (t0 as f64 + i as f64 * dt as f64).min(t1 as f64) as f32;
+        let mut line = String::new();
+        for &b in &order {
+            let l: Transform = sample_track(&c.tracks[b], t, &sk.rest[b]);
+            if with_pos[b] {
+                let d = l.translation - sk.rest[b].translation;
+                let _ = write!(line, "{} {} {} ", d.x, d.y, d.z);
+            }
+            let q: Quat = l.rotation.normalize();
+            let (z, x, y) = q.to_euler(EulerRot::ZXY);
+            let _ = write!(
+                line,
+                "{} {} {} ",
+                z.to_degrees(),
+                x.to_degrees(),
+                y.to_degrees()
+            );
+        }
+        out.push_str(line.trim_end());
+        out.push('\n');
+    }
+    Ok((out, notes))
+}
+
+/// Writes clip `clip` of `model` as a BVH file (atomically); returns the notes.
+pub fn write_bvh_file(
+    model: &Model,
+    clip: usize,
+    dt: Option<f32>,
+    path: &Path,
+) -> Result<Vec<String>, BvhError> {
+    let (text, notes) = write_bvh(model, clip, dt)?;
+    crate::file::write_atomic(path, text.as_bytes()).map_err(|e| BvhError {
+        file: path.display().to_string(),
+        line: 0,
+        column: 0,
+        kind: BvhErrorKind::Io(e.to_string()),
+    })?;
+    Ok(notes)
+}

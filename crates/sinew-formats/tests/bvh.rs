@@ -1,0 +1,243 @@
+//! BVH: a hand-written file with unusual channel orders against closed-form joint positions,
+//! byte-order mark and CRLF, export → import round trips (the demo, the soldier, CesiumMan),
+//! and located errors for broken files.
+
+#[path = "../../test_support/harness.rs"]
+mod harness;
+
+use glam::{Mat4, Vec3};
+use harness::Outcome;
+use sinew::{Model, Rig};
+use sinew_formats::{BvhErrorKind, read_bvh, write_bvh};
+
+fn main() {
+    harness::run(&[
+        (
+            "unusual_channel_orders_match_closed_form_positions",
+            unusual_channel_orders_match_closed_form_positions,
+        ),
+        (
+            "export_then_import_gives_the_same_motion",
+            export_then_import_gives_the_same_motion,
+        ),
+        (
+            "broken_files_get_located_errors",
+            broken_files_get_located_errors,
+        ),
+    ])
+}
+
+/// Model-space position of every bone of `m` posed by clip 0 at `t`.
+fn joints(m: &Model, t: f32) -> Vec<Vec3> {
+    let rig = Rig::new(m);
+    let mut f = sinew::Frame::posing_only(m);
+    f.pose(m, &rig, (!m.clips.is_empty()).then_some(0), t)
+        .unwrap();
+    f.model.iter().map(|x: &Mat4| x.w_axis.truncate()).collect()
+}
+
+const UNUSUAL: &str = "HIERARCHY
+ROOT Hips
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Zrotation Xposition Yrotation Yposition Xrotation Zposition
+  JOINT Left Leg
+  {
+    OFFSET 0 1 0
+    CHANNELS 6 Yposition Xrotation Xposition Zrotation Zposition Yrotation
+    End Site
+    {
+      OFFSET 1 0 0
+    }
+  }
+}
+MOTION
+Frames: 2
+Frame Time: 0.5
+0 1 90 2 0 3   0 90 0.5 90 0 0
+0 0 0 0 0 0    0 0 0 0 0 0
+";
+
+fn unusual_channel_orders_match_closed_form_positions() -> Outcome {
+    for (what, text) in [
+        ("plain", UNUSUAL.to_string()),
+        (
+            "BOM and CRLF",
+            format!("\u{feff}{}", UNUSUAL.replace('\n', "\r\n")),
+        ),
+    ] {
+        let m = read_bvh("unusual.bvh", &text).unwrap();
+        assert_eq!(
+            m.skeleton.names,
+            ["Hips", "Left Leg", "Left Leg End"],
+            "{what}"
+        );
+        assert_eq!(m.clips[0].duration(), 0.5);
+        // Frame 0, by hand: the root at (1, 2, 3) turned 90° about y; the leg at its offset
+        // (0, 1, 0) plus its position channels (0.5, 0, 0), turned by the root; the end site
+        // (1, 0, 0) turned by the leg's Rx(90)·Rz(90) (written X then Z), then the root's
+        // Ry(90): Rz(90) x = y, Rx(90) y = z, Ry(90) z = x.
+        let ry = |v: Vec3| Vec3::new(v.z, v.y, -v.x);
+        let root = Vec3::new(1.0, 2.0, 3.0);
+        let leg = root + ry(Vec3::new(0.5, 1.0, 0.0));
+        let end = leg + ry(Vec3::Z);
+        let got = joints(&m, 0.0);
+        for (k, (g, e)) in got.iter().zip([root, leg, end]).enumerate() {
+            assert!(
+                (*g - e).length() < 1e-5,
+                "{what} frame 0 joint {k}: {g} vs {e}"
+            );
+        }
+        // Frame 1: the rest pose.
+        let got = joints(&m, 0.5);
+        for (k, (g, e)) in got
+            .iter()
+            .zip([Vec3::ZERO, Vec3::Y, Vec3::new(1.0, 1.0, 0.0)])
+            .enumerate()
+        {
+            assert!(
+                (*g - e).length() < 1e-5,
+                "{what} frame 1 joint {k}: {g} vs {e}"
+            );
+        }
+        assert!(
+            m.warnings.iter().any(|w| w.contains("BVH has no unit")),
+            "{:?}",
+            m.warnings
+        );
+    }
+    Ok(())
+}
+
+fn size(m: &Model) -> f32 {
+    let (mut lo, mut hi) = (Vec3::MAX, Vec3::MIN);
+    for p in joints(m, m.clips[0].start_time()) {
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    (hi - lo).max_element().max(1e-6)
+}
+
+fn export_then_import_gives_the_same_motion() -> Outcome {
+    let mut models = vec![("demo".to_string(), sinew::demo::build())];
+    let mut skip = None;
+    for rel in [
+        "soldier/soldier.m3d",
+        "gltf/CesiumMan/CesiumMan.glb",
+        "gltf/Fox/Fox.glb",
+    ] {
+        match harness::shared_file(rel) {
+            Ok(p) => models.push((
+                rel.to_string(),
+                if rel.ends_with(".m3d") {
+                    sinew_formats::read_m3d_file(&p).unwrap()
+                } else {
+                    sinew_formats::read_gltf_file(&p).unwrap()
+                },
+            )),
+            Err(s) => skip = Some(s),
+        }
+    }
+    for (name, m) in &models {
+        let (text, _notes) = write_bvh(m, 0, None).unwrap();
+        let back = read_bvh(&format!("{name}.bvh"), &text).unwrap();
+        assert_eq!(back.skeleton.len(), m.skeleton.len(), "{name}");
+        let tol = 1e-5 * size(m);
+        let (t0, t1) = m.clips[0].time_range();
+        let key = |s: &str| s.split_whitespace().collect::<Vec<_>>().join("_");
+        for k in 0..=8 {
+            let t = t0 + (t1 - t0) * k as f32 / 8.0;
+            let a = joints(m, t);
+            let b = joints(&back, t - t0);
+            for (i, n) in m.skeleton.names.iter().enumerate() {
+                let j = back
+                    .skeleton
+                    .names
+                    .iter()
+                    .position(|x| key(x) == key(n))
+                    .unwrap_or_else(|| panic!("{name}: bone '{n}' not in the BVH"));
+                // The BVH's frames fall on the clip's keys (its shortest key interval), so
+                // between them it interpolates the same poses.
+                assert!(
+                    (a[i] - b[j]).length() <= tol.max(1e-5),
+                    "{name} t={t} bone '{n}': {} vs {}",
+                    a[i],
+                    b[j]
+                );
+            }
+        }
+    }
+    skip.map_or(Ok(()), Err)
+}
+
+fn broken_files_get_located_errors() -> Outcome {
+    let cases: &[(&str, &str, usize, &str)] = &[
+        ("", "empty", 0, "expected 'HIERARCHY'"),
+        (
+            "HIERARCHY\nJOINT a\n",
+            "joint before a root",
+            2,
+            "expected 'ROOT' or 'MOTION', found 'JOINT'",
+        ),
+        (
+            "HIERARCHY\nROOT a\n{\n OFFSET 0 x 0\n}\nMOTION\n",
+            "bad offset",
+            4,
+            "an OFFSET component (a finite number), found 'x'",
+        ),
+        (
+            "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 7 Xposition\n}\n",
+            "seven channels",
+            5,
+            "a channel count of 1 to 6, found '7'",
+        ),
+        (
+            "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 1 Wrotation\n}\n",
+            "unknown channel",
+            5,
+            "found 'Wrotation'",
+        ),
+        (
+            "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 1 Xrotation\n}\nMOTION\nFrames: 1000000\nFrame Time: 0.1\n1\n",
+            "frames past the file",
+            8,
+            "need 1000000 values, the file has 1",
+        ),
+        (
+            "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 1 Xrotation\n}\nMOTION\nFrames: 2\nFrame Time: 0\n1 2\n",
+            "zero frame time",
+            9,
+            "a frame time above 0",
+        ),
+        (
+            "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 1 Xrotation\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\nnan\n",
+            "not finite",
+            10,
+            "a channel value (a finite number), found 'nan'",
+        ),
+        (
+            "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 1 Xrotation\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n1 2\n",
+            "extra values",
+            10,
+            "expected the end of the file after 1 frames, found '2'",
+        ),
+        (
+            "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n",
+            "unclosed",
+            4,
+            "found the end of the file",
+        ),
+    ];
+    for (text, what, line, fragment) in cases {
+        let e = read_bvh("broken.bvh", text).unwrap_err();
+        assert!(
+            matches!(e.kind, BvhErrorKind::Syntax(_) | BvhErrorKind::Limit(_)),
+            "{what}"
+        );
+        assert_eq!(e.line, *line, "{what}: {e}");
+        let shown = e.to_string();
+        assert!(shown.contains(fragment), "{what}: {shown}");
+        assert!(shown.starts_with("broken.bvh"), "{what}: {shown}");
+    }
+    Ok(())
+}
