@@ -1,0 +1,216 @@
+//! Humanoid bone names: the built-in table [`crate::retarget::BoneMap::automatic`] matches
+//! names with, across the common schemes — Mixamo (`mixamorig:LeftUpLeg`), the Unreal
+//! mannequin (`thigh_l`, `upperarm_r`), Blender Rigify / `.L` `.R` (`UpperArm.L`), CMU /
+//! BVH (`LeftUpLeg`, `RightForeArm`), CesiumMan (`leg_joint_L_1`) and names like the Fox's
+//! (`b_LeftLeg01_015`).
+
+/// The canonical humanoid name of `name` (`"hips"`, `"upper_leg_l"`, …), or `None`.
+pub fn canonical(name: &str) -> Option<&'static str> {
+    let words = words(name);
+    let side = if words.iter().any(|w| w == "l" || w == "left") {
+        Some('l')
+    } else if words.iter().any(|w| w == "r" || w == "right") {
+        Some('r')
+    } else {
+        None
+    };
+    let skip = [
+        "l",
+        "r",
+        "left",
+        "right",
+        "mixamorig",
+        "b",
+        "def",
+        "bip01",
+        "bip001",
+        "skeleton",
+        "org",
+    ];
+    let core: Vec<&str> = words
+        .iter()
+        .map(String::as_str)
+        .filter(|w| !skip.contains(w))
+        .collect();
+    // Trailing node numbers (`_015`) are not part of the name; numbers inside are.
+    let numbered = core.join("");
+    let joined = if core.len() > 1
+        && core
+            .last()
+            .is_some_and(|w| w.chars().all(|c| c.is_ascii_digit()))
+    {
+        core[..core.len() - 1].join("")
+    } else {
+        numbered.clone()
+    };
+    let pick = |l: &'static str, r: &'static str| match side {
+        Some('l') => Some(l),
+        Some('r') => Some(r),
+        _ => None,
+    };
+    // CesiumMan: leg_joint_L_1..5, arm_joint_L, arm_joint_L__2_, torso_joint_1..3, neck_joint_1..2.
+    match numbered.as_str() {
+        "legjoint1" => return pick("upper_leg_l", "upper_leg_r"),
+        "legjoint2" => return pick("lower_leg_l", "lower_leg_r"),
+        "legjoint3" => return pick("foot_l", "foot_r"),
+        "legjoint5" => return pick("toe_l", "toe_r"),
+        "armjoint" => return pick("upper_arm_l", "upper_arm_r"),
+        "armjoint2" => return pick("lower_arm_l", "lower_arm_r"),
+        "armjoint3" | "armjoint4" => return pick("hand_l", "hand_r"),
+        "torsojoint1" => return Some("hips"),
+        "torsojoint2" => return Some("spine"),
+        "torsojoint3" => return Some("chest"),
+        "neckjoint1" => return Some("neck"),
+        "neckjoint2" => return Some("head"),
+        _ => {}
+    }
+    let paired: &[(&[&str], &'static str, &'static str)] = &[
+        (
+            &["upleg", "upperleg", "thigh", "leg01", "upperleg01"],
+            "upper_leg_l",
+            "upper_leg_r",
+        ),
+        (
+            &["leg", "lowerleg", "shin", "calf", "leg02", "knee"],
+            "lower_leg_l",
+            "lower_leg_r",
+        ),
+        (&["foot", "foot01", "ankle"], "foot_l", "foot_r"),
+        (
+            &["toebase", "toe", "toes", "foot02", "ball"],
+            "toe_l",
+            "toe_r",
+        ),
+        (
+            &["shoulder", "clavicle", "collar"],
+            "shoulder_l",
+            "shoulder_r",
+        ),
+        (&["arm", "upperarm", "uparm"], "upper_arm_l", "upper_arm_r"),
+        (
+            &["forearm", "lowerarm", "elbow"],
+            "lower_arm_l",
+            "lower_arm_r",
+        ),
+        (&["hand", "wrist"], "hand_l", "hand_r"),
+    ];
+    for (names, l, r) in paired {
+        if names.contains(&joined.as_str()) {
+            return pick(l, r);
+        }
+    }
+    if side.is_some() {
+        return None;
+    }
+    let single: &[(&[&str], &'static str)] = &[
+        (&["hips", "hip", "pelvis"], "hips"),
+        (&["spine", "spine01", "abdomen", "spine0"], "spine"),
+        (
+            &[
+                "chest",
+                "spine1",
+                "spine02",
+                "spine2",
+                "upperchest",
+                "torso",
+            ],
+            "chest",
+        ),
+        (&["neck", "neck01", "neck1"], "neck"),
+        (&["head"], "head"),
+    ];
+    single
+        .iter()
+        .find(|(names, _)| names.contains(&joined.as_str()))
+        .map(|(_, c)| *c)
+}
+
+/// Lower-case words of a name: split at separators, case changes and letter/digit edges.
+fn words(name: &str) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    let mut cur = String::new();
+    let mut prev: Option<char> = None;
+    for c in name.chars() {
+        let boundary = match prev {
+            _ if !c.is_alphanumeric() => {
+                if !cur.is_empty() {
+                    out.push(std::mem::take(&mut cur));
+                }
+                prev = None;
+                continue;
+            }
+            Some(p) => {
+                (p.is_lowercase() && c.is_uppercase()) || (p.is_ascii_digit() != c.is_ascii_digit())
+            }
+            None => false,
+        };
+        if boundary && !cur.is_empty() {
+            out.push(std::mem::take(&mut cur));
+        }
+        cur.extend(c.to_lowercase());
+        prev = Some(c);
+    }
+    if !cur.is_empty() {
+        out.push(cur);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::canonical;
+
+    #[test]
+    fn the_common_schemes_meet_on_one_name() {
+        for (names, want) in [
+            (
+                &[
+                    "mixamorig:LeftUpLeg",
+                    "thigh_l",
+                    "UpperLeg.L",
+                    "LeftUpLeg",
+                    "leg_joint_L_1",
+                    "b_LeftLeg01_015",
+                ][..],
+                "upper_leg_l",
+            ),
+            (
+                &[
+                    "mixamorig:RightForeArm",
+                    "lowerarm_r",
+                    "LowerArm.R",
+                    "RightForeArm",
+                    "Skeleton_arm_joint_R__2_",
+                    "b_RightForeArm_07",
+                ][..],
+                "lower_arm_r",
+            ),
+            (
+                &[
+                    "mixamorig:Hips",
+                    "pelvis",
+                    "Hips",
+                    "Skeleton_torso_joint_1",
+                    "b_Hip_01",
+                ][..],
+                "hips",
+            ),
+            (
+                &[
+                    "mixamorig:Head",
+                    "head",
+                    "Head",
+                    "Skeleton_neck_joint_2",
+                    "b_Head_05",
+                ][..],
+                "head",
+            ),
+        ] {
+            for n in names {
+                assert_eq!(canonical(n), Some(want), "{n}");
+            }
+        }
+        assert_eq!(canonical("b_Tail01_012"), None);
+        assert_eq!(canonical("bone7"), None);
+    }
+}

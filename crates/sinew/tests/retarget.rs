@@ -1,0 +1,175 @@
+//! Retargeting: onto its own model it is the identity; onto a copy with every offset
+//! doubled, positions double; onto a copy with other rest rotations (an A-pose against the
+//! demo's T-pose) and other bone lengths, every mapped segment points the source's way.
+
+use glam::{Mat4, Quat, Vec3};
+use sinew::retarget::{BoneMap, retarget};
+use sinew::{Model, Rig, demo};
+
+/// Model-space matrices of `m` posed by clip `c` at `t`.
+fn pose(m: &Model, c: usize, t: f32) -> Vec<Mat4> {
+    let rig = Rig::new(m);
+    let mut f = sinew::Frame::posing_only(m);
+    f.pose(m, &rig, Some(c), t).unwrap();
+    f.model
+}
+
+fn same_names(source: &Model, target: &Model) -> BoneMap {
+    let names: Vec<(String, String)> = target
+        .skeleton
+        .names
+        .iter()
+        .map(|n| (n.clone(), n.clone()))
+        .collect();
+    BoneMap::from_names(source, target, &names).unwrap()
+}
+
+/// `target` with `clip` as its only clip.
+fn with_clip(target: &Model, clip: sinew::Clip) -> Model {
+    let mut m = target.clone();
+    m.clips = vec![clip];
+    m
+}
+
+fn times(m: &Model, c: usize) -> Vec<f32> {
+    let (t0, t1) = m.clips[c].time_range();
+    (0..=12).map(|k| t0 + (t1 - t0) * k as f32 / 12.0).collect()
+}
+
+#[test]
+fn onto_its_own_model_it_is_the_identity() {
+    let m = demo::build();
+    for c in 0..m.clips.len() {
+        let clip = retarget(&m, &m, c, &same_names(&m, &m), None).unwrap();
+        let r = with_clip(&m, clip);
+        for t in times(&m, c) {
+            let (a, b) = (pose(&m, c, t), pose(&r, 0, t));
+            for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+                let d = (x.w_axis - y.w_axis).length();
+                assert!(d < 1e-5, "clip {c} t={t} bone {i}: moved {d}");
+                // Axes agree too (columns of the model matrices).
+                for k in 0..3 {
+                    let e = (x.col(k) - y.col(k)).length();
+                    assert!(e < 1e-4, "clip {c} t={t} bone {i} axis {k}: {e}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn onto_a_skeleton_twice_the_size_positions_double() {
+    let m = demo::build();
+    let mut big = m.clone();
+    for r in &mut big.skeleton.rest {
+        r.translation *= 2.0;
+    }
+    big.clips.clear();
+    let clip = retarget(&m, &big, 0, &same_names(&m, &big), None).unwrap();
+    let r = with_clip(&big, clip);
+    for t in times(&m, 0) {
+        let (a, b) = (pose(&m, 0, t), pose(&r, 0, t));
+        for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+            let d = (2.0 * x.w_axis.truncate() - y.w_axis.truncate()).length();
+            assert!(
+                d < 1e-4,
+                "t={t} bone {i}: {} vs twice {}",
+                y.w_axis,
+                x.w_axis
+            );
+        }
+    }
+}
+
+#[test]
+fn an_a_pose_character_follows_a_t_pose_clip_segment_by_segment() {
+    let m = demo::build();
+    let mut a_pose = m.clone();
+    a_pose.clips.clear();
+    // Arms 40° down and legs 10° apart (the limbs' segments turned in their parents'
+    // frames, as an A-pose model is built), other rest rotations on the spine and the
+    // clavicles, and every bone 1.3× as long.
+    let sk = &mut a_pose.skeleton;
+    let limbs = [
+        ("upperarm_l", -40f32),
+        ("upperarm_r", 40.0),
+        ("thigh_l", 10.0),
+        ("thigh_r", -10.0),
+    ];
+    for (name, angle) in limbs {
+        let b = sk.find(name).unwrap();
+        for c in (0..sk.len()).filter(|c| sk.parents[*c] == Some(b)) {
+            // About an axis across the segment, so that it really turns.
+            let o = sk.rest[c].translation;
+            let turn = Quat::from_axis_angle(o.any_orthonormal_vector(), angle.to_radians());
+            sk.rest[c].translation = turn * o;
+        }
+    }
+    for (name, angle) in [("spine", 8f32), ("clavicle_l", 15.0), ("clavicle_r", -15.0)] {
+        let b = sk.find(name).unwrap();
+        sk.rest[b].rotation = Quat::from_rotation_z(angle.to_radians()) * sk.rest[b].rotation;
+    }
+    for r in &mut sk.rest {
+        r.translation *= 1.3;
+    }
+    // Automatic map (the demo's names are in the humanoid table), plus the jaw by hand.
+    let mut map = BoneMap::automatic(&m, &a_pose);
+    assert!(map.pairs.len() >= 20, "{} bones mapped", map.pairs.len());
+    map.pairs.push((
+        a_pose.skeleton.find("jaw").unwrap(),
+        m.skeleton.find("jaw").unwrap(),
+    ));
+    let clip = retarget(&m, &a_pose, 0, &map, None).unwrap();
+    let r = with_clip(&a_pose, clip);
+    let mapped = |b: usize| map.source_of(b).is_some();
+    let mut checked = 0;
+    for t in times(&m, 0) {
+        let (src, tgt) = (pose(&m, 0, t), pose(&r, 0, t));
+        for b in 0..a_pose.skeleton.len() {
+            // A segment: a mapped bone to its mapped child.
+            for c in (0..a_pose.skeleton.len()).filter(|c| a_pose.skeleton.parents[*c] == Some(b)) {
+                if !mapped(b) || !mapped(c) {
+                    continue;
+                }
+                let (sb, sc) = (map.source_of(b).unwrap(), map.source_of(c).unwrap());
+                let ds: Vec3 = (src[sc].w_axis - src[sb].w_axis).truncate();
+                let dt: Vec3 = (tgt[c].w_axis - tgt[b].w_axis).truncate();
+                if ds.length() < 1e-6 || dt.length() < 1e-6 {
+                    continue;
+                }
+                let angle = ds.angle_between(dt).to_degrees();
+                // Only the first mapped child is aligned exactly; siblings keep the parent's
+                // twist, so check the first (smallest index) child of each bone.
+                let first = (0..a_pose.skeleton.len())
+                    .find(|x| a_pose.skeleton.parents[*x] == Some(b) && mapped(*x))
+                    .unwrap();
+                if c == first {
+                    assert!(angle < 1.0, "t={t} segment {b}->{c}: {angle:.3}°");
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked > 100, "{checked} segment checks");
+    // Unlike the unaligned copy: without retargeting, the arms point elsewhere.
+    let hand = a_pose.skeleton.find("forearm_l").unwrap();
+    let up = a_pose.skeleton.find("upperarm_l").unwrap();
+    let rest_dir = |m: &Model| {
+        let p = pose(m, 0, 0.0);
+        (p[hand].w_axis - p[up].w_axis).truncate()
+    };
+    // The source clip played as it is, its non-root translation keys (the source's bone
+    // lengths) left out so that the A-pose offsets show.
+    let mut plain = a_pose.clone();
+    plain.clips = m.clips.clone();
+    for t in plain.clips[0].tracks.iter_mut().skip(1) {
+        t.translation = Default::default();
+    }
+    let off = rest_dir(&plain).angle_between(rest_dir(&m)).to_degrees();
+    assert!(
+        off > 20.0,
+        "played as it is, the arm is only {off}° off (dirs {} {})",
+        rest_dir(&plain),
+        rest_dir(&m)
+    );
+}
