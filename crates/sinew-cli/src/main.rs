@@ -14,6 +14,7 @@ mod info;
 mod load;
 mod pose_spec;
 mod render;
+mod retarget;
 mod sample;
 mod textures;
 mod view;
@@ -151,6 +152,25 @@ enum Command {
         /// instanced, on the adapter found, against a GPU copy of the same bytes.
         #[arg(long)]
         gpu: bool,
+    },
+    /// Puts the source's clips onto the target model (bones mapped by a humanoid name table
+    /// or --map) and writes the target with them (.glb, .m3d, .snw or .bvh by extension).
+    Retarget {
+        /// The model whose clips are played (any format, BVH included).
+        source: PathBuf,
+        /// The model that plays them.
+        target: PathBuf,
+        /// The output file.
+        output: PathBuf,
+        /// One clip (name or index); every clip when absent.
+        #[arg(long)]
+        clip: Option<String>,
+        /// A JSON map {"target bone": "source bone"} instead of the name table.
+        #[arg(long)]
+        map: Option<PathBuf>,
+        /// Replace an existing output file.
+        #[arg(long)]
+        force: bool,
     },
     /// Compresses every clip of a model within an error bound and writes a .snw runtime
     /// file; prints sizes, ratio, errors (virtual and skinned vertices) and the time taken.
@@ -307,6 +327,21 @@ fn main() -> ExitCode {
             shell: shell_distance,
             force,
             json,
+        }),
+        Command::Retarget {
+            source,
+            target,
+            output,
+            clip,
+            map,
+            force,
+        } => retarget::run(&retarget::Args {
+            source: &source,
+            target: &target,
+            output: &output,
+            clip: clip.as_deref(),
+            map: map.as_deref(),
+            force,
         }),
         Command::Convert { paths, force } => {
             let (input, output) = match paths.as_slice() {

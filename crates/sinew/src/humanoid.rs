@@ -48,7 +48,15 @@ pub fn canonical(name: &str) -> Option<&'static str> {
         Some('r') => Some(r),
         _ => None,
     };
-    // CesiumMan: leg_joint_L_1..5, arm_joint_L, arm_joint_L__2_, torso_joint_1..3, neck_joint_1..2.
+    // CesiumMan: leg_joint_L_1..5, torso_joint_1..3, neck_joint_1..2, and arms numbered
+    // from the shoulder on the right (arm_joint_R, _R__2_, _R__3_) but from the hand on the
+    // left (arm_joint_L__4_ is the upper arm, _L__3_ the forearm, _L__2_ the hand).
+    match (numbered.as_str(), side) {
+        ("armjoint4", Some('l')) => return Some("upper_arm_l"),
+        ("armjoint3", Some('l')) => return Some("lower_arm_l"),
+        ("armjoint2", Some('l')) => return Some("hand_l"),
+        _ => {}
+    }
     match numbered.as_str() {
         "legjoint1" => return pick("upper_leg_l", "upper_leg_r"),
         "legjoint2" => return pick("lower_leg_l", "lower_leg_r"),

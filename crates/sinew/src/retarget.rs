@@ -9,9 +9,10 @@
 //! follow from the parents' (`Rt_parent(t)⁻¹ · Rt(t)`); unmapped target bones keep their rest
 //! pose; extra source bones are ignored. The root (the shallowest mapped bone) moves by the
 //! source root's model-space displacement from its rest position, scaled horizontally and
-//! vertically (by default both by the ratio of the two roots' rest heights); other mapped
-//! bones whose translation the source animates move by their scaled local displacement, and
-//! animated scales carry over as ratios to the rest scale.
+//! vertically (by default both by the ratio of the two roots' rest heights); the other
+//! bones keep the target's own offsets (its bone lengths), and animated scales carry over as
+//! ratios to the rest scale. Models facing opposite ways by their conventions (−Z for left-handed M3D numbers,
+//! +Z for glTF and BVH) have the motion turned 180° about +Y on the way.
 //! Column vectors; +Y up in both models.
 
 use glam::{Mat4, Quat, Vec3};
@@ -244,6 +245,22 @@ pub fn retarget(
         src_rest_inv[t] = rest_rot_s[s].inverse();
     }
     let root_pair = root_pair(target, map).copied();
+    // The way each model faces by its convention (−Z for left-handed M3D numbers, +Z for
+    // glTF and BVH): motion is turned from the source's front to the target's.
+    let front = |m: &Model| match m.handedness {
+        crate::Handedness::Left => -Vec3::Z,
+        crate::Handedness::Right => Vec3::Z,
+    };
+    let turn = Quat::from_rotation_arc(front(source), front(target));
+    let turn = if front(source).dot(front(target)) < -0.5 {
+        Quat::from_rotation_y(std::f32::consts::PI)
+    } else {
+        turn
+    };
+    // Only the root's translation moves; the other bones keep the target's own offsets
+    // (its bone lengths): source translation keys are in the source's units and frames
+    // (an IK rig's feet hang from its root), which do not carry over.
+    let carries = vec![false; sk_t.len()];
     let times = key_times(src_clip);
     let times = if times.is_empty() { vec![0.0] } else { times };
     let mut src_local = sk_s.rest.clone();
@@ -266,15 +283,16 @@ pub fn retarget(
         for b in 0..sk_t.len() {
             let parent_rot = sk_t.parents[b].map_or(Quat::IDENTITY, |p| tgt_model_rot[p]);
             if let Some(s) = map.source_of(b) {
-                let d = src_rot[s] * src_rest_inv[b];
+                let d = turn * src_rot[s] * src_rest_inv[b] * turn.inverse();
                 let model_rot = (d * aligned[b]).normalize();
                 locals[b].rotation = (parent_rot.inverse() * model_rot).normalize();
-                let animated = !src_clip.tracks[s].translation.is_empty();
+                let animated = carries[b];
                 if !src_clip.tracks[s].scale.is_empty() {
                     locals[b].scale = sk_t.rest[b].scale * src_local[s].scale / sk_s.rest[s].scale;
                 }
                 if Some((b, s)) == root_pair {
-                    let disp = src_model[s].w_axis.truncate() - rest_s[s].w_axis.truncate();
+                    let disp =
+                        turn * (src_model[s].w_axis.truncate() - rest_s[s].w_axis.truncate());
                     let disp = Vec3::new(
                         disp.x * root.horizontal,
                         disp.y * root.vertical,
@@ -284,8 +302,14 @@ pub fn retarget(
                     let parent = sk_t.parents[b].map_or(Mat4::IDENTITY, |p| tgt_model[p]);
                     locals[b].translation = parent.inverse().transform_point3(want);
                 } else if animated {
+                    // In each bone's own units: scaled by the ratio of the two rest offsets.
                     let d = src_local[s].translation - sk_s.rest[s].translation;
-                    locals[b].translation = sk_t.rest[b].translation + d * ratio;
+                    let (ls, lt) = (
+                        sk_s.rest[s].translation.length(),
+                        sk_t.rest[b].translation.length(),
+                    );
+                    let k = if ls > 1e-6 { lt / ls } else { ratio };
+                    locals[b].translation = sk_t.rest[b].translation + d * k;
                 }
             }
             tgt_model_rot[b] = (parent_rot * locals[b].rotation).normalize();
@@ -296,7 +320,7 @@ pub fn retarget(
             let tr = &mut tracks[b];
             tr.rotation.times.push(time);
             tr.rotation.values.push(locals[b].rotation);
-            if Some((b, s)) == root_pair || !src_clip.tracks[s].translation.is_empty() {
+            if Some((b, s)) == root_pair || carries[b] {
                 tr.translation.times.push(time);
                 tr.translation.values.push(locals[b].translation);
             }
