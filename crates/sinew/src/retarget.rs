@@ -4,8 +4,9 @@
 //!
 //! For a target bone `b` mapped to source bone `s`, with model-space rest rotations `Rs₀`,
 //! `Rt₀` and the source's model-space rotation `Rs(t)`:
-//! `Rt(t) = Rs(t) · Rs₀⁻¹ · A · Rt₀`, where `A` is the shortest rotation taking the target's
-//! rest segment direction (toward its first mapped child) onto the source's. Local rotations
+//! `Rt(t) = F · Rs(t) · Rs₀⁻¹ · F⁻¹ · A · Rt₀`, where `F` turns the source's facing onto the
+//! target's and `A` is the shortest rotation taking the target's rest segment direction
+//! (toward its first mapped child) onto the source's, turned by `F`. Local rotations
 //! follow from the parents' (`Rt_parent(t)⁻¹ · Rt(t)`); unmapped target bones keep their rest
 //! pose; extra source bones are ignored. The root (the shallowest mapped bone) moves by the
 //! source root's model-space displacement from its rest position, scaled horizontally and
@@ -165,6 +166,35 @@ fn root_pair<'a>(target: &Model, map: &'a BoneMap) -> Option<&'a (usize, usize)>
     map.pairs.iter().min_by_key(|p| (depth(p.0), p.0))
 }
 
+/// The horizontal direction a humanoid faces in its rest pose: across its hips (or
+/// shoulders) from right to left, crossed with +Y; by its file's convention where it has
+/// neither pair (−Z for left-handed M3D numbers, +Z for glTF and BVH).
+pub fn facing(m: &Model, rest: &[Mat4]) -> Vec3 {
+    let find = |c: &str| {
+        m.skeleton
+            .names
+            .iter()
+            .position(|n| crate::humanoid::canonical(n) == Some(c))
+    };
+    for (l, r) in [
+        ("upper_leg_l", "upper_leg_r"),
+        ("upper_arm_l", "upper_arm_r"),
+    ] {
+        if let (Some(l), Some(r)) = (find(l), find(r)) {
+            let across = rest[l].w_axis.truncate() - rest[r].w_axis.truncate();
+            let f = across.cross(Vec3::Y);
+            let f = Vec3::new(f.x, 0.0, f.z);
+            if f.length() > 1e-6 {
+                return f.normalize();
+            }
+        }
+    }
+    match m.handedness {
+        crate::Handedness::Left => -Vec3::Z,
+        crate::Handedness::Right => Vec3::Z,
+    }
+}
+
 /// Every key time of the clip's channels, sorted, without repeats.
 fn key_times(clip: &Clip) -> Vec<f32> {
     let mut t: Vec<f32> = clip
@@ -229,6 +259,13 @@ pub fn retarget(
             .min_by_key(|(c, _)| *c)
             .copied()
     };
+    // Motion is turned (about +Y) from the way the source faces to the way the target does.
+    let (fs, ft) = (facing(source, &rest_s), facing(target, &rest_t));
+    let turn = if fs.dot(ft) < -0.999 {
+        Quat::from_rotation_y(std::f32::consts::PI)
+    } else {
+        Quat::from_rotation_arc(fs, ft)
+    };
     // Per mapped bone: A · Rt₀ (the aligned rest) and Rs₀⁻¹.
     let mut aligned = vec![Quat::IDENTITY; sk_t.len()];
     let mut src_rest_inv = vec![Quat::IDENTITY; sk_t.len()];
@@ -238,25 +275,13 @@ pub fn retarget(
             let dt = rest_t[ct].w_axis.truncate() - rest_t[t].w_axis.truncate();
             let ds = rest_s[cs].w_axis.truncate() - rest_s[s].w_axis.truncate();
             if dt.length_squared() > 1e-12 && ds.length_squared() > 1e-12 {
-                a = Quat::from_rotation_arc(dt.normalize(), ds.normalize());
+                a = Quat::from_rotation_arc(dt.normalize(), (turn * ds).normalize());
             }
         }
         aligned[t] = (a * rest_rot_t[t]).normalize();
         src_rest_inv[t] = rest_rot_s[s].inverse();
     }
     let root_pair = root_pair(target, map).copied();
-    // The way each model faces by its convention (−Z for left-handed M3D numbers, +Z for
-    // glTF and BVH): motion is turned from the source's front to the target's.
-    let front = |m: &Model| match m.handedness {
-        crate::Handedness::Left => -Vec3::Z,
-        crate::Handedness::Right => Vec3::Z,
-    };
-    let turn = Quat::from_rotation_arc(front(source), front(target));
-    let turn = if front(source).dot(front(target)) < -0.5 {
-        Quat::from_rotation_y(std::f32::consts::PI)
-    } else {
-        turn
-    };
     // Only the root's translation moves; the other bones keep the target's own offsets
     // (its bone lengths): source translation keys are in the source's units and frames
     // (an IK rig's feet hang from its root), which do not carry over.

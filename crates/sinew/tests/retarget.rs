@@ -173,3 +173,34 @@ fn an_a_pose_character_follows_a_t_pose_clip_segment_by_segment() {
         rest_dir(&m)
     );
 }
+
+#[test]
+fn a_character_facing_the_other_way_walks_its_own_way() {
+    let m = demo::build();
+    let mut turned = m.clone();
+    turned.clips.clear();
+    let half = Quat::from_rotation_y(std::f32::consts::PI);
+    turned.skeleton.rest[0].rotation = half * turned.skeleton.rest[0].rotation;
+    let map = same_names(&m, &turned);
+    let r = with_clip(&turned, retarget(&m, &turned, 0, &map, None).unwrap());
+    for t in times(&m, 0) {
+        let (src, tgt) = (pose(&m, 0, t), pose(&r, 0, t));
+        for b in 1..m.skeleton.len() {
+            let p = m.skeleton.parents[b].unwrap();
+            let ds = half * (src[b].w_axis - src[p].w_axis).truncate();
+            let dt = (tgt[b].w_axis - tgt[p].w_axis).truncate();
+            let angle = ds.angle_between(dt).to_degrees();
+            assert!(
+                angle < 1.0,
+                "t={t} bone {b}: {angle:.3}° from the source's, turned"
+            );
+        }
+        // The root's motion turns too: the hips move along the turned path.
+        let ds = half * (src[0].w_axis - pose(&m, 0, 0.0)[0].w_axis).truncate();
+        let dt = (tgt[0].w_axis - pose(&r, 0, 0.0)[0].w_axis).truncate();
+        assert!(
+            (ds - dt).length() < 1e-4,
+            "t={t}: root moved {dt}, the turned source {ds}"
+        );
+    }
+}
