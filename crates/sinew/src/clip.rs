@@ -160,23 +160,28 @@ impl<T: Copy> Channel<T> {
                 expected: per_key * self.times.len(),
             });
         }
-        for (key, &time) in self.times.iter().enumerate() {
-            if !time.is_finite() {
-                return Err(KeyError::TimeNotFinite { key, time });
-            }
-            if time.abs() > MAX_KEY_TIME {
-                return Err(KeyError::TimeOutOfRange { key, time });
-            }
-            if key > 0 && time <= self.times[key - 1] {
-                return Err(KeyError::NotIncreasing {
-                    key,
-                    time,
-                    previous: self.times[key - 1],
-                });
-            }
-        }
-        Ok(())
+        validate_times(&self.times)
     }
+}
+
+/// Checks that key times are finite, within [`MAX_KEY_TIME`] and strictly increasing.
+pub fn validate_times(times: &[f32]) -> Result<(), KeyError> {
+    for (key, &time) in times.iter().enumerate() {
+        if !time.is_finite() {
+            return Err(KeyError::TimeNotFinite { key, time });
+        }
+        if time.abs() > MAX_KEY_TIME {
+            return Err(KeyError::TimeOutOfRange { key, time });
+        }
+        if key > 0 && time <= times[key - 1] {
+            return Err(KeyError::NotIncreasing {
+                key,
+                time,
+                previous: times[key - 1],
+            });
+        }
+    }
+    Ok(())
 }
 
 /// The animation of one bone: translation, rotation and scale channels (each may be empty).

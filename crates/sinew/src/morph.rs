@@ -8,7 +8,7 @@
 use glam::{Vec3, Vec4};
 use thiserror::Error;
 
-use crate::clip::{Interpolation, KeyError, MAX_KEY_TIME};
+use crate::clip::{Interpolation, KeyError, validate_times};
 use crate::error::{JobError, check_len};
 use crate::mesh::{Mesh, Shared};
 use crate::sample::{Segment, find_segment};
@@ -114,22 +114,7 @@ impl MorphChannel {
             }
             .into());
         }
-        for (key, &time) in self.times.iter().enumerate() {
-            if !time.is_finite() {
-                return Err(KeyError::TimeNotFinite { key, time }.into());
-            }
-            if time.abs() > MAX_KEY_TIME {
-                return Err(KeyError::TimeOutOfRange { key, time }.into());
-            }
-            if key > 0 && time <= self.times[key - 1] {
-                return Err(KeyError::NotIncreasing {
-                    key,
-                    time,
-                    previous: self.times[key - 1],
-                }
-                .into());
-            }
-        }
+        validate_times(&self.times)?;
         if !self.values.iter().all(|v| v.is_finite()) {
             return Err(KeyError::ValueNotFinite.into());
         }
