@@ -19,7 +19,7 @@
 use glam::{Mat4, Quat, Vec3};
 use thiserror::Error;
 
-use crate::clip::{Channel, Clip, Track};
+use crate::clip::{Clip, Track};
 use crate::model::Model;
 use crate::pose::local_to_model;
 use crate::sample::sample_track;
@@ -51,7 +51,9 @@ pub struct BoneMap {
 }
 
 impl BoneMap {
-    /// The map from `{target name: source name}` pairs, checked against both skeletons.
+    /// The map from `{target name: source name}` pairs, checked against both skeletons (a
+    /// name that several bones share means the one that is a skin joint, as glTF mesh nodes
+    /// are often named like their joints).
     pub fn from_names(
         source: &Model,
         target: &Model,
@@ -59,20 +61,14 @@ impl BoneMap {
     ) -> Result<Self, RetargetError> {
         let mut pairs = Vec::new();
         for (t, s) in names {
-            let ti = target
-                .skeleton
-                .find(t)
-                .ok_or_else(|| RetargetError::NoBone {
-                    side: "target",
-                    name: t.clone(),
-                })?;
-            let si = source
-                .skeleton
-                .find(s)
-                .ok_or_else(|| RetargetError::NoBone {
-                    side: "source",
-                    name: s.clone(),
-                })?;
+            let ti = find_joint(target, t).ok_or_else(|| RetargetError::NoBone {
+                side: "target",
+                name: t.clone(),
+            })?;
+            let si = find_joint(source, s).ok_or_else(|| RetargetError::NoBone {
+                side: "source",
+                name: s.clone(),
+            })?;
             pairs.push((ti, si));
         }
         Ok(Self { pairs })
@@ -108,6 +104,15 @@ impl BoneMap {
     pub fn source_of(&self, t: usize) -> Option<usize> {
         self.pairs.iter().find(|p| p.0 == t).map(|p| p.1)
     }
+}
+
+/// The bone named `name`, preferring a skin joint where several bones have the name.
+fn find_joint(m: &Model, name: &str) -> Option<usize> {
+    let named = |b: &usize| m.skeleton.names[*b] == name;
+    let joint = (0..m.skeleton.len())
+        .filter(named)
+        .find(|b| m.skins.iter().any(|s| s.joints.contains(b)));
+    joint.or_else(|| (0..m.skeleton.len()).find(named))
 }
 
 /// How the root's motion is scaled onto the target.
@@ -166,9 +171,40 @@ fn root_pair<'a>(target: &Model, map: &'a BoneMap) -> Option<&'a (usize, usize)>
     map.pairs.iter().min_by_key(|p| (depth(p.0), p.0))
 }
 
-/// The horizontal direction a humanoid faces in its rest pose: across its hips (or
-/// shoulders) from right to left, crossed with +Y; by its file's convention where it has
-/// neither pair (−Z for left-handed M3D numbers, +Z for glTF and BVH).
+/// The target bones mapped to the source's left and right upper legs and upper arms.
+fn mapped_limbs(source: &Model, map: &BoneMap) -> Vec<(usize, usize)> {
+    let find = |c: &str| {
+        map.pairs
+            .iter()
+            .find(|(_, s)| crate::humanoid::canonical(&source.skeleton.names[*s]) == Some(c))
+            .map(|p| p.0)
+    };
+    [
+        ("upper_leg_l", "upper_leg_r"),
+        ("upper_arm_l", "upper_arm_r"),
+    ]
+    .iter()
+    .filter_map(|(l, r)| Some((find(l)?, find(r)?)))
+    .collect()
+}
+
+/// [`facing`] of `m` posed by model matrices `mats`, from the bones `limbs` (left, right)
+/// first, then its own names, then its convention.
+fn facing_with(m: &Model, mats: &[Mat4], limbs: &[(usize, usize)]) -> Vec3 {
+    for &(l, r) in limbs {
+        let across = mats[l].w_axis.truncate() - mats[r].w_axis.truncate();
+        let f = across.cross(Vec3::Y);
+        let f = Vec3::new(f.x, 0.0, f.z);
+        if f.length() > 1e-6 {
+            return f.normalize();
+        }
+    }
+    facing(m, mats)
+}
+
+/// The horizontal direction a humanoid faces in the pose of model matrices `rest`: across
+/// its hips (or shoulders) from right to left, crossed with +Y; by its file's convention
+/// where it has neither pair by name (−Z for left-handed M3D numbers, +Z for glTF and BVH).
 pub fn facing(m: &Model, rest: &[Mat4]) -> Vec3 {
     let find = |c: &str| {
         m.skeleton
@@ -215,8 +251,8 @@ fn key_times(clip: &Clip) -> Vec<f32> {
 }
 
 /// Clip `clip` of `source` retargeted onto `target` through `map`, with the root motion
-/// scaled by `root` (default: both by [`hip_ratio`]). The clip keys every mapped bone at
-/// every key time of the source clip.
+/// scaled by `root` (default: both by [`hip_ratio`]). The clip keys every target bone
+/// (translation, rotation and scale) at every key time of the source clip.
 pub fn retarget(
     source: &Model,
     target: &Model,
@@ -259,12 +295,32 @@ pub fn retarget(
             .min_by_key(|(c, _)| *c)
             .copied()
     };
-    // Motion is turned (about +Y) from the way the source faces to the way the target does.
-    let (fs, ft) = (facing(source, &rest_s), facing(target, &rest_t));
-    let turn = if fs.dot(ft) < -0.999 {
-        Quat::from_rotation_y(std::f32::consts::PI)
-    } else {
-        Quat::from_rotation_arc(fs, ft)
+    // Motion is turned (about +Y) from the way the source faces to the way the target's
+    // rest pose does (F), then to the way the target faces when it plays its own first clip
+    // (G: a bind pose may face away from the model's animations, as the book's soldier's
+    // does). The target's legs and arms are found through the map.
+    let around_y = |a: Vec3, b: Vec3| {
+        if a.dot(b) < -0.999 {
+            Quat::from_rotation_y(std::f32::consts::PI)
+        } else {
+            Quat::from_rotation_arc(a, b)
+        }
+    };
+    let limbs = mapped_limbs(source, map);
+    let fs = facing(source, &rest_s);
+    let ft = facing_with(target, &rest_t, &limbs);
+    let turn = around_y(fs, ft);
+    let play = match target.clips.first() {
+        Some(c) => {
+            let mut locals = sk_t.rest.clone();
+            for (b, l) in locals.iter_mut().enumerate() {
+                *l = sample_track(&c.tracks[b], c.start_time(), &sk_t.rest[b]);
+            }
+            let mut m = vec![Mat4::IDENTITY; sk_t.len()];
+            let _ = local_to_model(&sk_t.parents, &locals, Mat4::IDENTITY, &mut m);
+            around_y(ft, facing_with(target, &m, &limbs))
+        }
+        None => Quat::IDENTITY,
     };
     // Per mapped bone: A · Rt₀ (the aligned rest) and Rs₀⁻¹.
     let mut aligned = vec![Quat::IDENTITY; sk_t.len()];
@@ -294,9 +350,6 @@ pub fn retarget(
     let mut tgt_model_rot = vec![Quat::IDENTITY; sk_t.len()];
     let mut tgt_model = vec![Mat4::IDENTITY; sk_t.len()];
     let mut tracks: Vec<Track> = vec![Track::default(); sk_t.len()];
-    for &(t, _) in &map.pairs {
-        tracks[t].rotation = Channel::linear(Vec::new(), Vec::new());
-    }
     for &time in &times {
         for (b, l) in src_local.iter_mut().enumerate() {
             *l = sample_track(&src_clip.tracks[b], time, &sk_s.rest[b]);
@@ -309,15 +362,16 @@ pub fn retarget(
             let parent_rot = sk_t.parents[b].map_or(Quat::IDENTITY, |p| tgt_model_rot[p]);
             if let Some(s) = map.source_of(b) {
                 let d = turn * src_rot[s] * src_rest_inv[b] * turn.inverse();
-                let model_rot = (d * aligned[b]).normalize();
+                let model_rot = (play * d * aligned[b]).normalize();
                 locals[b].rotation = (parent_rot.inverse() * model_rot).normalize();
                 let animated = carries[b];
                 if !src_clip.tracks[s].scale.is_empty() {
                     locals[b].scale = sk_t.rest[b].scale * src_local[s].scale / sk_s.rest[s].scale;
                 }
                 if Some((b, s)) == root_pair {
-                    let disp =
-                        turn * (src_model[s].w_axis.truncate() - rest_s[s].w_axis.truncate());
+                    let disp = play
+                        * turn
+                        * (src_model[s].w_axis.truncate() - rest_s[s].w_axis.truncate());
                     let disp = Vec3::new(
                         disp.x * root.horizontal,
                         disp.y * root.vertical,
@@ -341,18 +395,16 @@ pub fn retarget(
             let parent = sk_t.parents[b].map_or(Mat4::IDENTITY, |p| tgt_model[p]);
             tgt_model[b] = parent * locals[b].to_mat4();
         }
-        for &(b, s) in &map.pairs {
+        // Every bone keyed at every time with all three channels (mapped or at rest), so
+        // that the clip suits every format (M3D keys every bone together).
+        for (b, l) in locals.iter().enumerate() {
             let tr = &mut tracks[b];
+            tr.translation.times.push(time);
+            tr.translation.values.push(l.translation);
             tr.rotation.times.push(time);
-            tr.rotation.values.push(locals[b].rotation);
-            if Some((b, s)) == root_pair || carries[b] {
-                tr.translation.times.push(time);
-                tr.translation.values.push(locals[b].translation);
-            }
-            if !src_clip.tracks[s].scale.is_empty() {
-                tr.scale.times.push(time);
-                tr.scale.values.push(locals[b].scale);
-            }
+            tr.rotation.values.push(l.rotation);
+            tr.scale.times.push(time);
+            tr.scale.values.push(l.scale);
         }
     }
     Ok(Clip {
