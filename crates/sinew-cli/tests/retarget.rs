@@ -17,6 +17,10 @@ fn main() {
             the_demo_onto_itself_is_its_own_motion,
         ),
         ("maps_and_their_errors", maps_and_their_errors),
+        (
+            "robot_walking_on_the_soldier_faces_and_points_as_the_robot",
+            robot_walking_on_the_soldier_faces_and_points_as_the_robot,
+        ),
     ])
 }
 
@@ -135,6 +139,95 @@ fn maps_and_their_errors() -> Outcome {
         !ok && err.contains("no clip 'dance'") && err.contains("walk"),
         "{err}"
     );
+    let _ = std::fs::remove_dir_all(&d);
+    Ok(())
+}
+
+/// Model matrices of clip `c` at `t`.
+fn mats(m: &sinew::Model, c: usize, t: f32) -> Vec<glam::Mat4> {
+    let rig = sinew::Rig::new(m);
+    let mut f = sinew::Frame::posing_only(m);
+    f.pose(m, &rig, Some(c), t).unwrap();
+    f.model
+}
+
+fn robot_walking_on_the_soldier_faces_and_points_as_the_robot() -> Outcome {
+    let robot_p = harness::shared_file("gltf/RobotExpressive/RobotExpressive.glb")?;
+    let soldier_p = harness::shared_file("soldier/soldier.m3d")?;
+    let map_p =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../docs/maps/robot_to_soldier.json");
+    let d = temp("soldier");
+    let out = d.join("walk.m3d");
+    let (ok, err) = sinew(
+        &d,
+        &[
+            "retarget",
+            robot_p.to_str().unwrap(),
+            soldier_p.to_str().unwrap(),
+            out.to_str().unwrap(),
+            "--clip",
+            "Walking",
+            "--map",
+            map_p.to_str().unwrap(),
+        ],
+    );
+    assert!(ok, "{err}");
+    let robot = sinew_formats::read_gltf_file(&robot_p).unwrap();
+    let soldier = sinew_formats::read_m3d_file(&soldier_p).unwrap();
+    let walk = sinew_formats::read_m3d_file(&out).unwrap();
+    let map: serde_json::Map<String, serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(&map_p).unwrap()).unwrap();
+    let joint = |m: &sinew::Model, n: &str| {
+        (0..m.skeleton.len())
+            .filter(|b| m.skeleton.names[*b] == n)
+            .find(|b| m.skins.iter().any(|s| s.joints.contains(b)))
+            .or_else(|| m.skeleton.find(n))
+            .unwrap()
+    };
+    let facing = |m: &[glam::Mat4], l: usize, r: usize| {
+        let f = (m[l].w_axis - m[r].w_axis).truncate().cross(glam::Vec3::Y);
+        glam::Vec3::new(f.x, 0.0, f.z).normalize()
+    };
+    // The soldier as its own clip faces, and every mapped thigh and shin as the robot's.
+    let (sl, sr) = (
+        soldier.skeleton.find("bone50").unwrap(),
+        soldier.skeleton.find("bone54").unwrap(),
+    );
+    let own = facing(&mats(&soldier, 0, soldier.clips[0].start_time()), sl, sr);
+    let c = robot.find_clip("Walking").unwrap();
+    let (t0, t1) = robot.clips[c].time_range();
+    let (rl, rr) = (joint(&robot, "UpperLeg.L"), joint(&robot, "UpperLeg.R"));
+    // The robot's facing in its rest pose (the retarget turns from there).
+    let mut rest = vec![glam::Mat4::IDENTITY; robot.skeleton.len()];
+    sinew::pose::local_to_model(
+        &robot.skeleton.parents,
+        &robot.skeleton.rest,
+        glam::Mat4::IDENTITY,
+        &mut rest,
+    )
+    .unwrap();
+    let robot_facing = facing(&rest, rl, rr);
+    let turn = glam::Quat::from_rotation_arc(robot_facing, own);
+    for k in 0..=6 {
+        let t = t0 + (t1 - t0) * k as f32 / 6.0;
+        let (rm, sm) = (mats(&robot, c, t), mats(&walk, 0, t - t0));
+        let f = facing(&sm, sl, sr);
+        assert!(f.dot(own) > 0.9, "t={t}: faces {f}, its own clip {own}");
+        for (thigh, shin) in [("bone50", "bone51"), ("bone54", "bone55")] {
+            let (a, b) = (joint(&walk, thigh), joint(&walk, shin));
+            let (ra, rb) = (
+                joint(&robot, map[thigh].as_str().unwrap()),
+                joint(&robot, map[shin].as_str().unwrap()),
+            );
+            let ds = turn * (rm[rb].w_axis - rm[ra].w_axis).truncate();
+            let dt = (sm[b].w_axis - sm[a].w_axis).truncate();
+            let angle = ds.angle_between(dt).to_degrees();
+            assert!(
+                angle < 1.0,
+                "t={t} {thigh}->{shin}: {angle:.2}° from the robot's"
+            );
+        }
+    }
     let _ = std::fs::remove_dir_all(&d);
     Ok(())
 }
