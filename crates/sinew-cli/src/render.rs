@@ -203,10 +203,11 @@ pub fn run(a: Args) -> Result<()> {
     } else {
         camera
     };
+    // A motion without a mesh (BVH) is drawn as its bones.
     let opts = RenderOptions {
         width: w,
         height: h,
-        skeleton: a.skeleton,
+        skeleton: a.skeleton || model.vertex_count() == 0,
         ..Default::default()
     };
     if gif {

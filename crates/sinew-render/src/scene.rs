@@ -5,7 +5,8 @@ use glam::{Mat4, Vec3};
 use sinew::{Frame, Model, Rig};
 
 /// Model-space bounds of every mesh's skinned vertices over a whole clip (24 samples; the rest
-/// pose when `clip` is `None`), as the renderer draws them (mesh nodes applied).
+/// pose when `clip` is `None`), as the renderer draws them (mesh nodes applied); of the
+/// joints for a model without vertices.
 pub fn bounds_over_clip(model: &Model, clip: Option<usize>) -> (Vec3, Vec3) {
     let mut frame = Frame::new(model);
     let rig = Rig::new(model);
@@ -29,6 +30,14 @@ pub fn bounds_of_frame(model: &Model, frame: &Frame) -> (Vec3, Vec3) {
 }
 
 fn grow(model: &Model, frame: &Frame, lo: &mut Vec3, hi: &mut Vec3) {
+    // A model without vertices (a BVH motion) is framed on its joints.
+    if model.vertex_count() == 0 {
+        for m in &frame.model {
+            let p = m.w_axis.truncate();
+            *lo = lo.min(p);
+            *hi = hi.max(p);
+        }
+    }
     for (mesh, s) in model.meshes.iter().zip(&frame.skinned) {
         let to_model = mesh.node.map_or(Mat4::IDENTITY, |n| frame.model[n]);
         for p in &s.positions {
