@@ -35,17 +35,32 @@ pub struct Gpu {
 }
 
 impl Gpu {
-    /// A device without a window (backends from `WGPU_BACKEND`, default all).
+    /// A device without a window: the backends `WGPU_BACKEND` names, or else Vulkan (Metal,
+    /// DX12) first and OpenGL only where those find no adapter. GL is left alone when it is
+    /// not needed: its EGL state is torn down badly when several threads used it (libglvnd;
+    /// gfx-rs/wgpu#4285).
     pub fn headless() -> Result<Self, RenderError> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            force_fallback_adapter: false,
-            compatible_surface: None,
-            ..Default::default()
-        }))
-        .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
+        let request = |backends: Option<wgpu::Backends>| {
+            let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+            if let Some(b) = backends {
+                desc.backends = b;
+            }
+            let instance = wgpu::Instance::new(desc);
+            let adapter =
+                pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+                    power_preference: wgpu::PowerPreference::HighPerformance,
+                    force_fallback_adapter: false,
+                    compatible_surface: None,
+                    ..Default::default()
+                }));
+            adapter.map(|a| (instance, a))
+        };
+        let found = if wgpu::Backends::from_env().is_some() {
+            request(None)
+        } else {
+            request(Some(wgpu::Backends::PRIMARY)).or_else(|_| request(None))
+        };
+        let (instance, adapter) = found.map_err(|e| RenderError::NoAdapter(e.to_string()))?;
         Self::with_adapter(instance, adapter)
     }
 
