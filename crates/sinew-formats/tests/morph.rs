@@ -282,20 +282,27 @@ fn skinned_and_morphed_character_matches_three_js() -> Outcome {
     Ok(())
 }
 
-fn morphs_survive_a_glb_round_trip() -> Outcome {
-    let demo = write_glb(&morphed_demo(), &mut Vec::new()).unwrap();
-    let demo = sinew_formats::read_gltf("demo.glb", &demo, None).unwrap();
-    let mut models = vec![("demo".to_string(), demo)];
+/// Adds the shared assets with morph targets to `models`; the skip names any that are
+/// missing (the tests run on what is there, then show as ignored).
+fn add_shared_morph_models(models: &mut Vec<(String, Model)>) -> Option<Skip> {
+    let mut missing = None;
     for rel in [
         "gltf/AnimatedMorphCube/AnimatedMorphCube.glb",
         "gltf/RobotExpressive/RobotExpressive.glb",
     ] {
         match harness::shared_file(rel) {
             Ok(p) => models.push((rel.into(), read_gltf_file(&p).unwrap())),
-            Err(s) if harness::ci() => return Err(s),
-            Err(_) => {}
+            Err(s) => missing = Some(s),
         }
     }
+    missing
+}
+
+fn morphs_survive_a_glb_round_trip() -> Outcome {
+    let demo = write_glb(&morphed_demo(), &mut Vec::new()).unwrap();
+    let demo = sinew_formats::read_gltf("demo.glb", &demo, None).unwrap();
+    let mut models = vec![("demo".to_string(), demo)];
+    let missing = add_shared_morph_models(&mut models);
     for (name, m) in &models {
         let bytes = write_glb(m, &mut Vec::new()).unwrap();
         let back = sinew_formats::read_gltf(name, &bytes, None).unwrap();
@@ -326,21 +333,12 @@ fn morphs_survive_a_glb_round_trip() -> Outcome {
             }
         }
     }
-    Ok(())
+    missing.map_or(Ok(()), Err)
 }
 
 fn morphs_survive_a_snw_round_trip() -> Outcome {
     let mut models = vec![("demo".to_string(), morphed_demo())];
-    for rel in [
-        "gltf/AnimatedMorphCube/AnimatedMorphCube.glb",
-        "gltf/RobotExpressive/RobotExpressive.glb",
-    ] {
-        match harness::shared_file(rel) {
-            Ok(p) => models.push((rel.into(), read_gltf_file(&p).unwrap())),
-            Err(s) if harness::ci() => return Err(s),
-            Err(_) => {}
-        }
-    }
+    let missing = add_shared_morph_models(&mut models);
     for (name, m) in &models {
         let clips: Vec<_> = (0..m.clips.len())
             .map(|i| {
@@ -379,5 +377,5 @@ fn morphs_survive_a_snw_round_trip() -> Outcome {
             }
         }
     }
-    Ok(())
+    missing.map_or(Ok(()), Err)
 }
