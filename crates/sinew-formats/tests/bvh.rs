@@ -1,6 +1,6 @@
 //! BVH: a hand-written file with unusual channel orders against closed-form joint positions,
 //! byte-order mark and CRLF, export → import round trips (the demo, the soldier, CesiumMan),
-//! and located errors for broken files.
+//! (the malformed corpus is `malformed_bvh.rs`).
 
 #[path = "../../test_support/harness.rs"]
 mod harness;
@@ -8,7 +8,7 @@ mod harness;
 use glam::{Mat4, Vec3};
 use harness::Outcome;
 use sinew::{Model, Rig};
-use sinew_formats::{BvhErrorKind, read_bvh, write_bvh};
+use sinew_formats::{read_bvh, write_bvh};
 
 fn main() {
     harness::run(&[
@@ -19,10 +19,6 @@ fn main() {
         (
             "export_then_import_gives_the_same_motion",
             export_then_import_gives_the_same_motion,
-        ),
-        (
-            "broken_files_get_located_errors",
-            broken_files_get_located_errors,
         ),
     ])
 }
@@ -168,76 +164,4 @@ fn export_then_import_gives_the_same_motion() -> Outcome {
         }
     }
     skip.map_or(Ok(()), Err)
-}
-
-fn broken_files_get_located_errors() -> Outcome {
-    let cases: &[(&str, &str, usize, &str)] = &[
-        ("", "empty", 0, "expected 'HIERARCHY'"),
-        (
-            "HIERARCHY\nJOINT a\n",
-            "joint before a root",
-            2,
-            "expected 'ROOT' or 'MOTION', found 'JOINT'",
-        ),
-        (
-            "HIERARCHY\nROOT a\n{\n OFFSET 0 x 0\n}\nMOTION\n",
-            "bad offset",
-            4,
-            "an OFFSET component (a finite number), found 'x'",
-        ),
-        (
-            "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 7 Xposition\n}\n",
-            "seven channels",
-            5,
-            "a channel count of 1 to 6, found '7'",
-        ),
-        (
-            "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 1 Wrotation\n}\n",
-            "unknown channel",
-            5,
-            "found 'Wrotation'",
-        ),
-        (
-            "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 1 Xrotation\n}\nMOTION\nFrames: 1000000\nFrame Time: 0.1\n1\n",
-            "frames past the file",
-            8,
-            "need 1000000 values, the file has 1",
-        ),
-        (
-            "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 1 Xrotation\n}\nMOTION\nFrames: 2\nFrame Time: 0\n1 2\n",
-            "zero frame time",
-            9,
-            "a frame time above 0",
-        ),
-        (
-            "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 1 Xrotation\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\nnan\n",
-            "not finite",
-            10,
-            "a channel value (a finite number), found 'nan'",
-        ),
-        (
-            "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 1 Xrotation\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n1 2\n",
-            "extra values",
-            10,
-            "expected the end of the file after 1 frames, found '2'",
-        ),
-        (
-            "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n",
-            "unclosed",
-            4,
-            "found the end of the file",
-        ),
-    ];
-    for (text, what, line, fragment) in cases {
-        let e = read_bvh("broken.bvh", text).unwrap_err();
-        assert!(
-            matches!(e.kind, BvhErrorKind::Syntax(_) | BvhErrorKind::Limit(_)),
-            "{what}"
-        );
-        assert_eq!(e.line, *line, "{what}: {e}");
-        let shown = e.to_string();
-        assert!(shown.contains(fragment), "{what}: {shown}");
-        assert!(shown.starts_with("broken.bvh"), "{what}: {shown}");
-    }
-    Ok(())
 }

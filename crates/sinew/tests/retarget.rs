@@ -109,6 +109,10 @@ fn an_a_pose_character_follows_a_t_pose_clip_segment_by_segment() {
         let b = sk.find(name).unwrap();
         sk.rest[b].rotation = Quat::from_rotation_z(angle.to_radians()) * sk.rest[b].rotation;
     }
+    // The chest twisted 30° about its own segment (toward the neck): the shoulders' rest
+    // segments turn with it, and only the twist about the neck segment brings them back.
+    let chest = sk.find("chest").unwrap();
+    sk.rest[chest].rotation = sk.rest[chest].rotation * Quat::from_rotation_y(30f32.to_radians());
     for r in &mut sk.rest {
         r.translation *= 1.3;
     }
@@ -138,15 +142,10 @@ fn an_a_pose_character_follows_a_t_pose_clip_segment_by_segment() {
                     continue;
                 }
                 let angle = ds.angle_between(dt).to_degrees();
-                // Only the first mapped child is aligned exactly; siblings keep the parent's
-                // twist, so check the first (smallest index) child of each bone.
-                let first = (0..a_pose.skeleton.len())
-                    .find(|x| a_pose.skeleton.parents[*x] == Some(b) && mapped(*x))
-                    .unwrap();
-                if c == first {
-                    assert!(angle < 1.0, "t={t} segment {b}->{c}: {angle:.3}°");
-                    checked += 1;
-                }
+                // Every segment, the first child's (aligned exactly) and its siblings' (by
+                // the twist about it), as the copy's bones keep the demo's proportions.
+                assert!(angle < 1.0, "t={t} segment {b}->{c}: {angle:.3}°");
+                checked += 1;
             }
         }
     }
@@ -203,4 +202,98 @@ fn a_character_facing_the_other_way_walks_its_own_way() {
             "t={t}: root moved {dt}, the turned source {ds}"
         );
     }
+}
+
+/// The demo turned so that +Z is up (as some BVH and Blender exports are): its roots' rest
+/// transforms and root keys turned by `r`.
+fn turned_copy(m: &Model, r: Quat) -> Model {
+    let mut z = m.clone();
+    for b in 0..z.skeleton.len() {
+        if z.skeleton.parents[b].is_some() {
+            continue;
+        }
+        let rest = &mut z.skeleton.rest[b];
+        rest.translation = r * rest.translation;
+        rest.rotation = (r * rest.rotation).normalize();
+        for c in &mut z.clips {
+            let t = &mut c.tracks[b];
+            for v in &mut t.translation.values {
+                *v = r * *v;
+            }
+            for q in &mut t.rotation.values {
+                *q = (r * *q).normalize();
+            }
+        }
+    }
+    z
+}
+
+#[test]
+fn a_z_up_file_and_a_y_up_one_meet() {
+    let m = demo::build();
+    let r = Quat::from_rotation_x(std::f32::consts::FRAC_PI_2);
+    assert!((r * Vec3::Y - Vec3::Z).length() < 1e-6);
+    let zup = turned_copy(&m, r);
+    let mut zup_target = zup.clone();
+    zup_target.clips.clear();
+    let mut y_target = m.clone();
+    y_target.clips.clear();
+    for c in 0..m.clips.len() {
+        // Y-up onto Z-up: the same motion, turned.
+        let onto_z = with_clip(
+            &zup_target,
+            retarget(&m, &zup_target, c, &same_names(&m, &zup_target), None).unwrap(),
+        );
+        // Z-up onto Y-up: the demo's own motion.
+        let onto_y = with_clip(
+            &y_target,
+            retarget(&zup, &y_target, c, &same_names(&zup, &y_target), None).unwrap(),
+        );
+        for t in times(&m, c) {
+            let (src, a, b) = (pose(&m, c, t), pose(&onto_z, 0, t), pose(&onto_y, 0, t));
+            for i in 0..m.skeleton.len() {
+                let want = src[i].w_axis.truncate();
+                let d = (r * want - a[i].w_axis.truncate()).length();
+                assert!(d < 1e-4, "clip {c} t={t} bone {i} onto Z-up: off by {d}");
+                let d = (want - b[i].w_axis.truncate()).length();
+                assert!(d < 1e-4, "clip {c} t={t} bone {i} onto Y-up: off by {d}");
+            }
+        }
+    }
+}
+
+#[test]
+fn handedness_conventions_and_unnamed_bones_keep_the_motion() {
+    // The demo's numbers are M3D's (left-handed convention); the same numbers as a glTF
+    // model (as `sinew_formats::convert` leaves them), with its bones renamed `bone0`… and
+    // mapped by a map (as the book's soldier's are), take the motion as it is.
+    let m = demo::build();
+    assert_eq!(m.handedness, sinew::Handedness::Left);
+    let mut gltf = m.clone();
+    gltf.handedness = sinew::Handedness::Right;
+    gltf.clips.clear();
+    for (i, n) in gltf.skeleton.names.iter_mut().enumerate() {
+        *n = format!("bone{i}");
+    }
+    let map = BoneMap {
+        pairs: (0..m.skeleton.len()).map(|i| (i, i)).collect(),
+    };
+    for c in 0..m.clips.len() {
+        let r = with_clip(&gltf, retarget(&m, &gltf, c, &map, None).unwrap());
+        for t in times(&m, c) {
+            let (a, b) = (pose(&m, c, t), pose(&r, 0, t));
+            for i in 0..m.skeleton.len() {
+                let d = (a[i].w_axis - b[i].w_axis).length();
+                assert!(d < 1e-4, "clip {c} t={t} bone {i}: off by {d}");
+            }
+        }
+    }
+    // And the frame read from names agrees with the one read through the map.
+    let rest = pose(&m, 0, 0.0);
+    let f = sinew::retarget::character_frame(&m, &rest);
+    assert!(
+        (f * Vec3::Y - Vec3::Y).length() < 1e-6,
+        "up {}",
+        f * Vec3::Y
+    );
 }

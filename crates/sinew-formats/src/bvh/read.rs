@@ -34,6 +34,8 @@ struct Parser<'a> {
     file: &'a str,
     toks: Vec<Tok<'a>>,
     at: usize,
+    /// Where the text ends (line, column), for errors at the end of the file.
+    end: (usize, usize),
 }
 
 impl<'a> Parser<'a> {
@@ -62,8 +64,15 @@ impl<'a> Parser<'a> {
                 Ok(t)
             }
             None => {
-                let last = self.toks.last().copied();
-                Err(self.syntax(last, format!("expected {what}, found the end of the file")))
+                let end = Tok {
+                    text: "",
+                    line: self.end.0,
+                    column: self.end.1,
+                };
+                Err(self.syntax(
+                    Some(end),
+                    format!("expected {what}, found the end of the file"),
+                ))
             }
         }
     }
@@ -113,10 +122,13 @@ impl<'a> Parser<'a> {
     }
 }
 
-fn tokens(text: &str) -> Vec<Tok<'_>> {
+/// The text's tokens, and where it ends (line, column; both from 1).
+fn tokens(text: &str) -> (Vec<Tok<'_>>, (usize, usize)) {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut out = Vec::new();
+    let mut end = (1, 1);
     for (l, line) in text.split('\n').enumerate() {
+        end = (l + 1, line.trim_end_matches('\r').chars().count() + 1);
         let mut col = 0;
         for part in line.split(|c: char| c.is_ascii_whitespace()) {
             if !part.is_empty() {
@@ -129,15 +141,17 @@ fn tokens(text: &str) -> Vec<Tok<'_>> {
             col += part.len() + 1;
         }
     }
-    out
+    (out, end)
 }
 
 /// Reads a BVH file from its text; `file` names it in errors.
 pub fn read_bvh(file: &str, text: &str) -> Result<Model, BvhError> {
+    let (toks, end) = tokens(text);
     let mut p = Parser {
         file,
-        toks: tokens(text),
+        toks,
         at: 0,
+        end,
     };
     p.expect("HIERARCHY")?;
     let mut joints: Vec<Joint> = Vec::new();
@@ -354,7 +368,8 @@ pub fn read_bvh(file: &str, text: &str) -> Result<Model, BvhError> {
     Ok(model)
 }
 
-/// Height (y extent) of the rest pose's joints.
+/// Height of the rest pose's joints: their largest extent along an axis (BVH files come
+/// +Y or +Z up).
 fn rest_height(model: &Model) -> f32 {
     let mut to_root = vec![glam::Mat4::IDENTITY; model.skeleton.len()];
     let _ = sinew::pose::local_to_model(
@@ -363,9 +378,11 @@ fn rest_height(model: &Model) -> f32 {
         glam::Mat4::IDENTITY,
         &mut to_root,
     );
-    let ys = to_root.iter().map(|m| m.w_axis.y);
-    let (lo, hi) = ys.fold((f32::MAX, f32::MIN), |(a, b), y| (a.min(y), b.max(y)));
-    (hi - lo).max(0.0)
+    let (lo, hi) = to_root.iter().map(|m| m.w_axis.truncate()).fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(a, b), p| (a.min(p), b.max(p)),
+    );
+    (hi - lo).max(Vec3::ZERO).max_element()
 }
 
 /// Reads a BVH file by path (a regular file of at most [`crate::file::MAX_MODEL_BYTES`]).
@@ -378,11 +395,15 @@ pub fn read_bvh_file(path: &Path) -> Result<Model, BvhError> {
             column: 0,
             kind: BvhErrorKind::Io(e.to_string()),
         })?;
-    let text = std::str::from_utf8(&bytes).map_err(|e| BvhError {
-        file: file.clone(),
-        line: 0,
-        column: 0,
-        kind: BvhErrorKind::Syntax(format!("byte {}: expected UTF-8 text", e.valid_up_to())),
+    let text = std::str::from_utf8(&bytes).map_err(|e| {
+        let good = &bytes[..e.valid_up_to()];
+        let line_start = good.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        BvhError {
+            file: file.clone(),
+            line: good.iter().filter(|&&b| b == b'\n').count() + 1,
+            column: e.valid_up_to() - line_start + 1,
+            kind: BvhErrorKind::Syntax(format!("byte {}: expected UTF-8 text", e.valid_up_to())),
+        }
     })?;
     read_bvh(&file, text)
 }

@@ -4,17 +4,18 @@
 //!
 //! For a target bone `b` mapped to source bone `s`, with model-space rest rotations `Rs₀`,
 //! `Rt₀` and the source's model-space rotation `Rs(t)`:
-//! `Rt(t) = F · Rs(t) · Rs₀⁻¹ · F⁻¹ · A · Rt₀`, where `F` turns the source's facing onto the
-//! target's and `A` is the shortest rotation taking the target's rest segment direction
-//! (toward its first mapped child) onto the source's, turned by `F`. Local rotations
-//! follow from the parents' (`Rt_parent(t)⁻¹ · Rt(t)`); unmapped target bones keep their rest
-//! pose; extra source bones are ignored. The root (the shallowest mapped bone) moves by the
-//! source root's model-space displacement from its rest position, scaled horizontally and
-//! vertically (by default both by the ratio of the two roots' rest heights); the other
-//! bones keep the target's own offsets (its bone lengths), and animated scales carry over as
-//! ratios to the rest scale. Models facing opposite ways by their conventions (−Z for left-handed M3D numbers,
-//! +Z for glTF and BVH) have the motion turned 180° about +Y on the way.
-//! Column vectors; +Y up in both models.
+//! `Rt(t) = T · Rs(t) · Rs₀⁻¹ · T⁻¹ · A · Rt₀`. `T` turns the source's character frame
+//! (its up axis and facing, [`frame`]) onto the target's, so that Y-up and Z-up files, and
+//! M3D characters facing −Z and glTF ones facing +Z, meet. `A` takes the target's rest
+//! segment (toward its first mapped child) onto the source's, turned by `T`, then twists
+//! about it to best fit the segments toward its other mapped children. Local rotations
+//! follow from the parents' (`Rt_parent(t)⁻¹ · Rt(t)`); unmapped target bones keep their
+//! rest pose; extra source bones are ignored. The root (the shallowest mapped bone) moves
+//! by the source root's model-space displacement from its rest position, turned by `T`
+//! and scaled along and across the target's up axis (by default both by the ratio of the
+//! two hip heights); the other bones keep the target's own offsets (its bone lengths), and
+//! animated scales carry over as ratios to the rest scale. Column vectors, right-handed
+//! numbers in both models (an M3D file's numbers are; see `sinew_formats::convert`).
 
 use glam::{Mat4, Quat, Vec3};
 use thiserror::Error;
@@ -23,6 +24,14 @@ use crate::clip::{Clip, Track};
 use crate::model::Model;
 use crate::pose::local_to_model;
 use crate::sample::sample_track;
+
+mod frame;
+mod map;
+
+pub use frame::{character_frame, facing};
+pub use map::BoneMap;
+
+use frame::{Landmarks, frame, hip_height};
 
 /// What retargeting could not do.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -41,78 +50,6 @@ pub enum RetargetError {
     /// Nothing could be mapped.
     #[error("no target bone could be mapped to a source bone")]
     Empty,
-}
-
-/// A bone map: `(target bone, source bone)` index pairs.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct BoneMap {
-    /// Target bone index and the source bone index it follows.
-    pub pairs: Vec<(usize, usize)>,
-}
-
-impl BoneMap {
-    /// The map from `{target name: source name}` pairs, checked against both skeletons (a
-    /// name that several bones share means the one that is a skin joint, as glTF mesh nodes
-    /// are often named like their joints).
-    pub fn from_names(
-        source: &Model,
-        target: &Model,
-        names: &[(String, String)],
-    ) -> Result<Self, RetargetError> {
-        let mut pairs = Vec::new();
-        for (t, s) in names {
-            let ti = find_joint(target, t).ok_or_else(|| RetargetError::NoBone {
-                side: "target",
-                name: t.clone(),
-            })?;
-            let si = find_joint(source, s).ok_or_else(|| RetargetError::NoBone {
-                side: "source",
-                name: s.clone(),
-            })?;
-            pairs.push((ti, si));
-        }
-        Ok(Self { pairs })
-    }
-
-    /// The map pairing bones whose names are the same after [`crate::humanoid::canonical`]
-    /// (a built-in table of humanoid naming schemes).
-    pub fn automatic(source: &Model, target: &Model) -> Self {
-        // Where a model has skins, only their joints take part (glTF mesh nodes are bones
-        // too, often named like the joints they hang from).
-        let canon = |m: &Model| -> Vec<Option<&'static str>> {
-            let joint =
-                |b: usize| m.skins.is_empty() || m.skins.iter().any(|s| s.joints.contains(&b));
-            m.skeleton
-                .names
-                .iter()
-                .enumerate()
-                .map(|(b, n)| crate::humanoid::canonical(n).filter(|_| joint(b)))
-                .collect()
-        };
-        let (cs, ct) = (canon(source), canon(target));
-        let mut pairs = Vec::new();
-        for (ti, c) in ct.iter().enumerate() {
-            let Some(c) = c else { continue };
-            if let Some(si) = cs.iter().position(|x| x.as_ref() == Some(c)) {
-                pairs.push((ti, si));
-            }
-        }
-        Self { pairs }
-    }
-
-    /// The source bone target bone `t` follows, if mapped.
-    pub fn source_of(&self, t: usize) -> Option<usize> {
-        self.pairs.iter().find(|p| p.0 == t).map(|p| p.1)
-    }
-}
-
-/// The bone named `name`, preferring a skin joint where several bones have the name.
-fn find_joint(m: &Model, name: &str) -> Option<usize> {
-    let named = |b: &usize| m.skeleton.names[*b] == name;
-    let joint = (0..m.skeleton.len())
-        .filter(named)
-        .find(|b| m.skins.iter().any(|s| s.joints.contains(b)));
-    joint.or_else(|| (0..m.skeleton.len()).find(named))
 }
 
 /// How the root's motion is scaled onto the target.
@@ -145,17 +82,23 @@ fn model_rotations(parents: &[Option<usize>], locals: &[crate::Transform], out: 
     }
 }
 
-/// The ratio of the target root's rest height to the source root's (1 where either is at
-/// or below the ground).
+/// The ratio of the target's hip height to the source's, each along its own up axis (1
+/// where either is unknown).
 pub fn hip_ratio(source: &Model, target: &Model, map: &BoneMap) -> f32 {
     let Some(&(t, s)) = root_pair(target, map) else {
         return 1.0;
     };
-    let (hs, ht) = (
-        rest_model(source)[s].w_axis.y,
-        rest_model(target)[t].w_axis.y,
+    let (rest_s, rest_t) = (rest_model(source), rest_model(target));
+    let (lm_s, lm_t) = (
+        Landmarks::named(source),
+        Landmarks::mapped(source, target, map),
     );
-    if hs > 1e-6 && ht > 1e-6 { ht / hs } else { 1.0 }
+    let hs = hip_height(&rest_s, s, &lm_s, frame::up(&rest_s, &lm_s));
+    let ht = hip_height(&rest_t, t, &lm_t, frame::up(&rest_t, &lm_t));
+    match (hs, ht) {
+        (Some(hs), Some(ht)) => ht / hs,
+        _ => 1.0,
+    }
 }
 
 /// The mapped pair whose target bone is shallowest (the root of the motion).
@@ -169,66 +112,6 @@ fn root_pair<'a>(target: &Model, map: &'a BoneMap) -> Option<&'a (usize, usize)>
         d
     };
     map.pairs.iter().min_by_key(|p| (depth(p.0), p.0))
-}
-
-/// The target bones mapped to the source's left and right upper legs and upper arms.
-fn mapped_limbs(source: &Model, map: &BoneMap) -> Vec<(usize, usize)> {
-    let find = |c: &str| {
-        map.pairs
-            .iter()
-            .find(|(_, s)| crate::humanoid::canonical(&source.skeleton.names[*s]) == Some(c))
-            .map(|p| p.0)
-    };
-    [
-        ("upper_leg_l", "upper_leg_r"),
-        ("upper_arm_l", "upper_arm_r"),
-    ]
-    .iter()
-    .filter_map(|(l, r)| Some((find(l)?, find(r)?)))
-    .collect()
-}
-
-/// [`facing`] of `m` posed by model matrices `mats`, from the bones `limbs` (left, right)
-/// first, then its own names, then its convention.
-fn facing_with(m: &Model, mats: &[Mat4], limbs: &[(usize, usize)]) -> Vec3 {
-    for &(l, r) in limbs {
-        let across = mats[l].w_axis.truncate() - mats[r].w_axis.truncate();
-        let f = across.cross(Vec3::Y);
-        let f = Vec3::new(f.x, 0.0, f.z);
-        if f.length() > 1e-6 {
-            return f.normalize();
-        }
-    }
-    facing(m, mats)
-}
-
-/// The horizontal direction a humanoid faces in the pose of model matrices `rest`: across
-/// its hips (or shoulders) from right to left, crossed with +Y; by its file's convention
-/// where it has neither pair by name (−Z for left-handed M3D numbers, +Z for glTF and BVH).
-pub fn facing(m: &Model, rest: &[Mat4]) -> Vec3 {
-    let find = |c: &str| {
-        m.skeleton
-            .names
-            .iter()
-            .position(|n| crate::humanoid::canonical(n) == Some(c))
-    };
-    for (l, r) in [
-        ("upper_leg_l", "upper_leg_r"),
-        ("upper_arm_l", "upper_arm_r"),
-    ] {
-        if let (Some(l), Some(r)) = (find(l), find(r)) {
-            let across = rest[l].w_axis.truncate() - rest[r].w_axis.truncate();
-            let f = across.cross(Vec3::Y);
-            let f = Vec3::new(f.x, 0.0, f.z);
-            if f.length() > 1e-6 {
-                return f.normalize();
-            }
-        }
-    }
-    match m.handedness {
-        crate::Handedness::Left => -Vec3::Z,
-        crate::Handedness::Right => Vec3::Z,
-    }
 }
 
 /// Every key time of the clip's channels, sorted, without repeats.
@@ -275,9 +158,11 @@ pub fn retarget(
     let mut rest_rot_t = vec![Quat::IDENTITY; sk_t.len()];
     model_rotations(&sk_s.parents, &sk_s.rest, &mut rest_rot_s);
     model_rotations(&sk_t.parents, &sk_t.rest, &mut rest_rot_t);
-    // The first mapped child of each target bone, for its segment direction.
-    let child_of = |t: usize| {
-        map.pairs
+    // The mapped children of each target bone (through unmapped bones between), for its
+    // segment directions; the first (smallest index) is aligned exactly.
+    let children_of = |t: usize| -> Vec<(usize, usize)> {
+        let mut c: Vec<(usize, usize)> = map
+            .pairs
             .iter()
             .filter(|(c, _)| {
                 let mut p = sk_t.parents[*c];
@@ -292,24 +177,21 @@ pub fn retarget(
                 }
                 false
             })
-            .min_by_key(|(c, _)| *c)
             .copied()
+            .collect();
+        c.sort_unstable();
+        c
     };
-    // Motion is turned (about +Y) from the way the source faces to the way the target's
-    // rest pose does (F), then to the way the target faces when it plays its own first clip
-    // (G: a bind pose may face away from the model's animations, as the book's soldier's
-    // does). The target's legs and arms are found through the map.
-    let around_y = |a: Vec3, b: Vec3| {
-        if a.dot(b) < -0.999 {
-            Quat::from_rotation_y(std::f32::consts::PI)
-        } else {
-            Quat::from_rotation_arc(a, b)
-        }
-    };
-    let limbs = mapped_limbs(source, map);
-    let fs = facing(source, &rest_s);
-    let ft = facing_with(target, &rest_t, &limbs);
-    let turn = around_y(fs, ft);
+    // Motion is turned from the source's character frame to the target's rest frame (T),
+    // then to the target's frame when it plays its own first clip (G: a bind pose may face
+    // away from the model's animations, as the book's soldier's does). The target's legs,
+    // feet and arms are found through the map.
+    let (lm_s, lm_t) = (
+        Landmarks::named(source),
+        Landmarks::mapped(source, target, map),
+    );
+    let frame_t = frame(target, &rest_t, &lm_t);
+    let turn = (frame_t * frame(source, &rest_s, &lm_s).inverse()).normalize();
     let play = match target.clips.first() {
         Some(c) => {
             let mut locals = sk_t.rest.clone();
@@ -318,22 +200,26 @@ pub fn retarget(
             }
             let mut m = vec![Mat4::IDENTITY; sk_t.len()];
             let _ = local_to_model(&sk_t.parents, &locals, Mat4::IDENTITY, &mut m);
-            around_y(ft, facing_with(target, &m, &limbs))
+            (frame(target, &m, &lm_t) * frame_t.inverse()).normalize()
         }
         None => Quat::IDENTITY,
     };
+    let up_t = (play * frame_t) * Vec3::Y;
+    let seg = |m: &[Mat4], a: usize, b: usize| m[b].w_axis.truncate() - m[a].w_axis.truncate();
     // Per mapped bone: A · Rt₀ (the aligned rest) and Rs₀⁻¹.
     let mut aligned = vec![Quat::IDENTITY; sk_t.len()];
     let mut src_rest_inv = vec![Quat::IDENTITY; sk_t.len()];
     for &(t, s) in &map.pairs {
-        let mut a = Quat::IDENTITY;
-        if let Some((ct, cs)) = child_of(t) {
-            let dt = rest_t[ct].w_axis.truncate() - rest_t[t].w_axis.truncate();
-            let ds = rest_s[cs].w_axis.truncate() - rest_s[s].w_axis.truncate();
-            if dt.length_squared() > 1e-12 && ds.length_squared() > 1e-12 {
-                a = Quat::from_rotation_arc(dt.normalize(), (turn * ds).normalize());
-            }
-        }
+        let children = children_of(t);
+        let dirs: Vec<(Vec3, Vec3)> = children
+            .iter()
+            .map(|&(ct, cs)| (seg(&rest_t, t, ct), turn * seg(&rest_s, s, cs)))
+            .filter(|(dt, ds)| dt.length_squared() > 1e-12 && ds.length_squared() > 1e-12)
+            .collect();
+        let a = match dirs.split_first() {
+            Some((&(dt, ds), rest)) => align(dt, ds, rest),
+            None => Quat::IDENTITY,
+        };
         aligned[t] = (a * rest_rot_t[t]).normalize();
         src_rest_inv[t] = rest_rot_s[s].inverse();
     }
@@ -372,11 +258,8 @@ pub fn retarget(
                     let disp = play
                         * turn
                         * (src_model[s].w_axis.truncate() - rest_s[s].w_axis.truncate());
-                    let disp = Vec3::new(
-                        disp.x * root.horizontal,
-                        disp.y * root.vertical,
-                        disp.z * root.horizontal,
-                    );
+                    let v = disp.dot(up_t);
+                    let disp = (disp - up_t * v) * root.horizontal + up_t * v * root.vertical;
                     let want = rest_t[b].w_axis.truncate() + disp;
                     let parent = sk_t.parents[b].map_or(Mat4::IDENTITY, |p| tgt_model[p]);
                     locals[b].translation = parent.inverse().transform_point3(want);
@@ -412,4 +295,23 @@ pub fn retarget(
         tracks,
         morph: Vec::new(),
     })
+}
+
+/// The rotation taking direction `dt` onto `ds` (the shortest arc), then twisting about `ds`
+/// so that the other pairs' first directions best fit their second (the weighted mean angle
+/// about `ds`, as seen across it).
+fn align(dt: Vec3, ds: Vec3, others: &[(Vec3, Vec3)]) -> Quat {
+    let (dt, n) = (dt.normalize(), ds.normalize());
+    let arc = Quat::from_rotation_arc(dt, n);
+    let (mut sin, mut cos) = (0.0, 0.0);
+    for &(t, s) in others {
+        let t = arc * t;
+        let (t, s) = (t - n * t.dot(n), s - n * s.dot(n));
+        sin += n.dot(t.cross(s));
+        cos += t.dot(s);
+    }
+    if sin.abs() + cos.abs() < 1e-12 {
+        return arc;
+    }
+    (Quat::from_axis_angle(n, f32::atan2(sin, cos)) * arc).normalize()
 }
