@@ -48,6 +48,12 @@ fn joints(m: &sinew::Model, t: f32) -> Vec<glam::Vec3> {
     f.model.iter().map(|x| x.w_axis.truncate()).collect()
 }
 
+/// `p` turned 180° about +Y, as an M3D-convention model (the demo) is when written as glTF
+/// (`sinew_formats::convert`'s module note).
+fn half(p: glam::Vec3) -> glam::Vec3 {
+    glam::Vec3::new(-p.x, p.y, -p.z)
+}
+
 fn the_demo_onto_itself_is_its_own_motion() -> Outcome {
     let d = temp("self");
     let (ok, err) = sinew(
@@ -68,7 +74,8 @@ fn the_demo_onto_itself_is_its_own_motion() -> Outcome {
     for k in 0..=6 {
         let t = t0 + (t1 - t0) * k as f32 / 6.0;
         for (a, b) in joints(&demo_walk, t).iter().zip(joints(&out, t)) {
-            assert!((*a - b).length() < 1e-5, "t={t}: {a} vs {b}");
+            let a = half(*a);
+            assert!((a - b).length() < 1e-5, "t={t}: {a} vs {b}");
         }
     }
     // Through BVH: the demo's walk written by convert, retargeted back onto the demo.
@@ -88,8 +95,9 @@ fn the_demo_onto_itself_is_its_own_motion() -> Outcome {
             .zip(joints(&back, t - t0))
             .enumerate()
         {
+            let a = half(*a);
             assert!(
-                (*a - b).length() < 1e-4,
+                (a - b).length() < 1e-4,
                 "via BVH t={t} bone {i}: {a} vs {b}"
             );
         }

@@ -7,8 +7,15 @@
 //! normals, tangents, negate x, y of quaternions, conjugate matrices by diag(1, 1, −1), flip
 //! the winding), applied to that left-handed space, undoes the book's mirror exactly. Composed
 //! on the raw numbers it leaves positions, normals, tangents, quaternions and matrices as
-//! they are and only **flips the triangle winding**. So the converted character faces and
-//! moves as in the book, and its triangles face along their normals as glTF expects.
+//! they are and only **flips the triangle winding**.
+//!
+//! **Facing.** M3D characters face −Z in those numbers (the book's camera looks at the
+//! soldier's front from −Z), while the front of a glTF asset faces +Z (glTF 2.0, §3.4). So
+//! a conversion also **turns the model 180° about +Y**: x and z of positions, normals,
+//! tangents and translations negated, x and z of quaternions negated, matrices conjugated
+//! by diag(−1, 1, −1). That is a rotation (no mirror: left stays left), exact in f32 (sign
+//! flips only), and its own inverse, so M3D → glTF → M3D gives the same numbers back. The
+//! converted character is drawn from the front by sinew, three.js and any glTF viewer.
 
 use glam::{Mat4, Vec3, Vec4};
 use sinew::pose::local_to_model;
@@ -24,11 +31,47 @@ fn flip_winding(model: &mut Model) {
     }
 }
 
-/// An M3D-convention model in glTF's convention (see the module note: flips the winding).
+/// Turns the whole model 180° about +Y (see the module note): every local transform,
+/// key, inverse bind matrix, vertex and morph offset conjugated by `D = diag(−1, 1, −1)`, so
+/// that model-space results become `D · M · D` and skinned vertices `D · v`.
+pub fn turn_half(model: &mut Model) {
+    let v = |p: Vec3| Vec3::new(-p.x, p.y, -p.z);
+    let q = |r: glam::Quat| glam::Quat::from_xyzw(-r.x, r.y, -r.z, r.w);
+    let d = Mat4::from_diagonal(Vec4::new(-1.0, 1.0, -1.0, 1.0));
+    for r in &mut model.skeleton.rest {
+        r.translation = v(r.translation);
+        r.rotation = q(r.rotation);
+    }
+    for c in &mut model.clips {
+        for t in &mut c.tracks {
+            t.translation.values.iter_mut().for_each(|x| *x = v(*x));
+            t.rotation.values.iter_mut().for_each(|x| *x = q(*x));
+        }
+    }
+    for s in &mut model.skins {
+        s.inverse_binds.iter_mut().for_each(|m| *m = d * *m * d);
+    }
+    for m in &mut model.meshes {
+        m.positions.iter_mut().for_each(|x| *x = v(*x));
+        m.normals.iter_mut().for_each(|x| *x = v(*x));
+        m.tangents
+            .iter_mut()
+            .for_each(|t| *t = v(t.truncate()).extend(t.w));
+        for t in &mut m.morph_targets {
+            t.positions.iter_mut().for_each(|x| *x = v(*x));
+            t.normals.iter_mut().for_each(|x| *x = v(*x));
+            t.tangents.iter_mut().for_each(|x| *x = v(*x));
+        }
+    }
+}
+
+/// An M3D-convention model in glTF's convention (see the module note: flips the winding and
+/// turns the model to face +Z).
 pub fn to_right_handed(model: &Model) -> Model {
     let mut m = model.clone();
     if m.handedness == Handedness::Left {
         flip_winding(&mut m);
+        turn_half(&mut m);
         m.handedness = Handedness::Right;
     }
     m
@@ -39,6 +82,7 @@ pub fn to_left_handed(model: &Model) -> Model {
     let mut m = model.clone();
     if m.handedness == Handedness::Right {
         flip_winding(&mut m);
+        turn_half(&mut m);
         m.handedness = Handedness::Left;
     }
     m
