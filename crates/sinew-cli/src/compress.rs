@@ -5,9 +5,9 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use sinew::Model;
 use sinew::compress::{Report, Settings, compress};
 use sinew::compressed::CompressedClip;
-use sinew::{Handedness, Model};
 
 /// Options of `sinew compress`.
 pub struct Args<'a> {
@@ -19,56 +19,12 @@ pub struct Args<'a> {
     pub json: bool,
 }
 
-/// The model's height in its own units: the vertical extent of its meshes in the rest pose
-/// (skinned vertices placed by their first joint), or of the skeleton without a mesh.
-pub fn height(model: &Model) -> f32 {
-    let mut to_root = vec![glam::Mat4::IDENTITY; model.skeleton.len()];
-    let _ = sinew::pose::local_to_model(
-        &model.skeleton.parents,
-        &model.skeleton.rest,
-        glam::Mat4::IDENTITY,
-        &mut to_root,
-    );
-    let (mut lo, mut hi) = (f32::MAX, f32::MIN);
-    for m in &model.meshes {
-        let skin = m.skin.and_then(|s| model.skins.get(s));
-        for (v, p) in m.positions.iter().enumerate() {
-            let place = match (skin, m.joints.get(v)) {
-                (Some(s), Some(j)) => s
-                    .joints
-                    .get(j[0] as usize)
-                    .and_then(|&b| Some(*to_root.get(b)? * *s.inverse_binds.get(j[0] as usize)?)),
-                _ => m.node.and_then(|n| to_root.get(n).copied()),
-            };
-            let y = place.unwrap_or(glam::Mat4::IDENTITY).transform_point3(*p).y;
-            lo = lo.min(y);
-            hi = hi.max(y);
-        }
-    }
-    if lo > hi {
-        for m in &to_root {
-            lo = lo.min(m.w_axis.y);
-            hi = hi.max(m.w_axis.y);
-        }
-    }
-    if lo < hi { hi - lo } else { 1.8 }
-}
-
-/// Whether the defaults are metres (glTF of a plausible height, 5 cm to 20 m) or scaled to
-/// the model's height (M3D, which has no unit, and glTF models far outside that, such as
-/// Fox.glb, about 150 units long: centimetres).
-pub fn in_metres(model: &Model) -> bool {
-    model.handedness == Handedness::Right && (0.05..=20.0).contains(&height(model))
-}
+pub use sinew::compress::{height, in_metres};
 
 /// Settings for `model`: the metre defaults for metre-scale glTF; otherwise scaled to the
 /// model's height as if it were 1.8 m tall (see [`in_metres`]).
 pub fn settings(model: &Model, tolerance: Option<f32>, shell: Option<f32>) -> Settings {
-    let mut s = if in_metres(model) {
-        Settings::default()
-    } else {
-        Settings::for_height(height(model))
-    };
+    let mut s = Settings::for_model(model);
     if let Some(t) = tolerance {
         s.tolerance = t;
         s.mesh_tolerance = Some(2.0 * t);

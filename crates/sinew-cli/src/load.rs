@@ -71,37 +71,24 @@ pub fn load_runtime(path: Option<&Path>) -> Result<Loaded> {
     })
 }
 
-/// Loads a model by extension; `None` or `demo` gives the built-in character.
+/// Loads a model by extension ([`sinew_formats::load`]) and prints what the loader noted;
+/// `None` or `demo` gives the built-in character.
 pub fn load(path: Option<&Path>) -> Result<Model> {
     let Some(path) = path.filter(|p| p.as_os_str() != "demo") else {
         return Ok(demo::build());
     };
-    match extension(path).as_str() {
-        "snw" => Ok(sinew_formats::read_snw_file(path)?.model_with_clips()),
-        "m3d" => Ok(sinew_formats::read_m3d_file(path)?),
-        "bvh" => {
-            let m = sinew_formats::read_bvh_file(path)?;
-            for w in &m.warnings {
-                eprintln!("note: {}: {w}", path.display());
-            }
-            Ok(m)
+    let m = sinew_formats::load(path)?;
+    let kind = match sinew_formats::Format::of(path)? {
+        sinew_formats::Format::Bvh => "note",
+        _ => "warning",
+    };
+    let mut seen = std::collections::HashSet::new();
+    for w in &m.warnings {
+        if seen.insert(w) {
+            eprintln!("{kind}: {}: {w}", path.display());
         }
-        "gltf" | "glb" => {
-            let m = sinew_formats::read_gltf_file(path)?;
-            for w in &m.warnings {
-                eprintln!("warning: {}: {w}", path.display());
-            }
-            Ok(m)
-        }
-        "" => bail!(
-            "{}: the file name has no extension to tell its format (expected .m3d, .gltf, .glb, .snw or .bvh)",
-            path.display()
-        ),
-        other => bail!(
-            "{}: unknown model format '.{other}' (expected .m3d, .gltf, .glb, .snw or .bvh)",
-            path.display()
-        ),
     }
+    Ok(m)
 }
 
 /// What a saved file holds: vertices, bones, clips.
@@ -111,89 +98,22 @@ pub struct Written {
     pub clips: usize,
 }
 
-impl Written {
-    fn of(m: &Model) -> Self {
-        Self {
-            vertices: m.vertex_count(),
-            bones: m.skeleton.len(),
-            clips: m.clips.len(),
-        }
-    }
-}
-
-/// Saves a model by extension, converting conventions where the format needs it; prints
-/// what the conversion changed or dropped and returns what the file holds.
+/// Saves a model by extension ([`sinew_formats::save`], converting conventions where the
+/// format needs it); prints what the conversion changed, computed or dropped and the files
+/// written beside it, and returns what the file holds.
 pub fn save(model: &Model, path: &Path) -> Result<Written> {
-    match extension(path).as_str() {
-        "m3d" => {
-            let direct = model.handedness == sinew::Handedness::Left
-                && sinew_formats::write_m3d(model).is_ok();
-            if direct {
-                sinew_formats::write_m3d_file(model, path)?;
-                return Ok(Written::of(model));
-            }
-            let (m3d, notes) = sinew_formats::convert::prepare_for_m3d(model)
-                .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-            eprintln!(
-                "note: glTF (right-handed) -> M3D: triangle winding flipped (see sinew_formats::convert)"
-            );
-            for n in notes {
-                eprintln!("note: {n}");
-            }
-            sinew_formats::write_m3d_file(&m3d, path)?;
-            Ok(Written::of(&m3d))
-        }
-        "glb" => {
-            if model.handedness == sinew::Handedness::Left {
-                eprintln!(
-                    "note: M3D (left-handed) -> glTF: triangle winding flipped (see sinew_formats::convert)"
-                );
-            }
-            let right = sinew_formats::convert::to_right_handed(model);
-            for w in sinew_formats::write_glb_file(&right, path)? {
-                eprintln!("warning: {w}");
-            }
-            Ok(Written::of(&right))
-        }
-        "snw" => {
-            let (clips, _) = crate::compress::compress_all(model, None, None, None)?;
-            let mut runtime = model.clone();
-            runtime.clips.clear();
-            sinew_formats::write_snw_file(&runtime, &clips, path)?;
-            Ok(Written::of(model))
-        }
-        "bvh" => {
-            if model.clips.is_empty() {
-                bail!(
-                    "{}: BVH holds a motion: the model has no clip to write",
-                    path.display()
-                );
-            }
-            if model.clips.len() > 1 {
-                eprintln!(
-                    "note: BVH holds one motion: clip 0 ('{}') written, {} others left out",
-                    model.clips[0].name,
-                    model.clips.len() - 1
-                );
-            }
-            if !model.meshes.is_empty() {
-                eprintln!("note: BVH holds no mesh: the skeleton and its motion only");
-            }
-            let right = sinew_formats::convert::to_right_handed(model);
-            for n in sinew_formats::write_bvh_file(&right, 0, None, path)? {
-                eprintln!("note: {n}");
-            }
-            Ok(Written {
-                vertices: 0,
-                bones: model.skeleton.len(),
-                clips: 1,
-            })
-        }
-        other => bail!(
-            "{}: cannot write format '.{other}' (expected .m3d, .glb, .snw or .bvh)",
-            path.display()
-        ),
+    let saved = sinew_formats::save(model, path)?;
+    for n in &saved.notes {
+        eprintln!("note: {n}");
     }
+    for f in &saved.files {
+        eprintln!("wrote {}", f.display());
+    }
+    Ok(Written {
+        vertices: saved.vertices,
+        bones: saved.bones,
+        clips: saved.clips,
+    })
 }
 
 /// `sinew convert [INPUT] OUTPUT`: with one path (the demo character is written) an

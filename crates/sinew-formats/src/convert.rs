@@ -265,6 +265,28 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
         } else {
             m
         };
+        let lacks = [
+            m.normals.is_empty(),
+            m.tangents.is_empty(),
+            m.uvs.is_empty(),
+        ];
+        // M3D stores a normal and a tangent per vertex: where the source has none, smooth
+        // ones (the triangles' winding is M3D's by now: clockwise fronts).
+        let framed;
+        let m: &Mesh = if m.normals.is_empty() || m.tangents.is_empty() {
+            let mut c = m.clone();
+            if c.normals.is_empty() {
+                c.normals = sinew::surface::smooth_normals(&c.positions, &c.indices, false).into();
+            }
+            if c.tangents.is_empty() {
+                c.tangents =
+                    sinew::surface::tangents(&c.positions, &c.normals, &c.uvs, &c.indices).into();
+            }
+            framed = c;
+            &framed
+        } else {
+            m
+        };
         // Skinned glTF results are in the mesh node's space; model space is what M3D skins to.
         // jointWorld * IBM * v does not depend on the node, so positions stay as they are.
         for v in 0..n {
@@ -312,14 +334,7 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
                 out.weights.push([inf[0].1, inf[1].1, inf[2].1, inf[3].1]);
             }
         }
-        for (k, missing) in [
-            m.normals.is_empty(),
-            m.tangents.is_empty(),
-            m.uvs.is_empty(),
-        ]
-        .into_iter()
-        .enumerate()
-        {
+        for (k, missing) in lacks.into_iter().enumerate() {
             if missing {
                 filled[k].push(m.name.clone());
             }
@@ -352,10 +367,11 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
             "{over4} vertices had more than 4 influences: kept the 4 largest, renormalised"
         ));
     }
-    for (names, what) in filled
-        .iter()
-        .zip(["normals", "tangents", "texture coordinates"])
-    {
+    for (names, what) in filled.iter().zip([
+        "normals, computed smooth ones (angle-weighted, shared where positions meet)",
+        "tangents, computed from the texture coordinates",
+        "texture coordinates, written as zeros",
+    ]) {
         if !names.is_empty() {
             let shown: Vec<&str> = names.iter().take(4).map(String::as_str).collect();
             let more = if names.len() > 4 {
@@ -364,17 +380,11 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
                 String::new()
             };
             notes.push(format!(
-                "{} meshes have no {what}, written as zeros: {}{more}",
+                "{} meshes have no {what}: {}{more}",
                 names.len(),
                 shown.join(", ")
             ));
         }
-    }
-    if !src.images.is_empty() {
-        notes.push(format!(
-            "{} embedded images are not written (M3D names texture files only)",
-            src.images.len()
-        ));
     }
     if let Some(i) = out.indices.iter().find(|i| **i > u16::MAX as u32) {
         return Err(ConvertError::Unsupported(format!(
@@ -476,6 +486,8 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
         meshes: vec![out],
         materials,
         clips,
+        images: src.images.clone(),
+        asset: src.asset.clone(),
         ..Model::default()
     };
     model

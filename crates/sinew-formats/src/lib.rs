@@ -14,22 +14,37 @@
 //! assert_eq!(*back.meshes[0].positions, *model.meshes[0].positions);
 //! # Ok::<(), sinew_formats::M3dError>(())
 //! ```
-//! Files by path (their textures and buffers are read only from beside them):
+//! Files by path, the format picked by the extension ([`load`], [`save`]; textures and
+//! buffers are read only from beside the file):
 //! ```no_run
-//! let fox = sinew_formats::read_gltf_file(std::path::Path::new("Fox.glb"))?;
-//! let soldier = sinew_formats::read_m3d_file(std::path::Path::new("soldier.m3d"))?;
-//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! let fox = sinew_formats::load("Fox.glb")?;
+//! let soldier = sinew_formats::load("soldier.m3d")?;
+//! sinew_formats::save(&fox, "fox.m3d")?; // converted: winding, facing, files beside it
+//! # Ok::<(), sinew_formats::FormatError>(())
 //! ```
+//!
+//! Cargo features (all on by default): `gltf`, `bvh`, `snw` and `textures` (PNG, JPEG and
+//! DDS decoding, [`texture`]); M3D is always built, so an M3D-only user builds neither glTF
+//! nor image decoding (`default-features = false`).
 
+#[cfg(feature = "bvh")]
 pub mod bvh;
 pub mod convert;
 pub mod file;
+pub mod format;
+#[cfg(feature = "gltf")]
 pub mod gltf;
 pub mod m3d;
+#[cfg(feature = "snw")]
 pub mod snw;
+#[cfg(feature = "textures")]
 pub mod texture;
 
+#[cfg(feature = "bvh")]
 pub use bvh::{BvhError, BvhErrorKind, read_bvh, read_bvh_file, write_bvh, write_bvh_file};
+pub use format::{Format, FormatError, Saved, load, save};
+#[cfg(feature = "gltf")]
 pub use gltf::{GltfError, GltfErrorKind, read_gltf, read_gltf_file, write_glb, write_glb_file};
 pub use m3d::{M3dError, M3dErrorKind, read_m3d, read_m3d_file, write_m3d, write_m3d_file};
+#[cfg(feature = "snw")]
 pub use snw::{Snw, SnwError, SnwErrorKind, read_snw, read_snw_file, write_snw, write_snw_file};

@@ -130,6 +130,12 @@ fn facing_fraction(m: &Model) -> f64 {
     if n == 0 { 1.0 } else { along as f64 / n as f64 }
 }
 
+/// `p` turned 180° about +Y, as conversions between the M3D and glTF conventions turn
+/// models (M3D characters face −Z, glTF ones +Z).
+fn half(p: Vec3) -> Vec3 {
+    Vec3::new(-p.x, p.y, -p.z)
+}
+
 fn soldier_like_round_trip(m: &Model, what: &str) {
     // M3D → glTF: triangles must face along their normals (counter-clockwise front faces).
     let right = to_right_handed(m);
@@ -163,10 +169,11 @@ fn soldier_like_round_trip(m: &Model, what: &str) {
                 model_space(&back, &f2),
             );
             for v in 0..p0.len() {
+                // glTF's copy is turned to face +Z; the M3D one back (see `convert`).
                 assert!(
-                    (p0[v] - p1[v]).abs().max_element() <= tol,
+                    (half(p0[v]) - p1[v]).abs().max_element() <= tol,
                     "{what} glb t={t} v{v}: {} vs {}",
-                    p0[v],
+                    half(p0[v]),
                     p1[v]
                 );
                 assert!(
@@ -199,11 +206,8 @@ fn gltf_to_m3d_keeps_the_animation() -> Outcome {
         let m = read_m3d("converted.m3d", write_m3d(&m).unwrap().as_bytes()).unwrap();
         // glTF assets face along their normals; the M3D conversion turns them to M3D's winding.
         assert!(facing_fraction(&g) > 0.9, "{rel}: {}", facing_fraction(&g));
-        assert!(
-            facing_fraction(&m) < 0.1 || m.meshes[0].normals.iter().all(|n| *n == Vec3::ZERO),
-            "{rel}: {}",
-            facing_fraction(&m)
-        );
+        // Computed normals (where the file has none) face the way M3D's winding does too.
+        assert!(facing_fraction(&m) < 0.1, "{rel}: {}", facing_fraction(&m));
         let (mut fg, mut fm) = (Frame::new(&g), Frame::new(&m));
         let fg_rig = sinew::Rig::new(&g);
         let fm_rig = sinew::Rig::new(&m);
@@ -222,7 +226,7 @@ fn gltf_to_m3d_keeps_the_animation() -> Outcome {
                 let worst = a
                     .iter()
                     .zip(&b)
-                    .map(|(x, y)| (*x - *y).abs().max_element())
+                    .map(|(x, y)| (half(*x) - *y).abs().max_element())
                     .fold(0.0, f32::max);
                 assert!(
                     worst <= tol,

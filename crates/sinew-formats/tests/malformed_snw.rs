@@ -95,8 +95,8 @@ fn every_malformed_file_gives_its_located_error() {
         ),
         (
             "version",
-            Box::new(|b| set(b, 4, 3)),
-            e("version", 4..5, "version 3"),
+            Box::new(|b| set(b, 4, sinew_formats::snw::VERSION + 1)),
+            e("version", 4..5, "version 4"),
         ),
         (
             "too many sections",

@@ -153,6 +153,7 @@ pub mod root_motion;
 pub mod sample;
 pub mod skeleton;
 pub mod skin;
+pub mod surface;
 pub mod transform;
 
 pub use clip::{Channel, Clip, ClipError, Interpolation, KeyError, Track};
@@ -161,7 +162,7 @@ pub use error::JobError;
 pub use frame::Frame;
 pub use mesh::{Mesh, MeshError, Shared, Subset};
 pub use mixer::Mixer;
-pub use model::{Handedness, Image, Material, Model, ModelError, Skin, SkinError};
+pub use model::{Asset, Handedness, Image, Material, Model, ModelError, Skin, SkinError};
 pub use player::{LoopMode, Player, Step};
 pub use rig::Rig;
 pub use skeleton::{Skeleton, SkeletonError};

@@ -69,6 +69,16 @@ impl Default for Material {
     }
 }
 
+/// What a file says about itself, which conversions must keep: the attribution a licence
+/// such as CC-BY requires, and free-form data for other tools.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Asset {
+    /// Copyright and attribution (glTF `asset.copyright`).
+    pub copyright: Option<String>,
+    /// Application data (glTF `asset.extras`), as JSON text.
+    pub extras: Option<String>,
+}
+
 /// An encoded image carried inside the model file (glTF); materials name it by `name`.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Image {
@@ -175,6 +185,8 @@ pub struct Model {
     pub bone_nodes: Vec<usize>,
     /// What the loader skipped or changed, one line each (shown by `sinew info`).
     pub warnings: Vec<String>,
+    /// What the file says about itself (attribution), kept through conversions.
+    pub asset: Asset,
 }
 
 impl Model {

@@ -489,6 +489,14 @@ pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, G
             root[key] = Value::Array(v);
         }
     };
+    if let Some(c) = &model.asset.copyright {
+        root["asset"]["copyright"] = Value::String(c.clone());
+    }
+    if let Some(e) = &model.asset.extras {
+        // Kept as it came; text that is not JSON (written by hand into the model) as a string.
+        root["asset"]["extras"] =
+            serde_json::from_str(e).unwrap_or_else(|_| Value::String(e.clone()));
+    }
     put(&mut root, "meshes", meshes);
     put(&mut root, "skins", skins);
     put(&mut root, "materials", materials);

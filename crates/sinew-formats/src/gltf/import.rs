@@ -558,6 +558,15 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
         images,
         bone_nodes,
         warnings,
+        asset: sinew::Asset {
+            copyright: doc.as_json().asset.copyright.clone(),
+            extras: doc
+                .as_json()
+                .asset
+                .extras
+                .as_ref()
+                .map(|e| e.get().to_string()),
+        },
     };
     model
         .validate()

@@ -9,9 +9,11 @@
 
 mod lexer;
 mod read;
+mod sidecar;
 mod write;
 
 pub use read::{read_m3d, read_m3d_file};
+pub use sidecar::{asset_path, write_m3d_with_files};
 pub use write::{write_m3d, write_m3d_file};
 
 /// What kind of M3D error (each carries the detail for the message).

@@ -18,12 +18,17 @@ fn capacity(count: usize, remaining: usize, min_bytes: usize) -> usize {
     count.min(remaining / min_bytes + 1)
 }
 
-/// Reads an M3D file from disk (the file name appears in error messages).
+/// Reads an M3D file from disk (the file name appears in error messages), with the copyright
+/// and extras of `<stem>.asset.json` beside it where present ([`super::asset_path`]), and
+/// the PNG and JPEG files its materials name, from its folder, as the model's images.
 pub fn read_m3d_file(path: &Path) -> Result<Model, M3dError> {
     let name = path.display().to_string();
     let bytes = crate::file::read_regular(path, crate::file::MAX_MODEL_BYTES)
         .map_err(|e| M3dError::whole(&name, M3dErrorKind::Io(e.to_string())))?;
-    read_m3d(&name, &bytes)
+    let mut model = read_m3d(&name, &bytes)?;
+    super::sidecar::read_asset(path, &mut model);
+    super::sidecar::read_textures(path, &mut model);
+    Ok(model)
 }
 
 fn vec3(lx: &mut Lexer, what: &str) -> Result<Vec3, M3dError> {

@@ -21,7 +21,8 @@
 //! `Morph` section per mesh with morph targets (mesh index, default weights, then per target
 //! its name and position, normal and tangent offsets) and a `ClipMorph` section per clip
 //! with morph-weight channels (clip index, then per channel node, targets, interpolation,
-//! key times and weights). Strings are indices
+//! key times and weights); since version 3 an `Asset` section (copyright and extras, as
+//! strings) where the model has them. Strings are indices
 //! into the string table; `u32::MAX` means none.
 //!
 //! Reading checks the header, every section's bounds, alignment and checksum, then every
@@ -39,8 +40,9 @@ use sinew::compressed::BlockError;
 
 /// The file's first four bytes.
 pub const MAGIC: [u8; 4] = *b"SNW\0";
-/// The format version this crate writes (it reads 1 and 2; 2 added morph targets).
-pub const VERSION: u32 = 2;
+/// The format version this crate writes (it reads 1 to 3; 2 added morph targets, 3 the
+/// asset's copyright and extras).
+pub const VERSION: u32 = 3;
 /// Sections in a file at most.
 pub const MAX_SECTIONS: usize = 1 << 16;
 /// "No string / no index".
@@ -70,6 +72,8 @@ pub enum Kind {
     Morph = 9,
     /// The morph-weight channels of one clip (version 2).
     ClipMorph = 10,
+    /// The asset's copyright and extras (version 3).
+    Asset = 11,
 }
 
 impl Kind {
@@ -85,6 +89,7 @@ impl Kind {
             8 => Kind::Clip,
             9 => Kind::Morph,
             10 => Kind::ClipMorph,
+            11 => Kind::Asset,
             _ => return None,
         })
     }

@@ -214,6 +214,14 @@ pub fn write_snw(model: &Model, clips: &[CompressedClip]) -> Result<Vec<u8>, Snw
         sections.push((Kind::Morph, w));
     }
 
+    if model.asset != sinew::Asset::default() {
+        let mut w = Words::default();
+        for s in [&model.asset.copyright, &model.asset.extras] {
+            w.u(s.as_ref().map_or(NONE, |s| strings.add(s)));
+        }
+        sections.push((Kind::Asset, w));
+    }
+
     for image in &model.images {
         let mut w = Words::default();
         w.u(strings.add(&image.name));

@@ -22,6 +22,7 @@
 mod block;
 mod encode;
 mod measure;
+mod units;
 
 use std::sync::Arc;
 
@@ -38,6 +39,7 @@ use crate::transform::Transform;
 use block::assemble;
 use encode::{Chan, Enc, segment_count, segment_frames, segment_of};
 pub use measure::ErrorStats;
+pub use units::{height, in_metres};
 
 /// Tolerance and shell distance, in the model's units.
 #[derive(Clone, Copy, Debug, PartialEq)]

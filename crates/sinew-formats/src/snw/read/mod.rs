@@ -394,6 +394,10 @@ fn read_words(words: Arc<Vec<u32>>, len: usize, file: &str) -> Result<Snw, SnwEr
             Kind::Mesh => model.meshes.push(read_mesh(&mut w)?),
             Kind::Morph => read_morph_targets(&mut w, &mut model.meshes)?,
             Kind::ClipMorph => read_clip_morph(&mut w, &mut clips)?,
+            Kind::Asset => {
+                model.asset.copyright = w.opt_string("copyright")?;
+                model.asset.extras = w.opt_string("extras")?;
+            }
             Kind::Image => {
                 let name = w.string("image name")?;
                 let mime = w.string("image type")?;
