@@ -17,7 +17,13 @@ pub const MAX_TEXTURE_BYTES: u64 = 1 << 30;
 /// Decoded textures for every map a material names; problems are warnings (the colour is
 /// used), printed to stderr.
 pub fn load_textures(model: &Model, model_path: Option<&Path>, extra: Option<&Path>) -> Textures {
-    let mut warn = |w: String| eprintln!("warning: {w}");
+    // Once per distinct cause: materials often share a missing file.
+    let mut seen = std::collections::HashSet::new();
+    let mut warn = |w: String| {
+        if seen.insert(w.clone()) {
+            eprintln!("warning: {w}");
+        }
+    };
     load_textures_within(model, model_path, extra, MAX_TEXTURE_BYTES, &mut warn)
 }
 

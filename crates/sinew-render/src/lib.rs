@@ -21,7 +21,10 @@ pub mod viewer;
 
 pub use gpu::{Gpu, RenderError};
 pub use renderer::{ModelGpu, RenderOptions, Renderer};
-pub use scene::{Camera, bounds_of_frame, bounds_over_clip, facing};
+pub use scene::{
+    Camera, DEFAULT_FOV, DEFAULT_PITCH, DEFAULT_YAW, bounds_of_frame, bounds_over_clip, facing,
+    view_direction,
+};
 pub use texture::{Image, Textures};
 /// The wgpu version the renderer is built on (for callers that record their own commands).
 pub use wgpu;

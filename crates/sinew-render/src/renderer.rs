@@ -81,6 +81,34 @@ pub struct RenderOptions {
     pub facing_debug: bool,
     /// Draw triangle edges only (where the adapter supports line polygon mode).
     pub wireframe: bool,
+    /// Background colour: sRGB-encoded red, green, blue and a straight alpha (0: a
+    /// transparent picture, whose read-back pixels carry straight alpha for PNG).
+    pub background: [f32; 4],
+}
+
+/// The default background (sRGB): a dark blue-grey.
+pub const BACKGROUND: [f32; 4] = [0.174, 0.186, 0.221, 1.0];
+
+/// An sRGB-encoded component in linear light.
+fn srgb_to_linear(c: f32) -> f32 {
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// Undoes the resolve's premultiplication where the background was (partly) transparent:
+/// edge pixels averaged with clear samples of alpha 0 get their colour back.
+fn straight_alpha(img: &mut image::RgbaImage) {
+    for p in img.pixels_mut() {
+        let a = p.0[3] as u32;
+        if a > 0 && a < 255 {
+            for c in &mut p.0[..3] {
+                *c = ((*c as u32 * 255 + a / 2) / a).min(255) as u8;
+            }
+        }
+    }
 }
 
 impl Default for RenderOptions {
@@ -92,6 +120,7 @@ impl Default for RenderOptions {
             skeleton: false,
             ground: true,
             facing_debug: false,
+            background: BACKGROUND,
         }
     }
 }
@@ -321,11 +350,15 @@ impl Renderer {
                 depth_slice: None,
                 resolve_target: resolve,
                 ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color {
-                        r: 0.16 * 0.16,
-                        g: 0.17 * 0.17,
-                        b: 0.2 * 0.2,
-                        a: 1.0,
+                    load: wgpu::LoadOp::Clear({
+                        // Premultiplied, in linear light (the target is sRGB).
+                        let [r, g, b, a] = opts.background.map(|c| c.clamp(0.0, 1.0));
+                        wgpu::Color {
+                            r: (srgb_to_linear(r) * a) as f64,
+                            g: (srgb_to_linear(g) * a) as f64,
+                            b: (srgb_to_linear(b) * a) as f64,
+                            a: a as f64,
+                        }
                     }),
                     store: wgpu::StoreOp::Store,
                 },
@@ -456,7 +489,11 @@ impl Renderer {
         opts: &RenderOptions,
     ) -> Result<image::RgbaImage, RenderError> {
         self.draw_offscreen(gpu, camera, bounds, opts);
-        self.read_target()
+        let mut img = self.read_target()?;
+        if opts.background[3] < 1.0 {
+            straight_alpha(&mut img);
+        }
+        Ok(img)
     }
 
     /// Renders `frame` of `model` (uploaded as `gpu`) to an RGBA8 image (sRGB).
@@ -470,7 +507,11 @@ impl Renderer {
         opts: &RenderOptions,
     ) -> Result<image::RgbaImage, RenderError> {
         self.render_offscreen(gpu, model, frame, camera, bounds, opts);
-        self.read_target()
+        let mut img = self.read_target()?;
+        if opts.background[3] < 1.0 {
+            straight_alpha(&mut img);
+        }
+        Ok(img)
     }
 }
 

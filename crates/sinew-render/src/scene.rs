@@ -64,6 +64,25 @@ pub fn facing(model: &Model) -> Vec3 {
     }
 }
 
+/// Default camera yaw: 20° around the character from its front toward its left (radians).
+pub const DEFAULT_YAW: f32 = 20.0 * std::f32::consts::PI / 180.0;
+/// Default camera pitch: 12° above the horizon (radians).
+pub const DEFAULT_PITCH: f32 = 12.0 * std::f32::consts::PI / 180.0;
+/// Default vertical field of view: 35° (radians).
+pub const DEFAULT_FOV: f32 = 35.0 * std::f32::consts::PI / 180.0;
+
+/// The direction from a character toward a camera `yaw` radians around it from `front`
+/// (the way it faces; positive yaw toward the character's left, `+Y × front`) and `pitch`
+/// radians above the horizon. World space, +Y up.
+pub fn view_direction(front: Vec3, yaw: f32, pitch: f32) -> Vec3 {
+    let f = Vec3::new(front.x, 0.0, front.z)
+        .try_normalize()
+        .unwrap_or(Vec3::Z);
+    let left = Vec3::Y.cross(f);
+    let h = f * yaw.cos() + left * yaw.sin();
+    (h * pitch.cos() + Vec3::Y * pitch.sin()).normalize()
+}
+
 /// A perspective camera (right-handed, +Y up, depth 0..1 as wgpu wants).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
@@ -81,20 +100,82 @@ pub struct Camera {
 
 impl Camera {
     /// Frames the box `lo..hi` from the side `front` points to (the way the character faces),
-    /// slightly from above and its right.
+    /// slightly from above and its left ([`DEFAULT_YAW`], [`DEFAULT_PITCH`]): [`Camera::fit`].
     pub fn framing(lo: Vec3, hi: Vec3, aspect: f32, front: Vec3) -> Self {
-        let center = (lo + hi) * 0.5;
+        Self::fit(
+            lo,
+            hi,
+            aspect,
+            view_direction(front, DEFAULT_YAW, DEFAULT_PITCH),
+            DEFAULT_FOV,
+            None,
+        )
+    }
+
+    /// A camera looking along `-dir` (`dir`: from the target toward the eye) with vertical
+    /// field of view `fov_y` (radians), placed so that the box `lo..hi` fills the picture
+    /// (its eight corners projected, centred, with a margin of a tenth), or at `distance`
+    /// from the box's centre where given.
+    pub fn fit(
+        lo: Vec3,
+        hi: Vec3,
+        aspect: f32,
+        dir: Vec3,
+        fov_y: f32,
+        distance: Option<f32>,
+    ) -> Self {
+        let dir = dir.try_normalize().unwrap_or(Vec3::Z);
+        let fwd = -dir;
+        let right = fwd.cross(Vec3::Y).try_normalize().unwrap_or(Vec3::X);
+        let up = right.cross(fwd);
+        let ty = (fov_y * 0.5).tan() * 0.9;
+        let tx = ty * aspect.max(1e-3);
+        let corners: Vec<Vec3> = (0..8)
+            .map(|i| {
+                Vec3::new(
+                    if i & 1 == 0 { lo.x } else { hi.x },
+                    if i & 2 == 0 { lo.y } else { hi.y },
+                    if i & 4 == 0 { lo.z } else { hi.z },
+                )
+            })
+            .collect();
         let radius = ((hi - lo) * 0.5).length().max(1e-4);
-        let fov_y = 35f32.to_radians();
-        let fit = (fov_y * 0.5).tan().min((fov_y * 0.5).tan() * aspect);
-        let dist = radius / fit * 0.92;
-        let dir = (front * 1.0 + front.cross(Vec3::Y) * -0.35 + Vec3::Y * 0.22).normalize();
+        let mut target = (lo + hi) * 0.5;
+        let need = |target: Vec3| {
+            corners
+                .iter()
+                .map(|c| {
+                    let q = *c - target;
+                    let z = q.dot(dir);
+                    (z + q.dot(right).abs() / tx).max(z + q.dot(up).abs() / ty)
+                })
+                .fold(radius * 0.5, f32::max)
+        };
+        let mut dist = distance.unwrap_or_else(|| need(target));
+        // Centre the projected box: shift the target by the middle of its extent, twice.
+        for _ in 0..2 {
+            let (mut x0, mut x1, mut y0, mut y1) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
+            for c in &corners {
+                let q = *c - target;
+                let depth = (dist - q.dot(dir)).max(1e-4 * dist);
+                let (x, y) = (q.dot(right) / depth, q.dot(up) / depth);
+                (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+            }
+            target += right * (0.5 * (x0 + x1) * dist) + up * (0.5 * (y0 + y1) * dist);
+            if distance.is_none() {
+                dist = need(target);
+            }
+        }
+        let nearest = corners
+            .iter()
+            .map(|c| dist - (*c - target).dot(dir))
+            .fold(f32::MAX, f32::min);
         Self {
-            eye: center + dir * dist,
-            target: center,
+            eye: target + dir * dist,
+            target,
             fov_y,
-            near: dist * 0.05,
-            far: dist * 4.0,
+            near: (nearest * 0.5).max(dist * 0.01),
+            far: dist + 4.0 * radius,
         }
     }
 
