@@ -244,7 +244,7 @@ pub fn run(a: Args) -> Result<()> {
         Kind::Still => 1,
         Kind::Sheet { cols, rows } => {
             let cells = (cols * rows) as usize;
-            if cells % a.directions as usize != 0 {
+            if !cells.is_multiple_of(a.directions as usize) {
                 bail!(
                     "--sheet {cols}x{rows}: {cells} cells do not split into {} directions",
                     a.directions
