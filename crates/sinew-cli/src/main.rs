@@ -68,9 +68,16 @@ enum Command {
         /// Time in seconds on the clip's own time line (repeatable; finite).
         #[arg(long = "time", required = true, allow_hyphen_values = true, value_parser = finite_f32)]
         times: Vec<f32>,
-        /// Print JSON (the only output format; accepted for clarity in scripts).
-        #[arg(long)]
+        /// Print JSON (the same as --format json).
+        #[arg(long, conflicts_with = "format")]
         json: bool,
+        /// Output: json (everything), csv (bones: local and model-space transforms) or text
+        /// (a bones table); default text on a terminal, JSON otherwise.
+        #[arg(long, value_enum)]
+        format: Option<sample::Format>,
+        /// Only this bone (repeatable); JSON then leaves out the skins and meshes.
+        #[arg(long = "bone")]
+        bones: Vec<String>,
         /// Skinning: 'lbs' (linear blend, the book's) or 'dq' (dual quaternion).
         #[arg(long, default_value = "lbs")]
         skinning: sinew::Skinning,
@@ -345,9 +352,17 @@ fn main() -> ExitCode {
             root_motion,
             root_bone,
             times,
-            json: _,
+            json,
+            format,
+            bones,
             skinning,
         } => sample::run(&sample::Args {
+            format: if json {
+                Some(sample::Format::Json)
+            } else {
+                format
+            },
+            bones: &bones,
             skinning,
             model: model.as_deref(),
             clip: clip.as_deref(),

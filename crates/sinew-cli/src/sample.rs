@@ -1,4 +1,5 @@
-//! `sinew sample`: matrices and skinned vertices at given times, as stable JSON.
+//! `sinew sample`: matrices and skinned vertices at given times, as stable JSON; or the
+//! bones as CSV rows or (on a terminal, by default) a table.
 
 use std::io::Write;
 use std::path::Path;
@@ -62,6 +63,9 @@ struct FrameOut<'a> {
 
 #[derive(Serialize)]
 struct BoneOut<'a> {
+    /// The bone's index (JSON keeps it implicit in order when every bone is listed).
+    #[serde(skip)]
+    index: usize,
     name: &'a str,
     parent: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -93,8 +97,23 @@ struct MeshOut<'a> {
     tangents: Vec<[f32; 4]>,
 }
 
+/// How `sinew sample` prints.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// Everything (bones, skins' palettes, skinned meshes) as one JSON object.
+    Json,
+    /// One row per time and bone: local and model-space transforms.
+    Csv,
+    /// A table of the bones per time (the default on a terminal).
+    Text,
+}
+
 /// What `sinew sample` was asked for.
 pub struct Args<'a> {
+    /// Output format (default: text on a terminal, JSON otherwise).
+    pub format: Option<Format>,
+    /// Only these bones (and, in JSON, no skins or meshes).
+    pub bones: &'a [String],
     /// Model path (the demo when absent).
     pub model: Option<&'a Path>,
     /// Clip name or index.
@@ -153,6 +172,56 @@ pub fn run(a: &Args) -> Result<()> {
         }
         None
     };
+    let format = a.format.unwrap_or_else(|| {
+        use std::io::IsTerminal;
+        if std::io::stdout().is_terminal() {
+            Format::Text
+        } else {
+            Format::Json
+        }
+    });
+    let mut picked = Vec::new();
+    for name in a.bones {
+        picked.push(model.skeleton.find(name).ok_or_else(|| {
+            let some: Vec<&str> = model
+                .skeleton
+                .names
+                .iter()
+                .take(12)
+                .map(String::as_str)
+                .collect();
+            anyhow!(
+                "--bone: no bone named '{name}' in {} (bones: {}{})",
+                model_name(path),
+                some.join(", "),
+                if model.skeleton.len() > 12 {
+                    ", ..."
+                } else {
+                    ""
+                }
+            )
+        })?);
+    }
+    let only = !picked.is_empty();
+    let bones: Vec<usize> = if only {
+        picked
+    } else {
+        (0..model.skeleton.len()).collect()
+    };
+    if let Some(c) = clip_index
+        && !a.root_motion
+    {
+        let (t0, t1) = model.clips[c].time_range();
+        for &t in a.times {
+            if t < t0 || t > t1 {
+                eprintln!(
+                    "note: --time {t} is outside clip '{}' ({t0} to {t1} s): clamped, the pose is held at its {}",
+                    model.clips[c].name,
+                    if t < t0 { "first key" } else { "last key" }
+                );
+            }
+        }
+    }
     let mut frame = Frame::new(&model);
     frame.skinning = a.skinning;
     let mut frames = Vec::with_capacity(a.times.len());
@@ -193,8 +262,10 @@ pub fn run(a: &Args) -> Result<()> {
                 .as_ref()
                 .filter(|s| !s.ik_reached.is_empty())
                 .map(|s| s.ik_reached.clone()),
-            bones: (0..s.len())
-                .map(|b| BoneOut {
+            bones: bones
+                .iter()
+                .map(|&b| BoneOut {
+                    index: b,
                     name: &s.names[b],
                     parent: s.parents[b],
                     node: model.bone_nodes.get(b).copied(),
@@ -205,6 +276,7 @@ pub fn run(a: &Args) -> Result<()> {
             skins: model
                 .skins
                 .iter()
+                .filter(|_| !only)
                 .zip(&frame.palettes)
                 .map(|(sk, p)| SkinOut {
                     name: &sk.name,
@@ -214,6 +286,7 @@ pub fn run(a: &Args) -> Result<()> {
             meshes: model
                 .meshes
                 .iter()
+                .filter(|_| !only)
                 .zip(&frame.skinned)
                 .zip(&frame.morph_weights)
                 .map(|((m, v), w)| MeshOut {
@@ -239,7 +312,112 @@ pub fn run(a: &Args) -> Result<()> {
     };
     let stdout = std::io::stdout();
     let mut lock = std::io::BufWriter::new(stdout.lock());
-    serde_json::to_writer(&mut lock, &out)?;
-    writeln!(lock)?;
+    match format {
+        Format::Json => {
+            serde_json::to_writer(&mut lock, &out)?;
+            writeln!(lock)?;
+        }
+        Format::Csv => write_csv(&mut lock, &out)?,
+        Format::Text => write_text(&mut lock, &out)?,
+    }
+    lock.flush()?;
+    Ok(())
+}
+
+/// A bone's model-space (to-root) position and rotation, from its column-major matrix.
+fn model_parts(m: &[f32; 16]) -> (glam::Vec3, glam::Quat) {
+    let (_, r, t) = glam::Mat4::from_cols_array(m).to_scale_rotation_translation();
+    (t, r)
+}
+
+/// One row per time and bone: the local transform and the model-space position and
+/// rotation (column vectors; quaternions x y z w).
+fn write_csv(w: &mut impl Write, out: &Output) -> Result<()> {
+    writeln!(
+        w,
+        "time,bone,name,parent,tx,ty,tz,rx,ry,rz,rw,sx,sy,sz,model_x,model_y,model_z,model_rx,model_ry,model_rz,model_rw"
+    )?;
+    for f in &out.frames {
+        for b in &f.bones {
+            let (p, r) = model_parts(&b.model);
+            let l = &b.local;
+            // Names are quoted (CSV's rule: a quote doubled), as glTF names may hold commas.
+            let name = format!("\"{}\"", b.name.replace('"', "\"\""));
+            let parent = b.parent.map_or(String::new(), |p| p.to_string());
+            let index = b.index;
+            writeln!(
+                w,
+                "{},{index},{name},{parent},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                f.time,
+                l.translation[0],
+                l.translation[1],
+                l.translation[2],
+                l.rotation[0],
+                l.rotation[1],
+                l.rotation[2],
+                l.rotation[3],
+                l.scale[0],
+                l.scale[1],
+                l.scale[2],
+                p.x,
+                p.y,
+                p.z,
+                r.x,
+                r.y,
+                r.z,
+                r.w
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// Per time, a table of the bones: index, name, parent, model-space position and rotation.
+fn write_text(w: &mut impl Write, out: &Output) -> Result<()> {
+    let name_width = out
+        .frames
+        .iter()
+        .flat_map(|f| f.bones.iter().map(|b| b.name.chars().count()))
+        .max()
+        .unwrap_or(4)
+        .clamp(4, 40);
+    for f in &out.frames {
+        let what = match (out.clip, &out.pose) {
+            (Some(c), _) => format!("clip '{c}'"),
+            (None, Some(p)) => format!("pose {p}"),
+            (None, None) => "rest pose".into(),
+        };
+        writeln!(w, "{} at t = {} s ({what})", out.model, f.time)?;
+        if let Some(m) = &f.root_motion {
+            writeln!(
+                w,
+                "  root motion: moved {:?}, turned {:?}",
+                m.translation, m.rotation
+            )?;
+        }
+        writeln!(
+            w,
+            "  {:>4}  {:<name_width$}  {:>6}  {:>32}  {:>40}",
+            "#", "bone", "parent", "position (model space)", "rotation (model space, x y z w)"
+        )?;
+        for b in &f.bones {
+            let (p, r) = model_parts(&b.model);
+            let name: String = b.name.chars().take(name_width).collect();
+            writeln!(
+                w,
+                "  {:>4}  {:<name_width$}  {:>6}  {:>10.4} {:>10.4} {:>10.4}  {:>9.5} {:>9.5} {:>9.5} {:>9.5}",
+                b.index,
+                name,
+                b.parent.map_or("-".to_string(), |p| p.to_string()),
+                p.x,
+                p.y,
+                p.z,
+                r.x,
+                r.y,
+                r.z,
+                r.w
+            )?;
+        }
+    }
     Ok(())
 }
