@@ -357,10 +357,10 @@ impl PoseSpec {
                     parents,
                     &self.two_bone[i],
                     &mut frame.locals,
-                    &mut frame.model,
+                    &mut frame.to_root,
                 )
             } else {
-                aim(parents, &self.aim[i], &mut frame.locals, &mut frame.model)
+                aim(parents, &self.aim[i], &mut frame.locals, &mut frame.to_root)
             }
             .with_context(|| format!("{}: ik[{}]", self.file, self.ik_reached.len()))?;
             self.ik_reached.push(reached);

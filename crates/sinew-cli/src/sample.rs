@@ -270,7 +270,7 @@ pub fn run(a: &Args) -> Result<()> {
                     parent: s.parents[b],
                     node: model.bone_nodes.get(b).copied(),
                     local: LocalOut::from(&frame.locals[b]),
-                    model: frame.model[b].to_cols_array(),
+                    model: frame.to_root[b].to_cols_array(),
                 })
                 .collect(),
             skins: model

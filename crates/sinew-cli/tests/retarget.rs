@@ -45,7 +45,7 @@ fn joints(m: &sinew::Model, t: f32) -> Vec<glam::Vec3> {
     let rig = sinew::Rig::new(m);
     let mut f = sinew::Frame::posing_only(m);
     f.pose(m, &rig, Some(0), t).unwrap();
-    f.model.iter().map(|x| x.w_axis.truncate()).collect()
+    f.to_root.iter().map(|x| x.w_axis.truncate()).collect()
 }
 
 /// `p` turned 180° about +Y, as an M3D-convention model (the demo) is when written as glTF
@@ -156,7 +156,7 @@ fn mats(m: &sinew::Model, c: usize, t: f32) -> Vec<glam::Mat4> {
     let rig = sinew::Rig::new(m);
     let mut f = sinew::Frame::posing_only(m);
     f.pose(m, &rig, Some(c), t).unwrap();
-    f.model
+    f.to_root
 }
 
 fn robot_walking_on_the_soldier_faces_and_points_as_the_robot() -> Outcome {

@@ -29,7 +29,10 @@ fn joints(m: &Model, t: f32) -> Vec<Vec3> {
     let mut f = sinew::Frame::posing_only(m);
     f.pose(m, &rig, (!m.clips.is_empty()).then_some(0), t)
         .unwrap();
-    f.model.iter().map(|x: &Mat4| x.w_axis.truncate()).collect()
+    f.to_root
+        .iter()
+        .map(|x: &Mat4| x.w_axis.truncate())
+        .collect()
 }
 
 const UNUSUAL: &str = "HIERARCHY

@@ -91,7 +91,7 @@ fn cesium_man_matches_three_js() -> Outcome {
         let t = s["t"].as_f64().unwrap() as f32;
         f.evaluate(&m, &f_rig, Some(0), t, false).unwrap();
         for (node, w) in s["nodeWorld"].as_array().unwrap().iter().enumerate() {
-            let ours = f.model[bone_of_node[node]].to_cols_array();
+            let ours = f.to_root[bone_of_node[node]].to_cols_array();
             for (a, b) in ours.iter().zip(floats(w)) {
                 assert!(
                     (*a as f64 - b).abs() <= 1e-4_f64.max(tol),
@@ -364,7 +364,7 @@ fn every_skinned_asset_matches_an_independent_f64_implementation() -> Outcome {
                 f.evaluate(&m, &f_rig, anim, t, false).unwrap();
                 let wm = world(&r, anim, t as f64);
                 for (b, node) in m.bone_nodes.iter().enumerate() {
-                    let d = (f.model[b].as_dmat4() - wm[*node])
+                    let d = (f.to_root[b].as_dmat4() - wm[*node])
                         .to_cols_array()
                         .iter()
                         .fold(0.0f64, |a, x| a.max(x.abs()));

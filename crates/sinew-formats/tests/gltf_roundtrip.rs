@@ -65,7 +65,7 @@ fn model_space(m: &Model, f: &Frame) -> Vec<Vec3> {
         .iter()
         .zip(&f.skinned)
         .flat_map(|(mesh, s)| {
-            let to_model = mesh.node.map_or(Mat4::IDENTITY, |n| f.model[n]);
+            let to_model = mesh.node.map_or(Mat4::IDENTITY, |n| f.to_root[n]);
             s.positions
                 .iter()
                 .map(move |p| to_model.transform_point3(*p))

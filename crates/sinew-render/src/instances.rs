@@ -110,7 +110,7 @@ impl BlockLayout {
             if self.rigid[mi] {
                 let m = mesh
                     .node
-                    .and_then(|n| frame.model.get(n))
+                    .and_then(|n| frame.to_root.get(n))
                     .copied()
                     .unwrap_or(Mat4::IDENTITY);
                 let o = self.palette_base[mi] as usize;

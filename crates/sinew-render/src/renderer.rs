@@ -303,9 +303,9 @@ impl Renderer {
         let mut v = std::mem::take(&mut self.lines_scratch);
         v.clear();
         for &(b, p) in &gpu.bone_links {
-            let at = frame.model[b].w_axis.truncate();
+            let at = frame.to_root[b].w_axis.truncate();
             if let Some(p) = p {
-                let from = frame.model[p].w_axis.truncate();
+                let from = frame.to_root[p].w_axis.truncate();
                 v.push(LineVertex {
                     position: from.to_array(),
                     color: [1.0, 0.85, 0.1, 1.0],

@@ -32,14 +32,14 @@ pub fn bounds_of_frame(model: &Model, frame: &Frame) -> (Vec3, Vec3) {
 fn grow(model: &Model, frame: &Frame, lo: &mut Vec3, hi: &mut Vec3) {
     // A model without vertices (a BVH motion) is framed on its joints.
     if model.vertex_count() == 0 {
-        for m in &frame.model {
+        for m in &frame.to_root {
             let p = m.w_axis.truncate();
             *lo = lo.min(p);
             *hi = hi.max(p);
         }
     }
     for (mesh, s) in model.meshes.iter().zip(&frame.skinned) {
-        let to_model = mesh.node.map_or(Mat4::IDENTITY, |n| frame.model[n]);
+        let to_model = mesh.node.map_or(Mat4::IDENTITY, |n| frame.to_root[n]);
         for p in &s.positions {
             let p = to_model.transform_point3(*p);
             *lo = lo.min(p);

@@ -201,7 +201,7 @@ fn compute_matches_the_cpu_for_every_deformation() -> Outcome {
                 let out = skinner.read(&r.gpu, &job, mi).unwrap();
                 let n = mesh.vertex_count();
                 for (i, (f, w)) in fs.iter().zip(&worlds).enumerate() {
-                    let to_world = *w * mesh.node.map_or(Mat4::IDENTITY, |b| f.model[b]);
+                    let to_world = *w * mesh.node.map_or(Mat4::IDENTITY, |b| f.to_root[b]);
                     let normal_m = glam::Mat3::from_mat4(to_world).inverse().transpose();
                     let cpu = &f.skinned[mi];
                     for v in 0..n {
@@ -333,6 +333,7 @@ fn instanced_picture_equals_the_single_instance_pictures() -> Outcome {
         ground: false,
         facing_debug: true,
         wireframe: false,
+        ..Default::default()
     };
     let covered = |img: &image::RgbaImage| -> Vec<bool> {
         img.pixels().map(|p| p.0[0] > 140 || p.0[1] > 140).collect()

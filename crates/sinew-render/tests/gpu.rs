@@ -183,7 +183,7 @@ fn walk_frames_differ_and_the_right_hand_waves_on_the_right() -> Outcome {
     let head = m.skeleton.find("head").unwrap();
     let vp = camera.view_proj(1.0);
     let project = |b: usize| {
-        let c = vp * frame.model[b].w_axis;
+        let c = vp * frame.to_root[b].w_axis;
         let n = c.truncate() / c.w;
         ((n.x * 0.5 + 0.5) * w as f32, (0.5 - n.y * 0.5) * h as f32)
     };
@@ -475,7 +475,23 @@ fn mipmaps_keep_a_fine_texture_from_shimmering() -> Outcome {
     m.materials[1].diffuse_map = Some("checker.png".into());
     let textures = Textures::from([("checker.png".to_string(), std::sync::Arc::new(image))]);
     let bounds = bounds_over_clip(&m, None);
-    let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
+    // From as far as the bounding sphere needs (farther than the framing's box fit): the
+    // shirt's 256 texels across fall on a few dozen pixels.
+    let radius = ((bounds.1 - bounds.0) * 0.5).length();
+    let far = radius / (sinew_render::DEFAULT_FOV * 0.5).tan() * 0.92;
+    let dir = sinew_render::view_direction(
+        facing(&m),
+        sinew_render::DEFAULT_YAW,
+        sinew_render::DEFAULT_PITCH,
+    );
+    let camera = Camera::fit(
+        bounds.0,
+        bounds.1,
+        1.0,
+        dir,
+        sinew_render::DEFAULT_FOV,
+        Some(far),
+    );
     let mut frame = Frame::new(&m);
     let rig = sinew::Rig::new(&m);
     frame.evaluate(&m, &rig, None, 0.0, false).unwrap();

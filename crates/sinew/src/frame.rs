@@ -19,8 +19,8 @@ use crate::transform::Transform;
 pub struct Frame {
     /// Local (to-parent) transform of each bone.
     pub locals: Vec<Transform>,
-    /// Model-space (to-root) matrix of each bone (column vectors).
-    pub model: Vec<Mat4>,
+    /// Model-space (to-root) matrix of each bone (column vectors): bone space to model space.
+    pub to_root: Vec<Mat4>,
     /// Skinning matrices per skin, one per joint (`to_root * inverse_bind`).
     pub palettes: Vec<Vec<Mat4>>,
     /// Skinned vertices per mesh.
@@ -50,7 +50,7 @@ impl Frame {
         let bones = model.skeleton.len();
         *self = Self {
             locals: model.skeleton.rest.clone(),
-            model: vec![Mat4::IDENTITY; bones],
+            to_root: vec![Mat4::IDENTITY; bones],
             palettes: model
                 .skins
                 .iter()
@@ -89,6 +89,16 @@ impl Frame {
                 Vec::new()
             },
         };
+    }
+
+    /// The model-space (to-root) matrix of the bone named `name` in the last pose (column
+    /// vectors, bone space to model space), or `None` where `model` has no such bone. Its
+    /// translation is the joint's position: `frame.bone_model(&model, "hand_l")?.w_axis`.
+    pub fn bone_model(&self, model: &Model, name: &str) -> Option<Mat4> {
+        model
+            .skeleton
+            .find(name)
+            .and_then(|b| self.to_root.get(b).copied())
     }
 
     /// Buffers for posing `model` without the skinned-vertex outputs (for instances the GPU
@@ -209,10 +219,10 @@ impl Frame {
             &model.skeleton.parents,
             &self.locals,
             Mat4::IDENTITY,
-            &mut self.model,
+            &mut self.to_root,
         )?;
         for (skin, palette) in model.skins.iter().zip(&mut self.palettes) {
-            skinning_matrices(&self.model, &skin.joints, &skin.inverse_binds, palette)?;
+            skinning_matrices(&self.to_root, &skin.joints, &skin.inverse_binds, palette)?;
         }
         Ok(())
     }
@@ -248,7 +258,7 @@ impl Frame {
         {
             let palette: &[Mat4] = match (mesh.skin, mesh.node) {
                 (Some(s), Some(node)) => {
-                    let to_mesh = self.model[node].inverse();
+                    let to_mesh = self.to_root[node].inverse();
                     for (l, p) in local.iter_mut().zip(&self.palettes[s]) {
                         *l = to_mesh * *p;
                     }

@@ -71,7 +71,7 @@
 //! for _ in 0..30 {
 //!     mixer.update(&model, &rig, 1.0 / 60.0, &mut frame.locals)?;
 //!     frame.pose_from_locals(&model)?;
-//!     aim(&model.skeleton.parents, &look, &mut frame.locals, &mut frame.model)?;
+//!     aim(&model.skeleton.parents, &look, &mut frame.locals, &mut frame.to_root)?;
 //!     frame.pose_from_locals(&model)?;
 //! }
 //! assert_eq!(mixer.layers().len(), 2); // the walk faded out

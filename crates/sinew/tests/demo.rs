@@ -113,3 +113,26 @@ fn demo_clips_move_the_mesh_and_stay_finite() {
         .fold(0f32, f32::max);
     assert!(d < 1e-5, "{d}");
 }
+
+#[test]
+fn bone_model_gives_a_bone_by_name_in_model_space() {
+    // At rest, the demo's joints sit where its table places them (authored facing +Z and
+    // turned 180° about +Y to face −Z, as M3D characters do: x and z negated).
+    let m = sinew::demo::build();
+    let rig = sinew::Rig::new(&m);
+    let mut f = sinew::Frame::new(&m);
+    f.pose(&m, &rig, None, 0.0).unwrap();
+    for (name, at) in [
+        ("hips", glam::Vec3::new(0.0, 1.0, 0.0)),
+        ("hand_l", glam::Vec3::new(-0.45, 0.97, -0.02)),
+        ("toe_r", glam::Vec3::new(0.1, 0.03, -0.13)),
+    ] {
+        let p = f.bone_model(&m, name).unwrap().w_axis.truncate();
+        assert!((p - at).length() < 1e-5, "{name}: {p} vs {at}");
+    }
+    assert_eq!(f.bone_model(&m, "tail"), None);
+    // Posed, it is the frame's to-root matrix of that bone.
+    f.pose(&m, &rig, Some(0), 0.3).unwrap();
+    let b = m.skeleton.find("forearm_r").unwrap();
+    assert_eq!(f.bone_model(&m, "forearm_r"), Some(f.to_root[b]));
+}

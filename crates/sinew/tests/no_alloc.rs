@@ -141,8 +141,8 @@ fn a_frame_allocates_nothing() {
             .unwrap();
         layered.pose_from_locals(&model).unwrap();
         let p = &model.skeleton.parents;
-        two_bone(p, &leg, &mut layered.locals, &mut layered.model).unwrap();
-        aim(p, &look, &mut layered.locals, &mut layered.model).unwrap();
+        two_bone(p, &leg, &mut layered.locals, &mut layered.to_root).unwrap();
+        aim(p, &look, &mut layered.locals, &mut layered.to_root).unwrap();
         layered.pose_from_locals(&model).unwrap();
         layered.skin(&model, &rig, false).unwrap();
     };

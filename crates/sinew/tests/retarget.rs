@@ -11,7 +11,7 @@ fn pose(m: &Model, c: usize, t: f32) -> Vec<Mat4> {
     let rig = Rig::new(m);
     let mut f = sinew::Frame::posing_only(m);
     f.pose(m, &rig, Some(c), t).unwrap();
-    f.model
+    f.to_root
 }
 
 fn same_names(source: &Model, target: &Model) -> BoneMap {

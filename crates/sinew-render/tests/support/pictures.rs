@@ -26,7 +26,7 @@ pub fn add_cpu_mask(
     mask: &mut [bool],
 ) {
     for (mesh, s) in m.meshes.iter().zip(&frame.skinned) {
-        let to_model = world * mesh.node.map_or(Mat4::IDENTITY, |n| frame.model[n]);
+        let to_model = world * mesh.node.map_or(Mat4::IDENTITY, |n| frame.to_root[n]);
         let px: Vec<Vec3> = s
             .positions
             .iter()
@@ -105,6 +105,7 @@ pub fn shoot(
         ground: false,
         facing_debug: true,
         wireframe: false,
+        ..Default::default()
     };
     let bounds = bounds_over_clip(m, None);
     let img = r
