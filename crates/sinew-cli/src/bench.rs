@@ -89,10 +89,14 @@ const MAX_CROWD_BYTES: u64 = 2 << 30;
 /// `sinew bench [MODEL] [--instances N] [--json]`.
 pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     let model = load(path)?;
-    let Some(mesh_index) = model
-        .meshes
+    // Skinning covers every skinned mesh; the deformation job and the book's port run on
+    // the largest.
+    let skinned: Vec<usize> = (0..model.meshes.len())
+        .filter(|&i| model.meshes[i].skin.is_some() && model.meshes[i].is_skinned())
+        .collect();
+    let Some(&mesh_index) = skinned
         .iter()
-        .position(|m| m.skin.is_some() && m.is_skinned())
+        .max_by_key(|&&i| (model.meshes[i].vertex_count(), std::cmp::Reverse(i)))
     else {
         bail!("{} has no skinned mesh to benchmark", model_name(path));
     };
@@ -194,25 +198,38 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         black_box(&pal);
     });
 
-    // Skinning (one thread), positions only and full.
+    // Skinning (one thread), positions only and full, every skinned mesh by its skin's
+    // palette.
     let fast = FastSkin::new(mesh);
-    let n = fast.len();
-    let mut out = fast.output();
+    let all: Vec<(FastSkin, usize)> = skinned
+        .iter()
+        .map(|&i| {
+            let m = &model.meshes[i];
+            (FastSkin::new(m), m.skin.unwrap_or(0))
+        })
+        .collect();
+    let mut outs: Vec<sinew::skin::SkinnedVertices> = all.iter().map(|(f, _)| f.output()).collect();
+    let n: usize = all.iter().map(|(f, _)| f.len()).sum();
+    let palettes = &inst.palettes;
     let skin_positions_ns = median_ns(|| {
-        fast.skin_positions(&palette, 0, &mut out.positions)
-            .unwrap();
-        black_box(&out.positions);
+        for ((f, s), o) in all.iter().zip(&mut outs) {
+            f.skin_positions(&palettes[*s], 0, &mut o.positions)
+                .unwrap();
+        }
+        black_box(&outs);
     });
     let skin_full_ns = median_ns(|| {
-        fast.skin_full(
-            &palette,
-            0,
-            &mut out.positions,
-            &mut out.normals,
-            &mut out.tangents,
-        )
-        .unwrap();
-        black_box(&out.positions);
+        for ((f, s), o) in all.iter().zip(&mut outs) {
+            f.skin_full(
+                &palettes[*s],
+                0,
+                &mut o.positions,
+                &mut o.normals,
+                &mut o.tangents,
+            )
+            .unwrap();
+        }
+        black_box(&outs);
     });
     // The deformation job in the mesh's order: linear, dual quaternion, and linear after
     // morph targets (every target at weight 0.5, each moving every vertex, where the mesh
@@ -246,21 +263,28 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         &vec![0.5; morph_targets],
         sinew::Skinning::Linear,
     );
-    // The same mesh split over rayon's threads (contiguous ranges of the sorted order).
+    // The same meshes split over rayon's threads (contiguous ranges of each mesh's sorted
+    // order, all meshes' ranges in one parallel loop).
     let threads = rayon::current_num_threads();
     let skin_full_threads_ns = {
         use rayon::prelude::*;
-        let chunk = n.div_ceil(threads).max(1);
+        let chunk = n.div_ceil(threads).clamp(1, 4096);
         median_ns(|| {
-            out.positions
-                .par_chunks_mut(chunk)
-                .zip(out.normals.par_chunks_mut(chunk))
-                .zip(out.tangents.par_chunks_mut(chunk))
-                .enumerate()
-                .for_each(|(i, ((p, nn), t))| {
-                    fast.skin_full(&palette, i * chunk, p, nn, t).unwrap()
-                });
-            black_box(&out.positions);
+            let mut jobs = Vec::new();
+            for ((f, s), o) in all.iter().zip(&mut outs) {
+                let parts = o
+                    .positions
+                    .chunks_mut(chunk)
+                    .zip(o.normals.chunks_mut(chunk))
+                    .zip(o.tangents.chunks_mut(chunk))
+                    .enumerate();
+                for (i, ((p, nn), t)) in parts {
+                    jobs.push((f, *s, i * chunk, p, nn, t));
+                }
+            }
+            jobs.into_par_iter()
+                .for_each(|(f, s, at, p, nn, t)| f.skin_full(&palettes[s], at, p, nn, t).unwrap());
+            black_box(&outs);
         })
     };
 
@@ -276,6 +300,7 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
 
     // Baseline (b): the book's algorithm, straightforwardly ported (M3D-shaped models).
     let (book_pose_ns, book_skin_full_ns) = if m3d_like
+        && all.len() == 1
         && skin == 0
         && model.skins[0]
             .joints
@@ -357,6 +382,9 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         "cpu": cpu_name(),
         "bones": model.skeleton.len(),
         "vertices": n,
+        "skinned_meshes": all.len(),
+        "rigid_vertices": model.vertex_count() - n,
+        "deform_mesh_vertices": fast.len(),
         "instances": instances,
         "threads": threads,
         "load_ns": load_ns,
@@ -407,22 +435,26 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     }
     let us = |x: f64| format!("{:.2} µs", x / 1000.0);
     let opt = |x: Option<f64>| x.map_or("n/a (not M3D-shaped)".to_string(), us);
+    let times = |x: Option<f64>| x.map_or(String::new(), |r| format!("  ({r:.1}x)"));
     println!(
         "sinew bench: {} on {} ({threads} threads)",
         model_name(path),
         cpu_name()
     );
     println!(
-        "  bones {}, vertices {n}, influence groups (1/2/3/4/8) ends {:?}",
+        "  bones {}, vertices {n} skinned in {} meshes (and {} rigid, moved by their nodes); the largest ({} vertices) has influence groups (1/2/3/4/8) ending at {:?}",
         model.skeleton.len(),
+        all.len(),
+        model.vertex_count() - n,
+        fast.len(),
         fast.group_ends
     );
     println!("  load                      {}", us(load_ns));
     println!(
-        "  pose (sample+root+palette) {}   book port {}  ({:.1}x)",
+        "  pose (sample+root+palette) {}   book port {}{}",
         us(pose_ns),
         opt(book_pose_ns),
-        ratio(book_pose_ns, pose_ns).unwrap_or(f64::NAN)
+        times(ratio(book_pose_ns, pose_ns))
     );
     println!(
         "    sample {} + to-root {} + palette {}",
@@ -457,7 +489,7 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         us(skin_full_threads_ns)
     );
     println!(
-        "  deform (mesh order): LBS {}, dual quaternion {} ({:.2}x), LBS + {morph_targets} morph targets {} ({:.2}x)",
+        "  deform (largest mesh, its order): LBS {}, dual quaternion {} ({:.2}x), LBS + {morph_targets} morph targets {} ({:.2}x)",
         us(lbs_ns),
         us(dq_ns),
         dq_ns / lbs_ns,
@@ -465,9 +497,9 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         morph_ns / lbs_ns
     );
     println!(
-        "  book port skin full        {}  ({:.1}x)",
+        "  book port skin full        {}{}",
         opt(book_skin_full_ns),
-        ratio(book_skin_full_ns, skin_full_ns).unwrap_or(f64::NAN)
+        times(ratio(book_skin_full_ns, skin_full_ns))
     );
     println!(
         "  crowd of {instances}, one frame    {} on {threads} threads, {} on one",
