@@ -102,7 +102,7 @@ fn token(s: &str, fallback: &str) -> String {
 
 /// Resamples a track so translation, rotation and scale share key times, linearly: the
 /// union of linear keys (exact), plus 30 Hz samples over STEP and CUBICSPLINE channels.
-fn key_together(track: &Track, rest: &sinew::Transform) -> (Track, bool) {
+fn key_together(track: &Track, rest: &sinew::Transform, start: f32) -> (Track, bool) {
     let mut times: Vec<f32> = Vec::new();
     let mut resampled = false;
     let mut add = |interp: Interpolation, ts: &[f32]| {
@@ -123,8 +123,9 @@ fn key_together(track: &Track, rest: &sinew::Transform) -> (Track, bool) {
     add(track.scale.interpolation, &track.scale.times);
     times.sort_by(f32::total_cmp);
     times.dedup();
+    // An unanimated bone: one key at the clip's start, so that the clip keeps its range.
     if times.is_empty() {
-        times.push(0.0);
+        times.push(start);
     }
     let tr = times
         .iter()
@@ -394,12 +395,13 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
     let mut clips = Vec::new();
     for c in &src.clips {
         let mut resampled = false;
+        let start = c.start_time();
         let tracks = c
             .tracks
             .iter()
             .zip(&src.skeleton.rest)
             .map(|(t, r)| {
-                let (t, re) = key_together(t, r);
+                let (t, re) = key_together(t, r, start);
                 resampled |= re;
                 t
             })

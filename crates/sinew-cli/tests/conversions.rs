@@ -1,0 +1,208 @@
+//! Every conversion path on every model draws the same picture: M3D ⇄ glTF, glTF → glTF,
+//! and through `.snw`, on the demo and each model of `../shared/data`. Each converted file
+//! is rendered by `sinew render` as the source is (transparent background, no ground, the
+//! same time and camera rule), and must match it:
+//! - silhouettes (alpha ≥ 128): IoU ≥ 0.97;
+//! - colours over the shared silhouette: closer to the source's front than the source seen
+//!   from behind is (the character faces the same way, and keeps its textures), and within
+//!   an absolute bound.
+//!
+//! The copyright (`asset.copyright`) survives every path, and textures come along: embedded
+//! images are written beside an M3D and embedded again on the way back to glTF.
+
+#[path = "../../test_support/harness.rs"]
+mod harness;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use harness::{Outcome, Skip};
+
+fn main() {
+    harness::run(&[(
+        "every_conversion_path_draws_the_same_picture",
+        every_conversion_path_draws_the_same_picture,
+    )])
+}
+
+fn sinew(dir: &Path, args: &[&str]) -> (bool, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_sinew"))
+        .args(args)
+        .current_dir(dir)
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .unwrap();
+    (out.status.success(), String::from_utf8(out.stderr).unwrap())
+}
+
+/// Renders `model` at `time` to `out` (128×128, transparent, no ground); `yaw` in degrees.
+fn render(
+    dir: &Path,
+    model: &str,
+    time: f32,
+    yaw: f32,
+    out: &str,
+) -> Result<image::RgbaImage, Skip> {
+    let (t, y) = (time.to_string(), yaw.to_string());
+    let (ok, err) = sinew(
+        dir,
+        &[
+            "render",
+            model,
+            "--time",
+            &t,
+            "--yaw",
+            &y,
+            "--size",
+            "128x128",
+            "--background",
+            "transparent",
+            "--no-ground",
+            "--fit",
+            "clip",
+            "--out",
+            out,
+            "--force",
+        ],
+    );
+    if !ok && err.contains("no GPU adapter") {
+        return Err(Skip(err));
+    }
+    assert!(ok, "render {model}: {err}");
+    Ok(image::open(dir.join(out)).unwrap().to_rgba8())
+}
+
+/// Silhouette IoU and the mean colour difference (0..255, RGB) over the pixels both cover.
+fn compare(a: &image::RgbaImage, b: &image::RgbaImage) -> (f64, f64) {
+    let (mut inter, mut union, mut diff) = (0usize, 0usize, 0.0f64);
+    for (p, q) in a.pixels().zip(b.pixels()) {
+        let (x, y) = (p.0[3] >= 128, q.0[3] >= 128);
+        union += (x || y) as usize;
+        if x && y {
+            inter += 1;
+            diff += (0..3).map(|c| p.0[c].abs_diff(q.0[c]) as f64).sum::<f64>() / 3.0;
+        }
+    }
+    (
+        inter as f64 / union.max(1) as f64,
+        diff / inter.max(1) as f64,
+    )
+}
+
+fn copyright(p: &Path) -> Option<String> {
+    sinew_formats::load(p).unwrap().asset.copyright
+}
+
+fn every_conversion_path_draws_the_same_picture() -> Outcome {
+    let d = std::env::temp_dir().join(format!("sinew-conversions-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let mut sources: Vec<(String, PathBuf)> = vec![("demo".into(), PathBuf::from("demo"))];
+    let mut missing = Vec::new();
+    for rel in [
+        "soldier/soldier.m3d",
+        "gltf/CesiumMan/CesiumMan.glb",
+        "gltf/Fox/Fox.glb",
+        "gltf/RiggedFigure/RiggedFigure.glb",
+        "gltf/RobotExpressive/RobotExpressive.glb",
+        "gltf/BrainStem/BrainStem.glb",
+    ] {
+        match harness::shared_file(rel) {
+            Ok(p) => sources.push((rel.to_string(), p)),
+            Err(Skip(why)) => missing.push(why),
+        }
+    }
+    let mut report = Vec::new();
+    let mut failures: Vec<String> = Vec::new();
+    for (k, (name, src)) in sources.iter().enumerate() {
+        let src_s = src.to_str().unwrap();
+        let is_m3d = src_s.ends_with(".m3d");
+        // A third into the first clip (the demo's: its walk).
+        let model = if src_s == "demo" {
+            sinew::demo::build()
+        } else {
+            sinew_formats::load(src).unwrap()
+        };
+        let (t0, t1) = model.clips[0].time_range();
+        let time = t0 + (t1 - t0) / 3.0;
+        let want_copyright = model.asset.copyright.clone();
+        let textured = model.materials.iter().any(|m| m.diffuse_map.is_some());
+        let base = render(&d, src_s, time, 20.0, &format!("{k}_src.png"))?;
+        let back = render(&d, src_s, time, 200.0, &format!("{k}_back.png"))?;
+        let (_, behind) = compare(&base, &back);
+        let own = if is_m3d { "m3d" } else { "glb" };
+        let other = if is_m3d { "glb" } else { "m3d" };
+        // Each path: the files written in turn from the source.
+        let paths: Vec<Vec<&str>> = vec![
+            vec![own],
+            vec![other],
+            vec![other, own],
+            vec!["snw"],
+            vec!["snw", other],
+        ];
+        for path in paths {
+            let mut from = src_s.to_string();
+            let mut label = name.clone();
+            for (step, ext) in path.iter().enumerate() {
+                let to = format!("{k}_{}_{step}.{ext}", path.join("_"));
+                let (ok, err) = sinew(&d, &["convert", &from, &to, "--force"]);
+                assert!(ok, "{label} -> {to}: {err}");
+                label = format!("{label} -> .{ext}");
+                from = d.join(&to).to_str().unwrap().to_string();
+            }
+            let out = render(
+                &d,
+                &from,
+                time,
+                20.0,
+                &format!("{k}_{}.png", path.join("_")),
+            )?;
+            let (iou, colour) = compare(&base, &out);
+            report.push(format!(
+                "{label}: IoU {iou:.4}, colour {colour:.1} (from behind {behind:.1})"
+            ));
+            if iou < 0.97 {
+                failures.push(format!("{label}: silhouette IoU {iou:.4}"));
+            }
+            if !(colour < 0.5 * behind && colour < 16.0) {
+                failures.push(format!(
+                    "{label}: colours differ by {colour:.1} (the source from behind: {behind:.1})"
+                ));
+            }
+            assert_eq!(
+                copyright(Path::new(&from)),
+                want_copyright,
+                "{label}: the copyright"
+            );
+            if textured {
+                let m = sinew_formats::load(&from).unwrap();
+                let named = m.materials.iter().filter_map(|x| x.diffuse_map.as_ref());
+                let found = named
+                    .clone()
+                    .filter(|n| {
+                        m.images.iter().any(|i| &&i.name == n)
+                            || Path::new(&from).with_file_name(n).is_file()
+                    })
+                    .count();
+                // The soldier's DDS files are not in ../shared/data; everything else comes along.
+                if !name.contains("soldier") {
+                    assert!(
+                        found > 0 && found == named.count(),
+                        "{label}: textures lost"
+                    );
+                }
+            }
+        }
+    }
+    println!("{}", report.join("\n"));
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    let _ = std::fs::remove_dir_all(&d);
+    if missing.is_empty() {
+        Ok(())
+    } else {
+        Err(Skip(format!(
+            "the demo was checked; {}",
+            missing.join("; ")
+        )))
+    }
+}
