@@ -175,6 +175,14 @@ enum Command {
         /// With --exit-after: save the 3D view to this PNG before closing.
         #[arg(long)]
         screenshot: Option<PathBuf>,
+        /// Scripted input: lines of 'FRAME ACTION', actions focus-path, type TEXT, key NAME,
+        /// click-view X Y (for tests and demos).
+        #[arg(long)]
+        script: Option<PathBuf>,
+        /// With --exit-after: write the viewer's state (model, clip, time, selected bone,
+        /// zoom, loop range, status) to this JSON file when it closes.
+        #[arg(long)]
+        state: Option<PathBuf>,
         /// Start with 'lbs' (linear blend) or 'dq' (dual quaternion) skinning; the panel
         /// toggles it.
         #[arg(long, default_value = "lbs")]
@@ -294,7 +302,17 @@ fn main() -> ExitCode {
             exit_after,
             screenshot,
             skinning,
-        } => view::run(model.as_deref(), textures, exit_after, screenshot, skinning),
+            script,
+            state,
+        } => view::run(view::Args {
+            path: model.as_deref(),
+            textures,
+            exit_after,
+            screenshot,
+            skinning,
+            script,
+            state,
+        }),
         Command::Render {
             model,
             clip,

@@ -18,14 +18,38 @@ fn viewer_model(path: Option<&Path>, textures: Option<&Path>) -> Result<ViewerMo
     })
 }
 
+/// What `sinew view` was asked for.
+pub struct Args<'a> {
+    pub path: Option<&'a Path>,
+    pub textures: Option<PathBuf>,
+    pub exit_after: Option<u32>,
+    pub screenshot: Option<PathBuf>,
+    pub skinning: sinew::Skinning,
+    /// Scripted input (`sinew_render::viewer::script`).
+    pub script: Option<PathBuf>,
+    /// Where to write the viewer's state as JSON when it closes.
+    pub state: Option<PathBuf>,
+}
+
 /// `sinew view [MODEL]`.
-pub fn run(
-    path: Option<&Path>,
-    textures: Option<PathBuf>,
-    exit_after: Option<u32>,
-    screenshot: Option<PathBuf>,
-    skinning: sinew::Skinning,
-) -> Result<()> {
+pub fn run(a: Args) -> Result<()> {
+    let Args {
+        path,
+        textures,
+        exit_after,
+        screenshot,
+        skinning,
+        script,
+        state,
+    } = a;
+    let script = match &script {
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            viewer::script::parse(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
+        }
+        None => Vec::new(),
+    };
     if let Some(p) = &screenshot
         && !p.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"))
     {
@@ -36,16 +60,35 @@ pub fn run(
     let loader: viewer::Loader = Box::new(move |p: &Path| {
         viewer_model(Some(p), extra.as_deref()).map_err(|e| format!("{e:#}"))
     });
-    let shot = viewer::run(
+    let done = viewer::run(
         initial,
         loader,
         ViewerOptions {
             exit_after,
             screenshot: screenshot.is_some(),
             dual_quaternion: skinning == sinew::Skinning::DualQuaternion,
+            script,
         },
     )?;
-    if let (Some(p), Some(img)) = (&screenshot, shot) {
+    if let Some(p) = &state {
+        let v = serde_json::json!({
+            "model": done.model,
+            "clip": done.clip,
+            "playing": done.playing,
+            "time": done.time,
+            "selected": done.selected,
+            "zoom": done.zoom,
+            "loop_range": done.loop_range,
+            "help": done.help,
+            "status": done.status,
+            "frames": done.frames,
+            "eye_distance": done.eye_distance,
+            "radius": done.radius,
+        });
+        sinew_formats::file::write_atomic(p, (serde_json::to_string_pretty(&v)? + "\n").as_bytes())
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let (Some(p), Some(img)) = (&screenshot, done.screenshot) {
         let mut png = Vec::new();
         img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)?;
         sinew_formats::file::write_atomic(p, &png)

@@ -1,4 +1,8 @@
-//! The viewer opens a real window (under Xvfb), runs frames, and shows the character.
+//! The viewer opens a real window (under Xvfb), runs frames, and shows the character; and
+//! a scripted session drives it as a user would (`sinew view --script`, egui input events):
+//! a path typed with Enter (a wrong one, then one that opens), a file dropped, clip keys,
+//! pause, frame steps, a loop point, a click on a bone (picked and drawn in the highlight
+//! colour), zooming far in (stopped outside the character) and the help overlay.
 
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -17,10 +21,172 @@ mod harness;
 use harness::{Outcome, Skip};
 
 fn main() {
-    harness::run(&[(
-        "viewer_opens_under_xvfb_and_shows_the_character",
-        viewer_opens_under_xvfb_and_shows_the_character,
-    )])
+    harness::run(&[
+        (
+            "viewer_opens_under_xvfb_and_shows_the_character",
+            viewer_opens_under_xvfb_and_shows_the_character,
+        ),
+        (
+            "a_scripted_session_opens_steps_picks_and_zooms",
+            a_scripted_session_opens_steps_picks_and_zooms,
+        ),
+    ])
+}
+
+/// Runs `sinew view` under Xvfb with `args`; a machine without xvfb-run is a skip.
+fn view(dir: &std::path::Path, args: &[&str]) -> Result<(), Skip> {
+    if !have("xvfb-run") {
+        return Err(Skip(
+            "xvfb-run not found (apt-get install xvfb xauth; .ci/run installs it)".into(),
+        ));
+    }
+    let mut child = Command::new("xvfb-run")
+        .args([
+            "-a",
+            "-s",
+            "-screen 0 1280x800x24",
+            env!("CARGO_BIN_EXE_sinew"),
+            "view",
+        ])
+        .args(args)
+        .env("XDG_RUNTIME_DIR", dir)
+        .spawn()
+        .expect("xvfb-run starts");
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if start.elapsed() > Duration::from_secs(300) {
+            let _ = child.kill();
+            panic!("the viewer did not finish in 300 s");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(status.success(), "sinew view {args:?} exited with {status}");
+    Ok(())
+}
+
+fn state(p: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+fn a_scripted_session_opens_steps_picks_and_zooms() -> Outcome {
+    let dir = std::env::temp_dir().join(format!("sinew-viewer-script-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let glb = dir.join("demo.glb");
+    let ok = Command::new(env!("CARGO_BIN_EXE_sinew"))
+        .args(["convert", "demo", &s(&glb)])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    // A wrong path and Enter: an error in the status line, the demo still shown.
+    let (script, st) = (dir.join("wrong.txt"), dir.join("wrong.json"));
+    let missing = dir.join("nothing.glb");
+    std::fs::write(
+        &script,
+        format!("2 focus-path\n3 type {}\n4 key Enter\n", s(&missing)),
+    )
+    .unwrap();
+    view(
+        &dir,
+        &[
+            "--exit-after",
+            "8",
+            "--script",
+            &s(&script),
+            "--state",
+            &s(&st),
+        ],
+    )?;
+    let v = state(&st);
+    assert_eq!(v["model"], "demo");
+    let status = v["status"].as_str().unwrap();
+    assert!(
+        status.contains("cannot open") && status.contains("nothing.glb"),
+        "{status}"
+    );
+    // The path typed with Enter opens the model.
+    std::fs::write(
+        &script,
+        format!("2 focus-path\n3 type {}\n4 key Enter\n", s(&glb)),
+    )
+    .unwrap();
+    view(
+        &dir,
+        &[
+            "--exit-after",
+            "8",
+            "--script",
+            &s(&script),
+            "--state",
+            &s(&st),
+        ],
+    )?;
+    assert_eq!(state(&st)["model"], s(&glb));
+    // A dropped file, then keys, a pick and the zoom limit.
+    let (script, st, shot) = (
+        dir.join("session.txt"),
+        dir.join("session.json"),
+        dir.join("session.png"),
+    );
+    std::fs::write(
+        &script,
+        format!(
+            "4 drop {}\n8 key 2\n9 key Space\n10 key Home\n11 key ArrowRight\n12 key ArrowRight\n13 key ArrowRight\n14 key [\n15 key S\n16 click-bone hand_l\n19 key F\n20 scroll 100000\n21 scroll 100000\n22 key F1\n",
+            s(&glb)
+        ),
+    )
+    .unwrap();
+    view(
+        &dir,
+        &[
+            "--exit-after",
+            "26",
+            "--script",
+            &s(&script),
+            "--state",
+            &s(&st),
+            "--screenshot",
+            &s(&shot),
+        ],
+    )?;
+    let v = state(&st);
+    assert_eq!(v["model"], s(&glb), "{v}");
+    assert_eq!(v["clip"], "wave", "{v}");
+    assert_eq!(v["playing"], false, "{v}");
+    let t = v["time"].as_f64().unwrap();
+    assert!(
+        (t - 3.0 / 30.0).abs() < 1e-5,
+        "three frame steps from the start: {t}"
+    );
+    let range = v["loop_range"].as_array().unwrap();
+    assert!((range[0].as_f64().unwrap() - t).abs() < 1e-6, "{v}");
+    assert_eq!(v["selected"], "hand_l", "{v}");
+    assert_eq!(v["help"], true);
+    // Zoomed in as far as it goes: the eye stays outside 0.8 of the bounding radius.
+    let (d, r) = (
+        v["eye_distance"].as_f64().unwrap(),
+        v["radius"].as_f64().unwrap(),
+    );
+    assert!(
+        d >= 0.8 * r - 1e-4 && d < 1.2 * r,
+        "eye {d} from the target, radius {r}"
+    );
+    // Framed on the picked bone (F), which is drawn in the highlight colour (cyan, sRGB
+    // of linear 0.2, 0.95, 1.0) and the others in yellow (linear 1.0, 0.78, 0.1).
+    let img = image::open(&shot).unwrap().to_rgba8();
+    let near = |p: &image::Rgba<u8>, c: [u8; 3]| (0..3).all(|k| p.0[k].abs_diff(c[k]) < 30);
+    let cyan = img.pixels().filter(|p| near(p, [124, 249, 255])).count();
+    let yellow = img.pixels().filter(|p| near(p, [255, 229, 89])).count();
+    assert!(
+        cyan > 30 && yellow > 30,
+        "{cyan} highlight and {yellow} bone pixels"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+    Ok(())
 }
 
 fn viewer_opens_under_xvfb_and_shows_the_character() -> Outcome {

@@ -295,8 +295,7 @@ impl Pipelines {
             multiview_mask: None,
             cache: None,
         });
-        const LINE_ATTRS: [wgpu::VertexAttribute; 2] =
-            wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4];
+        const LINE_ATTRS: [wgpu::VertexAttribute; 5] = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Float32x3, 3 => Float32x2, 4 => Float32x4];
         let lines = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("bones"),
             layout: Some(&scene_only),
@@ -310,8 +309,10 @@ impl Pipelines {
                     attributes: &LINE_ATTRS,
                 })],
             },
+            // Screen-space quads (the vertex shader widens each segment), either winding.
             primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::LineList,
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                cull_mode: None,
                 ..Default::default()
             },
             depth_stencil: Some(depth(

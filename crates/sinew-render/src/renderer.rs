@@ -62,9 +62,25 @@ struct MaterialUniform {
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 pub(crate) struct LineVertex {
+    /// This end of the segment (world space).
     position: [f32; 3],
+    /// Pixels across: the quad's half-width is half of it.
+    width: f32,
+    /// The other end (world space); equal to `position` for a joint's square.
+    other: [f32; 3],
+    /// Which corner: x along the segment's side (±1), y along it (±1, squares only).
+    side: [f32; 2],
     color: [f32; 4],
 }
+
+/// Bone overlay colours: segments, joints, their dark outline, and the selected bone.
+const BONE_COLOR: [f32; 4] = [1.0, 0.78, 0.1, 1.0];
+const JOINT_COLOR: [f32; 4] = [1.0, 1.0, 1.0, 1.0];
+const OUTLINE_COLOR: [f32; 4] = [0.02, 0.02, 0.03, 1.0];
+const SELECTED_COLOR: [f32; 4] = [0.2, 0.95, 1.0, 1.0];
+/// Overlay vertices per drawn bone: its segment and its joint, each a quad (6 vertices)
+/// drawn twice (outline, then colour).
+pub(crate) const LINE_VERTICES_PER_BONE: usize = 24;
 
 /// What to draw and how big.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -158,10 +174,17 @@ pub struct ModelGpu {
     line_capacity: usize,
     /// Bones drawn by the overlay and the bone each connects to.
     bone_links: Vec<(usize, Option<usize>)>,
-    size: f32,
     /// What the upload left out (textures the adapter refused, empty meshes), for the caller
     /// to report.
     pub warnings: Vec<String>,
+}
+
+impl ModelGpu {
+    /// The bones the overlay draws (skin joints; every bone of a model without skins), in
+    /// skeleton order: what a click in the view can pick.
+    pub fn overlay_bones(&self) -> impl Iterator<Item = usize> + '_ {
+        self.bone_links.iter().map(|l| l.0)
+    }
 }
 
 /// Pipelines and shared resources; draws [`ModelGpu`]s posed by a [`Frame`].
@@ -178,6 +201,8 @@ pub struct Renderer {
     samples: u32,
     target: Option<Target>,
     lines_scratch: Vec<LineVertex>,
+    /// The bone the overlay highlights.
+    highlight: Option<usize>,
     blocks_scratch: Vec<glam::Vec4>,
     no_morph: wgpu::TextureView,
     mipmaps: bool,
@@ -251,6 +276,7 @@ impl Renderer {
             samples,
             target: None,
             lines_scratch: Vec::new(),
+            highlight: None,
             blocks_scratch: Vec::new(),
             no_morph,
             mipmaps: true,
@@ -296,34 +322,49 @@ impl Renderer {
         self.update_lines(gpu, frame);
     }
 
+    /// Marks bone `bone` (or none) to be drawn in the overlay's highlight colour.
+    pub fn set_highlight(&mut self, bone: Option<usize>) {
+        self.highlight = bone;
+    }
+
     pub(crate) fn update_lines(&mut self, gpu: &ModelGpu, frame: &Frame) {
         let queue = &self.gpu.queue;
-        let s = gpu.size * 0.012;
         // Reused between frames: no allocation once it has grown to the model's size.
         let mut v = std::mem::take(&mut self.lines_scratch);
         v.clear();
-        for &(b, p) in &gpu.bone_links {
-            let at = frame.to_root[b].w_axis.truncate();
-            if let Some(p) = p {
-                let from = frame.to_root[p].w_axis.truncate();
-                v.push(LineVertex {
-                    position: from.to_array(),
-                    color: [1.0, 0.85, 0.1, 1.0],
-                });
-                v.push(LineVertex {
-                    position: at.to_array(),
-                    color: [1.0, 0.85, 0.1, 1.0],
-                });
-            }
-            for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
-                v.push(LineVertex {
-                    position: (at - axis * s).to_array(),
-                    color: [1.0, 1.0, 1.0, 1.0],
-                });
-                v.push(LineVertex {
-                    position: (at + axis * s).to_array(),
-                    color: [1.0, 1.0, 1.0, 1.0],
-                });
+        // A screen-space quad from `a` to `b` (a square at `a` when they are equal).
+        let quad = |v: &mut Vec<LineVertex>, a: Vec3, b: Vec3, width: f32, color: [f32; 4]| {
+            let corner = |at: Vec3, other: Vec3, side: [f32; 2]| LineVertex {
+                position: at.to_array(),
+                width,
+                other: other.to_array(),
+                side,
+                color,
+            };
+            let (a0, a1) = (corner(a, b, [1.0, -1.0]), corner(a, b, [-1.0, -1.0]));
+            let (b0, b1) = (corner(b, a, [-1.0, 1.0]), corner(b, a, [1.0, 1.0]));
+            v.extend([a0, a1, b0, a1, b1, b0]);
+        };
+        // Outlines first, over the whole skeleton, then the colours on top.
+        for pass in 0..2 {
+            for &(b, p) in &gpu.bone_links {
+                let at = frame.to_root[b].w_axis.truncate();
+                let selected = self.highlight == Some(b);
+                let (seg, joint) = if pass == 0 {
+                    (OUTLINE_COLOR, OUTLINE_COLOR)
+                } else if selected {
+                    (SELECTED_COLOR, SELECTED_COLOR)
+                } else {
+                    (BONE_COLOR, JOINT_COLOR)
+                };
+                let grow = if pass == 0 { 3.0 } else { 0.0 };
+                if let Some(p) = p {
+                    let from = frame.to_root[p].w_axis.truncate();
+                    let w = if selected { 5.0 } else { 3.0 };
+                    quad(&mut v, from, at, w + grow, seg);
+                }
+                let w = if selected { 11.0 } else { 7.0 };
+                quad(&mut v, at, at, w + grow, joint);
             }
         }
         v.truncate(gpu.line_capacity);
@@ -400,8 +441,15 @@ impl Renderer {
     }
 
     /// Writes the scene uniform for `camera` over the bounds `lo..hi`.
-    pub fn set_scene(&self, camera: &Camera, aspect: f32, lo: Vec3, hi: Vec3, facing_debug: bool) {
-        let u = scene_uniform(camera, aspect, lo, hi, facing_debug);
+    pub fn set_scene(
+        &self,
+        camera: &Camera,
+        size: (u32, u32),
+        lo: Vec3,
+        hi: Vec3,
+        facing_debug: bool,
+    ) {
+        let u = scene_uniform(camera, size, lo, hi, facing_debug);
         self.gpu
             .queue
             .write_buffer(&self.scene, 0, bytemuck::bytes_of(&u));
@@ -434,17 +482,11 @@ impl Renderer {
         opts: &RenderOptions,
     ) -> &wgpu::TextureView {
         let (w, h) = (opts.width.max(1), opts.height.max(1));
-        self.set_scene(
-            camera,
-            w as f32 / h as f32,
-            bounds.0,
-            bounds.1,
-            opts.facing_debug,
-        );
+        self.set_scene(camera, (w, h), bounds.0, bounds.1, opts.facing_debug);
         let line_count = (gpu
             .bone_links
             .iter()
-            .map(|l| if l.1.is_some() { 8 } else { 6 })
+            .map(|l| if l.1.is_some() { 24 } else { 12 })
             .sum::<usize>())
         .min(gpu.line_capacity) as u32;
         self.target(w, h);

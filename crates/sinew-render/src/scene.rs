@@ -215,6 +215,8 @@ pub struct SceneUniform {
     pub(crate) ground: [f32; 4],
     pub(crate) center: [f32; 4],
     pub(crate) shadow: [f32; 16],
+    /// Picture width and height in pixels (the bone overlay's widths are in pixels).
+    pub(crate) viewport: [f32; 4],
 }
 
 /// Matrix projecting points onto the plane y = `h` along direction `l` (l.y < 0).
@@ -228,15 +230,18 @@ pub fn planar_shadow(l: Vec3, h: f32) -> Mat4 {
     )
 }
 
-/// The scene uniform for a camera over bounds `lo..hi`: three directional lights placed
+/// The scene uniform for a camera over bounds `lo..hi`, drawing a `picture` of width ×
+/// height pixels: three directional lights placed
 /// relative to the view (key from the upper left, fill from the right, rim from behind).
 pub fn scene_uniform(
     camera: &Camera,
-    aspect: f32,
+    picture: (u32, u32),
     lo: Vec3,
     hi: Vec3,
     facing_debug: bool,
 ) -> SceneUniform {
+    let (pw, ph) = (picture.0.max(1) as f32, picture.1.max(1) as f32);
+    let aspect = pw / ph;
     let fwd = (camera.target - camera.eye).normalize();
     let right = fwd.cross(Vec3::Y).normalize();
     let up = right.cross(fwd);
@@ -264,5 +269,6 @@ pub fn scene_uniform(
         ],
         center: [center.x, 0.0, center.z, 0.0],
         shadow: planar_shadow(key, ground).to_cols_array(),
+        viewport: [pw, ph, 0.0, 0.0],
     }
 }

@@ -190,7 +190,7 @@ impl Renderer {
                 (b, p)
             })
             .collect();
-        let line_capacity = bone_links.len() * 8;
+        let line_capacity = bone_links.len() * super::LINE_VERTICES_PER_BONE;
         let lines = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("bone lines"),
             size: (line_capacity.max(2) * size_of::<LineVertex>()) as u64,
@@ -208,7 +208,6 @@ impl Renderer {
             lines,
             line_capacity,
             bone_links,
-            size: (hi - lo).max_element().max(1e-6),
             warnings,
         })
     }

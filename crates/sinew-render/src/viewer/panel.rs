@@ -1,0 +1,154 @@
+//! The viewer's left panel: opening models, clips and playback, display toggles, morph
+//! sliders, the bone tree and readout, and the stats line.
+
+use std::path::PathBuf;
+
+use sinew::LoopMode;
+
+use super::{Controls, Shown, bones, morph_sliders};
+
+/// Extensions the file dialog offers.
+const MODEL_FILES: [&str; 5] = ["m3d", "gltf", "glb", "bvh", "snw"];
+
+/// The panel; a model to open goes to `open`.
+pub(super) fn left_panel(
+    ui: &mut egui::Ui,
+    shown: &mut Shown,
+    c: &mut Controls,
+    has_wire: bool,
+    palette_path: &str,
+    open: &mut Option<PathBuf>,
+) {
+    ui.heading("sinew");
+    ui.add(
+        egui::Label::new(egui::RichText::new(&shown.vm.name).strong())
+            .wrap_mode(egui::TextWrapMode::Wrap),
+    );
+    // Opening: the path field (Enter opens), Open, and the native dialog.
+    let field = ui.add(
+        egui::TextEdit::singleline(&mut c.path)
+            .hint_text("model path (.m3d .gltf .glb .bvh .snw)")
+            .desired_width(f32::INFINITY),
+    );
+    if std::mem::take(&mut c.focus_path) {
+        field.request_focus();
+    }
+    let entered = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+    ui.horizontal(|ui| {
+        if (ui.button("Open").clicked() || entered) && !c.path.trim().is_empty() {
+            *open = Some(PathBuf::from(c.path.trim()));
+        }
+        let browsing = c.dialog.is_some();
+        if ui
+            .add_enabled(!browsing, egui::Button::new("Browse…"))
+            .on_hover_text("the system's file dialog (or drop a file on the window)")
+            .clicked()
+        {
+            let (tx, rx) = std::sync::mpsc::channel();
+            std::thread::spawn(move || {
+                let picked = rfd::FileDialog::new()
+                    .add_filter("models", &MODEL_FILES)
+                    .pick_file();
+                let _ = tx.send(picked);
+            });
+            c.dialog = Some(rx);
+        }
+    });
+    let colour = if c.status_error {
+        egui::Color32::from_rgb(255, 120, 110)
+    } else {
+        egui::Color32::from_gray(190)
+    };
+    ui.add(
+        egui::Label::new(egui::RichText::new(&c.status).small().color(colour))
+            .wrap_mode(egui::TextWrapMode::Wrap),
+    );
+    ui.separator();
+    ui.label("Clips (1-9)");
+    let clips: Vec<String> = shown
+        .vm
+        .model
+        .clips
+        .iter()
+        .map(|c| c.name.clone())
+        .collect();
+    for (i, name) in clips.iter().enumerate() {
+        if ui.radio(shown.anim.clip == Some(i), name).clicked() {
+            shown.anim.choose(i, c.mode);
+            shown.reframe();
+            c.loop_range = None;
+        }
+    }
+    if clips.is_empty() {
+        ui.label("(no clips: rest pose)");
+    }
+    ui.horizontal(|ui| {
+        if ui
+            .button(if c.playing { "Pause" } else { "Play" })
+            .on_hover_text("Space")
+            .clicked()
+        {
+            c.playing = !c.playing;
+        }
+        egui::ComboBox::from_id_salt("loop")
+            .selected_text(format!("{:?}", c.mode))
+            .show_ui(ui, |ui| {
+                for m in [
+                    LoopMode::Loop,
+                    LoopMode::Clamp,
+                    LoopMode::PingPong,
+                    LoopMode::Reset,
+                ] {
+                    ui.selectable_value(&mut c.mode, m, format!("{m:?}"));
+                }
+            });
+    });
+    ui.add(egui::Slider::new(&mut c.speed, -2.0..=2.0).text("speed"));
+    ui.separator();
+    ui.horizontal_wrapped(|ui| {
+        ui.checkbox(&mut c.skeleton, "bones (S)");
+        ui.add_enabled(has_wire, egui::Checkbox::new(&mut c.wireframe, "wireframe"));
+        ui.checkbox(&mut c.ground, "ground (G)");
+        ui.checkbox(&mut c.light_background, "light background (B)");
+    });
+    ui.horizontal(|ui| {
+        ui.label("skinning");
+        ui.radio_value(&mut c.dual_quaternion, false, "linear");
+        ui.radio_value(&mut c.dual_quaternion, true, "dual quat.");
+    });
+    morph_sliders(ui, shown, c);
+    ui.horizontal(|ui| {
+        if ui.button("Reset view").on_hover_text("R").clicked() {
+            c.reset_view();
+        }
+        if ui.button("Frame selected").on_hover_text("F").clicked() {
+            c.frame_selected = true;
+        }
+        if ui.button("Keys…").on_hover_text("F1").clicked() {
+            c.show_help = !c.show_help;
+        }
+    });
+    ui.separator();
+    bones::tree(ui, &shown.vm.model, c);
+    if let Some(b) = c.selected.filter(|b| *b < shown.vm.model.skeleton.len()) {
+        ui.separator();
+        bones::readout(ui, &shown.vm.model, &shown.frame, b);
+    }
+    ui.separator();
+    let m = &shown.vm.model;
+    ui.label(format!(
+        "{} vertices · {} bones · {} clips",
+        m.vertex_count(),
+        m.skeleton.len(),
+        m.clips.len()
+    ));
+    ui.label(format!(
+        "pose {:.3} ms (CPU) · skinned on the GPU ({palette_path} palettes) · 3D view {:.2} ms to encode",
+        c.pose_ms, c.draw_ms
+    ));
+    ui.label(format!(
+        "frame {:.2} ms ({:.0} fps)",
+        c.frame_ms,
+        1000.0 / c.frame_ms.max(0.01)
+    ));
+}

@@ -1,0 +1,162 @@
+//! The timeline under the 3D view: the playhead over the clip, ticks at the key times of
+//! the selected bone (or of the whole clip), the loop range, and frame stepping.
+
+use super::keys::STEP;
+use super::{Controls, Shown};
+
+/// Key times of `bone` in clip `clip` (every bone's without one), sorted, at most `max`.
+fn key_times(model: &sinew::Model, clip: usize, bone: Option<usize>, max: usize) -> Vec<f32> {
+    let c = &model.clips[clip];
+    let mut t: Vec<f32> = c
+        .tracks
+        .iter()
+        .enumerate()
+        .filter(|(b, _)| bone.is_none_or(|x| x == *b))
+        .flat_map(|(_, k)| {
+            k.translation
+                .times
+                .iter()
+                .chain(&k.rotation.times)
+                .chain(&k.scale.times)
+                .copied()
+        })
+        .collect();
+    t.sort_by(f32::total_cmp);
+    t.dedup();
+    if t.len() > max {
+        let step = t.len().div_ceil(max);
+        t = t.into_iter().step_by(step).collect();
+    }
+    t
+}
+
+/// The timeline panel's contents.
+pub(super) fn ui(ui: &mut egui::Ui, shown: &mut Shown, c: &mut Controls) {
+    let Some(clip) = shown.anim.clip else {
+        ui.label("no clip: the rest pose");
+        return;
+    };
+    let ticks = key_times(&shown.vm.model, clip, c.selected, 2000);
+    let Some(player) = shown.anim.base_layer().map(|l| &mut l.player) else {
+        return;
+    };
+    let (start, end) = (player.start(), player.end().max(player.start() + 1e-3));
+    let mut t = player.time();
+    let mut seek = None;
+    ui.horizontal(|ui| {
+        let b = |ui: &mut egui::Ui, s: &str, tip: &str| ui.button(s).on_hover_text(tip).clicked();
+        if b(ui, "|<", "start (Home)") {
+            seek = Some(start);
+        }
+        if b(ui, "<", "a frame back (←)") {
+            seek = Some(t - STEP);
+        }
+        if b(
+            ui,
+            if c.playing { "pause" } else { "play" },
+            "play / pause (Space)",
+        ) {
+            c.playing = !c.playing;
+        }
+        if b(ui, ">", "a frame on (→)") {
+            seek = Some(t + STEP);
+        }
+        if b(ui, ">|", "end (End)") {
+            seek = Some(end);
+        }
+        ui.monospace(format!("{t:7.3} s of {start:.3}..{end:.3}"));
+        ui.separator();
+        ui.label("loop");
+        match &mut c.loop_range {
+            Some((a, z)) => {
+                ui.add(
+                    egui::DragValue::new(a)
+                        .speed(0.01)
+                        .range(start..=end)
+                        .suffix(" s"),
+                );
+                ui.add(
+                    egui::DragValue::new(z)
+                        .speed(0.01)
+                        .range(start..=end)
+                        .suffix(" s"),
+                );
+                if *a > *z {
+                    std::mem::swap(a, z);
+                }
+                if ui.button("clear").on_hover_text("L").clicked() {
+                    c.loop_range = None;
+                }
+            }
+            None => {
+                if ui
+                    .button("from playhead")
+                    .on_hover_text("[ and ]")
+                    .clicked()
+                {
+                    c.loop_range = Some((t, end));
+                }
+            }
+        }
+        ui.label(
+            egui::RichText::new(match c.selected {
+                Some(b) => format!("keys of {}", shown.vm.model.skeleton.names[b]),
+                None => "keys of the clip".into(),
+            })
+            .small(),
+        );
+    });
+    let (rect, r) = ui.allocate_exact_size(
+        egui::vec2(ui.available_width(), 34.0),
+        egui::Sense::click_and_drag(),
+    );
+    let x_of = |time: f32| rect.left() + (time - start) / (end - start) * rect.width();
+    let p = ui.painter_at(rect);
+    p.rect_filled(rect, 3.0, egui::Color32::from_gray(24));
+    if let Some((a, z)) = c.loop_range {
+        let band = egui::Rect::from_x_y_ranges(x_of(a)..=x_of(z), rect.y_range());
+        p.rect_filled(
+            band,
+            0.0,
+            egui::Color32::from_rgba_unmultiplied(60, 140, 255, 60),
+        );
+    }
+    let tick = egui::Stroke::new(1.0, egui::Color32::from_gray(170));
+    for k in &ticks {
+        let x = x_of(*k);
+        p.line_segment(
+            [
+                egui::pos2(x, rect.bottom() - 10.0),
+                egui::pos2(x, rect.bottom()),
+            ],
+            tick,
+        );
+    }
+    let x = x_of(t.clamp(start, end));
+    p.line_segment(
+        [egui::pos2(x, rect.top()), egui::pos2(x, rect.bottom())],
+        egui::Stroke::new(2.5, egui::Color32::from_rgb(255, 200, 40)),
+    );
+    if (r.dragged() || r.clicked())
+        && let Some(pos) = r.interact_pointer_pos()
+    {
+        seek = Some(start + (pos.x - rect.left()) / rect.width() * (end - start));
+    }
+    if let Some(s) = seek {
+        t = s.clamp(start, end);
+        player.seek(t);
+        c.playing = false;
+    }
+}
+
+/// Keeps the playhead inside the loop range while it plays (wrapping at its end).
+pub(super) fn keep_in_loop(shown: &mut Shown, c: &Controls) {
+    let Some((a, z)) = c.loop_range else { return };
+    if let Some(p) = shown.anim.base_layer().map(|l| &mut l.player) {
+        let t = p.time();
+        if z - a > 1e-4 && (t > z || t < a) {
+            let len = z - a;
+            p.seek(a + (t - a).rem_euclid(len));
+        }
+    }
+}
