@@ -349,22 +349,24 @@ impl Renderer {
         for pass in 0..2 {
             for &(b, p) in &gpu.bone_links {
                 let at = frame.to_root[b].w_axis.truncate();
-                let selected = self.highlight == Some(b);
-                let (seg, joint) = if pass == 0 {
-                    (OUTLINE_COLOR, OUTLINE_COLOR)
-                } else if selected {
-                    (SELECTED_COLOR, SELECTED_COLOR)
-                } else {
-                    (BONE_COLOR, JOINT_COLOR)
+                // The selected bone: its joint and the segments it moves (to its children).
+                let (joint_on, segment_on) = (
+                    self.highlight == Some(b),
+                    p.is_some() && self.highlight == p,
+                );
+                let pick = |on: bool, normal: [f32; 4]| match (pass, on) {
+                    (0, _) => OUTLINE_COLOR,
+                    (_, true) => SELECTED_COLOR,
+                    _ => normal,
                 };
                 let grow = if pass == 0 { 3.0 } else { 0.0 };
                 if let Some(p) = p {
                     let from = frame.to_root[p].w_axis.truncate();
-                    let w = if selected { 5.0 } else { 3.0 };
-                    quad(&mut v, from, at, w + grow, seg);
+                    let w = if segment_on { 5.0 } else { 3.0 };
+                    quad(&mut v, from, at, w + grow, pick(segment_on, BONE_COLOR));
                 }
-                let w = if selected { 11.0 } else { 7.0 };
-                quad(&mut v, at, at, w + grow, joint);
+                let w = if joint_on { 11.0 } else { 7.0 };
+                quad(&mut v, at, at, w + grow, pick(joint_on, JOINT_COLOR));
             }
         }
         v.truncate(gpu.line_capacity);

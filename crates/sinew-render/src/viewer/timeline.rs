@@ -43,7 +43,7 @@ pub(super) fn ui(ui: &mut egui::Ui, shown: &mut Shown, c: &mut Controls) {
     let (start, end) = (player.start(), player.end().max(player.start() + 1e-3));
     let mut t = player.time();
     let mut seek = None;
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         let b = |ui: &mut egui::Ui, s: &str, tip: &str| ui.button(s).on_hover_text(tip).clicked();
         if b(ui, "|<", "start (Home)") {
             seek = Some(start);
