@@ -5,7 +5,9 @@
 #[path = "../../test_support/harness.rs"]
 mod harness;
 
-use std::process::Command;
+#[path = "support/run.rs"]
+mod run;
+use run::sinew;
 
 use harness::Outcome;
 use serde_json::Value;
@@ -15,18 +17,6 @@ fn main() {
         "bench_counts_every_mesh_and_prints_no_nan",
         bench_counts_every_mesh_and_prints_no_nan,
     )])
-}
-
-fn sinew(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sinew"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8(out.stdout).unwrap(),
-        String::from_utf8(out.stderr).unwrap(),
-    )
 }
 
 fn bench_counts_every_mesh_and_prints_no_nan() -> Outcome {

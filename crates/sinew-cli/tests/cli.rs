@@ -1,7 +1,9 @@
 //! The `sinew` binary end to end: info, sample's JSON contract, convert.
 
+#[path = "support/run.rs"]
+mod run;
+use run::sinew;
 use std::path::PathBuf;
-use std::process::Command;
 
 use serde_json::Value;
 
@@ -39,18 +41,6 @@ fn main() {
         ),
         ("convert_between_m3d_and_glb", convert_between_m3d_and_glb),
     ])
-}
-
-fn sinew(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sinew"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8(out.stdout).unwrap(),
-        String::from_utf8(out.stderr).unwrap(),
-    )
 }
 
 fn floats(v: &Value) -> Vec<f32> {

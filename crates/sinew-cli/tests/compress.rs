@@ -10,8 +10,10 @@ mod harness;
 #[path = "../../test_support/virtual_error.rs"]
 mod virtual_error;
 
+#[path = "support/run.rs"]
+mod run;
+use run::sinew;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use harness::Outcome;
 use serde_json::Value;
@@ -39,18 +41,6 @@ fn main() {
             shared("gltf/RobotExpressive/RobotExpressive.glb")
         }),
     ]);
-}
-
-fn sinew(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sinew"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8(out.stdout).unwrap(),
-        String::from_utf8(out.stderr).unwrap(),
-    )
 }
 
 fn dir(name: &str) -> PathBuf {

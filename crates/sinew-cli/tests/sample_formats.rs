@@ -2,21 +2,11 @@
 //! JSON, the text table lists the chosen bones, `--bone` narrows both, and a time past the
 //! clip's end says it was clamped.
 
-use std::process::Command;
+#[path = "support/run.rs"]
+mod run;
+use run::sinew;
 
 use serde_json::Value;
-
-fn sinew(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sinew"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8(out.stdout).unwrap(),
-        String::from_utf8(out.stderr).unwrap(),
-    )
-}
 
 #[test]
 fn csv_rows_carry_the_json_numbers() {

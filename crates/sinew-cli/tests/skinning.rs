@@ -5,7 +5,9 @@
 #[path = "../../test_support/harness.rs"]
 mod harness;
 
-use std::process::Command;
+#[path = "support/run.rs"]
+mod run;
+use run::sinew;
 
 use harness::{Outcome, Skip};
 use serde_json::Value;
@@ -26,19 +28,6 @@ fn main() {
             bench_gpu_reports_its_figures,
         ),
     ])
-}
-
-fn sinew(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sinew"))
-        .args(args)
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8(out.stdout).unwrap(),
-        String::from_utf8(out.stderr).unwrap(),
-    )
 }
 
 fn positions(v: &Value) -> Vec<[f32; 3]> {

@@ -190,41 +190,13 @@ fn a_scripted_session_opens_steps_picks_and_zooms() -> Outcome {
 }
 
 fn viewer_opens_under_xvfb_and_shows_the_character() -> Outcome {
-    if !have("xvfb-run") {
-        return Err(Skip(
-            "xvfb-run not found (apt-get install xvfb xauth; .ci/run installs it)".into(),
-        ));
-    }
     let dir = std::env::temp_dir().join(format!("sinew-viewer-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let shot = dir.join("view.png");
-    let mut child = Command::new("xvfb-run")
-        .args([
-            "-a",
-            "-s",
-            "-screen 0 1024x768x24",
-            env!("CARGO_BIN_EXE_sinew"),
-            "view",
-            "--exit-after",
-            "20",
-            "--screenshot",
-        ])
-        .arg(&shot)
-        .env("XDG_RUNTIME_DIR", &dir)
-        .spawn()
-        .expect("xvfb-run starts");
-    let start = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if start.elapsed() > Duration::from_secs(300) {
-            let _ = child.kill();
-            panic!("the viewer did not finish 20 frames in 300 s");
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    };
-    assert!(status.success(), "sinew view exited with {status}");
+    view(
+        &dir,
+        &["--exit-after", "20", "--screenshot", shot.to_str().unwrap()],
+    )?;
     let img = image::open(&shot)
         .expect("the viewer saved its 3D view")
         .to_rgba8();

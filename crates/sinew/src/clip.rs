@@ -223,6 +223,16 @@ impl Track {
         out
     }
 
+    /// Every key time of the three channels, in no particular order, with repeats.
+    pub fn key_times(&self) -> impl Iterator<Item = f32> + '_ {
+        self.translation
+            .times
+            .iter()
+            .chain(&self.rotation.times)
+            .chain(&self.scale.times)
+            .copied()
+    }
+
     /// True when all three channels are linear and share the same key times, as in M3D.
     pub fn is_keyframed_together(&self) -> bool {
         let lin = |i: Interpolation| i == Interpolation::Linear;
@@ -246,6 +256,21 @@ pub struct Clip {
 }
 
 impl Clip {
+    /// Every key time of the bones' channels (of bone `bone` only, where given), sorted,
+    /// without repeats.
+    pub fn key_times(&self, bone: Option<usize>) -> Vec<f32> {
+        let mut t: Vec<f32> = self
+            .tracks
+            .iter()
+            .enumerate()
+            .filter(|(b, _)| bone.is_none_or(|x| x == *b))
+            .flat_map(|(_, k)| k.key_times())
+            .collect();
+        t.sort_by(f32::total_cmp);
+        t.dedup();
+        t
+    }
+
     /// Earliest first key over all bones (the book's `GetClipStartTime`); 0 with no keys.
     pub fn start_time(&self) -> f32 {
         self.time_range().0

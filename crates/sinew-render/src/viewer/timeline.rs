@@ -6,26 +6,10 @@ use super::{Controls, Shown};
 
 /// Key times of `bone` in clip `clip` (every bone's without one), sorted, at most `max`.
 fn key_times(model: &sinew::Model, clip: usize, bone: Option<usize>, max: usize) -> Vec<f32> {
-    let c = &model.clips[clip];
-    let mut t: Vec<f32> = c
-        .tracks
-        .iter()
-        .enumerate()
-        .filter(|(b, _)| bone.is_none_or(|x| x == *b))
-        .flat_map(|(_, k)| {
-            k.translation
-                .times
-                .iter()
-                .chain(&k.rotation.times)
-                .chain(&k.scale.times)
-                .copied()
-        })
-        .collect();
-    t.sort_by(f32::total_cmp);
-    t.dedup();
+    let t = model.clips[clip].key_times(bone);
     if t.len() > max {
         let step = t.len().div_ceil(max);
-        t = t.into_iter().step_by(step).collect();
+        return t.into_iter().step_by(step).collect();
     }
     t
 }

@@ -114,25 +114,6 @@ fn root_pair<'a>(target: &Model, map: &'a BoneMap) -> Option<&'a (usize, usize)>
     map.pairs.iter().min_by_key(|p| (depth(p.0), p.0))
 }
 
-/// Every key time of the clip's channels, sorted, without repeats.
-fn key_times(clip: &Clip) -> Vec<f32> {
-    let mut t: Vec<f32> = clip
-        .tracks
-        .iter()
-        .flat_map(|k| {
-            k.translation
-                .times
-                .iter()
-                .chain(&k.rotation.times)
-                .chain(&k.scale.times)
-        })
-        .copied()
-        .collect();
-    t.sort_by(f32::total_cmp);
-    t.dedup();
-    t
-}
-
 /// Clip `clip` of `source` retargeted onto `target` through `map`, with the root motion
 /// scaled by `root` (default: both by [`hip_ratio`]). The clip keys every target bone
 /// (translation, rotation and scale) at every key time of the source clip.
@@ -228,7 +209,7 @@ pub fn retarget(
     // (its bone lengths): source translation keys are in the source's units and frames
     // (an IK rig's feet hang from its root), which do not carry over.
     let carries = vec![false; sk_t.len()];
-    let times = key_times(src_clip);
+    let times = src_clip.key_times(None);
     let times = if times.is_empty() { vec![0.0] } else { times };
     let mut src_local = sk_s.rest.clone();
     let mut src_model = vec![Mat4::IDENTITY; sk_s.len()];
