@@ -9,6 +9,11 @@
 //!
 //! The copyright (`asset.copyright`) survives every path, and textures come along: embedded
 //! images are written beside an M3D and embedded again on the way back to glTF.
+//!
+//! BVH holds a motion without a mesh: its path is the first clip written as BVH, then put
+//! back onto the model by `sinew retarget` with a map of the bones' own names; the picture
+//! must match the source's in the same way (at the same time since the clip's start). A
+//! clip that animates scale, which BVH cannot hold (BrainStem's), is left out of that path.
 
 #[path = "../../test_support/harness.rs"]
 mod harness;
@@ -192,6 +197,50 @@ fn every_conversion_path_draws_the_same_picture() -> Outcome {
                     );
                 }
             }
+        }
+        // Through BVH: the motion out and back onto the model.
+        let bvh = format!("{k}_motion.bvh");
+        let (ok, err) = sinew(&d, &["convert", src_s, &bvh, "--force"]);
+        assert!(ok, "{name} -> .bvh: {err}");
+        // BVH has no scale: a clip that animates scale (BrainStem's) cannot come back whole,
+        // and the converter says so.
+        if err.contains("scale keys other than 1 not written") {
+            report.push(format!(
+                "{name} -> .bvh: skipped, its clip animates scale ({err:?})"
+            ));
+            continue;
+        }
+        let names: serde_json::Map<String, serde_json::Value> = model
+            .skeleton
+            .names
+            .iter()
+            .filter(|n| !n.is_empty())
+            .map(|n| (n.clone(), serde_json::Value::String(n.clone())))
+            .collect();
+        let map = d.join(format!("{k}_map.json"));
+        std::fs::write(&map, serde_json::to_string(&names).unwrap()).unwrap();
+        let back = format!("{k}_from_bvh.{own}");
+        let (ok, err) = sinew(
+            &d,
+            &[
+                "retarget",
+                &bvh,
+                src_s,
+                &back,
+                "--map",
+                map.to_str().unwrap(),
+                "--force",
+            ],
+        );
+        assert!(ok, "{name} -> .bvh -> retarget: {err}");
+        let out = render(&d, &back, time - t0, 20.0, &format!("{k}_bvh.png"))?;
+        let (iou, colour) = compare(&base, &out);
+        let label = format!("{name} -> .bvh -> retarget onto itself");
+        report.push(format!(
+            "{label}: IoU {iou:.4}, colour {colour:.1} (from behind {behind:.1})"
+        ));
+        if iou < 0.97 || !(colour < 0.5 * behind && colour < 16.0) {
+            failures.push(format!("{label}: IoU {iou:.4}, colour {colour:.1}"));
         }
     }
     println!("{}", report.join("\n"));

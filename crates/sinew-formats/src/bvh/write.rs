@@ -4,8 +4,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use glam::{EulerRot, Quat, Vec3};
+use sinew::Model;
 use sinew::sample::sample_track;
-use sinew::{Model, Transform};
 
 use super::{BvhError, BvhErrorKind};
 
@@ -39,15 +39,21 @@ fn frame_time(model: &Model, clip: usize) -> f32 {
     }
 }
 
-/// `model`'s skeleton and clip `clip` as BVH text, sampled every `dt` seconds (default: the
-/// clip's shortest key interval, at most 1 s) over the clip's span (at most [`super::MAX_FRAMES`]
-/// frames), with the notes of what BVH cannot
-/// hold (scale keys, rest rotations folded into the frames).
+/// `model`'s skeleton and clip `clip` as BVH text, sampled about every `dt` seconds
+/// (default: the clip's shortest key interval, at most 1 s; shortened where it does not tile
+/// the clip, so that frames fall on its first and last key) over the clip's span (at most [`super::MAX_FRAMES`]
+/// frames), with the notes of what BVH cannot hold (scale).
 ///
-/// Each root and each bone whose translation is animated gets `Xposition Yposition
-/// Zposition` (its translation minus its OFFSET); every joint gets `Zrotation Xrotation
-/// Yrotation` (`Rz · Rx · Ry`) of its whole local rotation. Leaves named `… End` with no
-/// keys become End Sites. Numbers are written in full f32 precision.
+/// As motion-capture tools write it, the file's rest pose (every channel 0) is the model's
+/// rest pose: each OFFSET is the joint's rest position from its parent's in model axes, and
+/// a joint's rotation channels turn it from that rest, `Lᵦ = Qₚ⁻¹·Qᵦ` with
+/// `Qᵦ = Wᵦ(t)·Wᵦ(rest)⁻¹` (W: model-space rotations). So joint positions are the model's at
+/// every frame, and a reader's rest pose matches the model's (retargeting the file back onto
+/// the model is the identity). Each root and each bone whose translation is animated gets
+/// `Xposition Yposition Zposition` (its position from the parent's, in the parent's turned
+/// axes, minus its OFFSET); every joint gets `Zrotation Xrotation Yrotation` (`Rz · Rx · Ry`).
+/// Leaves named `… End` with no keys become End Sites. Numbers are written in full f32
+/// precision.
 pub fn write_bvh(
     model: &Model,
     clip: usize,
@@ -68,13 +74,26 @@ pub fn write_bvh(
         )));
     }
     let (t0, t1) = c.time_range();
-    let span = ((t1 - t0) / dt).round() as f64;
+    // Frames land on the clip's first and last key: where the interval does not tile the
+    // clip, it is shortened so that a whole number of frames does.
+    let ratio = (t1 - t0) as f64 / dt as f64;
+    let span = if (ratio - ratio.round()).abs() <= 1e-3 {
+        ratio.round()
+    } else {
+        ratio.ceil()
+    }
+    .max(0.0);
     if span >= MAX_FRAMES as f64 {
         return Err(unsupported(format!(
             "{span} frames of {dt} s: more than the {MAX_FRAMES} a BVH file is written with"
         )));
     }
     let frames = span as usize + 1;
+    let dt = if span >= 1.0 {
+        ((t1 - t0) as f64 / span) as f32
+    } else {
+        dt
+    };
     let mut notes = Vec::new();
     let mut children: Vec<Vec<usize>> = vec![Vec::new(); sk.len()];
     for (b, p) in sk.parents.iter().enumerate() {
@@ -98,6 +117,19 @@ pub fn write_bvh(
     if !sk.rest.iter().all(|r| unit(&r.scale)) {
         notes.push("rest scales other than 1 not written (BVH has no scale)".into());
     }
+    // The rest pose in model space: positions, and rotations composed without scale.
+    let mut rest_m = vec![glam::Mat4::IDENTITY; sk.len()];
+    let _ = sinew::pose::local_to_model(&sk.parents, &sk.rest, glam::Mat4::IDENTITY, &mut rest_m);
+    let mut rest_w = vec![Quat::IDENTITY; sk.len()];
+    for b in 0..sk.len() {
+        let p = sk.parents[b].map_or(Quat::IDENTITY, |p| rest_w[p]);
+        rest_w[b] = (p * sk.rest[b].rotation).normalize();
+    }
+    let pos = |m: &[glam::Mat4], b: usize| m[b].w_axis.truncate();
+    let offset = |b: usize| match sk.parents[b] {
+        Some(p) => pos(&rest_m, b) - pos(&rest_m, p),
+        None => pos(&rest_m, b),
+    };
     let mut out = String::from("HIERARCHY\n");
     // Depth-first, children in bone order: the file order the reader gives back.
     let mut order: Vec<usize> = Vec::with_capacity(sk.len());
@@ -124,7 +156,7 @@ pub fn write_bvh(
             let _ = writeln!(out, "{pad}}}");
             continue;
         }
-        let o = sk.rest[b].translation;
+        let o = offset(b);
         if end_site(b) {
             let _ = writeln!(
                 out,
@@ -163,16 +195,31 @@ pub fn write_bvh(
         }
     }
     let _ = writeln!(out, "MOTION\nFrames: {frames}\nFrame Time: {dt}");
+    let mut locals = sk.rest.clone();
+    let mut mats = vec![glam::Mat4::IDENTITY; sk.len()];
+    let mut turn = vec![Quat::IDENTITY; sk.len()];
+    let mut model_rot = vec![Quat::IDENTITY; sk.len()];
     for i in 0..frames {
         let t = (t0 as f64 + i as f64 * dt as f64).min(t1 as f64) as f32;
+        for (b, l) in locals.iter_mut().enumerate() {
+            *l = sample_track(&c.tracks[b], t, &sk.rest[b]);
+        }
+        let _ = sinew::pose::local_to_model(&sk.parents, &locals, glam::Mat4::IDENTITY, &mut mats);
+        // Q: each bone's model-space turn from its rest (parents first).
+        for b in 0..sk.len() {
+            let p = sk.parents[b].map_or(Quat::IDENTITY, |p| model_rot[p]);
+            model_rot[b] = (p * locals[b].rotation).normalize();
+            turn[b] = (model_rot[b] * rest_w[b].inverse()).normalize();
+        }
         let mut line = String::new();
         for &b in &order {
-            let l: Transform = sample_track(&c.tracks[b], t, &sk.rest[b]);
+            let parent_turn = sk.parents[b].map_or(Quat::IDENTITY, |p| turn[p]);
             if with_pos[b] {
-                let d = l.translation - sk.rest[b].translation;
+                let from = sk.parents[b].map_or(Vec3::ZERO, |p| pos(&mats, p));
+                let d = parent_turn.inverse() * (pos(&mats, b) - from) - offset(b);
                 let _ = write!(line, "{} {} {} ", d.x, d.y, d.z);
             }
-            let q: Quat = l.rotation.normalize();
+            let q: Quat = (parent_turn.inverse() * turn[b]).normalize();
             let (z, x, y) = q.to_euler(EulerRot::ZXY);
             let _ = write!(
                 line,

@@ -85,7 +85,7 @@ fn model_rotations(parents: &[Option<usize>], locals: &[crate::Transform], out: 
 /// The ratio of the target's hip height to the source's, each along its own up axis (1
 /// where either is unknown).
 pub fn hip_ratio(source: &Model, target: &Model, map: &BoneMap) -> f32 {
-    let Some(&(t, s)) = root_pair(target, map) else {
+    let Some((t, s)) = root_pair(source, None, target, map) else {
         return 1.0;
     };
     let (rest_s, rest_t) = (rest_model(source), rest_model(target));
@@ -101,8 +101,30 @@ pub fn hip_ratio(source: &Model, target: &Model, map: &BoneMap) -> f32 {
     }
 }
 
-/// The mapped pair whose target bone is shallowest (the root of the motion).
-fn root_pair<'a>(target: &Model, map: &'a BoneMap) -> Option<&'a (usize, usize)> {
+/// Whether source bone `s`'s translation keys in `clip` leave its rest translation (by more
+/// than `tolerance`): such a bone's offset moves, and the target's follows it.
+fn translation_moves(source: &Model, clip: &Clip, s: usize, tolerance: f32) -> bool {
+    let rest = source.skeleton.rest[s].translation;
+    clip.tracks[s]
+        .translation
+        .values
+        .iter()
+        .any(|v| (*v - rest).length() > tolerance)
+}
+
+/// The pair that carries the motion's root translation: the source's hips (by their
+/// humanoid name) where mapped; else the shallowest target bone whose source translation
+/// moves in `clip`; else the shallowest mapped target bone.
+fn root_pair(
+    source: &Model,
+    clip: Option<&Clip>,
+    target: &Model,
+    map: &BoneMap,
+) -> Option<(usize, usize)> {
+    let canon = map::canonical_joints(source);
+    if let Some(p) = map.pairs.iter().find(|(_, s)| canon[*s] == Some("hips")) {
+        return Some(*p);
+    }
     let depth = |mut b: usize| {
         let mut d = 0;
         while let Some(p) = target.skeleton.parents[b] {
@@ -111,7 +133,30 @@ fn root_pair<'a>(target: &Model, map: &'a BoneMap) -> Option<&'a (usize, usize)>
         }
         d
     };
-    map.pairs.iter().min_by_key(|p| (depth(p.0), p.0))
+    let shallowest = |it: &mut dyn Iterator<Item = &(usize, usize)>| {
+        it.min_by_key(|p| (depth(p.0), p.0)).copied()
+    };
+    let size = source_size(source);
+    clip.and_then(|c| {
+        shallowest(
+            &mut map
+                .pairs
+                .iter()
+                .filter(|(_, s)| translation_moves(source, c, *s, 1e-4 * size)),
+        )
+    })
+    .or_else(|| shallowest(&mut map.pairs.iter()))
+}
+
+/// The largest extent of `m`'s rest joints (1 for a single point).
+fn source_size(m: &Model) -> f32 {
+    let rest = rest_model(m);
+    let (lo, hi) = rest.iter().map(|x| x.w_axis.truncate()).fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(a, b), p| (a.min(p), b.max(p)),
+    );
+    let e = (hi - lo).max_element();
+    if e.is_finite() && e > 1e-6 { e } else { 1.0 }
 }
 
 /// Clip `clip` of `source` retargeted onto `target` through `map`, with the root motion
@@ -204,11 +249,20 @@ pub fn retarget(
         aligned[t] = (a * rest_rot_t[t]).normalize();
         src_rest_inv[t] = rest_rot_s[s].inverse();
     }
-    let root_pair = root_pair(target, map).copied();
-    // Only the root's translation moves; the other bones keep the target's own offsets
-    // (its bone lengths): source translation keys are in the source's units and frames
-    // (an IK rig's feet hang from its root), which do not carry over.
-    let carries = vec![false; sk_t.len()];
+    let root_pair = root_pair(source, Some(src_clip), target, map);
+    // The root moves by its displacement. Other bones keep the target's own offsets (its
+    // bone lengths), except where the source's offset moves in the clip (keys that leave its
+    // rest translation, as M3D clips whose bind pose is not their rest do): there the target
+    // joint follows the source's model-space offset from its parent, scaled by the hip ratio.
+    let size = source_size(source);
+    let carries: Vec<bool> = (0..sk_t.len())
+        .map(|b| {
+            let (Some(s), Some(p)) = (map.source_of(b), sk_t.parents[b]) else {
+                return false;
+            };
+            map.source_of(p).is_some() && translation_moves(source, src_clip, s, 1e-4 * size)
+        })
+        .collect();
     let times = src_clip.key_times(None);
     let times = if times.is_empty() { vec![0.0] } else { times };
     let mut src_local = sk_s.rest.clone();
@@ -244,15 +298,15 @@ pub fn retarget(
                     let want = rest_t[b].w_axis.truncate() + disp;
                     let parent = sk_t.parents[b].map_or(Mat4::IDENTITY, |p| tgt_model[p]);
                     locals[b].translation = parent.inverse().transform_point3(want);
-                } else if animated {
-                    // In each bone's own units: scaled by the ratio of the two rest offsets.
-                    let d = src_local[s].translation - sk_s.rest[s].translation;
-                    let (ls, lt) = (
-                        sk_s.rest[s].translation.length(),
-                        sk_t.rest[b].translation.length(),
-                    );
-                    let k = if ls > 1e-6 { lt / ls } else { ratio };
-                    locals[b].translation = sk_t.rest[b].translation + d * k;
+                } else if animated
+                    && let (Some(pt), Some(ps)) = (
+                        sk_t.parents[b],
+                        sk_t.parents[b].and_then(|p| map.source_of(p)),
+                    )
+                {
+                    let v = src_model[s].w_axis.truncate() - src_model[ps].w_axis.truncate();
+                    let want = play * turn * v * ratio;
+                    locals[b].translation = tgt_model[pt].inverse().transform_vector3(want);
                 }
             }
             tgt_model_rot[b] = (parent_rot * locals[b].rotation).normalize();
