@@ -5,7 +5,7 @@
 //! For a target bone `b` mapped to source bone `s`, with model-space rest rotations `Rs₀`,
 //! `Rt₀` and the source's model-space rotation `Rs(t)`:
 //! `Rt(t) = T · Rs(t) · Rs₀⁻¹ · T⁻¹ · A · Rt₀`. `T` turns the source's character frame
-//! (its up axis and facing, [`frame`]) onto the target's, so that Y-up and Z-up files, and
+//! (its up axis and facing, [`character_frame`]) onto the target's, so that Y-up and Z-up files, and
 //! M3D characters facing −Z and glTF ones facing +Z, meet. `A` takes the target's rest
 //! segment (toward its first mapped child) onto the source's, turned by `T`, then twists
 //! about it to best fit the segments toward its other mapped children. Local rotations
