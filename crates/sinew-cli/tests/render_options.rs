@@ -305,5 +305,26 @@ fn wrong_combinations_are_refused_before_drawing() -> Outcome {
     }
     let (ok, err) = sinew(&["render", "--out", s(&d.join("x.webp"))]);
     assert!(!ok && err.contains(".apng"), "{err}");
+    // Files beside the output that exist are not replaced without --force.
+    let atlas = d.join("mine.json");
+    std::fs::write(&atlas, "{\"the user's\": true}").unwrap();
+    let (ok, err) = sinew(&["render", "--sheet", "2x1", "--out", s(&d.join("mine.png"))]);
+    assert!(!ok && err.contains("mine.json exists"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(&atlas).unwrap(),
+        "{\"the user's\": true}"
+    );
+    let frame = d.join("walk_0001.png");
+    std::fs::write(&frame, b"mine").unwrap();
+    let (ok, err) = sinew(&[
+        "render",
+        "--sequence",
+        "--frames",
+        "3",
+        "--out",
+        s(&d.join("walk.png")),
+    ]);
+    assert!(!ok && err.contains("walk_0001.png exists"), "{err}");
+    assert_eq!(std::fs::read(&frame).unwrap(), b"mine");
     Ok(())
 }

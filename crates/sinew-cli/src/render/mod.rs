@@ -263,6 +263,24 @@ pub fn run(a: Args) -> Result<()> {
         }
         _ => frame_count(a.frames, start, end, a.fps)?,
     };
+    // Files written beside the output are refused where they exist (they were not named),
+    // unless --force.
+    let beside: Vec<std::path::PathBuf> = match kind {
+        Kind::Sheet { .. } => vec![output::atlas_path(&a.out)],
+        Kind::Sequence => (0..per_direction * a.directions as usize)
+            .map(|k| output::sequence_path(&a.out, k))
+            .collect(),
+        _ => Vec::new(),
+    };
+    if !a.force
+        && let Some(p) = beside.iter().find(|p| p.exists())
+    {
+        bail!(
+            "{} exists and would be written beside --out {}: not replacing it (pass --force)",
+            p.display(),
+            a.out.display()
+        );
+    }
     let time_of = |i: usize| {
         if kind == Kind::Still {
             a.time.unwrap_or(start + (end - start) / 3.0)
