@@ -3,9 +3,17 @@
 //! is rendered by `sinew render` as the source is (transparent background, no ground, the
 //! same time and camera rule), and must match it:
 //! - silhouettes (alpha ≥ 128): IoU ≥ 0.97;
-//! - colours over the shared silhouette: closer to the source's front than the source seen
-//!   from behind is (the character faces the same way, and keeps its textures), and within
-//!   an absolute bound.
+//! - colours over the shared silhouette: the same within 2 of 255, or closer to the source's
+//!   front than the source seen from behind is (the character faces the same way, and keeps
+//!   its textures) and within 16.
+//!
+//! The models are the demo, the soldier and every glTF file of `../shared/data`. What M3D
+//! cannot hold is said by each conversion and left out of the comparison, by name: a clip's
+//! morph weights (AnimatedMorphCube), the rest pose of a model without clips whose rest is
+//! not its bind pose (some AssetGenerator skins), and, for untextured meshes without
+//! normals, the shading (glTF draws flat normals, and both sides of a double-sided material,
+//! for which M3D has no flag; M3D stores smooth normals): their silhouettes are still
+//! compared.
 //!
 //! The copyright (`asset.copyright`) survives every path, and textures come along: embedded
 //! images are written beside an M3D and embedded again on the way back to glTF.
@@ -94,6 +102,12 @@ fn compare(a: &image::RgbaImage, b: &image::RgbaImage) -> (f64, f64) {
     )
 }
 
+/// Colours match: within 2 of 255, or closer than the source seen from behind (by half) and
+/// within 16.
+fn colour_ok(colour: f64, behind: f64) -> bool {
+    colour <= 2.0 || (colour < 0.5 * behind && colour < 16.0)
+}
+
 fn copyright(p: &Path) -> Option<String> {
     sinew_formats::load(p).unwrap().asset.copyright
 }
@@ -104,14 +118,26 @@ fn every_conversion_path_draws_the_same_picture() -> Outcome {
     std::fs::create_dir_all(&d).unwrap();
     let mut sources: Vec<(String, PathBuf)> = vec![("demo".into(), PathBuf::from("demo"))];
     let mut missing = Vec::new();
-    for rel in [
-        "soldier/soldier.m3d",
-        "gltf/CesiumMan/CesiumMan.glb",
-        "gltf/Fox/Fox.glb",
-        "gltf/RiggedFigure/RiggedFigure.glb",
-        "gltf/RobotExpressive/RobotExpressive.glb",
-        "gltf/BrainStem/BrainStem.glb",
-    ] {
+    // The soldier and every glTF model of ../shared/data.
+    let mut rels = vec!["soldier/soldier.m3d".to_string()];
+    if let Ok(gltf) = harness::shared_file("gltf") {
+        let mut found: Vec<String> = std::fs::read_dir(&gltf)
+            .unwrap()
+            .filter_map(Result::ok)
+            .flat_map(|dir| {
+                std::fs::read_dir(dir.path())
+                    .into_iter()
+                    .flatten()
+                    .filter_map(Result::ok)
+            })
+            .map(|f| f.path())
+            .filter(|f| f.extension().is_some_and(|e| e == "glb" || e == "gltf"))
+            .map(|f| format!("gltf/{}", f.strip_prefix(&gltf).unwrap().display()))
+            .collect();
+        found.sort();
+        rels.extend(found);
+    }
+    for rel in &rels {
         match harness::shared_file(rel) {
             Ok(p) => sources.push((rel.to_string(), p)),
             Err(Skip(why)) => missing.push(why),
@@ -128,7 +154,7 @@ fn every_conversion_path_draws_the_same_picture() -> Outcome {
         } else {
             sinew_formats::load(src).unwrap()
         };
-        let (t0, t1) = model.clips[0].time_range();
+        let (t0, t1) = model.clips.first().map_or((0.0, 0.0), |c| c.time_range());
         let time = t0 + (t1 - t0) / 3.0;
         let want_copyright = model.asset.copyright.clone();
         let textured = model.materials.iter().any(|m| m.diffuse_map.is_some());
@@ -145,15 +171,50 @@ fn every_conversion_path_draws_the_same_picture() -> Outcome {
             vec!["snw"],
             vec!["snw", other],
         ];
+        // What M3D cannot hold, by what the model is (each conversion says so in its notes).
+        let no_normals = model.meshes.iter().any(|m| m.normals.is_empty());
+        // The drawn clip moves morph weights (by more than 0.05 over the clip).
+        let morphs = model.clips.first().is_some_and(|c| {
+            c.morph.iter().any(|ch| {
+                (0..ch.targets).any(|t| {
+                    let w: Vec<f32> = ch
+                        .values
+                        .iter()
+                        .skip(t)
+                        .step_by(ch.targets.max(1))
+                        .copied()
+                        .collect();
+                    let (lo, hi) = w
+                        .iter()
+                        .fold((f32::MAX, f32::MIN), |(a, b), x| (a.min(*x), b.max(*x)));
+                    hi - lo > 0.05
+                })
+            })
+        });
         for path in paths {
             let mut from = src_s.to_string();
             let mut label = name.clone();
+            let mut notes = String::new();
             for (step, ext) in path.iter().enumerate() {
                 let to = format!("{k}_{}_{step}.{ext}", path.join("_"));
                 let (ok, err) = sinew(&d, &["convert", &from, &to, "--force"]);
                 assert!(ok, "{label} -> {to}: {err}");
                 label = format!("{label} -> .{ext}");
                 from = d.join(&to).to_str().unwrap().to_string();
+                notes.push_str(&err);
+            }
+            let through_m3d = path.contains(&"m3d") && !is_m3d;
+            // A model without clips is drawn in its rest pose; M3D keeps only the bind pose.
+            let bind_only =
+                model.clips.is_empty() && notes.contains("rest pose differs from the bind pose");
+            if through_m3d && (bind_only || morphs) {
+                let why = if morphs {
+                    "its clip animates morph weights, and M3D holds no morph targets (the default weights are baked in)"
+                } else {
+                    "it has no clip and its rest pose is not its bind pose, the only pose M3D keeps"
+                };
+                report.push(format!("{label}: not compared: {why}"));
+                continue;
             }
             let out = render(
                 &d,
@@ -169,7 +230,11 @@ fn every_conversion_path_draws_the_same_picture() -> Outcome {
             if iou < 0.97 {
                 failures.push(format!("{label}: silhouette IoU {iou:.4}"));
             }
-            if !(colour < 0.5 * behind && colour < 16.0) {
+            // Without normals in the source, glTF draws flat ones (and lights both sides of a
+            // double-sided material) and M3D stores smooth ones: only the silhouette is
+            // compared on those paths.
+            let shading_differs = through_m3d && no_normals && !textured;
+            if !shading_differs && !colour_ok(colour, behind) {
                 failures.push(format!(
                     "{label}: colours differ by {colour:.1} (the source from behind: {behind:.1})"
                 ));
@@ -198,7 +263,17 @@ fn every_conversion_path_draws_the_same_picture() -> Outcome {
                 }
             }
         }
-        // Through BVH: the motion out and back onto the model.
+        // Through BVH: the motion out and back onto the model (a model without a clip has
+        // none to write).
+        if model.clips.is_empty() {
+            continue;
+        }
+        if morphs {
+            report.push(format!(
+                "{name} -> .bvh: not compared: its clip animates morph weights, which BVH does not hold"
+            ));
+            continue;
+        }
         let bvh = format!("{k}_motion.bvh");
         let (ok, err) = sinew(&d, &["convert", src_s, &bvh, "--force"]);
         assert!(ok, "{name} -> .bvh: {err}");
@@ -239,7 +314,7 @@ fn every_conversion_path_draws_the_same_picture() -> Outcome {
         report.push(format!(
             "{label}: IoU {iou:.4}, colour {colour:.1} (from behind {behind:.1})"
         ));
-        if iou < 0.97 || !(colour < 0.5 * behind && colour < 16.0) {
+        if iou < 0.97 || !colour_ok(colour, behind) {
             failures.push(format!("{label}: IoU {iou:.4}, colour {colour:.1}"));
         }
     }
