@@ -82,50 +82,37 @@ fn a_scripted_session_opens_steps_picks_and_zooms() -> Outcome {
         .status()
         .unwrap();
     assert!(ok.success());
-    // A wrong path and Enter: an error in the status line, the demo still shown.
-    let (script, st) = (dir.join("wrong.txt"), dir.join("wrong.json"));
-    let missing = dir.join("nothing.glb");
-    std::fs::write(
-        &script,
-        format!("2 focus-path\n3 type {}\n4 key Enter\n", s(&missing)),
-    )
-    .unwrap();
-    view(
-        &dir,
-        &[
-            "--exit-after",
-            "8",
-            "--script",
-            &s(&script),
-            "--state",
-            &s(&st),
-        ],
-    )?;
-    let v = state(&st);
+    // A path typed in the field and Enter, in a short session: its state at the end.
+    let (script, st) = (dir.join("typed.txt"), dir.join("typed.json"));
+    let typed = |path: &std::path::Path| -> Result<serde_json::Value, Skip> {
+        std::fs::write(
+            &script,
+            format!("2 focus-path\n3 type {}\n4 key Enter\n", s(path)),
+        )
+        .unwrap();
+        view(
+            &dir,
+            &[
+                "--exit-after",
+                "8",
+                "--script",
+                &s(&script),
+                "--state",
+                &s(&st),
+            ],
+        )?;
+        Ok(state(&st))
+    };
+    // A wrong path: an error in the status line, the demo still shown.
+    let v = typed(&dir.join("nothing.glb"))?;
     assert_eq!(v["model"], "demo");
     let status = v["status"].as_str().unwrap();
     assert!(
         status.contains("cannot open") && status.contains("nothing.glb"),
         "{status}"
     );
-    // The path typed with Enter opens the model.
-    std::fs::write(
-        &script,
-        format!("2 focus-path\n3 type {}\n4 key Enter\n", s(&glb)),
-    )
-    .unwrap();
-    view(
-        &dir,
-        &[
-            "--exit-after",
-            "8",
-            "--script",
-            &s(&script),
-            "--state",
-            &s(&st),
-        ],
-    )?;
-    assert_eq!(state(&st)["model"], s(&glb));
+    // A right one opens the model.
+    assert_eq!(typed(&glb)?["model"], s(&glb));
     // A dropped file, then keys, a pick and the zoom limit.
     let (script, st, shot) = (
         dir.join("session.txt"),

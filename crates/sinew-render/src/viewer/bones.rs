@@ -9,7 +9,7 @@ use crate::scene::Camera;
 
 /// The bone tree: the hierarchy (roots open), or the bones whose names contain the search
 /// text (any case) as a flat list; clicking one selects it.
-pub(super) fn tree(ui: &mut egui::Ui, model: &Model, c: &mut Controls) {
+pub(super) fn tree(ui: &mut egui::Ui, model: &Model, children: &[Vec<usize>], c: &mut Controls) {
     ui.horizontal(|ui| {
         ui.label("Bones");
         ui.add(
@@ -39,15 +39,8 @@ pub(super) fn tree(ui: &mut egui::Ui, model: &Model, c: &mut Controls) {
                 }
                 return;
             }
-            let children: Vec<Vec<usize>> = (0..sk.len())
-                .map(|b| {
-                    (0..sk.len())
-                        .filter(|&x| sk.parents[x] == Some(b))
-                        .collect()
-                })
-                .collect();
             for root in (0..sk.len()).filter(|&b| sk.parents[b].is_none()) {
-                node(ui, model, &children, root, 0, c);
+                node(ui, model, children, root, 0, c);
             }
         });
 }

@@ -109,6 +109,10 @@ struct Shown {
     home: Camera,
     /// The closest zoom: the eye stays outside the character's bounding sphere.
     min_zoom: f32,
+    /// Each bone's children, for the bone tree (made once per model).
+    children: Vec<Vec<usize>>,
+    /// The timeline's ticks, for the (clip, bone) they were made for.
+    ticks: Option<((usize, Option<usize>), Vec<f32>)>,
 }
 
 struct Controls {
@@ -202,7 +206,16 @@ fn show(renderer: &Renderer, vm: ViewerModel, mode: LoopMode) -> Result<Shown, R
         bounds,
         home: Camera::framing(bounds.0, bounds.1, 1.0, Vec3::Z),
         min_zoom: 0.05,
+        children: Vec::new(),
+        ticks: None,
     };
+    let sk = &s.vm.model.skeleton;
+    s.children = vec![Vec::new(); sk.len()];
+    for (b, p) in sk.parents.iter().enumerate() {
+        if let Some(p) = p {
+            s.children[*p].push(b);
+        }
+    }
     s.frame_home();
     Ok(s)
 }

@@ -129,7 +129,7 @@ pub(super) fn left_panel(
         }
     });
     ui.separator();
-    bones::tree(ui, &shown.vm.model, c);
+    bones::tree(ui, &shown.vm.model, &shown.children, c);
     if let Some(b) = c.selected.filter(|b| *b < shown.vm.model.skeleton.len()) {
         ui.separator();
         bones::readout(ui, &shown.vm.model, &shown.frame, b);

@@ -20,7 +20,14 @@ pub(super) fn ui(ui: &mut egui::Ui, shown: &mut Shown, c: &mut Controls) {
         ui.label("no clip: the rest pose");
         return;
     };
-    let ticks = key_times(&shown.vm.model, clip, c.selected, 2000);
+    // Made again only when the clip or the selected bone changes (a clip's keys can run to
+    // tens of thousands).
+    let key = (clip, c.selected);
+    if shown.ticks.as_ref().is_none_or(|(k, _)| *k != key) {
+        shown.ticks = Some((key, key_times(&shown.vm.model, clip, c.selected, 2000)));
+    }
+    // Taken out while the player is borrowed, and put back at the end.
+    let (key, ticks) = shown.ticks.take().expect("made above");
     let Some(player) = shown.anim.base_layer().map(|l| &mut l.player) else {
         return;
     };
@@ -131,6 +138,7 @@ pub(super) fn ui(ui: &mut egui::Ui, shown: &mut Shown, c: &mut Controls) {
         player.seek(t);
         c.playing = false;
     }
+    shown.ticks = Some((key, ticks));
 }
 
 /// Keeps the playhead inside the loop range while it plays (wrapping at its end).
