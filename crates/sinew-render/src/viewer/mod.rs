@@ -100,6 +100,9 @@ pub struct Finished {
     pub radius: f32,
 }
 
+/// A clip and the selected bone (or none): what the timeline's ticks are made for.
+type TickKey = (usize, Option<usize>);
+
 struct Shown {
     vm: ViewerModel,
     gpu: ModelGpu,
@@ -112,7 +115,7 @@ struct Shown {
     /// Each bone's children, for the bone tree (made once per model).
     children: Vec<Vec<usize>>,
     /// The timeline's ticks, for the (clip, bone) they were made for.
-    ticks: Option<((usize, Option<usize>), Vec<f32>)>,
+    ticks: Option<(TickKey, Vec<f32>)>,
 }
 
 struct Controls {
