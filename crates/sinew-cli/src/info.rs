@@ -33,6 +33,8 @@ fn summary(name: &str, m: &Model) -> Value {
             "animated_bones": c.tracks.iter().filter(|t| !t.is_empty()).count()})).collect::<Vec<_>>(),
         "images": m.images.iter().map(|i| json!({"name": i.name, "mime": i.mime, "bytes": i.bytes.len()})).collect::<Vec<_>>(),
         "warnings": m.warnings,
+        "copyright": m.asset.copyright,
+        "extras": m.asset.extras.as_deref().map(|e| serde_json::from_str::<Value>(e).unwrap_or_else(|_| Value::String(e.to_string()))),
     })
 }
 
@@ -89,6 +91,9 @@ pub fn run(path: Option<&Path>, as_json: bool) -> Result<()> {
     let mut o = String::new();
     o.push_str(&format!("model      {name} ({:?}-handed)\n", m.handedness));
     o.push_str(&format!("vertices   {}\ntriangles  {}\nbones      {}\nskins      {}\nclips      {}\nmaterials  {}\n", m.vertex_count(), m.triangle_count(), m.skeleton.len(), m.skins.len(), m.clips.len(), m.materials.len()));
+    if let Some(c) = &m.asset.copyright {
+        o.push_str(&format!("copyright  {c}\n"));
+    }
     o.push_str("\nbone tree\n");
     tree(&m, &mut o);
     o.push_str("\nclips\n");

@@ -1,6 +1,6 @@
 //! `sinew sample`'s formats and bone selection: CSV rows carry the same numbers as the
 //! JSON, the text table lists the chosen bones, `--bone` narrows both, and a time past the
-//! clip's end says it was clamped.
+//! clip's end says it was clamped; `info` shows the copyright a conversion kept.
 
 #[path = "support/run.rs"]
 mod run;
@@ -114,4 +114,35 @@ fn a_time_past_the_end_says_it_was_clamped() {
         "sample", "--clip", "walk", "--time", "0.5", "--bone", "hips",
     ]);
     assert!(!err.contains("clamped"), "{err}");
+}
+
+#[test]
+fn info_shows_the_copyright_a_conversion_kept() {
+    // The demo with an attribution, saved as GLB, converted to M3D (the attribution goes to
+    // `<stem>.asset.json`): `info` shows it for both, and `--json` carries it.
+    let d = std::env::temp_dir().join(format!("sinew-info-copyright-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let mut m = sinew::demo::build();
+    m.asset.copyright = Some("CC-BY 4.0 the sinew tests".into());
+    m.asset.extras = Some(r#"{"k":1}"#.into());
+    let glb = d.join("demo.glb");
+    sinew_formats::save(&m, &glb).unwrap();
+    let m3d = d.join("demo.m3d");
+    let (ok, _, err) = sinew(&["convert", glb.to_str().unwrap(), m3d.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(d.join("demo.asset.json").is_file(), "{err}");
+    for p in [&glb, &m3d] {
+        let (ok, text, err) = sinew(&["info", p.to_str().unwrap()]);
+        assert!(ok, "{err}");
+        assert!(
+            text.contains("copyright  CC-BY 4.0 the sinew tests"),
+            "{text}"
+        );
+        let (_, json, _) = sinew(&["info", p.to_str().unwrap(), "--json"]);
+        let v: Value = serde_json::from_str(&json).unwrap();
+        assert_eq!(v["copyright"], "CC-BY 4.0 the sinew tests");
+        assert_eq!(v["extras"]["k"], 1);
+    }
+    let _ = std::fs::remove_dir_all(&d);
 }
