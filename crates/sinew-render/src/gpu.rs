@@ -71,10 +71,12 @@ impl Gpu {
     ) -> Result<Self, RenderError> {
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("sinew"),
-            // Line polygon mode for the viewer's wireframe and BC texture sampling, where the
-            // adapter has them.
+            // Line polygon mode for the viewer's wireframe, BC texture sampling and timestamp
+            // queries (the viewer's GPU time), where the adapter has them.
             required_features: adapter.features()
-                & (wgpu::Features::POLYGON_MODE_LINE | wgpu::Features::TEXTURE_COMPRESSION_BC),
+                & (wgpu::Features::POLYGON_MODE_LINE
+                    | wgpu::Features::TEXTURE_COMPRESSION_BC
+                    | wgpu::Features::TIMESTAMP_QUERY),
             // Exactly what the adapter has: GL adapters (llvmpipe through EGL) sit below
             // wgpu's downlevel defaults in places, and any request above them fails.
             required_limits: adapter.limits(),

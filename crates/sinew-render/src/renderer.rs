@@ -11,6 +11,7 @@ use crate::scene::{Camera, SceneUniform, scene_uniform};
 use crate::target::Target;
 
 mod instances;
+mod timer;
 mod upload;
 use crate::texture;
 pub(crate) use upload::{gpu_skinned, influences, mesh_constants};
@@ -201,6 +202,8 @@ pub struct Renderer {
     samples: u32,
     target: Option<Target>,
     lines_scratch: Vec<LineVertex>,
+    /// Times the 3D view's pass on the GPU, where the adapter has timestamp queries.
+    timer: Option<timer::PassTimer>,
     /// The bone the overlay highlights.
     highlight: Option<usize>,
     blocks_scratch: Vec<glam::Vec4>,
@@ -276,6 +279,7 @@ impl Renderer {
             samples,
             target: None,
             lines_scratch: Vec::new(),
+            timer: timer::PassTimer::new(&gpu),
             highlight: None,
             blocks_scratch: Vec::new(),
             no_morph,
@@ -320,6 +324,12 @@ impl Renderer {
         self.blocks_scratch = block;
         gpu.count.set(1);
         self.update_lines(gpu, frame);
+    }
+
+    /// The GPU time of the last offscreen draw's render pass in milliseconds (skinning runs
+    /// in its vertex shader), where the adapter has timestamp queries; waits for the draw.
+    pub fn last_draw_gpu_ms(&self) -> Option<f32> {
+        self.timer.as_ref()?.read_ms(&self.gpu)
     }
 
     /// Marks bone `bone` (or none) to be drawn in the overlay's highlight colour.
@@ -417,7 +427,7 @@ impl Renderer {
                     store: wgpu::StoreOp::Discard,
                 }),
             }),
-            timestamp_writes: None,
+            timestamp_writes: self.timer.as_ref().map(timer::PassTimer::writes),
             occlusion_query_set: None,
             multiview_mask: None,
         });
@@ -504,6 +514,9 @@ impl Renderer {
             None => (&t.resolve_view, None),
         };
         self.encode(&mut enc, view, resolve, &t.depth, gpu, opts, line_count);
+        if let Some(timer) = &self.timer {
+            timer.resolve(&mut enc);
+        }
         if let Some(copy) = &t.encoded_copy {
             enc.copy_texture_to_texture(
                 t.resolve.as_image_copy(),

@@ -42,6 +42,10 @@ fn main() {
             "empty_meshes_and_oversized_textures_are_warnings",
             empty_meshes_and_oversized_textures_are_warnings,
         ),
+        (
+            "the_pass_is_timed_where_timestamps_exist",
+            the_pass_is_timed_where_timestamps_exist,
+        ),
     ])
 }
 
@@ -538,5 +542,46 @@ fn mipmaps_keep_a_fine_texture_from_shimmering() -> Outcome {
         with < 0.5 * without && with < 12.0,
         "neighbour differences {with:.1} with mipmaps, {without:.1} without"
     );
+    Ok(())
+}
+
+/// With timestamp queries (lavapipe has them), the render pass's GPU time is read back as a
+/// positive, finite number of milliseconds for every draw; without them, `None` (and the
+/// viewer says it cannot measure it). A functional check, not a speed test.
+fn the_pass_is_timed_where_timestamps_exist() -> Outcome {
+    let mut r = renderer()?;
+    let m = demo::build();
+    let gpu = r.upload(&m, &Textures::new()).unwrap();
+    let mut frame = Frame::new(&m);
+    let rig = sinew::Rig::new(&m);
+    frame.evaluate(&m, &rig, Some(0), 0.3, false).unwrap();
+    let bounds = bounds_over_clip(&m, Some(0));
+    let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
+    let has = r
+        .gpu
+        .device
+        .features()
+        .contains(sinew_render::wgpu::Features::TIMESTAMP_QUERY);
+    let mut ms = Vec::new();
+    for side in [64u32, 1024] {
+        let opts = RenderOptions {
+            width: side,
+            height: side,
+            ..Default::default()
+        };
+        for _ in 0..3 {
+            r.render_offscreen(&gpu, &m, &frame, &camera, bounds, &opts);
+            ms.push(r.last_draw_gpu_ms());
+        }
+    }
+    println!("timestamp queries: {has}; passes at 64² and 1024²: {ms:?} ms");
+    if has {
+        for t in &ms {
+            let t = t.expect("a time for every draw");
+            assert!(t.is_finite() && t > 0.0 && t < 60_000.0, "{ms:?}");
+        }
+    } else {
+        assert!(ms.iter().all(Option::is_none), "{ms:?}");
+    }
     Ok(())
 }

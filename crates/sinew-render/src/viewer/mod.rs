@@ -139,6 +139,8 @@ struct Controls {
     /// CPU time of the last pose (sample, blend, to-root), and of encoding the 3D view.
     pose_ms: f32,
     draw_ms: f32,
+    /// GPU time of the 3D view's pass (skinning is in its vertex shader), where measurable.
+    gpu_ms: Option<f32>,
     /// Dual-quaternion skinning instead of linear.
     dual_quaternion: bool,
     /// Morph weights set by the sliders (else the clips play them).
@@ -348,6 +350,11 @@ impl Running {
             .clone();
         self.controls.draw_ms =
             0.9 * self.controls.draw_ms + 0.1 * drawing.elapsed().as_secs_f32() * 1000.0;
+        // The pass's GPU time, where timestamp queries exist (read every 10th frame: the
+        // read waits for the GPU).
+        if self.frames.is_multiple_of(10) {
+            self.controls.gpu_ms = self.renderer.last_draw_gpu_ms();
+        }
         let device = &self.renderer.gpu.device;
         match self.view_tex {
             Some(id) => self.egui_renderer.update_egui_texture_from_wgpu_texture(

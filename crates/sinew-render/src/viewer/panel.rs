@@ -142,8 +142,12 @@ pub(super) fn left_panel(
         m.skeleton.len(),
         m.clips.len()
     ));
+    let gpu = match c.gpu_ms {
+        Some(ms) => format!("{ms:.2} ms on the GPU, skinning in its vertex shader"),
+        None => "GPU time not measurable here (no timestamp queries)".into(),
+    };
     ui.label(format!(
-        "pose {:.3} ms (CPU) · skinned on the GPU ({palette_path} palettes) · 3D view {:.2} ms to encode",
+        "pose {:.3} ms (CPU) · 3D view {:.2} ms to encode, {gpu} ({palette_path} palettes)",
         c.pose_ms, c.draw_ms
     ));
     ui.label(format!(

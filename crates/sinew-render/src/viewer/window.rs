@@ -106,6 +106,7 @@ impl App {
             frame_ms: 0.0,
             pose_ms: 0.0,
             draw_ms: 0.0,
+            gpu_ms: None,
             dual_quaternion: self.opts.dual_quaternion,
             morph_by_hand: false,
             selected: None,
