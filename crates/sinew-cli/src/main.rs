@@ -82,85 +82,9 @@ enum Command {
         #[arg(long, default_value = "lbs")]
         skinning: sinew::Skinning,
     },
-    /// Renders a model on the GPU (software adapters work) to a PNG or an animated GIF.
-    Render {
-        /// Model file; the built-in demo character when absent.
-        model: Option<PathBuf>,
-        /// Clip name or index (default: the first clip; the rest pose if there is none).
-        #[arg(long)]
-        clip: Option<String>,
-        /// Clip time of a single frame (PNG); default a third into the clip.
-        #[arg(long, allow_hyphen_values = true, value_parser = finite_f32)]
-        time: Option<f32>,
-        /// Number of frames of an animation (GIF, at most 10000); default the whole clip at
-        /// --fps.
-        #[arg(long)]
-        frames: Option<usize>,
-        /// Frames per second of an animation (0.1 to 1000).
-        #[arg(long, default_value_t = 25.0, value_parser = fps)]
-        fps: f32,
-        /// Image size, WIDTHxHEIGHT (default 800x800 for PNG, 400x400 for GIF).
-        #[arg(long)]
-        size: Option<String>,
-        /// Output file: .png (one frame; several with --sequence or --sheet), .gif or .apng
-        /// (the clip); default sinew.png, which is not
-        /// replaced if it exists unless named here or with --force.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Replace an existing output file that was not named with --out.
-        #[arg(long)]
-        force: bool,
-        /// Draw the bones over the mesh.
-        #[arg(long)]
-        skeleton: bool,
-        /// Another folder to look for texture files in (names match without regard to case).
-        #[arg(long)]
-        textures: Option<PathBuf>,
-        /// A still of a layer stack from a JSON spec (as `sample --pose`); PNG only.
-        #[arg(long)]
-        pose: Option<PathBuf>,
-        /// Skinning: 'lbs' (linear blend, the book's) or 'dq' (dual quaternion).
-        #[arg(long, default_value = "lbs")]
-        skinning: sinew::Skinning,
-        /// Draw N instances on a grid, each at its own clip time (meshes uploaded once,
-        /// one instanced draw).
-        #[arg(long)]
-        crowd: Option<u32>,
-        /// Camera yaw in degrees around the character from its front, toward its left.
-        #[arg(long, default_value_t = render::DEFAULT_YAW_DEGREES, allow_hyphen_values = true, value_parser = finite_f32)]
-        yaw: f32,
-        /// Camera pitch in degrees above the horizon (-89 to 89).
-        #[arg(long, default_value_t = render::DEFAULT_PITCH_DEGREES, allow_hyphen_values = true, value_parser = finite_f32)]
-        pitch: f32,
-        /// Camera distance from the framed box's centre, in model units (default: fitted).
-        #[arg(long, value_parser = finite_f32)]
-        distance: Option<f32>,
-        /// Vertical field of view in degrees.
-        #[arg(long, default_value_t = 35.0, value_parser = finite_f32)]
-        fov: f32,
-        /// What the camera frames: the whole clip's motion, or each drawn pose (default: the
-        /// pose for a still, the clip for an animation or sheet).
-        #[arg(long, value_enum)]
-        fit: Option<render::Fit>,
-        /// Background: 'transparent' (PNG and APNG with alpha), #rrggbb[aa], or black,
-        /// white, grey, default.
-        #[arg(long, default_value = "default", value_parser = render::parse_background)]
-        background: [f32; 4],
-        /// Leave out the ground and the shadow (for compositing, thumbnails and sprites).
-        #[arg(long)]
-        no_ground: bool,
-        /// With a .png --out: write each frame as its own PNG, OUT_0000.png, OUT_0001.png, ...
-        #[arg(long)]
-        sequence: bool,
-        /// With a .png --out: a sprite sheet of COLSxROWS cells (frames in rows, direction
-        /// after direction) and its JSON atlas beside it (OUT.json).
-        #[arg(long, value_parser = render::parse_sheet)]
-        sheet: Option<(u32, u32)>,
-        /// With --sheet: this many directions, the camera turned 360/N degrees each time
-        /// (8 for the 2D games' eight-way sprites).
-        #[arg(long, default_value_t = 1)]
-        directions: u32,
-    },
+    /// Renders a model on the GPU (software adapters work) to a PNG, an animation (GIF,
+    /// APNG, a PNG sequence) or a sprite sheet.
+    Render(render::Args),
     /// Opens the interactive viewer (orbit, clips, play/pause, speed, scrubber, loop mode,
     /// skeleton and wireframe; drop a file on the window or type a path to open another).
     View {
@@ -313,56 +237,7 @@ fn main() -> ExitCode {
             script,
             state,
         }),
-        Command::Render {
-            model,
-            clip,
-            time,
-            frames,
-            fps,
-            size,
-            out,
-            force,
-            skeleton,
-            textures,
-            pose,
-            skinning,
-            crowd,
-            yaw,
-            pitch,
-            distance,
-            fov,
-            fit,
-            background,
-            no_ground,
-            sequence,
-            sheet,
-            directions,
-        } => render::run(render::Args {
-            model,
-            clip,
-            time,
-            frames,
-            fps,
-            size,
-            out_named: out.is_some(),
-            out: out.unwrap_or_else(|| PathBuf::from("sinew.png")),
-            force,
-            skeleton,
-            textures,
-            pose,
-            skinning,
-            crowd,
-            yaw,
-            pitch,
-            distance,
-            fov,
-            fit,
-            background,
-            ground: !no_ground,
-            sequence,
-            sheet,
-            directions,
-        }),
+        Command::Render(args) => render::run(args),
         Command::Sample {
             model,
             clip,

@@ -23,44 +23,83 @@ pub enum Fit {
 }
 
 /// Arguments of `sinew render`.
+#[derive(clap::Args, Debug)]
 pub struct Args {
+    /// Model file; the built-in demo character when absent.
     pub model: Option<PathBuf>,
+    /// Clip name or index (default: the first clip; the rest pose if there is none).
+    #[arg(long)]
     pub clip: Option<String>,
+    /// Clip time of a single frame (PNG); default a third into the clip.
+    #[arg(long, allow_hyphen_values = true, value_parser = crate::finite_f32)]
     pub time: Option<f32>,
+    /// Number of frames of an animation (GIF, at most 10000); default the whole clip at
+    /// --fps.
+    #[arg(long)]
     pub frames: Option<usize>,
+    /// Frames per second of an animation (0.1 to 1000).
+    #[arg(long, default_value_t = 25.0, value_parser = crate::fps)]
     pub fps: f32,
+    /// Image size, WIDTHxHEIGHT (default 800x800 for PNG, 400x400 for GIF).
+    #[arg(long)]
     pub size: Option<String>,
-    pub out: PathBuf,
-    /// True when `--out` was given (an existing file is replaced only then, or with --force).
-    pub out_named: bool,
+    /// Output file: .png (one frame; several with --sequence or --sheet), .gif or .apng
+    /// (the clip); default sinew.png, which is not
+    /// replaced if it exists unless named here or with --force.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Replace an existing output file that was not named with --out.
+    #[arg(long)]
     pub force: bool,
+    /// Draw the bones over the mesh.
+    #[arg(long)]
     pub skeleton: bool,
+    /// Another folder to look for texture files in (names match without regard to case).
+    #[arg(long)]
     pub textures: Option<PathBuf>,
-    /// A layer-stack spec for a still (see `pose_spec`).
+    /// A still of a layer stack from a JSON spec (as `sample --pose`); PNG only.
+    #[arg(long)]
     pub pose: Option<PathBuf>,
-    /// Linear or dual-quaternion skinning.
+    /// Skinning: 'lbs' (linear blend, the book's) or 'dq' (dual quaternion).
+    #[arg(long, default_value = "lbs")]
     pub skinning: sinew::Skinning,
-    /// Draw this many instances on a grid, each at its own clip time.
+    /// Draw N instances on a grid, each at its own clip time (meshes uploaded once,
+    /// one instanced draw).
+    #[arg(long)]
     pub crowd: Option<u32>,
-    /// Camera yaw around the character from its front, toward its left (degrees).
+    /// Camera yaw in degrees around the character from its front, toward its left.
+    #[arg(long, default_value_t = DEFAULT_YAW_DEGREES, allow_hyphen_values = true, value_parser = crate::finite_f32)]
     pub yaw: f32,
-    /// Camera pitch above the horizon (degrees).
+    /// Camera pitch in degrees above the horizon (-89 to 89).
+    #[arg(long, default_value_t = DEFAULT_PITCH_DEGREES, allow_hyphen_values = true, value_parser = crate::finite_f32)]
     pub pitch: f32,
-    /// Camera distance from the framed box's centre (model units); fitted when absent.
+    /// Camera distance from the framed box's centre, in model units (default: fitted).
+    #[arg(long, value_parser = crate::finite_f32)]
     pub distance: Option<f32>,
-    /// Vertical field of view (degrees).
+    /// Vertical field of view in degrees.
+    #[arg(long, default_value_t = 35.0, value_parser = crate::finite_f32)]
     pub fov: f32,
-    /// What the camera frames (default: the pose for a still, the clip for an animation).
+    /// What the camera frames: the whole clip's motion, or each drawn pose (default: the
+    /// pose for a still, the clip for an animation or sheet).
+    #[arg(long, value_enum)]
     pub fit: Option<Fit>,
-    /// Background: sRGB colour and alpha (alpha 0: transparent).
+    /// Background: 'transparent' (PNG and APNG with alpha), #rrggbb[aa], or black,
+    /// white, grey, default.
+    #[arg(long, default_value = "default", value_parser = parse_background)]
     pub background: [f32; 4],
-    /// Draw the ground and the shadow.
-    pub ground: bool,
-    /// Write each frame as its own PNG.
+    /// Leave out the ground and the shadow (for compositing, thumbnails and sprites).
+    #[arg(long)]
+    pub no_ground: bool,
+    /// With a .png --out: write each frame as its own PNG, OUT_0000.png, OUT_0001.png, ...
+    #[arg(long)]
     pub sequence: bool,
-    /// Write the frames as a sprite sheet of COLS x ROWS cells.
+    /// With a .png --out: a sprite sheet of COLSxROWS cells (frames in rows, direction
+    /// after direction) and its JSON atlas beside it (OUT.json).
+    #[arg(long, value_parser = parse_sheet)]
     pub sheet: Option<(u32, u32)>,
-    /// Directions of a sprite sheet (turns of the camera around the character).
+    /// With --sheet: this many directions, the camera turned 360/N degrees each time
+    /// (8 for the 2D games' eight-way sprites).
+    #[arg(long, default_value_t = 1)]
     pub directions: u32,
 }
 
@@ -170,8 +209,12 @@ fn frame_count(frames: Option<usize>, start: f32, end: f32, fps: f32) -> Result<
 
 /// `sinew render`.
 pub fn run(a: Args) -> Result<()> {
+    // `--out` is named by the user (replaced if it exists), or the default `sinew.png` (not).
+    let out_named = a.out.is_some();
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("sinew.png"));
+    let ground = !a.no_ground;
     // Everything that can be refused is refused before the GPU or the output file is touched.
-    let kind = Kind::of(&a.out, a.sequence, a.sheet)?;
+    let kind = Kind::of(&out, a.sequence, a.sheet)?;
     if a.pose.is_some() && (kind.animated() || a.clip.is_some() || a.time.is_some()) {
         bail!(
             "--pose renders one still of its own layers: it takes a .png --out and neither --clip nor --time"
@@ -202,7 +245,7 @@ pub fn run(a: Args) -> Result<()> {
     if a.background[3] < 1.0 && kind == Kind::Gif {
         eprintln!("note: a GIF's transparency is all or nothing: use .apng or .png for soft edges");
     }
-    crate::load::check_output(&a.out, a.out_named, a.force)?;
+    crate::load::check_output(&out, out_named, a.force)?;
     let crate::load::Loaded { model, compressed } = crate::load::load_runtime(a.model.as_deref())?;
     let mut frame_rig = crate::load::rig(&model, compressed)?;
     let mut spec = match &a.pose {
@@ -266,9 +309,9 @@ pub fn run(a: Args) -> Result<()> {
     // Files written beside the output are refused where they exist (they were not named),
     // unless --force.
     let beside: Vec<std::path::PathBuf> = match kind {
-        Kind::Sheet { .. } => vec![output::atlas_path(&a.out)],
+        Kind::Sheet { .. } => vec![output::atlas_path(&out)],
         Kind::Sequence => (0..per_direction * a.directions as usize)
-            .map(|k| output::sequence_path(&a.out, k))
+            .map(|k| output::sequence_path(&out, k))
             .collect(),
         _ => Vec::new(),
     };
@@ -278,7 +321,7 @@ pub fn run(a: Args) -> Result<()> {
         bail!(
             "{} exists and would be written beside --out {}: not replacing it (pass --force)",
             p.display(),
-            a.out.display()
+            out.display()
         );
     }
     let time_of = |i: usize| {
@@ -385,13 +428,13 @@ pub fn run(a: Args) -> Result<()> {
         width: w,
         height: h,
         skeleton: a.skeleton || model.vertex_count() == 0,
-        ground: a.ground,
+        ground,
         background: a.background,
         ..Default::default()
     };
     let total = per_direction * a.directions as usize;
     let bar = indicatif::ProgressBar::new(total as u64)
-        .with_message(format!("rendering {}", a.out.display()));
+        .with_message(format!("rendering {}", out.display()));
     bar.set_style(
         indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} frames, {eta} left")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
@@ -400,7 +443,7 @@ pub fn run(a: Args) -> Result<()> {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
     let mut animation = match kind {
-        Kind::Gif | Kind::Apng => Some(Animation::create(kind, &a.out, total, w, h, a.fps)?),
+        Kind::Gif | Kind::Apng => Some(Animation::create(kind, &out, total, w, h, a.fps)?),
         _ => None,
     };
     let mut shots = Vec::new();
@@ -441,13 +484,13 @@ pub fn run(a: Args) -> Result<()> {
                 renderer.render(&gpu, &model, &frame, &camera, clip_bounds, &opts)?
             };
             match kind {
-                Kind::Still => output::write_still(&a.out, &img)?,
+                Kind::Still => output::write_still(&out, &img)?,
                 Kind::Gif | Kind::Apng => animation
                     .as_mut()
                     .expect("made above for animations")
                     .push(img)?,
                 Kind::Sequence => {
-                    output::write_still(&output::sequence_path(&a.out, shots.len()), &img)?;
+                    output::write_still(&output::sequence_path(&out, shots.len()), &img)?;
                     shots.push(Shot {
                         image: image::RgbaImage::new(1, 1),
                         time: t,
@@ -469,7 +512,7 @@ pub fn run(a: Args) -> Result<()> {
     }
     bar.finish_and_clear();
     if let Some(anim) = animation {
-        anim.finish(&a.out)?;
+        anim.finish(&out)?;
     }
     let clip_name = clip.map(|c| model.clips[c].name.as_str());
     let adapter = renderer.gpu.describe();
@@ -480,24 +523,24 @@ pub fn run(a: Args) -> Result<()> {
                 (None, Some(n)) => format!("{n} instances, each at its own time"),
                 (None, None) => format!("t = {}", time_of(0)),
             };
-            eprintln!("wrote {} ({what}, {w}x{h}, {adapter})", a.out.display());
+            eprintln!("wrote {} ({what}, {w}x{h}, {adapter})", out.display());
         }
         Kind::Gif | Kind::Apng => eprintln!(
             "wrote {} ({total} frames, {w}x{h}, {adapter})",
-            a.out.display()
+            out.display()
         ),
         Kind::Sequence => eprintln!(
             "wrote {} to {} ({total} frames, {w}x{h}, {adapter})",
-            output::sequence_path(&a.out, 0).display(),
-            output::sequence_path(&a.out, total - 1).display()
+            output::sequence_path(&out, 0).display(),
+            output::sequence_path(&out, total - 1).display()
         ),
         Kind::Sheet { cols, rows } => {
-            output::write_sheet(&a.out, cols, rows, &shots, clip_name, a.fps)?;
+            output::write_sheet(&out, cols, rows, &shots, clip_name, a.fps)?;
             eprintln!(
                 "wrote {} ({cols}x{rows} cells of {w}x{h}, {} directions × {per_direction} frames, {adapter}) and its atlas {}",
-                a.out.display(),
+                out.display(),
                 a.directions,
-                output::atlas_path(&a.out).display()
+                output::atlas_path(&out).display()
             );
         }
     }
