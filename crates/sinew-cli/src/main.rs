@@ -85,33 +85,10 @@ enum Command {
     /// Renders a model on the GPU (software adapters work) to a PNG, an animation (GIF,
     /// APNG, a PNG sequence) or a sprite sheet.
     Render(render::Args),
-    /// Opens the interactive viewer (orbit, clips, play/pause, speed, scrubber, loop mode,
-    /// skeleton and wireframe; drop a file on the window or type a path to open another).
-    View {
-        /// Model file; the built-in demo character when absent.
-        model: Option<PathBuf>,
-        /// Another folder to look for texture files in.
-        #[arg(long)]
-        textures: Option<PathBuf>,
-        /// Close after this many frames (scripts and tests).
-        #[arg(long)]
-        exit_after: Option<u32>,
-        /// With --exit-after: save the 3D view to this PNG before closing.
-        #[arg(long)]
-        screenshot: Option<PathBuf>,
-        /// Scripted input: lines of 'FRAME ACTION', actions focus-path, type TEXT, key NAME,
-        /// click-view X Y (for tests and demos).
-        #[arg(long)]
-        script: Option<PathBuf>,
-        /// With --exit-after: write the viewer's state (model, clip, time, selected bone,
-        /// zoom, loop range, status) to this JSON file when it closes.
-        #[arg(long)]
-        state: Option<PathBuf>,
-        /// Start with 'lbs' (linear blend) or 'dq' (dual quaternion) skinning; the panel
-        /// toggles it.
-        #[arg(long, default_value = "lbs")]
-        skinning: sinew::Skinning,
-    },
+    /// Opens the interactive viewer: orbit and zoom, clips and layers, a timeline with key
+    /// ticks and a loop range, the bone tree with picking, keyboard shortcuts (F1); open
+    /// models by path (Enter), the file dialog or a file dropped on the window.
+    View(view::Args),
     /// Times load, pose, skinning and a crowd, with a memcpy and a book-port baseline.
     Bench {
         /// Model file; the built-in demo character when absent.
@@ -220,23 +197,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info { model, json } => info::run(model.as_deref(), json),
-        Command::View {
-            model,
-            textures,
-            exit_after,
-            screenshot,
-            skinning,
-            script,
-            state,
-        } => view::run(view::Args {
-            path: model.as_deref(),
-            textures,
-            exit_after,
-            screenshot,
-            skinning,
-            script,
-            state,
-        }),
+        Command::View(args) => view::run(args),
         Command::Render(args) => render::run(args),
         Command::Sample {
             model,

@@ -19,22 +19,37 @@ fn viewer_model(path: Option<&Path>, textures: Option<&Path>) -> Result<ViewerMo
 }
 
 /// What `sinew view` was asked for.
-pub struct Args<'a> {
-    pub path: Option<&'a Path>,
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Model file; the built-in demo character when absent.
+    pub model: Option<PathBuf>,
+    /// Another folder to look for texture files in.
+    #[arg(long)]
     pub textures: Option<PathBuf>,
+    /// Close after this many frames (scripts and tests).
+    #[arg(long)]
     pub exit_after: Option<u32>,
+    /// With --exit-after: save the 3D view to this PNG before closing.
+    #[arg(long)]
     pub screenshot: Option<PathBuf>,
-    pub skinning: sinew::Skinning,
-    /// Scripted input (`sinew_render::viewer::script`).
+    /// Scripted input: lines of 'FRAME ACTION', actions focus-path, type TEXT, key NAME,
+    /// click-view X Y, click-bone NAME, scroll DY, drop PATH (for tests and demos).
+    #[arg(long)]
     pub script: Option<PathBuf>,
-    /// Where to write the viewer's state as JSON when it closes.
+    /// With --exit-after: write the viewer's state (model, clip, time, selected bone,
+    /// zoom, loop range, status) to this JSON file when it closes.
+    #[arg(long)]
     pub state: Option<PathBuf>,
+    /// Start with 'lbs' (linear blend) or 'dq' (dual quaternion) skinning; the panel
+    /// toggles it.
+    #[arg(long, default_value = "lbs")]
+    pub skinning: sinew::Skinning,
 }
 
 /// `sinew view [MODEL]`.
 pub fn run(a: Args) -> Result<()> {
     let Args {
-        path,
+        model,
         textures,
         exit_after,
         screenshot,
@@ -42,6 +57,7 @@ pub fn run(a: Args) -> Result<()> {
         script,
         state,
     } = a;
+    let path = model.as_deref();
     let script = match &script {
         Some(p) => {
             let text =
