@@ -9,6 +9,9 @@ use sinew_formats::read_m3d;
 #[path = "support/largest_alloc.rs"]
 mod largest_alloc;
 
+#[path = "support/corpus.rs"]
+mod corpus;
+
 #[global_allocator]
 static GLOBAL: largest_alloc::Largest = largest_alloc::Largest;
 
@@ -35,31 +38,10 @@ fn the_valid_base_file_loads() {
 
 #[test]
 fn every_malformed_file_gets_a_located_error() {
-    let expected = std::fs::read_to_string(dir().join("EXPECTED")).unwrap();
     let mut checked = 0;
-    for row in expected
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.is_empty())
-    {
-        let mut cols = row.splitn(3, '\t');
-        let (name, line, fragment) = (
-            cols.next().unwrap(),
-            cols.next().unwrap(),
-            cols.next().unwrap(),
-        );
-        assert!(
-            !fragment.is_empty(),
-            "{name}: EXPECTED needs a message fragment"
-        );
-        let bytes = std::fs::read(dir().join(name)).unwrap();
-        largest_alloc::reset();
-        let result = std::panic::catch_unwind(|| read_m3d(name, &bytes));
-        let largest = largest_alloc::largest();
-        let err = match result {
-            Err(_) => panic!("{name}: the reader panicked"),
-            Ok(Ok(_)) => panic!("{name}: loaded without error"),
-            Ok(Err(e)) => e,
-        };
+    for (name, line, fragment) in corpus::expected(&dir()) {
+        let bytes = std::fs::read(dir().join(&name)).unwrap();
+        let (err, largest) = corpus::refused(&name, || read_m3d(&name, &bytes));
         let msg = err.to_string();
         let prefix = format!("{name}:{line}:");
         assert!(
@@ -67,7 +49,7 @@ fn every_malformed_file_gets_a_located_error() {
             "{name}: expected the error at line {line}, got: {msg}"
         );
         assert!(
-            msg.contains(fragment),
+            msg.contains(&fragment),
             "{name}: expected '{fragment}' in: {msg}"
         );
         assert!(err.column >= 1, "{name}: no column in {msg}");
@@ -80,16 +62,7 @@ fn every_malformed_file_gets_a_located_error() {
         checked += 1;
     }
     assert!(checked >= 25, "only {checked} malformed files");
-    let files = std::fs::read_dir(dir())
-        .unwrap()
-        .filter(|e| {
-            e.as_ref()
-                .unwrap()
-                .path()
-                .extension()
-                .is_some_and(|x| x == "m3d")
-        })
-        .count();
+    let files = corpus::files(&dir(), "m3d", &[]);
     assert_eq!(files, checked, "every corpus file has an expectation");
 }
 

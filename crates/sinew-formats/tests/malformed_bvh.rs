@@ -9,6 +9,9 @@ use sinew_formats::bvh::read_bvh_file;
 #[path = "support/largest_alloc.rs"]
 mod largest_alloc;
 
+#[path = "support/corpus.rs"]
+mod corpus;
+
 #[global_allocator]
 static GLOBAL: largest_alloc::Largest = largest_alloc::Largest;
 
@@ -30,29 +33,11 @@ fn the_valid_base_file_loads() {
 
 #[test]
 fn every_malformed_bvh_file_gets_a_located_error() {
-    let expected = std::fs::read_to_string(dir().join("EXPECTED")).unwrap();
     let mut checked = 0;
-    for row in expected
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.is_empty())
-    {
-        let mut cols = row.splitn(3, '\t');
-        let (name, line, fragment) = (
-            cols.next().unwrap(),
-            cols.next().unwrap(),
-            cols.next().unwrap(),
-        );
-        assert!(!fragment.is_empty(), "{name}: EXPECTED needs a fragment");
-        let path = dir().join(name);
+    for (name, line, fragment) in corpus::expected(&dir()) {
+        let path = dir().join(&name);
         let size = std::fs::metadata(&path).unwrap().len() as usize;
-        largest_alloc::reset();
-        let result = std::panic::catch_unwind(|| read_bvh_file(&path));
-        let largest = largest_alloc::largest();
-        let err = match result {
-            Err(_) => panic!("{name}: the reader panicked"),
-            Ok(Ok(_)) => panic!("{name}: loaded without error"),
-            Ok(Err(e)) => e,
-        };
+        let (err, largest) = corpus::refused(&name, || read_bvh_file(&path));
         let msg = err.to_string();
         let prefix = format!("{}:{line}:", path.display());
         assert!(
@@ -61,7 +46,7 @@ fn every_malformed_bvh_file_gets_a_located_error() {
         );
         assert!(err.column >= 1, "{name}: no column in {msg}");
         assert!(
-            msg.contains(fragment),
+            msg.contains(&fragment),
             "{name}: expected '{fragment}' in: {msg}"
         );
         // Tokens and the model take some times the text; no count may allocate ahead.
@@ -72,14 +57,7 @@ fn every_malformed_bvh_file_gets_a_located_error() {
         checked += 1;
     }
     assert!(checked >= 25, "only {checked} cases in EXPECTED");
-    let files = std::fs::read_dir(dir())
-        .unwrap()
-        .filter_map(Result::ok)
-        .filter(|e| {
-            let p = e.path();
-            p.extension().is_some_and(|x| x == "bvh") && p.file_name() != Some("valid.bvh".as_ref())
-        })
-        .count();
+    let files = corpus::files(&dir(), "bvh", &["valid.bvh"]);
     assert_eq!(files, checked, "every corpus file has an expectation");
 }
 

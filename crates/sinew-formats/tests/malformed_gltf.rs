@@ -9,6 +9,9 @@ use sinew_formats::read_gltf;
 #[path = "support/largest_alloc.rs"]
 mod largest_alloc;
 
+#[path = "support/corpus.rs"]
+mod corpus;
+
 #[global_allocator]
 static GLOBAL: largest_alloc::Largest = largest_alloc::Largest;
 
@@ -22,39 +25,18 @@ fn the_valid_base_file_loads() {
 #[test]
 fn every_malformed_gltf_gets_a_located_error() {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/malformed_gltf");
-    let expected = std::fs::read_to_string(dir.join("EXPECTED")).unwrap();
     let mut checked = 0;
-    for row in expected
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.is_empty())
-    {
-        let mut cols = row.splitn(3, '\t');
-        let (name, path, fragment) = (
-            cols.next().unwrap(),
-            cols.next().unwrap(),
-            cols.next().unwrap_or(""),
-        );
-        assert!(
-            !path.is_empty() && !fragment.is_empty(),
-            "{name}: EXPECTED needs a path and a message fragment"
-        );
-        let bytes = std::fs::read(dir.join(name)).unwrap();
-        largest_alloc::reset();
-        let result = std::panic::catch_unwind(|| read_gltf(name, &bytes, Some(&dir)));
-        let largest = largest_alloc::largest();
-        let err = match result {
-            Err(_) => panic!("{name}: the importer panicked"),
-            Ok(Ok(_)) => panic!("{name}: loaded without error"),
-            Ok(Err(e)) => e,
-        };
+    for (name, path, fragment) in corpus::expected(&dir) {
+        let bytes = std::fs::read(dir.join(&name)).unwrap();
+        let (err, largest) = corpus::refused(&name, || read_gltf(&name, &bytes, Some(&dir)));
         let msg = err.to_string();
         assert!(msg.starts_with(&format!("{name}: ")), "{name}: {msg}");
         assert!(
-            err.path.contains(path),
+            err.path.contains(&path),
             "{name}: expected path '{path}', got: {msg}"
         );
         assert!(
-            msg.contains(fragment),
+            msg.contains(&fragment),
             "{name}: expected '{fragment}' in: {msg}"
         );
         assert!(
