@@ -139,7 +139,12 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     // and one additive layer (the second clip's delta from its start), sample to palette.
     let second = 1 % model.clips.len();
     let mut layered_rig = sinew::Rig::new(&model);
-    let delta = layered_rig.add_additive(&model, second, sinew::additive::Reference::Start)?;
+    let delta = sinew_offline::additive::add_to_rig(
+        &mut layered_rig,
+        &model,
+        second,
+        sinew_offline::additive::Reference::Start,
+    )?;
     let mut layered = Instance::new(&model, &layered_rig, 0, 0.0, 1.0, LoopMode::Loop)?;
     let options = |weight| sinew::mixer::LayerOptions {
         weight,

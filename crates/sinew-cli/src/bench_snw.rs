@@ -5,7 +5,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use anyhow::Result;
-use sinew::animation::Animation;
+use sinew::sample::Animation;
 use sinew::{Model, Rig};
 
 use crate::bench::median_ns;

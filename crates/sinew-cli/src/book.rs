@@ -12,7 +12,37 @@ use glam::{Mat4, Quat, Vec3, Vec4};
 
 use sinew::Mesh;
 use sinew::clip::Clip;
-use sinew::sample::{lerp, slerp};
+
+/// `XMVectorLerp`: `a + (b - a) * s`.
+fn lerp(a: Vec3, b: Vec3, s: f32) -> Vec3 {
+    a + (b - a) * s
+}
+
+/// `XMQuaternionSlerp` as DirectXMath writes it: the shorter arc, `sin`/`atan2` weights, plain
+/// weights when `cos >= 1 - 1e-5`, no renormalisation.
+fn slerp(q0: Quat, q1: Quat, t: f32) -> Quat {
+    const ONE_MINUS_EPSILON: f32 = 1.0 - 0.00001;
+    let mut cos_omega = q0.x * q1.x + q0.y * q1.y + q0.z * q1.z + q0.w * q1.w;
+    let sign = if cos_omega < 0.0 { -1.0 } else { 1.0 };
+    cos_omega *= sign;
+    let (s0, s1) = if cos_omega < ONE_MINUS_EPSILON {
+        let sin_omega = (1.0 - cos_omega * cos_omega).sqrt();
+        let omega = sin_omega.atan2(cos_omega);
+        (
+            ((1.0 - t) * omega).sin() / sin_omega,
+            (t * omega).sin() / sin_omega,
+        )
+    } else {
+        (1.0 - t, t)
+    };
+    let s1 = s1 * sign;
+    Quat::from_xyzw(
+        q0.x * s0 + q1.x * s1,
+        q0.y * s0 + q1.y * s1,
+        q0.z * s0 + q1.z * s1,
+        q0.w * s0 + q1.w * s1,
+    )
+}
 
 /// `BoneAnimation::Interpolate`: the local matrix of one bone at `t` (linear key scan).
 fn interpolate(clip: &Clip, bone: usize, t: f32) -> Mat4 {

@@ -6,8 +6,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use sinew::Model;
-use sinew::compress::{Report, Settings, compress};
 use sinew::compressed::CompressedClip;
+use sinew_offline::compress::{Report, Settings, compress};
 
 /// Options of `sinew compress`.
 pub struct Args<'a> {
@@ -19,7 +19,7 @@ pub struct Args<'a> {
     pub json: bool,
 }
 
-pub use sinew::compress::{height, in_metres};
+pub use sinew_offline::compress::{height, in_metres};
 
 /// Settings for `model`: the metre defaults for metre-scale glTF; otherwise scaled to the
 /// model's height as if it were 1.8 m tall (see [`in_metres`]).

@@ -3,7 +3,8 @@
 use std::path::Path;
 
 use anyhow::{Result, bail};
-use sinew::{Model, demo};
+use sinew::Model;
+use sinew_offline::demo;
 
 /// What a MODEL argument names: a path, or the demo when absent (or literally "demo").
 pub fn model_name(path: Option<&Path>) -> String {

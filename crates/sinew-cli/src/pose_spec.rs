@@ -20,11 +20,11 @@ use std::path::Path;
 use anyhow::{Context, Result, anyhow, bail};
 use glam::Vec3;
 use serde::Deserialize;
-use sinew::additive::Reference;
 use sinew::blend::{DEFAULT_THRESHOLD, Layer, blend_layers};
 use sinew::ik::{AimIk, TwoBoneIk, aim, two_bone};
 use sinew::mask::build_mask;
 use sinew::{Frame, Model, Rig, Transform};
+use sinew_offline::additive::Reference;
 
 /// Largest spec file read (a layer stack is a few hundred bytes).
 const MAX_SPEC_BYTES: u64 = 1 << 20;
@@ -215,7 +215,7 @@ pub fn load(path: &Path, model: &Model, rig: &mut Rig) -> Result<PoseSpec> {
             ))),
         };
         let c = clip(&l.clip, &w)?;
-        let anim = rig.add_additive(model, c, reference)?;
+        let anim = sinew_offline::additive::add_to_rig(rig, model, c, reference)?;
         additive.push((
             anim,
             finite(l.time, format!("{w}.time"))?,

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result, anyhow, bail};
-use sinew::retarget::{BoneMap, retarget};
+use sinew_offline::retarget::{BoneMap, retarget};
 
 use crate::load::{load, model_name, save};
 
@@ -67,7 +67,7 @@ pub fn run(a: &Args) -> Result<()> {
                 m.skeleton
                     .names
                     .iter()
-                    .filter_map(|n| sinew::humanoid::canonical(n))
+                    .filter_map(|n| sinew_offline::humanoid::canonical(n))
                     .collect()
             };
             let (ct, cs) = (canon(&target), canon(&source));

@@ -172,7 +172,7 @@ mod tests {
 
     /// The demo with `names` as its materials' diffuse maps, each an embedded image.
     fn model_with(images: &[(&str, Vec<u8>)]) -> Model {
-        let mut m = sinew::demo::build();
+        let mut m = sinew_offline::demo::build();
         let template = m.materials[0].clone();
         m.materials = images
             .iter()
@@ -212,7 +212,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("sinew-tex-once-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::write(dir.join("x.png"), png(32, 32, 1)).unwrap();
-        let mut m = sinew::demo::build();
+        let mut m = sinew_offline::demo::build();
         let template = m.materials[0].clone();
         m.materials = ["x.png", "./x.png", "././x.png"]
             .iter()

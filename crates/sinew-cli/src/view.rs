@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use sinew_render::viewer::{self, ViewerModel, ViewerOptions};
+use sinew_viewer::{self as viewer, ViewerModel, ViewerOptions};
 
 use crate::load::{load, model_name};
 use crate::textures::load_textures;

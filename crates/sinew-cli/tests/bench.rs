@@ -2,8 +2,7 @@
 //! here with the gltf crate, over the meshes its nodes place), and prints no NaN where the
 //! book's port does not apply.
 
-#[path = "../../test_support/harness.rs"]
-mod harness;
+use sinew_reference::harness;
 
 #[path = "support/run.rs"]
 mod run;
@@ -24,7 +23,7 @@ fn bench_counts_every_mesh_and_prints_no_nan() -> Outcome {
     let (ok, out, err) = sinew(&["bench", "--instances", "4", "--json"]);
     assert!(ok, "{err}");
     let v: Value = serde_json::from_str(&out).unwrap();
-    assert_eq!(v["vertices"], sinew::demo::build().vertex_count());
+    assert_eq!(v["vertices"], sinew_offline::demo::build().vertex_count());
     assert!(v["pose_speedup_over_book"].as_f64().is_some());
     let p = harness::shared_file("gltf/BrainStem/BrainStem.glb")?;
     let (doc, _, _) = gltf::import(&p).unwrap();

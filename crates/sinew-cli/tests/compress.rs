@@ -5,10 +5,8 @@
 //! within twice the tolerance; write → read → write byte-identical; corrupt checksums,
 //! truncated sections and offsets past the end as located errors; every command reads it.
 
-#[path = "../../test_support/harness.rs"]
-mod harness;
-#[path = "../../test_support/virtual_error.rs"]
-mod virtual_error;
+use sinew_reference::harness;
+use sinew_reference::virtual_error;
 
 #[path = "support/run.rs"]
 mod run;

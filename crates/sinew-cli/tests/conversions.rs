@@ -23,8 +23,7 @@
 //! must match the source's in the same way (at the same time since the clip's start). A
 //! clip that animates scale, which BVH cannot hold (BrainStem's), is left out of that path.
 
-#[path = "../../test_support/harness.rs"]
-mod harness;
+use sinew_reference::harness;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -150,7 +149,7 @@ fn every_conversion_path_draws_the_same_picture() -> Outcome {
         let is_m3d = src_s.ends_with(".m3d");
         // A third into the first clip (the demo's: its walk).
         let model = if src_s == "demo" {
-            sinew::demo::build()
+            sinew_offline::demo::build()
         } else {
             sinew_formats::load(src).unwrap()
         };

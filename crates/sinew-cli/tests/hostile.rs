@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::Duration;
 
-use sinew::demo;
+use sinew_offline::demo;
 
 /// Runs `sinew` in `dir` with a time limit (a hang is a failure, not a stuck test).
 fn sinew_in(dir: &Path, args: &[&str]) -> (bool, String, String) {

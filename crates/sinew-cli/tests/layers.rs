@@ -7,8 +7,9 @@ use std::process::Command;
 
 use glam::{Mat4, Quat, Vec3};
 use serde_json::Value;
-use sinew::sample::sample_clip;
-use sinew::{Transform, demo};
+use sinew::Transform;
+use sinew_offline::demo;
+use sinew_reference::sample::sample_clip;
 
 fn sinew(args: &[&str]) -> (bool, Value, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_sinew"))
@@ -67,7 +68,7 @@ fn locals_are_the_sampled_pose_and_compose_to_the_model_matrices() {
     assert!(ok, "{err}");
     let m = demo::build();
     let mut want = m.skeleton.rest.clone();
-    sample_clip(&m.clips[0], &m.skeleton.rest, 0.3, &mut want).unwrap();
+    sample_clip(&m.clips[0], &m.skeleton.rest, 0.3, &mut want);
     let bones = v["frames"][0]["bones"].as_array().unwrap();
     let mut model: Vec<Mat4> = Vec::new();
     for (b, bone) in bones.iter().enumerate() {

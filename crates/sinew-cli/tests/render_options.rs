@@ -5,8 +5,7 @@
 //! atlas matches its pixels (each cell is the still drawn with the cell's camera); and the
 //! refusals.
 
-#[path = "../../test_support/harness.rs"]
-mod harness;
+use sinew_reference::harness;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -2,8 +2,7 @@
 //! (through a GLB), a map file, errors that name what could not be mapped, and a BVH
 //! written by `convert` retargeted back onto the demo.
 
-#[path = "../../test_support/harness.rs"]
-mod harness;
+use sinew_reference::harness;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -66,7 +65,7 @@ fn the_demo_onto_itself_is_its_own_motion() -> Outcome {
         "{err}"
     );
     let out = sinew_formats::read_gltf_file(&d.join("out.glb")).unwrap();
-    let demo = sinew::demo::build();
+    let demo = sinew_offline::demo::build();
     let walk = demo.find_clip("walk").unwrap();
     let mut demo_walk = demo.clone();
     demo_walk.clips = vec![demo.clips[walk].clone()];

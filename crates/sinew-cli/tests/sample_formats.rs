@@ -123,7 +123,7 @@ fn info_shows_the_copyright_a_conversion_kept() {
     let d = std::env::temp_dir().join(format!("sinew-info-copyright-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    let mut m = sinew::demo::build();
+    let mut m = sinew_offline::demo::build();
     m.asset.copyright = Some("CC-BY 4.0 the sinew tests".into());
     m.asset.extras = Some(r#"{"k":1}"#.into());
     let glb = d.join("demo.glb");

@@ -2,8 +2,7 @@
 //! the library), `morph_weights` in `sample --json` (against the file's own keys, read with
 //! the gltf crate), `render --crowd N` and `bench --gpu` (where an adapter exists).
 
-#[path = "../../test_support/harness.rs"]
-mod harness;
+use sinew_reference::harness;
 
 #[path = "support/run.rs"]
 mod run;
@@ -60,7 +59,7 @@ fn sample_takes_the_skinning_method() -> Outcome {
     // The same pose: identical bone and skinning matrices.
     assert_eq!(lbs["frames"][0]["skins"], dq["frames"][0]["skins"]);
     // The library's dual-quaternion skinning of the same frame.
-    let model = sinew::demo::build();
+    let model = sinew_offline::demo::build();
     let rig = sinew::Rig::new(&model);
     let mut frame = sinew::Frame::new(&model);
     frame.skinning = sinew::Skinning::DualQuaternion;

@@ -3,8 +3,7 @@
 //! convert`. The validator is the npm package in `scripts/gltf-validator` (`npm ci` there;
 //! `.ci/run` does it).
 
-#[path = "../../test_support/harness.rs"]
-mod harness;
+use sinew_reference::harness;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -6,7 +6,7 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn benches(c: &mut Criterion) {
-    let text = sinew_formats::write_m3d(&sinew::demo::build()).unwrap();
+    let text = sinew_formats::write_m3d(&sinew_offline::demo::build()).unwrap();
     c.bench_function("load/demo m3d text", |b| {
         b.iter(|| sinew_formats::read_m3d("demo.m3d", black_box(text.as_bytes())).unwrap())
     });

@@ -3,9 +3,9 @@
 //! seed (`fuzz/seeds/tiny.snw`).
 
 use glam::{Mat4, Quat, Vec2, Vec3};
-use sinew::compress::{Settings, compress};
 use sinew::skeleton::SkeletonBuilder;
 use sinew::{Channel, Clip, Image, Material, Mesh, Model, Skin, Track, Transform};
+use sinew_offline::compress::{Settings, compress};
 
 fn main() {
     let path = std::env::args().nth(1).expect("usage: snw_seed OUT.snw");

@@ -18,8 +18,8 @@
 //! converted character is drawn from the front by sinew, three.js and any glTF viewer.
 
 use glam::{Mat4, Vec3, Vec4};
+use sinew::interpolate::sample_channel;
 use sinew::pose::local_to_model;
-use sinew::sample::sample_channel;
 use sinew::{Channel, Clip, Handedness, Interpolation, Material, Mesh, Model, Skin, Subset, Track};
 
 /// Reverses the winding of every triangle (swaps each triangle's last two indices).
@@ -277,11 +277,13 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
         let m: &Mesh = if m.normals.is_empty() || m.tangents.is_empty() {
             let mut c = m.clone();
             if c.normals.is_empty() {
-                c.normals = sinew::surface::smooth_normals(&c.positions, &c.indices, false).into();
+                c.normals =
+                    sinew_offline::surface::smooth_normals(&c.positions, &c.indices, false).into();
             }
             if c.tangents.is_empty() {
                 c.tangents =
-                    sinew::surface::tangents(&c.positions, &c.normals, &c.uvs, &c.indices).into();
+                    sinew_offline::surface::tangents(&c.positions, &c.normals, &c.uvs, &c.indices)
+                        .into();
             }
             framed = c;
             &framed

@@ -276,15 +276,16 @@ pub fn save(model: &Model, path: impl AsRef<Path>) -> Result<Saved, FormatError>
         }
         #[cfg(feature = "snw")]
         Format::Snw => {
-            let settings = sinew::compress::Settings::for_model(model);
+            let settings = sinew_offline::compress::Settings::for_model(model);
             let mut clips = Vec::with_capacity(model.clips.len());
             for i in 0..model.clips.len() {
-                let (c, _) = sinew::compress::compress(model, i, &settings).map_err(|e| {
-                    FormatError::Unsupported {
-                        path: shown.clone(),
-                        what: format!("clip {i} ('{}'): {e}", model.clips[i].name),
-                    }
-                })?;
+                let (c, _) =
+                    sinew_offline::compress::compress(model, i, &settings).map_err(|e| {
+                        FormatError::Unsupported {
+                            path: shown.clone(),
+                            what: format!("clip {i} ('{}'): {e}", model.clips[i].name),
+                        }
+                    })?;
                 clips.push(c);
             }
             let mut runtime = model.clone();

@@ -6,7 +6,7 @@
 //!
 //! ```
 //! // Writing then reading gives the same keys and vertices back (M3D stores no bone names).
-//! let model = sinew::demo::build();
+//! let model = sinew_offline::demo::build();
 //! let text = sinew_formats::write_m3d(&model)?;
 //! let back = sinew_formats::read_m3d("demo.m3d", text.as_bytes())?;
 //! assert_eq!(back.skeleton.parents, model.skeleton.parents);

@@ -2,8 +2,7 @@
 //! byte-order mark and CRLF, export → import round trips (the demo, the soldier, CesiumMan),
 //! (the malformed corpus is `malformed_bvh.rs`).
 
-#[path = "../../test_support/harness.rs"]
-mod harness;
+use sinew_reference::harness;
 
 use glam::{Mat4, Vec3};
 use harness::Outcome;
@@ -118,7 +117,7 @@ fn size(m: &Model) -> f32 {
 }
 
 fn export_then_import_gives_the_same_motion() -> Outcome {
-    let mut models = vec![("demo".to_string(), sinew::demo::build())];
+    let mut models = vec![("demo".to_string(), sinew_offline::demo::build())];
     let mut skip = None;
     for rel in [
         "soldier/soldier.m3d",

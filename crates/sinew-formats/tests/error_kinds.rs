@@ -5,7 +5,7 @@ use sinew_formats::{GltfErrorKind, M3dErrorKind, read_gltf, read_m3d, write_glb,
 
 #[test]
 fn m3d_errors_carry_a_kind_and_a_place() {
-    let text = write_m3d(&sinew::demo::build()).unwrap();
+    let text = write_m3d(&sinew_offline::demo::build()).unwrap();
     // A bad number on some line: a syntax error at that line and column.
     let at = text.find("Pos:").unwrap();
     let mut bad = text.clone();
@@ -22,7 +22,7 @@ fn m3d_errors_carry_a_kind_and_a_place() {
     let e = sinew_formats::read_m3d_file(std::path::Path::new("/nonexistent/x.m3d")).unwrap_err();
     assert!(matches!(e.kind, M3dErrorKind::Io(_)) && e.line == 0, "{e}");
     // Writing what M3D cannot hold (a right-handed model).
-    let right = sinew_formats::convert::to_right_handed(&sinew::demo::build());
+    let right = sinew_formats::convert::to_right_handed(&sinew_offline::demo::build());
     let e = write_m3d(&right).unwrap_err();
     assert!(matches!(e.kind, M3dErrorKind::Unsupported(_)), "{e}");
 }
@@ -40,6 +40,6 @@ fn gltf_errors_carry_a_kind_and_a_place() {
     let v1 = br#"{"asset": {"version": "1.0"}}"#;
     let e = read_gltf("old.gltf", v1, None).unwrap_err();
     assert!(matches!(e.kind, GltfErrorKind::Unsupported(_)) && e.path == "/asset/version");
-    let e = write_glb(&sinew::demo::build(), &mut Vec::new()).unwrap_err();
+    let e = write_glb(&sinew_offline::demo::build(), &mut Vec::new()).unwrap_err();
     assert!(matches!(e.kind, GltfErrorKind::Unsupported(_)), "{e}");
 }

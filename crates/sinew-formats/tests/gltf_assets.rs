@@ -2,8 +2,7 @@
 //! skinned asset an independent f64 implementation of the glTF spec (node animation,
 //! world matrices, joint matrices, skinning) over the `gltf` crate's own accessor readers.
 
-#[path = "../../test_support/harness.rs"]
-mod harness;
+use sinew_reference::harness;
 
 use harness::Outcome;
 

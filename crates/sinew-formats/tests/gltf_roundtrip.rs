@@ -1,7 +1,6 @@
 //! Round trips through GLB export: glTF → sinew → glb → sinew, M3D → glb → M3D, glTF → M3D.
 
-#[path = "../../test_support/harness.rs"]
-mod harness;
+use sinew_reference::harness;
 
 use harness::Outcome;
 
@@ -25,9 +24,10 @@ fn main() {
 }
 
 use glam::{Mat4, Vec3};
-use sinew::{Frame, Model, demo};
+use sinew::{Frame, Model};
 use sinew_formats::convert::{prepare_for_m3d, to_right_handed};
 use sinew_formats::{read_gltf, read_gltf_file, read_m3d, read_m3d_file, write_glb, write_m3d};
+use sinew_offline::demo;
 
 const ASSETS: [&str; 11] = [
     "RiggedSimple/RiggedSimple.glb",

@@ -3,8 +3,7 @@
 //! key, LINEAR passes through the midpoint, CUBICSPLINE passes through every key and follows
 //! the Hermite basis between them.
 
-#[path = "../../test_support/harness.rs"]
-mod harness;
+use sinew_reference::harness;
 
 use harness::Outcome;
 

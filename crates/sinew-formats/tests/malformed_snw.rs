@@ -3,11 +3,11 @@
 //! words of the message. Cases past the header recompute the section checksums, so they
 //! reach the section readers rather than stopping at a checksum.
 
-use sinew::compress::{Settings, compress};
 use sinew_formats::{SnwErrorKind, read_snw, write_snw};
+use sinew_offline::compress::{Settings, compress};
 
 fn demo_snw() -> Vec<u8> {
-    let mut model = sinew::demo::build();
+    let mut model = sinew_offline::demo::build();
     let clips: Vec<_> = (0..model.clips.len())
         .map(|i| compress(&model, i, &Settings::for_height(1.8)).unwrap().0)
         .collect();

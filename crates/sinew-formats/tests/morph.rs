@@ -3,8 +3,7 @@
 //! `.ci/run` does it): AnimatedMorphCube's animated weights, RobotExpressive's face targets
 //! with set weights, and a skinned and morphed character that sinew writes itself.
 
-#[path = "../../test_support/harness.rs"]
-mod harness;
+use sinew_reference::harness;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -206,7 +205,7 @@ fn robot_expressive_face_matches_three_js() -> Outcome {
 /// The demo character with two morph targets on its skinned mesh and default weights, as
 /// sinew writes it.
 fn morphed_demo() -> Model {
-    let mut m = sinew::demo::build();
+    let mut m = sinew_offline::demo::build();
     let mesh = &mut m.meshes[0];
     let n = mesh.vertex_count();
     let top = mesh.positions.iter().map(|p| p.y).fold(f32::MIN, f32::max);
@@ -342,9 +341,13 @@ fn morphs_survive_a_snw_round_trip() -> Outcome {
     for (name, m) in &models {
         let clips: Vec<_> = (0..m.clips.len())
             .map(|i| {
-                sinew::compress::compress(m, i, &sinew::compress::Settings::default())
-                    .unwrap()
-                    .0
+                sinew_offline::compress::compress(
+                    m,
+                    i,
+                    &sinew_offline::compress::Settings::default(),
+                )
+                .unwrap()
+                .0
             })
             .collect();
         let bytes = sinew_formats::write_snw(m, &clips).unwrap();

@@ -2,8 +2,9 @@
 
 use glam::{Quat, Vec3};
 use proptest::prelude::*;
-use sinew::{Model, demo};
+use sinew::Model;
 use sinew_formats::{read_m3d, write_m3d};
+use sinew_offline::demo;
 
 fn bits(m: &Model) -> Vec<u32> {
     let mesh = &m.meshes[0];

@@ -1,14 +1,12 @@
 //! The book's soldier against the reference frame made by the book's own C++ code, and
 //! against an independent double-precision recomputation at many times.
 
-#[path = "../../test_support/harness.rs"]
-mod harness;
+use sinew_reference::harness;
 
 #[path = "../../sinew-cli/src/book.rs"]
 #[allow(dead_code)]
 mod book;
-#[path = "../../test_support/reference.rs"]
-mod reference;
+use sinew_reference::chain as reference;
 
 use harness::Outcome;
 
@@ -299,7 +297,7 @@ fn soldier_skinned_bounds_match_the_notes() -> Outcome {
 
 fn book_port_and_runtime_paths_agree_with_the_reference_on_soldier() -> Outcome {
     let m = soldier()?;
-    let anim = sinew::animation::Animation::new(&m.clips[0]);
+    let anim = sinew::sample::Animation::new(&m.clips[0]);
     let mut cursor = anim.cursor();
     let fast = sinew::fast_skin::FastSkin::new(&m.meshes[0]);
     let mut out = fast.output();

@@ -16,8 +16,6 @@ pub mod renderer;
 pub mod scene;
 mod target;
 pub mod texture;
-#[cfg(feature = "window")]
-pub mod viewer;
 
 pub use gpu::{Gpu, RenderError};
 pub use renderer::{ModelGpu, RenderOptions, Renderer};

@@ -3,8 +3,7 @@
 //! influences, morph targets, non-uniform scale, world transforms), the vertex shader by
 //! silhouettes of the same cases, and instanced drawing against single-instance pictures.
 
-#[path = "../../test_support/harness.rs"]
-mod harness;
+use sinew_reference::harness;
 #[path = "support/pictures.rs"]
 mod pictures;
 
@@ -12,7 +11,8 @@ use glam::{Mat4, Quat, Vec3};
 use harness::{Outcome, Skip};
 use pictures::{add_cpu_mask, cpu_mask, shoot};
 use sinew::morph::MorphTarget;
-use sinew::{Frame, Model, Rig, Skinning, demo};
+use sinew::{Frame, Model, Rig, Skinning};
+use sinew_offline::demo;
 use sinew_render::compute::ComputeSkinner;
 use sinew_render::{Camera, RenderOptions, Renderer, Textures, bounds_over_clip, facing};
 

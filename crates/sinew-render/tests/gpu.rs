@@ -3,12 +3,12 @@
 //! camera, facing (culling and winding), animation, and mirroring.
 
 use glam::Vec3;
-use sinew::{Frame, Model, demo};
+use sinew::{Frame, Model};
+use sinew_offline::demo;
 use sinew_render::compute::ComputeSkinner;
 use sinew_render::{Camera, RenderOptions, Renderer, Textures, bounds_over_clip, facing};
 
-#[path = "../../test_support/harness.rs"]
-mod harness;
+use sinew_reference::harness;
 #[path = "support/pictures.rs"]
 mod pictures;
 

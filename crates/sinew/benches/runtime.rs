@@ -7,7 +7,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use glam::{Mat4, Vec3, Vec4};
 use sinew::crowd::{Instance, Scratch, update_crowd};
 use sinew::fast_skin::FastSkin;
-use sinew::{Frame, LoopMode, demo};
+use sinew::{Frame, LoopMode};
+use sinew_offline::demo;
 
 #[path = "../../sinew-cli/src/book.rs"]
 #[allow(dead_code)]
@@ -32,9 +33,13 @@ fn benches(c: &mut Criterion) {
     });
     // Sampling one pose: raw keys (cursor, forward) against the compressed clip forward,
     // backward and at random times (the compressed clip needs no cursor state).
-    let (walk, _) =
-        sinew::compress::compress(&m, 0, &sinew::compress::Settings::for_height(1.8)).unwrap();
-    let packed = sinew::animation::Animation::from_compressed(walk);
+    let (walk, _) = sinew_offline::compress::compress(
+        &m,
+        0,
+        &sinew_offline::compress::Settings::for_height(1.8),
+    )
+    .unwrap();
+    let packed = sinew::sample::Animation::from_compressed(walk);
     let raw = &rig.animations[0];
     let mut locals = m.skeleton.rest.clone();
     let mut cursor = rig.cursor();
@@ -122,9 +127,13 @@ fn benches(c: &mut Criterion) {
     });
     // Layers: walk + wave (upper body) + an additive nod, sampling to palettes.
     let mut layered_rig = sinew::Rig::new(&m);
-    let nod = layered_rig
-        .add_additive(&m, 1, sinew::additive::Reference::Start)
-        .unwrap();
+    let nod = sinew_offline::additive::add_to_rig(
+        &mut layered_rig,
+        &m,
+        1,
+        sinew_offline::additive::Reference::Start,
+    )
+    .unwrap();
     let mut layered = Instance::new(&m, &layered_rig, 0, 0.0, 1.0, LoopMode::Loop).unwrap();
     let opts = |weight| sinew::mixer::LayerOptions {
         weight,

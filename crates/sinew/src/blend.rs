@@ -8,7 +8,7 @@
 //! below the threshold, the rest pose is added with weight `threshold - E`. Then
 //! translation and scale are divided by `max(E, threshold)` and the rotation normalised.
 //!
-//! Additive layers (deltas made by [`crate::additive`]) are applied after, in order, with
+//! Additive layers (deltas made offline by `sinew_offline::additive`) are applied after, in order, with
 //! `e = w * m[j]`: `t += e * t_d`; `q = q * normalize(lerp(identity, q_d', |e|))` (its
 //! conjugate for `e < 0`; `q_d'` sign-fixed to `w >= 0`); `s *= 1 + e * (s_d - 1)` (divided
 //! by `1 + |e| * (s_d - 1)` for `e < 0`). A negative weight subtracts the delta.
@@ -16,7 +16,7 @@
 use glam::{Quat, Vec3, Vec3A, Vec4};
 
 use crate::error::{JobError, check_len};
-use crate::sample::{lerp, slerp};
+use crate::interpolate::{lerp, slerp};
 use crate::transform::Transform;
 
 /// The blend threshold ozz-animation uses by default: below this total weight the rest pose

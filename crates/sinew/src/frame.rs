@@ -4,13 +4,13 @@
 
 use glam::Mat4;
 
-use crate::animation::Cursor;
 use crate::deform::{DeformScratch, Skinning};
 use crate::error::JobError;
 use crate::model::Model;
 use crate::morph::{MorphChannel, any_active, default_weights, morph_mesh, sample_weights};
 use crate::pose::{local_to_model, skinning_matrices};
 use crate::rig::Rig;
+use crate::sample::Cursor;
 use crate::skin::SkinnedVertices;
 use crate::transform::Transform;
 

@@ -10,26 +10,29 @@
 //! Quaternions are (x, y, z, w). Handedness is the file's own and recorded in
 //! [`model::Handedness`]; nothing here converts it silently.
 //!
+//! This crate is the **runtime**: what a game links to play prebuilt data. The offline
+//! builders (compression, additive clips, retargeting, the demo character) are in
+//! `sinew-offline`, which depends on this crate and never the other way round; the tests'
+//! oracle is `sinew-reference`, which shares no arithmetic with it.
+//!
 //! # The modules, as ozz-animation groups them
-//! - data: [`skeleton`], [`clip`] (editable keys), [`mesh`], [`model`], [`demo`];
-//! - runtime forms, built once per model: [`rig`] ([`animation`] per clip with cursors,
-//!   [`fast_skin`] per mesh);
-//! - runtime jobs over slices: sampling ([`animation`]), [`blend`] (normal and additive
-//!   layers, masks from [`mask`]), [`ik`] (two-bone, aim), [`pose`] (to-root, partial
-//!   to-root, palettes), skinning ([`fast_skin`]), [`root_motion`];
-//! - per-character state: [`player`], [`mixer`] (layer stack, cross-fades, root motion) and
-//!   its [`events`], [`frame`] (the buffers of one instance), [`crowd`];
-//! - offline builders: [`additive`] (delta clips), [`compress`] (error-bounded compression
-//!   into [`compressed`] blocks, sampled in place by the same jobs);
-//! - the reference oracle the tests compare against: [`sample`] (`sample_clip`) and
-//!   [`skin`] (`skin_mesh`), straightforward and slow on purpose.
+//! - data: [`skeleton`], [`clip`] (editable keys, interpolated by [`interpolate`]),
+//!   [`mesh`], [`model`], [`morph`] (targets and weight channels);
+//! - runtime forms, built once per model: [`rig`] (a [`sample::Animation`] per clip, or a
+//!   [`compressed`] block, and a [`fast_skin::FastSkin`] per skinned mesh);
+//! - runtime jobs over slices: sampling with cursors ([`sample`]), [`blend`] (normal and
+//!   additive layers, masks from [`mask`]), [`ik`] (two-bone, aim), [`pose`] (to-root,
+//!   partial to-root, palettes), skinning ([`fast_skin`]; [`deform`]: morphs, then linear or
+//!   [`dual_quat`] blending; the buffers and weight rule in [`skin`]), [`root_motion`];
+//! - per-character state: [`player`], [`mixer`] (layer stack, cross-fades in [`fade`],
+//!   root motion) and its [`events`], [`frame`] (the buffers of one instance), [`crowd`].
 //!
 //! # Play a character
-//! Load a model (here the built-in one; `sinew_formats::read_gltf_file` or
-//! `read_m3d_file` for files), build its runtime form once, and give each character a
+//! Load a model (here the built-in one; `sinew_formats::load` for files), build its runtime form once, and give each character a
 //! [`Mixer`] and a [`Frame`]:
 //! ```
-//! use sinew::{Frame, LoopMode, Mixer, Rig, demo};
+//! use sinew::{Frame, LoopMode, Mixer, Rig};
+//! use sinew_offline::demo;
 //!
 //! let model = demo::build();
 //! let rig = Rig::new(&model);
@@ -52,7 +55,8 @@
 //! use sinew::ik::{AimIk, aim};
 //! use sinew::mask::build_mask;
 //! use sinew::mixer::{CrossFade, LayerOptions, Mixer};
-//! use sinew::{Frame, LoopMode, Rig, demo};
+//! use sinew::{Frame, LoopMode, Rig};
+//! use sinew_offline::demo;
 //!
 //! let model = demo::build();
 //! let rig = Rig::new(&model);
@@ -80,8 +84,9 @@
 //!
 //! # Compress the clips and play them compressed
 //! ```
-//! use sinew::compress::{Settings, compress};
-//! use sinew::{Frame, LoopMode, Mixer, Rig, demo};
+//! use sinew_offline::compress::{Settings, compress};
+//! use sinew::{Frame, LoopMode, Mixer, Rig};
+//! use sinew_offline::demo;
 //!
 //! let model = demo::build();
 //! // 0.01 cm measured 3 cm from every joint, through the whole chain (the demo is in metres).
@@ -106,7 +111,8 @@
 //! # Skin 100 characters per frame
 //! ```
 //! use sinew::crowd::{Instance, update_crowd_parallel};
-//! use sinew::{LoopMode, Rig, demo};
+//! use sinew::{LoopMode, Rig};
+//! use sinew_offline::demo;
 //!
 //! let model = demo::build();
 //! let rig = Rig::new(&model);
@@ -123,23 +129,19 @@
 //! # Ok::<(), sinew::JobError>(())
 //! ```
 
-pub mod additive;
-pub mod animation;
 pub mod blend;
 pub mod clip;
-pub mod compress;
 pub mod compressed;
 pub mod crowd;
 pub mod deform;
-pub mod demo;
 pub mod dual_quat;
 pub mod error;
 pub mod events;
 pub mod fade;
 pub mod fast_skin;
 pub mod frame;
-pub mod humanoid;
 pub mod ik;
+pub mod interpolate;
 pub mod mask;
 pub mod mesh;
 pub mod mixer;
@@ -147,13 +149,11 @@ pub mod model;
 pub mod morph;
 pub mod player;
 pub mod pose;
-pub mod retarget;
 pub mod rig;
 pub mod root_motion;
 pub mod sample;
 pub mod skeleton;
 pub mod skin;
-pub mod surface;
 pub mod transform;
 
 pub use clip::{Channel, Clip, ClipError, Interpolation, KeyError, Track};

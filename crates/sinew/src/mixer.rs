@@ -4,7 +4,8 @@
 //!
 //! ```
 //! use sinew::mixer::{CrossFade, Mixer};
-//! use sinew::{LoopMode, Rig, demo};
+//! use sinew::{LoopMode, Rig};
+//! use sinew_offline::demo;
 //!
 //! let model = demo::build();
 //! let rig = Rig::new(&model);
@@ -26,7 +27,6 @@ use std::sync::Arc;
 
 use glam::{Quat, Vec4};
 
-use crate::animation::Cursor;
 use crate::blend::{DEFAULT_THRESHOLD, Layer, blend_layers};
 use crate::error::{JobError, check_len};
 use crate::events::wraps;
@@ -37,6 +37,7 @@ use crate::model::Model;
 use crate::player::{LoopMode, Player, Step};
 use crate::rig::Rig;
 use crate::root_motion::{Motion, RootMotion};
+use crate::sample::Cursor;
 use crate::transform::Transform;
 
 /// Most layers a mixer holds (normal and additive together).

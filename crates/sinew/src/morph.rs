@@ -10,8 +10,8 @@ use thiserror::Error;
 
 use crate::clip::{Interpolation, KeyError, validate_times};
 use crate::error::{JobError, check_len};
+use crate::interpolate::{Segment, find_segment};
 use crate::mesh::{Mesh, Shared};
-use crate::sample::{Segment, find_segment};
 
 /// Most morph targets one mesh may have (loaders refuse more; the GPU paths hold this many
 /// weights per mesh and instance).

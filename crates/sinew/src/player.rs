@@ -1,8 +1,8 @@
 //! Playback state of one character instance: which clip, where in it, how fast, how it loops.
 
-use crate::animation::Animation;
 use crate::clip::Clip;
 use crate::error::JobError;
+use crate::sample::Animation;
 
 /// Something with a time range a [`Player`] can play: a [`Clip`] or an [`Animation`].
 pub trait Timeline {
@@ -84,7 +84,7 @@ impl Player {
     }
 
     /// Switches to `clips[index]` from its start (an error, and no change, when there is no
-    /// such clip). Sampling cursors need no reset (see [`crate::animation::Cursor`]).
+    /// such clip). Sampling cursors need no reset (see [`crate::sample::Cursor`]).
     pub fn set_clip<T: Timeline>(&mut self, clips: &[T], index: usize) -> Result<(), JobError> {
         let clip = clips.get(index).ok_or(JobError::Index {
             what: "clip",

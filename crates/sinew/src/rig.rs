@@ -1,13 +1,13 @@
 //! The runtime (playback) form of a whole [`Model`], built once and shared by every
 //! instance: its clips as [`Animation`]s and its skinned meshes as [`FastSkin`]s.
 
-use crate::additive::{Reference, make_additive};
-use crate::animation::{Animation, Cursor};
+use crate::clip::Clip;
 use crate::compressed::CompressedClip;
 use crate::error::{JobError, check_len};
 use crate::fast_skin::FastSkin;
 use crate::model::Model;
 use crate::morph::MorphChannel;
+use crate::sample::{Animation, Cursor};
 use crate::transform::Transform;
 
 /// A model's runtime data (see the module note). Clip `i` of the model is animation `i`;
@@ -87,20 +87,16 @@ impl Rig {
         self.bones_are_joints
     }
 
-    /// Adds the additive (delta) form of clip `clip` against `reference` (see
-    /// [`crate::additive`]) and returns its animation index.
-    pub fn add_additive(
-        &mut self,
-        model: &Model,
-        clip: usize,
-        reference: Reference,
-    ) -> Result<usize, JobError> {
-        let c = model.clips.get(clip).ok_or(JobError::Index {
-            what: "clip",
-            index: clip,
-            len: model.clips.len(),
-        })?;
-        let anim = Animation::new(&make_additive(c, &model.skeleton.rest, reference));
+    /// Adds an additive (delta) clip, built offline from one of the model's clips (e.g. by
+    /// `sinew_offline::additive::make_additive`), and returns its animation index. Its deltas
+    /// are applied on top of a pose, never sampled over the rest pose.
+    pub fn add_additive(&mut self, model: &Model, delta: &Clip) -> Result<usize, JobError> {
+        check_len(
+            "Rig::add_additive tracks",
+            model.skeleton.len(),
+            delta.tracks.len(),
+        )?;
+        let anim = Animation::new(delta);
         self.lines = self.lines.max(anim.time_line_count());
         self.animations.push(anim);
         self.additive.push(true);

@@ -11,8 +11,8 @@
 
 use glam::{Quat, Vec3};
 
-use crate::animation::Animation;
 use crate::player::{LoopMode, Player, Step};
+use crate::sample::Animation;
 use crate::transform::Transform;
 
 /// Which bone carries the motion and what of it is extracted.

@@ -3,9 +3,11 @@
 
 use glam::{DQuat, Quat, Vec3};
 use proptest::prelude::*;
-use sinew::animation::{Animation, slerp_fast};
-use sinew::sample::{sample_clip, slerp};
-use sinew::{Channel, Clip, Interpolation, Track, Transform, demo};
+use sinew::interpolate::slerp;
+use sinew::sample::{Animation, slerp_fast};
+use sinew::{Channel, Clip, Interpolation, Track, Transform};
+use sinew_offline::demo;
+use sinew_reference::sample::sample_clip;
 
 fn exact(a: Quat, b: Quat, s: f32) -> DQuat {
     let (a, mut b) = (a.as_dquat(), b.as_dquat());
@@ -58,7 +60,7 @@ fn compare(clip: &Clip, rest: &[Transform], times: &[f32]) {
     let mut a = rest.to_vec();
     let mut b = rest.to_vec();
     for &t in times {
-        sample_clip(clip, rest, t, &mut a).unwrap();
+        sample_clip(clip, rest, t, &mut a);
         anim.sample(&mut cursor, rest, t, &mut b).unwrap();
         for (k, (x, y)) in a.iter().zip(&b).enumerate() {
             assert!(

@@ -3,11 +3,12 @@
 
 use glam::{Quat, Vec3, Vec4};
 use proptest::prelude::*;
-use sinew::additive::{Reference, make_additive};
+use sinew::Transform;
 use sinew::blend::{DEFAULT_THRESHOLD, Layer, apply_additive, blend_layers};
 use sinew::mask::{MaskError, build_mask};
-use sinew::sample::sample_clip;
-use sinew::{Transform, demo};
+use sinew_offline::additive::{Reference, make_additive};
+use sinew_offline::demo;
+use sinew_reference::sample::sample_clip;
 
 fn close(a: &Transform, b: &Transform, tol: f32) -> bool {
     a.translation.abs_diff_eq(b.translation, tol)
@@ -18,7 +19,7 @@ fn close(a: &Transform, b: &Transform, tol: f32) -> bool {
 fn pose(clip: usize, t: f32) -> Vec<Transform> {
     let m = demo::build();
     let mut out = m.skeleton.rest.clone();
-    sample_clip(&m.clips[clip], &m.skeleton.rest, t, &mut out).unwrap();
+    sample_clip(&m.clips[clip], &m.skeleton.rest, t, &mut out);
     out
 }
 
@@ -126,7 +127,7 @@ proptest! {
         let delta_clip = make_additive(&m.clips[1], &m.skeleton.rest, Reference::Start);
         let identity = vec![Transform::IDENTITY; m.skeleton.len()];
         let mut delta = identity.clone();
-        sample_clip(&delta_clip, &identity, t, &mut delta).unwrap();
+        sample_clip(&delta_clip, &identity, t, &mut delta);
         let base = pose(0, 0.4);
         for (b, d) in base.iter().zip(&delta) {
             let mut x = *b;
@@ -191,7 +192,7 @@ fn an_additive_clip_on_its_own_reference_reproduces_the_clip() {
         for k in 0..=20 {
             let t = k as f32 * 0.1;
             let mut delta = identity.clone();
-            sample_clip(&delta_clip, &identity, t, &mut delta).unwrap();
+            sample_clip(&delta_clip, &identity, t, &mut delta);
             let mut out = rest.clone();
             blend_layers(
                 rest,

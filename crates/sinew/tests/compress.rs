@@ -5,13 +5,13 @@
 use std::sync::Arc;
 
 use glam::{Quat, Vec3};
-use sinew::compress::{Settings, compress};
 use sinew::compressed::CompressedClip;
 use sinew::skeleton::SkeletonBuilder;
-use sinew::{Channel, Clip, Interpolation, Model, Track, Transform, demo};
+use sinew::{Channel, Clip, Interpolation, Model, Track, Transform};
+use sinew_offline::compress::{Settings, compress};
+use sinew_offline::demo;
 
-#[path = "../../test_support/virtual_error.rs"]
-mod virtual_error;
+use sinew_reference::virtual_error;
 
 /// The largest virtual-vertex error of `c` against the reference sampling of `clip`, at
 /// 240 Hz.

@@ -1,10 +1,10 @@
 //! Crowds: every instance's pose equals the reference chain at its own time; threads agree.
 
+use sinew::LoopMode;
 use sinew::crowd::{Instance, Scratch, update_crowd, update_crowd_parallel};
-use sinew::{LoopMode, demo};
+use sinew_offline::demo;
 
-#[path = "../../test_support/reference.rs"]
-mod reference;
+use sinew_reference::chain as reference;
 
 #[test]
 fn crowd_instances_match_the_reference_and_threads_agree() {

@@ -3,15 +3,15 @@
 //! against the inverse transpose, and morphs against the reference (dense morph, then the
 //! reference skinning).
 
-#[path = "../../test_support/dq_reference.rs"]
-mod dq_reference;
+use sinew_reference::dual_quat as dq_reference;
 
 use glam::{DMat3, DMat4, DVec3, Mat4, Quat, Vec3, Vec4};
 use sinew::deform::DeformScratch;
 use sinew::fast_skin::FastSkin;
 use sinew::morph::MorphTarget;
-use sinew::skin::{SkinnedVertices, skin_mesh};
+use sinew::skin::SkinnedVertices;
 use sinew::{Mesh, Skinning};
+use sinew_reference::skin::skin_mesh;
 
 /// A cylinder along +x from 0 to `len`, radius `r`, bound to bone 0 near x = 0 and bone 1
 /// near x = len, with a smooth blend across the middle fifth.
@@ -308,8 +308,8 @@ fn normals_under_non_uniform_scale_follow_the_inverse_transpose() {
     for kind in [1usize, 2] {
         let palette = random_palette(&mut rng, 4, kind);
         let fast = deform(&mesh, &palette, &[], Skinning::Linear);
-        let mut reference = SkinnedVertices::for_mesh(&mesh);
-        skin_mesh(&palette, &mesh, false, &mut reference).unwrap();
+        let palette64: Vec<DMat4> = palette.iter().map(Mat4::as_dmat4).collect();
+        let reference = skin_mesh(&palette64, &mesh, false);
         for v in 0..mesh.vertex_count() {
             // The blended matrix, in f64.
             let mut m = DMat4::ZERO;
@@ -352,7 +352,7 @@ fn normals_under_non_uniform_scale_follow_the_inverse_transpose() {
 
 #[test]
 fn morphs_on_the_runtime_path_equal_the_reference() {
-    let mut model = sinew::demo::build();
+    let mut model = sinew_offline::demo::build();
     let mesh = &mut model.meshes[0];
     let n = mesh.vertex_count();
     let mut rng = Lcg(5);
@@ -401,8 +401,8 @@ fn morphs_on_the_runtime_path_equal_the_reference() {
             m.tangents = t.into();
             m.morph_targets.clear();
             let reference = deform(&m, &palette, &[], method);
-            let mut lbs = SkinnedVertices::for_mesh(&m);
-            skin_mesh(&palette, &m, false, &mut lbs).unwrap();
+            let palette64: Vec<DMat4> = palette.iter().map(Mat4::as_dmat4).collect();
+            let lbs = skin_mesh(&palette64, &m, false);
             for v in 0..n {
                 assert!(
                     (fast.positions[v] - reference.positions[v]).length() < 1e-5,

@@ -1,7 +1,8 @@
 //! The built-in character: size, weights, geometry conventions, and that it animates.
 
 use glam::Vec3;
-use sinew::{Frame, demo};
+use sinew::Frame;
+use sinew_offline::demo;
 
 #[test]
 fn demo_meets_the_brief() {
@@ -118,7 +119,7 @@ fn demo_clips_move_the_mesh_and_stay_finite() {
 fn bone_model_gives_a_bone_by_name_in_model_space() {
     // At rest, the demo's joints sit where its table places them (authored facing +Z and
     // turned 180° about +Y to face −Z, as M3D characters do: x and z negated).
-    let m = sinew::demo::build();
+    let m = sinew_offline::demo::build();
     let rig = sinew::Rig::new(&m);
     let mut f = sinew::Frame::new(&m);
     f.pose(&m, &rig, None, 0.0).unwrap();

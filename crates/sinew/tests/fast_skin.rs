@@ -1,11 +1,11 @@
 //! FastSkin (sorted, grouped) against the reference skinning job, vertex by vertex.
 
 use glam::{Vec3, Vec4};
+use sinew::Frame;
 use sinew::fast_skin::FastSkin;
-use sinew::{Frame, demo};
+use sinew_offline::demo;
 
-#[path = "../../test_support/reference.rs"]
-mod reference;
+use sinew_reference::chain as reference;
 
 #[test]
 fn fast_skin_matches_reference_on_every_vertex() {

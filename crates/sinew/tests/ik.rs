@@ -6,7 +6,8 @@ use glam::{Mat4, Vec3};
 use proptest::prelude::*;
 use sinew::ik::{AimIk, TwoBoneIk, aim, two_bone};
 use sinew::pose::local_to_model;
-use sinew::{Model, Transform, demo};
+use sinew::{Model, Transform};
+use sinew_offline::demo;
 
 fn posed(m: &Model) -> (Vec<Transform>, Vec<Mat4>) {
     let locals = m.skeleton.rest.clone();

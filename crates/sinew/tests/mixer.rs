@@ -3,10 +3,11 @@
 //! speed, blends), cross-fades and phase sync.
 
 use glam::{Quat, Vec3};
-use sinew::animation::Marker;
 use sinew::mixer::{CrossFade, EventKind, LayerOptions, Mixer, marker_passes};
 use sinew::root_motion::RootMotion;
-use sinew::{LoopMode, Model, Player, Rig, demo};
+use sinew::sample::Marker;
+use sinew::{LoopMode, Model, Player, Rig};
+use sinew_offline::demo;
 
 /// The demo with its walk (1 s) moving the hips forward `stride` per loop along +Z, and its
 /// wave (2 s) moving them `stride` sideways along +X.
@@ -277,7 +278,7 @@ fn a_single_layer_mixer_reproduces_the_clip_exactly() {
     for _ in 0..50 {
         mixer.update(&m, &rig, 0.03, &mut locals).unwrap();
         let t = mixer.layers()[0].player.time();
-        sinew::sample::sample_clip(&m.clips[1], &m.skeleton.rest, t, &mut want).unwrap();
+        sinew_reference::sample::sample_clip(&m.clips[1], &m.skeleton.rest, t, &mut want);
         for (a, b) in locals.iter().zip(&want) {
             assert!(a.translation.abs_diff_eq(b.translation, 1e-6));
             assert!(a.rotation.abs_diff_eq(b.rotation, 1e-6));

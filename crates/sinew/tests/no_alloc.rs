@@ -5,8 +5,6 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use sinew::additive::Reference;
-use sinew::animation::Marker;
 use sinew::blend::blend_poses;
 use sinew::crowd::{Instance, Scratch, update_crowd};
 use sinew::fast_skin::FastSkin;
@@ -14,8 +12,11 @@ use sinew::ik::{AimIk, TwoBoneIk, aim, two_bone};
 use sinew::mask::build_mask;
 use sinew::mixer::{CrossFade, LayerOptions, Mixer};
 use sinew::root_motion::RootMotion;
-use sinew::sample::sample_clip;
-use sinew::{Frame, LoopMode, Player, Rig, demo};
+use sinew::sample::Marker;
+use sinew::{Frame, LoopMode, Player, Rig};
+use sinew_offline::additive::Reference;
+use sinew_offline::demo;
+use sinew_reference::sample::sample_clip;
 
 struct Counting;
 
@@ -69,9 +70,13 @@ fn a_frame_allocates_nothing() {
     // Compressed clips played by a mixer of their own (built before the measurement).
     let packed: Vec<_> = (0..model.clips.len())
         .map(|i| {
-            sinew::compress::compress(&model, i, &sinew::compress::Settings::for_height(1.8))
-                .unwrap()
-                .0
+            sinew_offline::compress::compress(
+                &model,
+                i,
+                &sinew_offline::compress::Settings::for_height(1.8),
+            )
+            .unwrap()
+            .0
         })
         .collect();
     let packed_rig = Rig::with_compressed(&model, packed).unwrap();
@@ -96,7 +101,7 @@ fn a_frame_allocates_nothing() {
     // A layered character: walk, the wave on the upper body, an additive nod, root motion,
     // markers, IK on a leg and the head, cross-fades.
     let mut rig = Rig::new(&model);
-    let nod = rig.add_additive(&model, 1, Reference::Start).unwrap();
+    let nod = sinew_offline::additive::add_to_rig(&mut rig, &model, 1, Reference::Start).unwrap();
     rig.animations[0].markers.push(Marker {
         name: "step".into(),
         time: 0.5,
@@ -164,8 +169,8 @@ fn a_frame_allocates_nothing() {
             )
             .unwrap();
         // A cross-fade of two clips into the frame's local pose, then the rest of the chain.
-        sample_clip(&model.clips[0], &model.skeleton.rest, walk.time(), &mut a).unwrap();
-        sample_clip(&model.clips[1], &model.skeleton.rest, wave.time(), &mut b).unwrap();
+        sample_clip(&model.clips[0], &model.skeleton.rest, walk.time(), &mut a);
+        sample_clip(&model.clips[1], &model.skeleton.rest, wave.time(), &mut b);
         blend_poses(&a, &b, 0.3, &mut frame.locals).unwrap();
         frame.pose_from_locals(&model).unwrap();
         frame.skin(&model, &frame_rig, true).unwrap();

@@ -1,9 +1,11 @@
 //! Non-finite times from a caller are held at a key (NaN and -inf at the first, +inf at the
 //! last), never an index panic; a non-finite player step leaves the time where it is.
 
-use sinew::animation::Animation;
-use sinew::sample::{Segment, find_segment, sample_clip};
-use sinew::{Frame, LoopMode, Player, demo};
+use sinew::interpolate::{Segment, find_segment};
+use sinew::sample::Animation;
+use sinew::{Frame, LoopMode, Player};
+use sinew_offline::demo;
+use sinew_reference::sample::sample_clip;
 
 #[test]
 fn find_segment_holds_nan_and_infinities() {
@@ -27,8 +29,8 @@ fn both_samplers_hold_non_finite_times_at_the_ends() {
         (f32::NEG_INFINITY, start),
         (f32::INFINITY, end),
     ] {
-        sample_clip(clip, &m.skeleton.rest, at, &mut want).unwrap();
-        sample_clip(clip, &m.skeleton.rest, t, &mut got).unwrap();
+        sample_clip(clip, &m.skeleton.rest, at, &mut want);
+        sample_clip(clip, &m.skeleton.rest, t, &mut got);
         assert_eq!(got, want, "reference sampler at {t}");
         anim.sample(&mut cursor, &m.skeleton.rest, t, &mut got)
             .unwrap();

@@ -3,8 +3,9 @@
 //! demo's T-pose) and other bone lengths, every mapped segment points the source's way.
 
 use glam::{Mat4, Quat, Vec3};
-use sinew::retarget::{BoneMap, retarget};
-use sinew::{Model, Rig, demo};
+use sinew::{Model, Rig};
+use sinew_offline::demo;
+use sinew_offline::retarget::{BoneMap, retarget};
 
 /// Model-space matrices of `m` posed by clip `c` at `t`.
 fn pose(m: &Model, c: usize, t: f32) -> Vec<Mat4> {
@@ -290,7 +291,7 @@ fn handedness_conventions_and_unnamed_bones_keep_the_motion() {
     }
     // And the frame read from names agrees with the one read through the map.
     let rest = pose(&m, 0, 0.0);
-    let f = sinew::retarget::character_frame(&m, &rest);
+    let f = sinew_offline::retarget::character_frame(&m, &rest);
     assert!(
         (f * Vec3::Y - Vec3::Y).length() < 1e-6,
         "up {}",

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use glam::{EulerRot, Quat, Vec3};
 use sinew::Model;
-use sinew::sample::sample_track;
+use sinew::interpolate::sample_track;
 
 use super::{BvhError, BvhErrorKind};
 

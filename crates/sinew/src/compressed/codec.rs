@@ -4,7 +4,7 @@
 
 use glam::{Quat, Vec3};
 
-use crate::animation::{SLERP_U, SLERP_V, slerp_fast};
+use crate::sample::{SLERP_U, SLERP_V, slerp_fast};
 
 /// `1 / (2^b - 1)` for each bit count `b` (0 unused).
 pub(super) const INV_LEVELS: [f32; 32] = {
@@ -18,13 +18,13 @@ pub(super) const INV_LEVELS: [f32; 32] = {
 };
 
 /// Frame times of a uniform grid: `start + i * step` (f32; builder and reader share it).
-pub(crate) fn uniform_times(start: f32, step: f32, frames: usize) -> Vec<f32> {
+pub fn uniform_times(start: f32, step: f32, frames: usize) -> Vec<f32> {
     (0..frames).map(|i| start + i as f32 * step).collect()
 }
 
 /// Frame times of a jittered grid: `start + i * step + d[i] * step / 32768` (f32; builder
 /// and reader share it).
-pub(crate) fn jitter_times(start: f32, step: f32, d: impl Iterator<Item = i16>) -> Vec<f32> {
+pub fn jitter_times(start: f32, step: f32, d: impl Iterator<Item = i16>) -> Vec<f32> {
     let unit = step * (1.0 / 32768.0);
     d.enumerate()
         .map(|(i, d)| start + i as f32 * step + d as f32 * unit)
@@ -40,7 +40,7 @@ pub(super) fn jitter_offsets(w: &[u32], frames: usize) -> impl Iterator<Item = i
 /// (`min = -1 + 2 m / 255`, `extent = 2 e / 255`): the same quantities with integer products,
 /// fewer float operations. The builder and the sampler share it.
 #[inline]
-pub(crate) fn dequant_rotation(m: u8, e: u8, smin: u8, sext: u8, bits: u32) -> (f32, f32) {
+pub fn dequant_rotation(m: u8, e: u8, smin: u8, sext: u8, bits: u32) -> (f32, f32) {
     const K: f32 = 2.0 / 65025.0;
     let (m, e) = (m as u32, e as u32);
     if bits == 0 {
@@ -57,7 +57,7 @@ pub(crate) fn dequant_rotation(m: u8, e: u8, smin: u8, sext: u8, bits: u32) -> (
 /// The clip range and segment range of one component as the base and step of its values:
 /// a stored integer `q` decodes to `base + step * q`. The builder and the sampler share it.
 #[inline]
-pub(crate) fn dequant(min: f32, extent: f32, smin: u8, sext: u8, bits: u32) -> (f32, f32) {
+pub fn dequant(min: f32, extent: f32, smin: u8, sext: u8, bits: u32) -> (f32, f32) {
     let unit = extent * (1.0 / 255.0);
     if bits == 0 {
         return (min + unit * (smin as f32 + 0.5 * sext as f32), 0.0);
@@ -124,7 +124,7 @@ pub(crate) fn rebuild2(k0: [f32; 4], k1: [f32; 4], drop: u32) -> (Quat, Quat) {
 /// Components stored per key: 3, or 4 for a rotation segment that keeps them all (`drop`
 /// 4: no component keeps its sign through the segment, so none can be rebuilt).
 #[inline]
-pub(crate) fn stored_comps(rotation: bool, drop: u32) -> usize {
+pub fn stored_comps(rotation: bool, drop: u32) -> usize {
     if rotation && drop == 4 { 4 } else { 3 }
 }
 
@@ -136,7 +136,7 @@ pub(crate) fn key_bits(bw: u32) -> usize {
 
 /// Index in xyzw of stored component `c`.
 #[inline]
-pub(crate) fn comp_index(rotation: bool, drop: u32, c: usize) -> usize {
+pub fn comp_index(rotation: bool, drop: u32, c: usize) -> usize {
     c + (rotation && c as u32 >= drop) as usize
 }
 
@@ -150,7 +150,7 @@ pub(super) fn read_bits(data: &[u8], pos: usize, bits: u32) -> u32 {
 }
 
 /// Bit 23 of a bit-count word: every frame of the segment is kept (no mask stored).
-pub(crate) const FULL: u32 = 1 << 23;
+pub const FULL: u32 = 1 << 23;
 
 /// One channel's header in one segment: `[bit counts, dropped component, FULL: 3 bytes]
 /// [kept-frame mask: 4 bytes, absent when FULL] [segment range: (min, extent) bytes per
@@ -195,7 +195,7 @@ pub(crate) fn range_bytes(rotation: bool) -> usize {
 
 /// A rotation clip range component from its bytes: (min, extent) in 255ths of [-1, 1].
 #[inline]
-pub(crate) fn rotation_range(min: u8, extent: u8) -> (f32, f32) {
+pub fn rotation_range(min: u8, extent: u8) -> (f32, f32) {
     (
         -1.0 + (2.0 / 255.0) * min as f32,
         (2.0 / 255.0) * extent as f32,
@@ -374,7 +374,7 @@ pub(super) fn read_u64(data: &[u8], pos: usize) -> u64 {
 /// The value between two decoded keys at fraction `u`: lerp, or for rotations the runtime's
 /// slerp ([`slerp_fast`]) between the rebuilt keys. The builder and the sampler share it.
 #[inline]
-pub(crate) fn mix(rotation: bool, k0: [f32; 4], k1: [f32; 4], u: f32, drop: u32) -> [f32; 4] {
+pub fn mix(rotation: bool, k0: [f32; 4], k1: [f32; 4], u: f32, drop: u32) -> [f32; 4] {
     if rotation {
         let (q0, q1) = rebuild2(k0, k1, drop);
         if u <= 0.0 {
@@ -496,7 +496,7 @@ impl Rotations {
             } else if ul >= 1.0 {
                 qb
             } else if far.test(lane) {
-                crate::sample::slerp(qa, qb, ul)
+                crate::interpolate::slerp(qa, qb, ul)
             } else {
                 qa * w0[lane] + qb * w1[lane]
             };

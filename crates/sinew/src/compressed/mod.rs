@@ -1,7 +1,7 @@
 //! The runtime form of a compressed clip: one validated block of little-endian 32-bit words,
 //! sampled in place (no decoding pass, no per-instance state).
 //!
-//! Built offline by [`crate::compress`] and stored as is in a `.snw` file, so loading is a
+//! Built offline by `sinew_offline::compress` and stored as is in a `.snw` file, so loading is a
 //! bounds check of the block and sampling reads it directly. Layout (all offsets follow
 //! from the counts in the header, so nothing in the block points anywhere):
 //!
@@ -26,7 +26,7 @@
 //!
 //! Sampling at any time finds the frame (O(1) on a uniform grid, a binary search otherwise),
 //! then per channel finds the kept keys around it with two bit scans and a popcount: forward,
-//! backward and random playback cost the same, and the [`crate::animation::Cursor`] is not
+//! backward and random playback cost the same, and the [`crate::sample::Cursor`] is not
 //! needed.
 
 use std::sync::Arc;
@@ -42,10 +42,15 @@ mod codec;
 mod validate;
 
 use codec::*;
-pub(crate) use codec::{
-    FULL, comp_index, dequant, dequant_rotation, jitter_times, mix, rotation_range, stored_comps,
-    uniform_times,
-};
+/// The block layout's constants and quantisation rules, shared by this decoder and the
+/// offline encoder (`sinew_offline::compress`), so both read one definition of the format.
+pub mod format {
+    pub use super::codec::{
+        FULL, comp_index, dequant, dequant_rotation, jitter_times, mix, rotation_range,
+        stored_comps, uniform_times,
+    };
+    pub use super::{HEADER_WORDS, JITTER, MAX_BITS, PADDING, SEGMENT_FRAMES, UNIFORM};
+}
 use validate::validate;
 
 /// Frames per segment at most (a segment's kept-frame mask is one `u32`).
@@ -58,10 +63,10 @@ pub const HEADER_WORDS: usize = 16;
 pub const PADDING: usize = 8;
 
 /// Grid flag: frames are evenly spaced.
-pub(crate) const UNIFORM: u32 = 1;
+pub const UNIFORM: u32 = 1;
 /// Grid flag: frames are within a step of `start + i * step` and stored as 16-bit offsets
 /// from it, in units of `step / 32768`.
-pub(crate) const JITTER: u32 = 2;
+pub const JITTER: u32 = 2;
 
 /// What is wrong with a compressed clip's block, and where (a word or byte offset in it).
 #[derive(Debug, Error, Clone, PartialEq)]

@@ -7,7 +7,7 @@
 //! sorted order, so several threads can each take a contiguous range. [`FastSkin::order`]
 //! maps a sorted vertex back to its file index ([`FastSkin::scatter`] does it for a whole
 //! buffer, [`FastSkin::remap_indices`] rewrites an index buffer for the sorted order).
-//! Results equal [`crate::skin::skin_mesh`] up to rounding. Meshes with more than 4
+//! Results equal a one-vertex-at-a-time blend (the rule in [`crate::skin`]) up to rounding. Meshes with more than 4
 //! influences use an 8-influence group.
 
 use glam::{Mat4, Vec3, Vec4};

@@ -1,0 +1,352 @@
+//! Retargeting (an offline builder): a source model's clip put onto a target model's
+//! skeleton, through a bone map, so that every mapped bone segment points the same way in
+//! model space as the source's at every key time, whatever the two rest poses are.
+//!
+//! For a target bone `b` mapped to source bone `s`, with model-space rest rotations `Rs₀`,
+//! `Rt₀` and the source's model-space rotation `Rs(t)`:
+//! `Rt(t) = T · Rs(t) · Rs₀⁻¹ · T⁻¹ · A · Rt₀`. `T` turns the source's character frame
+//! (its up axis and facing, [`character_frame`]) onto the target's, so that Y-up and Z-up files, and
+//! M3D characters facing −Z and glTF ones facing +Z, meet. `A` takes the target's rest
+//! segment (toward its first mapped child) onto the source's, turned by `T`, then twists
+//! about it to best fit the segments toward its other mapped children. Local rotations
+//! follow from the parents' (`Rt_parent(t)⁻¹ · Rt(t)`); unmapped target bones keep their
+//! rest pose; extra source bones are ignored. The root (the shallowest mapped bone) moves
+//! by the source root's model-space displacement from its rest position, turned by `T`
+//! and scaled along and across the target's up axis (by default both by the ratio of the
+//! two hip heights); the other bones keep the target's own offsets (its bone lengths), and
+//! animated scales carry over as ratios to the rest scale. Column vectors, right-handed
+//! numbers in both models (an M3D file's numbers are; see `sinew_formats::convert`).
+
+use glam::{Mat4, Quat, Vec3};
+use thiserror::Error;
+
+use sinew::clip::{Clip, Track};
+use sinew::interpolate::sample_track;
+use sinew::model::Model;
+use sinew::pose::local_to_model;
+
+mod frame;
+mod map;
+
+pub use frame::{character_frame, facing};
+pub use map::BoneMap;
+
+use frame::{Landmarks, frame, hip_height};
+
+/// What retargeting could not do.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum RetargetError {
+    /// The source has no such clip.
+    #[error("the source has no clip {0}")]
+    NoClip(usize),
+    /// The map names a bone a skeleton lacks.
+    #[error("the map names {side} bone '{name}', which the {side} skeleton does not have")]
+    NoBone {
+        /// `source` or `target`.
+        side: &'static str,
+        /// The bone's name.
+        name: String,
+    },
+    /// Nothing could be mapped.
+    #[error("no target bone could be mapped to a source bone")]
+    Empty,
+}
+
+/// How the root's motion is scaled onto the target.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RootScale {
+    /// Scale of the horizontal (x, z) displacement.
+    pub horizontal: f32,
+    /// Scale of the vertical (y) displacement.
+    pub vertical: f32,
+}
+
+/// Model-space rest matrices of `m`'s bones.
+fn rest_model(m: &Model) -> Vec<Mat4> {
+    let mut out = vec![Mat4::IDENTITY; m.skeleton.len()];
+    let _ = local_to_model(
+        &m.skeleton.parents,
+        &m.skeleton.rest,
+        Mat4::IDENTITY,
+        &mut out,
+    );
+    out
+}
+
+/// Model-space rotations of `locals` composed down the hierarchy (scales left out, so that a
+/// bone's model rotation is exactly its parent's times its local one).
+fn model_rotations(parents: &[Option<usize>], locals: &[sinew::Transform], out: &mut [Quat]) {
+    for (b, l) in locals.iter().enumerate() {
+        let p = parents[b].map_or(Quat::IDENTITY, |p| out[p]);
+        out[b] = (p * l.rotation).normalize();
+    }
+}
+
+/// The ratio of the target's hip height to the source's, each along its own up axis (1
+/// where either is unknown).
+pub fn hip_ratio(source: &Model, target: &Model, map: &BoneMap) -> f32 {
+    let Some((t, s)) = root_pair(source, None, target, map) else {
+        return 1.0;
+    };
+    let (rest_s, rest_t) = (rest_model(source), rest_model(target));
+    let (lm_s, lm_t) = (
+        Landmarks::named(source),
+        Landmarks::mapped(source, target, map),
+    );
+    let hs = hip_height(&rest_s, s, &lm_s, frame::up(&rest_s, &lm_s));
+    let ht = hip_height(&rest_t, t, &lm_t, frame::up(&rest_t, &lm_t));
+    match (hs, ht) {
+        (Some(hs), Some(ht)) => ht / hs,
+        _ => 1.0,
+    }
+}
+
+/// Whether source bone `s`'s translation keys in `clip` leave its rest translation (by more
+/// than `tolerance`): such a bone's offset moves, and the target's follows it.
+fn translation_moves(source: &Model, clip: &Clip, s: usize, tolerance: f32) -> bool {
+    let rest = source.skeleton.rest[s].translation;
+    clip.tracks[s]
+        .translation
+        .values
+        .iter()
+        .any(|v| (*v - rest).length() > tolerance)
+}
+
+/// The pair that carries the motion's root translation: the source's hips (by their
+/// humanoid name) where mapped; else the shallowest target bone whose source translation
+/// moves in `clip`; else the shallowest mapped target bone.
+fn root_pair(
+    source: &Model,
+    clip: Option<&Clip>,
+    target: &Model,
+    map: &BoneMap,
+) -> Option<(usize, usize)> {
+    let canon = map::canonical_joints(source);
+    if let Some(p) = map.pairs.iter().find(|(_, s)| canon[*s] == Some("hips")) {
+        return Some(*p);
+    }
+    let depth = |mut b: usize| {
+        let mut d = 0;
+        while let Some(p) = target.skeleton.parents[b] {
+            b = p;
+            d += 1;
+        }
+        d
+    };
+    let shallowest = |it: &mut dyn Iterator<Item = &(usize, usize)>| {
+        it.min_by_key(|p| (depth(p.0), p.0)).copied()
+    };
+    let size = source_size(source);
+    clip.and_then(|c| {
+        shallowest(
+            &mut map
+                .pairs
+                .iter()
+                .filter(|(_, s)| translation_moves(source, c, *s, 1e-4 * size)),
+        )
+    })
+    .or_else(|| shallowest(&mut map.pairs.iter()))
+}
+
+/// The largest extent of `m`'s rest joints (1 for a single point).
+fn source_size(m: &Model) -> f32 {
+    let rest = rest_model(m);
+    let (lo, hi) = rest.iter().map(|x| x.w_axis.truncate()).fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(a, b), p| (a.min(p), b.max(p)),
+    );
+    let e = (hi - lo).max_element();
+    if e.is_finite() && e > 1e-6 { e } else { 1.0 }
+}
+
+/// Clip `clip` of `source` retargeted onto `target` through `map`, with the root motion
+/// scaled by `root` (default: both by [`hip_ratio`]). The clip keys every target bone
+/// (translation, rotation and scale) at every key time of the source clip.
+pub fn retarget(
+    source: &Model,
+    target: &Model,
+    clip: usize,
+    map: &BoneMap,
+    root: Option<RootScale>,
+) -> Result<Clip, RetargetError> {
+    let src_clip = source.clips.get(clip).ok_or(RetargetError::NoClip(clip))?;
+    if map.pairs.is_empty() {
+        return Err(RetargetError::Empty);
+    }
+    let ratio = hip_ratio(source, target, map);
+    let root = root.unwrap_or(RootScale {
+        horizontal: ratio,
+        vertical: ratio,
+    });
+    let (sk_s, sk_t) = (&source.skeleton, &target.skeleton);
+    let (rest_s, rest_t) = (rest_model(source), rest_model(target));
+    let mut rest_rot_s = vec![Quat::IDENTITY; sk_s.len()];
+    let mut rest_rot_t = vec![Quat::IDENTITY; sk_t.len()];
+    model_rotations(&sk_s.parents, &sk_s.rest, &mut rest_rot_s);
+    model_rotations(&sk_t.parents, &sk_t.rest, &mut rest_rot_t);
+    // The mapped children of each target bone (through unmapped bones between), for its
+    // segment directions; the first (smallest index) is aligned exactly.
+    let children_of = |t: usize| -> Vec<(usize, usize)> {
+        let mut c: Vec<(usize, usize)> = map
+            .pairs
+            .iter()
+            .filter(|(c, _)| {
+                let mut p = sk_t.parents[*c];
+                while let Some(q) = p {
+                    if q == t {
+                        return true;
+                    }
+                    if map.source_of(q).is_some() {
+                        return false;
+                    }
+                    p = sk_t.parents[q];
+                }
+                false
+            })
+            .copied()
+            .collect();
+        c.sort_unstable();
+        c
+    };
+    // Motion is turned from the source's character frame to the target's rest frame (T),
+    // then to the target's frame when it plays its own first clip (G: a bind pose may face
+    // away from the model's animations, as the book's soldier's does). The target's legs,
+    // feet and arms are found through the map.
+    let (lm_s, lm_t) = (
+        Landmarks::named(source),
+        Landmarks::mapped(source, target, map),
+    );
+    let frame_t = frame(target, &rest_t, &lm_t);
+    let turn = (frame_t * frame(source, &rest_s, &lm_s).inverse()).normalize();
+    let play = match target.clips.first() {
+        Some(c) => {
+            let mut locals = sk_t.rest.clone();
+            for (b, l) in locals.iter_mut().enumerate() {
+                *l = sample_track(&c.tracks[b], c.start_time(), &sk_t.rest[b]);
+            }
+            let mut m = vec![Mat4::IDENTITY; sk_t.len()];
+            let _ = local_to_model(&sk_t.parents, &locals, Mat4::IDENTITY, &mut m);
+            (frame(target, &m, &lm_t) * frame_t.inverse()).normalize()
+        }
+        None => Quat::IDENTITY,
+    };
+    let up_t = (play * frame_t) * Vec3::Y;
+    let seg = |m: &[Mat4], a: usize, b: usize| m[b].w_axis.truncate() - m[a].w_axis.truncate();
+    // Per mapped bone: A · Rt₀ (the aligned rest) and Rs₀⁻¹.
+    let mut aligned = vec![Quat::IDENTITY; sk_t.len()];
+    let mut src_rest_inv = vec![Quat::IDENTITY; sk_t.len()];
+    for &(t, s) in &map.pairs {
+        let children = children_of(t);
+        let dirs: Vec<(Vec3, Vec3)> = children
+            .iter()
+            .map(|&(ct, cs)| (seg(&rest_t, t, ct), turn * seg(&rest_s, s, cs)))
+            .filter(|(dt, ds)| dt.length_squared() > 1e-12 && ds.length_squared() > 1e-12)
+            .collect();
+        let a = match dirs.split_first() {
+            Some((&(dt, ds), rest)) => align(dt, ds, rest),
+            None => Quat::IDENTITY,
+        };
+        aligned[t] = (a * rest_rot_t[t]).normalize();
+        src_rest_inv[t] = rest_rot_s[s].inverse();
+    }
+    let root_pair = root_pair(source, Some(src_clip), target, map);
+    // The root moves by its displacement. Other bones keep the target's own offsets (its
+    // bone lengths), except where the source's offset moves in the clip (keys that leave its
+    // rest translation, as M3D clips whose bind pose is not their rest do): there the target
+    // joint follows the source's model-space offset from its parent, scaled by the hip ratio.
+    let size = source_size(source);
+    let carries: Vec<bool> = (0..sk_t.len())
+        .map(|b| {
+            let (Some(s), Some(p)) = (map.source_of(b), sk_t.parents[b]) else {
+                return false;
+            };
+            map.source_of(p).is_some() && translation_moves(source, src_clip, s, 1e-4 * size)
+        })
+        .collect();
+    let times = src_clip.key_times(None);
+    let times = if times.is_empty() { vec![0.0] } else { times };
+    let mut src_local = sk_s.rest.clone();
+    let mut src_model = vec![Mat4::IDENTITY; sk_s.len()];
+    let mut src_rot = vec![Quat::IDENTITY; sk_s.len()];
+    let mut tgt_model_rot = vec![Quat::IDENTITY; sk_t.len()];
+    let mut tgt_model = vec![Mat4::IDENTITY; sk_t.len()];
+    let mut tracks: Vec<Track> = vec![Track::default(); sk_t.len()];
+    for &time in &times {
+        for (b, l) in src_local.iter_mut().enumerate() {
+            *l = sample_track(&src_clip.tracks[b], time, &sk_s.rest[b]);
+        }
+        let _ = local_to_model(&sk_s.parents, &src_local, Mat4::IDENTITY, &mut src_model);
+        model_rotations(&sk_s.parents, &src_local, &mut src_rot);
+        // Target bones in order (parents first): model rotations, then locals.
+        let mut locals = sk_t.rest.clone();
+        for b in 0..sk_t.len() {
+            let parent_rot = sk_t.parents[b].map_or(Quat::IDENTITY, |p| tgt_model_rot[p]);
+            if let Some(s) = map.source_of(b) {
+                let d = turn * src_rot[s] * src_rest_inv[b] * turn.inverse();
+                let model_rot = (play * d * aligned[b]).normalize();
+                locals[b].rotation = (parent_rot.inverse() * model_rot).normalize();
+                let animated = carries[b];
+                if !src_clip.tracks[s].scale.is_empty() {
+                    locals[b].scale = sk_t.rest[b].scale * src_local[s].scale / sk_s.rest[s].scale;
+                }
+                if Some((b, s)) == root_pair {
+                    let disp = play
+                        * turn
+                        * (src_model[s].w_axis.truncate() - rest_s[s].w_axis.truncate());
+                    let v = disp.dot(up_t);
+                    let disp = (disp - up_t * v) * root.horizontal + up_t * v * root.vertical;
+                    let want = rest_t[b].w_axis.truncate() + disp;
+                    let parent = sk_t.parents[b].map_or(Mat4::IDENTITY, |p| tgt_model[p]);
+                    locals[b].translation = parent.inverse().transform_point3(want);
+                } else if animated
+                    && let (Some(pt), Some(ps)) = (
+                        sk_t.parents[b],
+                        sk_t.parents[b].and_then(|p| map.source_of(p)),
+                    )
+                {
+                    let v = src_model[s].w_axis.truncate() - src_model[ps].w_axis.truncate();
+                    let want = play * turn * v * ratio;
+                    locals[b].translation = tgt_model[pt].inverse().transform_vector3(want);
+                }
+            }
+            tgt_model_rot[b] = (parent_rot * locals[b].rotation).normalize();
+            let parent = sk_t.parents[b].map_or(Mat4::IDENTITY, |p| tgt_model[p]);
+            tgt_model[b] = parent * locals[b].to_mat4();
+        }
+        // Every bone keyed at every time with all three channels (mapped or at rest), so
+        // that the clip suits every format (M3D keys every bone together).
+        for (b, l) in locals.iter().enumerate() {
+            let tr = &mut tracks[b];
+            tr.translation.times.push(time);
+            tr.translation.values.push(l.translation);
+            tr.rotation.times.push(time);
+            tr.rotation.values.push(l.rotation);
+            tr.scale.times.push(time);
+            tr.scale.values.push(l.scale);
+        }
+    }
+    Ok(Clip {
+        name: src_clip.name.clone(),
+        tracks,
+        morph: Vec::new(),
+    })
+}
+
+/// The rotation taking direction `dt` onto `ds` (the shortest arc), then twisting about `ds`
+/// so that the other pairs' first directions best fit their second (the weighted mean angle
+/// about `ds`, as seen across it).
+fn align(dt: Vec3, ds: Vec3, others: &[(Vec3, Vec3)]) -> Quat {
+    let (dt, n) = (dt.normalize(), ds.normalize());
+    let arc = Quat::from_rotation_arc(dt, n);
+    let (mut sin, mut cos) = (0.0, 0.0);
+    for &(t, s) in others {
+        let t = arc * t;
+        let (t, s) = (t - n * t.dot(n), s - n * s.dot(n));
+        sin += n.dot(t.cross(s));
+        cos += t.dot(s);
+    }
+    if sin.abs() + cos.abs() < 1e-12 {
+        return arc;
+    }
+    (Quat::from_axis_angle(n, f32::atan2(sin, cos)) * arc).normalize()
+}

@@ -1,0 +1,40 @@
+//! Plays a clip: build the runtime form of a model once, then per frame advance a mixer,
+//! compute to-root and palettes, and skin the vertices on the CPU.
+//!
+//! Run: `cargo run -p sinew --example play_clip`
+
+use sinew::{Frame, LoopMode, Mixer, Rig};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    // The built-in character (a file would come from `sinew_formats::load`).
+    let model = sinew_offline::demo::build();
+    let rig = Rig::new(&model);
+    let walk = model.find_clip("walk").ok_or("the demo has a walk")?;
+
+    // Per character: a mixer (what plays) and a frame (its buffers, allocated once).
+    let mut mixer = Mixer::new(&model);
+    let mut frame = Frame::new(&model);
+    mixer.play(&rig, walk, LoopMode::Loop)?;
+
+    let hand = model
+        .skeleton
+        .find("hand_l")
+        .ok_or("the demo has a left hand")?;
+    for step in 0..=60 {
+        mixer.update(&model, &rig, 1.0 / 60.0, &mut frame.locals)?;
+        frame.pose_from_locals(&model)?;
+        frame.skin(&model, &rig, true)?;
+        if step % 15 == 0 {
+            let p = frame.to_root[hand].w_axis;
+            println!(
+                "t = {:.2} s: left hand at ({:+.3}, {:+.3}, {:+.3}) m, first vertex at {:.3?}",
+                step as f32 / 60.0,
+                p.x,
+                p.y,
+                p.z,
+                frame.skinned[0].positions[0]
+            );
+        }
+    }
+    Ok(())
+}
