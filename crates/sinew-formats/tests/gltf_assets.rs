@@ -124,29 +124,33 @@ fn cesium_man_matches_three_js() -> Outcome {
     Ok(())
 }
 
+/// One animation channel: (node, property 0/1/2 = T/R/S, interpolation, times, values).
+type ChannelRef = (
+    usize,
+    u8,
+    gltf::animation::Interpolation,
+    Vec<f64>,
+    Vec<DVec4>,
+);
+
+/// One skinned primitive: (node, skin, positions, joints, weights).
+type PrimitiveRef = (
+    usize,
+    Option<usize>,
+    Vec<DVec3>,
+    Vec<[u16; 4]>,
+    Vec<[f64; 4]>,
+);
+
 /// glTF spec sampling in f64 from the gltf crate's readers.
 struct Reference {
     parents: Vec<Option<usize>>,
     rest: Vec<(DVec3, DQuat, DVec3)>,
-    /// Per animation: (node, property 0/1/2 = T/R/S, interpolation, times, values as DVec4).
-    channels: Vec<
-        Vec<(
-            usize,
-            u8,
-            gltf::animation::Interpolation,
-            Vec<f64>,
-            Vec<DVec4>,
-        )>,
-    >,
+    /// Per animation, its channels (values as DVec4).
+    channels: Vec<Vec<ChannelRef>>,
     skins: Vec<(Vec<usize>, Vec<DMat4>)>,
-    /// (node, skin, positions, joints, weights) per skinned primitive.
-    prims: Vec<(
-        usize,
-        Option<usize>,
-        Vec<DVec3>,
-        Vec<[u16; 4]>,
-        Vec<[f64; 4]>,
-    )>,
+    /// Every skinned primitive.
+    prims: Vec<PrimitiveRef>,
 }
 
 fn reference(path: &Path) -> Reference {

@@ -31,7 +31,7 @@ fn many_nodes(copies: usize) -> Vec<u8> {
             .push(serde_json::json!(first + i));
     }
     let mut js = serde_json::to_vec(&j).unwrap();
-    while js.len() % 4 != 0 {
+    while !js.len().is_multiple_of(4) {
         js.push(b' ');
     }
     let total = 12 + 8 + js.len() + 8 + bin.len();

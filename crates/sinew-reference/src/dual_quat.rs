@@ -63,8 +63,8 @@ pub fn skin(
         let w = w / sum;
         let jt = &joints[j];
         let sign = if jt.q.dot(q0) < 0.0 { -1.0 } else { 1.0 };
-        bq = bq + jt.q * (w * sign);
-        bd = bd + jt.d * (w * sign);
+        bq += jt.q * (w * sign);
+        bd += jt.d * (w * sign);
         s += jt.s * w;
     }
     let len = bq.length();

@@ -16,8 +16,11 @@ mod upload;
 use crate::texture;
 pub(crate) use upload::{gpu_skinned, influences, mesh_constants};
 
-pub(crate) const COLOR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
-pub(crate) const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
+/// The colour format the renderer's pipelines draw into (a target of your own for
+/// [`Renderer::encode`] must have it).
+pub const COLOR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+/// The depth-stencil format the renderer's pipelines use (the planar shadow needs stencil).
+pub const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
 /// MSAA samples wanted; fewer where the adapter cannot render them ([`Gpu::sample_count`]).
 const SAMPLES: u32 = 4;
 /// Joints one instance block holds in a uniform buffer (used where vertex shaders cannot
@@ -297,6 +300,12 @@ impl Renderer {
     /// True when the wireframe view is available.
     pub fn has_wireframe(&self) -> bool {
         self.pipes.wire.is_some()
+    }
+
+    /// The MSAA sample count the pipelines were made for (targets given to
+    /// [`Renderer::encode`] must have it).
+    pub fn sample_count(&self) -> u32 {
+        self.samples
     }
 
     /// True when palettes are read from storage buffers in the vertex shader.

@@ -377,7 +377,7 @@ mod tests {
         assert_eq!(sizes, [(2, 1), (1, 1)]);
         assert_eq!(full_chain(w, h), 3);
         // Level 1 pixel (0, 0) averages source pixels (0,0), (1,0), (0,1), (1,1).
-        let expect = (0 + 10 + 50 + 60) as f32 / 4.0;
+        let expect = (10 + 50 + 60) as f32 / 4.0; // pixel (0, 0) is 0
         assert_eq!(chain[0].2[0], (expect + 0.5) as u8);
         assert_eq!(full_chain(1, 1), 1);
         assert_eq!(full_chain(1024, 512), 11);

@@ -464,7 +464,11 @@ fn mipmaps_keep_a_fine_texture_from_shimmering() -> Outcome {
     let n = 256u32;
     let rgba: Vec<u8> = (0..n * n)
         .flat_map(|i| {
-            let v = if (i % n + i / n) % 2 == 0 { 0 } else { 255 };
+            let v = if (i % n + i / n).is_multiple_of(2) {
+                0
+            } else {
+                255
+            };
             [v, v, v, 255]
         })
         .collect();

@@ -110,7 +110,7 @@
 //!
 //! # Skin 100 characters per frame
 //! ```
-//! use sinew::crowd::{Instance, update_crowd_parallel};
+//! use sinew::crowd::{Instance, Scratch, update_crowd};
 //! use sinew::{LoopMode, Rig};
 //! use sinew_offline::demo;
 //!
@@ -121,8 +121,10 @@
 //!     .collect::<Result<Vec<_>, _>>()?;
 //! let skin = rig.skins[0].as_ref().unwrap();
 //! let mut vertices: Vec<_> = (0..crowd.len()).map(|_| skin.output()).collect();
-//! // One frame: every palette on rayon's pool, then every character's vertices.
-//! update_crowd_parallel(&model, &rig, &mut crowd, 1.0 / 60.0)?;
+//! // One frame: every palette (`update_crowd_parallel` does it on rayon's pool with the
+//! // `rayon` feature), then every character's vertices.
+//! let mut scratch = Scratch::default();
+//! update_crowd(&model, &rig, &mut crowd, 1.0 / 60.0, &mut scratch)?;
 //! for (instance, out) in crowd.iter().zip(&mut vertices) {
 //!     skin.skin_mesh_order(&instance.palettes[0], out)?;
 //! }

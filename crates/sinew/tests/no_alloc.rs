@@ -136,7 +136,7 @@ fn a_frame_allocates_nothing() {
     let mut layered_frame = |mixer: &mut Mixer, i: u32| {
         if i % 50 == 25 {
             // Back and forth between walk and wave (the faded-out layers' buffers are reused).
-            let to = if (i / 50) % 2 == 0 { 1 } else { 0 };
+            let to = if (i / 50).is_multiple_of(2) { 1 } else { 0 };
             mixer
                 .cross_fade(&rig, to, CrossFade::new(0.2).synced())
                 .unwrap();

@@ -111,7 +111,7 @@ fn loop_keeps_precision_over_hours() {
         p.advance(1.0 / 60.0);
     }
     let t = p.time();
-    assert!(t < 1e-3 || t > 1.0 - 1e-3, "{t}");
+    assert!(!(1e-3..=1.0 - 1e-3).contains(&t), "{t}");
 }
 
 #[test]

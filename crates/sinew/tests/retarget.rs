@@ -113,7 +113,7 @@ fn an_a_pose_character_follows_a_t_pose_clip_segment_by_segment() {
     // The chest twisted 30° about its own segment (toward the neck): the shoulders' rest
     // segments turn with it, and only the twist about the neck segment brings them back.
     let chest = sk.find("chest").unwrap();
-    sk.rest[chest].rotation = sk.rest[chest].rotation * Quat::from_rotation_y(30f32.to_radians());
+    sk.rest[chest].rotation *= Quat::from_rotation_y(30f32.to_radians());
     for r in &mut sk.rest {
         r.translation *= 1.3;
     }
