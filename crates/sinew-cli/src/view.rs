@@ -74,7 +74,7 @@ pub fn run(a: Args) -> Result<()> {
     let initial = viewer_model(path, textures.as_deref())?;
     let extra = textures.clone();
     let loader: viewer::Loader = Box::new(move |p: &Path| {
-        viewer_model(Some(p), extra.as_deref()).map_err(|e| format!("{e:#}"))
+        viewer_model(Some(p), extra.as_deref()).map_err(viewer::LoadError::from)
     });
     let done = viewer::run(
         initial,

@@ -151,6 +151,7 @@ fn key_together(track: &Track, rest: &sinew::Transform, start: f32) -> (Track, b
 
 /// Why a model cannot be prepared for M3D.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum ConvertError {
     /// The model holds what M3D cannot store, even converted.
     #[error("{0}")]

@@ -6,6 +6,37 @@
 use std::fs::File;
 use std::io::{Read, Write};
 use std::path::{Component, Path, PathBuf};
+use std::sync::Arc;
+
+/// An I/O failure kept with its `std::io::Error` (shared, so errors that carry it stay
+/// `Clone`); two compare equal when their kinds and messages do.
+#[derive(Clone, Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct IoFailure(#[source] pub Arc<std::io::Error>);
+
+impl IoFailure {
+    /// A failure that is not the operating system's (a name or size the format refuses).
+    pub fn other(message: impl Into<String>) -> Self {
+        Self(Arc::new(std::io::Error::other(message.into())))
+    }
+
+    /// The kind of the underlying error.
+    pub fn kind(&self) -> std::io::ErrorKind {
+        self.0.kind()
+    }
+}
+
+impl From<std::io::Error> for IoFailure {
+    fn from(e: std::io::Error) -> Self {
+        Self(Arc::new(e))
+    }
+}
+
+impl PartialEq for IoFailure {
+    fn eq(&self, other: &Self) -> bool {
+        self.kind() == other.kind() && self.0.to_string() == other.0.to_string()
+    }
+}
 
 /// Largest model file read (M3D text, glTF JSON or GLB), in bytes.
 pub const MAX_MODEL_BYTES: u64 = 1 << 31;

@@ -68,6 +68,7 @@ impl Format {
 
 /// Why a model could not be loaded or saved by path.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum FormatError {
     /// The extension names no format, or one this build leaves out.
     #[error("{path}: {what}")]

@@ -27,6 +27,8 @@
 //! DDS decoding, [`texture`]); M3D is always built, so an M3D-only user builds neither glTF
 //! nor image decoding (`default-features = false`).
 
+#![warn(missing_docs)]
+
 #[cfg(feature = "bvh")]
 pub mod bvh;
 pub mod convert;

@@ -8,6 +8,7 @@ use ddsfile::{D3DFormat, Dds, DxgiFormat};
 
 /// What kind of texture error.
 #[derive(Debug, thiserror::Error, Clone, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum TextureErrorKind {
     /// The bytes are not a valid image of their format.
     #[error("{0}")]

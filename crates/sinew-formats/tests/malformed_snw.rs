@@ -69,6 +69,8 @@ fn kind_name(k: &SnwErrorKind) -> &'static str {
         SnwErrorKind::Block(_) => "block",
         SnwErrorKind::Model(_) => "model",
         SnwErrorKind::Io(_) => "io",
+        // The enum is non-exhaustive: a kind added later fails the table's comparison.
+        _ => "another kind",
     }
 }
 

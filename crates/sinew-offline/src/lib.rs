@@ -32,6 +32,8 @@
 //! # Ok::<(), sinew::JobError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod additive;
 pub mod compress;
 pub mod demo;

@@ -30,11 +30,15 @@ pub fn polar(a: DMat3) -> (DMat3, DMat3) {
 
 /// One joint: rotation, translation, stretch.
 pub struct Joint {
+    /// The rotation (unit quaternion).
     pub q: DQuat,
+    /// The dual part: half the translation times the rotation.
     pub d: DQuat,
+    /// The stretch applied before the rigid motion.
     pub s: DMat3,
 }
 
+/// One skinning matrix as a rotation, translation and stretch.
 pub fn joint(m: &DMat4) -> Joint {
     let a = DMat3::from_mat4(*m);
     let (r, s) = polar(a);

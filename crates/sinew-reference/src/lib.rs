@@ -16,6 +16,8 @@
 //! assert_eq!(r.skinned[0].positions.len(), model.meshes[0].vertex_count());
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod chain;
 pub mod dual_quat;
 pub mod harness;

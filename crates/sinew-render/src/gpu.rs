@@ -5,19 +5,37 @@ use thiserror::Error;
 
 /// Why rendering could not start or finish.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum RenderError {
     /// No adapter: no GPU and no software driver (install mesa-vulkan-drivers).
     #[error(
         "no GPU adapter found ({0}); on a machine without a GPU install Mesa's software drivers: `apt-get install mesa-vulkan-drivers libvulkan1` (Vulkan) or `apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri` (OpenGL, chosen with WGPU_BACKEND=gl)"
     )]
-    NoAdapter(String),
+    NoAdapter(#[source] wgpu::RequestAdapterError),
     /// The device could not be created.
     #[error("cannot create the GPU device: {0}")]
-    Device(String),
-    /// Reading back from the GPU failed.
+    Device(#[source] wgpu::RequestDeviceError),
+    /// The device refused a request (validation or out of memory).
+    #[error("{what}: {source}")]
+    Refused {
+        /// What was asked for.
+        what: String,
+        /// The device's error.
+        source: wgpu::Error,
+    },
+    /// Waiting for the GPU failed.
+    #[error("waiting for the GPU failed: {0}")]
+    Poll(#[source] wgpu::PollError),
+    /// Mapping a buffer for read-back failed.
     #[error("GPU read-back failed: {0}")]
-    Readback(String),
-    /// The model does not fit the renderer.
+    Map(#[source] wgpu::BufferAsyncError),
+    /// A mapped buffer's bytes could not be viewed.
+    #[error("GPU read-back failed: {0}")]
+    MapRange(#[source] wgpu::MapRangeError),
+    /// Nothing was rendered yet to read back.
+    #[error("GPU read-back failed: nothing rendered yet")]
+    NothingRendered,
+    /// The model does not fit the renderer (counts past its limits, missing vertices).
     #[error("{0}")]
     Model(String),
 }
@@ -60,7 +78,7 @@ impl Gpu {
         } else {
             request(Some(wgpu::Backends::PRIMARY)).or_else(|_| request(None))
         };
-        let (instance, adapter) = found.map_err(|e| RenderError::NoAdapter(e.to_string()))?;
+        let (instance, adapter) = found.map_err(RenderError::NoAdapter)?;
         Self::with_adapter(instance, adapter)
     }
 
@@ -84,7 +102,7 @@ impl Gpu {
             memory_hints: wgpu::MemoryHints::Performance,
             trace: wgpu::Trace::Off,
         }))
-        .map_err(|e| RenderError::Device(e.to_string()))?;
+        .map_err(RenderError::Device)?;
         Ok(Self {
             instance,
             adapter,
@@ -144,7 +162,10 @@ impl Gpu {
         let e2 = pollster::block_on(oom.pop());
         match e1.or(e2) {
             None => Ok(value),
-            Some(e) => Err(RenderError::Device(format!("{what}: {e}"))),
+            Some(source) => Err(RenderError::Refused {
+                what: what.to_string(),
+                source,
+            }),
         }
     }
 
@@ -153,7 +174,7 @@ impl Gpu {
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
             .map(|_| ())
-            .map_err(|e| RenderError::Readback(e.to_string()))
+            .map_err(RenderError::Poll)
     }
 
     /// Copies a buffer's bytes back to the CPU (the buffer must have MAP_READ usage).
@@ -163,12 +184,13 @@ impl Gpu {
             let _ = tx.send(r);
         });
         self.wait()?;
+        // The callback has run once the wait is over; a dropped sender means it never will.
         rx.recv()
-            .map_err(|e| RenderError::Readback(e.to_string()))?
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
+            .unwrap_or(Err(wgpu::BufferAsyncError))
+            .map_err(RenderError::Map)?;
         let data = buffer
             .get_mapped_range(..)
-            .map_err(|e| RenderError::Readback(e.to_string()))?
+            .map_err(RenderError::MapRange)?
             .to_vec();
         buffer.unmap();
         Ok(data)

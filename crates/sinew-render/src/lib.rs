@@ -8,6 +8,8 @@
 //! which is the picture the book's z-mirroring world matrix gives in Direct3D (see
 //! `sinew_formats::convert`). The renderer never parses files: textures come in as bytes.
 
+#![warn(missing_docs)]
+
 pub mod compute;
 pub mod gpu;
 pub mod instances;

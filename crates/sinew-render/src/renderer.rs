@@ -541,7 +541,7 @@ impl Renderer {
     pub fn read_target(&self) -> Result<image::RgbaImage, RenderError> {
         self.target
             .as_ref()
-            .ok_or_else(|| RenderError::Readback("nothing rendered yet".into()))?
+            .ok_or(RenderError::NothingRendered)?
             .read(&self.gpu)
     }
 

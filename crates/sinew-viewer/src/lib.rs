@@ -12,7 +12,10 @@
 //! (`viewer::script`) drives all of it for tests. The 3D view is rendered offscreen and
 //! shown as an egui image.
 
+#![warn(missing_docs)]
+
 mod bones;
+mod error;
 mod keys;
 mod layers;
 mod morph;
@@ -35,7 +38,7 @@ use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, EventLoop};
 use winit::window::{Window, WindowId};
 
-use sinew_render::gpu::RenderError;
+pub use error::{LoadError, ViewerError};
 use sinew_render::renderer::{ModelGpu, RenderOptions, Renderer};
 use sinew_render::scene::{Camera, bounds_over_clip, facing};
 use sinew_render::texture::Textures;
@@ -51,7 +54,7 @@ pub struct ViewerModel {
 }
 
 /// Loads a model file for the viewer (the renderer itself never parses files).
-pub type Loader = Box<dyn Fn(&Path) -> Result<ViewerModel, String>>;
+pub type Loader = Box<dyn Fn(&Path) -> Result<ViewerModel, LoadError>>;
 
 /// Viewer start-up options.
 #[derive(Clone, Debug, Default)]
@@ -189,11 +192,11 @@ struct App {
     loader: Loader,
     opts: ViewerOptions,
     running: Option<Running>,
-    error: Option<RenderError>,
+    error: Option<ViewerError>,
     finished: Finished,
 }
 
-fn show(renderer: &Renderer, vm: ViewerModel, mode: LoopMode) -> Result<Shown, RenderError> {
+fn show(renderer: &Renderer, vm: ViewerModel, mode: LoopMode) -> Result<Shown, ViewerError> {
     let gpu = renderer.upload(&vm.model, &vm.textures)?;
     let clip = if vm.model.clips.is_empty() {
         None
@@ -243,9 +246,13 @@ impl Shown {
 
 impl Running {
     fn open(&mut self, path: &Path, loader: &Loader) {
-        match loader(path)
-            .and_then(|vm| show(&self.renderer, vm, self.controls.mode).map_err(|e| e.to_string()))
-        {
+        let shown = loader(path)
+            .map_err(|source| ViewerError::Load {
+                path: path.display().to_string(),
+                source,
+            })
+            .and_then(|vm| show(&self.renderer, vm, self.controls.mode));
+        match shown {
             Ok(s) => {
                 self.shown = s;
                 self.controls.status = format!("opened {}", path.display());
@@ -255,7 +262,10 @@ impl Running {
                 self.controls.loop_range = None;
             }
             Err(e) => {
-                self.controls.status = format!("cannot open {}: {e}", path.display());
+                self.controls.status = match e {
+                    ViewerError::Load { .. } => error::with_causes(&e),
+                    e => format!("cannot open {}: {}", path.display(), error::with_causes(&e)),
+                };
                 self.controls.status_error = true;
             }
         }
@@ -276,7 +286,7 @@ impl Running {
     }
 
     /// One frame: advance, pose, draw the 3D view offscreen, run the UI, paint the window.
-    fn redraw(&mut self, loader: &Loader) -> Result<(), RenderError> {
+    fn redraw(&mut self, loader: &Loader) -> Result<(), ViewerError> {
         let now = Instant::now();
         let dt = (now - self.last).as_secs_f32();
         self.last = now;
@@ -284,19 +294,15 @@ impl Running {
         let posing = Instant::now();
         let s = &mut self.shown;
         let step = if self.controls.playing { dt } else { 0.0 };
-        s.anim
-            .update(
-                &s.vm.model,
-                step,
-                self.controls.speed,
-                self.controls.mode,
-                &mut s.frame.locals,
-            )
-            .map_err(|e| RenderError::Model(e.to_string()))?;
+        s.anim.update(
+            &s.vm.model,
+            step,
+            self.controls.speed,
+            self.controls.mode,
+            &mut s.frame.locals,
+        )?;
         timeline::keep_in_loop(s, &self.controls);
-        s.frame
-            .pose_from_locals(&s.vm.model)
-            .map_err(|e| RenderError::Model(e.to_string()))?;
+        s.frame.pose_from_locals(&s.vm.model)?;
         s.frame.skinning = if self.controls.dual_quaternion {
             sinew::Skinning::DualQuaternion
         } else {
@@ -304,8 +310,7 @@ impl Running {
         };
         if !self.controls.morph_by_hand {
             s.frame
-                .morph_weights_from_mixer(&s.vm.model, &s.anim.rig, &s.anim.mixer)
-                .map_err(|e| RenderError::Model(e.to_string()))?;
+                .morph_weights_from_mixer(&s.vm.model, &s.anim.rig, &s.anim.mixer)?;
         }
         let c = &mut self.controls;
         c.pose_ms = 0.9 * c.pose_ms + 0.1 * posing.elapsed().as_secs_f32() * 1000.0;
@@ -550,7 +555,7 @@ impl ApplicationHandler for App {
                     if self.opts.screenshot {
                         match r.renderer.read_target() {
                             Ok(img) => self.finished.screenshot = Some(img),
-                            Err(e) => self.error = Some(e),
+                            Err(e) => self.error = Some(e.into()),
                         }
                     }
                     r.finish(&mut self.finished);
@@ -574,12 +579,8 @@ pub fn run(
     initial: ViewerModel,
     loader: Loader,
     opts: ViewerOptions,
-) -> Result<Finished, RenderError> {
-    let event_loop = EventLoop::new().map_err(|e| {
-        RenderError::Device(format!(
-            "cannot start the window system (is there a display?): {e}"
-        ))
-    })?;
+) -> Result<Finished, ViewerError> {
+    let event_loop = EventLoop::new().map_err(ViewerError::EventLoop)?;
     let mut app = App {
         initial: Some(initial),
         loader,
@@ -590,7 +591,7 @@ pub fn run(
     };
     event_loop
         .run_app(&mut app)
-        .map_err(|e| RenderError::Device(e.to_string()))?;
+        .map_err(ViewerError::EventLoop)?;
     match app.error {
         Some(e) => Err(e),
         None => Ok(app.finished),

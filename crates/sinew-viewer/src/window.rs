@@ -9,32 +9,22 @@ use sinew::LoopMode;
 use winit::event_loop::ActiveEventLoop;
 use winit::window::Window;
 
+use super::ViewerError;
 use super::{App, Controls, Running, show};
-use sinew_render::gpu::{Gpu, RenderError};
+use sinew_render::gpu::Gpu;
 use sinew_render::renderer::Renderer;
 
 impl App {
-    pub(super) fn start(&mut self, event_loop: &ActiveEventLoop) -> Result<Running, RenderError> {
+    pub(super) fn start(&mut self, event_loop: &ActiveEventLoop) -> Result<Running, ViewerError> {
         let attrs = Window::default_attributes()
             .with_title("sinew")
             .with_inner_size(winit::dpi::LogicalSize::new(1100.0, 720.0));
         let window = Arc::new(
             event_loop
                 .create_window(attrs)
-                .map_err(|e| RenderError::Device(format!("cannot open a window: {e}")))?,
+                .map_err(ViewerError::Window)?,
         );
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let surface = instance
-            .create_surface(window.clone())
-            .map_err(|e| RenderError::Device(format!("cannot create a surface: {e}")))?;
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            force_fallback_adapter: false,
-            compatible_surface: Some(&surface),
-            ..Default::default()
-        }))
-        .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
+        let (instance, surface, adapter) = surface_and_adapter(&window)?;
         let caps = surface.get_capabilities(&adapter);
         // A non-sRGB surface: egui writes gamma-space colours itself.
         let format = caps
@@ -43,7 +33,7 @@ impl App {
             .copied()
             .find(|f| !f.is_srgb())
             .or(caps.formats.first().copied())
-            .ok_or_else(|| RenderError::Device("the surface offers no format".into()))?;
+            .ok_or(ViewerError::NoSurfaceFormat)?;
         let size = window.inner_size();
         let config = wgpu::SurfaceConfiguration {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
@@ -79,7 +69,7 @@ impl App {
         let vm = self
             .initial
             .take()
-            .ok_or_else(|| RenderError::Model("no model".into()))?;
+            .expect("the window is started once, with the initial model");
         let shown = show(&renderer, vm, LoopMode::Loop)?;
         // Readable at a glance: light text on darker panels.
         let mut visuals = egui::Visuals::dark();
@@ -198,5 +188,38 @@ impl Running {
         }
         // Marks the deltas handled (egui checks that in debug builds).
         textures.clear();
+    }
+}
+
+/// An instance that knows the window's display (EGL needs it for OpenGL), a surface on the
+/// window and an adapter that can draw to it, chosen as headless rendering chooses: the
+/// backends `WGPU_BACKEND` names, or else Vulkan (Metal, DX12) first and OpenGL only where
+/// those find no adapter.
+fn surface_and_adapter(
+    window: &Arc<Window>,
+) -> Result<(wgpu::Instance, wgpu::Surface<'static>, wgpu::Adapter), ViewerError> {
+    let attempt = |backends: Option<wgpu::Backends>| {
+        let mut desc =
+            wgpu::InstanceDescriptor::new_with_display_handle_from_env(Box::new(window.clone()));
+        if let Some(b) = backends {
+            desc.backends = b;
+        }
+        let instance = wgpu::Instance::new(desc);
+        let surface = instance
+            .create_surface(window.clone())
+            .map_err(ViewerError::Surface)?;
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: Some(&surface),
+            ..Default::default()
+        }))
+        .map_err(ViewerError::NoAdapter)?;
+        Ok((instance, surface, adapter))
+    };
+    if wgpu::Backends::from_env().is_some() {
+        attempt(None)
+    } else {
+        attempt(Some(wgpu::Backends::PRIMARY)).or_else(|_| attempt(None))
     }
 }

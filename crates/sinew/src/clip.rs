@@ -7,6 +7,7 @@ use crate::morph::{MorphChannel, MorphError};
 
 /// What is wrong with one channel's keys.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum KeyError {
     /// The value count does not fit the key count.
     #[error("{values} values for {keys} keys (expected {expected})")]
@@ -51,6 +52,7 @@ pub enum KeyError {
 
 /// What is wrong with a clip, and where.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum ClipError {
     /// The clip does not have one track per bone.
     #[error("clip '{clip}' has {tracks} tracks for {bones} bones")]

@@ -4,6 +4,7 @@ use thiserror::Error;
 
 /// A job's inputs do not fit together (checked once, before the job runs).
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum JobError {
     /// A buffer has the wrong number of elements.
     #[error("{what}: expected {expected} elements, got {got}")]

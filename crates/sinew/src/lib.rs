@@ -131,6 +131,8 @@
 //! # Ok::<(), sinew::JobError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod blend;
 pub mod clip;
 pub mod compressed;

@@ -11,6 +11,7 @@ use crate::skeleton::Skeleton;
 
 /// A mask could not be built.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum MaskError {
     /// A named bone is not in the skeleton.
     #[error("mask: no bone named '{name}' (bones: {known})")]

@@ -329,6 +329,7 @@ impl Mesh {
 
 /// What is wrong with a mesh, and where.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum MeshError {
     /// A vertex array's length differs from the position count.
     #[error("{what}: {len} entries for {vertices} vertices")]

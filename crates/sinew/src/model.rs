@@ -106,6 +106,7 @@ pub struct Skin {
 
 /// What is wrong with a skin.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum SkinError {
     /// Joint and inverse-bind counts differ.
     #[error("{joints} joints but {inverse_binds} inverse bind matrices")]
@@ -130,6 +131,7 @@ pub enum SkinError {
 
 /// Why a model's parts do not fit together.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum ModelError {
     /// The skeleton is invalid.
     #[error("skeleton: {0}")]

@@ -50,6 +50,7 @@ pub struct MorphChannel {
 
 /// What is wrong with a morph channel.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum MorphError {
     /// The channel drives a node past the skeleton's end.
     #[error("node {node} >= bone count {bones}")]

@@ -9,6 +9,7 @@ use crate::transform::Transform;
 
 /// Why a hierarchy was refused.
 #[derive(Debug, Error, Clone, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum SkeletonError {
     /// The per-bone arrays have different lengths.
     #[error(

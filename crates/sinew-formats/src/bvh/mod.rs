@@ -25,13 +25,14 @@ pub const MAX_JOINTS: usize = 1 << 16;
 
 /// What is wrong with a BVH file.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum BvhErrorKind {
     /// The text breaks the grammar.
     Syntax(String),
     /// A count is past what sinew takes or the file holds.
     Limit(String),
     /// Reading or writing failed.
-    Io(String),
+    Io(crate::file::IoFailure),
     /// The model cannot be written as BVH.
     Unsupported(String),
 }
@@ -65,7 +66,14 @@ impl fmt::Display for BvhError {
     }
 }
 
-impl std::error::Error for BvhError {}
+impl std::error::Error for BvhError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match &self.kind {
+            BvhErrorKind::Io(e) => Some(e),
+            _ => None,
+        }
+    }
+}
 
 /// A line for the model's warnings about the file's unit: BVH has none; a skeleton taller
 /// than 20 units is most likely in centimetres (the CMU files are), one of 0.5 to 3 in

@@ -393,7 +393,7 @@ pub fn read_bvh_file(path: &Path) -> Result<Model, BvhError> {
             file: file.clone(),
             line: 0,
             column: 0,
-            kind: BvhErrorKind::Io(e.to_string()),
+            kind: BvhErrorKind::Io(e.into()),
         })?;
     let text = std::str::from_utf8(&bytes).map_err(|e| {
         let good = &bytes[..e.valid_up_to()];

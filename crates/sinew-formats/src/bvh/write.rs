@@ -247,7 +247,7 @@ pub fn write_bvh_file(
         file: path.display().to_string(),
         line: 0,
         column: 0,
-        kind: BvhErrorKind::Io(e.to_string()),
+        kind: BvhErrorKind::Io(e.into()),
     })?;
     Ok(notes)
 }

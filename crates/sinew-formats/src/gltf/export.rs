@@ -534,12 +534,7 @@ pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, G
 pub fn write_glb_file(model: &Model, path: &Path) -> Result<Vec<String>, GltfError> {
     let mut warnings = Vec::new();
     let bytes = write_glb(model, &mut warnings)?;
-    crate::file::write_atomic(path, &bytes).map_err(|e| {
-        GltfError::of(
-            &path.display().to_string(),
-            "",
-            GltfErrorKind::Io(e.to_string()),
-        )
-    })?;
+    crate::file::write_atomic(path, &bytes)
+        .map_err(|e| GltfError::of(&path.display().to_string(), "", GltfErrorKind::Io(e.into())))?;
     Ok(warnings)
 }

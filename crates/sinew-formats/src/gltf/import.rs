@@ -24,7 +24,7 @@ type InfluenceSet = (Vec<[u16; 4]>, Vec<[f32; 4]>);
 pub fn read_gltf_file(path: &Path) -> Result<Model, GltfError> {
     let name = path.display().to_string();
     let bytes = crate::file::read_regular(path, crate::file::MAX_MODEL_BYTES)
-        .map_err(|e| GltfError::of(&name, "", GltfErrorKind::Io(e.to_string())))?;
+        .map_err(|e| GltfError::of(&name, "", GltfErrorKind::Io(e.into())))?;
     read_gltf(&name, &bytes, path.parent())
 }
 
@@ -70,11 +70,14 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
                 })?,
             gltf::buffer::Source::Uri(uri) => read_uri(base, uri, b.length() as u64, false)
                 .map_err(|kind| {
-                    let why = |e| format!("cannot read buffer file '{uri}': {e}");
+                    let why =
+                        |e: &dyn std::fmt::Display| format!("cannot read buffer file '{uri}': {e}");
                     let kind = match kind {
-                        GltfErrorKind::Io(e) => GltfErrorKind::Io(why(e)),
-                        GltfErrorKind::Outside(e) => GltfErrorKind::Outside(why(e)),
-                        other => GltfErrorKind::Unsupported(why(other.to_string())),
+                        GltfErrorKind::Io(e) => GltfErrorKind::Io(crate::file::IoFailure(
+                            std::sync::Arc::new(std::io::Error::new(e.kind(), why(&e))),
+                        )),
+                        GltfErrorKind::Outside(e) => GltfErrorKind::Outside(why(&e)),
+                        other => GltfErrorKind::Unsupported(why(&other)),
                     };
                     GltfError::of(name, format!("{path}/uri"), kind)
                 })?,

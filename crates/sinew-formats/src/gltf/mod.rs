@@ -22,6 +22,7 @@ pub use import::{read_gltf, read_gltf_file};
 
 /// What kind of glTF error (each carries the detail for the message).
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum GltfErrorKind {
     /// Not JSON or not a GLB container as the format lays it out.
     #[error("{0}")]
@@ -40,7 +41,7 @@ pub enum GltfErrorKind {
     Outside(String),
     /// A file could not be read or written.
     #[error("{0}")]
-    Io(String),
+    Io(#[source] crate::file::IoFailure),
     /// The model read or to write is inconsistent.
     #[error("{0}")]
     Model(Box<sinew::ModelError>),

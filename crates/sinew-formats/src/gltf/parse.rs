@@ -135,7 +135,7 @@ pub(super) fn read_uri(
     } else {
         crate::file::read_regular_prefix(&path, limit)
     };
-    read.map_err(|e| GltfErrorKind::Io(e.to_string()))
+    read.map_err(|e| GltfErrorKind::Io(e.into()))
 }
 
 /// Parses and validates glTF JSON or GLB bytes (`name` is used in errors).

@@ -24,7 +24,7 @@ pub enum M3dErrorKind {
     Syntax(String),
     /// The file could not be read or written (or is larger than sinew reads).
     #[error("{0}")]
-    Io(String),
+    Io(#[source] crate::file::IoFailure),
     /// The text parses but its parts do not fit together.
     #[error("{0}")]
     Invalid(Box<sinew::ModelError>),

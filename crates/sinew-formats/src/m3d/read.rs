@@ -24,7 +24,7 @@ fn capacity(count: usize, remaining: usize, min_bytes: usize) -> usize {
 pub fn read_m3d_file(path: &Path) -> Result<Model, M3dError> {
     let name = path.display().to_string();
     let bytes = crate::file::read_regular(path, crate::file::MAX_MODEL_BYTES)
-        .map_err(|e| M3dError::whole(&name, M3dErrorKind::Io(e.to_string())))?;
+        .map_err(|e| M3dError::whole(&name, M3dErrorKind::Io(e.into())))?;
     let mut model = read_m3d(&name, &bytes)?;
     super::sidecar::read_asset(path, &mut model);
     super::sidecar::read_textures(path, &mut model);

@@ -119,7 +119,7 @@ fn image_file_name(name: &str, mime: &str) -> String {
 /// extras. Returns the files written beside the M3D.
 pub fn write_m3d_with_files(model: &Model, path: &Path) -> Result<Vec<PathBuf>, M3dError> {
     let err = |p: &Path, e: std::io::Error| {
-        M3dError::whole(p.display().to_string(), M3dErrorKind::Io(e.to_string()))
+        M3dError::whole(p.display().to_string(), M3dErrorKind::Io(e.into()))
     };
     let mut m = model.clone();
     let mut written = Vec::new();
@@ -170,10 +170,10 @@ pub fn write_m3d_with_files(model: &Model, path: &Path) -> Result<Vec<PathBuf>, 
         let Some(file) = placed else {
             return Err(M3dError::whole(
                 path.display().to_string(),
-                M3dErrorKind::Io(format!(
+                M3dErrorKind::Io(crate::file::IoFailure::other(format!(
                     "no free file name beside it for image '{}'",
                     image.name
-                )),
+                ))),
             ));
         };
         chosen.push((image.name.clone(), file.clone()));

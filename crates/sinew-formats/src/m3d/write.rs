@@ -218,5 +218,5 @@ pub fn write_m3d(model: &Model) -> Result<String, M3dError> {
 pub fn write_m3d_file(model: &Model, path: &Path) -> Result<(), M3dError> {
     let text = write_m3d(model)?;
     crate::file::write_atomic(path, text.as_bytes())
-        .map_err(|e| M3dError::whole(path.display().to_string(), M3dErrorKind::Io(e.to_string())))
+        .map_err(|e| M3dError::whole(path.display().to_string(), M3dErrorKind::Io(e.into())))
 }

@@ -97,6 +97,7 @@ impl Kind {
 
 /// What is wrong with a `.snw` file.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum SnwErrorKind {
     /// Not a `.snw` file.
     #[error("not a .snw file (expected the magic bytes 'SNW\\0')")]
@@ -130,7 +131,7 @@ pub enum SnwErrorKind {
     Model(Box<sinew::ModelError>),
     /// Reading or writing failed.
     #[error("{0}")]
-    Io(String),
+    Io(#[source] crate::file::IoFailure),
 }
 
 /// An error in a `.snw` file: the file, the byte offset, what was expected.

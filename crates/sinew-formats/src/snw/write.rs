@@ -313,6 +313,6 @@ pub fn write_snw_file(
     crate::file::write_atomic(path, &bytes).map_err(|e| SnwError {
         file,
         offset: 0,
-        kind: SnwErrorKind::Io(e.to_string()),
+        kind: SnwErrorKind::Io(e.into()),
     })
 }

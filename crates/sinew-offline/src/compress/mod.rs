@@ -81,6 +81,7 @@ impl Settings {
 
 /// Why a clip could not be compressed.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum CompressError {
     /// The clip does not fit the model.
     #[error(transparent)]

@@ -35,6 +35,7 @@ use frame::{Landmarks, frame, hip_height};
 
 /// What retargeting could not do.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum RetargetError {
     /// The source has no such clip.
     #[error("the source has no clip {0}")]

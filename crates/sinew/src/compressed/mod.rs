@@ -70,6 +70,7 @@ pub const JITTER: u32 = 2;
 
 /// What is wrong with a compressed clip's block, and where (a word or byte offset in it).
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum BlockError {
     /// The block is shorter or longer than its counts say.
     #[error("block of {got} words, its counts need {expected}")]

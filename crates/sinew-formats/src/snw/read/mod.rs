@@ -49,7 +49,7 @@ pub fn read_snw_file(path: &Path) -> Result<Snw, SnwError> {
     let io = |e: std::io::Error| SnwError {
         file: file.clone(),
         offset: 0,
-        kind: SnwErrorKind::Io(e.to_string()),
+        kind: SnwErrorKind::Io(e.into()),
     };
     let mut f = std::fs::File::open(path).map_err(io)?;
     let meta = f.metadata().map_err(io)?;
