@@ -126,26 +126,26 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     };
 
     // Pose: runtime animation, advancing one 60 Hz frame per call, then to-root and palette.
-    let rig = sinew::Rig::new(&model);
-    let anims = &rig.animations;
+    let rig = sinew::Rig::build(&model)?;
+    let anims = &rig.animations();
     let mut scratch = sinew::crowd::Scratch::default();
-    let mut inst = Instance::new(&model, &rig, 0, 0.0, 1.0, LoopMode::Loop)?;
+    let mut inst = Instance::new(&rig, 0, 0.0, 1.0, LoopMode::Loop)?;
     let pose_ns = median_ns(|| {
-        inst.update(&model, &rig, 1.0 / 60.0, &mut scratch).unwrap();
+        inst.update(&rig, 1.0 / 60.0, &mut scratch).unwrap();
         black_box(&inst.palettes);
     });
     let palette = inst.palettes[skin].clone();
     // Layers: two normal layers (clip 0 and the second clip, or clip 0 at another phase)
     // and one additive layer (the second clip's delta from its start), sample to palette.
     let second = 1 % model.clips.len();
-    let mut layered_rig = sinew::Rig::new(&model);
+    let mut layered_rig = sinew::Rig::build(&model)?;
     let delta = sinew_offline::additive::add_to_rig(
         &mut layered_rig,
         &model,
         second,
         sinew_offline::additive::Reference::Start,
     )?;
-    let mut layered = Instance::new(&model, &layered_rig, 0, 0.0, 1.0, LoopMode::Loop)?;
+    let mut layered = Instance::new(&layered_rig, 0, 0.0, 1.0, LoopMode::Loop)?;
     let options = |weight| sinew::mixer::LayerOptions {
         weight,
         ..Default::default()
@@ -163,7 +163,7 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     layered.mixer.add_layer(&layered_rig, delta, options(0.7))?;
     let blend2_ns = median_ns(|| {
         layered
-            .update(&model, &layered_rig, 1.0 / 60.0, &mut scratch)
+            .update(&layered_rig, 1.0 / 60.0, &mut scratch)
             .unwrap();
         black_box(&layered.palettes);
     });
@@ -365,7 +365,6 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
             let c = i % anims.len();
             let (s, e) = model.clips[c].time_range();
             Instance::new(
-                &model,
                 &rig,
                 c,
                 s + (e - s) * ((i * 7919) % 1000) as f32 / 1000.0,
@@ -374,10 +373,9 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
             )
         })
         .collect::<Result<_, _>>()?;
-    let crowd_ns =
-        median_ns(|| update_crowd_parallel(&model, &rig, &mut crowd, 1.0 / 60.0).unwrap());
+    let crowd_ns = median_ns(|| update_crowd_parallel(&rig, &mut crowd, 1.0 / 60.0).unwrap());
     let crowd_serial_ns =
-        median_ns(|| update_crowd(&model, &rig, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap());
+        median_ns(|| update_crowd(&rig, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap());
 
     let snw = crate::bench_snw::run(&model, &rig)?;
 

@@ -45,13 +45,8 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     let mut frames = Vec::with_capacity(instances);
     let mut worlds = Vec::with_capacity(instances);
     for i in 0..instances {
-        let mut f = Frame::posing_only(&model);
-        f.pose(
-            &model,
-            &rig,
-            clip,
-            t0 + (t1 - t0) * (i as f32 * 0.618_034).fract(),
-        )?;
+        let mut f = Frame::posing_only(&rig);
+        f.pose(&rig, clip, t0 + (t1 - t0) * (i as f32 * 0.618_034).fract())?;
         frames.push(f);
         worlds.push(Mat4::from_translation(Vec3::new(
             (i % side) as f32 * step,

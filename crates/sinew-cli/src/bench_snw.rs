@@ -29,7 +29,7 @@ pub fn run(model: &Model, rig: &Rig) -> Result<Figures> {
     let t = Instant::now();
     let (clips, reports) = crate::compress::compress_all(model, None, None, None)?;
     let compress_s = t.elapsed().as_secs_f64();
-    let raw = &rig.animations[0];
+    let raw = &rig.animations()[0];
     let packed = Animation::from_compressed(clips[0].clone());
     let rest = &model.skeleton.rest;
     let (start, end) = (raw.start, raw.end);

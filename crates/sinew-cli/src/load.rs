@@ -51,7 +51,7 @@ pub fn rig(
 ) -> Result<sinew::Rig> {
     Ok(match compressed {
         Some(c) => sinew::Rig::with_compressed(model, c)?,
-        None => sinew::Rig::new(model),
+        None => sinew::Rig::build(model)?,
     })
 }
 

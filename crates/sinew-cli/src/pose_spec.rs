@@ -321,16 +321,17 @@ fn layers<'a>(list: &'a LayerList, poses: &'a [Vec<Transform>]) -> Vec<Layer<'a>
 impl PoseSpec {
     /// Samples every layer, blends them, runs the IK jobs in order and computes the palettes
     /// into `frame`.
-    pub fn evaluate(&mut self, model: &Model, rig: &Rig, frame: &mut Frame) -> Result<()> {
+    pub fn evaluate(&mut self, rig: &Rig, frame: &mut Frame) -> Result<()> {
+        let skeleton = rig.skeleton();
         let sample = |list: &LayerList, additive: bool| {
             list.iter()
                 .map(|(a, t, _, _)| -> Result<Vec<Transform>> {
-                    let rest = if additive {
-                        &rig.identity
+                    let rest: &[Transform] = if additive {
+                        rig.identity()
                     } else {
-                        &model.skeleton.rest
+                        &skeleton.rest
                     };
-                    let mut out = rest.clone();
+                    let mut out = rest.to_vec();
                     let anim = rig.animation(*a)?;
                     anim.sample(&mut rig.cursor(), rest, *t, &mut out)?;
                     Ok(out)
@@ -342,15 +343,15 @@ impl PoseSpec {
         let normal = layers(&self.layers, &normal_poses);
         let additive = layers(&self.additive, &additive_poses);
         blend_layers(
-            &model.skeleton.rest,
+            &skeleton.rest,
             &normal,
             &additive,
             self.threshold,
             &mut frame.locals,
         )?;
-        frame.pose_from_locals(model)?;
+        frame.pose_from_locals(rig)?;
         self.ik_reached.clear();
-        let parents = &model.skeleton.parents;
+        let parents = &skeleton.parents;
         for &(is_two, i) in &self.ik_order {
             let reached = if is_two {
                 two_bone(
@@ -366,7 +367,7 @@ impl PoseSpec {
             self.ik_reached.push(reached);
         }
         if !self.ik_order.is_empty() {
-            frame.pose_from_locals(model)?;
+            frame.pose_from_locals(rig)?;
         }
         Ok(())
     }

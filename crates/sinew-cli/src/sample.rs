@@ -222,7 +222,7 @@ pub fn run(a: &Args) -> Result<()> {
             }
         }
     }
-    let mut frame = Frame::new(&model);
+    let mut frame = Frame::new(&rig);
     frame.skinning = a.skinning;
     let mut frames = Vec::with_capacity(a.times.len());
     for &t in a.times {
@@ -230,27 +230,27 @@ pub fn run(a: &Args) -> Result<()> {
         let mut clip_time = None;
         match (&mut spec, root, clip_index) {
             (Some(spec), _, _) => {
-                spec.evaluate(&model, &rig, &mut frame)?;
-                frame.skin(&model, &rig, true)?;
+                spec.evaluate(&rig, &mut frame)?;
+                frame.skin(&rig, true)?;
             }
             (None, Some(bone), Some(c)) => {
                 // Played from the clip's start for `t` seconds, looping, in one step.
-                let mut mixer = Mixer::new(&model);
+                let mut mixer = Mixer::new(&rig);
                 mixer.root_motion = Some(RootMotion::new(bone));
                 mixer.play(&rig, c, LoopMode::Loop)?;
                 let dt = t - 0.0;
-                mixer.update(&model, &rig, dt, &mut frame.locals)?;
-                frame.pose_from_locals(&model)?;
+                mixer.update(&rig, dt, &mut frame.locals)?;
+                frame.pose_from_locals(&rig)?;
                 clip_time = mixer.layers().first().map(|l| l.player.time());
-                frame.sample_morph_weights(&model, &rig.morph[c], clip_time.unwrap_or(t))?;
-                frame.skin(&model, &rig, true)?;
+                frame.sample_morph_weights(&rig, rig.morph_channels(c), clip_time.unwrap_or(t))?;
+                frame.skin(&rig, true)?;
                 root_motion = Some(MotionOut {
                     translation: mixer.world.translation.to_array(),
                     rotation: mixer.world.rotation.to_array(),
                 });
             }
             _ => frame
-                .evaluate(&model, &rig, clip_index, t, true)
+                .evaluate(&rig, clip_index, t, true)
                 .context("evaluating the pose")?,
         }
         let s = &model.skeleton;

@@ -60,11 +60,11 @@ fn sample_takes_the_skinning_method() -> Outcome {
     assert_eq!(lbs["frames"][0]["skins"], dq["frames"][0]["skins"]);
     // The library's dual-quaternion skinning of the same frame.
     let model = sinew_offline::demo::build();
-    let rig = sinew::Rig::new(&model);
-    let mut frame = sinew::Frame::new(&model);
+    let rig = sinew::Rig::build(&model).unwrap();
+    let mut frame = sinew::Frame::new(&rig);
     frame.skinning = sinew::Skinning::DualQuaternion;
     frame
-        .evaluate(&model, &rig, model.find_clip("walk"), 0.4, true)
+        .evaluate(&rig, model.find_clip("walk"), 0.4, true)
         .unwrap();
     let (a, b) = (positions(&lbs), positions(&dq));
     let mut differ = 0;

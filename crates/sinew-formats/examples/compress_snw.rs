@@ -37,15 +37,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // the file's blocks; the model keeps the clips' names and ranges, decoded once.
     let model = snw.model_with_clips();
     let rig = Rig::with_compressed(&model, snw.clips)?;
-    let mut mixer = Mixer::new(&model);
-    let mut frame = Frame::new(&model);
-    if rig.animations.is_empty() {
+    let mut mixer = Mixer::new(&rig);
+    let mut frame = Frame::new(&rig);
+    if rig.animations().is_empty() {
         return Ok(());
     }
     mixer.play(&rig, 0, LoopMode::Loop)?;
     for _ in 0..30 {
-        mixer.update(&model, &rig, 1.0 / 30.0, &mut frame.locals)?;
-        frame.pose_from_locals(&model)?;
+        mixer.update(&rig, 1.0 / 30.0, &mut frame.locals)?;
+        frame.pose_from_locals(&rig)?;
     }
     println!(
         "played 1 s of the first compressed clip; root at {:.3}",

@@ -24,10 +24,9 @@ fn main() {
 
 /// Model-space position of every bone of `m` posed by clip 0 at `t`.
 fn joints(m: &Model, t: f32) -> Vec<Vec3> {
-    let rig = Rig::new(m);
-    let mut f = sinew::Frame::posing_only(m);
-    f.pose(m, &rig, (!m.clips.is_empty()).then_some(0), t)
-        .unwrap();
+    let rig = Rig::build(m).unwrap();
+    let mut f = sinew::Frame::posing_only(&rig);
+    f.pose(&rig, (!m.clips.is_empty()).then_some(0), t).unwrap();
     f.to_root
         .iter()
         .map(|x: &Mat4| x.w_axis.truncate())

@@ -101,9 +101,9 @@ fn expected(m: &Model, f: &Frame, v: usize) -> DVec3 {
 fn all_eight_influences_are_blended_and_kept() {
     let m = model();
     m.validate().unwrap();
-    let mut f = Frame::new(&m);
-    let f_rig = sinew::Rig::new(&m);
-    f.evaluate(&m, &f_rig, Some(0), 0.7, false).unwrap();
+    let f_rig = sinew::Rig::build(&m).unwrap();
+    let mut f = Frame::new(&f_rig);
+    f.evaluate(&f_rig, Some(0), 0.7, false).unwrap();
     for v in 0..24 {
         assert!(
             (f.skinned[0].positions[v].as_dvec3() - expected(&m, &f, v))
@@ -116,9 +116,9 @@ fn all_eight_influences_are_blended_and_kept() {
     let mut four = m.clone();
     four.meshes[0].extra_joints.clear();
     four.meshes[0].extra_weights.clear();
-    let mut f4 = Frame::new(&four);
-    let f4_rig = sinew::Rig::new(&four);
-    f4.evaluate(&four, &f4_rig, Some(0), 0.7, false).unwrap();
+    let f4_rig = sinew::Rig::build(&four).unwrap();
+    let mut f4 = Frame::new(&f4_rig);
+    f4.evaluate(&f4_rig, Some(0), 0.7, false).unwrap();
     let moved = f4.skinned[0]
         .positions
         .iter()
@@ -131,9 +131,9 @@ fn all_eight_influences_are_blended_and_kept() {
     let back = read_gltf("eight.glb", &write_glb(&m, &mut warnings).unwrap(), None).unwrap();
     assert_eq!(back.meshes[0].extra_joints, m.meshes[0].extra_joints);
     assert_eq!(back.meshes[0].extra_weights, m.meshes[0].extra_weights);
-    let mut fb = Frame::new(&back);
-    let fb_rig = sinew::Rig::new(&back);
-    fb.evaluate(&back, &fb_rig, Some(0), 0.7, false).unwrap();
+    let fb_rig = sinew::Rig::build(&back).unwrap();
+    let mut fb = Frame::new(&fb_rig);
+    fb.evaluate(&fb_rig, Some(0), 0.7, false).unwrap();
     assert_eq!(fb.skinned[0].positions, f.skinned[0].positions);
 
     let (m3d, notes) = prepare_for_m3d(&m).unwrap();

@@ -82,13 +82,13 @@ fn cesium_man_matches_three_js() -> Outcome {
     let bone_of_node: Vec<usize> = (0..m.bone_nodes.len())
         .map(|n| m.bone_nodes.iter().position(|x| *x == n).unwrap())
         .collect();
-    let mut f = Frame::new(&m);
-    let f_rig = sinew::Rig::new(&m);
+    let f_rig = sinew::Rig::build(&m).unwrap();
+    let mut f = Frame::new(&f_rig);
     let samples = r["clips"][0]["samples"].as_array().unwrap();
     assert!(samples.len() >= 8);
     for s in samples {
         let t = s["t"].as_f64().unwrap() as f32;
-        f.evaluate(&m, &f_rig, Some(0), t, false).unwrap();
+        f.evaluate(&f_rig, Some(0), t, false).unwrap();
         for (node, w) in s["nodeWorld"].as_array().unwrap().iter().enumerate() {
             let ours = f.to_root[bone_of_node[node]].to_cols_array();
             for (a, b) in ours.iter().zip(floats(w)) {
@@ -352,8 +352,8 @@ fn every_skinned_asset_matches_an_independent_f64_implementation() -> Outcome {
         let m = read_gltf_file(&path).unwrap_or_else(|e| panic!("{e}"));
         let r = reference(&path);
         let tol = 1e-5 * size(&m) as f64;
-        let mut f = Frame::new(&m);
-        let f_rig = sinew::Rig::new(&m);
+        let f_rig = sinew::Rig::build(&m).unwrap();
+        let mut f = Frame::new(&f_rig);
         let anims: Vec<Option<usize>> = if m.clips.is_empty() {
             vec![None]
         } else {
@@ -364,7 +364,7 @@ fn every_skinned_asset_matches_an_independent_f64_implementation() -> Outcome {
             for k in 0..=12 {
                 // From before the first key to past the end.
                 let t = (-0.1 + (end + 0.6) * k as f64 / 12.0) as f32;
-                f.evaluate(&m, &f_rig, anim, t, false).unwrap();
+                f.evaluate(&f_rig, anim, t, false).unwrap();
                 let wm = world(&r, anim, t as f64);
                 for (b, node) in m.bone_nodes.iter().enumerate() {
                     let d = (f.to_root[b].as_dmat4() - wm[*node])
@@ -423,17 +423,17 @@ fn every_skinned_asset_matches_an_independent_f64_implementation() -> Outcome {
 fn joint_and_weight_component_types_skin_identically() -> Outcome {
     let base = harness::shared_file("gltf/AssetGenerator_Animation_Skin/Animation_Skin_00.gltf")?;
     let b = read_gltf_file(&base).unwrap();
-    let mut fb = Frame::new(&b);
-    let fb_rig = sinew::Rig::new(&b);
-    fb.evaluate(&b, &fb_rig, None, 0.0, false).unwrap();
+    let fb_rig = sinew::Rig::build(&b).unwrap();
+    let mut fb = Frame::new(&fb_rig);
+    fb.evaluate(&fb_rig, None, 0.0, false).unwrap();
     for i in 0..4 {
         let p = harness::shared_file(&format!(
             "gltf/AssetGenerator_Animation_SkinType/Animation_SkinType_0{i}.gltf"
         ))?;
         let m = read_gltf_file(&p).unwrap();
-        let mut f = Frame::new(&m);
-        let f_rig = sinew::Rig::new(&m);
-        f.evaluate(&m, &f_rig, None, 0.0, false).unwrap();
+        let f_rig = sinew::Rig::build(&m).unwrap();
+        let mut f = Frame::new(&f_rig);
+        f.evaluate(&f_rig, None, 0.0, false).unwrap();
         for (a, c) in f.skinned[0].positions.iter().zip(&fb.skinned[0].positions) {
             assert!(
                 (*a - *c).abs().max_element() < 1e-5,

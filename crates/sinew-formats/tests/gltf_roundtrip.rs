@@ -91,16 +91,16 @@ fn gltf_through_glb_gives_the_same_results() -> Outcome {
         assert_eq!(a.skeleton.parents, b.skeleton.parents, "{rel}");
         assert_eq!(a.clips.len(), b.clips.len(), "{rel}");
         let tol = 1e-6 * size(&a);
-        let (mut fa, mut fb) = (Frame::new(&a), Frame::new(&b));
-        let fa_rig = sinew::Rig::new(&a);
-        let fb_rig = sinew::Rig::new(&b);
+        let fa_rig = sinew::Rig::build(&a).unwrap();
+        let fb_rig = sinew::Rig::build(&b).unwrap();
+        let (mut fa, mut fb) = (Frame::new(&fa_rig), Frame::new(&fb_rig));
         let clips: Vec<Option<usize>> = std::iter::once(None)
             .chain((0..a.clips.len()).map(Some))
             .collect();
         for c in clips {
             for t in c.map_or(vec![0.0], |c| times(&a, c)) {
-                fa.evaluate(&a, &fa_rig, c, t, true).unwrap();
-                fb.evaluate(&b, &fb_rig, c, t, true).unwrap();
+                fa.evaluate(&fa_rig, c, t, true).unwrap();
+                fb.evaluate(&fb_rig, c, t, true).unwrap();
                 for (x, y) in fa.skinned.iter().zip(&fb.skinned) {
                     for (p, q) in x.positions.iter().zip(&y.positions) {
                         assert!(
@@ -154,15 +154,19 @@ fn soldier_like_round_trip(m: &Model, what: &str) {
     );
     assert_eq!(back.meshes[0].subsets.len(), m.meshes[0].subsets.len());
     let tol = 1e-6 * size(m);
-    let (mut f0, mut f1, mut f2) = (Frame::new(m), Frame::new(&g), Frame::new(&back));
-    let f0_rig = sinew::Rig::new(m);
-    let f1_rig = sinew::Rig::new(&g);
-    let f2_rig = sinew::Rig::new(&back);
+    let f0_rig = sinew::Rig::build(m).unwrap();
+    let f1_rig = sinew::Rig::build(&g).unwrap();
+    let f2_rig = sinew::Rig::build(&back).unwrap();
+    let (mut f0, mut f1, mut f2) = (
+        Frame::new(&f0_rig),
+        Frame::new(&f1_rig),
+        Frame::new(&f2_rig),
+    );
     for c in 0..m.clips.len() {
         for t in times(m, c) {
-            f0.evaluate(m, &f0_rig, Some(c), t, true).unwrap();
-            f1.evaluate(&g, &f1_rig, Some(c), t, true).unwrap();
-            f2.evaluate(&back, &f2_rig, Some(c), t, true).unwrap();
+            f0.evaluate(&f0_rig, Some(c), t, true).unwrap();
+            f1.evaluate(&f1_rig, Some(c), t, true).unwrap();
+            f2.evaluate(&f2_rig, Some(c), t, true).unwrap();
             let (p0, p1, p2) = (
                 model_space(m, &f0),
                 model_space(&g, &f1),
@@ -208,10 +212,10 @@ fn gltf_to_m3d_keeps_the_animation() -> Outcome {
         assert!(facing_fraction(&g) > 0.9, "{rel}: {}", facing_fraction(&g));
         // Computed normals (where the file has none) face the way M3D's winding does too.
         assert!(facing_fraction(&m) < 0.1, "{rel}: {}", facing_fraction(&m));
-        let (mut fg, mut fm) = (Frame::new(&g), Frame::new(&m));
-        let fg_rig = sinew::Rig::new(&g);
-        let fm_rig = sinew::Rig::new(&m);
-        fg.evaluate(&g, &fg_rig, None, 0.0, false).unwrap();
+        let fg_rig = sinew::Rig::build(&g).unwrap();
+        let fm_rig = sinew::Rig::build(&m).unwrap();
+        let (mut fg, mut fm) = (Frame::new(&fg_rig), Frame::new(&fm_rig));
+        fg.evaluate(&fg_rig, None, 0.0, false).unwrap();
         let rest = model_space(&g, &fg);
         let (lo, hi) = rest
             .iter()
@@ -219,8 +223,8 @@ fn gltf_to_m3d_keeps_the_animation() -> Outcome {
         let tol = 1e-5 * (hi - lo).max_element();
         for c in 0..g.clips.len() {
             for t in times(&g, c) {
-                fg.evaluate(&g, &fg_rig, Some(c), t, false).unwrap();
-                fm.evaluate(&m, &fm_rig, Some(c), t, false).unwrap();
+                fg.evaluate(&fg_rig, Some(c), t, false).unwrap();
+                fm.evaluate(&fm_rig, Some(c), t, false).unwrap();
                 let (a, b) = (model_space(&g, &fg), model_space(&m, &fm));
                 assert_eq!(a.len(), b.len(), "{rel}: {notes:?}");
                 let worst = a
@@ -248,11 +252,11 @@ fn a_node_with_skinned_and_rigid_primitives_exports() -> Outcome {
     m.meshes[1].skin = None;
     m.validate().unwrap();
     let back = read_gltf("mixed.glb", &glb(&m), None).unwrap();
-    let (mut fa, mut fb) = (Frame::new(&m), Frame::new(&back));
-    let fa_rig = sinew::Rig::new(&m);
-    let fb_rig = sinew::Rig::new(&back);
-    fa.evaluate(&m, &fa_rig, Some(0), 0.5, false).unwrap();
-    fb.evaluate(&back, &fb_rig, Some(0), 0.5, false).unwrap();
+    let fa_rig = sinew::Rig::build(&m).unwrap();
+    let fb_rig = sinew::Rig::build(&back).unwrap();
+    let (mut fa, mut fb) = (Frame::new(&fa_rig), Frame::new(&fb_rig));
+    fa.evaluate(&fa_rig, Some(0), 0.5, false).unwrap();
+    fb.evaluate(&fb_rig, Some(0), 0.5, false).unwrap();
     assert_eq!(model_space(&m, &fa), model_space(&back, &fb));
     Ok(())
 }

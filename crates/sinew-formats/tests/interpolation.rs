@@ -42,8 +42,8 @@ fn step_linear_and_cubic_spline_follow_their_keys() -> Outcome {
     let p = harness::shared_file("gltf/InterpolationTest/InterpolationTest.glb")?;
     let m = read_gltf_file(&p).unwrap();
     let (doc, buffers, _) = gltf::import(&p).unwrap();
-    let mut f = Frame::new(&m);
-    let f_rig = sinew::Rig::new(&m);
+    let f_rig = sinew::Rig::build(&m).unwrap();
+    let mut f = Frame::new(&f_rig);
     for (a, clip) in m.clips.iter().enumerate() {
         let (node, times, values) = keys(&doc, &buffers, a);
         let bone = m.bone_nodes.iter().position(|n| *n == node).unwrap();
@@ -64,7 +64,7 @@ fn step_linear_and_cubic_spline_follow_their_keys() -> Outcome {
         };
         for i in 0..times.len() - 1 {
             // At each key: the key's value.
-            f.pose(&m, &f_rig, Some(a), times[i]).unwrap();
+            f.pose(&f_rig, Some(a), times[i]).unwrap();
             assert!(
                 close(prop(&f), val(i), 1e-5),
                 "{} key {i}: {:?} vs {:?}",
@@ -73,7 +73,7 @@ fn step_linear_and_cubic_spline_follow_their_keys() -> Outcome {
                 val(i)
             );
             let mid = 0.5 * (times[i] + times[i + 1]);
-            f.pose(&m, &f_rig, Some(a), mid).unwrap();
+            f.pose(&f_rig, Some(a), mid).unwrap();
             let got = prop(&f);
             if clip.name.starts_with("Step") {
                 assert_eq!(got, val(i), "{} holds key {i}", clip.name);
@@ -95,7 +95,7 @@ fn step_linear_and_cubic_spline_follow_their_keys() -> Outcome {
             }
         }
         // Past the end: the last key.
-        f.pose(&m, &f_rig, Some(a), times[times.len() - 1] + 1.0)
+        f.pose(&f_rig, Some(a), times[times.len() - 1] + 1.0)
             .unwrap();
         assert!(
             close(prop(&f), val(times.len() - 1), 1e-6),

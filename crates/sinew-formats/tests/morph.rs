@@ -138,12 +138,12 @@ fn animated_morph_cube_matches_three_js() -> Outcome {
     assert_eq!(model.clips[0].morph.len(), 1);
     let times = [0.0, 0.37, 1.0, 1.61, 2.2, 2.93, 3.5, 4.19, 5.0];
     let r = reference(&script, &file, 0, &times, &[]);
-    let rig = Rig::new(&model);
-    let mut frame = Frame::new(&model);
+    let rig = Rig::build(&model).unwrap();
+    let mut frame = Frame::new(&rig);
     let tol = 1e-5 * size(&model);
     let mut moved = 0.0f32;
     for (t, rf) in times.iter().zip(r["frames"].as_array().unwrap()) {
-        frame.evaluate(&model, &rig, Some(0), *t, false).unwrap();
+        frame.evaluate(&rig, Some(0), *t, false).unwrap();
         assert_eq!(compare(&model, &frame, rf, tol, &format!("t={t}")), 1);
         moved = moved.max(
             frame.morph_weights[0]
@@ -175,8 +175,8 @@ fn robot_expressive_face_matches_three_js() -> Outcome {
         .collect();
     assert_eq!(names, ["Angry", "Surprised", "Sad"]);
     let node = model.meshes[head[0]].source.unwrap()[0];
-    let rig = Rig::new(&model);
-    let mut frame = Frame::new(&model);
+    let rig = Rig::build(&model).unwrap();
+    let mut frame = Frame::new(&rig);
     let tol = 1e-5 * size(&model);
     for (clip, t, w) in [
         (2usize, 0.5f32, [1.0f32, 0.0, 0.0]),
@@ -185,11 +185,11 @@ fn robot_expressive_face_matches_three_js() -> Outcome {
     ] {
         let set = format!("{node}={},{},{}", w[0], w[1], w[2]);
         let r = reference(&script, &file, clip as i64, &[t], &[set]);
-        frame.pose(&model, &rig, Some(clip), t).unwrap();
+        frame.pose(&rig, Some(clip), t).unwrap();
         for i in &head {
             frame.morph_weights[*i].copy_from_slice(&w);
         }
-        frame.skin(&model, &rig, false).unwrap();
+        frame.skin(&rig, false).unwrap();
         let n = compare(
             &model,
             &frame,
@@ -253,23 +253,23 @@ fn skinned_and_morphed_character_matches_three_js() -> Outcome {
     let clip = read.find_clip("walk").unwrap();
     let times = [0.0, 0.21, 0.55, 0.9];
     let r = reference(&script, &file, clip as i64, &times, &[]);
-    let rig = Rig::new(&read);
-    let mut frame = Frame::new(&read);
+    let rig = Rig::build(&read).unwrap();
+    let mut frame = Frame::new(&rig);
     let tol = 1e-5 * size(&read);
     let mut moved = 0.0f32;
     for (t, rf) in times.iter().zip(r["frames"].as_array().unwrap()) {
-        frame.evaluate(&read, &rig, Some(clip), *t, false).unwrap();
+        frame.evaluate(&rig, Some(clip), *t, false).unwrap();
         // One primitive per material subset of the demo's mesh.
         assert_eq!(compare(&read, &frame, rf, tol, &format!("t={t}")), 3);
         // The morph moved the skinned vertices: sinew without it differs from three.js.
-        let mut plain = Frame::new(&read);
-        plain.pose(&read, &rig, Some(clip), *t).unwrap();
+        let mut plain = Frame::new(&rig);
+        plain.pose(&rig, Some(clip), *t).unwrap();
         plain
             .morph_weights
             .iter_mut()
             .flatten()
             .for_each(|w| *w = 0.0);
-        plain.skin(&read, &rig, false).unwrap();
+        plain.skin(&rig, false).unwrap();
         for (pa, pb) in plain.skinned.iter().zip(&frame.skinned) {
             for (a, b) in pa.positions.iter().zip(&pb.positions) {
                 moved = moved.max((*a - *b).length());
@@ -368,14 +368,14 @@ fn morphs_survive_a_snw_round_trip() -> Outcome {
         // Played from the file, the weights are the clip's.
         let played = snw.model_with_clips();
         let rig = Rig::with_compressed(&played, snw.clips.clone()).unwrap();
-        let raw = Rig::new(m);
-        let (mut fa, mut fb) = (Frame::new(m), Frame::new(&played));
+        let raw = Rig::build(m).unwrap();
+        let (mut fa, mut fb) = (Frame::new(&raw), Frame::new(&rig));
         for c in 0..m.clips.len() {
             let (t0, t1) = m.clips[c].time_range();
             for k in [0.1f32, 0.5, 0.9] {
                 let t = t0 + k * (t1 - t0);
-                fa.pose(m, &raw, Some(c), t).unwrap();
-                fb.pose(&played, &rig, Some(c), t).unwrap();
+                fa.pose(&raw, Some(c), t).unwrap();
+                fb.pose(&rig, Some(c), t).unwrap();
                 assert_eq!(fa.morph_weights, fb.morph_weights, "{name} clip {c} t={t}");
             }
         }

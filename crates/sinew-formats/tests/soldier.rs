@@ -91,10 +91,10 @@ fn soldier_matches_the_book_reference_frame() -> Outcome {
     let rp = harness::shared_file("soldier/reference_t0.5.json")?;
     let r: serde_json::Value = serde_json::from_slice(&std::fs::read(rp).unwrap()).unwrap();
     let t = r["t"].as_f64().unwrap() as f32;
-    let mut frame = Frame::new(&m);
-    let frame_rig = sinew::Rig::new(&m);
+    let frame_rig = sinew::Rig::build(&m).unwrap();
+    let mut frame = Frame::new(&frame_rig);
     frame
-        .evaluate(&m, &frame_rig, m.find_clip("Take1"), t, false)
+        .evaluate(&frame_rig, m.find_clip("Take1"), t, false)
         .unwrap();
     let finals = r["final_transforms"].as_array().unwrap();
     assert_eq!(finals.len(), 58);
@@ -199,13 +199,13 @@ fn reference_palette(m: &sinew::Model, t: f64) -> Vec<DMat4> {
 
 fn soldier_stays_within_tolerance_at_any_time() -> Outcome {
     let m = soldier()?;
-    let mut frame = Frame::new(&m);
-    let frame_rig = sinew::Rig::new(&m);
+    let frame_rig = sinew::Rig::build(&m).unwrap();
+    let mut frame = Frame::new(&frame_rig);
     let mesh = &m.meshes[0];
     for step in 0..=60 {
         let t = -0.1 + step as f64 * (1.45 / 60.0);
         frame
-            .evaluate(&m, &frame_rig, Some(0), t as f32, false)
+            .evaluate(&frame_rig, Some(0), t as f32, false)
             .unwrap();
         let refp = reference_palette(&m, t as f32 as f64);
         for (k, (a, b)) in frame.palettes[0].iter().zip(&refp).enumerate() {
@@ -241,9 +241,9 @@ fn soldier_stays_within_tolerance_at_any_time() -> Outcome {
 
 fn soldier_rest_pose_skins_to_the_bind_pose() -> Outcome {
     let m = soldier()?;
-    let mut frame = Frame::new(&m);
-    let frame_rig = sinew::Rig::new(&m);
-    frame.evaluate(&m, &frame_rig, None, 0.0, false).unwrap();
+    let frame_rig = sinew::Rig::build(&m).unwrap();
+    let mut frame = Frame::new(&frame_rig);
+    frame.evaluate(&frame_rig, None, 0.0, false).unwrap();
     for p in &frame.palettes[0] {
         assert!(p.abs_diff_eq(Mat4::IDENTITY, 1e-4), "{p}");
     }
@@ -280,9 +280,9 @@ fn soldier_round_trips_through_m3d_bit_for_bit() -> Outcome {
 
 fn soldier_skinned_bounds_match_the_notes() -> Outcome {
     let m = soldier()?;
-    let mut frame = Frame::new(&m);
-    let frame_rig = sinew::Rig::new(&m);
-    frame.evaluate(&m, &frame_rig, Some(0), 0.0, false).unwrap();
+    let frame_rig = sinew::Rig::build(&m).unwrap();
+    let mut frame = Frame::new(&frame_rig);
+    frame.evaluate(&frame_rig, Some(0), 0.0, false).unwrap();
     let SkinnedVertices { positions, .. } = &frame.skinned[0];
     let (lo, hi) = positions
         .iter()
@@ -302,8 +302,8 @@ fn book_port_and_runtime_paths_agree_with_the_reference_on_soldier() -> Outcome 
     let fast = sinew::fast_skin::FastSkin::new(&m.meshes[0]);
     let mut out = fast.output();
     let mut file = vec![Vec3::ZERO; fast.len()];
-    let mut frame = Frame::new(&m);
-    let frame_rig = sinew::Rig::new(&m);
+    let frame_rig = sinew::Rig::build(&m).unwrap();
+    let mut frame = Frame::new(&frame_rig);
     let mut book = Vec::new();
     let n = m.vertex_count();
     let (mut bp, mut bn, mut bt) = (
@@ -313,7 +313,7 @@ fn book_port_and_runtime_paths_agree_with_the_reference_on_soldier() -> Outcome 
     );
     for step in 0..=40 {
         let t = -0.05 + step as f32 * 0.035;
-        frame.evaluate(&m, &frame_rig, Some(0), t, false).unwrap();
+        frame.evaluate(&frame_rig, Some(0), t, false).unwrap();
         let reference = reference::evaluate(&m, Some(0), t, false);
         book::final_transforms(
             &m.clips[0],

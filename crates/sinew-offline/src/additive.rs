@@ -87,14 +87,11 @@ pub fn add_to_rig(
     model: &sinew::Model,
     clip: usize,
     reference: Reference,
-) -> Result<usize, sinew::JobError> {
+) -> Result<usize, sinew::RigError> {
     let source = model.clips.get(clip).ok_or(sinew::JobError::Index {
         what: "clip",
         index: clip,
         len: model.clips.len(),
     })?;
-    rig.add_additive(
-        model,
-        &make_additive(source, &model.skeleton.rest, reference),
-    )
+    rig.add_additive(&make_additive(source, &model.skeleton.rest, reference))
 }

@@ -23,13 +23,13 @@
 //! // An additive wave (its deltas from its own first frame) for a layer on top of a walk.
 //! let wave = &model.clips[model.find_clip("wave").unwrap()];
 //! let delta = additive::make_additive(wave, &model.skeleton.rest, additive::Reference::Start);
-//! let wave_delta = rig.add_additive(&model, &delta)?;
-//! let mut mixer = Mixer::new(&model);
-//! let mut frame = Frame::new(&model);
+//! let wave_delta = rig.add_additive(&delta)?;
+//! let mut mixer = Mixer::new(&rig);
+//! let mut frame = Frame::new(&rig);
 //! mixer.play(&rig, 0, LoopMode::Loop)?;
-//! mixer.update(&model, &rig, 1.0 / 60.0, &mut frame.locals)?;
+//! mixer.update(&rig, 1.0 / 60.0, &mut frame.locals)?;
 //! assert!(wave_delta >= model.clips.len());
-//! # Ok::<(), sinew::JobError>(())
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 #![warn(missing_docs)]

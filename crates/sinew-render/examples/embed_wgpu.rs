@@ -20,7 +20,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut renderer = Renderer::new(gpu)?;
 
     let model = sinew_offline::demo::build();
-    let rig = Rig::new(&model);
+    let rig = Rig::build(&model).unwrap();
     let wave = model.find_clip("wave").ok_or("the demo waves")?;
     let uploaded = renderer.upload(&model, &Textures::default())?;
     let bounds = bounds_over_clip(&model, Some(wave));
@@ -67,8 +67,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .create_view(&Default::default());
 
     // Per frame: pose on the CPU, hand sinew the palettes and the scene, record its pass.
-    let mut frame = Frame::new(&model);
-    frame.evaluate(&model, &rig, Some(wave), 0.9, false)?;
+    let mut frame = Frame::new(&rig);
+    frame.evaluate(&rig, Some(wave), 0.9, false)?;
     renderer.update(&uploaded, &model, &frame);
     renderer.set_scene(&camera, (w, h), bounds.0, bounds.1, false);
     let mut encoder = renderer

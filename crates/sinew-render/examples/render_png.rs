@@ -9,12 +9,12 @@ use sinew_render::{Camera, RenderOptions, Renderer, Textures, bounds_over_clip, 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = std::env::args().nth(1).unwrap_or_else(|| "walk.png".into());
     let model = sinew_offline::demo::build();
-    let rig = Rig::new(&model);
+    let rig = Rig::build(&model).unwrap();
     let walk = model.find_clip("walk").ok_or("the demo has a walk")?;
 
     // Pose at 0.4 s: sample, to-root, palettes (the GPU skins from them).
-    let mut frame = Frame::new(&model);
-    frame.evaluate(&model, &rig, Some(walk), 0.4, false)?;
+    let mut frame = Frame::new(&rig);
+    frame.evaluate(&rig, Some(walk), 0.4, false)?;
 
     let mut renderer = Renderer::headless()?;
     println!("adapter: {}", renderer.gpu.describe());

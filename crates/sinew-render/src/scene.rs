@@ -8,13 +8,16 @@ use sinew::{Frame, Model, Rig};
 /// pose when `clip` is `None`), as the renderer draws them (mesh nodes applied); of the
 /// joints for a model without vertices.
 pub fn bounds_over_clip(model: &Model, clip: Option<usize>) -> (Vec3, Vec3) {
-    let mut frame = Frame::new(model);
-    let rig = Rig::new(model);
-    let (start, end) = clip.map_or((0.0, 0.0), |c| model.clips[c].time_range());
     let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+    // A model that cannot be posed gets the default box.
+    let Ok(rig) = Rig::build(model) else {
+        return finish(lo, hi);
+    };
+    let mut frame = Frame::new(&rig);
+    let (start, end) = clip.map_or((0.0, 0.0), |c| model.clips[c].time_range());
     for k in 0..24 {
         let t = start + (end - start) * k as f32 / 23.0;
-        if frame.evaluate(model, &rig, clip, t, false).is_err() {
+        if frame.evaluate(&rig, clip, t, false).is_err() {
             continue;
         }
         grow(model, &frame, &mut lo, &mut hi);

@@ -157,16 +157,16 @@ fn frames(m: &Model, rig: &Rig, method: Skinning) -> Vec<Frame> {
     [0.3f32, 0.75]
         .iter()
         .map(|k| {
-            let mut f = Frame::new(m);
+            let mut f = Frame::new(rig);
             f.skinning = method;
-            f.pose(m, rig, clip, t0 + k * (t1 - t0)).unwrap();
+            f.pose(rig, clip, t0 + k * (t1 - t0)).unwrap();
             // Keep the model's own (set) weights where the clip has no channel for them.
             for (w, mesh) in f.morph_weights.iter_mut().zip(&m.meshes) {
                 if m.clips.first().is_none_or(|c| c.morph.is_empty()) {
                     sinew::morph::default_weights(mesh, w);
                 }
             }
-            f.skin(m, rig, false).unwrap();
+            f.skin(rig, false).unwrap();
             f
         })
         .collect()
@@ -185,7 +185,7 @@ fn compute_matches_the_cpu_for_every_deformation() -> Outcome {
         ),
     ];
     for (name, m) in &cases {
-        let rig = Rig::new(m);
+        let rig = Rig::build(m).unwrap();
         let model_size = size(m);
         let tol = 1e-4 * model_size;
         for method in [Skinning::Linear, Skinning::DualQuaternion] {
@@ -249,7 +249,7 @@ fn vertex_shader_silhouettes_match_the_cpu_for_every_deformation() -> Outcome {
     let (w, h) = (512u32, 512u32);
     let (cases, skip) = cases();
     for (name, m) in &cases {
-        let rig = Rig::new(m);
+        let rig = Rig::build(m).unwrap();
         let clip = (!m.clips.is_empty()).then_some(0);
         let (lo, hi) = bounds_over_clip(m, clip);
         let camera = Camera::framing(lo, hi, 1.0, facing(m));
@@ -271,7 +271,7 @@ fn vertex_shader_silhouettes_match_the_cpu_for_every_deformation() -> Outcome {
     let vp = camera.view_proj(1.0);
     let base = cpu_mask(
         &plain,
-        &frames(&plain, &Rig::new(&plain), Skinning::Linear)[0],
+        &frames(&plain, &Rig::build(&plain).unwrap(), Skinning::Linear)[0],
         vp,
         w,
         h,
@@ -280,7 +280,13 @@ fn vertex_shader_silhouettes_match_the_cpu_for_every_deformation() -> Outcome {
         .iter()
         .filter(|c| c.0.contains("morphed") || c.0.contains("squashed"))
     {
-        let other = cpu_mask(m, &frames(m, &Rig::new(m), Skinning::Linear)[0], vp, w, h);
+        let other = cpu_mask(
+            m,
+            &frames(m, &Rig::build(m).unwrap(), Skinning::Linear)[0],
+            vp,
+            w,
+            h,
+        );
         assert!(
             iou(&base, &other) < 0.95,
             "{name} looks like the plain demo"
@@ -297,7 +303,7 @@ fn instanced_picture_equals_the_single_instance_pictures() -> Outcome {
         renderers.remove(0);
     }
     let m = morphed_demo();
-    let rig = Rig::new(&m);
+    let rig = Rig::build(&m).unwrap();
     let (w, h) = (1200u32, 600u32);
     // Four instances on a row, each at its own clip time, one with dual quaternions.
     let worlds: Vec<Mat4> = (0..4)
@@ -310,16 +316,15 @@ fn instanced_picture_equals_the_single_instance_pictures() -> Outcome {
         .collect();
     let frames: Vec<Frame> = (0..4)
         .map(|i| {
-            let mut f = Frame::new(&m);
+            let mut f = Frame::new(&rig);
             f.skinning = if i == 2 {
                 Skinning::DualQuaternion
             } else {
                 Skinning::Linear
             };
-            f.pose(&m, &rig, Some(i % 2), 0.15 + 0.2 * i as f32)
-                .unwrap();
+            f.pose(&rig, Some(i % 2), 0.15 + 0.2 * i as f32).unwrap();
             f.morph_weights[0] = vec![0.3 * i as f32, 0.0];
-            f.skin(&m, &rig, false).unwrap();
+            f.skin(&rig, false).unwrap();
             f
         })
         .collect();

@@ -102,9 +102,9 @@ fn silhouettes_match_the_cpu_projection_and_faces_point_at_the_eye() -> Outcome 
             let (t0, t1) = clip.map_or((0.0, 0.0), |c| m.clips[c].time_range());
             for k in [0.2f32, 0.6] {
                 let t = t0 + (t1 - t0) * k;
-                let mut frame = Frame::new(&m);
-                let frame_rig = sinew::Rig::new(&m);
-                frame.evaluate(&m, &frame_rig, clip, t, false).unwrap();
+                let frame_rig = sinew::Rig::build(&m).unwrap();
+                let mut frame = Frame::new(&frame_rig);
+                frame.evaluate(&frame_rig, clip, t, false).unwrap();
                 let shot = shoot(&mut r, &m, &frame, &camera, w, h, false);
                 let cpu = cpu_mask(&m, &frame, view_proj, w, h);
                 let inter = shot
@@ -136,9 +136,9 @@ fn silhouettes_match_the_cpu_projection_and_faces_point_at_the_eye() -> Outcome 
         // The check would catch a wrong winding or culling: flipped, it fails.
         let bounds = bounds_over_clip(&m, None);
         let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
-        let mut frame = Frame::new(&m);
-        let frame_rig = sinew::Rig::new(&m);
-        frame.evaluate(&m, &frame_rig, None, 0.0, false).unwrap();
+        let frame_rig = sinew::Rig::build(&m).unwrap();
+        let mut frame = Frame::new(&frame_rig);
+        frame.evaluate(&frame_rig, None, 0.0, false).unwrap();
         let wrong = shoot(&mut r, &m, &frame, &camera, w, h, true);
         let ok = wrong.green as f64 / (wrong.green + wrong.red).max(1) as f64;
         assert!(
@@ -155,13 +155,11 @@ fn walk_frames_differ_and_the_right_hand_waves_on_the_right() -> Outcome {
     let (w, h) = (200u32, 200u32);
     let bounds = bounds_over_clip(&m, Some(0));
     let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
-    let mut frame = Frame::new(&m);
-    let frame_rig = sinew::Rig::new(&m);
-    frame.evaluate(&m, &frame_rig, Some(0), 0.1, false).unwrap();
+    let frame_rig = sinew::Rig::build(&m).unwrap();
+    let mut frame = Frame::new(&frame_rig);
+    frame.evaluate(&frame_rig, Some(0), 0.1, false).unwrap();
     let a = shoot(&mut r, &m, &frame, &camera, w, h, false);
-    frame
-        .evaluate(&m, &frame_rig, Some(0), 0.45, false)
-        .unwrap();
+    frame.evaluate(&frame_rig, Some(0), 0.45, false).unwrap();
     let b = shoot(&mut r, &m, &frame, &camera, w, h, false);
     let differ = a
         .covered
@@ -179,9 +177,7 @@ fn walk_frames_differ_and_the_right_hand_waves_on_the_right() -> Outcome {
     let wave = m.find_clip("wave").unwrap();
     let bounds = bounds_over_clip(&m, Some(wave));
     let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
-    frame
-        .evaluate(&m, &frame_rig, Some(wave), 0.9, false)
-        .unwrap();
+    frame.evaluate(&frame_rig, Some(wave), 0.9, false).unwrap();
     let shot = shoot(&mut r, &m, &frame, &camera, w, h, false);
     let hand = m.skeleton.find("hand_r").unwrap();
     let head = m.skeleton.find("head").unwrap();
@@ -220,9 +216,9 @@ fn uniform_palette_fallback_draws_the_same_picture() -> Outcome {
     let m = demo::build();
     let bounds = bounds_over_clip(&m, Some(1));
     let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
-    let mut frame = Frame::new(&m);
-    let frame_rig = sinew::Rig::new(&m);
-    frame.evaluate(&m, &frame_rig, Some(1), 0.8, false).unwrap();
+    let frame_rig = sinew::Rig::build(&m).unwrap();
+    let mut frame = Frame::new(&frame_rig);
+    frame.evaluate(&frame_rig, Some(1), 0.8, false).unwrap();
     let opts = RenderOptions {
         width: 160,
         height: 160,
@@ -310,9 +306,9 @@ fn bc_textures_upload_compressed_and_look_like_the_decoded_ones() -> Outcome {
     m.materials[1].diffuse_map = Some("checker.dds".into());
     let bounds = bounds_over_clip(&m, None);
     let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
-    let mut frame = Frame::new(&m);
-    let frame_rig = sinew::Rig::new(&m);
-    frame.evaluate(&m, &frame_rig, None, 0.0, false).unwrap();
+    let frame_rig = sinew::Rig::build(&m).unwrap();
+    let mut frame = Frame::new(&frame_rig);
+    frame.evaluate(&frame_rig, None, 0.0, false).unwrap();
     let opts = RenderOptions {
         width: 128,
         height: 128,
@@ -403,11 +399,9 @@ fn empty_meshes_and_oversized_textures_are_warnings() -> Outcome {
         "{:?}",
         g.warnings
     );
-    let mut frame = Frame::new(&empty);
-    let frame_rig = sinew::Rig::new(&empty);
-    frame
-        .evaluate(&empty, &frame_rig, None, 0.0, false)
-        .unwrap();
+    let frame_rig = sinew::Rig::build(&empty).unwrap();
+    let mut frame = Frame::new(&frame_rig);
+    frame.evaluate(&frame_rig, None, 0.0, false).unwrap();
     let (lo, hi) = (Vec3::splat(-1.0), Vec3::splat(1.0));
     let camera = Camera::framing(lo, hi, 1.0, facing(&empty));
     let opts = RenderOptions {
@@ -443,9 +437,9 @@ fn empty_meshes_and_oversized_textures_are_warnings() -> Outcome {
         g.warnings
     );
     // Drawn, with the material colour: the same picture as without the texture.
-    let mut frame = Frame::new(&m2);
-    let frame_rig = sinew::Rig::new(&m2);
-    frame.evaluate(&m2, &frame_rig, None, 0.0, false).unwrap();
+    let frame_rig = sinew::Rig::build(&m2).unwrap();
+    let mut frame = Frame::new(&frame_rig);
+    frame.evaluate(&frame_rig, None, 0.0, false).unwrap();
     let bounds = bounds_over_clip(&m2, None);
     let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m2));
     let a = r.render(&g, &m2, &frame, &camera, bounds, &opts).unwrap();
@@ -500,9 +494,9 @@ fn mipmaps_keep_a_fine_texture_from_shimmering() -> Outcome {
         sinew_render::DEFAULT_FOV,
         Some(far),
     );
-    let mut frame = Frame::new(&m);
-    let rig = sinew::Rig::new(&m);
-    frame.evaluate(&m, &rig, None, 0.0, false).unwrap();
+    let rig = sinew::Rig::build(&m).unwrap();
+    let mut frame = Frame::new(&rig);
+    frame.evaluate(&rig, None, 0.0, false).unwrap();
     let opts = RenderOptions {
         width: 96,
         height: 96,
@@ -556,9 +550,9 @@ fn the_pass_is_timed_where_timestamps_exist() -> Outcome {
     let mut r = renderer()?;
     let m = demo::build();
     let gpu = r.upload(&m, &Textures::new()).unwrap();
-    let mut frame = Frame::new(&m);
-    let rig = sinew::Rig::new(&m);
-    frame.evaluate(&m, &rig, Some(0), 0.3, false).unwrap();
+    let rig = sinew::Rig::build(&m).unwrap();
+    let mut frame = Frame::new(&rig);
+    frame.evaluate(&rig, Some(0), 0.3, false).unwrap();
     let bounds = bounds_over_clip(&m, Some(0));
     let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
     let has = r

@@ -29,6 +29,9 @@ pub enum ViewerError {
     /// The renderer failed.
     #[error(transparent)]
     Render(#[from] sinew_render::RenderError),
+    /// The model cannot be played (its parts do not fit together).
+    #[error("cannot play the model: {0}")]
+    Rig(#[from] sinew::RigError),
     /// Posing the model failed.
     #[error("cannot pose the model: {0}")]
     Pose(#[from] sinew::JobError),

@@ -34,15 +34,15 @@ pub(super) struct Animator {
 }
 
 impl Animator {
-    pub fn new(model: &Model, mode: LoopMode) -> Self {
-        let rig = Rig::new(model);
-        let mut mixer = Mixer::new(model);
+    pub fn new(model: &Model, mode: LoopMode) -> Result<Self, sinew::RigError> {
+        let rig = Rig::build(model)?;
+        let mut mixer = Mixer::new(&rig);
         let clip = (!model.clips.is_empty()).then_some(0);
         if let Some(c) = clip {
             // The rig has this clip: playing it cannot fail.
             mixer.play(&rig, c, mode).ok();
         }
-        Self {
+        Ok(Self {
             mixer,
             rig,
             additive_of: HashMap::new(),
@@ -54,7 +54,7 @@ impl Animator {
             recent: Vec::new(),
             fade_to: 0,
             pending_fade: None,
-        }
+        })
     }
 
     /// Chooses the base clip: a cross-fade over `fade_seconds`, or a switch at 0.
@@ -90,9 +90,9 @@ impl Animator {
                 l.player.mode = mode;
             }
         }
-        self.mixer.update(model, &self.rig, dt, locals)?;
+        self.mixer.update(&self.rig, dt, locals)?;
         for e in self.mixer.events() {
-            let anim = &self.rig.animations[e.animation];
+            let anim = &self.rig.animations()[e.animation];
             let what = match e.kind {
                 sinew::mixer::EventKind::Marker(m) => anim.markers[m].name.clone(),
                 sinew::mixer::EventKind::Looped => "looped".into(),
@@ -166,9 +166,9 @@ impl Animator {
         let (Some(clip), Some(rm)) = (self.clip, self.mixer.root_motion) else {
             return sinew_render::scene::bounds_over_clip(model, self.clip);
         };
-        let mut mixer = Mixer::new(model);
+        let mut mixer = Mixer::new(&self.rig);
         mixer.root_motion = Some(rm);
-        let mut frame = sinew::Frame::new(model);
+        let mut frame = sinew::Frame::new(&self.rig);
         let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
         if mixer.play(&self.rig, clip, LoopMode::Loop).is_err() {
             return sinew_render::scene::bounds_over_clip(model, self.clip);
@@ -176,9 +176,9 @@ impl Animator {
         let len = model.clips[clip].duration().max(1e-3);
         for _ in 0..24 {
             let posed = mixer
-                .update(model, &self.rig, len / 24.0, &mut frame.locals)
-                .and_then(|()| frame.pose_from_locals(model))
-                .and_then(|()| frame.skin(model, &self.rig, false));
+                .update(&self.rig, len / 24.0, &mut frame.locals)
+                .and_then(|()| frame.pose_from_locals(&self.rig))
+                .and_then(|()| frame.skin(&self.rig, false));
             if posed.is_ok() {
                 let (a, b) = sinew_render::scene::bounds_of_frame(model, &frame);
                 (lo, hi) = (lo.min(a), hi.max(b));

@@ -204,8 +204,8 @@ fn show(renderer: &Renderer, vm: ViewerModel, mode: LoopMode) -> Result<Shown, V
         Some(0)
     };
     let bounds = bounds_over_clip(&vm.model, clip);
-    let anim = layers::Animator::new(&vm.model, mode);
-    let frame = Frame::new(&vm.model);
+    let anim = layers::Animator::new(&vm.model, mode)?;
+    let frame = Frame::new(&anim.rig);
     let mut s = Shown {
         vm,
         gpu,
@@ -302,7 +302,7 @@ impl Running {
             &mut s.frame.locals,
         )?;
         timeline::keep_in_loop(s, &self.controls);
-        s.frame.pose_from_locals(&s.vm.model)?;
+        s.frame.pose_from_locals(&s.anim.rig)?;
         s.frame.skinning = if self.controls.dual_quaternion {
             sinew::Skinning::DualQuaternion
         } else {
@@ -310,7 +310,7 @@ impl Running {
         };
         if !self.controls.morph_by_hand {
             s.frame
-                .morph_weights_from_mixer(&s.vm.model, &s.anim.rig, &s.anim.mixer)?;
+                .morph_weights_from_mixer(&s.anim.rig, &s.anim.mixer)?;
         }
         let c = &mut self.controls;
         c.pose_ms = 0.9 * c.pose_ms + 0.1 * posing.elapsed().as_secs_f32() * 1000.0;

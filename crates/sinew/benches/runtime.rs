@@ -16,19 +16,19 @@ mod book;
 
 fn benches(c: &mut Criterion) {
     let m = demo::build();
-    let rig = sinew::Rig::new(&m);
+    let rig = sinew::Rig::build(&m).unwrap();
     let mut scratch = Scratch::default();
-    let mut inst = Instance::new(&m, &rig, 0, 0.0, 1.0, LoopMode::Loop).unwrap();
+    let mut inst = Instance::new(&rig, 0, 0.0, 1.0, LoopMode::Loop).unwrap();
     c.bench_function("pose/runtime (sample+root+palette)", |b| {
-        b.iter(|| inst.update(&m, &rig, 1.0 / 60.0, &mut scratch).unwrap())
+        b.iter(|| inst.update(&rig, 1.0 / 60.0, &mut scratch).unwrap())
     });
-    let mut frame = Frame::new(&m);
-    let frame_rig = sinew::Rig::new(&m);
+    let frame_rig = sinew::Rig::build(&m).unwrap();
+    let mut frame = Frame::new(&frame_rig);
     let mut t = 0.0f32;
     c.bench_function("pose/frame (sample+root+palettes)", |b| {
         b.iter(|| {
             t = (t + 1.0 / 60.0) % 1.0;
-            frame.pose(&m, &frame_rig, Some(0), t).unwrap()
+            frame.pose(&frame_rig, Some(0), t).unwrap()
         })
     });
     // Sampling one pose: raw keys (cursor, forward) against the compressed clip forward,
@@ -40,7 +40,7 @@ fn benches(c: &mut Criterion) {
     )
     .unwrap();
     let packed = sinew::sample::Animation::from_compressed(walk);
-    let raw = &rig.animations[0];
+    let raw = &rig.animations()[0];
     let mut locals = m.skeleton.rest.clone();
     let mut cursor = rig.cursor();
     for (name, anim, step) in [
@@ -94,9 +94,9 @@ fn benches(c: &mut Criterion) {
                 .unwrap()
         })
     });
-    frame.pose(&m, &frame_rig, Some(0), 0.3).unwrap();
+    frame.pose(&frame_rig, Some(0), 0.3).unwrap();
     c.bench_function("skin/reference full", |b| {
-        b.iter(|| frame.skin(&m, &frame_rig, false).unwrap())
+        b.iter(|| frame.skin(&frame_rig, false).unwrap())
     });
     let n = m.vertex_count();
     let (mut p, mut nn, mut tt) = (
@@ -126,7 +126,7 @@ fn benches(c: &mut Criterion) {
         b.iter(|| dst.copy_from_slice(black_box(&src)))
     });
     // Layers: walk + wave (upper body) + an additive nod, sampling to palettes.
-    let mut layered_rig = sinew::Rig::new(&m);
+    let mut layered_rig = sinew::Rig::build(&m).unwrap();
     let nod = sinew_offline::additive::add_to_rig(
         &mut layered_rig,
         &m,
@@ -134,7 +134,7 @@ fn benches(c: &mut Criterion) {
         sinew_offline::additive::Reference::Start,
     )
     .unwrap();
-    let mut layered = Instance::new(&m, &layered_rig, 0, 0.0, 1.0, LoopMode::Loop).unwrap();
+    let mut layered = Instance::new(&layered_rig, 0, 0.0, 1.0, LoopMode::Loop).unwrap();
     let opts = |weight| sinew::mixer::LayerOptions {
         weight,
         ..Default::default()
@@ -149,13 +149,13 @@ fn benches(c: &mut Criterion) {
         |b| {
             b.iter(|| {
                 layered
-                    .update(&m, &layered_rig, 1.0 / 60.0, &mut scratch)
+                    .update(&layered_rig, 1.0 / 60.0, &mut scratch)
                     .unwrap()
             })
         },
     );
     let f = |n| m.skeleton.find(n).unwrap();
-    inst.update(&m, &rig, 1.0 / 60.0, &mut scratch).unwrap();
+    inst.update(&rig, 1.0 / 60.0, &mut scratch).unwrap();
     let (mut locals, mut mats) = (scratch.locals.clone(), scratch.model.clone());
     let leg = sinew::ik::TwoBoneIk::new(
         f("thigh_l"),
@@ -185,10 +185,10 @@ fn benches(c: &mut Criterion) {
         })
     });
     let mut crowd: Vec<Instance> = (0..1000)
-        .map(|i| Instance::new(&m, &rig, i % 2, 0.001 * i as f32, 1.0, LoopMode::Loop).unwrap())
+        .map(|i| Instance::new(&rig, i % 2, 0.001 * i as f32, 1.0, LoopMode::Loop).unwrap())
         .collect();
     c.bench_function("crowd/1000 instances, one thread", |b| {
-        b.iter(|| update_crowd(&m, &rig, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap())
+        b.iter(|| update_crowd(&rig, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap())
     });
 }
 

@@ -10,14 +10,14 @@ use sinew_offline::additive::{Reference, add_to_rig};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = sinew_offline::demo::build();
-    let mut rig = Rig::new(&model);
+    let mut rig = Rig::build(&model).unwrap();
     let walk = model.find_clip("walk").ok_or("walk")?;
     let wave = model.find_clip("wave").ok_or("wave")?;
     // The wave's deltas from its first frame, built offline, played as an additive layer.
     let wave_delta = add_to_rig(&mut rig, &model, wave, Reference::Start)?;
 
-    let mut mixer = Mixer::new(&model);
-    let mut frame = Frame::new(&model);
+    let mut mixer = Mixer::new(&rig);
+    let mut frame = Frame::new(&rig);
     mixer.play(&rig, walk, LoopMode::Loop)?;
     // Upper body: weight 1 from the spine down, 0 elsewhere.
     let upper = build_mask(&model.skeleton, 0.0, &[("spine", 1.0)])?;
@@ -40,8 +40,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             // Walk → wave over 0.3 s, in phase.
             mixer.cross_fade(&rig, wave, CrossFade::new(0.3).synced())?;
         }
-        mixer.update(&model, &rig, 1.0 / 60.0, &mut frame.locals)?;
-        frame.pose_from_locals(&model)?;
+        mixer.update(&rig, 1.0 / 60.0, &mut frame.locals)?;
+        frame.pose_from_locals(&rig)?;
         if step % 15 == 0 {
             println!(
                 "step {step:2}: {} layers, head rotation {:.3?}, left thigh rotation {:.3?}",

@@ -10,19 +10,12 @@ use sinew::{LoopMode, Rig};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = sinew_offline::demo::build();
-    let rig = Rig::new(&model);
+    let rig = Rig::build(&model).unwrap();
     let clips = model.clips.len();
     let mut crowd = (0..200)
         .map(|i| {
             let speed = 0.8 + 0.002 * i as f32;
-            Instance::new(
-                &model,
-                &rig,
-                i % clips,
-                0.01 * i as f32,
-                speed,
-                LoopMode::Loop,
-            )
+            Instance::new(&rig, i % clips, 0.01 * i as f32, speed, LoopMode::Loop)
         })
         .collect::<Result<Vec<_>, _>>()?;
 
@@ -30,12 +23,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut scratch = Scratch::default();
     let serial = Instant::now();
     for _ in 0..frames {
-        update_crowd(&model, &rig, &mut crowd, 1.0 / 60.0, &mut scratch)?;
+        update_crowd(&rig, &mut crowd, 1.0 / 60.0, &mut scratch)?;
     }
     let serial = serial.elapsed();
     let parallel = Instant::now();
     for _ in 0..frames {
-        update_crowd_parallel(&model, &rig, &mut crowd, 1.0 / 60.0)?;
+        update_crowd_parallel(&rig, &mut crowd, 1.0 / 60.0)?;
     }
     let parallel = parallel.elapsed();
     println!(
@@ -45,7 +38,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         parallel.as_secs_f64() * 1e6 / frames as f64
     );
     // Each instance holds its skinning palettes, ready for upload or CPU skinning.
-    let skin = rig.skins[0].as_ref().ok_or("the demo's mesh is skinned")?;
+    let skin = rig.fast_skins()[0]
+        .as_ref()
+        .ok_or("the demo's mesh is skinned")?;
     let mut vertices = skin.output();
     skin.skin_mesh_order(&crowd[7].palettes[0], &mut vertices)?;
     println!("character 7's first vertex: {:.3?}", vertices.positions[0]);

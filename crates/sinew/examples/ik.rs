@@ -9,7 +9,7 @@ use sinew::{Frame, LoopMode, Mixer, Rig};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = sinew_offline::demo::build();
-    let rig = Rig::new(&model);
+    let rig = Rig::build(&model).unwrap();
     let bone = |name: &str| model.skeleton.find(name).ok_or(format!("no bone {name}"));
     let (shoulder, elbow, hand, head) = (
         bone("upperarm_l")?,
@@ -18,11 +18,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         bone("head")?,
     );
 
-    let mut mixer = Mixer::new(&model);
-    let mut frame = Frame::new(&model);
+    let mut mixer = Mixer::new(&rig);
+    let mut frame = Frame::new(&rig);
     mixer.play(&rig, model.find_clip("walk").ok_or("walk")?, LoopMode::Loop)?;
-    mixer.update(&model, &rig, 0.25, &mut frame.locals)?;
-    frame.pose_from_locals(&model)?;
+    mixer.update(&rig, 0.25, &mut frame.locals)?;
+    frame.pose_from_locals(&rig)?;
 
     // The demo faces -Z with its left side toward -X (M3D's convention). The left hand onto a
     // point in front of the chest (model space, metres), the elbow out and down.
@@ -43,6 +43,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         forward.angle_between(wanted).to_degrees()
     );
     // Palettes (and skinning) from the solved pose.
-    frame.pose_from_locals(&model)?;
+    frame.pose_from_locals(&rig)?;
     Ok(())
 }

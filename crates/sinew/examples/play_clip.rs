@@ -8,12 +8,12 @@ use sinew::{Frame, LoopMode, Mixer, Rig};
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     // The built-in character (a file would come from `sinew_formats::load`).
     let model = sinew_offline::demo::build();
-    let rig = Rig::new(&model);
+    let rig = Rig::build(&model).unwrap();
     let walk = model.find_clip("walk").ok_or("the demo has a walk")?;
 
     // Per character: a mixer (what plays) and a frame (its buffers, allocated once).
-    let mut mixer = Mixer::new(&model);
-    let mut frame = Frame::new(&model);
+    let mut mixer = Mixer::new(&rig);
+    let mut frame = Frame::new(&rig);
     mixer.play(&rig, walk, LoopMode::Loop)?;
 
     let hand = model
@@ -21,9 +21,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .find("hand_l")
         .ok_or("the demo has a left hand")?;
     for step in 0..=60 {
-        mixer.update(&model, &rig, 1.0 / 60.0, &mut frame.locals)?;
-        frame.pose_from_locals(&model)?;
-        frame.skin(&model, &rig, true)?;
+        mixer.update(&rig, 1.0 / 60.0, &mut frame.locals)?;
+        frame.pose_from_locals(&rig)?;
+        frame.skin(&rig, true)?;
         if step % 15 == 0 {
             let p = frame.to_root[hand].w_axis;
             println!(

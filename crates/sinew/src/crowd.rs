@@ -10,7 +10,6 @@ use glam::Mat4;
 
 use crate::error::JobError;
 use crate::mixer::Mixer;
-use crate::model::Model;
 use crate::player::LoopMode;
 use crate::pose::{local_to_model, model_and_palette, skinning_matrices};
 use crate::rig::Rig;
@@ -47,14 +46,13 @@ pub struct Instance {
 impl Instance {
     /// An instance playing animation `clip` of `rig` from clip time `start`, at `speed`.
     pub fn new(
-        model: &Model,
         rig: &Rig,
         clip: usize,
         start: f32,
         speed: f32,
         mode: LoopMode,
     ) -> Result<Self, JobError> {
-        let mut mixer = Mixer::new(model);
+        let mut mixer = Mixer::new(rig);
         let layer = mixer.play(rig, clip, mode)?;
         if let Some(l) = mixer.layer_mut(layer) {
             l.player.speed = speed;
@@ -62,8 +60,8 @@ impl Instance {
         }
         Ok(Self {
             mixer,
-            palettes: model
-                .skins
+            palettes: rig
+                .skins()
                 .iter()
                 .map(|s| vec![Mat4::IDENTITY; s.joints.len()])
                 .collect(),
@@ -73,21 +71,15 @@ impl Instance {
     /// Advances the layers by `dt` and computes the palettes: sample and blend → to-root →
     /// palette. `scratch` receives the local and to-root transforms. Allocates nothing once
     /// `scratch` has been used for this model.
-    pub fn update(
-        &mut self,
-        model: &Model,
-        rig: &Rig,
-        dt: f32,
-        scratch: &mut Scratch,
-    ) -> Result<(), JobError> {
-        scratch.fit(model.skeleton.len());
-        self.mixer.update(model, rig, dt, &mut scratch.locals)?;
+    pub fn update(&mut self, rig: &Rig, dt: f32, scratch: &mut Scratch) -> Result<(), JobError> {
+        scratch.fit(rig.skeleton().len());
+        self.mixer.update(rig, dt, &mut scratch.locals)?;
         // One pass when the only skin's joints are the bones in order (M3D-shaped models).
         if rig.bones_are_joints()
-            && let ([skin], [palette]) = (model.skins.as_slice(), self.palettes.as_mut_slice())
+            && let ([skin], [palette]) = (rig.skins(), self.palettes.as_mut_slice())
         {
             return model_and_palette(
-                &model.skeleton.parents,
+                &rig.skeleton().parents,
                 &scratch.locals,
                 &skin.inverse_binds,
                 &mut scratch.model,
@@ -95,12 +87,12 @@ impl Instance {
             );
         }
         local_to_model(
-            &model.skeleton.parents,
+            &rig.skeleton().parents,
             &scratch.locals,
             Mat4::IDENTITY,
             &mut scratch.model,
         )?;
-        for (skin, palette) in model.skins.iter().zip(&mut self.palettes) {
+        for (skin, palette) in rig.skins().iter().zip(&mut self.palettes) {
             skinning_matrices(&scratch.model, &skin.joints, &skin.inverse_binds, palette)?;
         }
         Ok(())
@@ -109,7 +101,6 @@ impl Instance {
 
 /// Poses every instance for one frame on the calling thread.
 pub fn update_crowd(
-    model: &Model,
     rig: &Rig,
     instances: &mut [Instance],
     dt: f32,
@@ -117,7 +108,7 @@ pub fn update_crowd(
 ) -> Result<(), JobError> {
     instances
         .iter_mut()
-        .try_for_each(|i| i.update(model, rig, dt, scratch))
+        .try_for_each(|i| i.update(rig, dt, scratch))
 }
 
 thread_local! {
@@ -128,7 +119,6 @@ thread_local! {
 /// keeps its own [`Scratch`]).
 #[cfg(feature = "rayon")]
 pub fn update_crowd_parallel(
-    model: &Model,
     rig: &Rig,
     instances: &mut [Instance],
     dt: f32,
@@ -137,9 +127,7 @@ pub fn update_crowd_parallel(
     instances.par_chunks_mut(64).try_for_each(|chunk| {
         SCRATCH.with(|s| {
             let mut s = s.borrow_mut();
-            chunk
-                .iter_mut()
-                .try_for_each(|i| i.update(model, rig, dt, &mut s))
+            chunk.iter_mut().try_for_each(|i| i.update(rig, dt, &mut s))
         })
     })
 }

@@ -26,6 +26,12 @@ pub enum JobError {
         /// The length of what it indexes.
         len: usize,
     },
+    /// A handle (mixer, frame, crowd instance) was made for another rig than the one given.
+    #[error("{what} was made for another rig")]
+    WrongRig {
+        /// Which handle.
+        what: &'static str,
+    },
     /// A numeric parameter is out of its range (not finite, or outside what the job takes).
     #[error("{what}: got {value}")]
     Value {

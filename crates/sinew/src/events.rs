@@ -7,7 +7,7 @@ use crate::player::{LoopMode, Player, Step};
 /// What happened during an update.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum EventKind {
-    /// Playback passed marker `i` of the animation (`rig.animations[a].markers[i]`).
+    /// Playback passed marker `i` of the animation (`rig.animations()[a].markers[i]`).
     Marker(usize),
     /// The player wrapped around (loop, reset) or bounced (ping-pong).
     Looped,

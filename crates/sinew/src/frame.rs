@@ -6,10 +6,9 @@ use glam::Mat4;
 
 use crate::deform::{DeformScratch, Skinning};
 use crate::error::JobError;
-use crate::model::Model;
 use crate::morph::{MorphChannel, any_active, default_weights, morph_mesh, sample_weights};
 use crate::pose::{local_to_model, skinning_matrices};
-use crate::rig::Rig;
+use crate::rig::{Rig, RigId};
 use crate::sample::Cursor;
 use crate::skin::SkinnedVertices;
 use crate::transform::Transform;
@@ -36,45 +35,47 @@ pub struct Frame {
     pub skinning: Skinning,
     /// Scratch of the deformation job, per mesh.
     scratch: Vec<DeformScratch>,
+    /// The rig these buffers are sized for.
+    rig: RigId,
 }
 
 impl Frame {
-    /// Buffers sized for `model`.
-    pub fn new(model: &Model) -> Self {
+    /// Buffers sized for `rig`'s characters (it refuses any other rig).
+    pub fn new(rig: &Rig) -> Self {
         let mut f = Self::default();
-        f.size_for(model, true);
+        f.size_for(rig, true);
         f
     }
 
-    fn size_for(&mut self, model: &Model, vertices: bool) {
-        let bones = model.skeleton.len();
+    fn size_for(&mut self, rig: &Rig, vertices: bool) {
+        let bones = rig.skeleton().len();
         *self = Self {
-            locals: model.skeleton.rest.clone(),
+            locals: rig.skeleton().rest.clone(),
             to_root: vec![Mat4::IDENTITY; bones],
-            palettes: model
-                .skins
+            palettes: rig
+                .skins()
                 .iter()
                 .map(|s| vec![Mat4::IDENTITY; s.joints.len()])
                 .collect(),
             skinned: if vertices {
-                model.meshes.iter().map(SkinnedVertices::for_mesh).collect()
+                rig.meshes().iter().map(SkinnedVertices::for_mesh).collect()
             } else {
                 Vec::new()
             },
-            mesh_palettes: model
-                .meshes
+            mesh_palettes: rig
+                .meshes()
                 .iter()
                 .map(|m| match (m.node, m.skin) {
                     (Some(_), Some(s)) if vertices => {
-                        vec![Mat4::IDENTITY; model.skins[s].joints.len()]
+                        vec![Mat4::IDENTITY; rig.skins()[s].joints.len()]
                     }
                     _ => Vec::new(),
                 })
                 .collect(),
             // An animation has at most one time line per channel: room for any clip.
             cursor: Cursor::with_lines(3 * bones),
-            morph_weights: model
-                .meshes
+            morph_weights: rig
+                .meshes()
                 .iter()
                 .map(|m| {
                     let mut w = vec![0.0; m.morph_targets.len()];
@@ -84,80 +85,75 @@ impl Frame {
                 .collect(),
             skinning: Skinning::Linear,
             scratch: if vertices {
-                vec![DeformScratch::default(); model.meshes.len()]
+                vec![DeformScratch::default(); rig.meshes().len()]
             } else {
                 Vec::new()
             },
+            rig: rig.id(),
         };
     }
 
     /// The model-space (to-root) matrix of the bone named `name` in the last pose (column
     /// vectors, bone space to model space), or `None` where `model` has no such bone. Its
-    /// translation is the joint's position: `frame.bone_model(&model, "hand_l")?.w_axis`.
-    pub fn bone_model(&self, model: &Model, name: &str) -> Option<Mat4> {
-        model
-            .skeleton
+    /// translation is the joint's position: `frame.bone_model(&rig, "hand_l")?.w_axis`.
+    pub fn bone_model(&self, rig: &Rig, name: &str) -> Option<Mat4> {
+        rig.skeleton()
             .find(name)
             .and_then(|b| self.to_root.get(b).copied())
     }
 
     /// Buffers for posing `model` without the skinned-vertex outputs (for instances the GPU
     /// skins): [`Frame::skin`] refuses such a frame.
-    pub fn posing_only(model: &Model) -> Self {
+    pub fn posing_only(rig: &Rig) -> Self {
         let mut f = Self {
             skinned: Vec::new(),
             ..Self::default()
         };
-        f.size_for(model, false);
+        f.size_for(rig, false);
         f
     }
 
     /// Samples animation `clip` of `rig` at `t` (or the rest pose for `None`) and computes the
     /// to-root matrices and every skin's palette. Allocates nothing after the first call.
-    pub fn pose(
-        &mut self,
-        model: &Model,
-        rig: &Rig,
-        clip: Option<usize>,
-        t: f32,
-    ) -> Result<(), JobError> {
+    pub fn pose(&mut self, rig: &Rig, clip: Option<usize>, t: f32) -> Result<(), JobError> {
+        rig.check_handle("Frame", self.rig)?;
         match clip {
             Some(c) => {
                 let anim = rig.animation(c)?;
                 if self.cursor.lines() < rig.time_lines() {
                     self.cursor = rig.cursor();
                 }
-                let rest = if rig.additive[c] {
-                    &rig.identity
+                let rest = if rig.is_additive(c) {
+                    rig.identity()
                 } else {
-                    &model.skeleton.rest
+                    &rig.skeleton().rest
                 };
                 anim.sample(&mut self.cursor, rest, t, &mut self.locals)?;
-                let channels = rig.morph.get(c).map_or(&[][..], Vec::as_slice);
-                self.sample_morph_weights(model, channels, t)?;
+                let channels = rig.morph_channels(c);
+                self.sample_morph_weights(rig, channels, t)?;
             }
             None => {
-                self.locals.copy_from_slice(&model.skeleton.rest);
-                self.sample_morph_weights(model, &[], 0.0)?;
+                self.locals.copy_from_slice(&rig.skeleton().rest);
+                self.sample_morph_weights(rig, &[], 0.0)?;
             }
         }
-        self.pose_from_locals(model)
+        self.pose_from_locals(rig)
     }
 
     /// Sets [`Frame::morph_weights`] from the weight channels of a clip at `t` (each mesh's
     /// defaults where no channel drives its node). Allocates nothing.
     pub fn sample_morph_weights(
         &mut self,
-        model: &Model,
+        rig: &Rig,
         channels: &[MorphChannel],
         t: f32,
     ) -> Result<(), JobError> {
         crate::error::check_len(
             "Frame morph weights",
-            model.meshes.len(),
+            rig.meshes().len(),
             self.morph_weights.len(),
         )?;
-        for (mesh, w) in model.meshes.iter().zip(&mut self.morph_weights) {
+        for (mesh, w) in rig.meshes().iter().zip(&mut self.morph_weights) {
             if !w.is_empty() {
                 sample_weights(mesh, channels, t, w)?;
             }
@@ -171,16 +167,15 @@ impl Frame {
     /// nothing.
     pub fn morph_weights_from_mixer(
         &mut self,
-        model: &Model,
         rig: &Rig,
         mixer: &crate::Mixer,
     ) -> Result<(), JobError> {
         crate::error::check_len(
             "Frame morph weights",
-            model.meshes.len(),
+            rig.meshes().len(),
             self.morph_weights.len(),
         )?;
-        for (mesh, out) in model.meshes.iter().zip(&mut self.morph_weights) {
+        for (mesh, out) in rig.meshes().iter().zip(&mut self.morph_weights) {
             let n = out.len();
             if n == 0 {
                 continue;
@@ -193,10 +188,7 @@ impl Frame {
                 .iter()
                 .filter(|l| !l.is_additive() && l.weight > 0.0)
             {
-                let channels = rig
-                    .morph
-                    .get(l.player.clip())
-                    .map_or(&[][..], Vec::as_slice);
+                let channels = rig.morph_channels(l.player.clip());
                 sample_weights(mesh, channels, l.player.time(), &mut tmp[..n])?;
                 for (o, t) in out.iter_mut().zip(&tmp[..n]) {
                     *o += l.weight * t;
@@ -214,14 +206,15 @@ impl Frame {
 
     /// Computes the to-root matrices and every skin's palette from [`Frame::locals`] as they
     /// are (after a blend written into them, say). Allocates nothing.
-    pub fn pose_from_locals(&mut self, model: &Model) -> Result<(), JobError> {
+    pub fn pose_from_locals(&mut self, rig: &Rig) -> Result<(), JobError> {
+        rig.check_handle("Frame", self.rig)?;
         local_to_model(
-            &model.skeleton.parents,
+            &rig.skeleton().parents,
             &self.locals,
             Mat4::IDENTITY,
             &mut self.to_root,
         )?;
-        for (skin, palette) in model.skins.iter().zip(&mut self.palettes) {
+        for (skin, palette) in rig.skins().iter().zip(&mut self.palettes) {
             skinning_matrices(&self.to_root, &skin.joints, &skin.inverse_binds, palette)?;
         }
         Ok(())
@@ -230,29 +223,30 @@ impl Frame {
     /// Skins every mesh with its skin's palette (rigid meshes are copied), into model space,
     /// or into the mesh node's space for meshes placed at a node, in each mesh's own vertex
     /// order. With `normalize`, normals and tangents are renormalised. Allocates nothing.
-    pub fn skin(&mut self, model: &Model, rig: &Rig, normalize: bool) -> Result<(), JobError> {
+    pub fn skin(&mut self, rig: &Rig, normalize: bool) -> Result<(), JobError> {
+        rig.check_handle("Frame", self.rig)?;
         crate::error::check_len(
             "Frame::skin rig meshes",
-            model.meshes.len(),
-            rig.skins.len(),
+            rig.meshes().len(),
+            rig.fast_skins().len(),
         )?;
         crate::error::check_len(
             "Frame::skin outputs (a Frame::posing_only frame has none)",
-            model.meshes.len(),
+            rig.meshes().len(),
             self.skinned.len(),
         )?;
         crate::error::check_len(
             "Frame::skin morph weights",
-            model.meshes.len(),
+            rig.meshes().len(),
             self.morph_weights.len(),
         )?;
         let method = self.skinning;
-        for (((((mesh, out), local), fast), weights), scratch) in model
-            .meshes
+        for (((((mesh, out), local), fast), weights), scratch) in rig
+            .meshes()
             .iter()
             .zip(&mut self.skinned)
             .zip(&mut self.mesh_palettes)
-            .zip(&rig.skins)
+            .zip(rig.fast_skins())
             .zip(&self.morph_weights)
             .zip(&mut self.scratch)
         {
@@ -306,13 +300,12 @@ impl Frame {
     /// [`Frame::pose`] then [`Frame::skin`].
     pub fn evaluate(
         &mut self,
-        model: &Model,
         rig: &Rig,
         clip: Option<usize>,
         t: f32,
         normalize: bool,
     ) -> Result<(), JobError> {
-        self.pose(model, rig, clip, t)?;
-        self.skin(model, rig, normalize)
+        self.pose(rig, clip, t)?;
+        self.skin(rig, normalize)
     }
 }

@@ -35,19 +35,19 @@
 //! use sinew_offline::demo;
 //!
 //! let model = demo::build();
-//! let rig = Rig::new(&model);
-//! let mut mixer = Mixer::new(&model);
-//! let mut frame = Frame::new(&model);
+//! let rig = Rig::build(&model)?;
+//! let mut mixer = Mixer::new(&rig);
+//! let mut frame = Frame::new(&rig);
 //! mixer.play(&rig, model.find_clip("walk").unwrap(), LoopMode::Loop)?;
 //! for _ in 0..60 {
 //!     // Per frame: advance and blend the layers, then to-root, palettes and skinning.
-//!     mixer.update(&model, &rig, 1.0 / 60.0, &mut frame.locals)?;
-//!     frame.pose_from_locals(&model)?;
-//!     frame.skin(&model, &rig, true)?;
+//!     mixer.update(&rig, 1.0 / 60.0, &mut frame.locals)?;
+//!     frame.pose_from_locals(&rig)?;
+//!     frame.skin(&rig, true)?;
 //! }
 //! // Skinned vertices, in the mesh's own order (its index buffer draws them as is).
 //! assert_eq!(frame.skinned[0].positions.len(), model.meshes[0].vertex_count());
-//! # Ok::<(), sinew::JobError>(())
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
 //! # Cross-fade, layer and aim
@@ -59,10 +59,10 @@
 //! use sinew_offline::demo;
 //!
 //! let model = demo::build();
-//! let rig = Rig::new(&model);
+//! let rig = Rig::build(&model)?;
 //! let (walk, wave) = (model.find_clip("walk").unwrap(), model.find_clip("wave").unwrap());
-//! let mut mixer = Mixer::new(&model);
-//! let mut frame = Frame::new(&model);
+//! let mut mixer = Mixer::new(&rig);
+//! let mut frame = Frame::new(&rig);
 //! mixer.play(&rig, walk, LoopMode::Loop)?;
 //! // Walk → wave (your run) over 0.3 s, keeping the phase of the feet.
 //! mixer.cross_fade(&rig, wave, CrossFade::new(0.3).synced())?;
@@ -73,13 +73,13 @@
 //! let head = model.skeleton.find("head").unwrap();
 //! let look = AimIk::new(head, glam::Vec3::Z, glam::Vec3::Y, glam::Vec3::Y, glam::vec3(1.0, 1.6, 2.0));
 //! for _ in 0..30 {
-//!     mixer.update(&model, &rig, 1.0 / 60.0, &mut frame.locals)?;
-//!     frame.pose_from_locals(&model)?;
+//!     mixer.update(&rig, 1.0 / 60.0, &mut frame.locals)?;
+//!     frame.pose_from_locals(&rig)?;
 //!     aim(&model.skeleton.parents, &look, &mut frame.locals, &mut frame.to_root)?;
-//!     frame.pose_from_locals(&model)?;
+//!     frame.pose_from_locals(&rig)?;
 //! }
 //! assert_eq!(mixer.layers().len(), 2); // the walk faded out
-//! # Ok::<(), sinew::JobError>(())
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
 //! # Compress the clips and play them compressed
@@ -100,12 +100,12 @@
 //! }
 //! // The same players, mixer and frame, sampling the compressed blocks.
 //! let rig = Rig::with_compressed(&model, clips)?;
-//! let mut mixer = Mixer::new(&model);
-//! let mut frame = Frame::new(&model);
+//! let mut mixer = Mixer::new(&rig);
+//! let mut frame = Frame::new(&rig);
 //! mixer.play(&rig, 0, LoopMode::Loop)?;
-//! mixer.update(&model, &rig, 1.0 / 60.0, &mut frame.locals)?;
-//! frame.pose_from_locals(&model)?;
-//! # Ok::<(), sinew::JobError>(())
+//! mixer.update(&rig, 1.0 / 60.0, &mut frame.locals)?;
+//! frame.pose_from_locals(&rig)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
 //! # Skin 100 characters per frame
@@ -115,20 +115,20 @@
 //! use sinew_offline::demo;
 //!
 //! let model = demo::build();
-//! let rig = Rig::new(&model);
+//! let rig = Rig::build(&model)?;
 //! let mut crowd = (0..100)
-//!     .map(|i| Instance::new(&model, &rig, i % 2, 0.01 * i as f32, 1.0, LoopMode::Loop))
+//!     .map(|i| Instance::new(&rig, i % 2, 0.01 * i as f32, 1.0, LoopMode::Loop))
 //!     .collect::<Result<Vec<_>, _>>()?;
-//! let skin = rig.skins[0].as_ref().unwrap();
+//! let skin = rig.fast_skin(0).unwrap();
 //! let mut vertices: Vec<_> = (0..crowd.len()).map(|_| skin.output()).collect();
 //! // One frame: every palette (`update_crowd_parallel` does it on rayon's pool with the
 //! // `rayon` feature), then every character's vertices.
 //! let mut scratch = Scratch::default();
-//! update_crowd(&model, &rig, &mut crowd, 1.0 / 60.0, &mut scratch)?;
+//! update_crowd(&rig, &mut crowd, 1.0 / 60.0, &mut scratch)?;
 //! for (instance, out) in crowd.iter().zip(&mut vertices) {
 //!     skin.skin_mesh_order(&instance.palettes[0], out)?;
 //! }
-//! # Ok::<(), sinew::JobError>(())
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 #![warn(missing_docs)]
@@ -168,7 +168,7 @@ pub use mesh::{Mesh, MeshError, Shared, Subset};
 pub use mixer::Mixer;
 pub use model::{Asset, Handedness, Image, Material, Model, ModelError, Skin, SkinError};
 pub use player::{LoopMode, Player, Step};
-pub use rig::Rig;
+pub use rig::{Rig, RigError, RigId};
 pub use skeleton::{Skeleton, SkeletonError};
 pub use transform::Transform;
 

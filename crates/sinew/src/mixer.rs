@@ -8,17 +8,17 @@
 //! use sinew_offline::demo;
 //!
 //! let model = demo::build();
-//! let rig = Rig::new(&model);
-//! let mut mixer = Mixer::new(&model);
+//! let rig = Rig::build(&model).unwrap();
+//! let mut mixer = Mixer::new(&rig);
 //! let walk = model.find_clip("walk").unwrap();
 //! let wave = model.find_clip("wave").unwrap();
 //! mixer.play(&rig, walk, LoopMode::Loop).unwrap();
 //! let mut locals = model.skeleton.rest.clone();
-//! mixer.update(&model, &rig, 1.0 / 60.0, &mut locals).unwrap();
+//! mixer.update(&rig, 1.0 / 60.0, &mut locals).unwrap();
 //! // Fade to the wave over a quarter second, keeping the phase.
 //! mixer.cross_fade(&rig, wave, CrossFade::new(0.25).synced()).unwrap();
 //! for _ in 0..30 {
-//!     mixer.update(&model, &rig, 1.0 / 60.0, &mut locals).unwrap();
+//!     mixer.update(&rig, 1.0 / 60.0, &mut locals).unwrap();
 //! }
 //! assert_eq!(mixer.layers().len(), 1); // the walk faded out and was removed
 //! ```
@@ -33,9 +33,8 @@ use crate::events::wraps;
 pub use crate::events::{Event, EventKind, marker_passes};
 use crate::fade::Fade;
 pub use crate::fade::{CrossFade, Ramp};
-use crate::model::Model;
 use crate::player::{LoopMode, Player, Step};
-use crate::rig::Rig;
+use crate::rig::{Rig, RigId};
 use crate::root_motion::{Motion, RootMotion};
 use crate::sample::Cursor;
 use crate::transform::Transform;
@@ -140,11 +139,13 @@ pub struct Mixer {
     events: Vec<Event>,
     dropped: usize,
     bones: usize,
+    rig: RigId,
 }
 
 impl Mixer {
-    /// An empty stack for `model` (it poses the rest pose until a layer is added).
-    pub fn new(model: &Model) -> Self {
+    /// An empty stack for `rig`'s characters (it poses the rest pose until a layer is
+    /// added); it refuses any other rig.
+    pub fn new(rig: &Rig) -> Self {
         Self {
             layers: Vec::with_capacity(2),
             spare: Vec::new(),
@@ -154,7 +155,8 @@ impl Mixer {
             motion: Motion::IDENTITY,
             events: Vec::with_capacity(EVENTS_RESERVED),
             dropped: 0,
-            bones: model.skeleton.len(),
+            bones: rig.bone_count(),
+            rig: rig.id(),
         }
     }
 
@@ -204,6 +206,7 @@ impl Mixer {
         animation: usize,
         options: LayerOptions,
     ) -> Result<usize, JobError> {
+        rig.check_handle("Mixer", self.rig)?;
         if self.layers.len() >= MAX_LAYERS {
             return Err(JobError::Index {
                 what: "mixer layer (too many)",
@@ -220,7 +223,7 @@ impl Mixer {
         if let Some(m) = &options.mask {
             check_len("layer mask", self.bones, m.len())?;
         }
-        let mut player = Player::new(&rig.animations, animation, options.mode)?;
+        let mut player = Player::new(rig.animations(), animation, options.mode)?;
         player.speed = options.speed;
         let mut layer = match self.spare.pop() {
             Some(l) if l.cursor_fits(rig) => l,
@@ -240,7 +243,7 @@ impl Mixer {
         layer.weight = options.weight;
         layer.mask = options.mask;
         layer.sync = options.sync;
-        layer.additive = rig.additive.get(animation).copied().unwrap_or(false);
+        layer.additive = rig.is_additive(animation);
         layer.fade = None;
         layer.step = Step::default();
         self.layers.push(layer);
@@ -271,6 +274,7 @@ impl Mixer {
         index: usize,
         animation: usize,
     ) -> Result<(), JobError> {
+        rig.check_handle("Mixer", self.rig)?;
         let layers = self.layers.len();
         let l = self.layers.get_mut(index).ok_or(JobError::Index {
             what: "mixer layer",
@@ -278,15 +282,16 @@ impl Mixer {
             len: layers,
         })?;
         let x = l.player.normalized_time();
-        l.player.set_clip(&rig.animations, animation)?;
+        l.player.set_clip(rig.animations(), animation)?;
         let p = &mut l.player;
         p.seek(p.start() + x * (p.end() - p.start()));
-        l.additive = rig.additive.get(animation).copied().unwrap_or(false);
+        l.additive = rig.is_additive(animation);
         Ok(())
     }
 
     /// Replaces every layer with one playing `animation` at weight 1.
     pub fn play(&mut self, rig: &Rig, animation: usize, mode: LoopMode) -> Result<usize, JobError> {
+        rig.check_handle("Mixer", self.rig)?;
         rig.animation(animation)?;
         while !self.layers.is_empty() {
             self.remove_layer(self.layers.len() - 1);
@@ -311,6 +316,7 @@ impl Mixer {
         animation: usize,
         fade: CrossFade,
     ) -> Result<usize, JobError> {
+        rig.check_handle("Mixer", self.rig)?;
         if !(fade.duration.is_finite() && fade.duration >= 0.0) {
             return Err(JobError::Value {
                 what: "cross-fade duration (must be finite and >= 0)",
@@ -411,19 +417,9 @@ impl Mixer {
     /// Advances every layer by `dt` seconds (wall clock), samples them, extracts root motion
     /// and blends normal then additive layers into `out` (local transforms, one per bone).
     /// Allocates nothing.
-    pub fn update(
-        &mut self,
-        model: &Model,
-        rig: &Rig,
-        dt: f32,
-        out: &mut [Transform],
-    ) -> Result<(), JobError> {
+    pub fn update(&mut self, rig: &Rig, dt: f32, out: &mut [Transform]) -> Result<(), JobError> {
+        rig.check_handle("Mixer", self.rig)?;
         check_len("Mixer::update output", self.bones, out.len())?;
-        check_len(
-            "Mixer::update model bones",
-            self.bones,
-            model.skeleton.len(),
-        )?;
         if let Some(rm) = &self.root_motion
             && rm.bone >= self.bones
         {
@@ -449,7 +445,7 @@ impl Mixer {
             sl += l.weight as f64 * l.player.duration();
         }
         let sync_len = if sw > 0.0 { sl / sw } else { 0.0 };
-        let rest = &model.skeleton.rest;
+        let rest = &rig.skeleton().rest;
         // One full-weight, unmasked normal layer: sampled straight into `out`, exactly.
         let direct = matches!(self.layers.as_slice(), [l] if !l.additive && l.mask.is_none()
             && l.weight >= self.threshold);
@@ -494,7 +490,7 @@ impl Mixer {
             if !was_finished && l.player.is_finished() {
                 push(&mut self.events, &mut self.dropped, EventKind::Finished, 1);
             }
-            let base = if l.additive { &rig.identity } else { rest };
+            let base = if l.additive { rig.identity() } else { rest };
             let root_weight = self
                 .root_motion
                 .as_ref()

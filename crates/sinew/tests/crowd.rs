@@ -9,13 +9,12 @@ use sinew_reference::chain as reference;
 #[test]
 fn crowd_instances_match_the_reference_and_threads_agree() {
     let m = demo::build();
-    let rig = sinew::Rig::new(&m);
+    let rig = sinew::Rig::build(&m).unwrap();
     let make = || -> Vec<Instance> {
         (0..300)
             .map(|i| {
                 let mode = [LoopMode::Loop, LoopMode::PingPong, LoopMode::Clamp][i % 3];
                 Instance::new(
-                    &m,
                     &rig,
                     i % 2,
                     i as f32 * 0.013,
@@ -29,8 +28,8 @@ fn crowd_instances_match_the_reference_and_threads_agree() {
     let (mut serial, mut parallel) = (make(), make());
     let mut scratch = Scratch::default();
     for _ in 0..30 {
-        update_crowd(&m, &rig, &mut serial, 1.0 / 60.0, &mut scratch).unwrap();
-        update_crowd_parallel(&m, &rig, &mut parallel, 1.0 / 60.0).unwrap();
+        update_crowd(&rig, &mut serial, 1.0 / 60.0, &mut scratch).unwrap();
+        update_crowd_parallel(&rig, &mut parallel, 1.0 / 60.0).unwrap();
     }
     for (i, (s, p)) in serial.iter().zip(&parallel).enumerate() {
         assert_eq!(s.palettes, p.palettes, "instance {i}");
@@ -45,12 +44,12 @@ fn crowd_instances_match_the_reference_and_threads_agree() {
 #[test]
 fn layered_crowds_with_fades_and_root_motion_agree_across_threads() {
     let m = demo::build();
-    let rig = sinew::Rig::new(&m);
+    let rig = sinew::Rig::build(&m).unwrap();
     let make = || -> Vec<Instance> {
         (0..200)
             .map(|i| {
                 let mut inst =
-                    Instance::new(&m, &rig, i % 2, i as f32 * 0.01, 1.0, LoopMode::Loop).unwrap();
+                    Instance::new(&rig, i % 2, i as f32 * 0.01, 1.0, LoopMode::Loop).unwrap();
                 inst.mixer.root_motion = Some(sinew::root_motion::RootMotion::new(0));
                 inst
             })
@@ -66,8 +65,8 @@ fn layered_crowds_with_fades_and_root_motion_agree_across_threads() {
                 inst.mixer.cross_fade(&rig, to, fade).unwrap();
             }
         }
-        update_crowd(&m, &rig, &mut serial, 1.0 / 60.0, &mut scratch).unwrap();
-        update_crowd_parallel(&m, &rig, &mut parallel, 1.0 / 60.0).unwrap();
+        update_crowd(&rig, &mut serial, 1.0 / 60.0, &mut scratch).unwrap();
+        update_crowd_parallel(&rig, &mut parallel, 1.0 / 60.0).unwrap();
         if frame == 20 {
             // Mid-fade every instance blends two layers.
             assert!(serial.iter().all(|s| s.mixer.layers().len() == 2));

@@ -377,9 +377,9 @@ fn morphs_on_the_runtime_path_equal_the_reference() {
             tangents: sparse(k, 0.1),
         })
         .collect();
-    let rig = sinew::Rig::new(&model);
-    let mut frame = sinew::Frame::new(&model);
-    frame.pose(&model, &rig, Some(0), 0.4).unwrap();
+    let rig = sinew::Rig::build(&model).unwrap();
+    let mut frame = sinew::Frame::new(&rig);
+    frame.pose(&rig, Some(0), 0.4).unwrap();
     let palette = frame.palettes[0].clone();
     let mesh = &model.meshes[0];
     for weights in [
@@ -418,7 +418,7 @@ fn morphs_on_the_runtime_path_equal_the_reference() {
     }
     // Through the frame: weights set on the frame reach the skinned vertices.
     frame.morph_weights[0] = vec![1.0, 0.0, 0.0, 0.0];
-    frame.skin(&model, &rig, false).unwrap();
+    frame.skin(&rig, false).unwrap();
     let moved = frame.skinned[0]
         .positions
         .iter()
@@ -482,23 +482,23 @@ fn morph_clip_model() -> sinew::Model {
 #[test]
 fn a_mixer_blends_morph_weights_by_layer_weight() {
     let m = morph_clip_model();
-    let rig = sinew::Rig::new(&m);
-    let mut frame = sinew::Frame::new(&m);
+    let rig = sinew::Rig::build(&m).unwrap();
+    let mut frame = sinew::Frame::new(&rig);
     // One layer: the clip's own weights, as Frame::pose samples them.
-    let mut mixer = sinew::Mixer::new(&m);
+    let mut mixer = sinew::Mixer::new(&rig);
     mixer.play(&rig, 0, sinew::LoopMode::Clamp).unwrap();
-    mixer.update(&m, &rig, 0.5, &mut frame.locals).unwrap();
-    frame.morph_weights_from_mixer(&m, &rig, &mixer).unwrap();
+    mixer.update(&rig, 0.5, &mut frame.locals).unwrap();
+    frame.morph_weights_from_mixer(&rig, &mixer).unwrap();
     assert_eq!(frame.morph_weights[0], vec![0.5, 0.25]);
-    let mut posed = sinew::Frame::new(&m);
-    posed.pose(&m, &rig, Some(0), 0.5).unwrap();
+    let mut posed = sinew::Frame::new(&rig);
+    posed.pose(&rig, Some(0), 0.5).unwrap();
     assert_eq!(posed.morph_weights, frame.morph_weights);
     // Half-way through a cross-fade to a clip without channels: halfway to the defaults.
     mixer
         .cross_fade(&rig, 1, sinew::fade::CrossFade::new(1.0).linear())
         .unwrap();
-    mixer.update(&m, &rig, 0.5, &mut frame.locals).unwrap();
-    frame.morph_weights_from_mixer(&m, &rig, &mixer).unwrap();
+    mixer.update(&rig, 0.5, &mut frame.locals).unwrap();
+    frame.morph_weights_from_mixer(&rig, &mixer).unwrap();
     let l = mixer.layers();
     let (w0, w1) = (l[0].weight, l[1].weight);
     let t = l[0].player.time();
@@ -512,8 +512,8 @@ fn a_mixer_blends_morph_weights_by_layer_weight() {
     }
     assert!(w0 > 0.0 && w1 > 0.0);
     // The morphed quad through Frame::skin: the rigid path applies the weights.
-    frame.pose_from_locals(&m).unwrap();
-    frame.skin(&m, &rig, false).unwrap();
+    frame.pose_from_locals(&rig).unwrap();
+    frame.skin(&rig, false).unwrap();
     let w = &frame.morph_weights[0];
     assert!((frame.skinned[0].positions[0] - Vec3::new(w[1], 0.0, w[0])).length() < 1e-6);
 }

@@ -68,13 +68,13 @@ fn demo_is_a_standing_figure_wound_like_the_soldier() {
 #[test]
 fn demo_clips_move_the_mesh_and_stay_finite() {
     let m = demo::build();
-    let mut f = Frame::new(&m);
-    let f_rig = sinew::Rig::new(&m);
+    let f_rig = sinew::Rig::build(&m).unwrap();
+    let mut f = Frame::new(&f_rig);
     for (c, clip) in m.clips.iter().enumerate() {
         let mut previous: Option<Vec<Vec3>> = None;
         for i in 0..8 {
             let t = clip.start_time() + clip.duration() * (i as f32 + 0.37) / 8.0;
-            f.evaluate(&m, &f_rig, Some(c), t, true).unwrap();
+            f.evaluate(&f_rig, Some(c), t, true).unwrap();
             let p = f.skinned[0].positions.clone();
             assert!(p.iter().all(|v| v.is_finite()));
             if let Some(q) = previous {
@@ -92,11 +92,10 @@ fn demo_clips_move_the_mesh_and_stay_finite() {
             previous = Some(p);
         }
         // Looping clips start and end in the same pose.
-        f.evaluate(&m, &f_rig, Some(c), clip.start_time(), false)
+        f.evaluate(&f_rig, Some(c), clip.start_time(), false)
             .unwrap();
         let a = f.skinned[0].positions.clone();
-        f.evaluate(&m, &f_rig, Some(c), clip.end_time(), false)
-            .unwrap();
+        f.evaluate(&f_rig, Some(c), clip.end_time(), false).unwrap();
         let d = a
             .iter()
             .zip(&f.skinned[0].positions)
@@ -105,7 +104,7 @@ fn demo_clips_move_the_mesh_and_stay_finite() {
         assert!(d < 1e-4, "{} does not loop: {d}", clip.name);
     }
     // Rest pose: skinning matrices are the identity, vertices stay in the bind pose.
-    f.evaluate(&m, &f_rig, None, 0.0, false).unwrap();
+    f.evaluate(&f_rig, None, 0.0, false).unwrap();
     let d = f.skinned[0]
         .positions
         .iter()
@@ -120,20 +119,20 @@ fn bone_model_gives_a_bone_by_name_in_model_space() {
     // At rest, the demo's joints sit where its table places them (authored facing +Z and
     // turned 180° about +Y to face −Z, as M3D characters do: x and z negated).
     let m = sinew_offline::demo::build();
-    let rig = sinew::Rig::new(&m);
-    let mut f = sinew::Frame::new(&m);
-    f.pose(&m, &rig, None, 0.0).unwrap();
+    let rig = sinew::Rig::build(&m).unwrap();
+    let mut f = sinew::Frame::new(&rig);
+    f.pose(&rig, None, 0.0).unwrap();
     for (name, at) in [
         ("hips", glam::Vec3::new(0.0, 1.0, 0.0)),
         ("hand_l", glam::Vec3::new(-0.45, 0.97, -0.02)),
         ("toe_r", glam::Vec3::new(0.1, 0.03, -0.13)),
     ] {
-        let p = f.bone_model(&m, name).unwrap().w_axis.truncate();
+        let p = f.bone_model(&rig, name).unwrap().w_axis.truncate();
         assert!((p - at).length() < 1e-5, "{name}: {p} vs {at}");
     }
-    assert_eq!(f.bone_model(&m, "tail"), None);
+    assert_eq!(f.bone_model(&rig, "tail"), None);
     // Posed, it is the frame's to-root matrix of that bone.
-    f.pose(&m, &rig, Some(0), 0.3).unwrap();
+    f.pose(&rig, Some(0), 0.3).unwrap();
     let b = m.skeleton.find("forearm_r").unwrap();
-    assert_eq!(f.bone_model(&m, "forearm_r"), Some(f.to_root[b]));
+    assert_eq!(f.bone_model(&rig, "forearm_r"), Some(f.to_root[b]));
 }

@@ -114,9 +114,9 @@ fn the_simd_kernel_runs_where_the_cpu_has_it() {
 fn a_start_that_would_wrap_is_an_error() {
     let m = demo::build();
     let fast = FastSkin::new(&m.meshes[0]);
-    let mut frame = Frame::new(&m);
-    let frame_rig = sinew::Rig::new(&m);
-    frame.evaluate(&m, &frame_rig, Some(0), 0.2, false).unwrap();
+    let frame_rig = sinew::Rig::build(&m).unwrap();
+    let mut frame = Frame::new(&frame_rig);
+    frame.evaluate(&frame_rig, Some(0), 0.2, false).unwrap();
     let mut out = vec![Vec3::ZERO; 2];
     for start in [usize::MAX, usize::MAX - 1, fast.len(), fast.len() - 1] {
         assert!(

@@ -43,17 +43,21 @@ fn events_of(mixer: &Mixer, kind: EventKind) -> usize {
 #[test]
 fn markers_fire_once_per_pass_in_every_direction_and_mode() {
     let m = demo::build();
-    let mut rig = Rig::new(&m);
-    rig.animations[0].markers = vec![
-        Marker {
-            name: "step".into(),
-            time: 0.5,
-        },
-        Marker {
-            name: "start".into(),
-            time: 0.0,
-        },
-    ];
+    let mut rig = Rig::build(&m).unwrap();
+    rig.set_markers(
+        0,
+        vec![
+            Marker {
+                name: "step".into(),
+                time: 0.5,
+            },
+            Marker {
+                name: "start".into(),
+                time: 0.0,
+            },
+        ],
+    )
+    .unwrap();
     let mut locals = m.skeleton.rest.clone();
     // (mode, speed, dt, steps, expected passes of 0.5, expected loop events); no run ends
     // on a loop point, where f32 steps would make the last pass a matter of rounding.
@@ -66,12 +70,12 @@ fn markers_fire_once_per_pass_in_every_direction_and_mode() {
         (LoopMode::Clamp, 1.0, 1.0 / 60.0, 600, 1, 0),
         (LoopMode::Reset, 1.0, 0.1, 54, 5, 5),
     ] {
-        let mut mixer = Mixer::new(&m);
+        let mut mixer = Mixer::new(&rig);
         mixer.play(&rig, 0, mode).unwrap();
         mixer.layer_mut(0).unwrap().player.speed = speed;
         let (mut passes, mut wraps, mut finished) = (0, 0, 0);
         for _ in 0..steps {
-            mixer.update(&m, &rig, dt, &mut locals).unwrap();
+            mixer.update(&rig, dt, &mut locals).unwrap();
             passes += events_of(&mixer, EventKind::Marker(0));
             wraps += events_of(&mixer, EventKind::Looped);
             finished += events_of(&mixer, EventKind::Finished);
@@ -116,10 +120,10 @@ fn marker_passes_match_a_brute_force_count() {
 fn root_motion_over_many_loops_is_loops_times_the_stride() {
     let stride = 1.3;
     let m = walking(stride);
-    let rig = Rig::new(&m);
+    let rig = Rig::build(&m).unwrap();
     let hips = m.skeleton.find("hips").unwrap();
     let mut locals = m.skeleton.rest.clone();
-    let start_hips = rig.animations[0]
+    let start_hips = rig.animations()[0]
         .sample_bone(hips, &m.skeleton.rest[hips], 0.0)
         .unwrap()
         .translation;
@@ -129,12 +133,12 @@ fn root_motion_over_many_loops_is_loops_times_the_stride() {
         (1.0, 1000.25, 1),
         (1.0, 1.0e9 + 0.5, 1),
     ] {
-        let mut mixer = Mixer::new(&m);
+        let mut mixer = Mixer::new(&rig);
         mixer.root_motion = Some(RootMotion::new(hips));
         mixer.play(&rig, 0, LoopMode::Loop).unwrap();
         mixer.layer_mut(0).unwrap().player.speed = speed;
         for _ in 0..steps {
-            mixer.update(&m, &rig, dt, &mut locals).unwrap();
+            mixer.update(&rig, dt, &mut locals).unwrap();
             // In place: the hips keep their horizontal start position.
             let h = locals[hips].translation;
             assert!((h.x - start_hips.x).abs() < 1e-5 && (h.z - start_hips.z).abs() < 1e-5);
@@ -154,10 +158,10 @@ fn root_motion_over_many_loops_is_loops_times_the_stride() {
 fn root_motion_blends_the_layers_deltas_and_turns_with_yaw() {
     let stride = 1.0;
     let m = walking(stride);
-    let rig = Rig::new(&m);
+    let rig = Rig::build(&m).unwrap();
     let hips = m.skeleton.find("hips").unwrap();
     let mut locals = m.skeleton.rest.clone();
-    let mut mixer = Mixer::new(&m);
+    let mut mixer = Mixer::new(&rig);
     mixer.root_motion = Some(RootMotion::new(hips));
     let opts = |w| LayerOptions {
         weight: w,
@@ -166,7 +170,7 @@ fn root_motion_blends_the_layers_deltas_and_turns_with_yaw() {
     mixer.add_layer(&rig, 0, opts(0.75)).unwrap();
     mixer.add_layer(&rig, 1, opts(0.25)).unwrap();
     for _ in 0..120 {
-        mixer.update(&m, &rig, 1.0 / 60.0, &mut locals).unwrap();
+        mixer.update(&rig, 1.0 / 60.0, &mut locals).unwrap();
     }
     // 2 s: the walk (1 s) made 2 strides forward, the wave (2 s) half... one stride sideways.
     let want = Vec3::Z * (0.75 * 2.0 * stride) + Vec3::X * (0.25 * stride);
@@ -190,17 +194,15 @@ fn root_motion_blends_the_layers_deltas_and_turns_with_yaw() {
         let a = std::f32::consts::FRAC_PI_2 * t;
         track.translation.values[i] = Vec3::new(p.x + r * (1.0 - a.cos()), p.y, p.z + r * a.sin());
     }
-    let rig = Rig::new(&turning);
-    let mut mixer = Mixer::new(&turning);
+    let rig = Rig::build(&turning).unwrap();
+    let mut mixer = Mixer::new(&rig);
     mixer.root_motion = Some(RootMotion {
         yaw: true,
         ..RootMotion::new(hips)
     });
     mixer.play(&rig, 0, LoopMode::Loop).unwrap();
     for _ in 0..240 {
-        mixer
-            .update(&turning, &rig, 1.0 / 60.0, &mut locals)
-            .unwrap();
+        mixer.update(&rig, 1.0 / 60.0, &mut locals).unwrap();
     }
     assert!(
         mixer.world.translation.length() < 2e-3,
@@ -209,10 +211,10 @@ fn root_motion_blends_the_layers_deltas_and_turns_with_yaw() {
     );
     assert!(mixer.world.rotation.dot(Quat::IDENTITY).abs() > 1.0 - 1e-5);
     // After one loop: a quarter turn and the chord (1, 0, 1).
-    let mut one = Mixer::new(&turning);
+    let mut one = Mixer::new(&rig);
     one.root_motion = mixer.root_motion;
     one.play(&rig, 0, LoopMode::Loop).unwrap();
-    one.update(&turning, &rig, 1.0, &mut locals).unwrap();
+    one.update(&rig, 1.0, &mut locals).unwrap();
     assert!(
         one.world
             .translation
@@ -227,12 +229,12 @@ fn root_motion_blends_the_layers_deltas_and_turns_with_yaw() {
 #[test]
 fn cross_fades_ramp_weights_and_synced_fades_keep_the_phase() {
     let m = demo::build();
-    let rig = Rig::new(&m);
+    let rig = Rig::build(&m).unwrap();
     let mut locals = m.skeleton.rest.clone();
-    let mut mixer = Mixer::new(&m);
+    let mut mixer = Mixer::new(&rig);
     mixer.play(&rig, 0, LoopMode::Loop).unwrap();
     for _ in 0..18 {
-        mixer.update(&m, &rig, 1.0 / 60.0, &mut locals).unwrap();
+        mixer.update(&rig, 1.0 / 60.0, &mut locals).unwrap();
     }
     let phase = mixer.layers()[0].player.normalized_time();
     let new = mixer
@@ -243,7 +245,7 @@ fn cross_fades_ramp_weights_and_synced_fades_keep_the_phase() {
     assert!((started - phase).abs() < 1e-5, "{started} vs {phase}");
     let mut last = 0.0;
     for k in 1..30 {
-        mixer.update(&m, &rig, 1.0 / 60.0, &mut locals).unwrap();
+        mixer.update(&rig, 1.0 / 60.0, &mut locals).unwrap();
         let l = mixer.layers();
         assert_eq!(l.len(), 2);
         let (out, into) = (l[0].weight, l[1].weight);
@@ -256,7 +258,7 @@ fn cross_fades_ramp_weights_and_synced_fades_keep_the_phase() {
         assert!((a - b).abs() < 1e-4, "phases {a} {b}");
     }
     // The 30th frame ends the fade: the walk reaches 0 and is removed.
-    mixer.update(&m, &rig, 1.0 / 60.0, &mut locals).unwrap();
+    mixer.update(&rig, 1.0 / 60.0, &mut locals).unwrap();
     assert_eq!(mixer.layers().len(), 1);
     assert_eq!(mixer.layers()[0].player.clip(), 1);
     assert_eq!(mixer.layers()[0].weight, 1.0);
@@ -270,13 +272,13 @@ fn cross_fades_ramp_weights_and_synced_fades_keep_the_phase() {
 #[test]
 fn a_single_layer_mixer_reproduces_the_clip_exactly() {
     let m = demo::build();
-    let rig = Rig::new(&m);
+    let rig = Rig::build(&m).unwrap();
     let mut locals = m.skeleton.rest.clone();
-    let mut mixer = Mixer::new(&m);
+    let mut mixer = Mixer::new(&rig);
     mixer.play(&rig, 1, LoopMode::Loop).unwrap();
     let mut want = m.skeleton.rest.clone();
     for _ in 0..50 {
-        mixer.update(&m, &rig, 0.03, &mut locals).unwrap();
+        mixer.update(&rig, 0.03, &mut locals).unwrap();
         let t = mixer.layers()[0].player.time();
         sinew_reference::sample::sample_clip(&m.clips[1], &m.skeleton.rest, t, &mut want);
         for (a, b) in locals.iter().zip(&want) {
@@ -290,13 +292,13 @@ fn a_single_layer_mixer_reproduces_the_clip_exactly() {
 #[test]
 fn cross_fades_faster_than_they_end_never_run_out_of_layers() {
     let m = demo::build();
-    let rig = Rig::new(&m);
+    let rig = Rig::build(&m).unwrap();
     let mut locals = m.skeleton.rest.clone();
-    let mut mixer = Mixer::new(&m);
+    let mut mixer = Mixer::new(&rig);
     mixer.play(&rig, 0, LoopMode::Loop).unwrap();
     for i in 0..100 {
         mixer.cross_fade(&rig, i % 2, CrossFade::new(10.0)).unwrap();
-        mixer.update(&m, &rig, 1.0 / 60.0, &mut locals).unwrap();
+        mixer.update(&rig, 1.0 / 60.0, &mut locals).unwrap();
         assert!(mixer.layers().len() <= sinew::mixer::MAX_LAYERS);
         let total: f32 = mixer.layers().iter().map(|l| l.weight).sum();
         assert!(total > 0.0 && total.is_finite());
@@ -306,16 +308,20 @@ fn cross_fades_faster_than_they_end_never_run_out_of_layers() {
 #[test]
 fn a_huge_step_reports_what_fits_and_counts_the_rest_at_once() {
     let m = demo::build();
-    let mut rig = Rig::new(&m);
-    rig.animations[0].markers.push(Marker {
-        name: "step".into(),
-        time: 0.5,
-    });
+    let mut rig = Rig::build(&m).unwrap();
+    rig.set_markers(
+        0,
+        vec![Marker {
+            name: "step".into(),
+            time: 0.5,
+        }],
+    )
+    .unwrap();
     let mut locals = m.skeleton.rest.clone();
-    let mut mixer = Mixer::new(&m);
+    let mut mixer = Mixer::new(&rig);
     mixer.play(&rig, 0, LoopMode::Loop).unwrap();
     // 1e12 s of a 1 s loop in one update: passes are counted, not looped over.
-    mixer.update(&m, &rig, 1.0e12, &mut locals).unwrap();
+    mixer.update(&rig, 1.0e12, &mut locals).unwrap();
     assert_eq!(mixer.events().len(), sinew::mixer::MAX_EVENTS);
     let passes = mixer.dropped_events() + mixer.events().len();
     // Markers and loop points, about 1e12 of each.
@@ -328,19 +334,29 @@ fn a_huge_step_reports_what_fits_and_counts_the_rest_at_once() {
 #[test]
 fn a_mask_of_the_wrong_length_set_later_is_an_error_not_a_panic() {
     let m = demo::build();
-    let rig = Rig::new(&m);
+    let rig = Rig::build(&m).unwrap();
     let mut locals = m.skeleton.rest.clone();
-    let mut mixer = Mixer::new(&m);
+    let mut mixer = Mixer::new(&rig);
     mixer.root_motion = Some(RootMotion::new(5));
     mixer.play(&rig, 0, LoopMode::Loop).unwrap();
     mixer.layer_mut(0).unwrap().mask = Some(vec![1.0f32; 3].into());
-    assert!(mixer.update(&m, &rig, 0.1, &mut locals).is_err());
-    // A model of another size is refused too.
+    assert!(mixer.update(&rig, 0.1, &mut locals).is_err());
+    // Another rig (here of a smaller model) is refused by name, not indexed into.
     let mut other = m.clone();
     other.skeleton.names.pop();
     other.skeleton.parents.pop();
     other.skeleton.rest.pop();
+    other.clips.iter_mut().for_each(|c| {
+        c.tracks.pop();
+    });
+    other.skins[0].joints.pop();
+    other.skins[0].inverse_binds.pop();
+    other.meshes.clear();
+    let other_rig = Rig::build(&other).unwrap();
     mixer.layer_mut(0).unwrap().mask = None;
-    assert!(mixer.update(&other, &rig, 0.1, &mut locals).is_err());
-    assert!(mixer.update(&m, &rig, 0.1, &mut locals).is_ok());
+    assert_eq!(
+        mixer.update(&other_rig, 0.1, &mut locals[..21]),
+        Err(sinew::JobError::WrongRig { what: "Mixer" })
+    );
+    assert!(mixer.update(&rig, 0.1, &mut locals).is_ok());
 }

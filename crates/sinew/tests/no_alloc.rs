@@ -46,27 +46,17 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn a_frame_allocates_nothing() {
     let model = demo::build();
-    let mut frame = Frame::new(&model);
-    let frame_rig = sinew::Rig::new(&model);
+    let frame_rig = sinew::Rig::build(&model).unwrap();
+    let mut frame = Frame::new(&frame_rig);
     let mut walk = Player::new(&model.clips, 0, LoopMode::Loop).unwrap();
     let mut wave = Player::new(&model.clips, 1, LoopMode::PingPong).unwrap();
     let mut a = model.skeleton.rest.clone();
     let mut b = model.skeleton.rest.clone();
     let mut crowd: Vec<Instance> = (0..50)
-        .map(|i| {
-            Instance::new(
-                &model,
-                &frame_rig,
-                i % 2,
-                0.1 * i as f32,
-                1.0,
-                LoopMode::Loop,
-            )
-            .unwrap()
-        })
+        .map(|i| Instance::new(&frame_rig, i % 2, 0.1 * i as f32, 1.0, LoopMode::Loop).unwrap())
         .collect();
     let mut scratch = Scratch::default();
-    update_crowd(&model, &frame_rig, &mut crowd, 0.0, &mut scratch).unwrap();
+    update_crowd(&frame_rig, &mut crowd, 0.0, &mut scratch).unwrap();
     // Compressed clips played by a mixer of their own (built before the measurement).
     let packed: Vec<_> = (0..model.clips.len())
         .map(|i| {
@@ -80,7 +70,7 @@ fn a_frame_allocates_nothing() {
         })
         .collect();
     let packed_rig = Rig::with_compressed(&model, packed).unwrap();
-    let mut packed_mixer = Mixer::new(&model);
+    let mut packed_mixer = Mixer::new(&packed_rig);
     packed_mixer.play(&packed_rig, 0, LoopMode::Loop).unwrap();
     packed_mixer
         .add_layer(
@@ -92,22 +82,26 @@ fn a_frame_allocates_nothing() {
             },
         )
         .unwrap();
-    let mut packed_frame = Frame::new(&model);
+    let mut packed_frame = Frame::new(&packed_rig);
     packed_mixer
-        .update(&model, &packed_rig, 1.0 / 60.0, &mut packed_frame.locals)
+        .update(&packed_rig, 1.0 / 60.0, &mut packed_frame.locals)
         .unwrap();
     let fast = FastSkin::new(&model.meshes[0]);
     let mut out = fast.output();
     // A layered character: walk, the wave on the upper body, an additive nod, root motion,
     // markers, IK on a leg and the head, cross-fades.
-    let mut rig = Rig::new(&model);
+    let mut rig = Rig::build(&model).unwrap();
     let nod = sinew_offline::additive::add_to_rig(&mut rig, &model, 1, Reference::Start).unwrap();
-    rig.animations[0].markers.push(Marker {
-        name: "step".into(),
-        time: 0.5,
-    });
+    rig.set_markers(
+        0,
+        vec![Marker {
+            name: "step".into(),
+            time: 0.5,
+        }],
+    )
+    .unwrap();
     let upper = build_mask(&model.skeleton, 0.0, &[("spine", 1.0)]).unwrap();
-    let mut mixer = Mixer::new(&model);
+    let mut mixer = Mixer::new(&rig);
     mixer.root_motion = Some(RootMotion::new(0));
     mixer.play(&rig, 0, LoopMode::Loop).unwrap();
     let layer = |weight, mask: Option<&Vec<f32>>| LayerOptions {
@@ -117,7 +111,7 @@ fn a_frame_allocates_nothing() {
     };
     mixer.add_layer(&rig, 1, layer(0.6, Some(&upper))).unwrap();
     mixer.add_layer(&rig, nod, layer(0.5, None)).unwrap();
-    let mut layered = Frame::new(&model);
+    let mut layered = Frame::new(&rig);
     let f = |n| model.skeleton.find(n).unwrap();
     let leg = TwoBoneIk::new(
         f("thigh_r"),
@@ -141,15 +135,13 @@ fn a_frame_allocates_nothing() {
                 .cross_fade(&rig, to, CrossFade::new(0.2).synced())
                 .unwrap();
         }
-        mixer
-            .update(&model, &rig, 1.0 / 60.0, &mut layered.locals)
-            .unwrap();
-        layered.pose_from_locals(&model).unwrap();
+        mixer.update(&rig, 1.0 / 60.0, &mut layered.locals).unwrap();
+        layered.pose_from_locals(&rig).unwrap();
         let p = &model.skeleton.parents;
         two_bone(p, &leg, &mut layered.locals, &mut layered.to_root).unwrap();
         aim(p, &look, &mut layered.locals, &mut layered.to_root).unwrap();
-        layered.pose_from_locals(&model).unwrap();
-        layered.skin(&model, &rig, false).unwrap();
+        layered.pose_from_locals(&rig).unwrap();
+        layered.skin(&rig, false).unwrap();
     };
     // Warm-up: one round of fades sizes the layer stack and its spare buffers.
     for i in 0..120 {
@@ -161,7 +153,6 @@ fn a_frame_allocates_nothing() {
         wave.advance(1.0 / 60.0);
         frame
             .evaluate(
-                &model,
                 &frame_rig,
                 Some(walk.clip()),
                 walk.time(),
@@ -172,10 +163,10 @@ fn a_frame_allocates_nothing() {
         sample_clip(&model.clips[0], &model.skeleton.rest, walk.time(), &mut a);
         sample_clip(&model.clips[1], &model.skeleton.rest, wave.time(), &mut b);
         blend_poses(&a, &b, 0.3, &mut frame.locals).unwrap();
-        frame.pose_from_locals(&model).unwrap();
-        frame.skin(&model, &frame_rig, true).unwrap();
+        frame.pose_from_locals(&frame_rig).unwrap();
+        frame.skin(&frame_rig, true).unwrap();
         // The runtime forms: a crowd, and the grouped skinning of one instance.
-        update_crowd(&model, &frame_rig, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap();
+        update_crowd(&frame_rig, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap();
         fast.skin_full(
             &crowd[0].palettes[0],
             0,
@@ -188,10 +179,10 @@ fn a_frame_allocates_nothing() {
             .unwrap();
         layered_frame(&mut mixer, 120 + i);
         packed_mixer
-            .update(&model, &packed_rig, 1.0 / 60.0, &mut packed_frame.locals)
+            .update(&packed_rig, 1.0 / 60.0, &mut packed_frame.locals)
             .unwrap();
-        packed_frame.pose_from_locals(&model).unwrap();
-        packed_frame.skin(&model, &packed_rig, true).unwrap();
+        packed_frame.pose_from_locals(&packed_rig).unwrap();
+        packed_frame.skin(&packed_rig, true).unwrap();
     }
     let after = ALLOCATIONS.load(Ordering::Relaxed);
     // The layered path ran: it moved, reported steps, and kept several layers.
@@ -203,16 +194,16 @@ fn a_frame_allocates_nothing() {
     // poses at the last times, not the walk alone, recomputed here outside the measurement.
     let mut expected = model.skeleton.rest.clone();
     blend_poses(&a, &b, 0.3, &mut expected).unwrap();
-    let mut check = Frame::new(&model);
-    let check_rig = sinew::Rig::new(&model);
+    let check_rig = sinew::Rig::build(&model).unwrap();
+    let mut check = Frame::new(&check_rig);
     check.locals.copy_from_slice(&expected);
-    check.pose_from_locals(&model).unwrap();
-    check.skin(&model, &check_rig, true).unwrap();
+    check.pose_from_locals(&check_rig).unwrap();
+    check.skin(&check_rig, true).unwrap();
     assert_eq!(check.skinned[0].positions, frame.skinned[0].positions);
-    let mut walk_only = Frame::new(&model);
-    let walk_only_rig = sinew::Rig::new(&model);
+    let walk_only_rig = sinew::Rig::build(&model).unwrap();
+    let mut walk_only = Frame::new(&walk_only_rig);
     walk_only
-        .evaluate(&model, &walk_only_rig, Some(walk.clip()), walk.time(), true)
+        .evaluate(&walk_only_rig, Some(walk.clip()), walk.time(), true)
         .unwrap();
     assert_ne!(walk_only.skinned[0].positions, frame.skinned[0].positions);
     assert_eq!(

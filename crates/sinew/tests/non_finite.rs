@@ -41,11 +41,9 @@ fn both_samplers_hold_non_finite_times_at_the_ends() {
             );
         }
     }
-    let mut frame = Frame::new(&m);
-    let frame_rig = sinew::Rig::new(&m);
-    frame
-        .evaluate(&m, &frame_rig, Some(0), f32::NAN, true)
-        .unwrap();
+    let frame_rig = sinew::Rig::build(&m).unwrap();
+    let mut frame = Frame::new(&frame_rig);
+    frame.evaluate(&frame_rig, Some(0), f32::NAN, true).unwrap();
     assert!(frame.skinned[0].positions.iter().all(|p| p.is_finite()));
 }
 

@@ -349,13 +349,13 @@ pub fn run(a: Args) -> Result<()> {
             eprintln!("warning: {w}");
         }
     }
-    let mut frame = Frame::new(&model);
+    let mut frame = Frame::new(&frame_rig);
     frame.skinning = a.skinning;
     // A still of a layer stack is framed on that pose; a clip on its whole motion.
     let clip_bounds = match &mut spec {
         Some(spec) => {
-            spec.evaluate(&model, &frame_rig, &mut frame)?;
-            frame.skin(&model, &frame_rig, false)?;
+            spec.evaluate(&frame_rig, &mut frame)?;
+            frame.skin(&frame_rig, false)?;
             bounds_of_frame(&model, &frame)
         }
         None => bounds_over_clip(&model, clip),
@@ -366,7 +366,7 @@ pub fn run(a: Args) -> Result<()> {
     let mut crowd_frames: Vec<Frame> = crowd.as_ref().map_or_else(Vec::new, |c| {
         c.iter()
             .map(|_| {
-                let mut f = Frame::posing_only(&model);
+                let mut f = Frame::posing_only(&frame_rig);
                 f.skinning = a.skinning;
                 f
             })
@@ -458,15 +458,15 @@ pub fn run(a: Args) -> Result<()> {
                     } else {
                         start + k * (end - start)
                     };
-                    f.pose(&model, &frame_rig, clip, tk)?;
+                    f.pose(&frame_rig, clip, tk)?;
                 }
                 renderer.update_instances(&mut gpu, &model, &crowd_frames, &worlds)?;
                 camera = camera_for(clip_bounds, d, distance);
                 renderer.render_instances(&gpu, &camera, clip_bounds, &opts)?
             } else {
                 match &mut spec {
-                    Some(spec) => spec.evaluate(&model, &frame_rig, &mut frame)?,
-                    None => frame.pose(&model, &frame_rig, clip, t)?,
+                    Some(spec) => spec.evaluate(&frame_rig, &mut frame)?,
+                    None => frame.pose(&frame_rig, clip, t)?,
                 }
                 let fit = a.fit.unwrap_or(if kind.animated() {
                     Fit::Clip
@@ -475,7 +475,7 @@ pub fn run(a: Args) -> Result<()> {
                 });
                 let bounds = match fit {
                     Fit::Frame => {
-                        frame.skin(&model, &frame_rig, false)?;
+                        frame.skin(&frame_rig, false)?;
                         bounds_of_frame(&model, &frame)
                     }
                     Fit::Clip => clip_bounds,
