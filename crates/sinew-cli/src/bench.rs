@@ -7,10 +7,10 @@ use std::time::Instant;
 use anyhow::{Result, bail};
 use glam::{Mat4, Vec3, Vec4};
 use serde_json::json;
-use sinew::LoopMode;
-use sinew::crowd::{Instance, update_crowd, update_crowd_parallel};
+use sinew::crowd::{update_crowd, update_crowd_parallel};
 use sinew::fast_skin::FastSkin;
 use sinew::pose::{local_to_model, skinning_matrices};
+use sinew::{Character, LoopMode};
 
 use crate::load::{load, model_name};
 
@@ -48,9 +48,9 @@ fn cpu_name() -> String {
         .unwrap_or_else(|| std::env::consts::ARCH.to_string())
 }
 
-/// One two-bone and one aim IK job on the pose in `scratch`, in ns; `None` without a chain of
+/// One two-bone and one aim IK job on the pose of `posed`, in ns; `None` without a chain of
 /// three bones.
-fn ik_bench(model: &sinew::Model, scratch: &sinew::crowd::Scratch) -> Result<Option<f64>> {
+fn ik_bench(model: &sinew::Model, posed: &sinew::Character) -> Result<Option<f64>> {
     use sinew::ik::{AimIk, TwoBoneIk, aim, two_bone};
     let s = &model.skeleton;
     let Some(end) = (0..s.len())
@@ -61,7 +61,7 @@ fn ik_bench(model: &sinew::Model, scratch: &sinew::crowd::Scratch) -> Result<Opt
     };
     let mid = s.parents[end].unwrap_or(0);
     let start = s.parents[mid].unwrap_or(0);
-    let (mut locals, mut mats) = (scratch.locals.clone(), scratch.model.clone());
+    let (mut locals, mut mats) = (posed.locals.clone(), posed.to_root.clone());
     let p = |b: usize| mats[b].w_axis.truncate();
     let (a, c) = (p(start), p(end));
     // A target a little closer than the end is now, bending toward an arbitrary side.
@@ -128,10 +128,9 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     // Pose: runtime animation, advancing one 60 Hz frame per call, then to-root and palette.
     let rig = sinew::Rig::build(&model)?;
     let anims = &rig.animations();
-    let mut scratch = sinew::crowd::Scratch::default();
-    let mut inst = Instance::new(&rig, 0, 0.0, 1.0, LoopMode::Loop)?;
+    let mut inst = Character::playing(&rig, 0, 0.0, 1.0, LoopMode::Loop)?;
     let pose_ns = median_ns(|| {
-        inst.update(&rig, 1.0 / 60.0, &mut scratch).unwrap();
+        inst.update(&rig, 1.0 / 60.0).unwrap();
         black_box(&inst.palettes);
     });
     let palette = inst.palettes[skin].clone();
@@ -145,7 +144,7 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         second,
         sinew_offline::additive::Reference::Start,
     )?;
-    let mut layered = Instance::new(&layered_rig, 0, 0.0, 1.0, LoopMode::Loop)?;
+    let mut layered = Character::playing(&layered_rig, 0, 0.0, 1.0, LoopMode::Loop)?;
     let options = |weight| sinew::mixer::LayerOptions {
         weight,
         ..Default::default()
@@ -162,14 +161,12 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     }
     layered.mixer.add_layer(&layered_rig, delta, options(0.7))?;
     let blend2_ns = median_ns(|| {
-        layered
-            .update(&layered_rig, 1.0 / 60.0, &mut scratch)
-            .unwrap();
+        layered.update(&layered_rig, 1.0 / 60.0).unwrap();
         black_box(&layered.palettes);
     });
     // IK: a two-bone chain ending at the deepest bone and an aim at the same chain's start,
     // each re-running to-root from its first joint (on the last posed skeleton).
-    let ik_ns = ik_bench(&model, &scratch)?;
+    let ik_ns = ik_bench(&model, &layered)?;
     // The three steps of a pose, alone (same buffers).
     let mut cursor = anims[0].cursor();
     let (start, end) = model.clips[0].time_range();
@@ -347,11 +344,18 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
 
     // Crowd: N instances, each its own clip, start time and speed, one frame. Its memory is
     // known before anything is allocated: refuse a crowd past the budget, with the numbers.
-    let per_instance = std::mem::size_of::<Instance>()
+    let bones = model.skeleton.len();
+    let per_instance = std::mem::size_of::<Character>()
         + model
             .skins
             .iter()
             .map(|s| s.joints.len() * std::mem::size_of::<glam::Mat4>() + 24)
+            .sum::<usize>()
+        + bones * (std::mem::size_of::<sinew::Transform>() + std::mem::size_of::<glam::Mat4>())
+        + model
+            .meshes
+            .iter()
+            .map(|m| m.morph_targets.len() * 4 + 24)
             .sum::<usize>()
         + inst.mixer.heap_bytes();
     let need = per_instance as u64 * instances as u64;
@@ -360,11 +364,11 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
             "--instances {instances}: the crowd would need {need} bytes ({per_instance} per instance), more than the {MAX_CROWD_BYTES} bytes this benchmark allows"
         );
     }
-    let mut crowd: Vec<Instance> = (0..instances)
+    let mut crowd: Vec<Character> = (0..instances)
         .map(|i| {
             let c = i % anims.len();
             let (s, e) = model.clips[c].time_range();
-            Instance::new(
+            Character::playing(
                 &rig,
                 c,
                 s + (e - s) * ((i * 7919) % 1000) as f32 / 1000.0,
@@ -374,8 +378,7 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         })
         .collect::<Result<_, _>>()?;
     let crowd_ns = median_ns(|| update_crowd_parallel(&rig, &mut crowd, 1.0 / 60.0).unwrap());
-    let crowd_serial_ns =
-        median_ns(|| update_crowd(&rig, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap());
+    let crowd_serial_ns = median_ns(|| update_crowd(&rig, &mut crowd, 1.0 / 60.0).unwrap());
 
     let snw = crate::bench_snw::run(&model, &rig)?;
 

@@ -8,7 +8,7 @@ use std::time::Instant;
 use anyhow::{Result, bail};
 use glam::{Mat4, Vec3};
 use serde_json::json;
-use sinew::{Frame, Rig};
+use sinew::{Character, Rig};
 use sinew_render::compute::{ComputeSkinner, SkinJob};
 use sinew_render::wgpu;
 use sinew_render::{Camera, RenderOptions, Renderer, Textures, bounds_over_clip, facing};
@@ -45,7 +45,7 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     let mut frames = Vec::with_capacity(instances);
     let mut worlds = Vec::with_capacity(instances);
     for i in 0..instances {
-        let mut f = Frame::posing_only(&rig);
+        let mut f = Character::posing_only(&rig);
         f.pose(&rig, clip, t0 + (t1 - t0) * (i as f32 * 0.618_034).fract())?;
         frames.push(f);
         worlds.push(Mat4::from_translation(Vec3::new(
@@ -66,7 +66,7 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     }
     let runs = 9;
     // Writes every batch's blocks and dispatches them.
-    let upload = |jobs: &mut [(usize, SkinJob)], frames: &[Frame]| -> Result<()> {
+    let upload = |jobs: &mut [(usize, SkinJob)], frames: &[Character]| -> Result<()> {
         for (at, job) in jobs {
             let n = job.instances as usize;
             let (f, w) = (&frames[*at..*at + n], &worlds[*at..*at + n]);

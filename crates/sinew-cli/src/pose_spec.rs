@@ -1,5 +1,5 @@
 //! `--pose SPEC.json`: a layer stack (normal layers with masks, additive layers, IK)
-//! evaluated once into a [`Frame`], for `sample` and `render`.
+//! evaluated once into a [`Character`], for `sample` and `render`.
 //!
 //! ```json
 //! {"threshold": 0.1,
@@ -23,7 +23,7 @@ use serde::Deserialize;
 use sinew::blend::{DEFAULT_THRESHOLD, Layer, blend_layers};
 use sinew::ik::{AimIk, TwoBoneIk, aim, two_bone};
 use sinew::mask::build_mask;
-use sinew::{Frame, Model, Rig, Transform};
+use sinew::{Character, Model, Rig, Transform};
 use sinew_offline::additive::Reference;
 
 /// Largest spec file read (a layer stack is a few hundred bytes).
@@ -321,7 +321,7 @@ fn layers<'a>(list: &'a LayerList, poses: &'a [Vec<Transform>]) -> Vec<Layer<'a>
 impl PoseSpec {
     /// Samples every layer, blends them, runs the IK jobs in order and computes the palettes
     /// into `frame`.
-    pub fn evaluate(&mut self, rig: &Rig, frame: &mut Frame) -> Result<()> {
+    pub fn evaluate(&mut self, rig: &Rig, frame: &mut Character) -> Result<()> {
         let skeleton = rig.skeleton();
         let sample = |list: &LayerList, additive: bool| {
             list.iter()

@@ -8,7 +8,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use serde::Serialize;
 use sinew::mixer::Mixer;
 use sinew::root_motion::RootMotion;
-use sinew::{Frame, LoopMode, Transform};
+use sinew::{Character, LoopMode, Transform};
 
 use crate::load::model_name;
 
@@ -222,7 +222,7 @@ pub fn run(a: &Args) -> Result<()> {
             }
         }
     }
-    let mut frame = Frame::new(&rig);
+    let mut frame = Character::new(&rig);
     frame.skinning = a.skinning;
     let mut frames = Vec::with_capacity(a.times.len());
     for &t in a.times {

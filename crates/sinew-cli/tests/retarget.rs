@@ -42,7 +42,7 @@ fn temp(name: &str) -> PathBuf {
 /// Model-space bone positions of clip 0 at `t`.
 fn joints(m: &sinew::Model, t: f32) -> Vec<glam::Vec3> {
     let rig = sinew::Rig::build(m).unwrap();
-    let mut f = sinew::Frame::posing_only(&rig);
+    let mut f = sinew::Character::posing_only(&rig);
     f.pose(&rig, Some(0), t).unwrap();
     f.to_root.iter().map(|x| x.w_axis.truncate()).collect()
 }
@@ -153,7 +153,7 @@ fn maps_and_their_errors() -> Outcome {
 /// Model matrices of clip `c` at `t`.
 fn mats(m: &sinew::Model, c: usize, t: f32) -> Vec<glam::Mat4> {
     let rig = sinew::Rig::build(m).unwrap();
-    let mut f = sinew::Frame::posing_only(&rig);
+    let mut f = sinew::Character::posing_only(&rig);
     f.pose(&rig, Some(c), t).unwrap();
     f.to_root
 }

@@ -61,7 +61,7 @@ fn sample_takes_the_skinning_method() -> Outcome {
     // The library's dual-quaternion skinning of the same frame.
     let model = sinew_offline::demo::build();
     let rig = sinew::Rig::build(&model).unwrap();
-    let mut frame = sinew::Frame::new(&rig);
+    let mut frame = sinew::Character::new(&rig);
     frame.skinning = sinew::Skinning::DualQuaternion;
     frame
         .evaluate(&rig, model.find_clip("walk"), 0.4, true)

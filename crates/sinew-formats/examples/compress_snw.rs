@@ -4,7 +4,7 @@
 //! Run: `cargo run -p sinew-formats --example compress_snw [MODEL]` (default: the built-in
 //! character).
 
-use sinew::{Frame, LoopMode, Mixer, Rig};
+use sinew::{Character, LoopMode, Mixer, Rig};
 use sinew_offline::compress::{Settings, compress};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -38,7 +38,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = snw.model_with_clips();
     let rig = Rig::with_compressed(&model, snw.clips)?;
     let mut mixer = Mixer::new(&rig);
-    let mut frame = Frame::new(&rig);
+    let mut frame = Character::new(&rig);
     if rig.animations().is_empty() {
         return Ok(());
     }

@@ -25,7 +25,7 @@ fn main() {
 /// Model-space position of every bone of `m` posed by clip 0 at `t`.
 fn joints(m: &Model, t: f32) -> Vec<Vec3> {
     let rig = Rig::build(m).unwrap();
-    let mut f = sinew::Frame::posing_only(&rig);
+    let mut f = sinew::Character::posing_only(&rig);
     f.pose(&rig, (!m.clips.is_empty()).then_some(0), t).unwrap();
     f.to_root
         .iter()
@@ -70,7 +70,7 @@ fn unusual_channel_orders_match_closed_form_positions() -> Outcome {
             "{what}"
         );
         assert_eq!(m.clips[0].duration(), 0.5);
-        // Frame 0, by hand: the root at (1, 2, 3) turned 90° about y; the leg at its offset
+        // Character 0, by hand: the root at (1, 2, 3) turned 90° about y; the leg at its offset
         // (0, 1, 0) plus its position channels (0.5, 0, 0), turned by the root; the end site
         // (1, 0, 0) turned by the leg's Rx(90)·Rz(90) (written X then Z), then the root's
         // Ry(90): Rz(90) x = y, Rx(90) y = z, Ry(90) z = x.

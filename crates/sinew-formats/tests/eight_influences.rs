@@ -3,7 +3,7 @@
 
 use glam::{DVec3, Mat4, Quat, Vec2, Vec3, Vec4};
 use sinew::{
-    Channel, Clip, Frame, Handedness, Material, Mesh, Model, Skeleton, Skin, Subset, Track,
+    Channel, Character, Clip, Handedness, Material, Mesh, Model, Skeleton, Skin, Subset, Track,
     Transform,
 };
 use sinew_formats::convert::prepare_for_m3d;
@@ -83,7 +83,7 @@ fn model() -> Model {
     }
 }
 
-fn expected(m: &Model, f: &Frame, v: usize) -> DVec3 {
+fn expected(m: &Model, f: &Character, v: usize) -> DVec3 {
     let mesh = &m.meshes[0];
     let js = mesh.joints[v].iter().chain(&mesh.extra_joints[v]);
     let ws = mesh.weights[v].iter().chain(&mesh.extra_weights[v]);
@@ -102,7 +102,7 @@ fn all_eight_influences_are_blended_and_kept() {
     let m = model();
     m.validate().unwrap();
     let f_rig = sinew::Rig::build(&m).unwrap();
-    let mut f = Frame::new(&f_rig);
+    let mut f = Character::new(&f_rig);
     f.evaluate(&f_rig, Some(0), 0.7, false).unwrap();
     for v in 0..24 {
         assert!(
@@ -117,7 +117,7 @@ fn all_eight_influences_are_blended_and_kept() {
     four.meshes[0].extra_joints.clear();
     four.meshes[0].extra_weights.clear();
     let f4_rig = sinew::Rig::build(&four).unwrap();
-    let mut f4 = Frame::new(&f4_rig);
+    let mut f4 = Character::new(&f4_rig);
     f4.evaluate(&f4_rig, Some(0), 0.7, false).unwrap();
     let moved = f4.skinned[0]
         .positions
@@ -132,7 +132,7 @@ fn all_eight_influences_are_blended_and_kept() {
     assert_eq!(back.meshes[0].extra_joints, m.meshes[0].extra_joints);
     assert_eq!(back.meshes[0].extra_weights, m.meshes[0].extra_weights);
     let fb_rig = sinew::Rig::build(&back).unwrap();
-    let mut fb = Frame::new(&fb_rig);
+    let mut fb = Character::new(&fb_rig);
     fb.evaluate(&fb_rig, Some(0), 0.7, false).unwrap();
     assert_eq!(fb.skinned[0].positions, f.skinned[0].positions);
 

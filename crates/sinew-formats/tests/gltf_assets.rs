@@ -25,7 +25,7 @@ use std::path::Path;
 use glam::{DMat4, DQuat, DVec3, DVec4};
 use gltf::animation::util::ReadOutputs;
 use serde_json::Value;
-use sinew::{Frame, Model};
+use sinew::{Character, Model};
 use sinew_formats::read_gltf_file;
 
 const SKINNED: [&str; 23] = [
@@ -83,7 +83,7 @@ fn cesium_man_matches_three_js() -> Outcome {
         .map(|n| m.bone_nodes.iter().position(|x| *x == n).unwrap())
         .collect();
     let f_rig = sinew::Rig::build(&m).unwrap();
-    let mut f = Frame::new(&f_rig);
+    let mut f = Character::new(&f_rig);
     let samples = r["clips"][0]["samples"].as_array().unwrap();
     assert!(samples.len() >= 8);
     for s in samples {
@@ -353,7 +353,7 @@ fn every_skinned_asset_matches_an_independent_f64_implementation() -> Outcome {
         let r = reference(&path);
         let tol = 1e-5 * size(&m) as f64;
         let f_rig = sinew::Rig::build(&m).unwrap();
-        let mut f = Frame::new(&f_rig);
+        let mut f = Character::new(&f_rig);
         let anims: Vec<Option<usize>> = if m.clips.is_empty() {
             vec![None]
         } else {
@@ -424,7 +424,7 @@ fn joint_and_weight_component_types_skin_identically() -> Outcome {
     let base = harness::shared_file("gltf/AssetGenerator_Animation_Skin/Animation_Skin_00.gltf")?;
     let b = read_gltf_file(&base).unwrap();
     let fb_rig = sinew::Rig::build(&b).unwrap();
-    let mut fb = Frame::new(&fb_rig);
+    let mut fb = Character::new(&fb_rig);
     fb.evaluate(&fb_rig, None, 0.0, false).unwrap();
     for i in 0..4 {
         let p = harness::shared_file(&format!(
@@ -432,7 +432,7 @@ fn joint_and_weight_component_types_skin_identically() -> Outcome {
         ))?;
         let m = read_gltf_file(&p).unwrap();
         let f_rig = sinew::Rig::build(&m).unwrap();
-        let mut f = Frame::new(&f_rig);
+        let mut f = Character::new(&f_rig);
         f.evaluate(&f_rig, None, 0.0, false).unwrap();
         for (a, c) in f.skinned[0].positions.iter().zip(&fb.skinned[0].positions) {
             assert!(

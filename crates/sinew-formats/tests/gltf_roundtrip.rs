@@ -24,7 +24,7 @@ fn main() {
 }
 
 use glam::{Mat4, Vec3};
-use sinew::{Frame, Model};
+use sinew::{Character, Model};
 use sinew_formats::convert::{prepare_for_m3d, to_right_handed};
 use sinew_formats::{read_gltf, read_gltf_file, read_m3d, read_m3d_file, write_glb, write_m3d};
 use sinew_offline::demo;
@@ -60,7 +60,7 @@ fn times(m: &Model, clip: usize) -> Vec<f32> {
 }
 
 /// Model-space skinned positions of all meshes, concatenated (mesh space mapped by its node).
-fn model_space(m: &Model, f: &Frame) -> Vec<Vec3> {
+fn model_space(m: &Model, f: &Character) -> Vec<Vec3> {
     m.meshes
         .iter()
         .zip(&f.skinned)
@@ -93,7 +93,7 @@ fn gltf_through_glb_gives_the_same_results() -> Outcome {
         let tol = 1e-6 * size(&a);
         let fa_rig = sinew::Rig::build(&a).unwrap();
         let fb_rig = sinew::Rig::build(&b).unwrap();
-        let (mut fa, mut fb) = (Frame::new(&fa_rig), Frame::new(&fb_rig));
+        let (mut fa, mut fb) = (Character::new(&fa_rig), Character::new(&fb_rig));
         let clips: Vec<Option<usize>> = std::iter::once(None)
             .chain((0..a.clips.len()).map(Some))
             .collect();
@@ -158,9 +158,9 @@ fn soldier_like_round_trip(m: &Model, what: &str) {
     let f1_rig = sinew::Rig::build(&g).unwrap();
     let f2_rig = sinew::Rig::build(&back).unwrap();
     let (mut f0, mut f1, mut f2) = (
-        Frame::new(&f0_rig),
-        Frame::new(&f1_rig),
-        Frame::new(&f2_rig),
+        Character::new(&f0_rig),
+        Character::new(&f1_rig),
+        Character::new(&f2_rig),
     );
     for c in 0..m.clips.len() {
         for t in times(m, c) {
@@ -214,7 +214,7 @@ fn gltf_to_m3d_keeps_the_animation() -> Outcome {
         assert!(facing_fraction(&m) < 0.1, "{rel}: {}", facing_fraction(&m));
         let fg_rig = sinew::Rig::build(&g).unwrap();
         let fm_rig = sinew::Rig::build(&m).unwrap();
-        let (mut fg, mut fm) = (Frame::new(&fg_rig), Frame::new(&fm_rig));
+        let (mut fg, mut fm) = (Character::new(&fg_rig), Character::new(&fm_rig));
         fg.evaluate(&fg_rig, None, 0.0, false).unwrap();
         let rest = model_space(&g, &fg);
         let (lo, hi) = rest
@@ -254,7 +254,7 @@ fn a_node_with_skinned_and_rigid_primitives_exports() -> Outcome {
     let back = read_gltf("mixed.glb", &glb(&m), None).unwrap();
     let fa_rig = sinew::Rig::build(&m).unwrap();
     let fb_rig = sinew::Rig::build(&back).unwrap();
-    let (mut fa, mut fb) = (Frame::new(&fa_rig), Frame::new(&fb_rig));
+    let (mut fa, mut fb) = (Character::new(&fa_rig), Character::new(&fb_rig));
     fa.evaluate(&fa_rig, Some(0), 0.5, false).unwrap();
     fb.evaluate(&fb_rig, Some(0), 0.5, false).unwrap();
     assert_eq!(model_space(&m, &fa), model_space(&back, &fb));

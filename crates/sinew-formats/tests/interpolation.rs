@@ -15,7 +15,7 @@ fn main() {
 }
 
 use gltf::animation::util::ReadOutputs;
-use sinew::Frame;
+use sinew::Character;
 use sinew_formats::read_gltf_file;
 
 /// (times, values as 4-vectors: xyz, w for rotations) of the one channel of animation `a`.
@@ -43,11 +43,11 @@ fn step_linear_and_cubic_spline_follow_their_keys() -> Outcome {
     let m = read_gltf_file(&p).unwrap();
     let (doc, buffers, _) = gltf::import(&p).unwrap();
     let f_rig = sinew::Rig::build(&m).unwrap();
-    let mut f = Frame::new(&f_rig);
+    let mut f = Character::new(&f_rig);
     for (a, clip) in m.clips.iter().enumerate() {
         let (node, times, values) = keys(&doc, &buffers, a);
         let bone = m.bone_nodes.iter().position(|n| *n == node).unwrap();
-        let prop = |f: &Frame| -> [f32; 4] {
+        let prop = |f: &Character| -> [f32; 4] {
             let l = f.locals[bone];
             if clip.name.contains("Translation") {
                 l.translation.extend(0.0).to_array()

@@ -10,7 +10,7 @@ use std::process::Command;
 
 use harness::{Outcome, Skip};
 use serde_json::Value;
-use sinew::{Frame, Model, Rig};
+use sinew::{Character, Model, Rig};
 use sinew_formats::{read_gltf_file, write_glb};
 
 fn main() {
@@ -85,7 +85,7 @@ fn size(m: &Model) -> f32 {
 
 /// Compares one three.js frame with `frame` (weights and every position of every mesh that
 /// three.js reports, matched by glTF node, mesh and primitive); returns the meshes compared.
-fn compare(model: &Model, frame: &Frame, reference: &Value, tol: f32, what: &str) -> usize {
+fn compare(model: &Model, frame: &Character, reference: &Value, tol: f32, what: &str) -> usize {
     let mut compared = 0;
     for r in reference["meshes"].as_array().unwrap() {
         let key = [
@@ -139,7 +139,7 @@ fn animated_morph_cube_matches_three_js() -> Outcome {
     let times = [0.0, 0.37, 1.0, 1.61, 2.2, 2.93, 3.5, 4.19, 5.0];
     let r = reference(&script, &file, 0, &times, &[]);
     let rig = Rig::build(&model).unwrap();
-    let mut frame = Frame::new(&rig);
+    let mut frame = Character::new(&rig);
     let tol = 1e-5 * size(&model);
     let mut moved = 0.0f32;
     for (t, rf) in times.iter().zip(r["frames"].as_array().unwrap()) {
@@ -176,7 +176,7 @@ fn robot_expressive_face_matches_three_js() -> Outcome {
     assert_eq!(names, ["Angry", "Surprised", "Sad"]);
     let node = model.meshes[head[0]].source.unwrap()[0];
     let rig = Rig::build(&model).unwrap();
-    let mut frame = Frame::new(&rig);
+    let mut frame = Character::new(&rig);
     let tol = 1e-5 * size(&model);
     for (clip, t, w) in [
         (2usize, 0.5f32, [1.0f32, 0.0, 0.0]),
@@ -254,7 +254,7 @@ fn skinned_and_morphed_character_matches_three_js() -> Outcome {
     let times = [0.0, 0.21, 0.55, 0.9];
     let r = reference(&script, &file, clip as i64, &times, &[]);
     let rig = Rig::build(&read).unwrap();
-    let mut frame = Frame::new(&rig);
+    let mut frame = Character::new(&rig);
     let tol = 1e-5 * size(&read);
     let mut moved = 0.0f32;
     for (t, rf) in times.iter().zip(r["frames"].as_array().unwrap()) {
@@ -262,7 +262,7 @@ fn skinned_and_morphed_character_matches_three_js() -> Outcome {
         // One primitive per material subset of the demo's mesh.
         assert_eq!(compare(&read, &frame, rf, tol, &format!("t={t}")), 3);
         // The morph moved the skinned vertices: sinew without it differs from three.js.
-        let mut plain = Frame::new(&rig);
+        let mut plain = Character::new(&rig);
         plain.pose(&rig, Some(clip), *t).unwrap();
         plain
             .morph_weights
@@ -369,7 +369,7 @@ fn morphs_survive_a_snw_round_trip() -> Outcome {
         let played = snw.model_with_clips();
         let rig = Rig::with_compressed(&played, snw.clips.clone()).unwrap();
         let raw = Rig::build(m).unwrap();
-        let (mut fa, mut fb) = (Frame::new(&raw), Frame::new(&rig));
+        let (mut fa, mut fb) = (Character::new(&raw), Character::new(&rig));
         for c in 0..m.clips.len() {
             let (t0, t1) = m.clips[c].time_range();
             for k in [0.1f32, 0.5, 0.9] {

@@ -44,7 +44,7 @@ fn main() {
 }
 
 use glam::{DMat4, DQuat, DVec3, Mat4, Vec3};
-use sinew::Frame;
+use sinew::Character;
 use sinew::skin::SkinnedVertices;
 use sinew_formats::{read_m3d, read_m3d_file, write_m3d};
 
@@ -92,7 +92,7 @@ fn soldier_matches_the_book_reference_frame() -> Outcome {
     let r: serde_json::Value = serde_json::from_slice(&std::fs::read(rp).unwrap()).unwrap();
     let t = r["t"].as_f64().unwrap() as f32;
     let frame_rig = sinew::Rig::build(&m).unwrap();
-    let mut frame = Frame::new(&frame_rig);
+    let mut frame = Character::new(&frame_rig);
     frame
         .evaluate(&frame_rig, m.find_clip("Take1"), t, false)
         .unwrap();
@@ -200,7 +200,7 @@ fn reference_palette(m: &sinew::Model, t: f64) -> Vec<DMat4> {
 fn soldier_stays_within_tolerance_at_any_time() -> Outcome {
     let m = soldier()?;
     let frame_rig = sinew::Rig::build(&m).unwrap();
-    let mut frame = Frame::new(&frame_rig);
+    let mut frame = Character::new(&frame_rig);
     let mesh = &m.meshes[0];
     for step in 0..=60 {
         let t = -0.1 + step as f64 * (1.45 / 60.0);
@@ -242,7 +242,7 @@ fn soldier_stays_within_tolerance_at_any_time() -> Outcome {
 fn soldier_rest_pose_skins_to_the_bind_pose() -> Outcome {
     let m = soldier()?;
     let frame_rig = sinew::Rig::build(&m).unwrap();
-    let mut frame = Frame::new(&frame_rig);
+    let mut frame = Character::new(&frame_rig);
     frame.evaluate(&frame_rig, None, 0.0, false).unwrap();
     for p in &frame.palettes[0] {
         assert!(p.abs_diff_eq(Mat4::IDENTITY, 1e-4), "{p}");
@@ -281,7 +281,7 @@ fn soldier_round_trips_through_m3d_bit_for_bit() -> Outcome {
 fn soldier_skinned_bounds_match_the_notes() -> Outcome {
     let m = soldier()?;
     let frame_rig = sinew::Rig::build(&m).unwrap();
-    let mut frame = Frame::new(&frame_rig);
+    let mut frame = Character::new(&frame_rig);
     frame.evaluate(&frame_rig, Some(0), 0.0, false).unwrap();
     let SkinnedVertices { positions, .. } = &frame.skinned[0];
     let (lo, hi) = positions
@@ -303,7 +303,7 @@ fn book_port_and_runtime_paths_agree_with_the_reference_on_soldier() -> Outcome 
     let mut out = fast.output();
     let mut file = vec![Vec3::ZERO; fast.len()];
     let frame_rig = sinew::Rig::build(&m).unwrap();
-    let mut frame = Frame::new(&frame_rig);
+    let mut frame = Character::new(&frame_rig);
     let mut book = Vec::new();
     let n = m.vertex_count();
     let (mut bp, mut bn, mut bt) = (

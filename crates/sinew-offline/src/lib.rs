@@ -9,7 +9,7 @@
 //! - [`demo`]: the built-in procedurally made character.
 //!
 //! ```
-//! use sinew::{Rig, LoopMode, Mixer, Frame};
+//! use sinew::{Rig, LoopMode, Mixer, Character};
 //! use sinew_offline::{additive, compress, demo};
 //!
 //! let model = demo::build();
@@ -25,7 +25,7 @@
 //! let delta = additive::make_additive(wave, &model.skeleton.rest, additive::Reference::Start);
 //! let wave_delta = rig.add_additive(&delta)?;
 //! let mut mixer = Mixer::new(&rig);
-//! let mut frame = Frame::new(&rig);
+//! let mut frame = Character::new(&rig);
 //! mixer.play(&rig, 0, LoopMode::Loop)?;
 //! mixer.update(&rig, 1.0 / 60.0, &mut frame.locals)?;
 //! assert!(wave_delta >= model.clips.len());

@@ -1,6 +1,6 @@
 //! The whole reference chain for a model at a time: [`crate::sample`] → [`crate::pose`] →
 //! [`crate::skin`], every step in f64 and none from the runtime, with results rounded to f32
-//! for comparison with a runtime `Frame`.
+//! for comparison with a runtime `Character`.
 
 use glam::{DMat4, Mat4};
 use sinew::{Model, Transform};
@@ -18,7 +18,7 @@ pub struct Reference {
     /// Skinning matrices per skin, one per joint.
     pub palettes: Vec<Vec<Mat4>>,
     /// Skinned vertices per mesh (node-placed meshes in their node's space, as a runtime
-    /// `Frame` gives them).
+    /// `Character` gives them).
     pub skinned: Vec<Skinned>,
 }
 

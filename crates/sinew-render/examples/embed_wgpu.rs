@@ -4,7 +4,7 @@
 //!
 //! Run: `cargo run -p sinew-render --example embed_wgpu`
 
-use sinew::{Frame, Rig};
+use sinew::{Character, Rig};
 use sinew_render::renderer::{COLOR, DEPTH};
 use sinew_render::{
     Camera, Gpu, RenderOptions, Renderer, Textures, bounds_over_clip, facing, wgpu,
@@ -67,7 +67,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .create_view(&Default::default());
 
     // Per frame: pose on the CPU, hand sinew the palettes and the scene, record its pass.
-    let mut frame = Frame::new(&rig);
+    let mut frame = Character::new(&rig);
     frame.evaluate(&rig, Some(wave), 0.9, false)?;
     renderer.update(&uploaded, &model, &frame);
     renderer.set_scene(&camera, (w, h), bounds.0, bounds.1, false);

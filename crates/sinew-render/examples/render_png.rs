@@ -3,7 +3,7 @@
 //!
 //! Run: `cargo run -p sinew-render --example render_png [OUT.png]` (default `walk.png`).
 
-use sinew::{Frame, Rig};
+use sinew::{Character, Rig};
 use sinew_render::{Camera, RenderOptions, Renderer, Textures, bounds_over_clip, facing};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -13,7 +13,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let walk = model.find_clip("walk").ok_or("the demo has a walk")?;
 
     // Pose at 0.4 s: sample, to-root, palettes (the GPU skins from them).
-    let mut frame = Frame::new(&rig);
+    let mut frame = Character::new(&rig);
     frame.evaluate(&rig, Some(walk), 0.4, false)?;
 
     let mut renderer = Renderer::headless()?;

@@ -1,12 +1,12 @@
 //! Skinning in a compute pass: a model's meshes for many instances per dispatch, each posed
-//! by its [`Frame`] (linear or dual-quaternion blending, up to 8 influences, morph targets)
+//! by its [`Character`] (linear or dual-quaternion blending, up to 8 influences, morph targets)
 //! and placed by its world transform, the same `deform.wgsl` the vertex shader runs. The
 //! output stays on the GPU for drawing ([`SkinJob::output`]) or comes back to check the GPU
 //! against the CPU ([`ComputeSkinner::read`]).
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
-use sinew::{Frame, Model};
+use sinew::{Character, Model};
 use wgpu::util::DeviceExt;
 
 use crate::gpu::{Gpu, RenderError};
@@ -272,7 +272,7 @@ impl ComputeSkinner {
         gpu: &Gpu,
         job: &mut SkinJob,
         model: &Model,
-        frames: &[Frame],
+        frames: &[Character],
         worlds: &[Mat4],
     ) -> Result<(), RenderError> {
         if frames.len() != job.instances as usize || worlds.len() != frames.len() {

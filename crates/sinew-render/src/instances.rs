@@ -1,11 +1,11 @@
 //! Per-instance data of a model on the GPU: one block of vec4s per instance (world matrix,
 //! flags, every skin's palette, rigid meshes' node matrices, morph weights), laid out once
-//! per model and written from a [`Frame`] each frame. The layout is in
+//! per model and written from a [`Character`] each frame. The layout is in
 //! `shaders/deform.wgsl`; the vertex shader and the compute pass read it the same way.
 
 use glam::{Mat4, Vec4};
 use sinew::dual_quat::{DqJoint, is_similarity, palette_is_similarity};
-use sinew::{Frame, Model, Skinning};
+use sinew::{Character, Model, Skinning};
 
 /// vec4s a joint (or rigid mesh) slot takes: a matrix's 4 columns, or a dual quaternion's
 /// real and dual parts and the stretch's 3 columns.
@@ -81,7 +81,7 @@ impl BlockLayout {
     /// Writes one instance's block: `frame` (posed `model`, with its skinning method and
     /// morph weights) placed by `world` (column vectors, model → world). `out` must hold
     /// [`BlockLayout::stride`] vec4s. Allocates nothing.
-    pub fn write(&self, model: &Model, frame: &Frame, world: Mat4, out: &mut [Vec4]) {
+    pub fn write(&self, model: &Model, frame: &Character, world: Mat4, out: &mut [Vec4]) {
         let dq = frame.skinning == Skinning::DualQuaternion;
         let mut uniform = is_similarity(&world);
         let mut stretched = false;

@@ -2,7 +2,7 @@
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
-use sinew::{Frame, Model};
+use sinew::{Character, Model};
 
 use crate::gpu::{Gpu, RenderError};
 use crate::instances::{BlockLayout, HEADER, SLOT};
@@ -191,7 +191,7 @@ impl ModelGpu {
     }
 }
 
-/// Pipelines and shared resources; draws [`ModelGpu`]s posed by a [`Frame`].
+/// Pipelines and shared resources; draws [`ModelGpu`]s posed by a [`Character`].
 pub struct Renderer {
     /// The device in use.
     pub gpu: Gpu,
@@ -322,7 +322,7 @@ impl Renderer {
 
     /// Writes one instance, `frame` (posed `model`) at the origin, and the bone lines into
     /// `gpu`'s buffers; draws will show that one instance.
-    pub fn update(&mut self, gpu: &ModelGpu, model: &Model, frame: &Frame) {
+    pub fn update(&mut self, gpu: &ModelGpu, model: &Model, frame: &Character) {
         let mut block = std::mem::take(&mut self.blocks_scratch);
         block.clear();
         block.resize(gpu.layout.stride as usize, glam::Vec4::ZERO);
@@ -346,7 +346,7 @@ impl Renderer {
         self.highlight = bone;
     }
 
-    pub(crate) fn update_lines(&mut self, gpu: &ModelGpu, frame: &Frame) {
+    pub(crate) fn update_lines(&mut self, gpu: &ModelGpu, frame: &Character) {
         let queue = &self.gpu.queue;
         // Reused between frames: no allocation once it has grown to the model's size.
         let mut v = std::mem::take(&mut self.lines_scratch);
@@ -483,7 +483,7 @@ impl Renderer {
         &mut self,
         gpu: &ModelGpu,
         model: &Model,
-        frame: &Frame,
+        frame: &Character,
         camera: &Camera,
         bounds: (Vec3, Vec3),
         opts: &RenderOptions,
@@ -567,7 +567,7 @@ impl Renderer {
         &mut self,
         gpu: &ModelGpu,
         model: &Model,
-        frame: &Frame,
+        frame: &Character,
         camera: &Camera,
         bounds: (Vec3, Vec3),
         opts: &RenderOptions,

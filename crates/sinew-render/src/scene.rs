@@ -2,7 +2,7 @@
 
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
-use sinew::{Frame, Model, Rig};
+use sinew::{Character, Model, Rig};
 
 /// Model-space bounds of every mesh's skinned vertices over a whole clip (24 samples; the rest
 /// pose when `clip` is `None`), as the renderer draws them (mesh nodes applied); of the
@@ -13,7 +13,7 @@ pub fn bounds_over_clip(model: &Model, clip: Option<usize>) -> (Vec3, Vec3) {
     let Ok(rig) = Rig::build(model) else {
         return finish(lo, hi);
     };
-    let mut frame = Frame::new(&rig);
+    let mut frame = Character::new(&rig);
     let (start, end) = clip.map_or((0.0, 0.0), |c| model.clips[c].time_range());
     for k in 0..24 {
         let t = start + (end - start) * k as f32 / 23.0;
@@ -25,14 +25,14 @@ pub fn bounds_over_clip(model: &Model, clip: Option<usize>) -> (Vec3, Vec3) {
     finish(lo, hi)
 }
 
-/// Model-space bounds of a frame whose vertices are skinned ([`Frame::skin`]), as drawn.
-pub fn bounds_of_frame(model: &Model, frame: &Frame) -> (Vec3, Vec3) {
+/// Model-space bounds of a frame whose vertices are skinned ([`Character::skin`]), as drawn.
+pub fn bounds_of_frame(model: &Model, frame: &Character) -> (Vec3, Vec3) {
     let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
     grow(model, frame, &mut lo, &mut hi);
     finish(lo, hi)
 }
 
-fn grow(model: &Model, frame: &Frame, lo: &mut Vec3, hi: &mut Vec3) {
+fn grow(model: &Model, frame: &Character, lo: &mut Vec3, hi: &mut Vec3) {
     // A model without vertices (a BVH motion) is framed on its joints.
     if model.vertex_count() == 0 {
         for m in &frame.to_root {

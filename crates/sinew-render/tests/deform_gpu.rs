@@ -11,7 +11,7 @@ use glam::{Mat4, Quat, Vec3};
 use harness::{Outcome, Skip};
 use pictures::{add_cpu_mask, cpu_mask, shoot};
 use sinew::morph::MorphTarget;
-use sinew::{Frame, Model, Rig, Skinning};
+use sinew::{Character, Model, Rig, Skinning};
 use sinew_offline::demo;
 use sinew_render::compute::ComputeSkinner;
 use sinew_render::{Camera, RenderOptions, Renderer, Textures, bounds_over_clip, facing};
@@ -151,13 +151,13 @@ fn size(m: &Model) -> f32 {
 }
 
 /// Frames of `m` at 30 % and 75 % into clip 0 (or the rest pose), with `method`.
-fn frames(m: &Model, rig: &Rig, method: Skinning) -> Vec<Frame> {
+fn frames(m: &Model, rig: &Rig, method: Skinning) -> Vec<Character> {
     let clip = (!m.clips.is_empty()).then_some(0);
     let (t0, t1) = clip.map_or((0.0, 0.0), |c| m.clips[c].time_range());
     [0.3f32, 0.75]
         .iter()
         .map(|k| {
-            let mut f = Frame::new(rig);
+            let mut f = Character::new(rig);
             f.skinning = method;
             f.pose(rig, clip, t0 + k * (t1 - t0)).unwrap();
             // Keep the model's own (set) weights where the clip has no channel for them.
@@ -314,9 +314,9 @@ fn instanced_picture_equals_the_single_instance_pictures() -> Outcome {
             )
         })
         .collect();
-    let frames: Vec<Frame> = (0..4)
+    let frames: Vec<Character> = (0..4)
         .map(|i| {
-            let mut f = Frame::new(&rig);
+            let mut f = Character::new(&rig);
             f.skinning = if i == 2 {
                 Skinning::DualQuaternion
             } else {

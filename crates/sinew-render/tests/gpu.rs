@@ -3,7 +3,7 @@
 //! camera, facing (culling and winding), animation, and mirroring.
 
 use glam::Vec3;
-use sinew::{Frame, Model};
+use sinew::{Character, Model};
 use sinew_offline::demo;
 use sinew_render::compute::ComputeSkinner;
 use sinew_render::{Camera, RenderOptions, Renderer, Textures, bounds_over_clip, facing};
@@ -103,7 +103,7 @@ fn silhouettes_match_the_cpu_projection_and_faces_point_at_the_eye() -> Outcome 
             for k in [0.2f32, 0.6] {
                 let t = t0 + (t1 - t0) * k;
                 let frame_rig = sinew::Rig::build(&m).unwrap();
-                let mut frame = Frame::new(&frame_rig);
+                let mut frame = Character::new(&frame_rig);
                 frame.evaluate(&frame_rig, clip, t, false).unwrap();
                 let shot = shoot(&mut r, &m, &frame, &camera, w, h, false);
                 let cpu = cpu_mask(&m, &frame, view_proj, w, h);
@@ -137,7 +137,7 @@ fn silhouettes_match_the_cpu_projection_and_faces_point_at_the_eye() -> Outcome 
         let bounds = bounds_over_clip(&m, None);
         let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
         let frame_rig = sinew::Rig::build(&m).unwrap();
-        let mut frame = Frame::new(&frame_rig);
+        let mut frame = Character::new(&frame_rig);
         frame.evaluate(&frame_rig, None, 0.0, false).unwrap();
         let wrong = shoot(&mut r, &m, &frame, &camera, w, h, true);
         let ok = wrong.green as f64 / (wrong.green + wrong.red).max(1) as f64;
@@ -156,7 +156,7 @@ fn walk_frames_differ_and_the_right_hand_waves_on_the_right() -> Outcome {
     let bounds = bounds_over_clip(&m, Some(0));
     let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
     let frame_rig = sinew::Rig::build(&m).unwrap();
-    let mut frame = Frame::new(&frame_rig);
+    let mut frame = Character::new(&frame_rig);
     frame.evaluate(&frame_rig, Some(0), 0.1, false).unwrap();
     let a = shoot(&mut r, &m, &frame, &camera, w, h, false);
     frame.evaluate(&frame_rig, Some(0), 0.45, false).unwrap();
@@ -217,7 +217,7 @@ fn uniform_palette_fallback_draws_the_same_picture() -> Outcome {
     let bounds = bounds_over_clip(&m, Some(1));
     let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
     let frame_rig = sinew::Rig::build(&m).unwrap();
-    let mut frame = Frame::new(&frame_rig);
+    let mut frame = Character::new(&frame_rig);
     frame.evaluate(&frame_rig, Some(1), 0.8, false).unwrap();
     let opts = RenderOptions {
         width: 160,
@@ -307,7 +307,7 @@ fn bc_textures_upload_compressed_and_look_like_the_decoded_ones() -> Outcome {
     let bounds = bounds_over_clip(&m, None);
     let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
     let frame_rig = sinew::Rig::build(&m).unwrap();
-    let mut frame = Frame::new(&frame_rig);
+    let mut frame = Character::new(&frame_rig);
     frame.evaluate(&frame_rig, None, 0.0, false).unwrap();
     let opts = RenderOptions {
         width: 128,
@@ -400,7 +400,7 @@ fn empty_meshes_and_oversized_textures_are_warnings() -> Outcome {
         g.warnings
     );
     let frame_rig = sinew::Rig::build(&empty).unwrap();
-    let mut frame = Frame::new(&frame_rig);
+    let mut frame = Character::new(&frame_rig);
     frame.evaluate(&frame_rig, None, 0.0, false).unwrap();
     let (lo, hi) = (Vec3::splat(-1.0), Vec3::splat(1.0));
     let camera = Camera::framing(lo, hi, 1.0, facing(&empty));
@@ -438,7 +438,7 @@ fn empty_meshes_and_oversized_textures_are_warnings() -> Outcome {
     );
     // Drawn, with the material colour: the same picture as without the texture.
     let frame_rig = sinew::Rig::build(&m2).unwrap();
-    let mut frame = Frame::new(&frame_rig);
+    let mut frame = Character::new(&frame_rig);
     frame.evaluate(&frame_rig, None, 0.0, false).unwrap();
     let bounds = bounds_over_clip(&m2, None);
     let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m2));
@@ -495,7 +495,7 @@ fn mipmaps_keep_a_fine_texture_from_shimmering() -> Outcome {
         Some(far),
     );
     let rig = sinew::Rig::build(&m).unwrap();
-    let mut frame = Frame::new(&rig);
+    let mut frame = Character::new(&rig);
     frame.evaluate(&rig, None, 0.0, false).unwrap();
     let opts = RenderOptions {
         width: 96,
@@ -551,7 +551,7 @@ fn the_pass_is_timed_where_timestamps_exist() -> Outcome {
     let m = demo::build();
     let gpu = r.upload(&m, &Textures::new()).unwrap();
     let rig = sinew::Rig::build(&m).unwrap();
-    let mut frame = Frame::new(&rig);
+    let mut frame = Character::new(&rig);
     frame.evaluate(&rig, Some(0), 0.3, false).unwrap();
     let bounds = bounds_over_clip(&m, Some(0));
     let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));

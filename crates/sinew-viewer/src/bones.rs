@@ -2,7 +2,7 @@
 //! 3D view.
 
 use glam::{EulerRot, Mat4, Vec2};
-use sinew::{Frame, Model};
+use sinew::{Character, Model};
 
 use super::Controls;
 use sinew_render::scene::Camera;
@@ -80,7 +80,7 @@ fn node(
 }
 
 /// The selected bone's local (to-parent) and model-space transforms in the frame's pose.
-pub(super) fn readout(ui: &mut egui::Ui, model: &Model, frame: &Frame, b: usize) {
+pub(super) fn readout(ui: &mut egui::Ui, model: &Model, frame: &Character, b: usize) {
     let sk = &model.skeleton;
     let parent = sk.parents[b].map_or("none (a root)".to_string(), |p| {
         format!("{} [{p}]", sk.names[p])
@@ -124,7 +124,7 @@ pub(super) fn readout(ui: &mut egui::Ui, model: &Model, frame: &Frame, b: usize)
 /// The drawn bone whose joint lies nearest `at` (pixels from the view's top left, in a
 /// view of `size` pixels seen by `camera`), within `radius` pixels.
 pub(super) fn pick(
-    frame: &Frame,
+    frame: &Character,
     bones: impl Iterator<Item = usize>,
     camera: &Camera,
     world: Mat4,

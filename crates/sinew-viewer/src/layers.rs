@@ -168,7 +168,7 @@ impl Animator {
         };
         let mut mixer = Mixer::new(&self.rig);
         mixer.root_motion = Some(rm);
-        let mut frame = sinew::Frame::new(&self.rig);
+        let mut frame = sinew::Character::new(&self.rig);
         let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
         if mixer.play(&self.rig, clip, LoopMode::Loop).is_err() {
             return sinew_render::scene::bounds_over_clip(model, self.clip);

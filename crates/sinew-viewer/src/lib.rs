@@ -32,7 +32,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use glam::Vec3;
-use sinew::{Frame, LoopMode, Model};
+use sinew::{Character, LoopMode, Model};
 use winit::application::ApplicationHandler;
 use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, EventLoop};
@@ -110,7 +110,7 @@ struct Shown {
     vm: ViewerModel,
     gpu: ModelGpu,
     anim: layers::Animator,
-    frame: Frame,
+    frame: Character,
     bounds: (Vec3, Vec3),
     home: Camera,
     /// The closest zoom: the eye stays outside the character's bounding sphere.
@@ -154,7 +154,7 @@ struct Controls {
     show_help: bool,
     /// Clip time range the playhead loops in.
     loop_range: Option<(f32, f32)>,
-    /// Frame the selected bone (or the character) on the next frame.
+    /// Character the selected bone (or the character) on the next frame.
     frame_selected: bool,
     /// A file dialog's answer, while one is open.
     dialog: Option<std::sync::mpsc::Receiver<Option<PathBuf>>>,
@@ -205,7 +205,7 @@ fn show(renderer: &Renderer, vm: ViewerModel, mode: LoopMode) -> Result<Shown, V
     };
     let bounds = bounds_over_clip(&vm.model, clip);
     let anim = layers::Animator::new(&vm.model, mode)?;
-    let frame = Frame::new(&anim.rig);
+    let frame = Character::new(&anim.rig);
     let mut s = Shown {
         vm,
         gpu,

@@ -5,9 +5,9 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::{Mat4, Vec3, Vec4};
-use sinew::crowd::{Instance, Scratch, update_crowd};
+use sinew::crowd::update_crowd;
 use sinew::fast_skin::FastSkin;
-use sinew::{Frame, LoopMode};
+use sinew::{Character, LoopMode};
 use sinew_offline::demo;
 
 #[path = "../../sinew-cli/src/book.rs"]
@@ -17,13 +17,12 @@ mod book;
 fn benches(c: &mut Criterion) {
     let m = demo::build();
     let rig = sinew::Rig::build(&m).unwrap();
-    let mut scratch = Scratch::default();
-    let mut inst = Instance::new(&rig, 0, 0.0, 1.0, LoopMode::Loop).unwrap();
+    let mut inst = Character::playing(&rig, 0, 0.0, 1.0, LoopMode::Loop).unwrap();
     c.bench_function("pose/runtime (sample+root+palette)", |b| {
-        b.iter(|| inst.update(&rig, 1.0 / 60.0, &mut scratch).unwrap())
+        b.iter(|| inst.update(&rig, 1.0 / 60.0).unwrap())
     });
     let frame_rig = sinew::Rig::build(&m).unwrap();
-    let mut frame = Frame::new(&frame_rig);
+    let mut frame = Character::new(&frame_rig);
     let mut t = 0.0f32;
     c.bench_function("pose/frame (sample+root+palettes)", |b| {
         b.iter(|| {
@@ -134,7 +133,7 @@ fn benches(c: &mut Criterion) {
         sinew_offline::additive::Reference::Start,
     )
     .unwrap();
-    let mut layered = Instance::new(&layered_rig, 0, 0.0, 1.0, LoopMode::Loop).unwrap();
+    let mut layered = Character::playing(&layered_rig, 0, 0.0, 1.0, LoopMode::Loop).unwrap();
     let opts = |weight| sinew::mixer::LayerOptions {
         weight,
         ..Default::default()
@@ -146,17 +145,11 @@ fn benches(c: &mut Criterion) {
         .unwrap();
     c.bench_function(
         "pose/two layers + additive (sample+blend+root+palette)",
-        |b| {
-            b.iter(|| {
-                layered
-                    .update(&layered_rig, 1.0 / 60.0, &mut scratch)
-                    .unwrap()
-            })
-        },
+        |b| b.iter(|| layered.update(&layered_rig, 1.0 / 60.0).unwrap()),
     );
     let f = |n| m.skeleton.find(n).unwrap();
-    inst.update(&rig, 1.0 / 60.0, &mut scratch).unwrap();
-    let (mut locals, mut mats) = (scratch.locals.clone(), scratch.model.clone());
+    inst.update(&rig, 1.0 / 60.0).unwrap();
+    let (mut locals, mut mats) = (inst.locals.clone(), inst.to_root.clone());
     let leg = sinew::ik::TwoBoneIk::new(
         f("thigh_l"),
         f("shin_l"),
@@ -184,11 +177,11 @@ fn benches(c: &mut Criterion) {
             .unwrap();
         })
     });
-    let mut crowd: Vec<Instance> = (0..1000)
-        .map(|i| Instance::new(&rig, i % 2, 0.001 * i as f32, 1.0, LoopMode::Loop).unwrap())
+    let mut crowd: Vec<Character> = (0..1000)
+        .map(|i| Character::playing(&rig, i % 2, 0.001 * i as f32, 1.0, LoopMode::Loop).unwrap())
         .collect();
     c.bench_function("crowd/1000 instances, one thread", |b| {
-        b.iter(|| update_crowd(&rig, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap())
+        b.iter(|| update_crowd(&rig, &mut crowd, 1.0 / 60.0).unwrap())
     });
 }
 

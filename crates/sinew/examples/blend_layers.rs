@@ -5,7 +5,7 @@
 
 use sinew::mask::build_mask;
 use sinew::mixer::{CrossFade, LayerOptions};
-use sinew::{Frame, LoopMode, Mixer, Rig};
+use sinew::{Character, LoopMode, Mixer, Rig};
 use sinew_offline::additive::{Reference, add_to_rig};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -17,7 +17,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let wave_delta = add_to_rig(&mut rig, &model, wave, Reference::Start)?;
 
     let mut mixer = Mixer::new(&rig);
-    let mut frame = Frame::new(&rig);
+    let mut frame = Character::new(&rig);
     mixer.play(&rig, walk, LoopMode::Loop)?;
     // Upper body: weight 1 from the spine down, 0 elsewhere.
     let upper = build_mask(&model.skeleton, 0.0, &[("spine", 1.0)])?;

@@ -5,8 +5,8 @@
 
 use std::time::Instant;
 
-use sinew::crowd::{Instance, Scratch, update_crowd, update_crowd_parallel};
-use sinew::{LoopMode, Rig};
+use sinew::crowd::{update_crowd, update_crowd_parallel};
+use sinew::{Character, LoopMode, Rig};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = sinew_offline::demo::build();
@@ -15,15 +15,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut crowd = (0..200)
         .map(|i| {
             let speed = 0.8 + 0.002 * i as f32;
-            Instance::new(&rig, i % clips, 0.01 * i as f32, speed, LoopMode::Loop)
+            Character::playing(&rig, i % clips, 0.01 * i as f32, speed, LoopMode::Loop)
         })
         .collect::<Result<Vec<_>, _>>()?;
 
     let frames = 60;
-    let mut scratch = Scratch::default();
     let serial = Instant::now();
     for _ in 0..frames {
-        update_crowd(&rig, &mut crowd, 1.0 / 60.0, &mut scratch)?;
+        update_crowd(&rig, &mut crowd, 1.0 / 60.0)?;
     }
     let serial = serial.elapsed();
     let parallel = Instant::now();

@@ -5,7 +5,7 @@
 
 use glam::Vec3;
 use sinew::ik::{AimIk, TwoBoneIk, aim, two_bone};
-use sinew::{Frame, LoopMode, Mixer, Rig};
+use sinew::{Character, LoopMode, Mixer, Rig};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = sinew_offline::demo::build();
@@ -19,7 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
 
     let mut mixer = Mixer::new(&rig);
-    let mut frame = Frame::new(&rig);
+    let mut frame = Character::new(&rig);
     mixer.play(&rig, model.find_clip("walk").ok_or("walk")?, LoopMode::Loop)?;
     mixer.update(&rig, 0.25, &mut frame.locals)?;
     frame.pose_from_locals(&rig)?;

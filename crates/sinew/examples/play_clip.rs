@@ -1,9 +1,10 @@
-//! Plays a clip: build the runtime form of a model once, then per frame advance a mixer,
-//! compute to-root and palettes, and skin the vertices on the CPU.
+//! Plays a clip: build the runtime form of a model once (the rig), give a character its
+//! mixer and buffers, then per frame advance it (layers, to-root, palettes) and skin its
+//! vertices on the CPU.
 //!
 //! Run: `cargo run -p sinew --example play_clip`
 
-use sinew::{Frame, LoopMode, Mixer, Rig};
+use sinew::{Character, LoopMode, Rig};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     // The built-in character (a file would come from `sinew_formats::load`).
@@ -11,18 +12,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let rig = Rig::build(&model).unwrap();
     let walk = model.find_clip("walk").ok_or("the demo has a walk")?;
 
-    // Per character: a mixer (what plays) and a frame (its buffers, allocated once).
-    let mut mixer = Mixer::new(&rig);
-    let mut frame = Frame::new(&rig);
-    mixer.play(&rig, walk, LoopMode::Loop)?;
+    // Per character: its mixer (what plays) and buffers, allocated once.
+    let mut frame = Character::new(&rig);
+    frame.mixer.play(&rig, walk, LoopMode::Loop)?;
 
     let hand = model
         .skeleton
         .find("hand_l")
         .ok_or("the demo has a left hand")?;
     for step in 0..=60 {
-        mixer.update(&rig, 1.0 / 60.0, &mut frame.locals)?;
-        frame.pose_from_locals(&rig)?;
+        frame.update(&rig, 1.0 / 60.0)?;
         frame.skin(&rig, true)?;
         if step % 15 == 0 {
             let p = frame.to_root[hand].w_axis;

@@ -4,7 +4,7 @@
 //! rotations of the joints it drives (translations and scales are kept, so bone lengths are
 //! kept), then re-runs to-root for the changed subtree only
 //! ([`crate::pose::local_to_model_from`]). Targets and poles are in model space; the pose's
-//! roots are taken to sit at the model origin (`root = identity`, as [`crate::Frame`] does).
+//! roots are taken to sit at the model origin (`root = identity`, as [`crate::Character`] does).
 //! A joint and its parent are assumed free of non-uniform scale (their rotations are read
 //! from the matrices with one scale factor). Jobs allocate nothing.
 

@@ -25,28 +25,27 @@
 //!   partial to-root, palettes), skinning ([`fast_skin`]; [`deform`]: morphs, then linear or
 //!   [`dual_quat`] blending; the buffers and weight rule in [`skin`]), [`root_motion`];
 //! - per-character state: [`player`], [`mixer`] (layer stack, cross-fades in [`fade`],
-//!   root motion) and its [`events`], [`frame`] (the buffers of one instance), [`crowd`].
+//!   root motion) and its [`events`], [`character`] (one character: its mixer and
+//!   buffers, the one type for a single character, a CPU crowd and GPU instances), [`crowd`].
 //!
 //! # Play a character
-//! Load a model (here the built-in one; `sinew_formats::load` for files), build its runtime form once, and give each character a
-//! [`Mixer`] and a [`Frame`]:
+//! Load a model (here the built-in one; `sinew_formats::load` for files), build its rig
+//! once, and give each character a [`Character`] (its [`Mixer`] and buffers):
 //! ```
-//! use sinew::{Frame, LoopMode, Mixer, Rig};
+//! use sinew::{Character, LoopMode, Rig};
 //! use sinew_offline::demo;
 //!
 //! let model = demo::build();
 //! let rig = Rig::build(&model)?;
-//! let mut mixer = Mixer::new(&rig);
-//! let mut frame = Frame::new(&rig);
-//! mixer.play(&rig, model.find_clip("walk").unwrap(), LoopMode::Loop)?;
+//! let mut hero = Character::new(&rig);
+//! hero.mixer.play(&rig, model.find_clip("walk").unwrap(), LoopMode::Loop)?;
 //! for _ in 0..60 {
-//!     // Per frame: advance and blend the layers, then to-root, palettes and skinning.
-//!     mixer.update(&rig, 1.0 / 60.0, &mut frame.locals)?;
-//!     frame.pose_from_locals(&rig)?;
-//!     frame.skin(&rig, true)?;
+//!     // Per frame: advance and blend the layers, to-root and palettes, then skinning.
+//!     hero.update(&rig, 1.0 / 60.0)?;
+//!     hero.skin(&rig, true)?;
 //! }
 //! // Skinned vertices, in the mesh's own order (its index buffer draws them as is).
-//! assert_eq!(frame.skinned[0].positions.len(), model.meshes[0].vertex_count());
+//! assert_eq!(hero.skinned[0].positions.len(), model.meshes[0].vertex_count());
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
@@ -54,38 +53,36 @@
 //! ```
 //! use sinew::ik::{AimIk, aim};
 //! use sinew::mask::build_mask;
-//! use sinew::mixer::{CrossFade, LayerOptions, Mixer};
-//! use sinew::{Frame, LoopMode, Rig};
+//! use sinew::mixer::{CrossFade, LayerOptions};
+//! use sinew::{Character, LoopMode, Rig};
 //! use sinew_offline::demo;
 //!
 //! let model = demo::build();
 //! let rig = Rig::build(&model)?;
 //! let (walk, wave) = (model.find_clip("walk").unwrap(), model.find_clip("wave").unwrap());
-//! let mut mixer = Mixer::new(&rig);
-//! let mut frame = Frame::new(&rig);
-//! mixer.play(&rig, walk, LoopMode::Loop)?;
+//! let mut hero = Character::new(&rig);
+//! hero.mixer.play(&rig, walk, LoopMode::Loop)?;
 //! // Walk → wave (your run) over 0.3 s, keeping the phase of the feet.
-//! mixer.cross_fade(&rig, wave, CrossFade::new(0.3).synced())?;
+//! hero.mixer.cross_fade(&rig, wave, CrossFade::new(0.3).synced())?;
 //! // And the wave's upper body on top at half weight, whatever the legs do.
 //! let upper = build_mask(&model.skeleton, 0.0, &[("spine", 1.0)]).unwrap();
 //! let options = LayerOptions { weight: 0.5, mask: Some(upper.into()), ..Default::default() };
-//! mixer.add_layer(&rig, wave, options)?;
+//! hero.mixer.add_layer(&rig, wave, options)?;
 //! let head = model.skeleton.find("head").unwrap();
 //! let look = AimIk::new(head, glam::Vec3::Z, glam::Vec3::Y, glam::Vec3::Y, glam::vec3(1.0, 1.6, 2.0));
 //! for _ in 0..30 {
-//!     mixer.update(&rig, 1.0 / 60.0, &mut frame.locals)?;
-//!     frame.pose_from_locals(&rig)?;
-//!     aim(&model.skeleton.parents, &look, &mut frame.locals, &mut frame.to_root)?;
-//!     frame.pose_from_locals(&rig)?;
+//!     hero.update(&rig, 1.0 / 60.0)?;
+//!     aim(&model.skeleton.parents, &look, &mut hero.locals, &mut hero.to_root)?;
+//!     hero.pose_from_locals(&rig)?; // palettes from the aimed pose
 //! }
-//! assert_eq!(mixer.layers().len(), 2); // the walk faded out
+//! assert_eq!(hero.mixer.layers().len(), 2); // the walk faded out
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
 //! # Compress the clips and play them compressed
 //! ```
 //! use sinew_offline::compress::{Settings, compress};
-//! use sinew::{Frame, LoopMode, Mixer, Rig};
+//! use sinew::{Character, LoopMode, Mixer, Rig};
 //! use sinew_offline::demo;
 //!
 //! let model = demo::build();
@@ -101,7 +98,7 @@
 //! // The same players, mixer and frame, sampling the compressed blocks.
 //! let rig = Rig::with_compressed(&model, clips)?;
 //! let mut mixer = Mixer::new(&rig);
-//! let mut frame = Frame::new(&rig);
+//! let mut frame = Character::new(&rig);
 //! mixer.play(&rig, 0, LoopMode::Loop)?;
 //! mixer.update(&rig, 1.0 / 60.0, &mut frame.locals)?;
 //! frame.pose_from_locals(&rig)?;
@@ -110,21 +107,20 @@
 //!
 //! # Skin 100 characters per frame
 //! ```
-//! use sinew::crowd::{Instance, Scratch, update_crowd};
-//! use sinew::{LoopMode, Rig};
+//! use sinew::crowd::update_crowd;
+//! use sinew::{Character, LoopMode, Rig};
 //! use sinew_offline::demo;
 //!
 //! let model = demo::build();
 //! let rig = Rig::build(&model)?;
 //! let mut crowd = (0..100)
-//!     .map(|i| Instance::new(&rig, i % 2, 0.01 * i as f32, 1.0, LoopMode::Loop))
+//!     .map(|i| Character::playing(&rig, i % 2, 0.01 * i as f32, 1.0, LoopMode::Loop))
 //!     .collect::<Result<Vec<_>, _>>()?;
 //! let skin = rig.fast_skin(0).unwrap();
 //! let mut vertices: Vec<_> = (0..crowd.len()).map(|_| skin.output()).collect();
 //! // One frame: every palette (`update_crowd_parallel` does it on rayon's pool with the
 //! // `rayon` feature), then every character's vertices.
-//! let mut scratch = Scratch::default();
-//! update_crowd(&rig, &mut crowd, 1.0 / 60.0, &mut scratch)?;
+//! update_crowd(&rig, &mut crowd, 1.0 / 60.0)?;
 //! for (instance, out) in crowd.iter().zip(&mut vertices) {
 //!     skin.skin_mesh_order(&instance.palettes[0], out)?;
 //! }
@@ -134,6 +130,7 @@
 #![warn(missing_docs)]
 
 pub mod blend;
+pub mod character;
 pub mod clip;
 pub mod compressed;
 pub mod crowd;
@@ -143,7 +140,6 @@ pub mod error;
 pub mod events;
 pub mod fade;
 pub mod fast_skin;
-pub mod frame;
 pub mod ik;
 pub mod interpolate;
 pub mod mask;
@@ -160,10 +156,10 @@ pub mod skeleton;
 pub mod skin;
 pub mod transform;
 
+pub use character::Character;
 pub use clip::{Channel, Clip, ClipError, Interpolation, KeyError, Track};
 pub use deform::Skinning;
 pub use error::JobError;
-pub use frame::Frame;
 pub use mesh::{Mesh, MeshError, Shared, Subset};
 pub use mixer::Mixer;
 pub use model::{Asset, Handedness, Image, Material, Model, ModelError, Skin, SkinError};

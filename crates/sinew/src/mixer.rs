@@ -142,6 +142,25 @@ pub struct Mixer {
     rig: RigId,
 }
 
+impl Default for Mixer {
+    /// An empty stack that belongs to no rig (every rig is refused until it is replaced by
+    /// [`Mixer::new`]).
+    fn default() -> Self {
+        Self {
+            layers: Vec::new(),
+            spare: Vec::new(),
+            threshold: DEFAULT_THRESHOLD,
+            root_motion: None,
+            world: Motion::IDENTITY,
+            motion: Motion::IDENTITY,
+            events: Vec::new(),
+            dropped: 0,
+            bones: 0,
+            rig: RigId::NONE,
+        }
+    }
+}
+
 impl Mixer {
     /// An empty stack for `rig`'s characters (it poses the rest pose until a layer is
     /// added); it refuses any other rig.

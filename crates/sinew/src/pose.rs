@@ -1,4 +1,7 @@
 //! Pose jobs: local transforms to model-space (to-root) matrices, then skinning matrices.
+//!
+//! Every to-root job here — whole skeleton, a subtree after IK, to-root fused with the
+//! palette — computes each bone with the same step, [`to_root_step`], so they agree exactly.
 
 use glam::{Affine3A, Mat4};
 
@@ -19,10 +22,9 @@ pub fn local_to_model(
     check_len("local_to_model locals", parents.len(), locals.len())?;
     check_len("local_to_model output", parents.len(), out.len())?;
     for k in 0..parents.len() {
-        let local = locals[k].to_mat4();
         out[k] = match parents[k] {
-            None => root * local,
-            Some(p) if p < k => out[p] * local,
+            None => to_root_step(&root, &locals[k]),
+            Some(p) if p < k => to_root_step(&out[p], &locals[k]),
             Some(p) => {
                 return Err(JobError::Index {
                     what: "parent (must precede its child)",
@@ -85,17 +87,27 @@ pub fn local_to_model_from(
             marked[i / 64] |= 1 << (i % 64);
         }
         out[k] = match parents[k] {
-            // 3x4 affine products (the bottom rows stay (0, 0, 0, 1)).
-            Some(p) => Mat4::from(Affine3A::from_mat4(out[p]) * affine(&locals[k])),
-            None => root * locals[k].to_mat4(),
+            Some(p) => to_root_step(&out[p], &locals[k]),
+            None => to_root_step(&root, &locals[k]),
         };
     }
     Ok(())
 }
 
+/// One joint's skinning matrix `to_root * inverse_bind`, in 3x4 affine arithmetic (an
+/// inverse bind's bottom row is taken as (0, 0, 0, 1), as glTF requires of it).
 #[inline]
-fn affine(l: &Transform) -> Affine3A {
-    Affine3A::from_scale_rotation_translation(l.scale, l.rotation, l.translation)
+pub fn palette_step(to_root: &Mat4, inverse_bind: &Mat4) -> Mat4 {
+    Mat4::from(Affine3A::from_mat4(*to_root) * Affine3A::from_mat4(*inverse_bind))
+}
+
+/// One bone's to-root matrix: `parent * (T * R * S)` of its local transform, in 3x4 affine
+/// arithmetic (the bottom row stays (0, 0, 0, 1); `parent` is a model or world transform).
+#[inline]
+pub fn to_root_step(parent: &Mat4, local: &Transform) -> Mat4 {
+    let l =
+        Affine3A::from_scale_rotation_translation(local.scale, local.rotation, local.translation);
+    Mat4::from(Affine3A::from_mat4(*parent) * l)
 }
 
 /// Skinning matrices `out[j] = model[joints[j]] * inverse_binds[j]` (column vectors).
@@ -121,7 +133,7 @@ pub fn skinning_matrices(
             index: j,
             len: model.len(),
         })?;
-        *o = *m * *ib;
+        *o = palette_step(m, ib);
     }
     Ok(())
 }
@@ -141,13 +153,10 @@ pub fn model_and_palette(
     check_len("model_and_palette inverse binds", n, inverse_binds.len())?;
     check_len("model_and_palette model", n, model.len())?;
     check_len("model_and_palette palette", n, palette.len())?;
-    // 3x4 affine arithmetic: the bottom rows are (0, 0, 0, 1) throughout.
     for k in 0..n {
-        let l = &locals[k];
-        let local = Affine3A::from_scale_rotation_translation(l.scale, l.rotation, l.translation);
         let m = match parents[k] {
-            None => local,
-            Some(p) if p < k => Affine3A::from_mat4(model[p]) * local,
+            None => to_root_step(&Mat4::IDENTITY, &locals[k]),
+            Some(p) if p < k => to_root_step(&model[p], &locals[k]),
             Some(p) => {
                 return Err(JobError::Index {
                     what: "parent (must precede its child)",
@@ -156,8 +165,8 @@ pub fn model_and_palette(
                 });
             }
         };
-        model[k] = Mat4::from(m);
-        palette[k] = Mat4::from(m * Affine3A::from_mat4(inverse_binds[k]));
+        model[k] = m;
+        palette[k] = palette_step(&m, &inverse_binds[k]);
     }
     Ok(())
 }

@@ -2,8 +2,8 @@
 //! every character: the skeleton, skins and meshes the jobs read, the clips as
 //! [`Animation`]s (raw or compressed; additive ones built offline and added before use) and
 //! the skinned meshes as [`FastSkin`]s. Its fields are private: what it holds fits together
-//! by construction, and every handle made for it (a [`crate::Mixer`], a [`crate::Frame`], a
-//! [`crate::crowd::Instance`]) remembers its [`RigId`] and refuses another rig with
+//! by construction, and every handle made for it (a [`crate::Mixer`], a [`crate::Character`], a
+//! [`crate::Character`]) remembers its [`RigId`] and refuses another rig with
 //! [`JobError::WrongRig`] instead of indexing out of range.
 
 use std::sync::atomic::{AtomicU64, Ordering};

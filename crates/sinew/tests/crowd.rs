@@ -1,7 +1,7 @@
 //! Crowds: every instance's pose equals the reference chain at its own time; threads agree.
 
-use sinew::LoopMode;
-use sinew::crowd::{Instance, Scratch, update_crowd, update_crowd_parallel};
+use sinew::crowd::{update_crowd, update_crowd_parallel};
+use sinew::{Character, LoopMode};
 use sinew_offline::demo;
 
 use sinew_reference::chain as reference;
@@ -10,11 +10,11 @@ use sinew_reference::chain as reference;
 fn crowd_instances_match_the_reference_and_threads_agree() {
     let m = demo::build();
     let rig = sinew::Rig::build(&m).unwrap();
-    let make = || -> Vec<Instance> {
+    let make = || -> Vec<Character> {
         (0..300)
             .map(|i| {
                 let mode = [LoopMode::Loop, LoopMode::PingPong, LoopMode::Clamp][i % 3];
-                Instance::new(
+                Character::playing(
                     &rig,
                     i % 2,
                     i as f32 * 0.013,
@@ -26,9 +26,8 @@ fn crowd_instances_match_the_reference_and_threads_agree() {
             .collect()
     };
     let (mut serial, mut parallel) = (make(), make());
-    let mut scratch = Scratch::default();
     for _ in 0..30 {
-        update_crowd(&rig, &mut serial, 1.0 / 60.0, &mut scratch).unwrap();
+        update_crowd(&rig, &mut serial, 1.0 / 60.0).unwrap();
         update_crowd_parallel(&rig, &mut parallel, 1.0 / 60.0).unwrap();
     }
     for (i, (s, p)) in serial.iter().zip(&parallel).enumerate() {
@@ -45,18 +44,17 @@ fn crowd_instances_match_the_reference_and_threads_agree() {
 fn layered_crowds_with_fades_and_root_motion_agree_across_threads() {
     let m = demo::build();
     let rig = sinew::Rig::build(&m).unwrap();
-    let make = || -> Vec<Instance> {
+    let make = || -> Vec<Character> {
         (0..200)
             .map(|i| {
                 let mut inst =
-                    Instance::new(&rig, i % 2, i as f32 * 0.01, 1.0, LoopMode::Loop).unwrap();
+                    Character::playing(&rig, i % 2, i as f32 * 0.01, 1.0, LoopMode::Loop).unwrap();
                 inst.mixer.root_motion = Some(sinew::root_motion::RootMotion::new(0));
                 inst
             })
             .collect()
     };
     let (mut serial, mut parallel) = (make(), make());
-    let mut scratch = Scratch::default();
     for frame in 0..40 {
         if frame == 10 {
             for (i, inst) in serial.iter_mut().chain(parallel.iter_mut()).enumerate() {
@@ -65,7 +63,7 @@ fn layered_crowds_with_fades_and_root_motion_agree_across_threads() {
                 inst.mixer.cross_fade(&rig, to, fade).unwrap();
             }
         }
-        update_crowd(&rig, &mut serial, 1.0 / 60.0, &mut scratch).unwrap();
+        update_crowd(&rig, &mut serial, 1.0 / 60.0).unwrap();
         update_crowd_parallel(&rig, &mut parallel, 1.0 / 60.0).unwrap();
         if frame == 20 {
             // Mid-fade every instance blends two layers.

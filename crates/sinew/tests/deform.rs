@@ -378,7 +378,7 @@ fn morphs_on_the_runtime_path_equal_the_reference() {
         })
         .collect();
     let rig = sinew::Rig::build(&model).unwrap();
-    let mut frame = sinew::Frame::new(&rig);
+    let mut frame = sinew::Character::new(&rig);
     frame.pose(&rig, Some(0), 0.4).unwrap();
     let palette = frame.palettes[0].clone();
     let mesh = &model.meshes[0];
@@ -483,14 +483,14 @@ fn morph_clip_model() -> sinew::Model {
 fn a_mixer_blends_morph_weights_by_layer_weight() {
     let m = morph_clip_model();
     let rig = sinew::Rig::build(&m).unwrap();
-    let mut frame = sinew::Frame::new(&rig);
-    // One layer: the clip's own weights, as Frame::pose samples them.
+    let mut frame = sinew::Character::new(&rig);
+    // One layer: the clip's own weights, as Character::pose samples them.
     let mut mixer = sinew::Mixer::new(&rig);
     mixer.play(&rig, 0, sinew::LoopMode::Clamp).unwrap();
     mixer.update(&rig, 0.5, &mut frame.locals).unwrap();
     frame.morph_weights_from_mixer(&rig, &mixer).unwrap();
     assert_eq!(frame.morph_weights[0], vec![0.5, 0.25]);
-    let mut posed = sinew::Frame::new(&rig);
+    let mut posed = sinew::Character::new(&rig);
     posed.pose(&rig, Some(0), 0.5).unwrap();
     assert_eq!(posed.morph_weights, frame.morph_weights);
     // Half-way through a cross-fade to a clip without channels: halfway to the defaults.
@@ -511,7 +511,7 @@ fn a_mixer_blends_morph_weights_by_layer_weight() {
         );
     }
     assert!(w0 > 0.0 && w1 > 0.0);
-    // The morphed quad through Frame::skin: the rigid path applies the weights.
+    // The morphed quad through Character::skin: the rigid path applies the weights.
     frame.pose_from_locals(&rig).unwrap();
     frame.skin(&rig, false).unwrap();
     let w = &frame.morph_weights[0];

@@ -1,7 +1,7 @@
 //! The built-in character: size, weights, geometry conventions, and that it animates.
 
 use glam::Vec3;
-use sinew::Frame;
+use sinew::Character;
 use sinew_offline::demo;
 
 #[test]
@@ -69,7 +69,7 @@ fn demo_is_a_standing_figure_wound_like_the_soldier() {
 fn demo_clips_move_the_mesh_and_stay_finite() {
     let m = demo::build();
     let f_rig = sinew::Rig::build(&m).unwrap();
-    let mut f = Frame::new(&f_rig);
+    let mut f = Character::new(&f_rig);
     for (c, clip) in m.clips.iter().enumerate() {
         let mut previous: Option<Vec<Vec3>> = None;
         for i in 0..8 {
@@ -120,7 +120,7 @@ fn bone_model_gives_a_bone_by_name_in_model_space() {
     // turned 180° about +Y to face −Z, as M3D characters do: x and z negated).
     let m = sinew_offline::demo::build();
     let rig = sinew::Rig::build(&m).unwrap();
-    let mut f = sinew::Frame::new(&rig);
+    let mut f = sinew::Character::new(&rig);
     f.pose(&rig, None, 0.0).unwrap();
     for (name, at) in [
         ("hips", glam::Vec3::new(0.0, 1.0, 0.0)),

@@ -1,7 +1,7 @@
 //! FastSkin (sorted, grouped) against the reference skinning job, vertex by vertex.
 
 use glam::{Vec3, Vec4};
-use sinew::Frame;
+use sinew::Character;
 use sinew::fast_skin::FastSkin;
 use sinew_offline::demo;
 
@@ -115,7 +115,7 @@ fn a_start_that_would_wrap_is_an_error() {
     let m = demo::build();
     let fast = FastSkin::new(&m.meshes[0]);
     let frame_rig = sinew::Rig::build(&m).unwrap();
-    let mut frame = Frame::new(&frame_rig);
+    let mut frame = Character::new(&frame_rig);
     frame.evaluate(&frame_rig, Some(0), 0.2, false).unwrap();
     let mut out = vec![Vec3::ZERO; 2];
     for start in [usize::MAX, usize::MAX - 1, fast.len(), fast.len() - 1] {

@@ -6,14 +6,14 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use sinew::blend::blend_poses;
-use sinew::crowd::{Instance, Scratch, update_crowd};
+use sinew::crowd::update_crowd;
 use sinew::fast_skin::FastSkin;
 use sinew::ik::{AimIk, TwoBoneIk, aim, two_bone};
 use sinew::mask::build_mask;
 use sinew::mixer::{CrossFade, LayerOptions, Mixer};
 use sinew::root_motion::RootMotion;
 use sinew::sample::Marker;
-use sinew::{Frame, LoopMode, Player, Rig};
+use sinew::{Character, LoopMode, Player, Rig};
 use sinew_offline::additive::Reference;
 use sinew_offline::demo;
 use sinew_reference::sample::sample_clip;
@@ -47,16 +47,17 @@ static GLOBAL: Counting = Counting;
 fn a_frame_allocates_nothing() {
     let model = demo::build();
     let frame_rig = sinew::Rig::build(&model).unwrap();
-    let mut frame = Frame::new(&frame_rig);
+    let mut frame = Character::new(&frame_rig);
     let mut walk = Player::new(&model.clips, 0, LoopMode::Loop).unwrap();
     let mut wave = Player::new(&model.clips, 1, LoopMode::PingPong).unwrap();
     let mut a = model.skeleton.rest.clone();
     let mut b = model.skeleton.rest.clone();
-    let mut crowd: Vec<Instance> = (0..50)
-        .map(|i| Instance::new(&frame_rig, i % 2, 0.1 * i as f32, 1.0, LoopMode::Loop).unwrap())
+    let mut crowd: Vec<Character> = (0..50)
+        .map(|i| {
+            Character::playing(&frame_rig, i % 2, 0.1 * i as f32, 1.0, LoopMode::Loop).unwrap()
+        })
         .collect();
-    let mut scratch = Scratch::default();
-    update_crowd(&frame_rig, &mut crowd, 0.0, &mut scratch).unwrap();
+    update_crowd(&frame_rig, &mut crowd, 0.0).unwrap();
     // Compressed clips played by a mixer of their own (built before the measurement).
     let packed: Vec<_> = (0..model.clips.len())
         .map(|i| {
@@ -82,7 +83,7 @@ fn a_frame_allocates_nothing() {
             },
         )
         .unwrap();
-    let mut packed_frame = Frame::new(&packed_rig);
+    let mut packed_frame = Character::new(&packed_rig);
     packed_mixer
         .update(&packed_rig, 1.0 / 60.0, &mut packed_frame.locals)
         .unwrap();
@@ -111,7 +112,7 @@ fn a_frame_allocates_nothing() {
     };
     mixer.add_layer(&rig, 1, layer(0.6, Some(&upper))).unwrap();
     mixer.add_layer(&rig, nod, layer(0.5, None)).unwrap();
-    let mut layered = Frame::new(&rig);
+    let mut layered = Character::new(&rig);
     let f = |n| model.skeleton.find(n).unwrap();
     let leg = TwoBoneIk::new(
         f("thigh_r"),
@@ -166,7 +167,7 @@ fn a_frame_allocates_nothing() {
         frame.pose_from_locals(&frame_rig).unwrap();
         frame.skin(&frame_rig, true).unwrap();
         // The runtime forms: a crowd, and the grouped skinning of one instance.
-        update_crowd(&frame_rig, &mut crowd, 1.0 / 60.0, &mut scratch).unwrap();
+        update_crowd(&frame_rig, &mut crowd, 1.0 / 60.0).unwrap();
         fast.skin_full(
             &crowd[0].palettes[0],
             0,
@@ -195,13 +196,13 @@ fn a_frame_allocates_nothing() {
     let mut expected = model.skeleton.rest.clone();
     blend_poses(&a, &b, 0.3, &mut expected).unwrap();
     let check_rig = sinew::Rig::build(&model).unwrap();
-    let mut check = Frame::new(&check_rig);
+    let mut check = Character::new(&check_rig);
     check.locals.copy_from_slice(&expected);
     check.pose_from_locals(&check_rig).unwrap();
     check.skin(&check_rig, true).unwrap();
     assert_eq!(check.skinned[0].positions, frame.skinned[0].positions);
     let walk_only_rig = sinew::Rig::build(&model).unwrap();
-    let mut walk_only = Frame::new(&walk_only_rig);
+    let mut walk_only = Character::new(&walk_only_rig);
     walk_only
         .evaluate(&walk_only_rig, Some(walk.clip()), walk.time(), true)
         .unwrap();

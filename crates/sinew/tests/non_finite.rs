@@ -3,7 +3,7 @@
 
 use sinew::interpolate::{Segment, find_segment};
 use sinew::sample::Animation;
-use sinew::{Frame, LoopMode, Player};
+use sinew::{Character, LoopMode, Player};
 use sinew_offline::demo;
 use sinew_reference::sample::sample_clip;
 
@@ -42,7 +42,7 @@ fn both_samplers_hold_non_finite_times_at_the_ends() {
         }
     }
     let frame_rig = sinew::Rig::build(&m).unwrap();
-    let mut frame = Frame::new(&frame_rig);
+    let mut frame = Character::new(&frame_rig);
     frame.evaluate(&frame_rig, Some(0), f32::NAN, true).unwrap();
     assert!(frame.skinned[0].positions.iter().all(|p| p.is_finite()));
 }

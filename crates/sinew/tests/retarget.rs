@@ -10,7 +10,7 @@ use sinew_offline::retarget::{BoneMap, retarget};
 /// Model-space matrices of `m` posed by clip `c` at `t`.
 fn pose(m: &Model, c: usize, t: f32) -> Vec<Mat4> {
     let rig = Rig::build(m).unwrap();
-    let mut f = sinew::Frame::posing_only(&rig);
+    let mut f = sinew::Character::posing_only(&rig);
     f.pose(&rig, Some(c), t).unwrap();
     f.to_root
 }

@@ -1,7 +1,7 @@
 //! The runtime handle: a rig is built only from a valid model, and every handle made for one
 //! rig refuses another with a typed error instead of indexing past its buffers.
 
-use sinew::{Frame, JobError, LoopMode, Mixer, Rig, RigError};
+use sinew::{Character, JobError, LoopMode, Mixer, Rig, RigError};
 use sinew_offline::demo;
 
 #[test]
@@ -21,8 +21,8 @@ fn handles_refuse_another_rig() {
     let m = demo::build();
     let (a, b) = (Rig::build(&m).unwrap(), Rig::build(&m).unwrap());
     assert_ne!(a.id(), b.id());
-    let mut frame = Frame::new(&a);
-    let wrong = Err(JobError::WrongRig { what: "Frame" });
+    let mut frame = Character::new(&a);
+    let wrong = Err(JobError::WrongRig { what: "Character" });
     assert_eq!(frame.pose(&b, Some(0), 0.1), wrong);
     assert_eq!(frame.pose_from_locals(&b), wrong);
     assert_eq!(frame.skin(&b, false), wrong);
@@ -42,8 +42,8 @@ fn handles_refuse_another_rig() {
     mixer.update(&copy, 0.1, &mut locals).unwrap();
     // A default frame belongs to no rig.
     assert_eq!(
-        Frame::default().pose_from_locals(&a),
-        Err(JobError::WrongRig { what: "Frame" })
+        Character::default().pose_from_locals(&a),
+        Err(JobError::WrongRig { what: "Character" })
     );
 }
 

@@ -6,7 +6,7 @@ mod output;
 use std::path::PathBuf;
 
 use anyhow::{Result, anyhow, bail};
-use sinew::Frame;
+use sinew::Character;
 use sinew_render::{Camera, RenderOptions, Renderer, bounds_of_frame, bounds_over_clip};
 
 use crate::load::model_name;
@@ -349,7 +349,7 @@ pub fn run(a: Args) -> Result<()> {
             eprintln!("warning: {w}");
         }
     }
-    let mut frame = Frame::new(&frame_rig);
+    let mut frame = Character::new(&frame_rig);
     frame.skinning = a.skinning;
     // A still of a layer stack is framed on that pose; a clip on its whole motion.
     let clip_bounds = match &mut spec {
@@ -363,10 +363,10 @@ pub fn run(a: Args) -> Result<()> {
     let crowd = a
         .crowd
         .map(|n| crowd_layout(n, clip_bounds.0, clip_bounds.1));
-    let mut crowd_frames: Vec<Frame> = crowd.as_ref().map_or_else(Vec::new, |c| {
+    let mut crowd_frames: Vec<Character> = crowd.as_ref().map_or_else(Vec::new, |c| {
         c.iter()
             .map(|_| {
-                let mut f = Frame::posing_only(&frame_rig);
+                let mut f = Character::posing_only(&frame_rig);
                 f.skinning = a.skinning;
                 f
             })

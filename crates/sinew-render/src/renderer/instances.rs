@@ -2,7 +2,7 @@
 //! bind groups over it, and writing many frames at once.
 
 use glam::Mat4;
-use sinew::{Frame, Model};
+use sinew::{Character, Model};
 
 use super::{ModelGpu, Renderer, UNIFORM_PALETTE_JOINTS};
 use crate::gpu::RenderError;
@@ -18,7 +18,7 @@ impl Renderer {
         &mut self,
         gpu: &mut ModelGpu,
         model: &Model,
-        frames: &[Frame],
+        frames: &[Character],
         worlds: &[Mat4],
     ) -> Result<(), RenderError> {
         if frames.len() != worlds.len() || frames.is_empty() {

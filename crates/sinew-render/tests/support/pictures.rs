@@ -4,12 +4,12 @@
 #![allow(dead_code)]
 
 use glam::{Mat4, Vec3};
-use sinew::{Frame, Model};
+use sinew::{Character, Model};
 use sinew_render::{Camera, RenderOptions, Renderer, Textures, bounds_over_clip};
 
 /// CPU mask: every triangle of the CPU-skinned meshes projected with `view_proj` and
 /// rasterised at pixel centres (both windings: a silhouette ignores facing).
-pub fn cpu_mask(m: &Model, frame: &Frame, view_proj: Mat4, w: u32, h: u32) -> Vec<bool> {
+pub fn cpu_mask(m: &Model, frame: &Character, view_proj: Mat4, w: u32, h: u32) -> Vec<bool> {
     let mut mask = vec![false; (w * h) as usize];
     add_cpu_mask(m, frame, Mat4::IDENTITY, view_proj, w, h, &mut mask);
     mask
@@ -18,7 +18,7 @@ pub fn cpu_mask(m: &Model, frame: &Frame, view_proj: Mat4, w: u32, h: u32) -> Ve
 /// Adds the CPU mask of `frame` placed by `world` to `mask`.
 pub fn add_cpu_mask(
     m: &Model,
-    frame: &Frame,
+    frame: &Character,
     world: Mat4,
     view_proj: Mat4,
     w: u32,
@@ -82,7 +82,7 @@ pub struct Shot {
 pub fn shoot(
     r: &mut Renderer,
     m: &Model,
-    frame: &Frame,
+    frame: &Character,
     camera: &Camera,
     w: u32,
     h: u32,

@@ -17,12 +17,12 @@ pub(super) const INV_LEVELS: [f32; 32] = {
     t
 };
 
-/// Frame times of a uniform grid: `start + i * step` (f32; builder and reader share it).
+/// Character times of a uniform grid: `start + i * step` (f32; builder and reader share it).
 pub fn uniform_times(start: f32, step: f32, frames: usize) -> Vec<f32> {
     (0..frames).map(|i| start + i as f32 * step).collect()
 }
 
-/// Frame times of a jittered grid: `start + i * step + d[i] * step / 32768` (f32; builder
+/// Character times of a jittered grid: `start + i * step + d[i] * step / 32768` (f32; builder
 /// and reader share it).
 pub fn jitter_times(start: f32, step: f32, d: impl Iterator<Item = i16>) -> Vec<f32> {
     let unit = step * (1.0 / 32768.0);

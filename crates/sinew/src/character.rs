@@ -1,21 +1,28 @@
-//! Per-instance buffers and the whole per-frame chain: sample (or a [`crate::Mixer`]'s
-//! blend) → to-root → palette → skin, on the runtime path ([`Rig`]'s animations and
-//! [`crate::fast_skin::FastSkin`]s).
+//! One character: what plays ([`Mixer`]) and its buffers, with the whole per-frame chain —
+//! the mixer's layers (or one clip) → local pose → to-root → palettes → CPU skinning, where
+//! wanted — on the runtime path ([`Rig`]'s animations and [`crate::fast_skin::FastSkin`]s).
+//! The same type serves one character, a CPU crowd ([`crate::crowd`], serial or on rayon's
+//! pool) and GPU instances (the renderer reads its palettes and morph weights).
 
 use glam::Mat4;
 
 use crate::deform::{DeformScratch, Skinning};
 use crate::error::JobError;
+use crate::mixer::Mixer;
 use crate::morph::{MorphChannel, any_active, default_weights, morph_mesh, sample_weights};
-use crate::pose::{local_to_model, skinning_matrices};
+use crate::player::LoopMode;
+use crate::pose::{local_to_model, model_and_palette, skinning_matrices};
 use crate::rig::{Rig, RigId};
 use crate::sample::Cursor;
 use crate::skin::SkinnedVertices;
 use crate::transform::Transform;
 
-/// Everything one character instance needs per frame, allocated once for a model.
+/// Everything one character needs per frame, allocated once for a rig: its mixer and pose
+/// buffers, and optionally its CPU-skinned vertices.
 #[derive(Clone, Debug, Default)]
-pub struct Frame {
+pub struct Character {
+    /// What plays: layers, cross-fades, events, root motion and world placement.
+    pub mixer: Mixer,
     /// Local (to-parent) transform of each bone.
     pub locals: Vec<Transform>,
     /// Model-space (to-root) matrix of each bone (column vectors): bone space to model space.
@@ -27,11 +34,11 @@ pub struct Frame {
     /// Per mesh placed at a node (glTF): its skin's palette in the node's space,
     /// `inverse(model[node]) * palette` (the glTF spec's joint matrices); empty otherwise.
     pub mesh_palettes: Vec<Vec<Mat4>>,
-    /// Sampling cursor for [`Frame::pose`] (room for any animation of the model).
+    /// Sampling cursor for [`Character::pose`] (room for any animation of the model).
     pub cursor: Cursor,
     /// Morph-target weights per mesh (one per target; the defaults until a clip sets them).
     pub morph_weights: Vec<Vec<f32>>,
-    /// How [`Frame::skin`] blends (linear by default; a per-instance choice).
+    /// How [`Character::skin`] blends (linear by default; a per-instance choice).
     pub skinning: Skinning,
     /// Scratch of the deformation job, per mesh.
     scratch: Vec<DeformScratch>,
@@ -39,8 +46,9 @@ pub struct Frame {
     rig: RigId,
 }
 
-impl Frame {
-    /// Buffers sized for `rig`'s characters (it refuses any other rig).
+impl Character {
+    /// A character of `rig` (it refuses any other rig) with buffers for everything, CPU
+    /// skinning included; it poses the rest pose until its mixer plays something.
     pub fn new(rig: &Rig) -> Self {
         let mut f = Self::default();
         f.size_for(rig, true);
@@ -50,6 +58,7 @@ impl Frame {
     fn size_for(&mut self, rig: &Rig, vertices: bool) {
         let bones = rig.skeleton().len();
         *self = Self {
+            mixer: Mixer::new(rig),
             locals: rig.skeleton().rest.clone(),
             to_root: vec![Mat4::IDENTITY; bones],
             palettes: rig
@@ -103,7 +112,7 @@ impl Frame {
     }
 
     /// Buffers for posing `model` without the skinned-vertex outputs (for instances the GPU
-    /// skins): [`Frame::skin`] refuses such a frame.
+    /// skins): [`Character::skin`] refuses such a frame.
     pub fn posing_only(rig: &Rig) -> Self {
         let mut f = Self {
             skinned: Vec::new(),
@@ -113,10 +122,41 @@ impl Frame {
         f
     }
 
+    /// A posing-only character (see [`Character::posing_only`]) playing animation `clip` of
+    /// `rig` from clip time `start` at `speed`: a member of a crowd or a GPU instance.
+    pub fn playing(
+        rig: &Rig,
+        clip: usize,
+        start: f32,
+        speed: f32,
+        mode: LoopMode,
+    ) -> Result<Self, JobError> {
+        let mut c = Self::posing_only(rig);
+        let layer = c.mixer.play(rig, clip, mode)?;
+        if let Some(l) = c.mixer.layer_mut(layer) {
+            l.player.speed = speed;
+            l.player.seek(start);
+        }
+        Ok(c)
+    }
+
+    /// One frame of the character: advances its mixer by `dt` seconds into the local pose,
+    /// sets the morph weights from the mixer's layers (meshes with targets only), then
+    /// to-root and palettes ([`Character::pose_from_locals`]). CPU skinning is
+    /// [`Character::skin`], when wanted. Allocates nothing.
+    pub fn update(&mut self, rig: &Rig, dt: f32) -> Result<(), JobError> {
+        rig.check_handle("Character", self.rig)?;
+        self.mixer.update(rig, dt, &mut self.locals)?;
+        if self.morph_weights.iter().any(|w| !w.is_empty()) {
+            morph_weights_from(rig, &self.mixer, &mut self.morph_weights)?;
+        }
+        self.pose_from_locals(rig)
+    }
+
     /// Samples animation `clip` of `rig` at `t` (or the rest pose for `None`) and computes the
     /// to-root matrices and every skin's palette. Allocates nothing after the first call.
     pub fn pose(&mut self, rig: &Rig, clip: Option<usize>, t: f32) -> Result<(), JobError> {
-        rig.check_handle("Frame", self.rig)?;
+        rig.check_handle("Character", self.rig)?;
         match clip {
             Some(c) => {
                 let anim = rig.animation(c)?;
@@ -140,7 +180,7 @@ impl Frame {
         self.pose_from_locals(rig)
     }
 
-    /// Sets [`Frame::morph_weights`] from the weight channels of a clip at `t` (each mesh's
+    /// Sets [`Character::morph_weights`] from the weight channels of a clip at `t` (each mesh's
     /// defaults where no channel drives its node). Allocates nothing.
     pub fn sample_morph_weights(
         &mut self,
@@ -149,7 +189,7 @@ impl Frame {
         t: f32,
     ) -> Result<(), JobError> {
         crate::error::check_len(
-            "Frame morph weights",
+            "Character morph weights",
             rig.meshes().len(),
             self.morph_weights.len(),
         )?;
@@ -161,7 +201,7 @@ impl Frame {
         Ok(())
     }
 
-    /// Sets [`Frame::morph_weights`] from a mixer's normal layers: each layer's clip sampled
+    /// Sets [`Character::morph_weights`] from a mixer's normal layers: each layer's clip sampled
     /// at its player's time (the mesh's defaults where its clip has no channel for it),
     /// averaged by layer weight; additive layers do not move morph weights. Allocates
     /// nothing.
@@ -170,44 +210,26 @@ impl Frame {
         rig: &Rig,
         mixer: &crate::Mixer,
     ) -> Result<(), JobError> {
-        crate::error::check_len(
-            "Frame morph weights",
-            rig.meshes().len(),
-            self.morph_weights.len(),
-        )?;
-        for (mesh, out) in rig.meshes().iter().zip(&mut self.morph_weights) {
-            let n = out.len();
-            if n == 0 {
-                continue;
-            }
-            out.iter_mut().for_each(|w| *w = 0.0);
-            let mut total = 0.0;
-            let mut tmp = [0f32; crate::morph::MAX_MORPH_TARGETS];
-            for l in mixer
-                .layers()
-                .iter()
-                .filter(|l| !l.is_additive() && l.weight > 0.0)
-            {
-                let channels = rig.morph_channels(l.player.clip());
-                sample_weights(mesh, channels, l.player.time(), &mut tmp[..n])?;
-                for (o, t) in out.iter_mut().zip(&tmp[..n]) {
-                    *o += l.weight * t;
-                }
-                total += l.weight;
-            }
-            if total > 0.0 {
-                out.iter_mut().for_each(|w| *w /= total);
-            } else {
-                default_weights(mesh, out);
-            }
-        }
-        Ok(())
+        rig.check_handle("Character", self.rig)?;
+        morph_weights_from(rig, mixer, &mut self.morph_weights)
     }
 
-    /// Computes the to-root matrices and every skin's palette from [`Frame::locals`] as they
+    /// Computes the to-root matrices and every skin's palette from [`Character::locals`] as they
     /// are (after a blend written into them, say). Allocates nothing.
     pub fn pose_from_locals(&mut self, rig: &Rig) -> Result<(), JobError> {
-        rig.check_handle("Frame", self.rig)?;
+        rig.check_handle("Character", self.rig)?;
+        // One pass when the only skin's joints are the bones in order (M3D-shaped models).
+        if rig.bones_are_joints()
+            && let ([skin], [palette]) = (rig.skins(), self.palettes.as_mut_slice())
+        {
+            return model_and_palette(
+                &rig.skeleton().parents,
+                &self.locals,
+                &skin.inverse_binds,
+                &mut self.to_root,
+                palette,
+            );
+        }
         local_to_model(
             &rig.skeleton().parents,
             &self.locals,
@@ -224,19 +246,19 @@ impl Frame {
     /// or into the mesh node's space for meshes placed at a node, in each mesh's own vertex
     /// order. With `normalize`, normals and tangents are renormalised. Allocates nothing.
     pub fn skin(&mut self, rig: &Rig, normalize: bool) -> Result<(), JobError> {
-        rig.check_handle("Frame", self.rig)?;
+        rig.check_handle("Character", self.rig)?;
         crate::error::check_len(
-            "Frame::skin rig meshes",
+            "Character::skin rig meshes",
             rig.meshes().len(),
             rig.fast_skins().len(),
         )?;
         crate::error::check_len(
-            "Frame::skin outputs (a Frame::posing_only frame has none)",
+            "Character::skin outputs (a Character::posing_only frame has none)",
             rig.meshes().len(),
             self.skinned.len(),
         )?;
         crate::error::check_len(
-            "Frame::skin morph weights",
+            "Character::skin morph weights",
             rig.meshes().len(),
             self.morph_weights.len(),
         )?;
@@ -265,7 +287,7 @@ impl Frame {
                 Some(fast) if mesh.is_skinned() => {
                     if out.positions.len() != fast.len() {
                         return Err(JobError::Length {
-                            what: "Frame::skin rig mesh vertices",
+                            what: "Character::skin rig mesh vertices",
                             expected: out.positions.len(),
                             got: fast.len(),
                         });
@@ -297,7 +319,7 @@ impl Frame {
         Ok(())
     }
 
-    /// [`Frame::pose`] then [`Frame::skin`].
+    /// [`Character::pose`] then [`Character::skin`].
     pub fn evaluate(
         &mut self,
         rig: &Rig,
@@ -308,4 +330,38 @@ impl Frame {
         self.pose(rig, clip, t)?;
         self.skin(rig, normalize)
     }
+}
+
+/// Morph weights per mesh from a mixer's normal layers: each layer's clip sampled at its
+/// player's time (the mesh's defaults where its clip has no channel for it), averaged by
+/// layer weight; additive layers do not move morph weights. Allocates nothing.
+fn morph_weights_from(rig: &Rig, mixer: &Mixer, weights: &mut [Vec<f32>]) -> Result<(), JobError> {
+    crate::error::check_len("Character morph weights", rig.meshes().len(), weights.len())?;
+    for (mesh, out) in rig.meshes().iter().zip(weights) {
+        let n = out.len();
+        if n == 0 {
+            continue;
+        }
+        out.iter_mut().for_each(|w| *w = 0.0);
+        let mut total = 0.0;
+        let mut tmp = [0f32; crate::morph::MAX_MORPH_TARGETS];
+        for l in mixer
+            .layers()
+            .iter()
+            .filter(|l| !l.is_additive() && l.weight > 0.0)
+        {
+            let channels = rig.morph_channels(l.player.clip());
+            sample_weights(mesh, channels, l.player.time(), &mut tmp[..n])?;
+            for (o, t) in out.iter_mut().zip(&tmp[..n]) {
+                *o += l.weight * t;
+            }
+            total += l.weight;
+        }
+        if total > 0.0 {
+            out.iter_mut().for_each(|w| *w /= total);
+        } else {
+            default_weights(mesh, out);
+        }
+    }
+    Ok(())
 }
