@@ -10,7 +10,7 @@ fuzz_target!(|data: &[u8]| {
         if model.clips.is_empty() {
             return;
         }
-        let (written, _) = sinew_formats::write_bvh(&model, 0, None).expect("an accepted motion can be written");
+        let written = sinew_formats::write_bvh(&model, 0, None, &mut Vec::new()).expect("an accepted motion can be written");
         let back = sinew_formats::read_bvh("fuzz-written.bvh", &written).expect("written text reads back");
         assert_eq!(back.skeleton.parents, model.skeleton.parents);
     }

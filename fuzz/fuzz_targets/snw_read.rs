@@ -34,7 +34,7 @@ fuzz_target!(|data: &[u8]| {
 });
 
 fn check(data: &[u8]) {
-    if let Ok(snw) = sinew_formats::read_snw(data, "fuzz.snw") {
+    if let Ok(snw) = sinew_formats::read_snw("fuzz.snw", data) {
         let rest = &snw.model.skeleton.rest;
         let mut out = rest.clone();
         for c in &snw.clips {
@@ -44,7 +44,7 @@ fn check(data: &[u8]) {
             let _ = c.to_clip();
         }
         let bytes = sinew_formats::write_snw(&snw.model, &snw.clips).expect("an accepted file can be written");
-        let back = sinew_formats::read_snw(&bytes, "fuzz-written.snw").expect("written bytes read back");
+        let back = sinew_formats::read_snw("fuzz-written.snw", &bytes).expect("written bytes read back");
         assert_eq!(back.model, snw.model);
         assert_eq!(sinew_formats::write_snw(&back.model, &back.clips).unwrap(), bytes);
     }

@@ -30,8 +30,7 @@ fn median_ms(runs: usize, mut f: impl FnMut() -> Result<()>) -> Result<f64> {
 
 /// `sinew bench --gpu [MODEL] [--instances N] [--json]`.
 pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
-    let crate::load::Loaded { model, compressed } = crate::load::load_runtime(path)?;
-    let rig: Rig = crate::load::rig(&model, compressed)?;
+    let (model, rig): (_, Rig) = crate::load::load_rig(path)?;
     if model.vertex_count() == 0 {
         bail!("{} has no vertices to skin", model_name(path));
     }

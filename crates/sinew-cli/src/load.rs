@@ -43,16 +43,18 @@ pub struct Loaded {
     pub compressed: Option<Vec<sinew::compressed::CompressedClip>>,
 }
 
-/// The runtime form of `model`: `compressed` clips sampled in place (from a `.snw`), or
-/// the model's own keys.
-pub fn rig(
-    model: &Model,
-    compressed: Option<Vec<sinew::compressed::CompressedClip>>,
-) -> Result<sinew::Rig> {
-    Ok(match compressed {
-        Some(c) => sinew::Rig::with_compressed(model, c)?,
-        None => sinew::Rig::build(model)?,
-    })
+/// Loads a model by extension with its runtime form ([`sinew_formats::load_rig`]: a `.snw`
+/// file's clips sampled in place); `None` or `demo` gives the built-in character. Prints what
+/// the loader noted, as [`load`] does.
+pub fn load_rig(path: Option<&Path>) -> Result<(Model, sinew::Rig)> {
+    if let Some(p) = path
+        && extension(p) == "snw"
+    {
+        return Ok(sinew_formats::load_rig(p)?);
+    }
+    let model = load(path)?;
+    let rig = sinew::Rig::build(&model)?;
+    Ok((model, rig))
 }
 
 /// Loads a model by extension, keeping a `.snw` file's compressed clips.

@@ -133,7 +133,7 @@ pub struct Args<'a> {
 /// `sinew sample [MODEL] [--clip C | --pose SPEC.json] [--root-motion] --time T...`.
 pub fn run(a: &Args) -> Result<()> {
     let path = a.model;
-    let crate::load::Loaded { model, compressed } = crate::load::load_runtime(path)?;
+    let (model, mut rig) = crate::load::load_rig(path)?;
     let clip_index = match a.clip {
         None => None,
         Some(c) => Some(model.find_clip(c).ok_or_else(|| {
@@ -148,7 +148,6 @@ pub fn run(a: &Args) -> Result<()> {
     if a.pose.is_some() && (a.clip.is_some() || a.root_motion) {
         bail!("--pose evaluates its own layers: it takes neither --clip nor --root-motion");
     }
-    let mut rig = crate::load::rig(&model, compressed)?;
     let mut spec = match a.pose {
         Some(p) => Some(crate::pose_spec::load(p, &model, &mut rig)?),
         None => None,

@@ -125,7 +125,7 @@ fn demo_snw() -> Vec<u8> {
 
 fn identical() -> Outcome {
     let bytes = demo_snw();
-    let snw = sinew_formats::read_snw(&bytes, "demo.snw").unwrap();
+    let snw = sinew_formats::read_snw("demo.snw", &bytes).unwrap();
     let again = sinew_formats::write_snw(&snw.model, &snw.clips).unwrap();
     assert_eq!(again, bytes);
     // And what it holds is the model itself (clips aside).
@@ -138,7 +138,7 @@ fn identical() -> Outcome {
 
 fn errors() -> Outcome {
     let bytes = demo_snw();
-    let err = |b: &[u8]| sinew_formats::read_snw(b, "x.snw").unwrap_err();
+    let err = |b: &[u8]| sinew_formats::read_snw("x.snw", b).unwrap_err();
     let row = |i: usize, j: usize| {
         u32::from_le_bytes(bytes[16 + 16 * i + 4 * j..][..4].try_into().unwrap()) as usize
     };
@@ -182,12 +182,12 @@ fn errors() -> Outcome {
     ));
     // Every truncation and every single-byte change: an error or a valid file, no panic.
     for len in (0..bytes.len()).step_by(61) {
-        let _ = sinew_formats::read_snw(&bytes[..len], "x.snw");
+        let _ = sinew_formats::read_snw("x.snw", &bytes[..len]);
     }
     for i in (0..bytes.len()).step_by(97) {
         let mut b = bytes.clone();
         b[i] = b[i].wrapping_add(1);
-        let _ = sinew_formats::read_snw(&b, "x.snw");
+        let _ = sinew_formats::read_snw("x.snw", &b);
     }
     Ok(())
 }

@@ -30,7 +30,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
 
     let bytes = sinew_formats::snw::write_snw(&model, &clips)?;
-    let snw = sinew_formats::snw::read_snw(&bytes, "in memory.snw")?;
+    let snw = sinew_formats::snw::read_snw("in memory.snw", &bytes)?;
     println!("the .snw file: {} bytes", bytes.len());
 
     // Play the compressed clips with the same mixer and frame as raw ones. The rig samples

@@ -13,7 +13,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some(path) => sinew_formats::load(path)?,
         None => {
             let demo = sinew_offline::demo::build();
-            let (text, _notes) = sinew_formats::bvh::write_bvh(&demo, 0, None)?;
+            let text = sinew_formats::bvh::write_bvh(&demo, 0, None, &mut Vec::new())?;
             sinew_formats::bvh::read_bvh("walk.bvh", &text)?
         }
     };

@@ -93,6 +93,14 @@ pub enum FormatError {
     #[cfg(feature = "snw")]
     #[error(transparent)]
     Snw(#[from] crate::SnwError),
+    /// The model cannot be played: its parts do not fit together.
+    #[error("{path}: {source}")]
+    Rig {
+        /// The file.
+        path: String,
+        /// Why.
+        source: sinew::RigError,
+    },
     /// The model does not fit the format, even converted.
     #[error("{path}: {source}")]
     Convert {
@@ -160,6 +168,27 @@ pub fn load(path: impl AsRef<Path>) -> Result<Model, FormatError> {
         #[allow(unreachable_patterns)]
         f => Err(missing(path, feature_of(f))),
     }
+}
+
+/// Loads the model at `path` (by extension, as [`load`]) and builds its runtime form: a
+/// `.snw` file's rig samples its compressed clips in place (the model's clips are decoded from
+/// them once, for their names and ranges); any other file's rig plays the model's keys.
+pub fn load_rig(path: impl AsRef<Path>) -> Result<(Model, sinew::Rig), FormatError> {
+    let path = path.as_ref();
+    let rig_error = |source| FormatError::Rig {
+        path: path.display().to_string(),
+        source,
+    };
+    #[cfg(feature = "snw")]
+    if Format::of(path)? == Format::Snw {
+        let snw = crate::read_snw_file(path)?;
+        let model = snw.model_with_clips();
+        let rig = sinew::Rig::with_compressed(&model, snw.clips).map_err(rig_error)?;
+        return Ok((model, rig));
+    }
+    let model = load(path)?;
+    let rig = sinew::Rig::build(&model).map_err(rig_error)?;
+    Ok((model, rig))
 }
 
 fn feature_of(f: Format) -> &'static str {

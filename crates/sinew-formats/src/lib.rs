@@ -1,8 +1,16 @@
-//! File formats for sinew: the book's M3D text format (read and write, lossless) and
-//! glTF 2.0 (import `.gltf`/`.glb`, export `.glb`).
+//! File formats for sinew: the book's M3D text format ([`m3d`], read and written losslessly),
+//! glTF 2.0 ([`gltf`]: `.gltf` and `.glb` read, `.glb` written), BVH motion capture ([`bvh`],
+//! read and written), sinew's `.snw` runtime file ([`snw`], read in place and written), and
+//! texture decoding (PNG, JPEG, DDS with BC1–BC7: [`texture`]).
 //!
+//! One shape for every format: `read_X(file, input, …)` (the name errors give first, then the
+//! bytes or text) and `read_X_file(path)`; `write_X(model, …)` returning the bytes or text,
+//! with `notes: &mut Vec<String>` where the format changes or leaves something out, and
+//! `write_X_file(model, …, path)` writing atomically. [`load`] and [`save`] pick the format by
+//! extension; a load's notes are the model's `warnings`, a save's are [`Saved::notes`].
 //! Loaders produce a [`sinew::Model`] in the file's own coordinate system; nothing is
-//! converted silently. Parse errors name the file, line and column and what was expected.
+//! converted silently. Errors name the file and the place (line and column, byte offset or
+//! JSON path) and what was expected, and keep their source error.
 //!
 //! ```
 //! // Writing then reading gives the same keys and vertices back (M3D stores no bone names).
@@ -44,7 +52,7 @@ pub mod texture;
 
 #[cfg(feature = "bvh")]
 pub use bvh::{BvhError, BvhErrorKind, read_bvh, read_bvh_file, write_bvh, write_bvh_file};
-pub use format::{Format, FormatError, Saved, load, save};
+pub use format::{Format, FormatError, Saved, load, load_rig, save};
 #[cfg(feature = "gltf")]
 pub use gltf::{GltfError, GltfErrorKind, read_gltf, read_gltf_file, write_glb, write_glb_file};
 pub use m3d::{M3dError, M3dErrorKind, read_m3d, read_m3d_file, write_m3d, write_m3d_file};

@@ -136,7 +136,7 @@ fn export_then_import_gives_the_same_motion() -> Outcome {
         }
     }
     for (name, m) in &models {
-        let (text, _notes) = write_bvh(m, 0, None).unwrap();
+        let text = write_bvh(m, 0, None, &mut Vec::new()).unwrap();
         let back = read_bvh(&format!("{name}.bvh"), &text).unwrap();
         assert_eq!(back.skeleton.len(), m.skeleton.len(), "{name}");
         let tol = 1e-5 * size(m);

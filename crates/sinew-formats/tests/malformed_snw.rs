@@ -77,7 +77,7 @@ fn kind_name(k: &SnwErrorKind) -> &'static str {
 #[test]
 fn every_malformed_file_gives_its_located_error() {
     let good = demo_snw();
-    assert!(read_snw(&good, "good.snw").is_ok());
+    assert!(read_snw("good.snw", &good).is_ok());
     let skel = first(&good, 3);
     let meta = first(&good, 2);
     let mesh = first(&good, 6);
@@ -241,7 +241,7 @@ fn every_malformed_file_gives_its_located_error() {
     for (name, change, want) in cases {
         let mut b = good.clone();
         change(&mut b);
-        let err = match read_snw(&b, "bad.snw") {
+        let err = match read_snw("bad.snw", &b) {
             Ok(_) => panic!("{name}: accepted"),
             Err(err) => err,
         };

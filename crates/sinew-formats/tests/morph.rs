@@ -351,7 +351,7 @@ fn morphs_survive_a_snw_round_trip() -> Outcome {
             })
             .collect();
         let bytes = sinew_formats::write_snw(m, &clips).unwrap();
-        let snw = sinew_formats::read_snw(&bytes, name).unwrap();
+        let snw = sinew_formats::read_snw(name, &bytes).unwrap();
         for (a, b) in m.meshes.iter().zip(&snw.model.meshes) {
             assert_eq!(a.morph_targets, b.morph_targets, "{name} {}", a.name);
             assert_eq!(a.morph_weights, b.morph_weights, "{name} {}", a.name);

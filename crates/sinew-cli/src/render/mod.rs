@@ -246,8 +246,7 @@ pub fn run(a: Args) -> Result<()> {
         eprintln!("note: a GIF's transparency is all or nothing: use .apng or .png for soft edges");
     }
     crate::load::check_output(&out, out_named, a.force)?;
-    let crate::load::Loaded { model, compressed } = crate::load::load_runtime(a.model.as_deref())?;
-    let mut frame_rig = crate::load::rig(&model, compressed)?;
+    let (model, mut frame_rig) = crate::load::load_rig(a.model.as_deref())?;
     let mut spec = match &a.pose {
         Some(p) => Some(crate::pose_spec::load(p, &model, &mut frame_rig)?),
         None => None,

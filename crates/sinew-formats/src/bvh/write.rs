@@ -42,7 +42,7 @@ fn frame_time(model: &Model, clip: usize) -> f32 {
 /// `model`'s skeleton and clip `clip` as BVH text, sampled about every `dt` seconds
 /// (default: the clip's shortest key interval, at most 1 s; shortened where it does not tile
 /// the clip, so that frames fall on its first and last key) over the clip's span (at most [`super::MAX_FRAMES`]
-/// frames), with the notes of what BVH cannot hold (scale).
+/// frames); what BVH cannot hold (scale) is said in `notes`.
 ///
 /// As motion-capture tools write it, the file's rest pose (every channel 0) is the model's
 /// rest pose: each OFFSET is the joint's rest position from its parent's in model axes, and
@@ -58,7 +58,8 @@ pub fn write_bvh(
     model: &Model,
     clip: usize,
     dt: Option<f32>,
-) -> Result<(String, Vec<String>), BvhError> {
+    notes: &mut Vec<String>,
+) -> Result<String, BvhError> {
     let sk = &model.skeleton;
     let c = model
         .clips
@@ -94,7 +95,6 @@ pub fn write_bvh(
     } else {
         dt
     };
-    let mut notes = Vec::new();
     let mut children: Vec<Vec<usize>> = vec![Vec::new(); sk.len()];
     for (b, p) in sk.parents.iter().enumerate() {
         if let Some(p) = p {
@@ -232,7 +232,7 @@ pub fn write_bvh(
         out.push_str(line.trim_end());
         out.push('\n');
     }
-    Ok((out, notes))
+    Ok(out)
 }
 
 /// Writes clip `clip` of `model` as a BVH file (atomically); returns the notes.
@@ -242,7 +242,8 @@ pub fn write_bvh_file(
     dt: Option<f32>,
     path: &Path,
 ) -> Result<Vec<String>, BvhError> {
-    let (text, notes) = write_bvh(model, clip, dt)?;
+    let mut notes = Vec::new();
+    let text = write_bvh(model, clip, dt, &mut notes)?;
     crate::file::write_atomic(path, text.as_bytes()).map_err(|e| BvhError {
         file: path.display().to_string(),
         line: 0,

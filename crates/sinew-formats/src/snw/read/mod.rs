@@ -36,7 +36,7 @@ impl Snw {
 
 /// Reads a `.snw` file from bytes (copied once into an aligned buffer); `file` names it in
 /// errors.
-pub fn read_snw(bytes: &[u8], file: &str) -> Result<Snw, SnwError> {
+pub fn read_snw(file: &str, bytes: &[u8]) -> Result<Snw, SnwError> {
     let mut words = vec![0u32; bytes.len().div_ceil(4)];
     bytemuck::cast_slice_mut::<u32, u8>(&mut words)[..bytes.len()].copy_from_slice(bytes);
     read_words(Arc::new(words), bytes.len(), file)
