@@ -13,7 +13,10 @@ mod accessor;
 mod animation;
 mod export;
 mod import;
+mod materials;
+mod mesh;
 mod morph;
+mod nodes;
 mod parse;
 mod repair;
 
