@@ -145,12 +145,32 @@ impl Character {
     /// to-root and palettes ([`Character::pose_from_locals`]). CPU skinning is
     /// [`Character::skin`], when wanted. Allocates nothing.
     pub fn update(&mut self, rig: &Rig, dt: f32) -> Result<(), JobError> {
+        let mut locals = std::mem::take(&mut self.locals);
+        let mut to_root = std::mem::take(&mut self.to_root);
+        let done = self.update_into(rig, dt, &mut locals, &mut to_root);
+        self.locals = locals;
+        self.to_root = to_root;
+        done
+    }
+
+    /// [`Character::update`] with the local pose and to-root matrices written into buffers
+    /// the caller gives (one per bone), leaving the character's own [`Character::locals`]
+    /// and [`Character::to_root`] as they were: a crowd poses thousands of characters
+    /// through one per-thread pair and keeps only what outlives the frame (palettes, morph
+    /// weights, the mixer). The one per-frame path; allocates nothing.
+    pub fn update_into(
+        &mut self,
+        rig: &Rig,
+        dt: f32,
+        locals: &mut [Transform],
+        to_root: &mut [Mat4],
+    ) -> Result<(), JobError> {
         rig.check_handle("Character", self.rig)?;
-        self.mixer.update(rig, dt, &mut self.locals)?;
+        self.mixer.update(rig, dt, locals)?;
         if self.morph_weights.iter().any(|w| !w.is_empty()) {
             morph_weights_from(rig, &self.mixer, &mut self.morph_weights)?;
         }
-        self.pose_from_locals(rig)
+        palettes_from(rig, locals, to_root, &mut self.palettes)
     }
 
     /// Samples animation `clip` of `rig` at `t` (or the rest pose for `None`) and computes the
@@ -218,28 +238,7 @@ impl Character {
     /// are (after a blend written into them, say). Allocates nothing.
     pub fn pose_from_locals(&mut self, rig: &Rig) -> Result<(), JobError> {
         rig.check_handle("Character", self.rig)?;
-        // One pass when the only skin's joints are the bones in order (M3D-shaped models).
-        if rig.bones_are_joints()
-            && let ([skin], [palette]) = (rig.skins(), self.palettes.as_mut_slice())
-        {
-            return model_and_palette(
-                &rig.skeleton().parents,
-                &self.locals,
-                &skin.inverse_binds,
-                &mut self.to_root,
-                palette,
-            );
-        }
-        local_to_model(
-            &rig.skeleton().parents,
-            &self.locals,
-            Mat4::IDENTITY,
-            &mut self.to_root,
-        )?;
-        for (skin, palette) in rig.skins().iter().zip(&mut self.palettes) {
-            skinning_matrices(&self.to_root, &skin.joints, &skin.inverse_binds, palette)?;
-        }
-        Ok(())
+        palettes_from(rig, &self.locals, &mut self.to_root, &mut self.palettes)
     }
 
     /// Skins every mesh with its skin's palette (rigid meshes are copied), into model space,
@@ -362,6 +361,27 @@ fn morph_weights_from(rig: &Rig, mixer: &Mixer, weights: &mut [Vec<f32>]) -> Res
         } else {
             default_weights(mesh, out);
         }
+    }
+    Ok(())
+}
+
+/// To-root matrices of `locals` and every skin's palette: one fused pass when the only skin's
+/// joints are the bones in order (M3D-shaped models), else to-root then each palette.
+fn palettes_from(
+    rig: &Rig,
+    locals: &[Transform],
+    to_root: &mut [Mat4],
+    palettes: &mut [Vec<Mat4>],
+) -> Result<(), JobError> {
+    let parents = &rig.skeleton().parents;
+    if rig.bones_are_joints()
+        && let ([skin], [palette]) = (rig.skins(), &mut *palettes)
+    {
+        return model_and_palette(parents, locals, &skin.inverse_binds, to_root, palette);
+    }
+    local_to_model(parents, locals, Mat4::IDENTITY, to_root)?;
+    for (skin, palette) in rig.skins().iter().zip(palettes) {
+        skinning_matrices(to_root, &skin.joints, &skin.inverse_binds, palette)?;
     }
     Ok(())
 }

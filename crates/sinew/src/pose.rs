@@ -94,11 +94,10 @@ pub fn local_to_model_from(
     Ok(())
 }
 
-/// One joint's skinning matrix `to_root * inverse_bind`, in 3x4 affine arithmetic (an
-/// inverse bind's bottom row is taken as (0, 0, 0, 1), as glTF requires of it).
+/// One joint's skinning matrix `to_root * inverse_bind` (the one palette step every job uses).
 #[inline]
 pub fn palette_step(to_root: &Mat4, inverse_bind: &Mat4) -> Mat4 {
-    Mat4::from(Affine3A::from_mat4(*to_root) * Affine3A::from_mat4(*inverse_bind))
+    *to_root * *inverse_bind
 }
 
 /// One bone's to-root matrix: `parent * (T * R * S)` of its local transform, in 3x4 affine

@@ -173,10 +173,14 @@ impl Skeleton {
         out
     }
 
-    /// Number of ancestors of a bone (0 for a root).
+    /// Number of ancestors of a bone (0 for a root). On parents that break the skeleton's
+    /// order (a cycle put in by hand), it stops after as many steps as there are bones.
     pub fn depth(&self, mut bone: usize) -> usize {
         let mut d = 0;
-        while let Some(p) = self.parents[bone] {
+        while let Some(p) = self.parents.get(bone).copied().flatten() {
+            if d >= self.parents.len() {
+                break;
+            }
             bone = p;
             d += 1;
         }
