@@ -232,17 +232,7 @@ fn read_attributes(
     };
     let positions: Vec<Vec3> = buf.floats::<3>(&pos)?.into_iter().map(Vec3::from).collect();
     let n = positions.len();
-    let check = |what: &str, len: usize| {
-        if len == n {
-            Ok(())
-        } else {
-            Err(GltfError::new(
-                name,
-                format!("{ppath}/attributes/{what}"),
-                format!("{len} elements, POSITION has {n}"),
-            ))
-        }
-    };
+    let check = |what: &str, len: usize| check_count(name, ppath, what, len, n);
     let normals: Vec<Vec3> = match attr(gltf::Semantic::Normals) {
         Some(a) => buf.floats::<3>(&a)?.into_iter().map(Vec3::from).collect(),
         None => Vec::new(),
