@@ -121,6 +121,17 @@ pub fn run(args: &Args) -> Result<()> {
 }
 
 fn print_report(reports: &[Timed], s: &Settings, seconds: f64, json: bool) {
+    warn_unmet(reports, s);
+    let totals = Totals::of(reports);
+    if json {
+        print_json(reports, s, &totals, seconds);
+    } else {
+        print_table(reports, s, &totals, seconds);
+    }
+}
+
+/// A warning for each clip whose tolerance was not met, saying why.
+fn warn_unmet(reports: &[Timed], s: &Settings) {
     for (r, _) in reports {
         let mesh_over = r
             .mesh_error
@@ -146,46 +157,64 @@ fn print_report(reports: &[Timed], s: &Settings, seconds: f64, json: bool) {
                 .map_or("-".into(), |m| format!("{:.3e}", m.max)),
         );
     }
-    let raw: usize = reports.iter().map(|r| r.0.raw_bytes).sum();
-    let packed: usize = reports.iter().map(|r| r.0.compressed_bytes).sum();
-    let consts: usize = reports.iter().map(|r| r.0.after_constants_bytes).sum();
-    let removal: usize = reports.iter().map(|r| r.0.after_removal_bytes).sum();
-    let vmax = reports
-        .iter()
-        .map(|r| r.0.virtual_error.max)
-        .fold(0.0, f32::max);
-    let mmax = reports
-        .iter()
-        .filter_map(|r| r.0.mesh_error.map(|m| m.max))
-        .fold(0.0, f32::max);
-    if json {
-        let clips: Vec<_> = reports
-            .iter()
-            .map(|(r, secs)| {
-                serde_json::json!({
-                    "clip": r.clip, "frames": r.frames, "raw_bytes": r.raw_bytes,
-                    "compressed_bytes": r.compressed_bytes, "ratio": r.ratio(),
-                    "after_constants_bytes": r.after_constants_bytes,
-                    "after_removal_bytes": r.after_removal_bytes,
-                    "rest_channels": r.rest_channels, "constant_channels": r.constant_channels,
-                    "animated_channels": r.animated_channels, "keys_kept": r.keys_kept,
-                    "keys_before": r.keys_before,
-                    "virtual_max": r.virtual_error.max, "virtual_p99": r.virtual_error.p99,
-                    "mesh_max": r.mesh_error.map(|m| m.max), "mesh_p99": r.mesh_error.map(|m| m.p99),
-                    "rounds": r.rounds, "seconds": secs, "unit_deviation": r.unit_deviation,
-                })
-            })
-            .collect();
-        let v = serde_json::json!({
-            "tolerance": s.tolerance, "shell_distance": s.shell, "mesh_tolerance": s.mesh_tolerance,
-            "raw_bytes": raw, "compressed_bytes": packed,
-            "ratio": raw as f64 / packed.max(1) as f64,
-            "after_constants_bytes": consts, "after_removal_bytes": removal,
-            "virtual_max": vmax, "mesh_max": mmax, "seconds": seconds, "clips": clips,
-        });
-        println!("{v}");
-        return;
+}
+
+/// Sizes and worst errors over every clip.
+struct Totals {
+    raw: usize,
+    packed: usize,
+    consts: usize,
+    removal: usize,
+    virtual_max: f32,
+    mesh_max: f32,
+}
+
+impl Totals {
+    fn of(reports: &[Timed]) -> Self {
+        let sum = |f: fn(&Report) -> usize| -> usize { reports.iter().map(|r| f(&r.0)).sum() };
+        Totals {
+            raw: sum(|r| r.raw_bytes),
+            packed: sum(|r| r.compressed_bytes),
+            consts: sum(|r| r.after_constants_bytes),
+            removal: sum(|r| r.after_removal_bytes),
+            virtual_max: (reports.iter().map(|r| r.0.virtual_error.max)).fold(0.0, f32::max),
+            mesh_max: (reports.iter().filter_map(|r| r.0.mesh_error.map(|m| m.max)))
+                .fold(0.0, f32::max),
+        }
     }
+}
+
+/// The report as one JSON object on stdout.
+fn print_json(reports: &[Timed], s: &Settings, t: &Totals, seconds: f64) {
+    let clips: Vec<_> = reports
+        .iter()
+        .map(|(r, secs)| {
+            serde_json::json!({
+                "clip": r.clip, "frames": r.frames, "raw_bytes": r.raw_bytes,
+                "compressed_bytes": r.compressed_bytes, "ratio": r.ratio(),
+                "after_constants_bytes": r.after_constants_bytes,
+                "after_removal_bytes": r.after_removal_bytes,
+                "rest_channels": r.rest_channels, "constant_channels": r.constant_channels,
+                "animated_channels": r.animated_channels, "keys_kept": r.keys_kept,
+                "keys_before": r.keys_before,
+                "virtual_max": r.virtual_error.max, "virtual_p99": r.virtual_error.p99,
+                "mesh_max": r.mesh_error.map(|m| m.max), "mesh_p99": r.mesh_error.map(|m| m.p99),
+                "rounds": r.rounds, "seconds": secs, "unit_deviation": r.unit_deviation,
+            })
+        })
+        .collect();
+    let v = serde_json::json!({
+        "tolerance": s.tolerance, "shell_distance": s.shell, "mesh_tolerance": s.mesh_tolerance,
+        "raw_bytes": t.raw, "compressed_bytes": t.packed,
+        "ratio": t.raw as f64 / t.packed.max(1) as f64,
+        "after_constants_bytes": t.consts, "after_removal_bytes": t.removal,
+        "virtual_max": t.virtual_max, "mesh_max": t.mesh_max, "seconds": seconds, "clips": clips,
+    });
+    println!("{v}");
+}
+
+/// The report as a table, a row per clip and the totals.
+fn print_table(reports: &[Timed], s: &Settings, t: &Totals, seconds: f64) {
     println!(
         "tolerance {:.3e}, shell distance {:.3e}, skinned vertices within {:.3e} (model units)",
         s.tolerance,
@@ -224,14 +253,15 @@ fn print_report(reports: &[Timed], s: &Settings, seconds: f64, json: bool) {
             secs
         );
     }
+    let (raw, packed) = (t.raw, t.packed);
     println!(
         "total: {raw} raw bytes -> {packed} bytes ({:.1}:1): constant/rest channels {:.1}x, key removal {:.1}x, quantisation {:.1}x; max error {:.3e} virtual, {:.3e} mesh; {:.3} s",
         raw as f64 / packed.max(1) as f64,
-        raw as f64 / consts.max(1) as f64,
-        consts as f64 / removal.max(1) as f64,
-        removal as f64 / packed.max(1) as f64,
-        vmax,
-        mmax,
+        raw as f64 / t.consts.max(1) as f64,
+        t.consts as f64 / t.removal.max(1) as f64,
+        t.removal as f64 / packed.max(1) as f64,
+        t.virtual_max,
+        t.mesh_max,
         seconds
     );
 }

@@ -5,6 +5,7 @@ use std::path::Path;
 use anyhow::Result;
 use serde_json::{Value, json};
 use sinew::Model;
+use sinew::compressed::CompressedClip;
 
 use crate::load::model_name;
 
@@ -88,6 +89,13 @@ pub fn run(path: Option<&Path>, as_json: bool) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
     }
+    print!("{}", text(&name, &m, compressed.as_deref()));
+    Ok(())
+}
+
+/// The text report: counts, the bone tree, clips, compressed clips, materials, meshes and
+/// warnings.
+fn text(name: &str, m: &Model, compressed: Option<&[CompressedClip]>) -> String {
     let mut o = String::new();
     o.push_str(&format!("model      {name} ({:?}-handed)\n", m.handedness));
     o.push_str(&format!("vertices   {}\ntriangles  {}\nbones      {}\nskins      {}\nclips      {}\nmaterials  {}\n", m.vertex_count(), m.triangle_count(), m.skeleton.len(), m.skins.len(), m.clips.len(), m.materials.len()));
@@ -95,7 +103,23 @@ pub fn run(path: Option<&Path>, as_json: bool) -> Result<()> {
         o.push_str(&format!("copyright  {c}\n"));
     }
     o.push_str("\nbone tree\n");
-    tree(&m, &mut o);
+    tree(m, &mut o);
+    clips_text(m, compressed, &mut o);
+    materials_text(m, &mut o);
+    for (mi, mesh) in m.meshes.iter().enumerate() {
+        mesh_text(mi, mesh, &mut o);
+    }
+    if !m.warnings.is_empty() {
+        o.push_str("\nwarnings\n");
+        for w in &m.warnings {
+            o.push_str(&format!("  {w}\n"));
+        }
+    }
+    o
+}
+
+/// Each clip's range and keys; a `.snw`'s compressed clips with their sizes.
+fn clips_text(m: &Model, compressed: Option<&[CompressedClip]>, o: &mut String) {
     o.push_str("\nclips\n");
     for (i, c) in m.clips.iter().enumerate() {
         o.push_str(&format!(
@@ -106,7 +130,7 @@ pub fn run(path: Option<&Path>, as_json: bool) -> Result<()> {
             c.key_count()
         ));
     }
-    if let Some(clips) = &compressed {
+    if let Some(clips) = compressed {
         let total: usize = clips.iter().map(|c| c.byte_len()).sum();
         o.push_str(&format!(
             "\ncompressed clips ({total} bytes; keys above are the kept ones)\n"
@@ -121,6 +145,10 @@ pub fn run(path: Option<&Path>, as_json: bool) -> Result<()> {
             ));
         }
     }
+}
+
+/// Each material's colour, roughness and maps.
+fn materials_text(m: &Model, o: &mut String) {
     o.push_str("\nmaterials\n");
     for (i, mat) in m.materials.iter().enumerate() {
         let d = mat.diffuse;
@@ -135,47 +163,38 @@ pub fn run(path: Option<&Path>, as_json: bool) -> Result<()> {
             mat.normal_map.as_deref().unwrap_or("-")
         ));
     }
-    for (mi, mesh) in m.meshes.iter().enumerate() {
+}
+
+/// One mesh's counts, subsets and morph targets.
+fn mesh_text(mi: usize, mesh: &sinew::Mesh, o: &mut String) {
+    o.push_str(&format!(
+        "\nmesh [{mi}] {} ({} vertices, {} triangles) subsets\n",
+        mesh.name,
+        mesh.vertex_count(),
+        mesh.triangle_count()
+    ));
+    for s in &mesh.subsets {
         o.push_str(&format!(
-            "\nmesh [{mi}] {} ({} vertices, {} triangles) subsets\n",
-            mesh.name,
-            mesh.vertex_count(),
-            mesh.triangle_count()
+            "  id {:<3} vertices {:>6} +{:<6} faces {:>6} +{:<6} material {}\n",
+            s.id, s.vertex_start, s.vertex_count, s.face_start, s.face_count, s.material
         ));
-        for s in &mesh.subsets {
-            o.push_str(&format!(
-                "  id {:<3} vertices {:>6} +{:<6} faces {:>6} +{:<6} material {}\n",
-                s.id, s.vertex_start, s.vertex_count, s.face_start, s.face_count, s.material
-            ));
-        }
-        if !mesh.morph_targets.is_empty() {
-            let names: Vec<String> = mesh
-                .morph_targets
-                .iter()
-                .enumerate()
-                .map(|(i, t)| {
-                    let w = mesh.morph_weights.get(i).copied().unwrap_or(0.0);
-                    let n = if t.name.is_empty() {
-                        format!("target{i}")
-                    } else {
-                        t.name.clone()
-                    };
-                    format!("{n}={w}")
-                })
-                .collect();
-            o.push_str(&format!(
-                "  morph targets ({}): {}\n",
-                names.len(),
-                names.join(", ")
-            ));
-        }
     }
-    if !m.warnings.is_empty() {
-        o.push_str("\nwarnings\n");
-        for w in &m.warnings {
-            o.push_str(&format!("  {w}\n"));
-        }
+    if !mesh.morph_targets.is_empty() {
+        let names: Vec<String> = (mesh.morph_targets.iter().enumerate())
+            .map(|(i, t)| {
+                let w = mesh.morph_weights.get(i).copied().unwrap_or(0.0);
+                let n = if t.name.is_empty() {
+                    format!("target{i}")
+                } else {
+                    t.name.clone()
+                };
+                format!("{n}={w}")
+            })
+            .collect();
+        o.push_str(&format!(
+            "  morph targets ({}): {}\n",
+            names.len(),
+            names.join(", ")
+        ));
     }
-    print!("{o}");
-    Ok(())
 }

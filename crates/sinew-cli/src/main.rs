@@ -12,7 +12,6 @@ mod book;
 mod compress;
 mod info;
 mod load;
-mod pose_spec;
 mod render;
 mod retarget;
 mod sample;
@@ -195,7 +194,12 @@ fn fps(s: &str) -> Result<f32, String> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
+    exit_code(dispatch(cli.command))
+}
+
+/// Runs one command.
+fn dispatch(command: Command) -> anyhow::Result<()> {
+    match command {
         Command::Info { model, json } => info::run(model.as_deref(), json),
         Command::View(args) => view::run(args),
         Command::Render(args) => render::run(args),
@@ -275,10 +279,14 @@ fn main() -> ExitCode {
             };
             load::convert(input.as_deref(), &output, force)
         }
-    };
+    }
+}
+
+/// Success, or the error printed with its causes and failure; a closed pipe (`sinew sample
+/// ... | head`) is the reader's choice, not a failure.
+fn exit_code(result: anyhow::Result<()>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        // A closed pipe (`sinew sample ... | head`) is the reader's choice, not a failure.
         Err(e)
             if e.chain().any(|c| {
                 c.downcast_ref::<std::io::Error>()

@@ -134,43 +134,15 @@ pub struct Args<'a> {
 pub fn run(a: &Args) -> Result<()> {
     let path = a.model;
     let (model, mut rig) = crate::load::load_rig(path)?;
-    let clip_index = match a.clip {
-        None => None,
-        Some(c) => Some(model.find_clip(c).ok_or_else(|| {
-            let names: Vec<_> = model.clips.iter().map(|c| c.name.as_str()).collect();
-            anyhow!(
-                "no clip '{c}' in {} (clips: {})",
-                model_name(path),
-                names.join(", ")
-            )
-        })?),
-    };
+    let clip_index = find_clip(&model, a.clip, path)?;
     if a.pose.is_some() && (a.clip.is_some() || a.root_motion) {
         bail!("--pose evaluates its own layers: it takes neither --clip nor --root-motion");
     }
     let mut spec = match a.pose {
-        Some(p) => Some(crate::pose_spec::load(p, &model, &mut rig)?),
+        Some(p) => Some(sinew_formats::pose_spec::load(p, &model, &mut rig)?),
         None => None,
     };
-    let root = if a.root_motion {
-        let Some(c) = clip_index else {
-            bail!("--root-motion needs --clip");
-        };
-        Some(match a.root_bone {
-            Some(name) => model.skeleton.find(name).ok_or_else(|| {
-                anyhow!(
-                    "--root-bone: no bone named '{name}' in {}",
-                    model_name(path)
-                )
-            })?,
-            None => sinew::root_motion::default_bone(&model, c),
-        })
-    } else {
-        if a.root_bone.is_some() {
-            bail!("--root-bone goes with --root-motion");
-        }
-        None
-    };
+    let root = root_bone(a, &model, clip_index)?;
     let format = a.format.unwrap_or_else(|| {
         use std::io::IsTerminal;
         if std::io::stdout().is_terminal() {
@@ -179,28 +151,7 @@ pub fn run(a: &Args) -> Result<()> {
             Format::Json
         }
     });
-    let mut picked = Vec::new();
-    for name in a.bones {
-        picked.push(model.skeleton.find(name).ok_or_else(|| {
-            let some: Vec<&str> = model
-                .skeleton
-                .names
-                .iter()
-                .take(12)
-                .map(String::as_str)
-                .collect();
-            anyhow!(
-                "--bone: no bone named '{name}' in {} (bones: {}{})",
-                model_name(path),
-                some.join(", "),
-                if model.skeleton.len() > 12 {
-                    ", ..."
-                } else {
-                    ""
-                }
-            )
-        })?);
-    }
+    let picked = picked_bones(a, &model)?;
     let only = !picked.is_empty();
     let bones: Vec<usize> = if only {
         picked
@@ -210,96 +161,33 @@ pub fn run(a: &Args) -> Result<()> {
     if let Some(c) = clip_index
         && !a.root_motion
     {
-        let (t0, t1) = model.clips[c].time_range();
-        for &t in a.times {
-            if t < t0 || t > t1 {
-                eprintln!(
-                    "note: --time {t} is outside clip '{}' ({t0} to {t1} s): clamped, the pose is held at its {}",
-                    model.clips[c].name,
-                    if t < t0 { "first key" } else { "last key" }
-                );
-            }
-        }
+        note_times_outside(&model.clips[c], a.times);
     }
     let mut frame = Character::new(&rig);
     frame.skinning = a.skinning;
     let mut frames = Vec::with_capacity(a.times.len());
     for &t in a.times {
-        let mut root_motion = None;
-        let mut clip_time = None;
-        match (&mut spec, root, clip_index) {
+        let (clip_time, root_motion) = match (&mut spec, root, clip_index) {
             (Some(spec), _, _) => {
                 spec.evaluate(&rig, &mut frame)?;
                 frame.skin(&rig, true)?;
+                (None, None)
             }
-            (None, Some(bone), Some(c)) => {
-                // Played from the clip's start for `t` seconds, looping, in one step.
-                let mut mixer = Mixer::new(&rig);
-                mixer.root_motion = Some(RootMotion::new(bone));
-                mixer.play(&rig, c, LoopMode::Loop)?;
-                let dt = t - 0.0;
-                mixer.update(&rig, dt, &mut frame.locals)?;
-                frame.pose_from_locals(&rig)?;
-                clip_time = mixer.layers().first().map(|l| l.player.time());
-                frame.sample_morph_weights(&rig, rig.morph_channels(c), clip_time.unwrap_or(t))?;
-                frame.skin(&rig, true)?;
-                root_motion = Some(MotionOut {
-                    translation: mixer.world.translation.to_array(),
-                    rotation: mixer.world.rotation.to_array(),
-                });
+            (None, Some(bone), Some(c)) => play_with_root_motion(&rig, &mut frame, bone, c, t)?,
+            _ => {
+                (frame.evaluate(&rig, clip_index, t, true)).context("evaluating the pose")?;
+                (None, None)
             }
-            _ => frame
-                .evaluate(&rig, clip_index, t, true)
-                .context("evaluating the pose")?,
-        }
-        let s = &model.skeleton;
+        };
+        let ik_reached = (spec.as_ref())
+            .filter(|s| !s.ik_reached.is_empty())
+            .map(|s| s.ik_reached.clone());
         frames.push(FrameOut {
             time: t,
             clip_time,
             root_motion,
-            ik_reached: spec
-                .as_ref()
-                .filter(|s| !s.ik_reached.is_empty())
-                .map(|s| s.ik_reached.clone()),
-            bones: bones
-                .iter()
-                .map(|&b| BoneOut {
-                    index: b,
-                    name: &s.names[b],
-                    parent: s.parents[b],
-                    node: model.bone_nodes.get(b).copied(),
-                    local: LocalOut::from(&frame.locals[b]),
-                    model: frame.to_root[b].to_cols_array(),
-                })
-                .collect(),
-            skins: model
-                .skins
-                .iter()
-                .filter(|_| !only)
-                .zip(&frame.palettes)
-                .map(|(sk, p)| SkinOut {
-                    name: &sk.name,
-                    matrices: p.iter().map(|m| m.to_cols_array()).collect(),
-                })
-                .collect(),
-            meshes: model
-                .meshes
-                .iter()
-                .filter(|_| !only)
-                .zip(&frame.skinned)
-                .zip(&frame.morph_weights)
-                .map(|((m, v), w)| MeshOut {
-                    morph_weights: w.clone(),
-                    name: &m.name,
-                    skin: m.skin,
-                    node: m.source.map(|s| s[0]),
-                    mesh: m.source.map(|s| s[1]),
-                    primitive: m.source.map(|s| s[2]),
-                    positions: v.positions.iter().map(|p| p.to_array()).collect(),
-                    normals: v.normals.iter().map(|p| p.to_array()).collect(),
-                    tangents: v.tangents.iter().map(|p| p.to_array()).collect(),
-                })
-                .collect(),
+            ik_reached,
+            ..frame_out(&model, &frame, &bones, only)
         });
     }
     let out = Output {
@@ -309,15 +197,169 @@ pub fn run(a: &Args) -> Result<()> {
         root_bone: root.map(|b| model.skeleton.names[b].as_str()),
         frames,
     };
+    write_output(format, &out)
+}
+
+/// `--clip` by name or index.
+fn find_clip(
+    model: &sinew::Model,
+    clip: Option<&str>,
+    path: Option<&Path>,
+) -> Result<Option<usize>> {
+    let Some(c) = clip else { return Ok(None) };
+    let found = model.find_clip(c).ok_or_else(|| {
+        let names: Vec<_> = model.clips.iter().map(|c| c.name.as_str()).collect();
+        anyhow!(
+            "no clip '{c}' in {} (clips: {})",
+            model_name(path),
+            names.join(", ")
+        )
+    })?;
+    Ok(Some(found))
+}
+
+/// The bone that carries root motion with `--root-motion` (`--root-bone`, or the clip's
+/// default); none without it.
+fn root_bone(a: &Args, model: &sinew::Model, clip: Option<usize>) -> Result<Option<usize>> {
+    if !a.root_motion {
+        if a.root_bone.is_some() {
+            bail!("--root-bone goes with --root-motion");
+        }
+        return Ok(None);
+    }
+    let Some(c) = clip else {
+        bail!("--root-motion needs --clip");
+    };
+    Ok(Some(match a.root_bone {
+        Some(name) => model.skeleton.find(name).ok_or_else(|| {
+            anyhow!(
+                "--root-bone: no bone named '{name}' in {}",
+                model_name(a.model)
+            )
+        })?,
+        None => sinew::root_motion::default_bone(model, c),
+    }))
+}
+
+/// The `--bone` names as indices (empty: every bone).
+fn picked_bones(a: &Args, model: &sinew::Model) -> Result<Vec<usize>> {
+    let skeleton = &model.skeleton;
+    (a.bones.iter())
+        .map(|name| {
+            skeleton.find(name).ok_or_else(|| {
+                let some: Vec<&str> = skeleton.names.iter().take(12).map(String::as_str).collect();
+                anyhow!(
+                    "--bone: no bone named '{name}' in {} (bones: {}{})",
+                    model_name(a.model),
+                    some.join(", "),
+                    if skeleton.len() > 12 { ", ..." } else { "" }
+                )
+            })
+        })
+        .collect()
+}
+
+/// A note for each time outside the clip (the pose is held at its end).
+fn note_times_outside(clip: &sinew::Clip, times: &[f32]) {
+    let (t0, t1) = clip.time_range();
+    for &t in times {
+        if t < t0 || t > t1 {
+            eprintln!(
+                "note: --time {t} is outside clip '{}' ({t0} to {t1} s): clamped, the pose is held at its {}",
+                clip.name,
+                if t < t0 { "first key" } else { "last key" }
+            );
+        }
+    }
+}
+
+/// Plays clip `clip` from its start for `t` seconds, looping, in one step, with root
+/// motion on `bone`; returns the clip time reached and the motion.
+fn play_with_root_motion(
+    rig: &sinew::Rig,
+    frame: &mut Character,
+    bone: usize,
+    clip: usize,
+    t: f32,
+) -> Result<(Option<f32>, Option<MotionOut>)> {
+    let mut mixer = Mixer::new(rig);
+    mixer.root_motion = Some(RootMotion::new(bone));
+    mixer.play(rig, clip, LoopMode::Loop)?;
+    mixer.update(rig, t, &mut frame.locals)?;
+    frame.pose_from_locals(rig)?;
+    let clip_time = mixer.layers().first().map(|l| l.player.time());
+    frame.sample_morph_weights(rig, rig.morph_channels(clip), clip_time.unwrap_or(t))?;
+    frame.skin(rig, true)?;
+    let motion = MotionOut {
+        translation: mixer.world.translation.to_array(),
+        rotation: mixer.world.rotation.to_array(),
+    };
+    Ok((clip_time, Some(motion)))
+}
+
+/// The bones (those in `bones`), skins and meshes of a posed and skinned `frame` (no skins
+/// or meshes when `only` some bones were asked for).
+fn frame_out<'a>(
+    model: &'a sinew::Model,
+    frame: &Character,
+    bones: &[usize],
+    only: bool,
+) -> FrameOut<'a> {
+    let s = &model.skeleton;
+    let bones = (bones.iter())
+        .map(|&b| BoneOut {
+            index: b,
+            name: &s.names[b],
+            parent: s.parents[b],
+            node: model.bone_nodes.get(b).copied(),
+            local: LocalOut::from(&frame.locals[b]),
+            model: frame.to_root[b].to_cols_array(),
+        })
+        .collect();
+    let skins = (model.skins.iter().filter(|_| !only))
+        .zip(&frame.palettes)
+        .map(|(sk, p)| SkinOut {
+            name: &sk.name,
+            matrices: p.iter().map(|m| m.to_cols_array()).collect(),
+        })
+        .collect();
+    let meshes = (model.meshes.iter().filter(|_| !only))
+        .zip(&frame.skinned)
+        .zip(&frame.morph_weights)
+        .map(|((m, v), w)| MeshOut {
+            morph_weights: w.clone(),
+            name: &m.name,
+            skin: m.skin,
+            node: m.source.map(|s| s[0]),
+            mesh: m.source.map(|s| s[1]),
+            primitive: m.source.map(|s| s[2]),
+            positions: v.positions.iter().map(|p| p.to_array()).collect(),
+            normals: v.normals.iter().map(|p| p.to_array()).collect(),
+            tangents: v.tangents.iter().map(|p| p.to_array()).collect(),
+        })
+        .collect();
+    FrameOut {
+        time: 0.0,
+        clip_time: None,
+        root_motion: None,
+        ik_reached: None,
+        bones,
+        skins,
+        meshes,
+    }
+}
+
+/// Prints `out` to stdout in `format`.
+fn write_output(format: Format, out: &Output) -> Result<()> {
     let stdout = std::io::stdout();
     let mut lock = std::io::BufWriter::new(stdout.lock());
     match format {
         Format::Json => {
-            serde_json::to_writer(&mut lock, &out)?;
+            serde_json::to_writer(&mut lock, out)?;
             writeln!(lock)?;
         }
-        Format::Csv => write_csv(&mut lock, &out)?,
-        Format::Text => write_text(&mut lock, &out)?,
+        Format::Csv => write_csv(&mut lock, out)?,
+        Format::Text => write_text(&mut lock, out)?,
     }
     lock.flush()?;
     Ok(())

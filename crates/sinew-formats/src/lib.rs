@@ -1,7 +1,8 @@
 //! File formats for sinew: the book's M3D text format ([`m3d`], read and written losslessly),
 //! glTF 2.0 ([`gltf`]: `.gltf` and `.glb` read, `.glb` written), BVH motion capture ([`bvh`],
 //! read and written), sinew's `.snw` runtime file ([`snw`], read in place and written), and
-//! texture decoding (PNG, JPEG, DDS with BC1–BC7: [`texture`]).
+//! texture decoding (PNG, JPEG, DDS with BC1–BC7: [`texture`]), and pose specs, a layer stack
+//! in JSON ([`pose_spec`]).
 //!
 //! One shape for every format: `read_X(file, input, …)` (the name errors give first, then the
 //! bytes or text) and `read_X_file(path)`; `write_X(model, …)` returning the bytes or text,
@@ -45,6 +46,7 @@ pub mod format;
 #[cfg(feature = "gltf")]
 pub mod gltf;
 pub mod m3d;
+pub mod pose_spec;
 #[cfg(feature = "snw")]
 pub mod snw;
 #[cfg(feature = "textures")]

@@ -236,3 +236,112 @@ pub fn write_sheet(
     let text = serde_json::to_string_pretty(&atlas)? + "\n";
     write_atomic(&ap, text.as_bytes()).with_context(|| format!("writing {}", ap.display()))
 }
+
+/// Where every drawn frame goes, per the output kind: written at once (a still, a
+/// sequence's files), encoded (GIF, APNG) or kept for the sheet.
+pub struct Outputs {
+    animation: Option<Animation>,
+    shots: Vec<Shot>,
+    /// Frames handed over so far.
+    count: usize,
+}
+
+impl Outputs {
+    /// Starts the animation file for an animated kind.
+    pub fn create(plan: &super::plan::Plan, a: &super::Args) -> Result<Self> {
+        let (w, h) = plan.size;
+        let animation = match plan.kind {
+            Kind::Gif | Kind::Apng => Some(Animation::create(
+                plan.kind, &plan.out, plan.total, w, h, a.fps,
+            )?),
+            _ => None,
+        };
+        Ok(Outputs {
+            animation,
+            shots: Vec::new(),
+            count: 0,
+        })
+    }
+
+    /// Hands over one frame: clip time `time`, direction `direction` at `yaw_degrees`.
+    pub fn add(
+        &mut self,
+        plan: &super::plan::Plan,
+        image: RgbaImage,
+        time: f32,
+        direction: u32,
+        yaw_degrees: f32,
+        camera: sinew_render::Camera,
+    ) -> Result<()> {
+        let mut shot = Shot {
+            image,
+            time,
+            direction,
+            yaw_degrees,
+            camera,
+        };
+        match plan.kind {
+            Kind::Still => write_still(&plan.out, &shot.image)?,
+            Kind::Gif | Kind::Apng => match &mut self.animation {
+                Some(anim) => anim.push(shot.image)?,
+                None => bail!("{}: the animation was not started", plan.out.display()),
+            },
+            Kind::Sequence => {
+                write_still(&sequence_path(&plan.out, self.count), &shot.image)?;
+                // The atlas of a sequence keeps no pictures.
+                shot.image = RgbaImage::new(1, 1);
+                self.shots.push(shot);
+            }
+            Kind::Sheet { .. } => self.shots.push(shot),
+        }
+        self.count += 1;
+        Ok(())
+    }
+
+    /// Finishes the animation or writes the sheet, and says what was written.
+    pub fn finish(
+        self,
+        plan: &super::plan::Plan,
+        a: &super::Args,
+        model: &sinew::Model,
+        adapter: &str,
+    ) -> Result<()> {
+        let out = &plan.out;
+        if let Some(anim) = self.animation {
+            anim.finish(out)?;
+        }
+        let (w, h) = plan.size;
+        let total = plan.total;
+        match plan.kind {
+            Kind::Still => {
+                let what = match (&a.pose, a.crowd) {
+                    (Some(p), _) => format!("pose {}", p.display()),
+                    (None, Some(n)) => format!("{n} instances, each at its own time"),
+                    (None, None) => format!("t = {}", plan.time_of(0)),
+                };
+                eprintln!("wrote {} ({what}, {w}x{h}, {adapter})", out.display());
+            }
+            Kind::Gif | Kind::Apng => eprintln!(
+                "wrote {} ({total} frames, {w}x{h}, {adapter})",
+                out.display()
+            ),
+            Kind::Sequence => eprintln!(
+                "wrote {} to {} ({total} frames, {w}x{h}, {adapter})",
+                sequence_path(out, 0).display(),
+                sequence_path(out, total - 1).display()
+            ),
+            Kind::Sheet { cols, rows } => {
+                let clip_name = plan.clip.map(|c| model.clips[c].name.as_str());
+                write_sheet(out, cols, rows, &self.shots, clip_name, a.fps)?;
+                eprintln!(
+                    "wrote {} ({cols}x{rows} cells of {w}x{h}, {} directions × {} frames, {adapter}) and its atlas {}",
+                    out.display(),
+                    a.directions,
+                    plan.per_direction,
+                    atlas_path(out).display()
+                );
+            }
+        }
+        Ok(())
+    }
+}
