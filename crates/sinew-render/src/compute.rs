@@ -152,109 +152,14 @@ impl ComputeSkinner {
         model: &Model,
         instances: u32,
     ) -> Result<SkinJob, RenderError> {
-        let device = &gpu.device;
         let layout = BlockLayout::new(model);
-        let block_bytes = layout.stride as u64 * 16 * instances as u64;
-        let limits = device.limits();
-        if instances == 0 || block_bytes > limits.max_storage_buffer_binding_size {
-            return Err(RenderError::Model(format!(
-                "{instances} instances need {block_bytes} bytes of palettes (at least one instance, at most {})",
-                limits.max_storage_buffer_binding_size
-            )));
-        }
-        let blocks = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("instance blocks"),
-            size: block_bytes,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let blocks = instance_blocks(&gpu.device, &layout, instances)?;
         let mut meshes = Vec::new();
         for (mi, mesh) in model.meshes.iter().enumerate() {
-            let n = mesh.vertex_count();
-            if n == 0 {
+            if mesh.vertex_count() == 0 {
                 continue;
             }
-            let skinned = crate::renderer::gpu_skinned(mesh)?;
-            let verts: Vec<InVertex> = (0..n)
-                .map(|v| {
-                    let (joints, weights, joints1, weights1) =
-                        crate::renderer::influences(mesh, skinned, v);
-                    InVertex {
-                        position: mesh.positions[v].extend(1.0).to_array(),
-                        normal: mesh
-                            .normals
-                            .get(v)
-                            .map_or([0.0; 4], |x| x.extend(0.0).to_array()),
-                        tangent: mesh.tangents.get(v).map_or([0.0; 4], |t| t.to_array()),
-                        joints,
-                        weights,
-                        joints1,
-                        weights1,
-                    }
-                })
-                .collect();
-            let out_bytes = (n * instances as usize * size_of::<OutVertex>()) as u64;
-            if out_bytes > limits.max_storage_buffer_binding_size {
-                return Err(RenderError::Model(format!(
-                    "{instances} instances of {n} vertices need {out_bytes} bytes, more than a storage binding holds"
-                )));
-            }
-            let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("bind pose"),
-                contents: bytemuck::cast_slice(&verts),
-                usage: wgpu::BufferUsages::STORAGE,
-            });
-            let output = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("deformed"),
-                size: out_bytes,
-                usage: wgpu::BufferUsages::STORAGE
-                    | wgpu::BufferUsages::COPY_SRC
-                    | wgpu::BufferUsages::VERTEX,
-                mapped_at_creation: false,
-            });
-            let params = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("params"),
-                contents: bytemuck::bytes_of(&Params {
-                    count: n as u32,
-                    instances,
-                    pad: [0; 2],
-                }),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
-            let (info, morph) = crate::renderer::mesh_constants(
-                device,
-                &gpu.queue,
-                &layout,
-                mi,
-                mesh,
-                skinned,
-                &self.no_morph,
-            )?;
-            let entry = |binding, resource| wgpu::BindGroupEntry { binding, resource };
-            let g0 = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("compute skin"),
-                layout: &self.layout,
-                entries: &[
-                    entry(0, vertices.as_entire_binding()),
-                    entry(1, output.as_entire_binding()),
-                    entry(2, params.as_entire_binding()),
-                ],
-            });
-            let g1 = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("compute deform"),
-                layout: &self.deform,
-                entries: &[
-                    entry(0, blocks.as_entire_binding()),
-                    entry(1, info.as_entire_binding()),
-                    entry(2, wgpu::BindingResource::TextureView(&morph)),
-                ],
-            });
-            meshes.push(MeshJob {
-                mesh: mi,
-                count: n as u32,
-                output,
-                groups: [g0, g1],
-            });
+            meshes.push(self.prepare_mesh(gpu, &layout, &blocks, instances, mi, mesh)?);
         }
         Ok(SkinJob {
             instances,
@@ -262,6 +167,85 @@ impl ComputeSkinner {
             layout,
             blocks,
             meshes,
+        })
+    }
+
+    /// Mesh `mi`'s job (it has vertices): its bind-pose vertices, its output for `instances`
+    /// instances, its constants, and the two bind groups the pass binds for it.
+    fn prepare_mesh(
+        &self,
+        gpu: &Gpu,
+        layout: &BlockLayout,
+        blocks: &wgpu::Buffer,
+        instances: u32,
+        mi: usize,
+        mesh: &sinew::Mesh,
+    ) -> Result<MeshJob, RenderError> {
+        let device = &gpu.device;
+        let n = mesh.vertex_count();
+        let skinned = crate::renderer::gpu_skinned(mesh)?;
+        let verts = in_vertices(mesh, skinned);
+        let out_bytes = (n * instances as usize * size_of::<OutVertex>()) as u64;
+        if out_bytes > device.limits().max_storage_buffer_binding_size {
+            return Err(RenderError::Model(format!(
+                "{instances} instances of {n} vertices need {out_bytes} bytes, more than a storage binding holds"
+            )));
+        }
+        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("bind pose"),
+            contents: bytemuck::cast_slice(&verts),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let output = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("deformed"),
+            size: out_bytes,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_SRC
+                | wgpu::BufferUsages::VERTEX,
+            mapped_at_creation: false,
+        });
+        let params = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("params"),
+            contents: bytemuck::bytes_of(&Params {
+                count: n as u32,
+                instances,
+                pad: [0; 2],
+            }),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let (info, morph) = crate::renderer::mesh_constants(
+            device,
+            &gpu.queue,
+            layout,
+            mi,
+            mesh,
+            skinned,
+            &self.no_morph,
+        )?;
+        let entry = |binding, resource| wgpu::BindGroupEntry { binding, resource };
+        let g0 = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("compute skin"),
+            layout: &self.layout,
+            entries: &[
+                entry(0, vertices.as_entire_binding()),
+                entry(1, output.as_entire_binding()),
+                entry(2, params.as_entire_binding()),
+            ],
+        });
+        let g1 = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("compute deform"),
+            layout: &self.deform,
+            entries: &[
+                entry(0, blocks.as_entire_binding()),
+                entry(1, info.as_entire_binding()),
+                entry(2, wgpu::BindingResource::TextureView(&morph)),
+            ],
+        });
+        Ok(MeshJob {
+            mesh: mi,
+            count: n as u32,
+            output,
+            groups: [g0, g1],
         })
     }
 
@@ -342,6 +326,51 @@ impl ComputeSkinner {
         let bytes = gpu.read_buffer(&readback)?;
         Ok(bytemuck::cast_slice::<u8, OutVertex>(&bytes).to_vec())
     }
+}
+
+/// The storage buffer of `instances` instances' blocks; an error for no instances or more
+/// bytes than a storage binding holds.
+fn instance_blocks(
+    device: &wgpu::Device,
+    layout: &BlockLayout,
+    instances: u32,
+) -> Result<wgpu::Buffer, RenderError> {
+    let block_bytes = layout.stride as u64 * 16 * instances as u64;
+    let limits = device.limits();
+    if instances == 0 || block_bytes > limits.max_storage_buffer_binding_size {
+        return Err(RenderError::Model(format!(
+            "{instances} instances need {block_bytes} bytes of palettes (at least one instance, at most {})",
+            limits.max_storage_buffer_binding_size
+        )));
+    }
+    Ok(device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("instance blocks"),
+        size: block_bytes,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    }))
+}
+
+/// The bind-pose vertices of `mesh` as the compute pass reads them.
+fn in_vertices(mesh: &sinew::Mesh, skinned: bool) -> Vec<InVertex> {
+    (0..mesh.vertex_count())
+        .map(|v| {
+            let (joints, weights, joints1, weights1) =
+                crate::renderer::influences(mesh, skinned, v);
+            InVertex {
+                position: mesh.positions[v].extend(1.0).to_array(),
+                normal: mesh
+                    .normals
+                    .get(v)
+                    .map_or([0.0; 4], |x| x.extend(0.0).to_array()),
+                tangent: mesh.tangents.get(v).map_or([0.0; 4], |t| t.to_array()),
+                joints,
+                weights,
+                joints1,
+                weights1,
+            }
+        })
+        .collect()
 }
 
 impl OutVertex {

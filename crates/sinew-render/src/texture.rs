@@ -112,13 +112,7 @@ pub fn upload(
     label: &str,
     mipmaps: bool,
 ) -> Result<wgpu::TextureView, String> {
-    let max = device.limits().max_texture_dimension_2d;
-    if image.width == 0 || image.height == 0 || image.width > max || image.height > max {
-        return Err(format!(
-            "texture '{label}' is {}x{}: this adapter takes 1..={max} pixels a side",
-            image.width, image.height
-        ));
-    }
+    check_size(device, image, label)?;
     let size = wgpu::Extent3d {
         width: image.width,
         height: image.height,
@@ -126,53 +120,131 @@ pub fn upload(
     };
     let full = full_chain(image.width, image.height);
     let bc_ok = uploads_as_bc(device, image, mipmaps);
-    let (format, bytes, bytes_per_row, rows) = match &image.bc {
-        Some((bc, blocks)) if bc_ok => {
-            let (format, block) = match (bc, srgb) {
-                (1, true) => (wgpu::TextureFormat::Bc1RgbaUnormSrgb, 8),
-                (1, false) => (wgpu::TextureFormat::Bc1RgbaUnorm, 8),
-                (3, true) => (wgpu::TextureFormat::Bc3RgbaUnormSrgb, 16),
-                (3, false) => (wgpu::TextureFormat::Bc3RgbaUnorm, 16),
-                (5, _) => (wgpu::TextureFormat::Bc5RgUnorm, 16),
-                (other, _) => return Err(format!("texture '{label}': BC{other} is not uploaded")),
-            };
-            (
-                format,
-                &blocks[..],
-                image.width / 4 * block,
-                image.height / 4,
-            )
-        }
-        _ if srgb => (
-            wgpu::TextureFormat::Rgba8UnormSrgb,
-            &image.rgba[..],
-            4 * image.width,
-            image.height,
-        ),
-        _ => (
-            wgpu::TextureFormat::Rgba8Unorm,
-            &image.rgba[..],
-            4 * image.width,
-            image.height,
-        ),
-    };
-    if bytes.len() as u64 != bytes_per_row as u64 * rows as u64 {
-        return Err(format!(
-            "texture '{label}': {} bytes for a {}x{} {format:?} image (expected {})",
-            bytes.len(),
-            image.width,
-            image.height,
-            bytes_per_row as u64 * rows as u64
-        ));
-    }
+    let base = BaseLevel::of(image, srgb, bc_ok, label)?;
     let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
     let invalid = device.push_error_scope(wgpu::ErrorFilter::Validation);
     let bc_format = !matches!(
-        format,
+        base.format,
         wgpu::TextureFormat::Rgba8Unorm | wgpu::TextureFormat::Rgba8UnormSrgb
     );
-    // Levels 1.. : the file's BC levels, or generated from the RGBA8 image.
-    let levels: Vec<(u32, u32, std::borrow::Cow<'_, [u8]>)> = if !mipmaps {
+    let levels = upper_levels(image, srgb, mipmaps, bc_format, full);
+    let tex = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size,
+        mip_level_count: 1 + levels.len() as u32,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: base.format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    let refused = pollster::block_on(invalid.pop()).or(pollster::block_on(oom.pop()));
+    if let Some(e) = refused {
+        return Err(format!(
+            "texture '{label}' ({}x{}): the device refused it: {e}",
+            image.width, image.height
+        ));
+    }
+    write_level(
+        queue,
+        &tex,
+        0,
+        base.bytes,
+        base.bytes_per_row,
+        base.rows,
+        size,
+    );
+    write_upper_levels(queue, &tex, &levels, base.format, bc_format, label)?;
+    Ok(tex.create_view(&wgpu::TextureViewDescriptor::default()))
+}
+
+/// An error unless `image` has 1 to the device's largest texture size pixels a side.
+fn check_size(device: &wgpu::Device, image: &Image, label: &str) -> Result<(), String> {
+    let max = device.limits().max_texture_dimension_2d;
+    if image.width == 0 || image.height == 0 || image.width > max || image.height > max {
+        return Err(format!(
+            "texture '{label}' is {}x{}: this adapter takes 1..={max} pixels a side",
+            image.width, image.height
+        ));
+    }
+    Ok(())
+}
+
+/// Level 0 of an upload: the texture's format and the bytes that go up, in rows.
+struct BaseLevel<'a> {
+    format: wgpu::TextureFormat,
+    bytes: &'a [u8],
+    bytes_per_row: u32,
+    rows: u32,
+}
+
+impl<'a> BaseLevel<'a> {
+    /// `image`'s BC blocks (`bc_ok`) or its RGBA8 pixels, checked to be the bytes the format
+    /// and size take.
+    fn of(image: &'a Image, srgb: bool, bc_ok: bool, label: &str) -> Result<Self, String> {
+        let (format, bytes, bytes_per_row, rows) = match &image.bc {
+            Some((bc, blocks)) if bc_ok => {
+                let (format, block) = match (bc, srgb) {
+                    (1, true) => (wgpu::TextureFormat::Bc1RgbaUnormSrgb, 8),
+                    (1, false) => (wgpu::TextureFormat::Bc1RgbaUnorm, 8),
+                    (3, true) => (wgpu::TextureFormat::Bc3RgbaUnormSrgb, 16),
+                    (3, false) => (wgpu::TextureFormat::Bc3RgbaUnorm, 16),
+                    (5, _) => (wgpu::TextureFormat::Bc5RgUnorm, 16),
+                    (other, _) => {
+                        return Err(format!("texture '{label}': BC{other} is not uploaded"));
+                    }
+                };
+                (
+                    format,
+                    &blocks[..],
+                    image.width / 4 * block,
+                    image.height / 4,
+                )
+            }
+            _ if srgb => (
+                wgpu::TextureFormat::Rgba8UnormSrgb,
+                &image.rgba[..],
+                4 * image.width,
+                image.height,
+            ),
+            _ => (
+                wgpu::TextureFormat::Rgba8Unorm,
+                &image.rgba[..],
+                4 * image.width,
+                image.height,
+            ),
+        };
+        if bytes.len() as u64 != bytes_per_row as u64 * rows as u64 {
+            return Err(format!(
+                "texture '{label}': {} bytes for a {}x{} {format:?} image (expected {})",
+                bytes.len(),
+                image.width,
+                image.height,
+                bytes_per_row as u64 * rows as u64
+            ));
+        }
+        Ok(Self {
+            format,
+            bytes,
+            bytes_per_row,
+            rows,
+        })
+    }
+}
+
+/// A mip level's width, height and bytes.
+type Level<'a> = (u32, u32, std::borrow::Cow<'a, [u8]>);
+
+/// Levels 1.. (of `full`): the file's BC levels, or generated from the RGBA8 image; none
+/// without `mipmaps`.
+fn upper_levels(
+    image: &Image,
+    srgb: bool,
+    mipmaps: bool,
+    bc_format: bool,
+    full: u32,
+) -> Vec<Level<'_>> {
+    if !mipmaps {
         Vec::new()
     } else if bc_format {
         image
@@ -194,28 +266,24 @@ pub fn upload(
             .into_iter()
             .map(|(w, h, b)| (w, h, std::borrow::Cow::Owned(b)))
             .collect()
-    };
-    let tex = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size,
-        mip_level_count: 1 + levels.len() as u32,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    });
-    let refused = pollster::block_on(invalid.pop()).or(pollster::block_on(oom.pop()));
-    if let Some(e) = refused {
-        return Err(format!(
-            "texture '{label}' ({}x{}): the device refused it: {e}",
-            image.width, image.height
-        ));
     }
+}
+
+/// Writes `bytes` (`rows` of `bytes_per_row`) to mip level `mip_level` of `tex`, covering
+/// `size`.
+fn write_level(
+    queue: &wgpu::Queue,
+    tex: &wgpu::Texture,
+    mip_level: u32,
+    bytes: &[u8],
+    bytes_per_row: u32,
+    rows: u32,
+    size: wgpu::Extent3d,
+) {
     queue.write_texture(
         wgpu::TexelCopyTextureInfo {
-            texture: &tex,
-            mip_level: 0,
+            texture: tex,
+            mip_level,
             origin: wgpu::Origin3d::ZERO,
             aspect: wgpu::TextureAspect::All,
         },
@@ -227,6 +295,18 @@ pub fn upload(
         },
         size,
     );
+}
+
+/// Writes `levels` as mip levels 1.. of `tex` (in `format`), each checked to hold the bytes
+/// its size takes; the first that does not is an error.
+fn write_upper_levels(
+    queue: &wgpu::Queue,
+    tex: &wgpu::Texture,
+    levels: &[Level<'_>],
+    format: wgpu::TextureFormat,
+    bc_format: bool,
+    label: &str,
+) -> Result<(), String> {
     let block = match format {
         wgpu::TextureFormat::Bc1RgbaUnorm | wgpu::TextureFormat::Bc1RgbaUnormSrgb => 8,
         _ => 16,
@@ -251,27 +331,14 @@ pub fn upload(
         } else {
             (*w, *h)
         };
-        queue.write_texture(
-            wgpu::TexelCopyTextureInfo {
-                texture: &tex,
-                mip_level: k as u32 + 1,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            b,
-            wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(bpr),
-                rows_per_image: Some(rows),
-            },
-            wgpu::Extent3d {
-                width: cw,
-                height: ch,
-                depth_or_array_layers: 1,
-            },
-        );
+        let copy = wgpu::Extent3d {
+            width: cw,
+            height: ch,
+            depth_or_array_layers: 1,
+        };
+        write_level(queue, tex, k as u32 + 1, b, bpr, rows, copy);
     }
-    Ok(tex.create_view(&wgpu::TextureViewDescriptor::default()))
+    Ok(())
 }
 
 /// True when `image` goes up as BC blocks ([`upload`] with `mipmaps`).

@@ -4,7 +4,7 @@
 use std::collections::HashMap;
 
 use glam::{Mat4, Vec3};
-use sinew::{Handedness, Model};
+use sinew::{Handedness, Material, Model};
 use wgpu::util::DeviceExt;
 
 use super::{GpuVertex, LineVertex, MaterialUniform, MeshGpu, MeshInfo, ModelGpu, Renderer};
@@ -17,181 +17,29 @@ impl Renderer {
     /// an image, or whose image the adapter cannot hold, is drawn with the material colour
     /// (and named in [`ModelGpu::warnings`]). Each distinct image is uploaded once.
     pub fn upload(&self, model: &Model, textures: &Textures) -> Result<ModelGpu, RenderError> {
-        let device = &self.gpu.device;
-        let queue = &self.gpu.queue;
-        let mut warnings = Vec::new();
-        let mut views: HashMap<(usize, bool), Option<wgpu::TextureView>> = HashMap::new();
-        let mut view = |name: &Option<String>, srgb: bool, warnings: &mut Vec<String>| {
-            let name = name.as_ref()?;
-            let img = textures.get(name)?;
-            views
-                .entry((std::sync::Arc::as_ptr(img) as usize, srgb))
-                .or_insert_with(|| {
-                    match texture::upload(device, queue, img, srgb, name, self.mipmaps) {
-                        Ok(v) => Some(v),
-                        Err(e) => {
-                            warnings.push(format!("{e}; using the material colour"));
-                            None
-                        }
-                    }
-                })
-                .clone()
-        };
         let layout = BlockLayout::new(model);
         let (instances, instance_bytes) = self.instance_buffer(&layout, 1)?;
+        let mut up = ModelUpload {
+            renderer: self,
+            model,
+            textures,
+            layout: &layout,
+            instances: &instances,
+            warnings: Vec::new(),
+            views: HashMap::new(),
+            uploaded: HashMap::new(),
+            bounds: (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        };
         let mut meshes = Vec::new();
-        let mut uploaded: HashMap<([usize; 9], bool), (wgpu::Buffer, wgpu::Buffer)> =
-            HashMap::new();
-        let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
         for mesh in &model.meshes {
-            let n = mesh.vertex_count();
-            if n == 0 || mesh.indices.is_empty() {
-                warnings.push(format!(
-                    "mesh '{}' has no triangles: nothing to draw",
-                    mesh.name
-                ));
-                meshes.push(None);
-                continue;
-            }
-            let skinned = gpu_skinned(mesh)?;
-            for p in &mesh.positions {
-                lo = lo.min(*p);
-                hi = hi.max(*p);
-            }
-            // Meshes sharing their arrays (one glTF mesh placed at many nodes) share the
-            // vertex and index buffers too: uploaded once.
-            let key = (mesh.data_key(), skinned);
-            let (vertices, indices) = uploaded
-                .entry(key)
-                .or_insert_with(|| {
-                    let verts = gpu_vertices(mesh, skinned);
-                    (
-                        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                            label: Some("vertices"),
-                            contents: bytemuck::cast_slice(&verts),
-                            usage: wgpu::BufferUsages::VERTEX,
-                        }),
-                        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                            label: Some("indices"),
-                            contents: bytemuck::cast_slice(&mesh.indices),
-                            usage: wgpu::BufferUsages::INDEX,
-                        }),
-                    )
-                })
-                .clone();
             let mi = meshes.len();
-            let (info, morph) =
-                mesh_constants(device, queue, &layout, mi, mesh, skinned, &self.no_morph)?;
-            let group = self.deform_group(&instances, &info, &morph);
-            let subsets = mesh.draw_subsets();
-            let mut draws = Vec::new();
-            for s in subsets.iter() {
-                let mat = model.materials.get(s.material).cloned().unwrap_or_default();
-                let metal = mat.metallic.clamp(0.0, 1.0);
-                let base = mat.diffuse;
-                let r0 = mat.fresnel_r0.lerp(base.truncate(), metal);
-                let dview = view(&mat.diffuse_map, true, &mut warnings);
-                let nview = view(&mat.normal_map, false, &mut warnings);
-                // 2: a two-channel BC5 normal map sampled as is (the shader rebuilds z).
-                let two_channel = mat
-                    .normal_map
-                    .as_ref()
-                    .and_then(|n| textures.get(n))
-                    .is_some_and(|img| {
-                        let img: &texture::Image = img;
-                        matches!(img.bc, Some((5, _)))
-                            && texture::uploads_as_bc(device, img, self.mipmaps)
-                    });
-                let normal_flag = if nview.is_none() {
-                    0.0
-                } else if two_channel {
-                    2.0
-                } else {
-                    1.0
-                };
-                let u = MaterialUniform {
-                    diffuse: (base.truncate() * (1.0 - metal * 0.8))
-                        .extend(base.w)
-                        .to_array(),
-                    fresnel_r0: r0.extend(mat.roughness.clamp(0.0, 1.0)).to_array(),
-                    flags: [
-                        dview.is_some() as u32 as f32,
-                        normal_flag,
-                        (model.handedness == Handedness::Right) as u32 as f32,
-                        if mat.alpha_clip {
-                            mat.alpha_cutoff
-                        } else {
-                            0.0
-                        },
-                    ],
-                    model: Mat4::IDENTITY.to_cols_array(),
-                };
-                let ubuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("material"),
-                    contents: bytemuck::bytes_of(&u),
-                    usage: wgpu::BufferUsages::UNIFORM,
-                });
-                let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("material"),
-                    layout: &self.pipes.material_layout,
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 0,
-                            resource: ubuf.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: wgpu::BindingResource::TextureView(
-                                dview.as_ref().unwrap_or(&self.white),
-                            ),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 2,
-                            resource: wgpu::BindingResource::TextureView(
-                                nview.as_ref().unwrap_or(&self.flat_normal),
-                            ),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 3,
-                            resource: wgpu::BindingResource::Sampler(&self.sampler),
-                        },
-                    ],
-                });
-                draws.push((3 * s.face_start, 3 * s.face_count, group));
-            }
-            meshes.push(Some(MeshGpu {
-                vertices,
-                indices,
-                info,
-                morph,
-                group,
-                draws,
-            }));
+            let gpu = up.mesh(mi, mesh)?;
+            meshes.push(gpu);
         }
-        // Bone overlay: joints of any skin (all bones when there is no skin), each linked to
-        // its nearest drawn ancestor.
-        let bones = model.skeleton.len();
-        let mut drawn = vec![model.skins.is_empty(); bones];
-        for s in &model.skins {
-            for j in &s.joints {
-                drawn[*j] = true;
-            }
-        }
-        let bone_links: Vec<(usize, Option<usize>)> = (0..bones)
-            .filter(|b| drawn[*b])
-            .map(|b| {
-                let mut p = model.skeleton.parents[b];
-                while let Some(q) = p {
-                    if drawn[q] {
-                        break;
-                    }
-                    p = model.skeleton.parents[q];
-                }
-                (b, p)
-            })
-            .collect();
+        let warnings = up.warnings;
+        let bone_links = bone_links(model);
         let line_capacity = bone_links.len() * super::LINE_VERTICES_PER_BONE;
-        let lines = device.create_buffer(&wgpu::BufferDescriptor {
+        let lines = self.gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("bone lines"),
             size: (line_capacity.max(2) * size_of::<LineVertex>()) as u64,
             usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
@@ -211,6 +59,247 @@ impl Renderer {
             warnings,
         })
     }
+}
+
+/// What uploading one model's meshes shares: the buffers and texture views uploaded so far
+/// (each uploaded once), the warnings.
+struct ModelUpload<'a> {
+    renderer: &'a Renderer,
+    model: &'a Model,
+    textures: &'a Textures,
+    layout: &'a BlockLayout,
+    /// The model's instance blocks.
+    instances: &'a wgpu::Buffer,
+    warnings: Vec<String>,
+    /// Texture views by image and colour space (`None`: the upload failed).
+    views: HashMap<(usize, bool), Option<wgpu::TextureView>>,
+    /// Vertex and index buffers by mesh data and skinning path.
+    uploaded: HashMap<([usize; 9], bool), (wgpu::Buffer, wgpu::Buffer)>,
+    /// The lowest and highest vertex positions of the drawn meshes.
+    bounds: (Vec3, Vec3),
+}
+
+impl ModelUpload<'_> {
+    /// Mesh `mi` on the GPU: its vertices and indices, constants, deform group and a material
+    /// group per subset; `None` (with a warning) for a mesh without triangles.
+    fn mesh(&mut self, mi: usize, mesh: &sinew::Mesh) -> Result<Option<MeshGpu>, RenderError> {
+        let n = mesh.vertex_count();
+        if n == 0 || mesh.indices.is_empty() {
+            self.warnings.push(format!(
+                "mesh '{}' has no triangles: nothing to draw",
+                mesh.name
+            ));
+            return Ok(None);
+        }
+        let skinned = gpu_skinned(mesh)?;
+        let (lo, hi) = &mut self.bounds;
+        for p in &mesh.positions {
+            *lo = lo.min(*p);
+            *hi = hi.max(*p);
+        }
+        let (vertices, indices) = self.shared_buffers(mesh, skinned);
+        let r = self.renderer;
+        let (info, morph) = mesh_constants(
+            &r.gpu.device,
+            &r.gpu.queue,
+            self.layout,
+            mi,
+            mesh,
+            skinned,
+            &r.no_morph,
+        )?;
+        let group = r.deform_group(self.instances, &info, &morph);
+        let subsets = mesh.draw_subsets();
+        let mut draws = Vec::new();
+        for s in subsets.iter() {
+            let mat = self
+                .model
+                .materials
+                .get(s.material)
+                .cloned()
+                .unwrap_or_default();
+            let group = self.material_group(&mat);
+            draws.push((3 * s.face_start, 3 * s.face_count, group));
+        }
+        Ok(Some(MeshGpu {
+            vertices,
+            indices,
+            info,
+            morph,
+            group,
+            draws,
+        }))
+    }
+
+    /// The vertex and index buffers of `mesh` drawn `skinned`, uploaded on first use.
+    fn shared_buffers(
+        &mut self,
+        mesh: &sinew::Mesh,
+        skinned: bool,
+    ) -> (wgpu::Buffer, wgpu::Buffer) {
+        let device = &self.renderer.gpu.device;
+        // Meshes sharing their arrays (one glTF mesh placed at many nodes) share the
+        // vertex and index buffers too: uploaded once.
+        let key = (mesh.data_key(), skinned);
+        self.uploaded
+            .entry(key)
+            .or_insert_with(|| {
+                let verts = gpu_vertices(mesh, skinned);
+                (
+                    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("vertices"),
+                        contents: bytemuck::cast_slice(&verts),
+                        usage: wgpu::BufferUsages::VERTEX,
+                    }),
+                    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("indices"),
+                        contents: bytemuck::cast_slice(&mesh.indices),
+                        usage: wgpu::BufferUsages::INDEX,
+                    }),
+                )
+            })
+            .clone()
+    }
+
+    /// The material bind group of `mat`: its uniform, diffuse and normal maps (white and a
+    /// flat normal where it has none) and the sampler.
+    fn material_group(&mut self, mat: &Material) -> wgpu::BindGroup {
+        let dview = self.view(&mat.diffuse_map, true);
+        let nview = self.view(&mat.normal_map, false);
+        // 2: a two-channel BC5 normal map sampled as is (the shader rebuilds z).
+        let two_channel = self.two_channel_normals(mat);
+        let normal_flag = if nview.is_none() {
+            0.0
+        } else if two_channel {
+            2.0
+        } else {
+            1.0
+        };
+        let u = material_uniform(mat, self.model.handedness, dview.is_some(), normal_flag);
+        let r = self.renderer;
+        let ubuf = r
+            .gpu
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("material"),
+                contents: bytemuck::bytes_of(&u),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+        r.gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("material"),
+            layout: &r.pipes.material_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: ubuf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(
+                        dview.as_ref().unwrap_or(&r.white),
+                    ),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(
+                        nview.as_ref().unwrap_or(&r.flat_normal),
+                    ),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::Sampler(&r.sampler),
+                },
+            ],
+        })
+    }
+
+    /// The view of the image map `name` refers to (`srgb` for colour maps), uploaded on first
+    /// use; `None` without a name or image, or where the upload failed (a warning).
+    fn view(&mut self, name: &Option<String>, srgb: bool) -> Option<wgpu::TextureView> {
+        let name = name.as_ref()?;
+        let img = self.textures.get(name)?;
+        let r = self.renderer;
+        let warnings = &mut self.warnings;
+        self.views
+            .entry((std::sync::Arc::as_ptr(img) as usize, srgb))
+            .or_insert_with(|| {
+                match texture::upload(&r.gpu.device, &r.gpu.queue, img, srgb, name, r.mipmaps) {
+                    Ok(v) => Some(v),
+                    Err(e) => {
+                        warnings.push(format!("{e}; using the material colour"));
+                        None
+                    }
+                }
+            })
+            .clone()
+    }
+
+    /// Whether `mat`'s normal map is a BC5 image that goes up as BC blocks (two channels).
+    fn two_channel_normals(&self, mat: &Material) -> bool {
+        mat.normal_map
+            .as_ref()
+            .and_then(|n| self.textures.get(n))
+            .is_some_and(|img| {
+                let img: &texture::Image = img;
+                matches!(img.bc, Some((5, _)))
+                    && texture::uploads_as_bc(&self.renderer.gpu.device, img, self.renderer.mipmaps)
+            })
+    }
+}
+
+/// The uniform of `mat` (metals keep less diffuse light and tint their reflection), with
+/// its flags: diffuse map, normal map kind, right-handed model, alpha cutoff.
+fn material_uniform(
+    mat: &Material,
+    handedness: Handedness,
+    diffuse_map: bool,
+    normal_flag: f32,
+) -> MaterialUniform {
+    let metal = mat.metallic.clamp(0.0, 1.0);
+    let base = mat.diffuse;
+    let r0 = mat.fresnel_r0.lerp(base.truncate(), metal);
+    MaterialUniform {
+        diffuse: (base.truncate() * (1.0 - metal * 0.8))
+            .extend(base.w)
+            .to_array(),
+        fresnel_r0: r0.extend(mat.roughness.clamp(0.0, 1.0)).to_array(),
+        flags: [
+            diffuse_map as u32 as f32,
+            normal_flag,
+            (handedness == Handedness::Right) as u32 as f32,
+            if mat.alpha_clip {
+                mat.alpha_cutoff
+            } else {
+                0.0
+            },
+        ],
+        model: Mat4::IDENTITY.to_cols_array(),
+    }
+}
+
+/// Bone overlay: joints of any skin (all bones when there is no skin), each linked to
+/// its nearest drawn ancestor.
+fn bone_links(model: &Model) -> Vec<(usize, Option<usize>)> {
+    let bones = model.skeleton.len();
+    let mut drawn = vec![model.skins.is_empty(); bones];
+    for s in &model.skins {
+        for j in &s.joints {
+            drawn[*j] = true;
+        }
+    }
+    (0..bones)
+        .filter(|b| drawn[*b])
+        .map(|b| {
+            let mut p = model.skeleton.parents[b];
+            while let Some(q) = p {
+                if drawn[q] {
+                    break;
+                }
+                p = model.skeleton.parents[q];
+            }
+            (b, p)
+        })
+        .collect()
 }
 
 /// Whether the GPU skins `mesh` with its palette (`false`: a rigid mesh, drawn with its
