@@ -210,6 +210,39 @@ impl Animator {
             return false;
         }
         let names: Vec<&str> = model.clips.iter().map(|c| c.name.as_str()).collect();
+        self.cross_fade_row(ui, &names);
+        let mut remove = None;
+        for i in 0..self.mixer.layers().len() {
+            if self.layer_ui(ui, model, &names, i) {
+                remove = Some(i);
+            }
+        }
+        if let Some(i) = remove {
+            self.mixer.remove_layer(i);
+        }
+        ui.separator();
+        if ui.button("+ layer").clicked() {
+            let clip = self.clip.unwrap_or(0);
+            let options = LayerOptions {
+                weight: 0.5,
+                ..Default::default()
+            };
+            self.mixer.add_layer(&self.rig, clip, options).ok();
+        }
+        ui.separator();
+        let reframe = self.root_motion_ui(ui, model);
+        if !self.recent.is_empty() {
+            ui.separator();
+            ui.label("events");
+            for e in &self.recent {
+                ui.label(egui::RichText::new(e).small());
+            }
+        }
+        reframe
+    }
+
+    /// The "cross-fade to" button and the clip it fades to (`names`: the clips').
+    fn cross_fade_row(&mut self, ui: &mut egui::Ui, names: &[&str]) {
         ui.horizontal(|ui| {
             if ui.button("cross-fade to").clicked() {
                 self.pending_fade = Some(self.fade_to);
@@ -227,95 +260,67 @@ impl Animator {
             egui::RichText::new("(choosing a clip on the left fades the same way; 0 s: at once)")
                 .small(),
         );
-        let bones = &model.skeleton.names;
-        let mut remove = None;
-        for i in 0..self.mixer.layers().len() {
-            let l = &self.mixer.layers()[i];
-            let (anim, mut weight, mut additive) = (l.player.clip(), l.weight, l.is_additive());
-            let clip = self.clip_of(anim);
-            let mask_bone = l.mask.as_ref().and_then(|m| {
+    }
+
+    /// Layer `i`'s rows, and its edits applied to the mixer; returns true when its
+    /// "remove" was clicked.
+    fn layer_ui(&mut self, ui: &mut egui::Ui, model: &Model, names: &[&str], i: usize) -> bool {
+        let l = &self.mixer.layers()[i];
+        let was = LayerEdit {
+            clip: self.clip_of(l.player.clip()),
+            mask: l.mask.as_ref().and_then(|m| {
                 self.masks
                     .iter()
                     .find(|(_, x)| Arc::ptr_eq(x, m))
                     .map(|(b, _)| *b)
-            });
-            let fading = l.is_fading();
-            ui.separator();
-            let mut new_clip = clip;
-            let mut new_mask = mask_bone;
-            ui.horizontal(|ui| {
-                egui::ComboBox::from_id_salt(("layer clip", i))
-                    .width(110.0)
-                    .selected_text(names.get(clip).copied().unwrap_or("?"))
-                    .show_ui(ui, |ui| {
-                        for (c, n) in names.iter().enumerate() {
-                            ui.selectable_value(&mut new_clip, c, *n);
-                        }
-                    });
-                if ui
-                    .small_button("remove")
-                    .on_hover_text("remove the layer")
-                    .clicked()
-                {
-                    remove = Some(i);
-                }
-            });
-            ui.add_enabled(
-                !fading,
-                egui::Slider::new(&mut weight, 0.0..=1.0).text(if fading {
-                    "fading"
-                } else {
-                    "weight"
-                }),
-            );
-            ui.horizontal(|ui| {
-                egui::ComboBox::from_id_salt(("layer mask", i))
-                    .width(110.0)
-                    .selected_text(new_mask.map_or("whole body", |b| bones[b].as_str()))
-                    .show_ui(ui, |ui| {
-                        ui.selectable_value(&mut new_mask, None, "whole body");
-                        for (b, n) in bones.iter().enumerate() {
-                            ui.selectable_value(&mut new_mask, Some(b), n.as_str());
-                        }
-                    });
-                ui.checkbox(&mut additive, "additive");
-            });
-            if new_clip != clip || additive != l.is_additive() {
-                let target = if additive {
-                    self.additive(model, new_clip)
-                } else {
-                    Some(new_clip)
-                };
-                if let Some(a) = target {
-                    self.mixer.set_animation(&self.rig, i, a).ok();
-                    if i == 0 && !additive {
-                        self.clip = Some(new_clip);
-                    }
-                }
-            }
-            let mask = new_mask.and_then(|b| self.mask(model, b));
-            if let Some(l) = self.mixer.layer_mut(i) {
-                if !fading {
-                    l.weight = weight;
-                }
-                if new_mask != mask_bone {
-                    l.mask = mask;
-                }
-            }
-        }
-        if let Some(i) = remove {
-            self.mixer.remove_layer(i);
-        }
+            }),
+            weight: l.weight,
+            additive: l.is_additive(),
+        };
+        let fading = l.is_fading();
         ui.separator();
-        if ui.button("+ layer").clicked() {
-            let clip = self.clip.unwrap_or(0);
-            let options = LayerOptions {
-                weight: 0.5,
-                ..Default::default()
+        let mut now = was;
+        let remove = layer_rows(ui, i, names, &model.skeleton.names, fading, &mut now);
+        self.apply_layer_edit(model, i, was, now, fading);
+        remove
+    }
+
+    /// Sets layer `i` as its rows left it (`was`: as they found it): its animation (made
+    /// additive on demand), and its weight (unless fading) and mask.
+    fn apply_layer_edit(
+        &mut self,
+        model: &Model,
+        i: usize,
+        was: LayerEdit,
+        now: LayerEdit,
+        fading: bool,
+    ) {
+        if now.clip != was.clip || now.additive != was.additive {
+            let target = if now.additive {
+                self.additive(model, now.clip)
+            } else {
+                Some(now.clip)
             };
-            self.mixer.add_layer(&self.rig, clip, options).ok();
+            if let Some(a) = target {
+                self.mixer.set_animation(&self.rig, i, a).ok();
+                if i == 0 && !now.additive {
+                    self.clip = Some(now.clip);
+                }
+            }
         }
-        ui.separator();
+        let mask = now.mask.and_then(|b| self.mask(model, b));
+        if let Some(l) = self.mixer.layer_mut(i) {
+            if !fading {
+                l.weight = now.weight;
+            }
+            if now.mask != was.mask {
+                l.mask = mask;
+            }
+        }
+    }
+
+    /// The root-motion toggle and how far it has walked; returns true when it was switched.
+    fn root_motion_ui(&mut self, ui: &mut egui::Ui, model: &Model) -> bool {
         let was = self.root_motion;
         ui.checkbox(&mut self.root_motion, "root motion (walk across)");
         if self.root_motion != was {
@@ -328,13 +333,68 @@ impl Animator {
             let t = self.mixer.world.translation;
             ui.label(format!("travelled ({:.2}, {:.2}, {:.2})", t.x, t.y, t.z));
         }
-        if !self.recent.is_empty() {
-            ui.separator();
-            ui.label("events");
-            for e in &self.recent {
-                ui.label(egui::RichText::new(e).small());
-            }
-        }
         self.root_motion != was
     }
+}
+
+/// A layer's settings as its rows show and edit them.
+#[derive(Clone, Copy)]
+struct LayerEdit {
+    /// The clip it plays (an additive layer's clip, not its additive animation).
+    clip: usize,
+    /// The bone whose subtree its mask keeps (none: the whole body).
+    mask: Option<usize>,
+    weight: f32,
+    additive: bool,
+}
+
+/// Layer `i`'s rows: its clip and "remove", its weight (held while it fades), its mask bone
+/// (of `bones`) and the additive toggle; returns true when "remove" was clicked.
+fn layer_rows(
+    ui: &mut egui::Ui,
+    i: usize,
+    names: &[&str],
+    bones: &[String],
+    fading: bool,
+    edit: &mut LayerEdit,
+) -> bool {
+    let mut remove = false;
+    ui.horizontal(|ui| {
+        egui::ComboBox::from_id_salt(("layer clip", i))
+            .width(110.0)
+            .selected_text(names.get(edit.clip).copied().unwrap_or("?"))
+            .show_ui(ui, |ui| {
+                for (c, n) in names.iter().enumerate() {
+                    ui.selectable_value(&mut edit.clip, c, *n);
+                }
+            });
+        if ui
+            .small_button("remove")
+            .on_hover_text("remove the layer")
+            .clicked()
+        {
+            remove = true;
+        }
+    });
+    ui.add_enabled(
+        !fading,
+        egui::Slider::new(&mut edit.weight, 0.0..=1.0).text(if fading {
+            "fading"
+        } else {
+            "weight"
+        }),
+    );
+    ui.horizontal(|ui| {
+        egui::ComboBox::from_id_salt(("layer mask", i))
+            .width(110.0)
+            .selected_text(edit.mask.map_or("whole body", |b| bones[b].as_str()))
+            .show_ui(ui, |ui| {
+                ui.selectable_value(&mut edit.mask, None, "whole body");
+                for (b, n) in bones.iter().enumerate() {
+                    ui.selectable_value(&mut edit.mask, Some(b), n.as_str());
+                }
+            });
+        ui.checkbox(&mut edit.additive, "additive");
+    });
+    remove
 }

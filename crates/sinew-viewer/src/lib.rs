@@ -22,6 +22,7 @@ mod morph;
 mod panel;
 pub mod script;
 mod timeline;
+mod view;
 mod window;
 
 use morph::morph_sliders;
@@ -164,6 +165,17 @@ impl Controls {
     fn reset_view(&mut self) {
         (self.yaw, self.pitch, self.zoom, self.pan) = (0.0, 0.0, 1.0, Vec3::ZERO);
     }
+
+    /// The file dialog's answer, once it has one, replaces `open` (`None`: it was
+    /// cancelled).
+    fn take_dialog_answer(&mut self, open: &mut Option<PathBuf>) {
+        if let Some(rx) = &self.dialog
+            && let Ok(answer) = rx.try_recv()
+        {
+            self.dialog = None;
+            *open = answer;
+        }
+    }
 }
 
 struct Running {
@@ -287,6 +299,24 @@ impl Running {
 
     /// One frame: advance, pose, draw the 3D view offscreen, run the UI, paint the window.
     fn redraw(&mut self, loader: &Loader) -> Result<(), ViewerError> {
+        self.advance()?;
+        let camera = self.camera();
+        self.draw_view(&camera);
+        // A scripted drop takes the path a dropped file does.
+        let (input, mut open) = self.frame_input(&camera);
+        self.controls.take_dialog_answer(&mut open);
+        let out = self.run_ui(input, &camera, &mut open);
+        self.present(out);
+        if let Some(p) = open {
+            self.open(&p, loader);
+        }
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Advances the clock and the animation, poses the character, and applies "frame
+    /// selected" and the zoom limits.
+    fn advance(&mut self) -> Result<(), ViewerError> {
         let now = Instant::now();
         let dt = (now - self.last).as_secs_f32();
         self.last = now;
@@ -326,8 +356,12 @@ impl Running {
             }
         }
         c.zoom = c.zoom.clamp(s.min_zoom, 8.0);
+        Ok(())
+    }
 
-        // The 3D view at the size the panel had last frame.
+    /// Draws the 3D view offscreen at the size the panel had last frame, and gives it to
+    /// egui as the view's texture.
+    fn draw_view(&mut self, camera: &Camera) {
         let (w, h) = self.view_size;
         let opts = RenderOptions {
             width: w,
@@ -342,7 +376,6 @@ impl Running {
             },
             ..Default::default()
         };
-        let camera = self.camera();
         self.renderer.set_highlight(self.controls.selected);
         let drawing = Instant::now();
         let s = &self.shown;
@@ -351,7 +384,7 @@ impl Running {
         let bounds = (s.bounds.0 + offset, s.bounds.1 + offset);
         let view = self
             .renderer
-            .render_offscreen(&s.gpu, &s.vm.model, &s.frame, &camera, bounds, &opts)
+            .render_offscreen(&s.gpu, &s.vm.model, &s.frame, camera, bounds, &opts)
             .clone();
         self.controls.draw_ms =
             0.9 * self.controls.draw_ms + 0.1 * drawing.elapsed().as_secs_f32() * 1000.0;
@@ -376,7 +409,12 @@ impl Running {
                 ))
             }
         }
+    }
 
+    /// This frame's input: the window system's events and this frame's scripted steps
+    /// (`camera` places a click on a joint), and the path of a scripted drop.
+    fn frame_input(&mut self, camera: &Camera) -> (egui::RawInput, Option<PathBuf>) {
+        let (w, h) = self.view_size;
         let mut input = self.egui_state.take_egui_input(&self.window);
         // Scripted steps for this frame join the window system's events.
         input.events.append(&mut self.script_next);
@@ -399,9 +437,18 @@ impl Running {
             input.events.extend(now);
             self.script_next.extend(next);
         }
+        (input, dropped)
+    }
+
+    /// Runs the UI on `input`: the panels around the 3D view, the view itself and the help
+    /// overlay; a model to open goes to `open`. Keeps where and how large the view was.
+    fn run_ui(
+        &mut self,
+        input: egui::RawInput,
+        camera: &Camera,
+        open: &mut Option<PathBuf>,
+    ) -> egui::FullOutput {
         let ctx = self.egui_ctx.clone();
-        // A scripted drop takes the path a dropped file does.
-        let mut open: Option<PathBuf> = dropped;
         let mut new_size = self.view_size;
         let mut view_rect = self.view_rect;
         let has_wire = self.renderer.has_wireframe();
@@ -410,15 +457,9 @@ impl Running {
         } else {
             "uniform"
         };
-        let tex = self.view_tex.expect("registered above");
+        let tex = self.view_tex.expect("registered by draw_view");
         let shown = &mut self.shown;
         let c = &mut self.controls;
-        if let Some(rx) = &c.dialog
-            && let Ok(answer) = rx.try_recv()
-        {
-            c.dialog = None;
-            open = answer;
-        }
         let out = ctx.run_ui(input, |ui| {
             keys::handle(ui.ctx(), shown, c);
             egui::Panel::left("controls")
@@ -426,75 +467,35 @@ impl Running {
                 .default_size(290.0)
                 .show(ui, |ui| {
                     egui::ScrollArea::vertical().show(ui, |ui| {
-                        left_panel(ui, shown, c, has_wire, palette_path, &mut open);
+                        left_panel(ui, shown, c, has_wire, palette_path, open);
                     });
                 });
             egui::Panel::right("layers")
                 .resizable(false)
                 .exact_size(230.0)
-                .show(ui, |ui| {
-                    let reframe = egui::ScrollArea::vertical()
-                        .show(ui, |ui| shown.anim.ui(ui, &shown.vm.model))
-                        .inner;
-                    if let Some(clip) = shown.anim.pending_fade.take() {
-                        shown.anim.choose(clip, c.mode);
-                        shown.reframe();
-                    } else if reframe {
-                        shown.reframe();
-                    }
-                });
+                .show(ui, |ui| layers_panel(ui, shown, c));
             egui::Panel::bottom("timeline").show(ui, |ui| timeline::ui(ui, shown, c));
             egui::CentralPanel::no_frame().show(ui, |ui| {
-                let avail = ui.available_size();
-                let ppp = ui.ctx().pixels_per_point();
-                new_size = (
-                    ((avail.x * ppp) as u32).clamp(16, 4096),
-                    ((avail.y * ppp) as u32).clamp(16, 4096),
-                );
-                let r = ui.add(egui::Image::new((tex, avail)).sense(egui::Sense::click_and_drag()));
-                view_rect = r.rect;
-                if r.dragged_by(egui::PointerButton::Primary) {
-                    c.yaw -= r.drag_delta().x * 0.01;
-                    c.pitch += r.drag_delta().y * 0.01;
-                }
-                if r.dragged_by(egui::PointerButton::Secondary) {
-                    let size = (shown.bounds.1 - shown.bounds.0).length();
-                    c.pan += Vec3::new(-r.drag_delta().x, r.drag_delta().y, 0.0) * size * 0.002;
-                }
-                if r.hovered() {
-                    let scroll = ui.input(|i| i.smooth_scroll_delta.y);
-                    c.zoom = (c.zoom * (1.0 - scroll * 0.002)).clamp(shown.min_zoom, 8.0);
-                }
-                if r.clicked()
-                    && let Some(pos) = r.interact_pointer_pos()
-                {
-                    let at = (pos - r.rect.min) * ppp;
-                    let size = glam::Vec2::new(new_size.0 as f32, new_size.1 as f32);
-                    c.selected = bones::pick(
-                        &shown.frame,
-                        shown.gpu.overlay_bones(),
-                        &camera,
-                        glam::Mat4::IDENTITY,
-                        size,
-                        glam::Vec2::new(at.x, at.y),
-                        14.0 * ppp,
-                    );
-                    if let Some(b) = c.selected {
-                        c.status = format!("picked {}", shown.vm.model.skeleton.names[b]);
-                        c.status_error = false;
-                    }
-                }
+                view::ui(ui, tex, shown, c, camera, &mut new_size, &mut view_rect);
             });
             keys::help(ui.ctx(), c);
         });
         self.view_rect = view_rect;
         self.view_size = new_size;
-        self.present(out);
-        if let Some(p) = open {
-            self.open(&p, loader);
-        }
-        self.frames += 1;
-        Ok(())
+        out
+    }
+}
+
+/// The right panel: the layer stack, and the cross-fade or new framing it asks for.
+fn layers_panel(ui: &mut egui::Ui, shown: &mut Shown, c: &Controls) {
+    let reframe = egui::ScrollArea::vertical()
+        .show(ui, |ui| shown.anim.ui(ui, &shown.vm.model))
+        .inner;
+    if let Some(clip) = shown.anim.pending_fade.take() {
+        shown.anim.choose(clip, c.mode);
+        shown.reframe();
+    } else if reframe {
+        shown.reframe();
     }
 }
 

@@ -24,7 +24,24 @@ pub(super) fn left_panel(
         egui::Label::new(egui::RichText::new(&shown.vm.name).strong())
             .wrap_mode(egui::TextWrapMode::Wrap),
     );
-    // Opening: the path field (Enter opens), Open, and the native dialog.
+    open_section(ui, c, open);
+    status_line(ui, c);
+    ui.separator();
+    clips_section(ui, shown, c);
+    ui.separator();
+    display_section(ui, shown, c, has_wire);
+    ui.separator();
+    bones::tree(ui, &shown.vm.model, &shown.children, c);
+    if let Some(b) = c.selected.filter(|b| *b < shown.vm.model.skeleton.len()) {
+        ui.separator();
+        bones::readout(ui, &shown.vm.model, &shown.frame, b);
+    }
+    ui.separator();
+    stats_section(ui, &shown.vm.model, c, palette_path);
+}
+
+/// Opening: the path field (Enter opens), Open, and the native dialog.
+fn open_section(ui: &mut egui::Ui, c: &mut Controls, open: &mut Option<PathBuf>) {
     let field = ui.add(
         egui::TextEdit::singleline(&mut c.path)
             .hint_text("model path (.m3d .gltf .glb .bvh .snw)")
@@ -44,16 +61,26 @@ pub(super) fn left_panel(
             .on_hover_text("the system's file dialog (or drop a file on the window)")
             .clicked()
         {
-            let (tx, rx) = std::sync::mpsc::channel();
-            std::thread::spawn(move || {
-                let picked = rfd::FileDialog::new()
-                    .add_filter("models", &MODEL_FILES)
-                    .pick_file();
-                let _ = tx.send(picked);
-            });
-            c.dialog = Some(rx);
+            browse(c);
         }
     });
+}
+
+/// Opens the system's file dialog on a thread of its own; its answer comes through
+/// `c.dialog`.
+fn browse(c: &mut Controls) {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let picked = rfd::FileDialog::new()
+            .add_filter("models", &MODEL_FILES)
+            .pick_file();
+        let _ = tx.send(picked);
+    });
+    c.dialog = Some(rx);
+}
+
+/// The status line (red for an error).
+fn status_line(ui: &mut egui::Ui, c: &Controls) {
     let colour = if c.status_error {
         egui::Color32::from_rgb(255, 120, 110)
     } else {
@@ -63,7 +90,10 @@ pub(super) fn left_panel(
         egui::Label::new(egui::RichText::new(&c.status).small().color(colour))
             .wrap_mode(egui::TextWrapMode::Wrap),
     );
-    ui.separator();
+}
+
+/// The clip list (choosing one cross-fades to it), play/pause, the loop mode and speed.
+fn clips_section(ui: &mut egui::Ui, shown: &mut Shown, c: &mut Controls) {
     ui.label("Clips (1-9)");
     let clips: Vec<String> = shown
         .vm
@@ -104,7 +134,10 @@ pub(super) fn left_panel(
             });
     });
     ui.add(egui::Slider::new(&mut c.speed, -2.0..=2.0).text("speed"));
-    ui.separator();
+}
+
+/// The display toggles, skinning, the morph sliders, and the view buttons.
+fn display_section(ui: &mut egui::Ui, shown: &mut Shown, c: &mut Controls, has_wire: bool) {
     ui.horizontal_wrapped(|ui| {
         ui.checkbox(&mut c.skeleton, "bones (S)");
         ui.add_enabled(has_wire, egui::Checkbox::new(&mut c.wireframe, "wireframe"));
@@ -128,14 +161,10 @@ pub(super) fn left_panel(
             c.show_help = !c.show_help;
         }
     });
-    ui.separator();
-    bones::tree(ui, &shown.vm.model, &shown.children, c);
-    if let Some(b) = c.selected.filter(|b| *b < shown.vm.model.skeleton.len()) {
-        ui.separator();
-        bones::readout(ui, &shown.vm.model, &shown.frame, b);
-    }
-    ui.separator();
-    let m = &shown.vm.model;
+}
+
+/// The stats line: the model's size, the pose and draw times, and the frame rate.
+fn stats_section(ui: &mut egui::Ui, m: &sinew::Model, c: &Controls, palette_path: &str) {
     ui.label(format!(
         "{} vertices · {} bones · {} clips",
         m.vertex_count(),

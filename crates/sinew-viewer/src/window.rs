@@ -25,87 +25,17 @@ impl App {
                 .map_err(ViewerError::Window)?,
         );
         let (instance, surface, adapter) = surface_and_adapter(&window)?;
-        let caps = surface.get_capabilities(&adapter);
-        // A non-sRGB surface: egui writes gamma-space colours itself.
-        let format = caps
-            .formats
-            .iter()
-            .copied()
-            .find(|f| !f.is_srgb())
-            .or(caps.formats.first().copied())
-            .ok_or(ViewerError::NoSurfaceFormat)?;
-        let size = window.inner_size();
-        let config = wgpu::SurfaceConfiguration {
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            format,
-            color_space: wgpu::SurfaceColorSpace::Auto,
-            width: size.width.max(1),
-            height: size.height.max(1),
-            present_mode: wgpu::PresentMode::AutoVsync,
-            desired_maximum_frame_latency: 2,
-            alpha_mode: caps
-                .alpha_modes
-                .first()
-                .copied()
-                .unwrap_or(wgpu::CompositeAlphaMode::Auto),
-            view_formats: vec![],
-        };
+        let config = surface_config(&surface, &adapter, window.inner_size())?;
         let renderer = Renderer::new(Gpu::with_adapter(instance, adapter)?)?;
         surface.configure(&renderer.gpu.device, &config);
-        let egui_ctx = egui::Context::default();
-        let egui_state = egui_winit::State::new(
-            egui_ctx.clone(),
-            egui::ViewportId::ROOT,
-            &window,
-            Some(window.scale_factor() as f32),
-            None,
-            None,
-        );
-        let egui_renderer = egui_wgpu::Renderer::new(
-            &renderer.gpu.device,
-            format,
-            egui_wgpu::RendererOptions::default(),
-        );
+        let (egui_ctx, egui_state, egui_renderer) = egui_on(&window, &renderer, config.format);
         let vm = self
             .initial
             .take()
             .expect("the window is started once, with the initial model");
         let shown = show(&renderer, vm, LoopMode::Loop)?;
-        // Readable at a glance: light text on darker panels.
-        let mut visuals = egui::Visuals::dark();
-        visuals.override_text_color = Some(egui::Color32::from_gray(232));
-        visuals.panel_fill = egui::Color32::from_gray(30);
-        visuals.extreme_bg_color = egui::Color32::from_gray(12);
-        egui_ctx.set_visuals(visuals);
-        let controls = Controls {
-            playing: true,
-            speed: 1.0,
-            mode: LoopMode::Loop,
-            skeleton: false,
-            wireframe: false,
-            ground: true,
-            light_background: false,
-            yaw: 0.0,
-            pitch: 0.0,
-            zoom: 1.0,
-            pan: Vec3::ZERO,
-            path: String::new(),
-            focus_path: false,
-            status: format!("adapter: {}", renderer.gpu.describe()),
-            status_error: false,
-            frame_ms: 0.0,
-            pose_ms: 0.0,
-            draw_ms: 0.0,
-            gpu_ms: None,
-            dual_quaternion: self.opts.dual_quaternion,
-            morph_by_hand: false,
-            selected: None,
-            bone_filter: String::new(),
-            show_help: false,
-            loop_range: None,
-            frame_selected: false,
-            dialog: None,
-        };
+        set_visuals(&egui_ctx);
+        let controls = initial_controls(&renderer, self.opts.dual_quaternion);
         Ok(Running {
             window,
             surface,
@@ -124,6 +54,105 @@ impl App {
             script: std::mem::take(&mut self.opts.script),
             script_next: Vec::new(),
         })
+    }
+}
+
+/// The surface's configuration for a window of `size`.
+fn surface_config(
+    surface: &wgpu::Surface<'static>,
+    adapter: &wgpu::Adapter,
+    size: winit::dpi::PhysicalSize<u32>,
+) -> Result<wgpu::SurfaceConfiguration, ViewerError> {
+    let caps = surface.get_capabilities(adapter);
+    // A non-sRGB surface: egui writes gamma-space colours itself.
+    let format = caps
+        .formats
+        .iter()
+        .copied()
+        .find(|f| !f.is_srgb())
+        .or(caps.formats.first().copied())
+        .ok_or(ViewerError::NoSurfaceFormat)?;
+    Ok(wgpu::SurfaceConfiguration {
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        format,
+        color_space: wgpu::SurfaceColorSpace::Auto,
+        width: size.width.max(1),
+        height: size.height.max(1),
+        present_mode: wgpu::PresentMode::AutoVsync,
+        desired_maximum_frame_latency: 2,
+        alpha_mode: caps
+            .alpha_modes
+            .first()
+            .copied()
+            .unwrap_or(wgpu::CompositeAlphaMode::Auto),
+        view_formats: vec![],
+    })
+}
+
+/// egui on the window: its context, its winit input state, and its renderer drawing to
+/// surfaces of `format`.
+fn egui_on(
+    window: &Arc<Window>,
+    renderer: &Renderer,
+    format: wgpu::TextureFormat,
+) -> (egui::Context, egui_winit::State, egui_wgpu::Renderer) {
+    let egui_ctx = egui::Context::default();
+    let egui_state = egui_winit::State::new(
+        egui_ctx.clone(),
+        egui::ViewportId::ROOT,
+        window,
+        Some(window.scale_factor() as f32),
+        None,
+        None,
+    );
+    let egui_renderer = egui_wgpu::Renderer::new(
+        &renderer.gpu.device,
+        format,
+        egui_wgpu::RendererOptions::default(),
+    );
+    (egui_ctx, egui_state, egui_renderer)
+}
+
+/// Readable at a glance: light text on darker panels.
+fn set_visuals(egui_ctx: &egui::Context) {
+    let mut visuals = egui::Visuals::dark();
+    visuals.override_text_color = Some(egui::Color32::from_gray(232));
+    visuals.panel_fill = egui::Color32::from_gray(30);
+    visuals.extreme_bg_color = egui::Color32::from_gray(12);
+    egui_ctx.set_visuals(visuals);
+}
+
+/// The controls as the viewer starts: playing in a loop, the ground on, the status line
+/// naming the adapter.
+fn initial_controls(renderer: &Renderer, dual_quaternion: bool) -> Controls {
+    Controls {
+        playing: true,
+        speed: 1.0,
+        mode: LoopMode::Loop,
+        skeleton: false,
+        wireframe: false,
+        ground: true,
+        light_background: false,
+        yaw: 0.0,
+        pitch: 0.0,
+        zoom: 1.0,
+        pan: Vec3::ZERO,
+        path: String::new(),
+        focus_path: false,
+        status: format!("adapter: {}", renderer.gpu.describe()),
+        status_error: false,
+        frame_ms: 0.0,
+        pose_ms: 0.0,
+        draw_ms: 0.0,
+        gpu_ms: None,
+        dual_quaternion,
+        morph_by_hand: false,
+        selected: None,
+        bone_filter: String::new(),
+        show_help: false,
+        loop_range: None,
+        frame_selected: false,
+        dialog: None,
     }
 }
 
