@@ -145,3 +145,14 @@ pub fn convert(input: Option<&Path>, output: &Path, force: bool) -> Result<()> {
     );
     Ok(())
 }
+
+/// The model's textures (its images, files beside `path`, files in `extra`), each problem
+/// printed once as a warning.
+pub fn load_textures(model: &Model, path: Option<&Path>, extra: Option<&Path>) -> sinew::Textures {
+    let mut notes = sinew_formats::Notes::new();
+    let textures = sinew_formats::load_textures(model, path, extra, &mut notes);
+    for n in notes {
+        eprintln!("warning: {n}");
+    }
+    textures
+}

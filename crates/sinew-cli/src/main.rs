@@ -15,7 +15,6 @@ mod load;
 mod render;
 mod retarget;
 mod sample;
-mod textures;
 mod view;
 
 use std::path::PathBuf;

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use sinew_viewer::{self as viewer, ViewerModel, ViewerOptions};
 
+use crate::load::load_textures;
 use crate::load::{load, model_name};
-use crate::textures::load_textures;
 
 fn viewer_model(path: Option<&Path>, textures: Option<&Path>) -> Result<ViewerModel> {
     let model = load(path)?;

@@ -1,7 +1,8 @@
 //! File formats for sinew: the book's M3D text format ([`m3d`], read and written losslessly),
 //! glTF 2.0 ([`gltf`]: `.gltf` and `.glb` read, `.glb` written), BVH motion capture ([`bvh`],
 //! read and written), sinew's `.snw` runtime file ([`snw`], read in place and written), and
-//! texture decoding (PNG, JPEG, DDS with BC1–BC7: [`texture`]), and pose specs, a layer stack
+//! texture decoding (PNG, JPEG, DDS with BC1–BC7: [`texture`]) and a model's textures found
+//! and decoded ([`load_textures`]), and pose specs, a layer stack
 //! in JSON ([`pose_spec`]).
 //!
 //! One shape for every format: `read_X(file, input, …)` (the name errors give first, then the
@@ -46,11 +47,17 @@ pub mod format;
 #[cfg(feature = "gltf")]
 pub mod gltf;
 pub mod m3d;
+#[cfg(feature = "textures")]
+pub mod model_textures;
 pub mod pose_spec;
 #[cfg(feature = "snw")]
 pub mod snw;
 #[cfg(feature = "textures")]
 pub mod texture;
+
+/// What a load or a save changed, computed or left out, one sentence each: every writer's
+/// `notes`, [`Saved::notes`], `load_textures`'s notes; a load's are the model's `warnings`.
+pub type Notes = Vec<String>;
 
 #[cfg(feature = "bvh")]
 pub use bvh::{BvhError, BvhErrorKind, read_bvh, read_bvh_file, write_bvh, write_bvh_file};
@@ -58,5 +65,7 @@ pub use format::{Format, FormatError, Saved, load, load_rig, save};
 #[cfg(feature = "gltf")]
 pub use gltf::{GltfError, GltfErrorKind, read_gltf, read_gltf_file, write_glb, write_glb_file};
 pub use m3d::{M3dError, M3dErrorKind, read_m3d, read_m3d_file, write_m3d, write_m3d_file};
+#[cfg(feature = "textures")]
+pub use model_textures::load_textures;
 #[cfg(feature = "snw")]
 pub use snw::{Snw, SnwError, SnwErrorKind, read_snw, read_snw_file, write_snw, write_snw_file};

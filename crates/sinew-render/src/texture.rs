@@ -1,20 +1,7 @@
 //! Texture upload: decoded RGBA8 images to sampled wgpu textures.
 
-/// A decoded image the renderer can upload: RGBA8 rows, top to bottom; optionally also its
-/// BC-compressed blocks, uploaded as they are where the adapter samples BC textures.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct Image {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// `width * height * 4` bytes.
-    pub rgba: Vec<u8>,
-    /// `(1 | 3 | 5, blocks)`: the BC1/BC3/BC5 blocks of the same image.
-    pub bc: Option<(u8, Vec<u8>)>,
-    /// BC blocks of mip levels 1, 2, … as the file stores them (empty: none stored).
-    pub bc_mips: Vec<Vec<u8>>,
-}
+/// A decoded image the renderer can upload (the plain data type of the core crate).
+pub use sinew::DecodedImage as Image;
 
 /// Number of levels of a full mip chain down to 1×1.
 pub fn full_chain(width: u32, height: u32) -> u32 {
@@ -86,7 +73,7 @@ pub fn mip_chain(rgba: &[u8], width: u32, height: u32, srgb: bool) -> Vec<(u32, 
 
 /// Decoded images by material map name; names that refer to the same image share one
 /// decoded copy (and one GPU texture).
-pub type Textures = std::collections::HashMap<String, std::sync::Arc<Image>>;
+pub use sinew::Textures;
 
 /// True when `image` will be uploaded as BC blocks on `device`.
 pub fn uses_bc(device: &wgpu::Device, image: &Image) -> bool {

@@ -162,7 +162,9 @@ pub use deform::Skinning;
 pub use error::JobError;
 pub use mesh::{Mesh, MeshError, Shared, Subset};
 pub use mixer::Mixer;
-pub use model::{Asset, Handedness, Image, Material, Model, ModelError, Skin, SkinError};
+pub use model::{
+    Asset, DecodedImage, Handedness, Image, Material, Model, ModelError, Skin, SkinError, Textures,
+};
 pub use player::{LoopMode, Player, Step};
 pub use rig::{Rig, RigError, RigId};
 pub use skeleton::{Skeleton, SkeletonError};

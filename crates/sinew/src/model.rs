@@ -90,6 +90,26 @@ pub struct Image {
     pub bytes: Vec<u8>,
 }
 
+/// A decoded texture, ready for a GPU: RGBA8 rows, top to bottom; optionally also its
+/// BC-compressed blocks, for adapters that sample BC textures as they are.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct DecodedImage {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `width * height * 4` bytes.
+    pub rgba: Vec<u8>,
+    /// `(1 | 3 | 5, blocks)`: the BC1/BC3/BC5 blocks of the same image.
+    pub bc: Option<(u8, Vec<u8>)>,
+    /// BC blocks of mip levels 1, 2, … as the file stores them (empty: none stored).
+    pub bc_mips: Vec<Vec<u8>>,
+}
+
+/// Decoded textures by the name materials use (`diffuse_map`, `normal_map`); images shared
+/// by several names are decoded once and shared.
+pub type Textures = std::collections::HashMap<String, std::sync::Arc<DecodedImage>>;
+
 /// A skin: the joints (bones) a mesh's vertex joint indices refer to, and their inverse binds.
 ///
 /// `inverse_binds[j]` maps bind-pose model space to the bone space of `joints[j]` (column

@@ -12,7 +12,7 @@ use super::camera::Framing;
 use super::crowd::Crowd;
 use super::plan::Plan;
 use super::{Args, Fit};
-use crate::textures::load_textures;
+use crate::load::load_textures;
 
 /// The GPU, the uploaded model and what each frame draws.
 pub struct Scene<'m> {

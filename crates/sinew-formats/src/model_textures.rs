@@ -1,27 +1,38 @@
-//! Texture loading for `render` and `view`: each map a material names, from the model's
-//! embedded images or from files inside the model's folder (or `--textures`), each distinct
-//! image decoded once, all of them within a decoded-memory budget.
+//! A model's textures, loaded: each map a material names, from the model's embedded images
+//! or from files inside the model's folder (or one more folder), found by the containment
+//! rules of [`crate::texture::find`], each distinct image decoded once, all of them within a
+//! decoded-memory budget. Problems are notes; the material colour is drawn instead.
+//!
+//! ```
+//! let model = sinew_offline::demo::build();
+//! let mut notes = Vec::new();
+//! let textures = sinew_formats::load_textures(&model, None, None, &mut notes);
+//! assert!(textures.is_empty() && notes.is_empty()); // the demo has colours, no maps
+//! ```
 
 use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
 use std::path::Path;
 use std::sync::Arc;
 
-use sinew::Model;
-use sinew_render::texture::{Image, Textures};
+use sinew::{DecodedImage, Model, Textures};
 
 /// Decoded texture memory one model may use, in bytes (RGBA8 plus BC blocks); images past
 /// it are drawn with their material colour, with a warning.
 pub const MAX_TEXTURE_BYTES: u64 = 1 << 30;
 
-/// Decoded textures for every map a material names; problems are warnings (the colour is
-/// used), printed to stderr.
-pub fn load_textures(model: &Model, model_path: Option<&Path>, extra: Option<&Path>) -> Textures {
-    // Once per distinct cause: materials often share a missing file.
-    let mut seen = std::collections::HashSet::new();
+/// Decoded textures for every map a material names, looked for among the model's images,
+/// then beside `model_path` and in `extra`; each problem is one note (once per distinct
+/// cause: materials often share a missing file), and that material keeps its colour.
+pub fn load_textures(
+    model: &Model,
+    model_path: Option<&Path>,
+    extra: Option<&Path>,
+    notes: &mut crate::Notes,
+) -> Textures {
     let mut warn = |w: String| {
-        if seen.insert(w.clone()) {
-            eprintln!("warning: {w}");
+        if !notes.contains(&w) {
+            notes.push(w);
         }
     };
     load_textures_within(model, model_path, extra, MAX_TEXTURE_BYTES, &mut warn)
@@ -48,7 +59,7 @@ pub fn load_textures_within(
     }
     let mut out = Textures::new();
     // Decoded images by content: names that reach the same bytes share one decode.
-    let mut by_content: HashMap<(u64, usize), Option<Arc<Image>>> = HashMap::new();
+    let mut by_content: HashMap<(u64, usize), Option<Arc<DecodedImage>>> = HashMap::new();
     let mut used = 0u64;
     let names = model
         .materials
@@ -62,25 +73,24 @@ pub fn load_textures_within(
         let bytes: Option<std::borrow::Cow<[u8]>> =
             match model.images.iter().find(|i| &i.name == name) {
                 Some(img) => Some((&img.bytes[..]).into()),
-                None => match sinew_formats::texture::find(name, &dirs) {
+                None => match crate::texture::find(name, &dirs) {
                     Err(e) => {
                         warn(format!("texture {e}; using the material colour"));
                         continue;
                     }
                     Ok(None) => None,
-                    Ok(Some(p)) => match sinew_formats::file::read_regular(
-                        &p,
-                        sinew_formats::file::MAX_IMAGE_FILE_BYTES,
-                    ) {
-                        Ok(b) => Some(b.into()),
-                        Err(e) => {
-                            warn(format!(
-                                "texture '{name}' ({}): {e}; using the material colour",
-                                p.display()
-                            ));
-                            continue;
+                    Ok(Some(p)) => {
+                        match crate::file::read_regular(&p, crate::file::MAX_IMAGE_FILE_BYTES) {
+                            Ok(b) => Some(b.into()),
+                            Err(e) => {
+                                warn(format!(
+                                    "texture '{name}' ({}): {e}; using the material colour",
+                                    p.display()
+                                ));
+                                continue;
+                            }
                         }
-                    },
+                    }
                 },
             };
         let Some(bytes) = bytes else {
@@ -118,8 +128,8 @@ fn decode_within(
     budget: u64,
     used: &mut u64,
     warn: &mut dyn FnMut(String),
-) -> Option<Arc<Image>> {
-    let (w, h) = match sinew_formats::texture::dimensions(name, bytes) {
+) -> Option<Arc<DecodedImage>> {
+    let (w, h) = match crate::texture::dimensions(name, bytes) {
         Ok(d) => d,
         Err(e) => {
             warn(format!("texture {e}; using the material colour"));
@@ -135,15 +145,15 @@ fn decode_within(
         ));
         return None;
     }
-    match sinew_formats::texture::decode(name, bytes) {
+    match crate::texture::decode(name, bytes) {
         Ok(t) => {
             *used += cost;
             // BC1/BC3/BC5 DDS blocks go to the GPU as they are where it samples them.
-            let (bc, bc_mips) = match sinew_formats::texture::dds_blocks(bytes) {
+            let (bc, bc_mips) = match crate::texture::dds_blocks(bytes) {
                 Some(x) => (Some((x.bc, x.blocks)), x.mips),
                 None => (None, Vec::new()),
             };
-            Some(Arc::new(Image {
+            Some(Arc::new(DecodedImage {
                 width: t.width,
                 height: t.height,
                 rgba: t.pixels,
