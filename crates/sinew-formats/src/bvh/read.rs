@@ -30,6 +30,15 @@ struct Joint {
     channels: Vec<Chan>,
 }
 
+/// The MOTION section's frames: per joint, its rotation and position at each frame (empty
+/// where the joint has no such channels).
+struct Motion {
+    frames: usize,
+    times: Vec<f32>,
+    rot: Vec<Vec<Quat>>,
+    pos: Vec<Vec<Vec3>>,
+}
+
 struct Parser<'a> {
     file: &'a str,
     toks: Vec<Tok<'a>>,
@@ -120,6 +129,215 @@ impl<'a> Parser<'a> {
         }
         Ok(parts.join(" "))
     }
+
+    /// `HIERARCHY`'s joints and End Sites, parents first, through `MOTION`.
+    fn hierarchy(&mut self) -> Result<Vec<Joint>, BvhError> {
+        let mut joints: Vec<Joint> = Vec::new();
+        let mut open: Vec<usize> = Vec::new();
+        loop {
+            let t = self.next("'ROOT', 'JOINT', 'End Site', '}' or 'MOTION'")?;
+            match t.text {
+                "MOTION" if open.is_empty() && !joints.is_empty() => break,
+                "ROOT" | "JOINT" if (t.text == "ROOT") == open.is_empty() => {
+                    let joint = self.joint(t, open.last().copied())?;
+                    joints.push(joint);
+                    open.push(joints.len() - 1);
+                }
+                "End" if !open.is_empty() => {
+                    let offset = self.end_site()?;
+                    let parent = *open.last().expect("checked above");
+                    joints.push(Joint {
+                        name: format!("{} End", joints[parent].name),
+                        parent: Some(parent),
+                        offset,
+                        channels: Vec::new(),
+                    });
+                }
+                "}" if !open.is_empty() => {
+                    open.pop();
+                }
+                other => {
+                    let expected = if open.is_empty() {
+                        "'ROOT' or 'MOTION'"
+                    } else {
+                        "'JOINT', 'End Site' or '}'"
+                    };
+                    return Err(
+                        self.syntax(Some(t), format!("expected {expected}, found '{other}'"))
+                    );
+                }
+            }
+            if joints.len() > MAX_JOINTS {
+                return Err(self.err_at(
+                    Some(t),
+                    BvhErrorKind::Limit(format!("more than {MAX_JOINTS} joints")),
+                ));
+            }
+        }
+        Ok(joints)
+    }
+
+    /// A `ROOT` or `JOINT` (the keyword `kw` read) up to its children: name, `{`, `OFFSET`
+    /// and its channels.
+    fn joint(&mut self, kw: Tok<'a>, parent: Option<usize>) -> Result<Joint, BvhError> {
+        let name = self.name(kw)?;
+        self.expect("{")?;
+        self.expect("OFFSET")?;
+        let offset = self.vec3("an OFFSET component")?;
+        let channels = self.channels()?;
+        Ok(Joint {
+            name,
+            parent,
+            offset,
+            channels,
+        })
+    }
+
+    /// A joint's `CHANNELS n …` where present (none where not).
+    fn channels(&mut self) -> Result<Vec<Chan>, BvhError> {
+        let mut channels = Vec::new();
+        if self.peek().is_none_or(|t| t.text != "CHANNELS") {
+            return Ok(channels);
+        }
+        self.at += 1;
+        let nt = self.next("a channel count")?;
+        let n: usize = nt
+            .text
+            .parse()
+            .ok()
+            .filter(|n| (1..=6).contains(n))
+            .ok_or_else(|| {
+                self.syntax(
+                    Some(nt),
+                    format!("expected a channel count of 1 to 6, found '{}'", nt.text),
+                )
+            })?;
+        for _ in 0..n {
+            channels.push(self.channel()?);
+        }
+        Ok(channels)
+    }
+
+    /// One channel name of `CHANNELS`.
+    fn channel(&mut self) -> Result<Chan, BvhError> {
+        let c = self.next("a channel name")?;
+        Ok(match c.text {
+            "Xposition" => Chan::Pos(0),
+            "Yposition" => Chan::Pos(1),
+            "Zposition" => Chan::Pos(2),
+            "Xrotation" => Chan::Rot(Vec3::X),
+            "Yrotation" => Chan::Rot(Vec3::Y),
+            "Zrotation" => Chan::Rot(Vec3::Z),
+            other => {
+                return Err(self.syntax(
+                    Some(c),
+                    format!("expected a channel (Xposition … Zrotation), found '{other}'"),
+                ));
+            }
+        })
+    }
+
+    /// `Site { OFFSET x y z }` after `End`: the End Site's offset.
+    fn end_site(&mut self) -> Result<Vec3, BvhError> {
+        self.expect("Site")?;
+        self.expect("{")?;
+        self.expect("OFFSET")?;
+        let offset = self.vec3("an OFFSET component")?;
+        self.expect("}")?;
+        Ok(offset)
+    }
+
+    /// The MOTION section after its keyword: the header, every frame, then the end of the
+    /// file.
+    fn motion(&mut self, joints: &[Joint]) -> Result<Motion, BvhError> {
+        let (frames, dt) = self.motion_header(joints)?;
+        let times: Vec<f32> = (0..frames).map(|i| (i as f64 * dt as f64) as f32).collect();
+        let mut rot: Vec<Vec<Quat>> = joints.iter().map(|_| Vec::with_capacity(frames)).collect();
+        let mut pos: Vec<Vec<Vec3>> = joints.iter().map(|_| Vec::new()).collect();
+        for _ in 0..frames {
+            for (j, joint) in joints.iter().enumerate() {
+                if joint.channels.is_empty() {
+                    continue;
+                }
+                let (q, t) = self.joint_frame(joint)?;
+                rot[j].push(q);
+                if joint.channels.iter().any(|c| matches!(c, Chan::Pos(_))) {
+                    pos[j].push(t);
+                }
+            }
+        }
+        if let Some(t) = self.peek() {
+            return Err(self.syntax(
+                Some(t),
+                format!(
+                    "expected the end of the file after {frames} frames, found '{}'",
+                    t.text
+                ),
+            ));
+        }
+        Ok(Motion {
+            frames,
+            times,
+            rot,
+            pos,
+        })
+    }
+
+    /// `Frames: N` and `Frame Time: t`, checked against what the file holds: (N, t).
+    fn motion_header(&mut self, joints: &[Joint]) -> Result<(usize, f32), BvhError> {
+        self.expect("Frames:")?;
+        let ft = self.next("a frame count")?;
+        let frames: usize = ft.text.parse().map_err(|_| {
+            self.syntax(
+                Some(ft),
+                format!("expected a frame count, found '{}'", ft.text),
+            )
+        })?;
+        self.expect("Frame")?;
+        self.expect("Time:")?;
+        let tt = self.peek();
+        let dt = self.number("the frame time")?;
+        if dt <= 0.0 {
+            return Err(self.syntax(tt, format!("expected a frame time above 0, found {dt}")));
+        }
+        let per_frame: usize = joints.iter().map(|j| j.channels.len()).sum();
+        let left = self.toks.len() - self.at;
+        // Counts never allocate more than the file holds: every value is a token.
+        if frames.saturating_mul(per_frame) > left {
+            return Err(self.err_at(
+                Some(ft),
+                BvhErrorKind::Limit(format!(
+                    "{frames} frames of {per_frame} channels need {} values, the file has {left}",
+                    frames.saturating_mul(per_frame)
+                )),
+            ));
+        }
+        if (frames as f64) * (dt as f64) > sinew::clip::MAX_KEY_TIME as f64 {
+            return Err(self.err_at(
+                Some(ft),
+                BvhErrorKind::Limit(format!(
+                    "{frames} frames of {dt} s last past {} s",
+                    sinew::clip::MAX_KEY_TIME
+                )),
+            ));
+        }
+        Ok((frames, dt))
+    }
+
+    /// One joint's channel values of a frame: its rotation and its translation (OFFSET plus
+    /// the position channels).
+    fn joint_frame(&mut self, joint: &Joint) -> Result<(Quat, Vec3), BvhError> {
+        let mut q = Quat::IDENTITY;
+        let mut t = joint.offset;
+        for c in &joint.channels {
+            let v = self.number("a channel value")?;
+            match c {
+                Chan::Pos(k) => t[*k] += v,
+                Chan::Rot(axis) => q *= Quat::from_axis_angle(*axis, v.to_radians()),
+            }
+        }
+        Ok((q, t))
+    }
 }
 
 /// The text's tokens, and where it ends (line, column; both from 1).
@@ -154,161 +372,8 @@ pub fn read_bvh(file: &str, text: &str) -> Result<Model, BvhError> {
         end,
     };
     p.expect("HIERARCHY")?;
-    let mut joints: Vec<Joint> = Vec::new();
-    let mut open: Vec<usize> = Vec::new();
-    loop {
-        let t = p.next("'ROOT', 'JOINT', 'End Site', '}' or 'MOTION'")?;
-        match t.text {
-            "MOTION" if open.is_empty() && !joints.is_empty() => break,
-            "ROOT" | "JOINT" if (t.text == "ROOT") == open.is_empty() => {
-                let name = p.name(t)?;
-                p.expect("{")?;
-                p.expect("OFFSET")?;
-                let offset = p.vec3("an OFFSET component")?;
-                let mut channels = Vec::new();
-                if p.peek().is_some_and(|t| t.text == "CHANNELS") {
-                    p.at += 1;
-                    let nt = p.next("a channel count")?;
-                    let n: usize = nt
-                        .text
-                        .parse()
-                        .ok()
-                        .filter(|n| (1..=6).contains(n))
-                        .ok_or_else(|| {
-                            p.syntax(
-                                Some(nt),
-                                format!("expected a channel count of 1 to 6, found '{}'", nt.text),
-                            )
-                        })?;
-                    for _ in 0..n {
-                        let c = p.next("a channel name")?;
-                        channels.push(match c.text {
-                            "Xposition" => Chan::Pos(0),
-                            "Yposition" => Chan::Pos(1),
-                            "Zposition" => Chan::Pos(2),
-                            "Xrotation" => Chan::Rot(Vec3::X),
-                            "Yrotation" => Chan::Rot(Vec3::Y),
-                            "Zrotation" => Chan::Rot(Vec3::Z),
-                            other => {
-                                return Err(p.syntax(
-                                    Some(c),
-                                    format!("expected a channel (Xposition … Zrotation), found '{other}'"),
-                                ));
-                            }
-                        });
-                    }
-                }
-                joints.push(Joint {
-                    name,
-                    parent: open.last().copied(),
-                    offset,
-                    channels,
-                });
-                open.push(joints.len() - 1);
-            }
-            "End" if !open.is_empty() => {
-                p.expect("Site")?;
-                p.expect("{")?;
-                p.expect("OFFSET")?;
-                let offset = p.vec3("an OFFSET component")?;
-                p.expect("}")?;
-                let parent = *open.last().expect("checked above");
-                joints.push(Joint {
-                    name: format!("{} End", joints[parent].name),
-                    parent: Some(parent),
-                    offset,
-                    channels: Vec::new(),
-                });
-            }
-            "}" if !open.is_empty() => {
-                open.pop();
-            }
-            other => {
-                let expected = if open.is_empty() {
-                    "'ROOT' or 'MOTION'"
-                } else {
-                    "'JOINT', 'End Site' or '}'"
-                };
-                return Err(p.syntax(Some(t), format!("expected {expected}, found '{other}'")));
-            }
-        }
-        if joints.len() > MAX_JOINTS {
-            return Err(p.err_at(
-                Some(t),
-                BvhErrorKind::Limit(format!("more than {MAX_JOINTS} joints")),
-            ));
-        }
-    }
-
-    // MOTION
-    p.expect("Frames:")?;
-    let ft = p.next("a frame count")?;
-    let frames: usize = ft.text.parse().map_err(|_| {
-        p.syntax(
-            Some(ft),
-            format!("expected a frame count, found '{}'", ft.text),
-        )
-    })?;
-    p.expect("Frame")?;
-    p.expect("Time:")?;
-    let tt = p.peek();
-    let dt = p.number("the frame time")?;
-    if dt <= 0.0 {
-        return Err(p.syntax(tt, format!("expected a frame time above 0, found {dt}")));
-    }
-    let per_frame: usize = joints.iter().map(|j| j.channels.len()).sum();
-    let left = p.toks.len() - p.at;
-    // Counts never allocate more than the file holds: every value is a token.
-    if frames.saturating_mul(per_frame) > left {
-        return Err(p.err_at(
-            Some(ft),
-            BvhErrorKind::Limit(format!(
-                "{frames} frames of {per_frame} channels need {} values, the file has {left}",
-                frames.saturating_mul(per_frame)
-            )),
-        ));
-    }
-    if (frames as f64) * (dt as f64) > sinew::clip::MAX_KEY_TIME as f64 {
-        return Err(p.err_at(
-            Some(ft),
-            BvhErrorKind::Limit(format!(
-                "{frames} frames of {dt} s last past {} s",
-                sinew::clip::MAX_KEY_TIME
-            )),
-        ));
-    }
-    let times: Vec<f32> = (0..frames).map(|i| (i as f64 * dt as f64) as f32).collect();
-    let mut rot: Vec<Vec<Quat>> = joints.iter().map(|_| Vec::with_capacity(frames)).collect();
-    let mut pos: Vec<Vec<Vec3>> = joints.iter().map(|_| Vec::new()).collect();
-    for _ in 0..frames {
-        for (j, joint) in joints.iter().enumerate() {
-            if joint.channels.is_empty() {
-                continue;
-            }
-            let mut q = Quat::IDENTITY;
-            let mut t = joint.offset;
-            for c in &joint.channels {
-                let v = p.number("a channel value")?;
-                match c {
-                    Chan::Pos(k) => t[*k] += v,
-                    Chan::Rot(axis) => q *= Quat::from_axis_angle(*axis, v.to_radians()),
-                }
-            }
-            rot[j].push(q);
-            if joint.channels.iter().any(|c| matches!(c, Chan::Pos(_))) {
-                pos[j].push(t);
-            }
-        }
-    }
-    if let Some(t) = p.peek() {
-        return Err(p.syntax(
-            Some(t),
-            format!(
-                "expected the end of the file after {frames} frames, found '{}'",
-                t.text
-            ),
-        ));
-    }
+    let joints = p.hierarchy()?;
+    let motion = p.motion(&joints)?;
 
     let mut b = SkeletonBuilder::new();
     for j in &joints {
@@ -324,24 +389,8 @@ pub fn read_bvh(file: &str, text: &str) -> Result<Model, BvhError> {
     let (skeleton, _) = b
         .build()
         .map_err(|e| p.err_at(None, BvhErrorKind::Syntax(e.to_string())))?;
-    let has_rotation = |j: &Joint| j.channels.iter().any(|c| matches!(c, Chan::Rot(_)));
-    let tracks: Vec<Track> = joints
-        .iter()
-        .enumerate()
-        .map(|(i, j)| Track {
-            translation: if pos[i].is_empty() || frames == 0 {
-                Channel::default()
-            } else {
-                Channel::linear(times.clone(), std::mem::take(&mut pos[i]))
-            },
-            rotation: if has_rotation(j) && frames > 0 {
-                Channel::linear(times.clone(), std::mem::take(&mut rot[i]))
-            } else {
-                Channel::default()
-            },
-            scale: Channel::default(),
-        })
-        .collect();
+    let frames = motion.frames;
+    let tracks = tracks(&joints, motion);
     let stem = Path::new(file)
         .file_stem()
         .and_then(|s| s.to_str())
@@ -366,6 +415,34 @@ pub fn read_bvh(file: &str, text: &str) -> Result<Model, BvhError> {
         .validate()
         .map_err(|e| p.err_at(None, BvhErrorKind::Syntax(e.to_string())))?;
     Ok(model)
+}
+
+/// The clip's tracks: a joint's keys where it has channels of the kind and there are frames.
+fn tracks(joints: &[Joint], motion: Motion) -> Vec<Track> {
+    let Motion {
+        frames,
+        times,
+        mut rot,
+        mut pos,
+    } = motion;
+    let has_rotation = |j: &Joint| j.channels.iter().any(|c| matches!(c, Chan::Rot(_)));
+    joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| Track {
+            translation: if pos[i].is_empty() || frames == 0 {
+                Channel::default()
+            } else {
+                Channel::linear(times.clone(), std::mem::take(&mut pos[i]))
+            },
+            rotation: if has_rotation(j) && frames > 0 {
+                Channel::linear(times.clone(), std::mem::take(&mut rot[i]))
+            } else {
+                Channel::default()
+            },
+            scale: Channel::default(),
+        })
+        .collect()
 }
 
 /// Height of the rest pose's joints: their largest extent along an axis (BVH files come

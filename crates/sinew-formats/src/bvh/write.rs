@@ -3,9 +3,9 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use glam::{EulerRot, Quat, Vec3};
-use sinew::Model;
+use glam::{EulerRot, Mat4, Quat, Vec3};
 use sinew::interpolate::sample_track;
+use sinew::{Clip, Model, Skeleton};
 
 use super::{BvhError, BvhErrorKind};
 
@@ -68,13 +68,32 @@ pub fn write_bvh(
     if sk.is_empty() {
         return Err(unsupported("a skeleton without bones".into()));
     }
+    let (frames, dt) = frames(model, clip, dt)?;
+    let w = Writer::new(sk, c);
+    let unit = |s: &Vec3| (*s - Vec3::ONE).abs().max_element() <= 1e-5;
+    if c.tracks.iter().any(|t| !t.scale.values.iter().all(unit)) {
+        notes.push("scale keys other than 1 not written (BVH has no scale channels)".into());
+    }
+    if !sk.rest.iter().all(|r| unit(&r.scale)) {
+        notes.push("rest scales other than 1 not written (BVH has no scale)".into());
+    }
+    let mut out = String::from("HIERARCHY\n");
+    let order = w.hierarchy(&mut out);
+    let _ = writeln!(out, "MOTION\nFrames: {frames}\nFrame Time: {dt}");
+    w.motion(&mut out, &order, frames, dt);
+    Ok(out)
+}
+
+/// How many frames to write `model`'s clip `clip` with and how far apart (`dt`, or the
+/// clip's shortest key interval), shortened so that frames fall on its first and last key.
+fn frames(model: &Model, clip: usize, dt: Option<f32>) -> Result<(usize, f32), BvhError> {
     let dt = dt.unwrap_or_else(|| frame_time(model, clip));
     if !(dt.is_finite() && dt > 0.0) {
         return Err(unsupported(format!(
             "frame time {dt}: expected a positive number"
         )));
     }
-    let (t0, t1) = c.time_range();
+    let (t0, t1) = model.clips[clip].time_range();
     // Frames land on the clip's first and last key: where the interval does not tile the
     // clip, it is shortened so that a whole number of frames does.
     let ratio = (t1 - t0) as f64 / dt as f64;
@@ -95,76 +114,110 @@ pub fn write_bvh(
     } else {
         dt
     };
-    let mut children: Vec<Vec<usize>> = vec![Vec::new(); sk.len()];
-    for (b, p) in sk.parents.iter().enumerate() {
-        if let Some(p) = p {
-            children[*p].push(b);
-        }
-    }
-    let end_site = |b: usize| {
-        children[b].is_empty()
-            && sk.names[b].ends_with(" End")
-            && c.tracks[b].is_empty()
-            && sk.parents[b].is_some()
-    };
-    let with_pos: Vec<bool> = (0..sk.len())
-        .map(|b| sk.parents[b].is_none() || !c.tracks[b].translation.is_empty())
-        .collect();
-    let unit = |s: &Vec3| (*s - Vec3::ONE).abs().max_element() <= 1e-5;
-    if c.tracks.iter().any(|t| !t.scale.values.iter().all(unit)) {
-        notes.push("scale keys other than 1 not written (BVH has no scale channels)".into());
-    }
-    if !sk.rest.iter().all(|r| unit(&r.scale)) {
-        notes.push("rest scales other than 1 not written (BVH has no scale)".into());
-    }
-    // The rest pose in model space: positions, and rotations composed without scale.
-    let mut rest_m = vec![glam::Mat4::IDENTITY; sk.len()];
-    let _ = sinew::pose::local_to_model(&sk.parents, &sk.rest, glam::Mat4::IDENTITY, &mut rest_m);
-    let mut rest_w = vec![Quat::IDENTITY; sk.len()];
-    for b in 0..sk.len() {
-        let p = sk.parents[b].map_or(Quat::IDENTITY, |p| rest_w[p]);
-        rest_w[b] = (p * sk.rest[b].rotation).normalize();
-    }
-    let pos = |m: &[glam::Mat4], b: usize| m[b].w_axis.truncate();
-    let offset = |b: usize| match sk.parents[b] {
-        Some(p) => pos(&rest_m, b) - pos(&rest_m, p),
-        None => pos(&rest_m, b),
-    };
-    let mut out = String::from("HIERARCHY\n");
-    // Depth-first, children in bone order: the file order the reader gives back.
-    let mut order: Vec<usize> = Vec::with_capacity(sk.len());
-    let mut stack: Vec<(usize, bool)> = sk
-        .parents
-        .iter()
-        .enumerate()
-        .filter(|(_, p)| p.is_none())
-        .map(|(b, _)| (b, false))
-        .rev()
-        .collect();
-    while let Some((b, closing)) = stack.pop() {
-        let depth = {
-            let mut d = 0;
-            let mut p = sk.parents[b];
-            while let Some(q) = p {
-                d += 1;
-                p = sk.parents[q];
+    Ok((frames, dt))
+}
+
+/// What the hierarchy and the frames are written from: the skeleton, the clip and the rest
+/// pose in model space.
+struct Writer<'a> {
+    sk: &'a Skeleton,
+    clip: &'a Clip,
+    /// Each bone's children, in bone order.
+    children: Vec<Vec<usize>>,
+    /// Whether a bone gets position channels: roots and bones with translation keys.
+    with_pos: Vec<bool>,
+    /// The rest pose in model space (its positions are used).
+    rest_m: Vec<Mat4>,
+    /// The rest pose's model-space rotations, composed without scale.
+    rest_w: Vec<Quat>,
+}
+
+impl<'a> Writer<'a> {
+    fn new(sk: &'a Skeleton, clip: &'a Clip) -> Self {
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); sk.len()];
+        for (b, p) in sk.parents.iter().enumerate() {
+            if let Some(p) = p {
+                children[*p].push(b);
             }
-            d
-        };
-        let pad = "  ".repeat(depth);
-        if closing {
-            let _ = writeln!(out, "{pad}}}");
-            continue;
         }
-        let o = offset(b);
-        if end_site(b) {
-            let _ = writeln!(
-                out,
-                "{pad}End Site\n{pad}{{\n{pad}  OFFSET {} {} {}\n{pad}}}",
-                o.x, o.y, o.z
-            );
-            continue;
+        let with_pos: Vec<bool> = (0..sk.len())
+            .map(|b| sk.parents[b].is_none() || !clip.tracks[b].translation.is_empty())
+            .collect();
+        let mut rest_m = vec![Mat4::IDENTITY; sk.len()];
+        let _ = sinew::pose::local_to_model(&sk.parents, &sk.rest, Mat4::IDENTITY, &mut rest_m);
+        let mut rest_w = vec![Quat::IDENTITY; sk.len()];
+        for b in 0..sk.len() {
+            let p = sk.parents[b].map_or(Quat::IDENTITY, |p| rest_w[p]);
+            rest_w[b] = (p * sk.rest[b].rotation).normalize();
         }
+        Self {
+            sk,
+            clip,
+            children,
+            with_pos,
+            rest_m,
+            rest_w,
+        }
+    }
+
+    /// Whether bone `b` is written as an End Site: a leaf named `… End` with no keys.
+    fn end_site(&self, b: usize) -> bool {
+        let sk = self.sk;
+        self.children[b].is_empty()
+            && sk.names[b].ends_with(" End")
+            && self.clip.tracks[b].is_empty()
+            && sk.parents[b].is_some()
+    }
+
+    /// Bone `b`'s OFFSET: its rest position from its parent's, in model axes.
+    fn offset(&self, b: usize) -> Vec3 {
+        match self.sk.parents[b] {
+            Some(p) => position(&self.rest_m, b) - position(&self.rest_m, p),
+            None => position(&self.rest_m, b),
+        }
+    }
+
+    /// The joints after `HIERARCHY`; returns the joints with channels in file order.
+    fn hierarchy(&self, out: &mut String) -> Vec<usize> {
+        let sk = self.sk;
+        // Depth-first, children in bone order: the file order the reader gives back.
+        let mut order: Vec<usize> = Vec::with_capacity(sk.len());
+        let mut stack: Vec<(usize, bool)> = sk
+            .parents
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.is_none())
+            .map(|(b, _)| (b, false))
+            .rev()
+            .collect();
+        while let Some((b, closing)) = stack.pop() {
+            let pad = "  ".repeat(depth(sk, b));
+            if closing {
+                let _ = writeln!(out, "{pad}}}");
+                continue;
+            }
+            let o = self.offset(b);
+            if self.end_site(b) {
+                let _ = writeln!(
+                    out,
+                    "{pad}End Site\n{pad}{{\n{pad}  OFFSET {} {} {}\n{pad}}}",
+                    o.x, o.y, o.z
+                );
+                continue;
+            }
+            self.joint(out, b, &pad, o);
+            order.push(b);
+            stack.push((b, true));
+            for ch in self.children[b].iter().rev() {
+                stack.push((*ch, false));
+            }
+        }
+        order
+    }
+
+    /// A `ROOT` or `JOINT` line with its `{`, OFFSET `o` and CHANNELS, indented by `pad`.
+    fn joint(&self, out: &mut String, b: usize, pad: &str, o: Vec3) {
+        let sk = self.sk;
         let kw = if sk.parents[b].is_none() {
             "ROOT"
         } else {
@@ -180,7 +233,7 @@ pub fn write_bvh(
             "{pad}{kw} {name}\n{pad}{{\n{pad}  OFFSET {} {} {}",
             o.x, o.y, o.z
         );
-        if with_pos[b] {
+        if self.with_pos[b] {
             let _ = writeln!(
                 out,
                 "{pad}  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"
@@ -188,51 +241,75 @@ pub fn write_bvh(
         } else {
             let _ = writeln!(out, "{pad}  CHANNELS 3 Zrotation Xrotation Yrotation");
         }
-        order.push(b);
-        stack.push((b, true));
-        for ch in children[b].iter().rev() {
-            stack.push((*ch, false));
-        }
     }
-    let _ = writeln!(out, "MOTION\nFrames: {frames}\nFrame Time: {dt}");
-    let mut locals = sk.rest.clone();
-    let mut mats = vec![glam::Mat4::IDENTITY; sk.len()];
-    let mut turn = vec![Quat::IDENTITY; sk.len()];
-    let mut model_rot = vec![Quat::IDENTITY; sk.len()];
-    for i in 0..frames {
-        let t = (t0 as f64 + i as f64 * dt as f64).min(t1 as f64) as f32;
-        for (b, l) in locals.iter_mut().enumerate() {
-            *l = sample_track(&c.tracks[b], t, &sk.rest[b]);
-        }
-        let _ = sinew::pose::local_to_model(&sk.parents, &locals, glam::Mat4::IDENTITY, &mut mats);
-        // Q: each bone's model-space turn from its rest (parents first).
-        for b in 0..sk.len() {
-            let p = sk.parents[b].map_or(Quat::IDENTITY, |p| model_rot[p]);
-            model_rot[b] = (p * locals[b].rotation).normalize();
-            turn[b] = (model_rot[b] * rest_w[b].inverse()).normalize();
-        }
-        let mut line = String::new();
-        for &b in &order {
-            let parent_turn = sk.parents[b].map_or(Quat::IDENTITY, |p| turn[p]);
-            if with_pos[b] {
-                let from = sk.parents[b].map_or(Vec3::ZERO, |p| pos(&mats, p));
-                let d = parent_turn.inverse() * (pos(&mats, b) - from) - offset(b);
-                let _ = write!(line, "{} {} {} ", d.x, d.y, d.z);
+
+    /// The `frames` lines of channel values, `dt` apart from the clip's start, each of the
+    /// joints in `order`.
+    fn motion(&self, out: &mut String, order: &[usize], frames: usize, dt: f32) {
+        let (sk, c) = (self.sk, self.clip);
+        let (t0, t1) = c.time_range();
+        let mut locals = sk.rest.clone();
+        let mut mats = vec![Mat4::IDENTITY; sk.len()];
+        let mut turn = vec![Quat::IDENTITY; sk.len()];
+        let mut model_rot = vec![Quat::IDENTITY; sk.len()];
+        for i in 0..frames {
+            let t = (t0 as f64 + i as f64 * dt as f64).min(t1 as f64) as f32;
+            for (b, l) in locals.iter_mut().enumerate() {
+                *l = sample_track(&c.tracks[b], t, &sk.rest[b]);
             }
-            let q: Quat = (parent_turn.inverse() * turn[b]).normalize();
-            let (z, x, y) = q.to_euler(EulerRot::ZXY);
-            let _ = write!(
-                line,
-                "{} {} {} ",
-                z.to_degrees(),
-                x.to_degrees(),
-                y.to_degrees()
-            );
+            let _ = sinew::pose::local_to_model(&sk.parents, &locals, Mat4::IDENTITY, &mut mats);
+            // Q: each bone's model-space turn from its rest (parents first).
+            for b in 0..sk.len() {
+                let p = sk.parents[b].map_or(Quat::IDENTITY, |p| model_rot[p]);
+                model_rot[b] = (p * locals[b].rotation).normalize();
+                turn[b] = (model_rot[b] * self.rest_w[b].inverse()).normalize();
+            }
+            let mut line = String::new();
+            for &b in order {
+                self.joint_values(&mut line, b, &mats, &turn);
+            }
+            out.push_str(line.trim_end());
+            out.push('\n');
         }
-        out.push_str(line.trim_end());
-        out.push('\n');
     }
-    Ok(out)
+
+    /// Bone `b`'s channel values of a frame (model-space matrices `mats`, turns from the
+    /// rest `turn`): its position from its parent's, less its OFFSET, where it has position
+    /// channels, then its rotation as Z X Y degrees.
+    fn joint_values(&self, line: &mut String, b: usize, mats: &[Mat4], turn: &[Quat]) {
+        let sk = self.sk;
+        let parent_turn = sk.parents[b].map_or(Quat::IDENTITY, |p| turn[p]);
+        if self.with_pos[b] {
+            let from = sk.parents[b].map_or(Vec3::ZERO, |p| position(mats, p));
+            let d = parent_turn.inverse() * (position(mats, b) - from) - self.offset(b);
+            let _ = write!(line, "{} {} {} ", d.x, d.y, d.z);
+        }
+        let q: Quat = (parent_turn.inverse() * turn[b]).normalize();
+        let (z, x, y) = q.to_euler(EulerRot::ZXY);
+        let _ = write!(
+            line,
+            "{} {} {} ",
+            z.to_degrees(),
+            x.to_degrees(),
+            y.to_degrees()
+        );
+    }
+}
+
+/// The translation of matrix `b` of `m`.
+fn position(m: &[Mat4], b: usize) -> Vec3 {
+    m[b].w_axis.truncate()
+}
+
+/// How many ancestors bone `b` has.
+fn depth(sk: &Skeleton, b: usize) -> usize {
+    let mut d = 0;
+    let mut p = sk.parents[b];
+    while let Some(q) = p {
+        d += 1;
+        p = sk.parents[q];
+    }
+    d
 }
 
 /// Writes clip `clip` of `model` as a BVH file (atomically); returns the notes.

@@ -6,7 +6,7 @@ use glam::{Mat4, Quat, Vec2, Vec3};
 use sinew::clip::MAX_KEY_TIME;
 use sinew::{Channel, Clip, Handedness, Material, Mesh, Model, Skeleton, Skin, Subset, Track};
 
-use super::lexer::Lexer;
+use super::lexer::{Lexer, Token};
 use super::{M3dError, M3dErrorKind};
 
 /// Smallest number of bytes one item of each kind takes in a valid file (tokens and
@@ -59,23 +59,89 @@ fn count(lx: &mut Lexer, label: &str) -> Result<usize, M3dError> {
 /// and its rest pose is the bind pose implied by the offsets.
 pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
     let mut lx = Lexer::new(name, src);
+    let n = read_header(&mut lx)?;
+    let materials = read_materials(&mut lx, n.materials)?;
+    let subsets = read_subsets(&mut lx, &n)?;
+    let mut mesh = read_vertices(&mut lx, &n, subsets)?;
+    read_triangles(&mut lx, &n, &mut mesh)?;
+    let (offsets, offset_tokens) = read_bone_offsets(&mut lx, n.bones)?;
+    let parents = read_hierarchy(&mut lx, n.bones)?;
+    let clips = read_clips(&mut lx, &n)?;
+    if let Some(t) = lx.next() {
+        return Err(lx.error_at(
+            &t,
+            format!(
+                "expected end of file after {} clips, found '{}'",
+                n.clips,
+                t.show()
+            ),
+        ));
+    }
 
+    let rest = Skeleton::rest_from_inverse_binds(&parents, &offsets);
+    if let Some(k) = rest.iter().position(|r| !r.is_finite()) {
+        return Err(lx.error_at(
+            &offset_tokens[k],
+            format!("bone {k}: the bind pose implied by this offset matrix is not finite (expected an invertible offset of moderate scale)"),
+        ));
+    }
+    let skeleton = Skeleton {
+        names: (0..n.bones).map(|k| format!("bone{k}")).collect(),
+        parents,
+        rest,
+    };
+    let skin = Skin {
+        name: "skin".into(),
+        joints: (0..n.bones).collect(),
+        inverse_binds: offsets,
+    };
+    let model = Model {
+        handedness: Handedness::Left,
+        skeleton,
+        skins: vec![skin],
+        meshes: vec![mesh],
+        materials,
+        clips,
+        ..Model::default()
+    };
+    model
+        .validate()
+        .map_err(|e| M3dError::whole(name, M3dErrorKind::Invalid(Box::new(e))))?;
+    Ok(model)
+}
+
+/// The header's counts.
+struct Counts {
+    materials: usize,
+    vertices: usize,
+    triangles: usize,
+    bones: usize,
+    clips: usize,
+}
+
+/// The `m3d-File-Header` banner and its counts.
+fn read_header(lx: &mut Lexer) -> Result<Counts, M3dError> {
     lx.banner("m3d-File-Header")?;
-    let n_materials = count(&mut lx, "#Materials")?;
-    let n_vertices = count(&mut lx, "#Vertices")?;
-    let n_triangles = count(&mut lx, "#Triangles")?;
-    let n_bones = count(&mut lx, "#Bones")?;
-    let n_clips = count(&mut lx, "#AnimationClips")?;
+    Ok(Counts {
+        materials: count(lx, "#Materials")?,
+        vertices: count(lx, "#Vertices")?,
+        triangles: count(lx, "#Triangles")?,
+        bones: count(lx, "#Bones")?,
+        clips: count(lx, "#AnimationClips")?,
+    })
+}
 
+/// The `Materials` section: `n` materials.
+fn read_materials(lx: &mut Lexer, n: usize) -> Result<Vec<Material>, M3dError> {
     lx.banner("Materials")?;
-    let mut materials = Vec::with_capacity(capacity(n_materials, lx.remaining(), MIN_ITEM_BYTES));
-    for _ in 0..n_materials {
+    let mut materials = Vec::with_capacity(capacity(n, lx.remaining(), MIN_ITEM_BYTES));
+    for _ in 0..n {
         lx.label("Name:")?;
         let name = lx.name("a material name")?;
         lx.label("Diffuse:")?;
-        let diffuse = vec3(&mut lx, "a diffuse colour component")?.extend(1.0);
+        let diffuse = vec3(lx, "a diffuse colour component")?.extend(1.0);
         lx.label("Fresnel0:")?;
-        let fresnel_r0 = vec3(&mut lx, "a Fresnel R0 component")?;
+        let fresnel_r0 = vec3(lx, "a Fresnel R0 component")?;
         lx.label("Roughness:")?;
         let roughness = lx.f32("a roughness")?;
         lx.label("AlphaClip:")?;
@@ -98,10 +164,16 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
             ..Material::default()
         });
     }
+    Ok(materials)
+}
 
+/// The `SubsetTable` section: one subset per material, each within the vertices and
+/// triangles the header counts.
+fn read_subsets(lx: &mut Lexer, n: &Counts) -> Result<Vec<Subset>, M3dError> {
+    let (n_vertices, n_triangles) = (n.vertices, n.triangles);
     lx.banner("SubsetTable")?;
-    let mut subsets = Vec::with_capacity(capacity(n_materials, lx.remaining(), MIN_ITEM_BYTES));
-    for material in 0..n_materials {
+    let mut subsets = Vec::with_capacity(capacity(n.materials, lx.remaining(), MIN_ITEM_BYTES));
+    for material in 0..n.materials {
         lx.label("SubsetID:")?;
         let id = lx.int("a subset id", 0, u32::MAX as i64)?.0 as u32;
         lx.label("VertexStart:")?;
@@ -134,9 +206,13 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
             material,
         });
     }
+    Ok(subsets)
+}
 
+/// The `Vertices` section, into the mesh (with `subsets`) that holds them.
+fn read_vertices(lx: &mut Lexer, n: &Counts, subsets: Vec<Subset>) -> Result<Mesh, M3dError> {
     lx.banner("Vertices")?;
-    let cap = capacity(n_vertices, lx.remaining(), MIN_VERTEX_BYTES);
+    let cap = capacity(n.vertices, lx.remaining(), MIN_VERTEX_BYTES);
     let mut mesh = Mesh {
         name: "mesh".into(),
         skin: Some(0),
@@ -150,64 +226,79 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
         subsets,
         ..Mesh::default()
     };
-    let max_bone = n_bones as i64 - 1;
-    for _ in 0..n_vertices {
+    for _ in 0..n.vertices {
         lx.label("Position:")?;
-        mesh.positions.push(vec3(&mut lx, "a position coordinate")?);
+        mesh.positions.push(vec3(lx, "a position coordinate")?);
         lx.label("Tangent:")?;
-        let t = vec3(&mut lx, "a tangent component")?;
+        let t = vec3(lx, "a tangent component")?;
         mesh.tangents
             .push(t.extend(lx.f32("the tangent's handedness w")?));
         lx.label("Normal:")?;
-        mesh.normals.push(vec3(&mut lx, "a normal component")?);
+        mesh.normals.push(vec3(lx, "a normal component")?);
         lx.label("Tex-Coords:")?;
         mesh.uvs.push(Vec2::new(
             lx.f32("a texture coordinate")?,
             lx.f32("a texture coordinate")?,
         ));
-        let wtok = lx.label_token("BlendWeights:")?;
-        let mut w = [0f32; 4];
-        for x in &mut w {
-            *x = lx.f32("a blend weight")?;
-        }
-        if let Some(bad) = w.iter().find(|x| **x < 0.0) {
-            return Err(lx.error_at(&wtok, format!("expected blend weights >= 0, found {bad}")));
-        }
-        let sum: f32 = w.iter().sum();
-        if !sum.is_finite() {
+        mesh.weights.push(read_blend_weights(lx)?);
+        mesh.joints.push(read_blend_indices(lx, n.bones)?);
+    }
+    Ok(mesh)
+}
+
+/// A vertex's `BlendWeights:`, each at least 0 with a finite sum.
+fn read_blend_weights(lx: &mut Lexer) -> Result<[f32; 4], M3dError> {
+    let wtok = lx.label_token("BlendWeights:")?;
+    let mut w = [0f32; 4];
+    for x in &mut w {
+        *x = lx.f32("a blend weight")?;
+    }
+    if let Some(bad) = w.iter().find(|x| **x < 0.0) {
+        return Err(lx.error_at(&wtok, format!("expected blend weights >= 0, found {bad}")));
+    }
+    let sum: f32 = w.iter().sum();
+    if !sum.is_finite() {
+        return Err(lx.error_at(
+            &wtok,
+            format!("expected blend weights with a finite sum, found {w:?} (sum {sum})"),
+        ));
+    }
+    Ok(w)
+}
+
+/// A vertex's `BlendIndices:`, each a bone of the `n_bones`.
+fn read_blend_indices(lx: &mut Lexer, n_bones: usize) -> Result<[u16; 4], M3dError> {
+    let max_bone = n_bones as i64 - 1;
+    lx.label("BlendIndices:")?;
+    let mut j = [0u16; 4];
+    for x in &mut j {
+        let (v, tok) = lx.int("a blend index", i64::MIN, i64::MAX)?;
+        if !(0..=max_bone).contains(&v) {
             return Err(lx.error_at(
-                &wtok,
-                format!("expected blend weights with a finite sum, found {w:?} (sum {sum})"),
+                &tok,
+                format!("blend index {v} out of range: the model has {n_bones} bones"),
             ));
         }
-        mesh.weights.push(w);
-        lx.label("BlendIndices:")?;
-        let mut j = [0u16; 4];
-        for x in &mut j {
-            let (v, tok) = lx.int("a blend index", i64::MIN, i64::MAX)?;
-            if !(0..=max_bone).contains(&v) {
-                return Err(lx.error_at(
-                    &tok,
-                    format!("blend index {v} out of range: the model has {n_bones} bones"),
-                ));
-            }
-            *x = u16::try_from(v).map_err(|_| {
-                lx.error_at(
-                    &tok,
-                    format!(
-                        "blend index {v} does not fit sinew's 16-bit joint indices (at most {} bones can carry vertices)",
-                        u16::MAX as usize + 1
-                    ),
-                )
-            })?;
-        }
-        mesh.joints.push(j);
+        *x = u16::try_from(v).map_err(|_| {
+            lx.error_at(
+                &tok,
+                format!(
+                    "blend index {v} does not fit sinew's 16-bit joint indices (at most {} bones can carry vertices)",
+                    u16::MAX as usize + 1
+                ),
+            )
+        })?;
     }
+    Ok(j)
+}
 
+/// The `Triangles` section, into `mesh`'s indices.
+fn read_triangles(lx: &mut Lexer, n: &Counts, mesh: &mut Mesh) -> Result<(), M3dError> {
+    let n_vertices = n.vertices;
     lx.banner("Triangles")?;
     mesh.indices
-        .reserve(3 * capacity(n_triangles, lx.remaining(), MIN_ITEM_BYTES));
-    for _ in 0..n_triangles {
+        .reserve(3 * capacity(n.triangles, lx.remaining(), MIN_ITEM_BYTES));
+    for _ in 0..n.triangles {
         for _ in 0..3 {
             let (v, tok) = lx.int("a triangle vertex index", 0, u16::MAX as i64)?;
             if v as usize >= n_vertices {
@@ -219,7 +310,15 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
             mesh.indices.push(v as u32);
         }
     }
+    Ok(())
+}
 
+/// The `BoneOffsets` section: each bone's offset matrix, and the token of its label (for
+/// errors about the bind pose it implies).
+fn read_bone_offsets<'a>(
+    lx: &mut Lexer<'a>,
+    n_bones: usize,
+) -> Result<(Vec<Mat4>, Vec<Token<'a>>), M3dError> {
     lx.banner("BoneOffsets")?;
     let mut offsets = Vec::with_capacity(capacity(n_bones, lx.remaining(), 4 * MIN_ITEM_BYTES));
     let mut offset_tokens = Vec::with_capacity(offsets.capacity());
@@ -231,9 +330,14 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
         }
         offsets.push(Mat4::from_cols_array(&m));
     }
+    Ok((offsets, offset_tokens))
+}
 
+/// The `BoneHierarchy` section: each bone's parent, which comes before it.
+fn read_hierarchy(lx: &mut Lexer, n_bones: usize) -> Result<Vec<Option<usize>>, M3dError> {
     lx.banner("BoneHierarchy")?;
-    let mut parents = Vec::with_capacity(offsets.len());
+    // All `n_bones` offsets were read: the count is bounded by the file.
+    let mut parents = Vec::with_capacity(n_bones);
     for k in 0..n_bones {
         lx.indexed_label("ParentIndexOfBone", ":", k)?;
         let (p, tok) = lx.int("a parent index", -1, i64::MAX)?;
@@ -251,64 +355,21 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
         }
         parents.push(if p < 0 { None } else { Some(p as usize) });
     }
+    Ok(parents)
+}
 
+/// The `AnimationClips` section: each clip with a track per bone.
+fn read_clips(lx: &mut Lexer, n: &Counts) -> Result<Vec<Clip>, M3dError> {
     lx.banner("AnimationClips")?;
-    let mut clips = Vec::with_capacity(capacity(n_clips, lx.remaining(), 4 * MIN_ITEM_BYTES));
-    for _ in 0..n_clips {
+    let mut clips = Vec::with_capacity(capacity(n.clips, lx.remaining(), 4 * MIN_ITEM_BYTES));
+    for _ in 0..n.clips {
         lx.label("AnimationClip")?;
         let name = lx.name("a clip name")?;
         lx.label("{")?;
-        let mut tracks = Vec::with_capacity(parents.len());
-        for k in 0..n_bones {
-            lx.indexed_label("Bone", "", k)?;
-            let n_keys = count(&mut lx, "#Keyframes:")?;
-            if n_keys == 0 {
-                return Err(lx.error_here(format!(
-                    "bone {k} of clip '{name}' has no keyframes (at least one is needed)"
-                )));
-            }
-            lx.label("{")?;
-            let cap = capacity(n_keys, lx.remaining(), 12 * MIN_ITEM_BYTES);
-            let mut times = Vec::with_capacity(cap);
-            let (mut tr, mut sc, mut ro) = (
-                Vec::with_capacity(cap),
-                Vec::with_capacity(cap),
-                Vec::with_capacity(cap),
-            );
-            for _ in 0..n_keys {
-                let tok = lx.label_token("Time:")?;
-                let t = lx.f32("a key time")?;
-                if t.abs() > MAX_KEY_TIME {
-                    return Err(lx.error_at(
-                        &tok,
-                        format!("expected a key time within ±{MAX_KEY_TIME} s, found {t}"),
-                    ));
-                }
-                if let Some(&prev) = times.last()
-                    && t <= prev
-                {
-                    return Err(lx.error_at(&tok, format!("key time {t} is not after the previous key's time {prev} (keys must be sorted)")));
-                }
-                times.push(t);
-                lx.label("Pos:")?;
-                tr.push(vec3(&mut lx, "a translation component")?);
-                lx.label("Scale:")?;
-                sc.push(vec3(&mut lx, "a scale component")?);
-                lx.label("Quat:")?;
-                let q = [
-                    lx.f32("a quaternion component")?,
-                    lx.f32("a quaternion component")?,
-                    lx.f32("a quaternion component")?,
-                    lx.f32("a quaternion component")?,
-                ];
-                ro.push(Quat::from_xyzw(q[0], q[1], q[2], q[3]));
-            }
-            lx.label("}")?;
-            tracks.push(Track {
-                translation: Channel::linear(times.clone(), tr),
-                rotation: Channel::linear(times.clone(), ro),
-                scale: Channel::linear(times, sc),
-            });
+        // Every bone's parent was read: the count is bounded by the file.
+        let mut tracks = Vec::with_capacity(n.bones);
+        for k in 0..n.bones {
+            tracks.push(read_track(lx, &name, k)?);
         }
         lx.label("}")?;
         clips.push(Clip {
@@ -317,46 +378,65 @@ pub fn read_m3d(name: &str, src: &[u8]) -> Result<Model, M3dError> {
             morph: Vec::new(),
         });
     }
-    if let Some(t) = lx.next() {
-        return Err(lx.error_at(
-            &t,
-            format!(
-                "expected end of file after {n_clips} clips, found '{}'",
-                t.show()
-            ),
-        ));
-    }
+    Ok(clips)
+}
 
-    let rest = Skeleton::rest_from_inverse_binds(&parents, &offsets);
-    if let Some(k) = rest.iter().position(|r| !r.is_finite()) {
-        return Err(lx.error_at(
-            &offset_tokens[k],
-            format!("bone {k}: the bind pose implied by this offset matrix is not finite (expected an invertible offset of moderate scale)"),
-        ));
+/// Bone `k`'s track in clip `clip`: its keys, in time order, within [`MAX_KEY_TIME`].
+fn read_track(lx: &mut Lexer, clip: &str, k: usize) -> Result<Track, M3dError> {
+    lx.indexed_label("Bone", "", k)?;
+    let n_keys = count(lx, "#Keyframes:")?;
+    if n_keys == 0 {
+        return Err(lx.error_here(format!(
+            "bone {k} of clip '{clip}' has no keyframes (at least one is needed)"
+        )));
     }
-    let skeleton = Skeleton {
-        names: (0..n_bones).map(|k| format!("bone{k}")).collect(),
-        parents,
-        rest,
-    };
-    let skin = Skin {
-        name: "skin".into(),
-        joints: (0..n_bones).collect(),
-        inverse_binds: offsets,
-    };
-    let model = Model {
-        handedness: Handedness::Left,
-        skeleton,
-        skins: vec![skin],
-        meshes: vec![mesh],
-        materials,
-        clips,
-        ..Model::default()
-    };
-    model
-        .validate()
-        .map_err(|e| M3dError::whole(name, M3dErrorKind::Invalid(Box::new(e))))?;
-    Ok(model)
+    lx.label("{")?;
+    let cap = capacity(n_keys, lx.remaining(), 12 * MIN_ITEM_BYTES);
+    let mut times = Vec::with_capacity(cap);
+    let (mut tr, mut sc, mut ro) = (
+        Vec::with_capacity(cap),
+        Vec::with_capacity(cap),
+        Vec::with_capacity(cap),
+    );
+    for _ in 0..n_keys {
+        let tok = lx.label_token("Time:")?;
+        let t = lx.f32("a key time")?;
+        if t.abs() > MAX_KEY_TIME {
+            return Err(lx.error_at(
+                &tok,
+                format!("expected a key time within ±{MAX_KEY_TIME} s, found {t}"),
+            ));
+        }
+        if let Some(&prev) = times.last()
+            && t <= prev
+        {
+            return Err(lx.error_at(
+                &tok,
+                format!(
+                    "key time {t} is not after the previous key's time {prev} (keys must be sorted)"
+                ),
+            ));
+        }
+        times.push(t);
+        lx.label("Pos:")?;
+        tr.push(vec3(lx, "a translation component")?);
+        lx.label("Scale:")?;
+        sc.push(vec3(lx, "a scale component")?);
+        lx.label("Quat:")?;
+        let q = [
+            lx.f32("a quaternion component")?,
+            lx.f32("a quaternion component")?,
+            lx.f32("a quaternion component")?,
+            lx.f32("a quaternion component")?,
+        ];
+        ro.push(Quat::from_xyzw(q[0], q[1], q[2], q[3]));
+    }
+    lx.label("}")?;
+    Ok(Track {
+        translation: Channel::linear(times.clone(), tr),
+        rotation: Channel::linear(times.clone(), ro),
+        scale: Channel::linear(times, sc),
+    })
 }
 
 /// `none` in a map slot means "no texture" (what the writer puts there for a missing map).

@@ -6,7 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
-use sinew::Model;
+use sinew::{Asset, Image, Model};
 
 use super::{M3dError, M3dErrorKind};
 
@@ -118,9 +118,6 @@ fn image_file_name(name: &str, mime: &str) -> String {
 /// materials naming those files; and the asset file where the model has a copyright or
 /// extras. Returns the files written beside the M3D.
 pub fn write_m3d_with_files(model: &Model, path: &Path) -> Result<Vec<PathBuf>, M3dError> {
-    let err = |p: &Path, e: std::io::Error| {
-        M3dError::whole(p.display().to_string(), M3dErrorKind::Io(e.into()))
-    };
     let mut m = model.clone();
     let mut written = Vec::new();
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("model");
@@ -140,42 +137,7 @@ pub fn write_m3d_with_files(model: &Model, path: &Path) -> Result<Vec<PathBuf>, 
         if !used || image.bytes.is_empty() {
             continue;
         }
-        // Its own name where a file of that name beside the output already holds these
-        // bytes (textures read from beside an M3D, written back into the same folder);
-        // else prefixed with the M3D's stem (glTF labels such as `image0.png` say nothing of
-        // the model) unless it already is; then numbered.
-        let own = image_file_name(&image.name, &image.mime);
-        let first = if own.starts_with(&format!("{stem}_")) {
-            own.clone()
-        } else {
-            format!("{stem}_{own}")
-        };
-        let same = |p: &Path| std::fs::read(p).is_ok_and(|b| b == image.bytes);
-        let mut placed = same(&path.with_file_name(&own)).then(|| own.clone());
-        let candidates =
-            std::iter::once(first).chain((2..100).map(|k| format!("{stem}_{k}_{own}")));
-        for c in candidates {
-            if placed.is_some() {
-                break;
-            }
-            let p = path.with_file_name(&c);
-            if same(&p) {
-                placed = Some(c);
-            } else if !p.exists() {
-                crate::file::write_atomic(&p, &image.bytes).map_err(|e| err(&p, e))?;
-                written.push(p);
-                placed = Some(c);
-            }
-        }
-        let Some(file) = placed else {
-            return Err(M3dError::whole(
-                path.display().to_string(),
-                M3dErrorKind::Io(crate::file::IoFailure::other(format!(
-                    "no free file name beside it for image '{}'",
-                    image.name
-                ))),
-            ));
-        };
+        let file = place_image(image, path, stem, &mut written)?;
         chosen.push((image.name.clone(), file.clone()));
         chosen.push((token, file));
     }
@@ -193,21 +155,77 @@ pub fn write_m3d_with_files(model: &Model, path: &Path) -> Result<Vec<PathBuf>, 
         }
     }
     super::write_m3d_file(&m, path)?;
-    if m.asset != sinew::Asset::default() {
-        let mut v = serde_json::Map::new();
-        if let Some(c) = &m.asset.copyright {
-            v.insert("copyright".into(), c.clone().into());
-        }
-        if let Some(e) = &m.asset.extras {
-            let e = serde_json::from_str(e).unwrap_or_else(|_| e.clone().into());
-            v.insert("extras".into(), e);
-        }
-        let text = serde_json::to_string_pretty(&v).unwrap_or_default() + "\n";
+    if m.asset != Asset::default() {
         let p = asset_path(path);
-        crate::file::write_atomic(&p, text.as_bytes()).map_err(|e| err(&p, e))?;
+        crate::file::write_atomic(&p, asset_json(&m.asset).as_bytes())
+            .map_err(|e| io_error(&p, e))?;
         written.push(p);
     }
     Ok(written)
+}
+
+/// An I/O error on the file `p`.
+fn io_error(p: &Path, e: std::io::Error) -> M3dError {
+    M3dError::whole(p.display().to_string(), M3dErrorKind::Io(e.into()))
+}
+
+/// The name of the file beside the M3D file `path` (of stem `stem`) that holds `image`,
+/// written where no such file is there yet (and added to `written`).
+fn place_image(
+    image: &Image,
+    path: &Path,
+    stem: &str,
+    written: &mut Vec<PathBuf>,
+) -> Result<String, M3dError> {
+    // Its own name where a file of that name beside the output already holds these
+    // bytes (textures read from beside an M3D, written back into the same folder);
+    // else prefixed with the M3D's stem (glTF labels such as `image0.png` say nothing of
+    // the model) unless it already is; then numbered.
+    let own = image_file_name(&image.name, &image.mime);
+    let first = if own.starts_with(&format!("{stem}_")) {
+        own.clone()
+    } else {
+        format!("{stem}_{own}")
+    };
+    let same = |p: &Path| std::fs::read(p).is_ok_and(|b| b == image.bytes);
+    let mut placed = same(&path.with_file_name(&own)).then(|| own.clone());
+    let candidates = std::iter::once(first).chain((2..100).map(|k| format!("{stem}_{k}_{own}")));
+    for c in candidates {
+        if placed.is_some() {
+            break;
+        }
+        let p = path.with_file_name(&c);
+        if same(&p) {
+            placed = Some(c);
+        } else if !p.exists() {
+            crate::file::write_atomic(&p, &image.bytes).map_err(|e| io_error(&p, e))?;
+            written.push(p);
+            placed = Some(c);
+        }
+    }
+    let Some(file) = placed else {
+        return Err(M3dError::whole(
+            path.display().to_string(),
+            M3dErrorKind::Io(crate::file::IoFailure::other(format!(
+                "no free file name beside it for image '{}'",
+                image.name
+            ))),
+        ));
+    };
+    Ok(file)
+}
+
+/// The asset file's text: the copyright and the extras (as JSON where they parse).
+fn asset_json(asset: &Asset) -> String {
+    let mut v = serde_json::Map::new();
+    if let Some(c) = &asset.copyright {
+        v.insert("copyright".into(), c.clone().into());
+    }
+    if let Some(e) = &asset.extras {
+        let e = serde_json::from_str(e).unwrap_or_else(|_| e.clone().into());
+        v.insert("extras".into(), e);
+    }
+    serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
 }
 
 #[cfg(test)]

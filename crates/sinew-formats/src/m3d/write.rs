@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use sinew::{Handedness, Model};
+use sinew::{Clip, Handedness, Material, Mesh, Model, Skin};
 
 use super::{M3dError, M3dErrorKind};
 
@@ -38,6 +38,40 @@ fn token(what: &str, s: &str) -> Result<(), M3dError> {
 /// rotation together (linear). Anything else is refused with a message saying what does
 /// not fit; convert first.
 pub fn write_m3d(model: &Model) -> Result<String, M3dError> {
+    let (mesh, skin) = mesh_and_skin(model)?;
+    check_clips(&model.clips)?;
+    let n = mesh.vertex_count();
+    let mut s = String::with_capacity(256 * n + 1024);
+    s.push_str("***************m3d-File-Header***************\n");
+    let _ = writeln!(s, "#Materials {}", model.materials.len());
+    let _ = writeln!(s, "#Vertices {n}");
+    let _ = writeln!(s, "#Triangles {}", mesh.triangle_count());
+    let _ = writeln!(s, "#Bones {}", model.skeleton.len());
+    let _ = writeln!(s, "#AnimationClips {}", model.clips.len());
+    write_materials(&mut s, &model.materials)?;
+    write_subsets(&mut s, mesh);
+    write_vertices(&mut s, mesh);
+    s.push_str("***************Triangles*********************\n");
+    for t in mesh.indices.chunks_exact(3) {
+        let _ = writeln!(s, "{} {} {}", t[0], t[1], t[2]);
+    }
+    s.push_str("\n***************BoneOffsets*******************\n");
+    for (k, m) in skin.inverse_binds.iter().enumerate() {
+        let _ = write!(s, "BoneOffset{k}");
+        numbers(&mut s, m.to_cols_array());
+        s.push('\n');
+    }
+    s.push_str("\n***************BoneHierarchy*****************\n");
+    for (k, p) in model.skeleton.parents.iter().enumerate() {
+        let _ = writeln!(s, "ParentIndexOfBone{k}: {}", p.map_or(-1, |p| p as i64));
+    }
+    write_clips(&mut s, &model.clips);
+    Ok(s)
+}
+
+/// The model's one mesh and one skin, checked to be what M3D holds (everything but the
+/// clips).
+fn mesh_and_skin(model: &Model) -> Result<(&Mesh, &Skin), M3dError> {
     model
         .validate()
         .map_err(|e| M3dError::whole("<m3d writer>", M3dErrorKind::Invalid(Box::new(e))))?;
@@ -90,7 +124,13 @@ pub fn write_m3d(model: &Model) -> Result<String, M3dError> {
             "M3D triangle indices are 16-bit: {n} vertices do not fit"
         )));
     }
-    for c in &model.clips {
+    Ok((mesh, skin))
+}
+
+/// Checks that each clip's name is one token and each track keys translation, scale and
+/// rotation together.
+fn check_clips(clips: &[Clip]) -> Result<(), M3dError> {
+    for c in clips {
         token("clip name", &c.name)?;
         for (b, t) in c.tracks.iter().enumerate() {
             if !t.is_keyframed_together() || t.translation.is_empty() {
@@ -101,32 +141,35 @@ pub fn write_m3d(model: &Model) -> Result<String, M3dError> {
             }
         }
     }
-    let mut s = String::with_capacity(256 * n + 1024);
-    let f = |s: &mut String, v: f32| {
-        s.push(' ');
-        format_f32(s, v);
-    };
-    s.push_str("***************m3d-File-Header***************\n");
-    let _ = writeln!(s, "#Materials {}", model.materials.len());
-    let _ = writeln!(s, "#Vertices {n}");
-    let _ = writeln!(s, "#Triangles {}", mesh.triangle_count());
-    let _ = writeln!(s, "#Bones {bones}");
-    let _ = writeln!(s, "#AnimationClips {}", model.clips.len());
+    Ok(())
+}
+
+/// A space and `v` (see [`format_f32`]).
+fn number(s: &mut String, v: f32) {
+    s.push(' ');
+    format_f32(s, v);
+}
+
+/// A space before each of `vs` (see [`format_f32`]).
+fn numbers(s: &mut String, vs: impl IntoIterator<Item = f32>) {
+    for v in vs {
+        number(s, v);
+    }
+}
+
+/// The `Materials` section (names checked to be one token each).
+fn write_materials(s: &mut String, materials: &[Material]) -> Result<(), M3dError> {
     s.push_str("\n***************Materials*********************\n");
-    for m in &model.materials {
+    for m in materials {
         token("material name", &m.name)?;
         token("material type name", &m.kind)?;
         let _ = writeln!(s, "Name: {}", m.name);
         s.push_str("Diffuse:");
-        for v in m.diffuse.truncate().to_array() {
-            f(&mut s, v);
-        }
+        numbers(s, m.diffuse.truncate().to_array());
         s.push_str("\nFresnel0:");
-        for v in m.fresnel_r0.to_array() {
-            f(&mut s, v);
-        }
+        numbers(s, m.fresnel_r0.to_array());
         s.push_str("\nRoughness:");
-        f(&mut s, m.roughness);
+        number(s, m.roughness);
         let _ = writeln!(s, "\nAlphaClip: {}", m.alpha_clip as u8);
         let _ = writeln!(s, "MaterialTypeName: {}", m.kind);
         for (label, map) in [("DiffuseMap", &m.diffuse_map), ("NormalMap", &m.normal_map)] {
@@ -136,6 +179,11 @@ pub fn write_m3d(model: &Model) -> Result<String, M3dError> {
         }
         s.push('\n');
     }
+    Ok(())
+}
+
+/// The `SubsetTable` section.
+fn write_subsets(s: &mut String, mesh: &Mesh) {
     s.push_str("***************SubsetTable*******************\n");
     for sub in &mesh.subsets {
         let _ = writeln!(
@@ -144,74 +192,49 @@ pub fn write_m3d(model: &Model) -> Result<String, M3dError> {
             sub.id, sub.vertex_start, sub.vertex_count, sub.face_start, sub.face_count
         );
     }
+}
+
+/// The `Vertices` section.
+fn write_vertices(s: &mut String, mesh: &Mesh) {
     s.push_str("\n***************Vertices**********************\n");
-    for v in 0..n {
+    for v in 0..mesh.vertex_count() {
         s.push_str("Position:");
-        for x in mesh.positions[v].to_array() {
-            f(&mut s, x);
-        }
+        numbers(s, mesh.positions[v].to_array());
         s.push_str("\nTangent:");
-        for x in mesh.tangents[v].to_array() {
-            f(&mut s, x);
-        }
+        numbers(s, mesh.tangents[v].to_array());
         s.push_str("\nNormal:");
-        for x in mesh.normals[v].to_array() {
-            f(&mut s, x);
-        }
+        numbers(s, mesh.normals[v].to_array());
         s.push_str("\nTex-Coords:");
-        for x in mesh.uvs[v].to_array() {
-            f(&mut s, x);
-        }
+        numbers(s, mesh.uvs[v].to_array());
         s.push_str("\nBlendWeights:");
-        for x in mesh.weights[v] {
-            f(&mut s, x);
-        }
+        numbers(s, mesh.weights[v]);
         let j = mesh.joints[v];
         let _ = writeln!(s, "\nBlendIndices: {} {} {} {}\n", j[0], j[1], j[2], j[3]);
     }
-    s.push_str("***************Triangles*********************\n");
-    for t in mesh.indices.chunks_exact(3) {
-        let _ = writeln!(s, "{} {} {}", t[0], t[1], t[2]);
-    }
-    s.push_str("\n***************BoneOffsets*******************\n");
-    for (k, m) in skin.inverse_binds.iter().enumerate() {
-        let _ = write!(s, "BoneOffset{k}");
-        for x in m.to_cols_array() {
-            f(&mut s, x);
-        }
-        s.push('\n');
-    }
-    s.push_str("\n***************BoneHierarchy*****************\n");
-    for (k, p) in model.skeleton.parents.iter().enumerate() {
-        let _ = writeln!(s, "ParentIndexOfBone{k}: {}", p.map_or(-1, |p| p as i64));
-    }
+}
+
+/// The `AnimationClips` section: per clip, per bone, its keys.
+fn write_clips(s: &mut String, clips: &[Clip]) {
     s.push_str("\n***************AnimationClips****************\n");
-    for c in &model.clips {
+    for c in clips {
         let _ = writeln!(s, "AnimationClip {}\n{{", c.name);
         for (b, t) in c.tracks.iter().enumerate() {
             let _ = writeln!(s, "\tBone{b} #Keyframes: {}\n\t{{", t.translation.len());
             for i in 0..t.translation.len() {
                 s.push_str("\t\tTime:");
-                f(&mut s, t.translation.times[i]);
+                number(s, t.translation.times[i]);
                 s.push_str(" Pos:");
-                for x in t.translation.values[i].to_array() {
-                    f(&mut s, x);
-                }
+                numbers(s, t.translation.values[i].to_array());
                 s.push_str(" Scale:");
-                for x in t.scale.values[i].to_array() {
-                    f(&mut s, x);
-                }
+                numbers(s, t.scale.values[i].to_array());
                 s.push_str(" Quat:");
-                for x in t.rotation.values[i].to_array() {
-                    f(&mut s, x);
-                }
+                numbers(s, t.rotation.values[i].to_array());
                 s.push('\n');
             }
             s.push_str("\t}\n\n");
         }
         s.push_str("}\n");
     }
-    Ok(s)
 }
 
 /// Writes `model` as an M3D file.

@@ -4,7 +4,7 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use sinew::compressed::CompressedClip;
-use sinew::{Handedness, Interpolation, Model};
+use sinew::{Handedness, Interpolation, Material, Mesh, Model, Skeleton, Skin};
 
 use super::{Kind, MAGIC, NONE, SnwError, SnwErrorKind, VERSION, pad};
 
@@ -28,6 +28,20 @@ impl Strings {
 
     fn opt(&mut self, s: Option<&str>) -> u32 {
         s.map_or(NONE, |s| self.add(s))
+    }
+
+    /// The `Strings` section: the count, the end offset of each string, the bytes.
+    fn section(&self) -> Result<Words, SnwError> {
+        let mut st = Words::default();
+        st.u(count(self.list.len(), "strings")?);
+        let mut text: Vec<u8> = Vec::new();
+        st.u(0);
+        for s in &self.list {
+            text.extend_from_slice(s.as_bytes());
+            st.u(count(text.len(), "the string table")?);
+        }
+        st.bytes(&text);
+        Ok(st)
     }
 }
 
@@ -86,7 +100,61 @@ fn count(n: usize, what: &str) -> Result<u32, SnwError> {
 pub fn write_snw(model: &Model, clips: &[CompressedClip]) -> Result<Vec<u8>, SnwError> {
     let mut strings = Strings::default();
     let mut sections: Vec<(Kind, Words)> = Vec::new();
+    sections.push((Kind::Meta, meta_section(model)?));
+    sections.push((
+        Kind::Skeleton,
+        skeleton_section(&model.skeleton, &mut strings)?,
+    ));
+    sections.push((
+        Kind::Materials,
+        materials_section(&model.materials, &mut strings)?,
+    ));
+    for skin in &model.skins {
+        sections.push((Kind::Skin, skin_section(skin, &mut strings)?));
+    }
+    for mesh in &model.meshes {
+        sections.push((Kind::Mesh, mesh_section(mesh, &mut strings)?));
+    }
+    for (mi, mesh) in model.meshes.iter().enumerate() {
+        if mesh.morph_targets.is_empty() && mesh.morph_weights.is_empty() {
+            continue;
+        }
+        sections.push((Kind::Morph, morph_section(mi, mesh, &mut strings)?));
+    }
+    if model.asset != sinew::Asset::default() {
+        let mut w = Words::default();
+        for s in [&model.asset.copyright, &model.asset.extras] {
+            w.u(s.as_ref().map_or(NONE, |s| strings.add(s)));
+        }
+        sections.push((Kind::Asset, w));
+    }
+    for image in &model.images {
+        let mut w = Words::default();
+        w.u(strings.add(&image.name));
+        w.u(strings.add(&image.mime));
+        w.u(count(image.bytes.len(), "an image")?);
+        w.bytes(&image.bytes);
+        sections.push((Kind::Image, w));
+    }
+    for clip in clips {
+        let mut w = Words::default();
+        w.u(strings.add(&clip.name));
+        w.0.extend_from_slice(clip.block());
+        sections.push((Kind::Clip, w));
+    }
+    for (ci, clip) in clips.iter().enumerate() {
+        if clip.morph.is_empty() {
+            continue;
+        }
+        sections.push((Kind::ClipMorph, clip_morph_section(ci, clip)?));
+    }
+    // The string table goes first (readers resolve names as they go).
+    sections.insert(0, (Kind::Strings, strings.section()?));
+    file_bytes(&sections)
+}
 
+/// The `Meta` section: handedness and each bone's glTF node.
+fn meta_section(model: &Model) -> Result<Words, SnwError> {
     let mut meta = Words::default();
     meta.u(match model.handedness {
         Handedness::Left => 0,
@@ -96,9 +164,11 @@ pub fn write_snw(model: &Model, clips: &[CompressedClip]) -> Result<Vec<u8>, Snw
     for &n in &model.bone_nodes {
         meta.u(value(n, "a bone node")?);
     }
-    sections.push((Kind::Meta, meta));
+    Ok(meta)
+}
 
-    let sk = &model.skeleton;
+/// The `Skeleton` section: per bone its parent, name and rest transform.
+fn skeleton_section(sk: &Skeleton, strings: &mut Strings) -> Result<Words, SnwError> {
     let mut s = Words::default();
     s.u(count(sk.len(), "bones")?);
     for b in 0..sk.len() {
@@ -109,11 +179,14 @@ pub fn write_snw(model: &Model, clips: &[CompressedClip]) -> Result<Vec<u8>, Snw
         s.f(&r.rotation.to_array());
         s.f(&r.scale.to_array());
     }
-    sections.push((Kind::Skeleton, s));
+    Ok(s)
+}
 
+/// The `Materials` section: every material.
+fn materials_section(materials: &[Material], strings: &mut Strings) -> Result<Words, SnwError> {
     let mut m = Words::default();
-    m.u(count(model.materials.len(), "materials")?);
-    for mat in &model.materials {
+    m.u(count(materials.len(), "materials")?);
+    for mat in materials {
         m.u(strings.add(&mat.name));
         m.f(&mat.diffuse.to_array());
         m.f(&mat.fresnel_r0.to_array());
@@ -128,151 +201,116 @@ pub fn write_snw(model: &Model, clips: &[CompressedClip]) -> Result<Vec<u8>, Snw
         m.u(mat.alpha_blend as u32);
         m.u(mat.double_sided as u32);
     }
-    sections.push((Kind::Materials, m));
+    Ok(m)
+}
 
-    for skin in &model.skins {
-        let mut w = Words::default();
-        w.u(strings.add(&skin.name));
-        w.u(count(skin.joints.len(), "skin joints")?);
-        for &j in &skin.joints {
-            w.u(value(j, "a joint")?);
-        }
-        for ib in &skin.inverse_binds {
-            w.f(&ib.to_cols_array());
-        }
-        sections.push((Kind::Skin, w));
+/// A `Skin` section: name, joints and their inverse binds.
+fn skin_section(skin: &Skin, strings: &mut Strings) -> Result<Words, SnwError> {
+    let mut w = Words::default();
+    w.u(strings.add(&skin.name));
+    w.u(count(skin.joints.len(), "skin joints")?);
+    for &j in &skin.joints {
+        w.u(value(j, "a joint")?);
     }
-
-    for mesh in &model.meshes {
-        let mut w = Words::default();
-        w.u(strings.add(&mesh.name));
-        w.opt(mesh.skin);
-        w.opt(mesh.node);
-        match mesh.source {
-            Some(src) => {
-                w.u(1);
-                for s in src {
-                    w.u(value(s, "a source index")?);
-                }
-            }
-            None => w.0.extend([0, 0, 0, 0]),
-        }
-        for n in [
-            mesh.positions.len(),
-            mesh.normals.len(),
-            mesh.tangents.len(),
-            mesh.uvs.len(),
-            mesh.joints.len(),
-            mesh.weights.len(),
-            mesh.extra_joints.len(),
-            mesh.extra_weights.len(),
-            mesh.indices.len(),
-            mesh.subsets.len(),
-        ] {
-            w.u(count(n, "a mesh array")?);
-        }
-        w.bytes(bytemuck::cast_slice(&mesh.positions));
-        w.bytes(bytemuck::cast_slice(&mesh.normals));
-        w.bytes(bytemuck::cast_slice(&mesh.tangents));
-        w.bytes(bytemuck::cast_slice(&mesh.uvs));
-        w.bytes(bytemuck::cast_slice(&mesh.joints));
-        w.bytes(bytemuck::cast_slice(&mesh.weights));
-        w.bytes(bytemuck::cast_slice(&mesh.extra_joints));
-        w.bytes(bytemuck::cast_slice(&mesh.extra_weights));
-        w.bytes(bytemuck::cast_slice(&mesh.indices));
-        for s in &mesh.subsets {
-            w.0.extend([
-                s.id,
-                s.vertex_start,
-                s.vertex_count,
-                s.face_start,
-                s.face_count,
-            ]);
-            w.u(value(s.material, "a subset material")?);
-        }
-        sections.push((Kind::Mesh, w));
+    for ib in &skin.inverse_binds {
+        w.f(&ib.to_cols_array());
     }
+    Ok(w)
+}
 
-    for (mi, mesh) in model.meshes.iter().enumerate() {
-        if mesh.morph_targets.is_empty() && mesh.morph_weights.is_empty() {
-            continue;
-        }
-        let mut w = Words::default();
-        w.u(value(mi, "a mesh index")?);
-        w.u(count(mesh.morph_weights.len(), "morph weights")?);
-        w.f(&mesh.morph_weights);
-        w.u(count(mesh.morph_targets.len(), "morph targets")?);
-        for t in &mesh.morph_targets {
-            w.u(strings.add(&t.name));
-            for a in [&t.positions, &t.normals, &t.tangents] {
-                w.u(count(a.len(), "morph offsets")?);
-            }
-            for a in [&t.positions, &t.normals, &t.tangents] {
-                w.bytes(bytemuck::cast_slice(a));
+/// A `Mesh` section: name, skin, node, source, the array counts, then the arrays.
+fn mesh_section(mesh: &Mesh, strings: &mut Strings) -> Result<Words, SnwError> {
+    let mut w = Words::default();
+    w.u(strings.add(&mesh.name));
+    w.opt(mesh.skin);
+    w.opt(mesh.node);
+    match mesh.source {
+        Some(src) => {
+            w.u(1);
+            for s in src {
+                w.u(value(s, "a source index")?);
             }
         }
-        sections.push((Kind::Morph, w));
+        None => w.0.extend([0, 0, 0, 0]),
     }
+    for n in [
+        mesh.positions.len(),
+        mesh.normals.len(),
+        mesh.tangents.len(),
+        mesh.uvs.len(),
+        mesh.joints.len(),
+        mesh.weights.len(),
+        mesh.extra_joints.len(),
+        mesh.extra_weights.len(),
+        mesh.indices.len(),
+        mesh.subsets.len(),
+    ] {
+        w.u(count(n, "a mesh array")?);
+    }
+    w.bytes(bytemuck::cast_slice(&mesh.positions));
+    w.bytes(bytemuck::cast_slice(&mesh.normals));
+    w.bytes(bytemuck::cast_slice(&mesh.tangents));
+    w.bytes(bytemuck::cast_slice(&mesh.uvs));
+    w.bytes(bytemuck::cast_slice(&mesh.joints));
+    w.bytes(bytemuck::cast_slice(&mesh.weights));
+    w.bytes(bytemuck::cast_slice(&mesh.extra_joints));
+    w.bytes(bytemuck::cast_slice(&mesh.extra_weights));
+    w.bytes(bytemuck::cast_slice(&mesh.indices));
+    for s in &mesh.subsets {
+        w.0.extend([
+            s.id,
+            s.vertex_start,
+            s.vertex_count,
+            s.face_start,
+            s.face_count,
+        ]);
+        w.u(value(s.material, "a subset material")?);
+    }
+    Ok(w)
+}
 
-    if model.asset != sinew::Asset::default() {
-        let mut w = Words::default();
-        for s in [&model.asset.copyright, &model.asset.extras] {
-            w.u(s.as_ref().map_or(NONE, |s| strings.add(s)));
+/// The `Morph` section of mesh `mi`: its default weights and morph targets.
+fn morph_section(mi: usize, mesh: &Mesh, strings: &mut Strings) -> Result<Words, SnwError> {
+    let mut w = Words::default();
+    w.u(value(mi, "a mesh index")?);
+    w.u(count(mesh.morph_weights.len(), "morph weights")?);
+    w.f(&mesh.morph_weights);
+    w.u(count(mesh.morph_targets.len(), "morph targets")?);
+    for t in &mesh.morph_targets {
+        w.u(strings.add(&t.name));
+        for a in [&t.positions, &t.normals, &t.tangents] {
+            w.u(count(a.len(), "morph offsets")?);
         }
-        sections.push((Kind::Asset, w));
-    }
-
-    for image in &model.images {
-        let mut w = Words::default();
-        w.u(strings.add(&image.name));
-        w.u(strings.add(&image.mime));
-        w.u(count(image.bytes.len(), "an image")?);
-        w.bytes(&image.bytes);
-        sections.push((Kind::Image, w));
-    }
-
-    for clip in clips {
-        let mut w = Words::default();
-        w.u(strings.add(&clip.name));
-        w.0.extend_from_slice(clip.block());
-        sections.push((Kind::Clip, w));
-    }
-
-    for (ci, clip) in clips.iter().enumerate() {
-        if clip.morph.is_empty() {
-            continue;
+        for a in [&t.positions, &t.normals, &t.tangents] {
+            w.bytes(bytemuck::cast_slice(a));
         }
-        let mut w = Words::default();
-        w.u(value(ci, "a clip index")?);
-        w.u(count(clip.morph.len(), "morph channels")?);
-        for c in &clip.morph {
-            w.u(value(c.node, "a morph node")?);
-            w.u(count(c.targets, "morph targets")?);
-            w.u(match c.interpolation {
-                Interpolation::Linear => 0,
-                Interpolation::Step => 1,
-                Interpolation::CubicSpline => 2,
-            });
-            w.u(count(c.times.len(), "morph keys")?);
-            w.u(count(c.values.len(), "morph values")?);
-            w.f(&c.times);
-            w.f(&c.values);
-        }
-        sections.push((Kind::ClipMorph, w));
     }
+    Ok(w)
+}
 
-    // The string table goes first (readers resolve names as they go).
-    let mut st = Words::default();
-    st.u(count(strings.list.len(), "strings")?);
-    let mut text: Vec<u8> = Vec::new();
-    st.u(0);
-    for s in &strings.list {
-        text.extend_from_slice(s.as_bytes());
-        st.u(count(text.len(), "the string table")?);
+/// The `ClipMorph` section of clip `ci`: its morph-weight channels.
+fn clip_morph_section(ci: usize, clip: &CompressedClip) -> Result<Words, SnwError> {
+    let mut w = Words::default();
+    w.u(value(ci, "a clip index")?);
+    w.u(count(clip.morph.len(), "morph channels")?);
+    for c in &clip.morph {
+        w.u(value(c.node, "a morph node")?);
+        w.u(count(c.targets, "morph targets")?);
+        w.u(match c.interpolation {
+            Interpolation::Linear => 0,
+            Interpolation::Step => 1,
+            Interpolation::CubicSpline => 2,
+        });
+        w.u(count(c.times.len(), "morph keys")?);
+        w.u(count(c.values.len(), "morph values")?);
+        w.f(&c.times);
+        w.f(&c.values);
     }
-    st.bytes(&text);
-    sections.insert(0, (Kind::Strings, st));
+    Ok(w)
+}
 
+/// The file: header, section table, then each section on a 16-byte boundary.
+fn file_bytes(sections: &[(Kind, Words)]) -> Result<Vec<u8>, SnwError> {
     let table = 16 + 16 * sections.len();
     let mut out: Vec<u8> = Vec::with_capacity(table);
     out.extend_from_slice(&MAGIC);

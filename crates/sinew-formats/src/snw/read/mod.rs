@@ -8,11 +8,13 @@ use glam::{Mat4, Quat, Vec2, Vec3, Vec4};
 use sinew::compressed::CompressedClip;
 use sinew::{Handedness, Image, Material, Mesh, Model, Skeleton, Skin, Subset, Transform};
 
-use super::{Kind, MAGIC, MAX_SECTIONS, NONE, SnwError, SnwErrorKind, VERSION};
+use super::{Kind, NONE, SnwError, SnwErrorKind};
 use crate::file::MAX_MODEL_BYTES;
 
 mod morph;
+mod table;
 use morph::{read_clip_morph, read_morph_targets};
+use table::{Entry, read_header, read_table};
 
 /// What a `.snw` file holds: the model (its `clips` empty: the clips are compressed) and
 /// the compressed clips, which sample the file's buffer in place.
@@ -160,111 +162,92 @@ impl<'a> Section<'a> {
     }
 }
 
-fn read_words(words: Arc<Vec<u32>>, len: usize, file: &str) -> Result<Snw, SnwError> {
-    let at = |offset: usize, kind: SnwErrorKind| SnwError {
+/// An error at byte `offset` of `file`.
+fn at(file: &str, offset: usize, kind: SnwErrorKind) -> SnwError {
+    SnwError {
         file: file.to_string(),
         offset,
         kind,
-    };
-    if cfg!(target_endian = "big") {
-        return Err(at(
-            0,
-            SnwErrorKind::Invalid("this build reads .snw on little-endian machines only".into()),
-        ));
     }
-    let bytes: &[u8] = &bytemuck::cast_slice::<u32, u8>(&words)[..len];
-    if len < 16 || bytes[..4] != MAGIC {
-        return Err(at(0, SnwErrorKind::Magic));
-    }
-    if !(1..=VERSION).contains(&words[1]) {
-        return Err(at(4, SnwErrorKind::Version(words[1])));
-    }
-    let count = words[2] as usize;
-    if count > MAX_SECTIONS {
-        return Err(at(
-            8,
-            SnwErrorKind::Invalid(format!("{count} sections (at most {MAX_SECTIONS})")),
-        ));
-    }
-    if words[3] != 0 {
-        return Err(at(12, SnwErrorKind::Invalid("flags: 0".into())));
-    }
-    let table_end = 16 + 16 * count;
-    if table_end > len {
-        return Err(at(
-            16,
-            SnwErrorKind::Truncated(format!(
-                "a table of {count} sections needs {table_end} bytes, the file has {len}"
-            )),
-        ));
-    }
-    let mut sections: Vec<(Kind, usize, usize)> = Vec::with_capacity(count);
-    for i in 0..count {
-        let row = &words[4 + 4 * i..8 + 4 * i];
-        let (kind, offset, size, crc) = (row[0], row[1] as usize, row[2] as usize, row[3]);
-        let here = 16 + 16 * i;
-        let kind = Kind::from_u32(kind).ok_or_else(|| {
-            at(
-                here,
-                SnwErrorKind::Invalid(format!("section {i}: unknown kind {kind}")),
-            )
-        })?;
-        if offset % 16 != 0 || size % 4 != 0 || offset < table_end {
-            return Err(at(
-                here + 4,
-                SnwErrorKind::Invalid(format!(
-                    "section {i}: offset {offset} and length {size} (16-aligned, after the table, whole words)"
-                )),
-            ));
-        }
-        if offset.checked_add(size).is_none_or(|end| end > len) {
-            return Err(at(
-                here + 4,
-                SnwErrorKind::Truncated(format!(
-                    "section {i} ({kind:?}) at byte {offset}, {size} bytes, past the end ({len} bytes)"
-                )),
-            ));
-        }
-        let found = crc32fast::hash(&bytes[offset..offset + size]);
-        if found != crc {
-            return Err(at(
-                offset,
-                SnwErrorKind::Checksum {
-                    section: i,
-                    kind: format!("{kind:?}"),
-                    found,
-                    expected: crc,
-                },
-            ));
-        }
-        sections.push((kind, offset, size));
-    }
-    let expect_first = [Kind::Strings, Kind::Meta, Kind::Skeleton, Kind::Materials];
-    for (i, k) in expect_first.iter().enumerate() {
-        if sections.get(i).map(|s| s.0) != Some(*k) {
-            return Err(at(
-                16 + 16 * i,
-                SnwErrorKind::Invalid(format!(
-                    "section {i}: a {k:?} section (the first four are strings, meta, skeleton, materials)"
-                )),
-            ));
-        }
-    }
-    let view = |(_, offset, size): (Kind, usize, usize)| &words[offset / 4..(offset + size) / 4];
+}
 
-    // Strings.
-    let (_, s_off, _) = sections[0];
-    let sw = view(sections[0]);
-    let mut s = Section {
-        w: sw,
+fn read_words(words: Arc<Vec<u32>>, len: usize, file: &str) -> Result<Snw, SnwError> {
+    let count = read_header(&words, len, file)?;
+    let sections = read_table(&words, len, count, file)?;
+    let view = |(_, offset, size): Entry| &words[offset / 4..(offset + size) / 4];
+    let strings = read_strings(&mut Section {
+        w: view(sections[0]),
         pos: 0,
-        byte: s_off,
+        byte: sections[0].1,
         file,
         strings: &[],
+    })?;
+    let open = |i: usize| Section {
+        w: view(sections[i]),
+        pos: 0,
+        byte: sections[i].1,
+        file,
+        strings: &strings,
     };
+    let (handedness, bone_nodes) = read_meta(&mut open(1))?;
+    let skeleton = read_skeleton(&mut open(2))?;
+    let materials = read_materials(&mut open(3))?;
+    let mut model = Model {
+        handedness,
+        skeleton,
+        materials,
+        bone_nodes,
+        ..Default::default()
+    };
+    let mut clips = Vec::new();
+    #[allow(clippy::needless_range_loop)] // `open(i)` needs the index too
+    for i in 4..sections.len() {
+        let mut w = open(i);
+        match sections[i].0 {
+            Kind::Skin => model.skins.push(read_skin(&mut w)?),
+            Kind::Mesh => model.meshes.push(read_mesh(&mut w)?),
+            Kind::Morph => read_morph_targets(&mut w, &mut model.meshes)?,
+            Kind::ClipMorph => read_clip_morph(&mut w, &mut clips)?,
+            Kind::Asset => {
+                model.asset.copyright = w.opt_string("copyright")?;
+                model.asset.extras = w.opt_string("extras")?;
+            }
+            Kind::Image => model.images.push(read_image(&mut w)?),
+            Kind::Clip => {
+                let bones = model.skeleton.len();
+                clips.push(read_clip(&mut w, &words, sections[i], bones)?);
+            }
+            k => return Err(w.err(format!("section {i}: a second {k:?} section"))),
+        }
+        if !matches!(sections[i].0, Kind::Clip) && w.pos != w.w.len() {
+            return Err(w.err(format!(
+                "section {i}: {} words left over",
+                w.w.len() - w.pos
+            )));
+        }
+    }
+    model
+        .validate()
+        .map_err(|e| at(file, 0, SnwErrorKind::Model(Box::new(e))))?;
+    for (ci, clip) in clips.iter().enumerate() {
+        for (k, c) in clip.morph.iter().enumerate() {
+            c.validate(model.skeleton.len()).map_err(|e| {
+                at(
+                    file,
+                    0,
+                    SnwErrorKind::Invalid(format!("clip {ci}, morph channel {k}: {e}")),
+                )
+            })?;
+        }
+    }
+    Ok(Snw { model, clips })
+}
+
+/// The `Strings` section: the string table the other sections index.
+fn read_strings(s: &mut Section) -> Result<Vec<String>, SnwError> {
     let n = s.count("string count", 1)?;
     let offsets = s.take(n + 1, "string offsets")?;
-    let text: &[u8] = bytemuck::cast_slice(&sw[s.pos..]);
+    let text: &[u8] = bytemuck::cast_slice(&s.w[s.pos..]);
     let mut strings = Vec::with_capacity(n);
     for i in 0..n {
         let (a, b) = (offsets[i] as usize, offsets[i + 1] as usize);
@@ -275,17 +258,11 @@ fn read_words(words: Arc<Vec<u32>>, len: usize, file: &str) -> Result<Snw, SnwEr
             std::str::from_utf8(&text[a..b]).map_err(|_| s.err(format!("string {i}: UTF-8")))?;
         strings.push(st.to_string());
     }
-    let strings = strings;
-    let open = |i: usize| Section {
-        w: view(sections[i]),
-        pos: 0,
-        byte: sections[i].1,
-        file,
-        strings: &strings,
-    };
+    Ok(strings)
+}
 
-    // Meta.
-    let mut m = open(1);
+/// The `Meta` section: handedness and each bone's glTF node.
+fn read_meta(m: &mut Section) -> Result<(Handedness, Vec<usize>), SnwError> {
     let handedness = match m.u("handedness")? {
         0 => Handedness::Left,
         1 => Handedness::Right,
@@ -297,9 +274,11 @@ fn read_words(words: Arc<Vec<u32>>, len: usize, file: &str) -> Result<Snw, SnwEr
         .iter()
         .map(|&x| x as usize)
         .collect();
+    Ok((handedness, bone_nodes))
+}
 
-    // Skeleton.
-    let mut k = open(2);
+/// The `Skeleton` section: per bone its parent (an earlier bone), name and rest transform.
+fn read_skeleton(k: &mut Section) -> Result<Skeleton, SnwError> {
     let bones = k.count("bones", 12)?;
     let (mut names, mut parents, mut rest) = (
         Vec::with_capacity(bones),
@@ -323,14 +302,15 @@ fn read_words(words: Arc<Vec<u32>>, len: usize, file: &str) -> Result<Snw, SnwEr
             scale: Vec3::new(v[7], v[8], v[9]),
         });
     }
-    let skeleton = Skeleton {
+    Ok(Skeleton {
         names,
         parents,
         rest,
-    };
+    })
+}
 
-    // Materials.
-    let mut mt = open(3);
+/// The `Materials` section: every material.
+fn read_materials(mt: &mut Section) -> Result<Vec<Material>, SnwError> {
     let n = mt.count("materials", 18)?;
     let mut materials = Vec::with_capacity(n);
     for _ in 0..n {
@@ -363,89 +343,61 @@ fn read_words(words: Arc<Vec<u32>>, len: usize, file: &str) -> Result<Snw, SnwEr
             double_sided,
         });
     }
+    Ok(materials)
+}
 
-    let mut model = Model {
-        handedness,
-        skeleton,
-        materials,
-        bone_nodes,
-        ..Default::default()
-    };
-    let mut clips = Vec::new();
-    #[allow(clippy::needless_range_loop)] // `open(i)` needs the index too
-    for i in 4..sections.len() {
-        let mut w = open(i);
-        match sections[i].0 {
-            Kind::Skin => {
-                let name = w.string("skin name")?;
-                let n = w.count("joints", 17)?;
-                let joints = w.take(n, "joints")?.iter().map(|&j| j as usize).collect();
-                let inverse_binds: Vec<Mat4> = w
-                    .pod(16 * n, 4, "inverse binds")?
-                    .chunks_exact(16)
-                    .map(Mat4::from_cols_slice)
-                    .collect();
-                model.skins.push(Skin {
-                    name,
-                    joints,
-                    inverse_binds,
-                });
-            }
-            Kind::Mesh => model.meshes.push(read_mesh(&mut w)?),
-            Kind::Morph => read_morph_targets(&mut w, &mut model.meshes)?,
-            Kind::ClipMorph => read_clip_morph(&mut w, &mut clips)?,
-            Kind::Asset => {
-                model.asset.copyright = w.opt_string("copyright")?;
-                model.asset.extras = w.opt_string("extras")?;
-            }
-            Kind::Image => {
-                let name = w.string("image name")?;
-                let mime = w.string("image type")?;
-                let n = w.u("image bytes")? as usize;
-                let bytes = w.pod::<u8>(n, 1, "image bytes")?;
-                model.images.push(Image { name, mime, bytes });
-            }
-            Kind::Clip => {
-                let name = w.string("clip name")?;
-                let (first, size) = (sections[i].1 / 4 + 1, sections[i].2 / 4 - 1);
-                let clip = CompressedClip::from_block(name, words.clone(), first, size)
-                    .map_err(|e| at(sections[i].1 + 4, SnwErrorKind::Block(e)))?;
-                if clip.bone_count() != model.skeleton.len() {
-                    return Err(at(
-                        sections[i].1 + 4,
-                        SnwErrorKind::Invalid(format!(
-                            "clip '{}' has {} bones, the skeleton {}",
-                            clip.name,
-                            clip.bone_count(),
-                            model.skeleton.len()
-                        )),
-                    ));
-                }
-                clips.push(clip);
-            }
-            k => return Err(w.err(format!("section {i}: a second {k:?} section"))),
-        }
-        if !matches!(sections[i].0, Kind::Clip) && w.pos != w.w.len() {
-            return Err(w.err(format!(
-                "section {i}: {} words left over",
-                w.w.len() - w.pos
-            )));
-        }
+/// A `Skin` section: name, joints and their inverse binds.
+fn read_skin(w: &mut Section) -> Result<Skin, SnwError> {
+    let name = w.string("skin name")?;
+    let n = w.count("joints", 17)?;
+    let joints = w.take(n, "joints")?.iter().map(|&j| j as usize).collect();
+    let inverse_binds: Vec<Mat4> = w
+        .pod(16 * n, 4, "inverse binds")?
+        .chunks_exact(16)
+        .map(Mat4::from_cols_slice)
+        .collect();
+    Ok(Skin {
+        name,
+        joints,
+        inverse_binds,
+    })
+}
+
+/// An `Image` section: name, MIME type and bytes.
+fn read_image(w: &mut Section) -> Result<Image, SnwError> {
+    let name = w.string("image name")?;
+    let mime = w.string("image type")?;
+    let n = w.u("image bytes")? as usize;
+    let bytes = w.pod::<u8>(n, 1, "image bytes")?;
+    Ok(Image { name, mime, bytes })
+}
+
+/// A `Clip` section (`entry` in the table): its name, then the compressed block, sampled in
+/// place from `words`; its bones must be the skeleton's `bones`.
+fn read_clip(
+    w: &mut Section,
+    words: &Arc<Vec<u32>>,
+    entry: Entry,
+    bones: usize,
+) -> Result<CompressedClip, SnwError> {
+    let (_, offset, size) = entry;
+    let name = w.string("clip name")?;
+    let (first, size) = (offset / 4 + 1, size / 4 - 1);
+    let clip = CompressedClip::from_block(name, words.clone(), first, size)
+        .map_err(|e| at(w.file, offset + 4, SnwErrorKind::Block(e)))?;
+    if clip.bone_count() != bones {
+        return Err(at(
+            w.file,
+            offset + 4,
+            SnwErrorKind::Invalid(format!(
+                "clip '{}' has {} bones, the skeleton {}",
+                clip.name,
+                clip.bone_count(),
+                bones
+            )),
+        ));
     }
-    model
-        .validate()
-        .map_err(|e| at(0, SnwErrorKind::Model(Box::new(e))))?;
-    for (ci, clip) in clips.iter().enumerate() {
-        for (k, c) in clip.morph.iter().enumerate() {
-            c.validate(model.skeleton.len()).map_err(|e| {
-                at(
-                    0,
-                    SnwErrorKind::Invalid(format!("clip {ci}, morph channel {k}: {e}")),
-                )
-            })?;
-        }
-    }
-    Ok(Snw { model, clips })
+    Ok(clip)
 }
 
 fn read_mesh(w: &mut Section) -> Result<Mesh, SnwError> {
