@@ -6,14 +6,10 @@ use std::path::PathBuf;
 
 use sinew_formats::read_m3d;
 
-#[path = "support/largest_alloc.rs"]
-mod largest_alloc;
+use crate::largest_alloc;
 
-#[path = "support/corpus.rs"]
-mod corpus;
+use crate::corpus;
 
-#[global_allocator]
-static GLOBAL: largest_alloc::Largest = largest_alloc::Largest;
 
 fn dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/malformed")

@@ -4,15 +4,14 @@
 
 use sinew_reference::harness;
 
-#[path = "support/run.rs"]
-mod run;
+use crate::run;
 use run::sinew;
 
 use harness::{Outcome, Skip};
 use serde_json::Value;
 
-fn main() {
-    harness::run(&[
+/// The tests of this module, by name.
+pub const TESTS: &[harness::Test] = &[
         (
             "sample_takes_the_skinning_method",
             sample_takes_the_skinning_method,
@@ -26,8 +25,7 @@ fn main() {
             "bench_gpu_reports_its_figures",
             bench_gpu_reports_its_figures,
         ),
-    ])
-}
+    ];
 
 fn positions(v: &Value) -> Vec<[f32; 3]> {
     v["frames"][0]["meshes"][0]["positions"]

@@ -13,8 +13,8 @@ use std::process::Command;
 use harness::{Outcome, Skip};
 use serde_json::Value;
 
-fn main() {
-    harness::run(&[
+/// The tests of this module, by name.
+pub const TESTS: &[harness::Test] = &[
         (
             "a_transparent_background_leaves_only_the_figure",
             a_transparent_background_leaves_only_the_figure,
@@ -35,8 +35,7 @@ fn main() {
             "wrong_combinations_are_refused_before_drawing",
             wrong_combinations_are_refused_before_drawing,
         ),
-    ])
-}
+    ];
 
 fn sinew(args: &[&str]) -> (bool, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_sinew"))

@@ -2,8 +2,7 @@
 //! JSON, the text table lists the chosen bones, `--bone` narrows both, and a time past the
 //! clip's end says it was clamped; `info` shows the copyright a conversion kept.
 
-#[path = "support/run.rs"]
-mod run;
+use crate::run;
 use run::sinew;
 
 use serde_json::Value;

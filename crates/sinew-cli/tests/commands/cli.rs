@@ -1,7 +1,6 @@
 //! The `sinew` binary end to end: info, sample's JSON contract, convert.
 
-#[path = "support/run.rs"]
-mod run;
+use crate::run;
 use run::sinew;
 use std::path::PathBuf;
 
@@ -11,8 +10,8 @@ use sinew_reference::harness;
 
 use harness::Outcome;
 
-fn main() {
-    harness::run(&[
+/// The tests of this module, by name.
+pub const TESTS: &[harness::Test] = &[
         ("info_lists_the_demo", info_lists_the_demo),
         (
             "sample_json_follows_the_contract",
@@ -39,8 +38,7 @@ fn main() {
             gltf_sample_carries_nodes_and_primitives,
         ),
         ("convert_between_m3d_and_glb", convert_between_m3d_and_glb),
-    ])
-}
+    ];
 
 fn floats(v: &Value) -> Vec<f32> {
     v.as_array()

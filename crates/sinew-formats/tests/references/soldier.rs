@@ -3,15 +3,15 @@
 
 use sinew_reference::harness;
 
-#[path = "../../sinew-cli/src/book.rs"]
+#[path = "../../../sinew-cli/src/book.rs"]
 #[allow(dead_code)]
 mod book;
 use sinew_reference::chain as reference;
 
 use harness::Outcome;
 
-fn main() {
-    harness::run(&[
+/// The tests of this module, by name.
+pub const TESTS: &[harness::Test] = &[
         (
             "soldier_counts_match_the_format_notes",
             soldier_counts_match_the_format_notes,
@@ -40,8 +40,7 @@ fn main() {
             "book_port_and_runtime_paths_agree_with_the_reference_on_soldier",
             book_port_and_runtime_paths_agree_with_the_reference_on_soldier,
         ),
-    ])
-}
+    ];
 
 use glam::{DMat4, DQuat, DVec3, Mat4, Vec3};
 use sinew::Character;

@@ -6,8 +6,8 @@ use sinew_reference::harness;
 
 use harness::Outcome;
 
-fn main() {
-    harness::run(&[
+/// The tests of this module, by name.
+pub const TESTS: &[harness::Test] = &[
         ("cesium_man_matches_three_js", cesium_man_matches_three_js),
         (
             "every_skinned_asset_matches_an_independent_f64_implementation",
@@ -17,8 +17,7 @@ fn main() {
             "joint_and_weight_component_types_skin_identically",
             joint_and_weight_component_types_skin_identically,
         ),
-    ])
-}
+    ];
 
 use std::path::Path;
 

@@ -4,19 +4,17 @@
 
 use sinew_reference::harness;
 
-#[path = "support/run.rs"]
-mod run;
+use crate::run;
 use run::sinew;
 
 use harness::Outcome;
 use serde_json::Value;
 
-fn main() {
-    harness::run(&[(
+/// The tests of this module, by name.
+pub const TESTS: &[harness::Test] = &[(
         "bench_counts_every_mesh_and_prints_no_nan",
         bench_counts_every_mesh_and_prints_no_nan,
-    )])
-}
+    )];
 
 fn bench_counts_every_mesh_and_prints_no_nan() -> Outcome {
     // The demo: one mesh, M3D-shaped, so the book's port is measured.

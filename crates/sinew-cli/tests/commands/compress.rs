@@ -8,8 +8,7 @@
 use sinew_reference::harness;
 use sinew_reference::virtual_error;
 
-#[path = "support/run.rs"]
-mod run;
+use crate::run;
 use run::sinew;
 use std::path::{Path, PathBuf};
 
@@ -17,8 +16,8 @@ use harness::Outcome;
 use serde_json::Value;
 use sinew::Model;
 
-fn main() {
-    harness::run(&[
+/// The tests of this module, by name.
+pub const TESTS: &[harness::Test] = &[
         ("demo_round_trip_within_tolerance", demo),
         ("snw_write_read_write_is_byte_identical", identical),
         ("snw_errors_are_located", errors),
@@ -38,8 +37,7 @@ fn main() {
         ("robot_expressive_within_tolerance", || {
             shared("gltf/RobotExpressive/RobotExpressive.glb")
         }),
-    ]);
-}
+    ];
 
 fn dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("sinew-compress-{}-{name}", std::process::id()));

@@ -13,8 +13,8 @@ use serde_json::Value;
 use sinew::{Character, Model, Rig};
 use sinew_formats::{read_gltf_file, write_glb};
 
-fn main() {
-    harness::run(&[
+/// The tests of this module, by name.
+pub const TESTS: &[harness::Test] = &[
         (
             "animated_morph_cube_matches_three_js",
             animated_morph_cube_matches_three_js,
@@ -35,8 +35,7 @@ fn main() {
             "morphs_survive_a_snw_round_trip",
             morphs_survive_a_snw_round_trip,
         ),
-    ])
-}
+    ];
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")

@@ -10,15 +10,14 @@ use std::process::Command;
 
 use harness::{Outcome, Skip};
 
-fn main() {
-    harness::run(&[
+/// The tests of this module, by name.
+pub const TESTS: &[harness::Test] = &[
         ("demo_glb_validates", demo_glb_validates),
         (
             "soldier_and_every_gltf_asset_re_exported_validate",
             soldier_and_every_gltf_asset_re_exported_validate,
         ),
-    ])
-}
+    ];
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")

@@ -30,12 +30,11 @@ use std::process::Command;
 
 use harness::{Outcome, Skip};
 
-fn main() {
-    harness::run(&[(
+/// The tests of this module, by name.
+pub const TESTS: &[harness::Test] = &[(
         "every_conversion_path_draws_the_same_picture",
         every_conversion_path_draws_the_same_picture,
-    )])
-}
+    )];
 
 fn sinew(dir: &Path, args: &[&str]) -> (bool, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_sinew"))

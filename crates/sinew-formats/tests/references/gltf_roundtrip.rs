@@ -4,8 +4,8 @@ use sinew_reference::harness;
 
 use harness::Outcome;
 
-fn main() {
-    harness::run(&[
+/// The tests of this module, by name.
+pub const TESTS: &[harness::Test] = &[
         (
             "gltf_through_glb_gives_the_same_results",
             gltf_through_glb_gives_the_same_results,
@@ -20,8 +20,7 @@ fn main() {
             "a_node_with_skinned_and_rigid_primitives_exports",
             a_node_with_skinned_and_rigid_primitives_exports,
         ),
-    ])
-}
+    ];
 
 use glam::{Mat4, Vec3};
 use sinew::{Character, Model};

@@ -9,8 +9,8 @@ use std::process::Command;
 
 use harness::Outcome;
 
-fn main() {
-    harness::run(&[
+/// The tests of this module, by name.
+pub const TESTS: &[harness::Test] = &[
         (
             "the_demo_onto_itself_is_its_own_motion",
             the_demo_onto_itself_is_its_own_motion,
@@ -20,8 +20,7 @@ fn main() {
             "robot_walking_on_the_soldier_faces_and_points_as_the_robot",
             robot_walking_on_the_soldier_faces_and_points_as_the_robot,
         ),
-    ])
-}
+    ];
 
 fn sinew(dir: &Path, args: &[&str]) -> (bool, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_sinew"))

@@ -7,12 +7,11 @@ use sinew_reference::harness;
 
 use harness::Outcome;
 
-fn main() {
-    harness::run(&[(
+/// The tests of this module, by name.
+pub const TESTS: &[harness::Test] = &[(
         "step_linear_and_cubic_spline_follow_their_keys",
         step_linear_and_cubic_spline_follow_their_keys,
-    )])
-}
+    )];
 
 use gltf::animation::util::ReadOutputs;
 use sinew::Character;
