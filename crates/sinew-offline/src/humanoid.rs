@@ -7,30 +7,109 @@
 /// The canonical humanoid name of `name` (`"hips"`, `"upper_leg_l"`, …), or `None`.
 pub fn canonical(name: &str) -> Option<&'static str> {
     let words = words(name);
-    let side = if words.iter().any(|w| w == "l" || w == "left") {
+    let side = side_of(&words);
+    let (numbered, joined) = core_name(&words);
+    if let Some(found) = cesium_man(&numbered, side) {
+        return found;
+    }
+    if let Some((_, l, r)) = PAIRED
+        .iter()
+        .find(|(names, ..)| names.contains(&joined.as_str()))
+    {
+        return pick(side, l, r);
+    }
+    if side.is_some() {
+        return None;
+    }
+    SINGLE
+        .iter()
+        .find(|(names, _)| names.contains(&joined.as_str()))
+        .map(|(_, c)| *c)
+}
+
+/// Words that name no joint: sides and the schemes' prefixes.
+const SKIP: [&str; 11] = [
+    "l",
+    "r",
+    "left",
+    "right",
+    "mixamorig",
+    "b",
+    "def",
+    "bip01",
+    "bip001",
+    "skeleton",
+    "org",
+];
+
+/// Names of the joints that come in pairs, with their left and right canonical names.
+const PAIRED: &[(&[&str], &str, &str)] = &[
+    (
+        &["upleg", "upperleg", "thigh", "leg01", "upperleg01"],
+        "upper_leg_l",
+        "upper_leg_r",
+    ),
+    (
+        &["leg", "lowerleg", "shin", "calf", "leg02", "knee"],
+        "lower_leg_l",
+        "lower_leg_r",
+    ),
+    (&["foot", "foot01", "ankle"], "foot_l", "foot_r"),
+    (
+        &["toebase", "toe", "toes", "foot02", "ball"],
+        "toe_l",
+        "toe_r",
+    ),
+    (
+        &["shoulder", "clavicle", "collar"],
+        "shoulder_l",
+        "shoulder_r",
+    ),
+    (&["arm", "upperarm", "uparm"], "upper_arm_l", "upper_arm_r"),
+    (
+        &["forearm", "lowerarm", "elbow"],
+        "lower_arm_l",
+        "lower_arm_r",
+    ),
+    (&["hand", "wrist"], "hand_l", "hand_r"),
+];
+
+/// Names of the joints on the middle line, with their canonical names.
+const SINGLE: &[(&[&str], &str)] = &[
+    (&["hips", "hip", "pelvis"], "hips"),
+    (&["spine", "spine01", "abdomen", "spine0"], "spine"),
+    (
+        &[
+            "chest",
+            "spine1",
+            "spine02",
+            "spine2",
+            "upperchest",
+            "torso",
+        ],
+        "chest",
+    ),
+    (&["neck", "neck01", "neck1"], "neck"),
+    (&["head"], "head"),
+];
+
+/// The side a name's words give: `'l'`, `'r'` or none.
+fn side_of(words: &[String]) -> Option<char> {
+    if words.iter().any(|w| w == "l" || w == "left") {
         Some('l')
     } else if words.iter().any(|w| w == "r" || w == "right") {
         Some('r')
     } else {
         None
-    };
-    let skip = [
-        "l",
-        "r",
-        "left",
-        "right",
-        "mixamorig",
-        "b",
-        "def",
-        "bip01",
-        "bip001",
-        "skeleton",
-        "org",
-    ];
+    }
+}
+
+/// The words that name the joint, joined: with every number, and without a trailing one.
+fn core_name(words: &[String]) -> (String, String) {
     let core: Vec<&str> = words
         .iter()
         .map(String::as_str)
-        .filter(|w| !skip.contains(w))
+        .filter(|w| !SKIP.contains(w))
         .collect();
     // Trailing node numbers (`_015`) are not part of the name; numbers inside are.
     let numbered = core.join("");
@@ -43,94 +122,45 @@ pub fn canonical(name: &str) -> Option<&'static str> {
     } else {
         numbered.clone()
     };
-    let pick = |l: &'static str, r: &'static str| match side {
+    (numbered, joined)
+}
+
+/// The name for `side`: `l` or `r` (none without a side).
+fn pick(side: Option<char>, l: &'static str, r: &'static str) -> Option<&'static str> {
+    match side {
         Some('l') => Some(l),
         Some('r') => Some(r),
         _ => None,
-    };
+    }
+}
+
+/// CesiumMan's numbered joints: `Some` of the answer when `numbered` is one.
+fn cesium_man(numbered: &str, side: Option<char>) -> Option<Option<&'static str>> {
     // CesiumMan: leg_joint_L_1..5, torso_joint_1..3, neck_joint_1..2, and arms numbered
     // from the shoulder on the right (arm_joint_R, _R__2_, _R__3_) but from the hand on the
     // left (arm_joint_L__4_ is the upper arm, _L__3_ the forearm, _L__2_ the hand).
-    match (numbered.as_str(), side) {
-        ("armjoint4", Some('l')) => return Some("upper_arm_l"),
-        ("armjoint3", Some('l')) => return Some("lower_arm_l"),
-        ("armjoint2", Some('l')) => return Some("hand_l"),
+    match (numbered, side) {
+        ("armjoint4", Some('l')) => return Some(Some("upper_arm_l")),
+        ("armjoint3", Some('l')) => return Some(Some("lower_arm_l")),
+        ("armjoint2", Some('l')) => return Some(Some("hand_l")),
         _ => {}
     }
-    match numbered.as_str() {
-        "legjoint1" => return pick("upper_leg_l", "upper_leg_r"),
-        "legjoint2" => return pick("lower_leg_l", "lower_leg_r"),
-        "legjoint3" => return pick("foot_l", "foot_r"),
-        "legjoint5" => return pick("toe_l", "toe_r"),
-        "armjoint" => return pick("upper_arm_l", "upper_arm_r"),
-        "armjoint2" => return pick("lower_arm_l", "lower_arm_r"),
-        "armjoint3" | "armjoint4" => return pick("hand_l", "hand_r"),
-        "torsojoint1" => return Some("hips"),
-        "torsojoint2" => return Some("spine"),
-        "torsojoint3" => return Some("chest"),
-        "neckjoint1" => return Some("neck"),
-        "neckjoint2" => return Some("head"),
-        _ => {}
-    }
-    let paired: &[(&[&str], &'static str, &'static str)] = &[
-        (
-            &["upleg", "upperleg", "thigh", "leg01", "upperleg01"],
-            "upper_leg_l",
-            "upper_leg_r",
-        ),
-        (
-            &["leg", "lowerleg", "shin", "calf", "leg02", "knee"],
-            "lower_leg_l",
-            "lower_leg_r",
-        ),
-        (&["foot", "foot01", "ankle"], "foot_l", "foot_r"),
-        (
-            &["toebase", "toe", "toes", "foot02", "ball"],
-            "toe_l",
-            "toe_r",
-        ),
-        (
-            &["shoulder", "clavicle", "collar"],
-            "shoulder_l",
-            "shoulder_r",
-        ),
-        (&["arm", "upperarm", "uparm"], "upper_arm_l", "upper_arm_r"),
-        (
-            &["forearm", "lowerarm", "elbow"],
-            "lower_arm_l",
-            "lower_arm_r",
-        ),
-        (&["hand", "wrist"], "hand_l", "hand_r"),
-    ];
-    for (names, l, r) in paired {
-        if names.contains(&joined.as_str()) {
-            return pick(l, r);
-        }
-    }
-    if side.is_some() {
-        return None;
-    }
-    let single: &[(&[&str], &'static str)] = &[
-        (&["hips", "hip", "pelvis"], "hips"),
-        (&["spine", "spine01", "abdomen", "spine0"], "spine"),
-        (
-            &[
-                "chest",
-                "spine1",
-                "spine02",
-                "spine2",
-                "upperchest",
-                "torso",
-            ],
-            "chest",
-        ),
-        (&["neck", "neck01", "neck1"], "neck"),
-        (&["head"], "head"),
-    ];
-    single
-        .iter()
-        .find(|(names, _)| names.contains(&joined.as_str()))
-        .map(|(_, c)| *c)
+    let found = match numbered {
+        "legjoint1" => pick(side, "upper_leg_l", "upper_leg_r"),
+        "legjoint2" => pick(side, "lower_leg_l", "lower_leg_r"),
+        "legjoint3" => pick(side, "foot_l", "foot_r"),
+        "legjoint5" => pick(side, "toe_l", "toe_r"),
+        "armjoint" => pick(side, "upper_arm_l", "upper_arm_r"),
+        "armjoint2" => pick(side, "lower_arm_l", "lower_arm_r"),
+        "armjoint3" | "armjoint4" => pick(side, "hand_l", "hand_r"),
+        "torsojoint1" => Some("hips"),
+        "torsojoint2" => Some("spine"),
+        "torsojoint3" => Some("chest"),
+        "neckjoint1" => Some("neck"),
+        "neckjoint2" => Some("head"),
+        _ => return None,
+    };
+    Some(found)
 }
 
 /// Lower-case words of a name: split at separators, case changes and letter/digit edges.

@@ -184,6 +184,15 @@ impl Mesh {
     /// Checks array lengths, index ranges and subset ranges; `joint_count` is the skin's
     /// joint count (0 for a rigid mesh). Names the first problem.
     pub fn validate(&self, joint_count: usize, material_count: usize) -> Result<(), MeshError> {
+        self.check_lengths()?;
+        self.check_indices()?;
+        self.check_influences(joint_count)?;
+        self.check_morph()?;
+        self.check_subsets(material_count)
+    }
+
+    /// Every per-vertex array as long as the positions (or empty where it may be).
+    fn check_lengths(&self) -> Result<(), MeshError> {
         let n = self.positions.len();
         let same = |what: &'static str, len: usize, optional: bool| {
             if len == n || (optional && len == 0) {
@@ -210,6 +219,12 @@ impl Mesh {
         if !self.extra_joints.is_empty() && self.joints.is_empty() {
             return Err(MeshError::ExtraWithoutFirst);
         }
+        Ok(())
+    }
+
+    /// Whole triangles, each index naming a vertex.
+    fn check_indices(&self) -> Result<(), MeshError> {
+        let n = self.positions.len();
         if !self.indices.len().is_multiple_of(3) {
             return Err(MeshError::PartialTriangle {
                 indices: self.indices.len(),
@@ -227,6 +242,13 @@ impl Mesh {
                 vertices: n,
             });
         }
+        Ok(())
+    }
+
+    /// Every influence (the first four, then 5..8) naming one of the skin's `joint_count`
+    /// joints with a finite weight.
+    fn check_influences(&self, joint_count: usize) -> Result<(), MeshError> {
+        let n = self.positions.len();
         let all = self
             .joints
             .iter()
@@ -247,6 +269,13 @@ impl Mesh {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// The morph targets: not too many, their default weights, and every target's offsets
+    /// (one per vertex or none, finite).
+    fn check_morph(&self) -> Result<(), MeshError> {
+        let n = self.positions.len();
         if self.morph_targets.len() > MAX_MORPH_TARGETS {
             return Err(MeshError::Morph {
                 target: self.morph_targets.len(),
@@ -297,6 +326,13 @@ impl Mesh {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// Every subset's vertex and face ranges inside the mesh, and its material one of the
+    /// model's `material_count` (or 0 when there are none).
+    fn check_subsets(&self, material_count: usize) -> Result<(), MeshError> {
+        let n = self.positions.len();
         let faces = self.triangle_count() as u64;
         for (subset, s) in self.subsets.iter().enumerate() {
             if s.vertex_start as u64 + s.vertex_count as u64 > n as u64 {

@@ -25,7 +25,7 @@
 
 use std::sync::Arc;
 
-use glam::{Quat, Vec4};
+use glam::{Quat, Vec3, Vec4};
 
 use crate::blend::{DEFAULT_THRESHOLD, Layer, blend_layers};
 use crate::error::{JobError, check_len};
@@ -36,7 +36,7 @@ pub use crate::fade::{CrossFade, Ramp};
 use crate::player::{LoopMode, Player, Step};
 use crate::rig::{Rig, RigId};
 use crate::root_motion::{Motion, RootMotion};
-use crate::sample::Cursor;
+use crate::sample::{Animation, Cursor};
 use crate::transform::Transform;
 
 /// Most layers a mixer holds (normal and additive together).
@@ -437,6 +437,40 @@ impl Mixer {
     /// and blends normal then additive layers into `out` (local transforms, one per bone).
     /// Allocates nothing.
     pub fn update(&mut self, rig: &Rig, dt: f32, out: &mut [Transform]) -> Result<(), JobError> {
+        self.check_update(rig, out)?;
+        self.events.clear();
+        self.dropped = 0;
+        // Fades first: a layer whose fade-out ends now (weight 0) is removed before it plays.
+        self.advance_fades(dt);
+        let sync_len = self.sync_length();
+        let rest = &rig.skeleton().rest;
+        // One full-weight, unmasked normal layer: sampled straight into `out`, exactly.
+        let direct = matches!(self.layers.as_slice(), [l] if !l.additive && l.mask.is_none()
+            && l.weight >= self.threshold);
+        let mut motion = MotionSum::default();
+        for (li, l) in self.layers.iter_mut().enumerate() {
+            let anim = rig.animation(l.player.clip())?;
+            let was_finished = l.player.is_finished();
+            l.advance(dt, sync_len);
+            l.report_events(li, anim, was_finished, &mut self.events, &mut self.dropped);
+            let root_motion = self.root_motion.as_ref();
+            l.sample_pose(rig, anim, root_motion, direct, out, &mut motion)?;
+        }
+        if self.root_motion.is_none() {
+            self.motion = Motion::IDENTITY;
+        } else {
+            self.motion = motion.average(self.threshold);
+            self.world = self.world.then(self.motion);
+        }
+        if direct {
+            return Ok(());
+        }
+        self.blend(rest, out)
+    }
+
+    /// Checks what [`Mixer::update`] indexes with: the rig, the output's length, the root
+    /// motion bone and the layers' masks.
+    fn check_update(&self, rig: &Rig, out: &[Transform]) -> Result<(), JobError> {
         rig.check_handle("Mixer", self.rig)?;
         check_len("Mixer::update output", self.bones, out.len())?;
         if let Some(rm) = &self.root_motion
@@ -454,109 +488,18 @@ impl Mixer {
                 check_len("layer mask", self.bones, m.len())?;
             }
         }
-        self.events.clear();
-        self.dropped = 0;
-        // Fades first: a layer whose fade-out ends now (weight 0) is removed before it plays.
-        self.advance_fades(dt);
+        Ok(())
+    }
+
+    /// The synced layers' durations averaged by weight (0 when none plays): the length of
+    /// the cycle they advance through together.
+    fn sync_length(&self) -> f64 {
         let (mut sw, mut sl) = (0.0f64, 0.0f64);
         for l in self.layers.iter().filter(|l| l.sync && l.weight > 0.0) {
             sw += l.weight as f64;
             sl += l.weight as f64 * l.player.duration();
         }
-        let sync_len = if sw > 0.0 { sl / sw } else { 0.0 };
-        let rest = &rig.skeleton().rest;
-        // One full-weight, unmasked normal layer: sampled straight into `out`, exactly.
-        let direct = matches!(self.layers.as_slice(), [l] if !l.additive && l.mask.is_none()
-            && l.weight >= self.threshold);
-        let mut motion_t = glam::Vec3::ZERO;
-        let mut motion_q = Vec4::ZERO;
-        let mut motion_w = 0.0f32;
-        for (li, l) in self.layers.iter_mut().enumerate() {
-            let anim = rig.animation(l.player.clip())?;
-            let was_finished = l.player.is_finished();
-            l.step = if l.sync && sync_len > 0.0 {
-                let d = dt as f64 * l.player.speed as f64 * l.player.duration() / sync_len;
-                l.player.advance_by(d)
-            } else {
-                l.player.advance(dt)
-            };
-            // At most the room left is pushed; the rest is counted, not looped over (a huge
-            // step can pass a marker billions of times).
-            let push = |events: &mut Vec<Event>, dropped: &mut usize, kind, n: u64| {
-                let room = (MAX_EVENTS - events.len()) as u64;
-                for _ in 0..n.min(room) {
-                    events.push(Event {
-                        layer: li,
-                        animation: l.player.clip(),
-                        kind,
-                        weight: l.weight,
-                    });
-                }
-                let over = usize::try_from(n.saturating_sub(room)).unwrap_or(usize::MAX);
-                *dropped = dropped.saturating_add(over);
-            };
-            for (m, marker) in anim.markers.iter().enumerate() {
-                let n = marker_passes(&l.player, l.step, marker.time);
-                push(&mut self.events, &mut self.dropped, EventKind::Marker(m), n);
-            }
-            let wraps = wraps(&l.player, l.step);
-            push(
-                &mut self.events,
-                &mut self.dropped,
-                EventKind::Looped,
-                wraps,
-            );
-            if !was_finished && l.player.is_finished() {
-                push(&mut self.events, &mut self.dropped, EventKind::Finished, 1);
-            }
-            let base = if l.additive { rig.identity() } else { rest };
-            let root_weight = self
-                .root_motion
-                .as_ref()
-                .map_or(0.0, |rm| l.weight * l.mask_at(rm.bone));
-            if !direct && l.pose.len() != out.len() {
-                // Only after layers were removed down to a lone, muted one.
-                l.pose.resize(out.len(), Transform::IDENTITY);
-            }
-            let pose: &mut [Transform] = if direct { &mut *out } else { &mut l.pose };
-            anim.sample(&mut l.cursor, base, l.player.time(), pose)?;
-            if let Some(rm) = &self.root_motion
-                && !l.additive
-            {
-                let e = root_weight;
-                if e > 0.0 {
-                    let d = rm.step(anim, &rest[rm.bone], &l.player, l.step);
-                    motion_t += d.translation * e;
-                    let q = Vec4::from(d.rotation);
-                    motion_q += if motion_q.dot(q) < 0.0 { -q * e } else { q * e };
-                    motion_w += e;
-                }
-                rm.in_place(anim, &rest[rm.bone], pose);
-            }
-        }
-        if self.root_motion.is_none() {
-            self.motion = Motion::IDENTITY;
-            return if direct {
-                Ok(())
-            } else {
-                self.blend(rest, out)
-            };
-        }
-        // The layers' deltas blended as their poses are: below the threshold, no motion
-        // fills in.
-        if motion_w < self.threshold {
-            motion_q += Vec4::from(Quat::IDENTITY) * (self.threshold - motion_w);
-            motion_w = self.threshold;
-        }
-        self.motion = Motion {
-            translation: motion_t / motion_w,
-            rotation: Quat::from_vec4(motion_q).normalize(),
-        };
-        self.world = self.world.then(self.motion);
-        if direct {
-            return Ok(());
-        }
-        self.blend(rest, out)
+        if sw > 0.0 { sl / sw } else { 0.0 }
     }
 
     /// Blends the layers' sampled poses into `out` (no advancing or sampling).
@@ -585,5 +528,126 @@ impl Mixer {
 impl MixLayer {
     fn cursor_fits(&self, rig: &Rig) -> bool {
         self.cursor.lines() >= rig.time_lines()
+    }
+
+    /// Moves the player by `dt` seconds, or for a synced layer by the same share of the
+    /// synced cycle (`sync_len` seconds) as the others; keeps what the step covered.
+    #[inline]
+    fn advance(&mut self, dt: f32, sync_len: f64) {
+        self.step = if self.sync && sync_len > 0.0 {
+            let d = dt as f64 * self.player.speed as f64 * self.player.duration() / sync_len;
+            self.player.advance_by(d)
+        } else {
+            self.player.advance(dt)
+        };
+    }
+
+    /// Reports what the last step of layer `li` (playing `anim`) passed: its markers, loops
+    /// and the end; past [`MAX_EVENTS`] the events are counted in `dropped`.
+    #[inline]
+    fn report_events(
+        &self,
+        li: usize,
+        anim: &Animation,
+        was_finished: bool,
+        events: &mut Vec<Event>,
+        dropped: &mut usize,
+    ) {
+        // At most the room left is pushed; the rest is counted, not looped over (a huge
+        // step can pass a marker billions of times).
+        let mut push = |kind, n: u64| {
+            let room = (MAX_EVENTS - events.len()) as u64;
+            for _ in 0..n.min(room) {
+                events.push(Event {
+                    layer: li,
+                    animation: self.player.clip(),
+                    kind,
+                    weight: self.weight,
+                });
+            }
+            let over = usize::try_from(n.saturating_sub(room)).unwrap_or(usize::MAX);
+            *dropped = dropped.saturating_add(over);
+        };
+        for (m, marker) in anim.markers.iter().enumerate() {
+            let n = marker_passes(&self.player, self.step, marker.time);
+            push(EventKind::Marker(m), n);
+        }
+        push(EventKind::Looped, wraps(&self.player, self.step));
+        if !was_finished && self.player.is_finished() {
+            push(EventKind::Finished, 1);
+        }
+    }
+
+    /// Samples `anim` at the player's time into `out` (when `direct`) or the layer's pose;
+    /// for a normal layer with root motion on, adds the root's step to `motion` and keeps
+    /// the root in place.
+    #[inline]
+    fn sample_pose(
+        &mut self,
+        rig: &Rig,
+        anim: &Animation,
+        root_motion: Option<&RootMotion>,
+        direct: bool,
+        out: &mut [Transform],
+        motion: &mut MotionSum,
+    ) -> Result<(), JobError> {
+        let rest = &rig.skeleton().rest;
+        let base = if self.additive { rig.identity() } else { rest };
+        let root_weight = root_motion.map_or(0.0, |rm| self.weight * self.mask_at(rm.bone));
+        if !direct && self.pose.len() != out.len() {
+            // Only after layers were removed down to a lone, muted one.
+            self.pose.resize(out.len(), Transform::IDENTITY);
+        }
+        let pose: &mut [Transform] = if direct { out } else { &mut self.pose };
+        anim.sample(&mut self.cursor, base, self.player.time(), pose)?;
+        if let Some(rm) = root_motion
+            && !self.additive
+        {
+            if root_weight > 0.0 {
+                let d = rm.step(anim, &rest[rm.bone], &self.player, self.step);
+                motion.add(d, root_weight);
+            }
+            rm.in_place(anim, &rest[rm.bone], pose);
+        }
+        Ok(())
+    }
+}
+
+/// The layers' root motion steps of one update, summed by weight (rotations kept in one
+/// hemisphere).
+#[derive(Default)]
+struct MotionSum {
+    translation: Vec3,
+    rotation: Vec4,
+    weight: f32,
+}
+
+impl MotionSum {
+    /// Adds step `d` at weight `e`.
+    #[inline]
+    fn add(&mut self, d: Motion, e: f32) {
+        self.translation += d.translation * e;
+        let q = Vec4::from(d.rotation);
+        self.rotation += if self.rotation.dot(q) < 0.0 {
+            -q * e
+        } else {
+            q * e
+        };
+        self.weight += e;
+    }
+
+    /// The weighted mean step.
+    #[inline]
+    fn average(mut self, threshold: f32) -> Motion {
+        // The layers' deltas blended as their poses are: below the threshold, no motion
+        // fills in.
+        if self.weight < threshold {
+            self.rotation += Vec4::from(Quat::IDENTITY) * (threshold - self.weight);
+            self.weight = threshold;
+        }
+        Motion {
+            translation: self.translation / self.weight,
+            rotation: Quat::from_vec4(self.rotation).normalize(),
+        }
     }
 }

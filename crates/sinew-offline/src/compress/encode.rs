@@ -205,27 +205,13 @@ impl Chan {
         )
     }
 
+    /// Segment `k`'s encoding within `budget`: over a ladder of bit counts, the one whose
+    /// kept keys cost the fewest bits.
     fn encode_segment(&self, times: &[f32], k: usize, frames: usize, budget: f32) -> SegEnc {
         let (f0, n) = segment_frames(k, frames);
         let nc = self.ncomp(k);
         let drop = self.drop_of(k);
-        let mut ranges = [0u8; 8];
-        for c in 0..nc {
-            let i = self.stored(k, c);
-            let (min, ext) = (self.range[i], self.range[4 + i]);
-            if ext > 0.0 {
-                let (mut a, mut b) = (f32::MAX, f32::MIN);
-                for f in f0..f0 + n {
-                    let v = self.value(k, 2 * f, i);
-                    a = a.min(v);
-                    b = b.max(v);
-                }
-                let s0 = (((a - min) / ext) * 255.0).floor().clamp(0.0, 255.0);
-                let s1 = (((b - min) / ext) * 255.0).ceil().clamp(s0, 255.0);
-                ranges[2 * c] = s0 as u8;
-                ranges[2 * c + 1] = (s1 - s0) as u8;
-            }
-        }
+        let ranges = self.segment_ranges(k, f0, n);
         let mut best: Option<SegEnc> = None;
         let mut best_cost = usize::MAX;
         let mut q = vec![[0u32; 4]; n];
@@ -241,29 +227,7 @@ impl Chan {
         // component takes the fewest bits whose step is no coarser.
         for level in (0..=MAX_BITS).chain(std::iter::once(MAX_BITS)) {
             let last = best.is_none() && level == MAX_BITS;
-            let step = if level == 0 {
-                widest
-            } else {
-                widest / ((1u64 << level) - 1) as f32
-            };
-            let mut bits = [0u32; 4];
-            for c in 0..nc {
-                let w = widths[c];
-                bits[c] = if last {
-                    MAX_BITS
-                } else {
-                    (0..=level)
-                        .find(|&b| {
-                            let s = if b == 0 {
-                                w
-                            } else {
-                                w / ((1u64 << b) - 1) as f32
-                            };
-                            s <= step
-                        })
-                        .unwrap_or(level)
-                };
-            }
+            let bits = level_bits(&widths[..nc], widest, level, last);
             let per_key: usize = bits.iter().map(|&b| b as usize).sum();
             if 2 * per_key >= best_cost && !last {
                 if level > 0 {
@@ -271,40 +235,7 @@ impl Chan {
                 }
                 continue;
             }
-            let mut base = [(0.0, 0.0); 4];
-            for (c, bc) in base.iter_mut().enumerate().take(nc) {
-                let i = self.stored(k, c);
-                *bc = if self.kind == 1 {
-                    let r = &self.range_bytes;
-                    dequant_rotation(r[i], r[4 + i], ranges[2 * c], ranges[2 * c + 1], bits[c])
-                } else {
-                    dequant(
-                        self.range[i],
-                        self.range[4 + i],
-                        ranges[2 * c],
-                        ranges[2 * c + 1],
-                        bits[c],
-                    )
-                };
-            }
-            for j in 0..n {
-                for c in 0..nc {
-                    let (b0, st) = base[c];
-                    let levels = if bits[c] == 0 {
-                        0.0
-                    } else {
-                        ((1u64 << bits[c]) - 1) as f32
-                    };
-                    let v = self.value(k, 2 * (f0 + j), self.stored(k, c));
-                    let qi = if st > 0.0 {
-                        ((v - b0) / st).round().clamp(0.0, levels)
-                    } else {
-                        0.0
-                    };
-                    q[j][c] = qi as u32;
-                    dk[j][c] = b0 + st * qi;
-                }
-            }
+            self.quantise(k, f0, &ranges, &bits, &mut q, &mut dk);
             let mask = match self.reduce(times, f0, n, &dk, drop, budget) {
                 Some(m) => m,
                 // Nothing met the budget (it is below f32 precision): every key, full bits.
@@ -336,6 +267,77 @@ impl Chan {
             }
         }
         best.expect("the last bit count always gives an encoding")
+    }
+
+    /// Segment `k`'s range (frames `f0..f0 + n`) per stored component: (min, extent) bytes
+    /// in 255ths of the clip range, widened to cover.
+    fn segment_ranges(&self, k: usize, f0: usize, n: usize) -> [u8; 8] {
+        let mut ranges = [0u8; 8];
+        for c in 0..self.ncomp(k) {
+            let i = self.stored(k, c);
+            let (min, ext) = (self.range[i], self.range[4 + i]);
+            if ext > 0.0 {
+                let (mut a, mut b) = (f32::MAX, f32::MIN);
+                for f in f0..f0 + n {
+                    let v = self.value(k, 2 * f, i);
+                    a = a.min(v);
+                    b = b.max(v);
+                }
+                let s0 = (((a - min) / ext) * 255.0).floor().clamp(0.0, 255.0);
+                let s1 = (((b - min) / ext) * 255.0).ceil().clamp(s0, 255.0);
+                ranges[2 * c] = s0 as u8;
+                ranges[2 * c + 1] = (s1 - s0) as u8;
+            }
+        }
+        ranges
+    }
+
+    /// Quantises segment `k`'s frames (from `f0`, one per entry of `q`) with `bits` per
+    /// stored component: the integers into `q`, the values they decode to into `dk`.
+    fn quantise(
+        &self,
+        k: usize,
+        f0: usize,
+        ranges: &[u8; 8],
+        bits: &[u32; 4],
+        q: &mut [[u32; 4]],
+        dk: &mut [[f32; 4]],
+    ) {
+        let nc = self.ncomp(k);
+        let mut base = [(0.0, 0.0); 4];
+        for (c, bc) in base.iter_mut().enumerate().take(nc) {
+            let i = self.stored(k, c);
+            *bc = if self.kind == 1 {
+                let r = &self.range_bytes;
+                dequant_rotation(r[i], r[4 + i], ranges[2 * c], ranges[2 * c + 1], bits[c])
+            } else {
+                dequant(
+                    self.range[i],
+                    self.range[4 + i],
+                    ranges[2 * c],
+                    ranges[2 * c + 1],
+                    bits[c],
+                )
+            };
+        }
+        for j in 0..q.len() {
+            for c in 0..nc {
+                let (b0, st) = base[c];
+                let levels = if bits[c] == 0 {
+                    0.0
+                } else {
+                    ((1u64 << bits[c]) - 1) as f32
+                };
+                let v = self.value(k, 2 * (f0 + j), self.stored(k, c));
+                let qi = if st > 0.0 {
+                    ((v - b0) / st).round().clamp(0.0, levels)
+                } else {
+                    0.0
+                };
+                q[j][c] = qi as u32;
+                dk[j][c] = b0 + st * qi;
+            }
+        }
     }
 
     /// Greedy key removal over decoded keys `dk`: from each kept key, the farthest next key
@@ -378,6 +380,35 @@ impl Chan {
         }
         Some(mask)
     }
+}
+
+/// The bit count of each component of value range `widths` at rung `level` of the ladder
+/// (steps of the `widest` range over `level` bits): the fewest bits whose step is no
+/// coarser; on the `last` rung, every component at full bits.
+fn level_bits(widths: &[f32], widest: f32, level: u32, last: bool) -> [u32; 4] {
+    let step = if level == 0 {
+        widest
+    } else {
+        widest / ((1u64 << level) - 1) as f32
+    };
+    let mut bits = [0u32; 4];
+    for (c, &w) in widths.iter().enumerate() {
+        bits[c] = if last {
+            MAX_BITS
+        } else {
+            (0..=level)
+                .find(|&b| {
+                    let s = if b == 0 {
+                        w
+                    } else {
+                        w / ((1u64 << b) - 1) as f32
+                    };
+                    s <= step
+                })
+                .unwrap_or(level)
+        };
+    }
+    bits
 }
 
 /// Number of segments for `frames` frames (0 for a single frame).

@@ -24,6 +24,7 @@ mod encode;
 mod measure;
 mod units;
 
+use std::collections::BTreeSet;
 use std::sync::Arc;
 
 use glam::{Affine3A, Vec3, Vec3A};
@@ -275,15 +276,7 @@ pub fn compress(
     index: usize,
     settings: &Settings,
 ) -> Result<(CompressedClip, Report), CompressError> {
-    for (what, value) in [
-        ("tolerance", settings.tolerance),
-        ("shell distance", settings.shell),
-        ("mesh tolerance", settings.mesh_tolerance.unwrap_or(1.0)),
-    ] {
-        if !(value.is_finite() && value > 0.0) {
-            return Err(CompressError::Setting { what, value });
-        }
-    }
+    check_settings(settings)?;
     let clip = model.clips.get(index).ok_or(CompressError::NoClip {
         index,
         count: model.clips.len(),
@@ -292,16 +285,7 @@ pub fn compress(
     let bones = skeleton.len();
     clip.validate(bones)?;
     let (frames, original) = frame_times(clip, model, settings);
-    // A step changes value exactly at its key: those times are kept as they are.
-    let steps = clip.tracks.iter().any(|t| {
-        [
-            t.translation.interpolation,
-            t.rotation.interpolation,
-            t.scale.interpolation,
-        ]
-        .contains(&Interpolation::Step)
-    });
-    let (frames, grid) = block::grid(frames, steps);
+    let (frames, grid) = block::grid(frames, has_steps(clip));
     let f = frames.len();
     if f.saturating_mul(2).saturating_mul(bones.max(1)) > MAX_SAMPLES {
         return Err(CompressError::TooLarge {
@@ -311,102 +295,28 @@ pub fn compress(
             limit: MAX_SAMPLES,
         });
     }
-    // Evaluation times: frames (even) and midpoints (odd).
-    let times: Vec<f32> = (0..2 * f - 1)
-        .map(|e| {
-            if e % 2 == 0 {
-                frames[e / 2]
-            } else {
-                0.5 * (frames[e / 2] + frames[e / 2 + 1])
-            }
-        })
-        .collect();
-    let raw_anim = Animation::new(clip);
-    let mut cursor = raw_anim.cursor();
+    let times = eval_times(&frames);
     let rest = &skeleton.rest;
-    let mut raw = vec![Transform::IDENTITY; times.len() * bones];
-    for (e, &t) in times.iter().enumerate() {
-        raw_anim
-            .sample(&mut cursor, rest, t, &mut raw[e * bones..(e + 1) * bones])
-            .map_err(|_| {
-                CompressError::Clip(ClipError::TrackCount {
-                    clip: clip.name.clone(),
-                    tracks: clip.tracks.len(),
-                    bones,
-                })
-            })?;
-    }
+    let raw = sample_raw(clip, rest, &times, bones)?;
     let raw_model = measure::to_model(&skeleton.parents, &raw, bones);
     let chans = channels(model, clip, &raw, &raw_model, bones, settings.shell, f);
-    let target = settings.tolerance * AIM;
-    let segments = segment_count(f);
-    let mut shares = vec![vec![FIRST_SHARE; segments.max(1)]; chans.len()];
-    let mut encs: Vec<Enc> = vec![Enc::Rest; chans.len()];
-    let mut dirty = vec![true; chans.len()];
-    let mut by_bone: Vec<Vec<usize>> = vec![Vec::new(); bones];
-    for (i, c) in chans.iter().enumerate() {
-        by_bone[c.bone].push(i);
-    }
+    let parents = &skeleton.parents;
+    let mut fit = Fit::new(&chans, parents, &raw_model, &times, bones, f, settings);
     let mut checker = measure::Checker::new(model, &raw_model, &times, bones, settings);
     let mut rounds = 0;
     let clip_out = loop {
         rounds += 1;
-        for (i, c) in chans.iter().enumerate() {
-            if dirty[i] {
-                let budgets: Vec<f32> = shares[i].iter().map(|s| s * target).collect();
-                encs[i] = c.encode(&times, f, &budgets);
-                dirty[i] = false;
-            }
-        }
-        let block = assemble(&frames, &grid, &chans, &encs, bones);
+        fit.encode_dirty();
+        let block = assemble(&frames, &grid, &chans, &fit.encs, bones);
         let len = block.len();
         let out = CompressedClip::from_block(clip.name.clone(), Arc::new(block), 0, len)?;
-        let over = checker.over(&out, rest, target, settings.mesh_tolerance.map(|m| m * AIM));
+        let mesh_target = settings.mesh_tolerance.map(|m| m * AIM);
+        let over = checker.over(&out, rest, fit.target, mesh_target);
         if over.is_empty() || rounds >= MAX_ROUNDS {
             break out;
         }
-        // Blame: in the chain above each bone that is over, the channels whose own error,
-        // at that bone's distance, is at least half the largest; their budgets halve.
-        let mut hit = std::collections::BTreeSet::new();
-        let compressed = checker.locals();
-        for (bone, e) in over {
-            let k = segment_of(e, f);
-            let at = raw_model[e * bones + bone].translation;
-            let mut blame: Vec<(usize, f32)> = Vec::new();
-            let mut b = Some(bone);
-            while let Some(a) = b {
-                let lever = (at - raw_model[e * bones + a].translation).length() + settings.shell;
-                for &i in by_bone[a].iter().filter(|&&i| shares[i][k] > MIN_SHARE) {
-                    let c = &chans[i];
-                    let l = &compressed[e * bones + a];
-                    let v = match c.kind {
-                        0 => l.translation.extend(0.0).to_array(),
-                        1 => l.rotation.to_array(),
-                        _ => l.scale.extend(0.0).to_array(),
-                    };
-                    let unit = c.error(v, e) / c.weight.max(1e-30);
-                    let scale = if c.kind == 0 { c.weight } else { lever };
-                    blame.push((i, unit * scale));
-                }
-                b = skeleton.parents[a];
-            }
-            let worst = blame.iter().map(|x| x.1).fold(0.0, f32::max);
-            hit.extend(
-                blame
-                    .iter()
-                    .filter(|x| x.1 >= 0.5 * worst)
-                    .map(|x| (x.0, k)),
-            );
-        }
-        let mut changed = false;
-        for (i, k) in hit {
-            if shares[i][k] > MIN_SHARE {
-                shares[i][k] *= TIGHTEN;
-                dirty[i] = true;
-                changed = true;
-            }
-        }
-        if !changed {
+        let hit = fit.blame(over, checker.locals());
+        if !fit.tighten(hit) {
             break out;
         }
     };
@@ -427,7 +337,204 @@ pub fn compress(
             .fold(0.0, f32::max),
         ..Default::default()
     };
-    for (c, e) in chans.iter().zip(&encs) {
+    count_channels(&mut report, &chans, &fit.encs, bones, f);
+    // Morph weights are few a key: kept exactly, beside the block.
+    let mut clip_out = clip_out;
+    clip_out.morph = clip.morph.clone();
+    Ok((clip_out, report))
+}
+
+/// Every setting a positive finite number.
+fn check_settings(settings: &Settings) -> Result<(), CompressError> {
+    for (what, value) in [
+        ("tolerance", settings.tolerance),
+        ("shell distance", settings.shell),
+        ("mesh tolerance", settings.mesh_tolerance.unwrap_or(1.0)),
+    ] {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(CompressError::Setting { what, value });
+        }
+    }
+    Ok(())
+}
+
+/// Whether a channel of `clip` steps: a step changes value exactly at its key, so those
+/// times are kept as they are.
+fn has_steps(clip: &Clip) -> bool {
+    clip.tracks.iter().any(|t| {
+        [
+            t.translation.interpolation,
+            t.rotation.interpolation,
+            t.scale.interpolation,
+        ]
+        .contains(&Interpolation::Step)
+    })
+}
+
+/// Evaluation times: the frames (even indices) and the midpoints between them (odd).
+fn eval_times(frames: &[f32]) -> Vec<f32> {
+    (0..2 * frames.len() - 1)
+        .map(|e| {
+            if e % 2 == 0 {
+                frames[e / 2]
+            } else {
+                0.5 * (frames[e / 2] + frames[e / 2 + 1])
+            }
+        })
+        .collect()
+}
+
+/// The raw clip's local pose at every evaluation time, `bones` transforms a time.
+fn sample_raw(
+    clip: &Clip,
+    rest: &[Transform],
+    times: &[f32],
+    bones: usize,
+) -> Result<Vec<Transform>, CompressError> {
+    let raw_anim = Animation::new(clip);
+    let mut cursor = raw_anim.cursor();
+    let mut raw = vec![Transform::IDENTITY; times.len() * bones];
+    for (e, &t) in times.iter().enumerate() {
+        raw_anim
+            .sample(&mut cursor, rest, t, &mut raw[e * bones..(e + 1) * bones])
+            .map_err(|_| {
+                CompressError::Clip(ClipError::TrackCount {
+                    clip: clip.name.clone(),
+                    tracks: clip.tracks.len(),
+                    bones,
+                })
+            })?;
+    }
+    Ok(raw)
+}
+
+/// The measure-and-tighten state: each channel's budget shares per segment, its current
+/// encoding and whether a share changed since.
+struct Fit<'a> {
+    chans: &'a [Chan],
+    parents: &'a [Option<usize>],
+    /// The raw clip's model-space transforms, `bones` per evaluation time.
+    raw_model: &'a [Affine3A],
+    times: &'a [f32],
+    bones: usize,
+    frames: usize,
+    shell: f32,
+    /// The error aimed at (the tolerance with a margin).
+    target: f32,
+    shares: Vec<Vec<f32>>,
+    encs: Vec<Enc>,
+    dirty: Vec<bool>,
+    /// The channels of each bone.
+    by_bone: Vec<Vec<usize>>,
+}
+
+impl<'a> Fit<'a> {
+    /// Every channel at its first share, to be encoded; `frames` frames, `times` their
+    /// evaluation times.
+    fn new(
+        chans: &'a [Chan],
+        parents: &'a [Option<usize>],
+        raw_model: &'a [Affine3A],
+        times: &'a [f32],
+        bones: usize,
+        frames: usize,
+        settings: &Settings,
+    ) -> Self {
+        let mut by_bone: Vec<Vec<usize>> = vec![Vec::new(); bones];
+        for (i, c) in chans.iter().enumerate() {
+            by_bone[c.bone].push(i);
+        }
+        Self {
+            chans,
+            parents,
+            raw_model,
+            times,
+            bones,
+            frames,
+            shell: settings.shell,
+            target: settings.tolerance * AIM,
+            shares: vec![vec![FIRST_SHARE; segment_count(frames).max(1)]; chans.len()],
+            encs: vec![Enc::Rest; chans.len()],
+            dirty: vec![true; chans.len()],
+            by_bone,
+        }
+    }
+
+    /// Re-encodes the channels whose budgets changed.
+    fn encode_dirty(&mut self) {
+        for (i, c) in self.chans.iter().enumerate() {
+            if self.dirty[i] {
+                let budgets: Vec<f32> = self.shares[i].iter().map(|s| s * self.target).collect();
+                self.encs[i] = c.encode(self.times, self.frames, &budgets);
+                self.dirty[i] = false;
+            }
+        }
+    }
+
+    /// The (channel, segment) pairs to tighten for the (bone, evaluation time) pairs `over`,
+    /// given the `compressed` locals at every time.
+    fn blame(
+        &self,
+        over: Vec<(usize, usize)>,
+        compressed: &[Transform],
+    ) -> BTreeSet<(usize, usize)> {
+        let (bones, raw_model) = (self.bones, self.raw_model);
+        // Blame: in the chain above each bone that is over, the channels whose own error,
+        // at that bone's distance, is at least half the largest; their budgets halve.
+        let mut hit = BTreeSet::new();
+        for (bone, e) in over {
+            let k = segment_of(e, self.frames);
+            let at = raw_model[e * bones + bone].translation;
+            let mut blame: Vec<(usize, f32)> = Vec::new();
+            let mut b = Some(bone);
+            while let Some(a) = b {
+                let lever = (at - raw_model[e * bones + a].translation).length() + self.shell;
+                for &i in self.by_bone[a]
+                    .iter()
+                    .filter(|&&i| self.shares[i][k] > MIN_SHARE)
+                {
+                    let c = &self.chans[i];
+                    let l = &compressed[e * bones + a];
+                    let v = match c.kind {
+                        0 => l.translation.extend(0.0).to_array(),
+                        1 => l.rotation.to_array(),
+                        _ => l.scale.extend(0.0).to_array(),
+                    };
+                    let unit = c.error(v, e) / c.weight.max(1e-30);
+                    let scale = if c.kind == 0 { c.weight } else { lever };
+                    blame.push((i, unit * scale));
+                }
+                b = self.parents[a];
+            }
+            let worst = blame.iter().map(|x| x.1).fold(0.0, f32::max);
+            hit.extend(
+                blame
+                    .iter()
+                    .filter(|x| x.1 >= 0.5 * worst)
+                    .map(|x| (x.0, k)),
+            );
+        }
+        hit
+    }
+
+    /// Tightens the budgets of the pairs `hit` not yet at the smallest share; false when
+    /// none could be.
+    fn tighten(&mut self, hit: BTreeSet<(usize, usize)>) -> bool {
+        let mut changed = false;
+        for (i, k) in hit {
+            if self.shares[i][k] > MIN_SHARE {
+                self.shares[i][k] *= TIGHTEN;
+                self.dirty[i] = true;
+                changed = true;
+            }
+        }
+        changed
+    }
+}
+
+/// Counts `report`'s channels by encoding, their keys and the sizes after each stage.
+fn count_channels(report: &mut Report, chans: &[Chan], encs: &[Enc], bones: usize, f: usize) {
+    for (c, e) in chans.iter().zip(encs) {
         let size = if c.kind == 1 { 16 } else { 12 };
         match e {
             Enc::Rest => report.rest_channels += 1,
@@ -449,10 +556,6 @@ pub fn compress(
         }
     }
     report.rest_channels += 3 * bones - chans.len();
-    // Morph weights are few a key: kept exactly, beside the block.
-    let mut clip_out = clip_out;
-    clip_out.morph = clip.morph.clone();
-    Ok((clip_out, report))
 }
 
 /// The animated channels of `clip` with their reference values and error weights.
@@ -465,9 +568,54 @@ fn channels(
     shell: f32,
     frames: usize,
 ) -> Vec<Chan> {
-    let parents = &model.skeleton.parents;
     let evals = raw.len() / bones.max(1);
-    // Lever of each bone: the farthest descendant (or itself) plus the shell.
+    let (lever, parent_scale) = levers(&model.skeleton.parents, raw_model, bones, evals);
+    let mut out = Vec::new();
+    for (bone, track) in clip.tracks.iter().enumerate() {
+        let rest = model.skeleton.rest[bone];
+        for kind in 0..3u32 {
+            let (empty, interp) = match kind {
+                0 => (
+                    track.translation.is_empty(),
+                    track.translation.interpolation,
+                ),
+                1 => (track.rotation.is_empty(), track.rotation.interpolation),
+                _ => (track.scale.is_empty(), track.scale.interpolation),
+            };
+            if empty {
+                continue;
+            }
+            let (values, rest_v) = reference_values(raw, &rest, evals, bones, bone, kind);
+            let weight = match kind {
+                0 => parent_scale[bone],
+                _ => lever[bone] + shell,
+            };
+            let mut c = Chan {
+                bone,
+                kind,
+                step: interp == Interpolation::Step,
+                weight,
+                values,
+                rest: rest_v,
+                drops: Vec::new(),
+                range: [0.0; 8],
+                range_bytes: [0; 8],
+            };
+            c.prepare(frames);
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// Per bone over the whole clip: its lever (the farthest descendant, or itself; the shell
+/// is added by the caller) and its parent's largest axis scale (1 for a root).
+fn levers(
+    parents: &[Option<usize>],
+    raw_model: &[Affine3A],
+    bones: usize,
+    evals: usize,
+) -> (Vec<f32>, Vec<f32>) {
     let mut lever = vec![0.0f32; bones];
     let mut parent_scale = vec![1.0f32; bones];
     for e in 0..evals {
@@ -490,66 +638,45 @@ fn channels(
             }
         }
     }
-    let mut out = Vec::new();
-    for (bone, track) in clip.tracks.iter().enumerate() {
-        let rest = model.skeleton.rest[bone];
-        for kind in 0..3u32 {
-            let (empty, interp) = match kind {
-                0 => (
-                    track.translation.is_empty(),
-                    track.translation.interpolation,
-                ),
-                1 => (track.rotation.is_empty(), track.rotation.interpolation),
-                _ => (track.scale.is_empty(), track.scale.interpolation),
-            };
-            if empty {
-                continue;
+    (lever, parent_scale)
+}
+
+/// Channel `kind` (0 T, 1 R, 2 S) of `bone` at every evaluation time, and its rest value;
+/// rotations normalised, sign-continuous and the rest on the first key's side.
+fn reference_values(
+    raw: &[Transform],
+    rest: &Transform,
+    evals: usize,
+    bones: usize,
+    bone: usize,
+    kind: u32,
+) -> (Vec<[f32; 4]>, [f32; 4]) {
+    let mut values: Vec<[f32; 4]> = (0..evals)
+        .map(|e| {
+            let l = &raw[e * bones + bone];
+            match kind {
+                0 => l.translation.extend(0.0).to_array(),
+                1 => l.rotation.normalize().to_array(),
+                _ => l.scale.extend(0.0).to_array(),
             }
-            let mut values: Vec<[f32; 4]> = (0..evals)
-                .map(|e| {
-                    let l = &raw[e * bones + bone];
-                    match kind {
-                        0 => l.translation.extend(0.0).to_array(),
-                        1 => l.rotation.normalize().to_array(),
-                        _ => l.scale.extend(0.0).to_array(),
-                    }
-                })
-                .collect();
-            let mut rest_v = match kind {
-                0 => rest.translation.extend(0.0).to_array(),
-                1 => rest.rotation.normalize().to_array(),
-                _ => rest.scale.extend(0.0).to_array(),
-            };
-            if kind == 1 {
-                for e in 1..evals {
-                    let (p, q) = (values[e - 1], values[e]);
-                    if p[0] * q[0] + p[1] * q[1] + p[2] * q[2] + p[3] * q[3] < 0.0 {
-                        values[e] = q.map(|x| -x);
-                    }
-                }
-                let q = values[0];
-                if q.iter().zip(&rest_v).map(|(a, b)| a * b).sum::<f32>() < 0.0 {
-                    rest_v = rest_v.map(|x| -x);
-                }
+        })
+        .collect();
+    let mut rest_v = match kind {
+        0 => rest.translation.extend(0.0).to_array(),
+        1 => rest.rotation.normalize().to_array(),
+        _ => rest.scale.extend(0.0).to_array(),
+    };
+    if kind == 1 {
+        for e in 1..evals {
+            let (p, q) = (values[e - 1], values[e]);
+            if p[0] * q[0] + p[1] * q[1] + p[2] * q[2] + p[3] * q[3] < 0.0 {
+                values[e] = q.map(|x| -x);
             }
-            let weight = match kind {
-                0 => parent_scale[bone],
-                _ => lever[bone] + shell,
-            };
-            let mut c = Chan {
-                bone,
-                kind,
-                step: interp == Interpolation::Step,
-                weight,
-                values,
-                rest: rest_v,
-                drops: Vec::new(),
-                range: [0.0; 8],
-                range_bytes: [0; 8],
-            };
-            c.prepare(frames);
-            out.push(c);
+        }
+        let q = values[0];
+        if q.iter().zip(&rest_v).map(|(a, b)| a * b).sum::<f32>() < 0.0 {
+            rest_v = rest_v.map(|x| -x);
         }
     }
-    out
+    (values, rest_v)
 }

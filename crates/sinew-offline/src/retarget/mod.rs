@@ -174,146 +174,13 @@ pub fn retarget(
     if map.pairs.is_empty() {
         return Err(RetargetError::Empty);
     }
-    let ratio = hip_ratio(source, target, map);
-    let root = root.unwrap_or(RootScale {
-        horizontal: ratio,
-        vertical: ratio,
-    });
-    let (sk_s, sk_t) = (&source.skeleton, &target.skeleton);
-    let (rest_s, rest_t) = (rest_model(source), rest_model(target));
-    let mut rest_rot_s = vec![Quat::IDENTITY; sk_s.len()];
-    let mut rest_rot_t = vec![Quat::IDENTITY; sk_t.len()];
-    model_rotations(&sk_s.parents, &sk_s.rest, &mut rest_rot_s);
-    model_rotations(&sk_t.parents, &sk_t.rest, &mut rest_rot_t);
-    // The mapped children of each target bone (through unmapped bones between), for its
-    // segment directions; the first (smallest index) is aligned exactly.
-    let children_of = |t: usize| -> Vec<(usize, usize)> {
-        let mut c: Vec<(usize, usize)> = map
-            .pairs
-            .iter()
-            .filter(|(c, _)| {
-                let mut p = sk_t.parents[*c];
-                while let Some(q) = p {
-                    if q == t {
-                        return true;
-                    }
-                    if map.source_of(q).is_some() {
-                        return false;
-                    }
-                    p = sk_t.parents[q];
-                }
-                false
-            })
-            .copied()
-            .collect();
-        c.sort_unstable();
-        c
-    };
-    // Motion is turned from the source's character frame to the target's rest frame (T),
-    // then to the target's frame when it plays its own first clip (G: a bind pose may face
-    // away from the model's animations, as the book's soldier's does). The target's legs,
-    // feet and arms are found through the map.
-    let (lm_s, lm_t) = (
-        Landmarks::named(source),
-        Landmarks::mapped(source, target, map),
-    );
-    let frame_t = frame(target, &rest_t, &lm_t);
-    let turn = (frame_t * frame(source, &rest_s, &lm_s).inverse()).normalize();
-    let play = match target.clips.first() {
-        Some(c) => {
-            let mut locals = sk_t.rest.clone();
-            for (b, l) in locals.iter_mut().enumerate() {
-                *l = sample_track(&c.tracks[b], c.start_time(), &sk_t.rest[b]);
-            }
-            let mut m = vec![Mat4::IDENTITY; sk_t.len()];
-            let _ = local_to_model(&sk_t.parents, &locals, Mat4::IDENTITY, &mut m);
-            (frame(target, &m, &lm_t) * frame_t.inverse()).normalize()
-        }
-        None => Quat::IDENTITY,
-    };
-    let up_t = (play * frame_t) * Vec3::Y;
-    let seg = |m: &[Mat4], a: usize, b: usize| m[b].w_axis.truncate() - m[a].w_axis.truncate();
-    // Per mapped bone: A · Rt₀ (the aligned rest) and Rs₀⁻¹.
-    let mut aligned = vec![Quat::IDENTITY; sk_t.len()];
-    let mut src_rest_inv = vec![Quat::IDENTITY; sk_t.len()];
-    for &(t, s) in &map.pairs {
-        let children = children_of(t);
-        let dirs: Vec<(Vec3, Vec3)> = children
-            .iter()
-            .map(|&(ct, cs)| (seg(&rest_t, t, ct), turn * seg(&rest_s, s, cs)))
-            .filter(|(dt, ds)| dt.length_squared() > 1e-12 && ds.length_squared() > 1e-12)
-            .collect();
-        let a = match dirs.split_first() {
-            Some((&(dt, ds), rest)) => align(dt, ds, rest),
-            None => Quat::IDENTITY,
-        };
-        aligned[t] = (a * rest_rot_t[t]).normalize();
-        src_rest_inv[t] = rest_rot_s[s].inverse();
-    }
-    let root_pair = root_pair(source, Some(src_clip), target, map);
-    // The root moves by its displacement. Other bones keep the target's own offsets (its
-    // bone lengths), except where the source's offset moves in the clip (keys that leave its
-    // rest translation, as M3D clips whose bind pose is not their rest do): there the target
-    // joint follows the source's model-space offset from its parent, scaled by the hip ratio.
-    let size = source_size(source);
-    let carries: Vec<bool> = (0..sk_t.len())
-        .map(|b| {
-            let (Some(s), Some(p)) = (map.source_of(b), sk_t.parents[b]) else {
-                return false;
-            };
-            map.source_of(p).is_some() && translation_moves(source, src_clip, s, 1e-4 * size)
-        })
-        .collect();
+    let plan = Plan::new(source, target, src_clip, map, root);
     let times = src_clip.key_times(None);
     let times = if times.is_empty() { vec![0.0] } else { times };
-    let mut src_local = sk_s.rest.clone();
-    let mut src_model = vec![Mat4::IDENTITY; sk_s.len()];
-    let mut src_rot = vec![Quat::IDENTITY; sk_s.len()];
-    let mut tgt_model_rot = vec![Quat::IDENTITY; sk_t.len()];
-    let mut tgt_model = vec![Mat4::IDENTITY; sk_t.len()];
-    let mut tracks: Vec<Track> = vec![Track::default(); sk_t.len()];
+    let mut bufs = Buffers::new(source, target);
+    let mut tracks: Vec<Track> = vec![Track::default(); target.skeleton.len()];
     for &time in &times {
-        for (b, l) in src_local.iter_mut().enumerate() {
-            *l = sample_track(&src_clip.tracks[b], time, &sk_s.rest[b]);
-        }
-        let _ = local_to_model(&sk_s.parents, &src_local, Mat4::IDENTITY, &mut src_model);
-        model_rotations(&sk_s.parents, &src_local, &mut src_rot);
-        // Target bones in order (parents first): model rotations, then locals.
-        let mut locals = sk_t.rest.clone();
-        for b in 0..sk_t.len() {
-            let parent_rot = sk_t.parents[b].map_or(Quat::IDENTITY, |p| tgt_model_rot[p]);
-            if let Some(s) = map.source_of(b) {
-                let d = turn * src_rot[s] * src_rest_inv[b] * turn.inverse();
-                let model_rot = (play * d * aligned[b]).normalize();
-                locals[b].rotation = (parent_rot.inverse() * model_rot).normalize();
-                let animated = carries[b];
-                if !src_clip.tracks[s].scale.is_empty() {
-                    locals[b].scale = sk_t.rest[b].scale * src_local[s].scale / sk_s.rest[s].scale;
-                }
-                if Some((b, s)) == root_pair {
-                    let disp = play
-                        * turn
-                        * (src_model[s].w_axis.truncate() - rest_s[s].w_axis.truncate());
-                    let v = disp.dot(up_t);
-                    let disp = (disp - up_t * v) * root.horizontal + up_t * v * root.vertical;
-                    let want = rest_t[b].w_axis.truncate() + disp;
-                    let parent = sk_t.parents[b].map_or(Mat4::IDENTITY, |p| tgt_model[p]);
-                    locals[b].translation = parent.inverse().transform_point3(want);
-                } else if animated
-                    && let (Some(pt), Some(ps)) = (
-                        sk_t.parents[b],
-                        sk_t.parents[b].and_then(|p| map.source_of(p)),
-                    )
-                {
-                    let v = src_model[s].w_axis.truncate() - src_model[ps].w_axis.truncate();
-                    let want = play * turn * v * ratio;
-                    locals[b].translation = tgt_model[pt].inverse().transform_vector3(want);
-                }
-            }
-            tgt_model_rot[b] = (parent_rot * locals[b].rotation).normalize();
-            let parent = sk_t.parents[b].map_or(Mat4::IDENTITY, |p| tgt_model[p]);
-            tgt_model[b] = parent * locals[b].to_mat4();
-        }
+        let locals = plan.pose_at(time, &mut bufs);
         // Every bone keyed at every time with all three channels (mapped or at rest), so
         // that the clip suits every format (M3D keys every bone together).
         for (b, l) in locals.iter().enumerate() {
@@ -331,6 +198,272 @@ pub fn retarget(
         tracks,
         morph: Vec::new(),
     })
+}
+
+/// What retargeting one clip computes once, before posing the target at each key time.
+struct Plan<'a> {
+    source: &'a Model,
+    target: &'a Model,
+    clip: &'a Clip,
+    map: &'a BoneMap,
+    /// The hip ratio (see [`hip_ratio`]).
+    ratio: f32,
+    root: RootScale,
+    /// Model-space rest matrices of the source's and the target's bones.
+    rest_s: Vec<Mat4>,
+    rest_t: Vec<Mat4>,
+    /// The source's character frame onto the target's rest frame (`T`).
+    turn: Quat,
+    /// The target's rest frame onto its frame playing its own first clip (`G`).
+    play: Quat,
+    /// The target's up axis as it plays.
+    up_t: Vec3,
+    /// Per mapped target bone: `A · Rt₀` (the aligned rest).
+    aligned: Vec<Quat>,
+    /// Per mapped target bone: its source bone's `Rs₀⁻¹`.
+    src_rest_inv: Vec<Quat>,
+    /// The (target, source) pair that carries the root translation.
+    root_pair: Option<(usize, usize)>,
+    /// Per target bone: whether it follows its source's moving offset from its parent.
+    carries: Vec<bool>,
+}
+
+impl<'a> Plan<'a> {
+    /// The frames, the rest alignment and the root of `clip` of `source` onto `target`.
+    fn new(
+        source: &'a Model,
+        target: &'a Model,
+        clip: &'a Clip,
+        map: &'a BoneMap,
+        root: Option<RootScale>,
+    ) -> Self {
+        let ratio = hip_ratio(source, target, map);
+        let root = root.unwrap_or(RootScale {
+            horizontal: ratio,
+            vertical: ratio,
+        });
+        let (rest_s, rest_t) = (rest_model(source), rest_model(target));
+        // Motion is turned from the source's character frame to the target's rest frame (T),
+        // then to the target's frame when it plays its own first clip (G: a bind pose may face
+        // away from the model's animations, as the book's soldier's does). The target's legs,
+        // feet and arms are found through the map.
+        let (lm_s, lm_t) = (
+            Landmarks::named(source),
+            Landmarks::mapped(source, target, map),
+        );
+        let frame_t = frame(target, &rest_t, &lm_t);
+        let turn = (frame_t * frame(source, &rest_s, &lm_s).inverse()).normalize();
+        let play = play_turn(target, frame_t, &lm_t);
+        let up_t = (play * frame_t) * Vec3::Y;
+        let (aligned, src_rest_inv) = rest_alignment(source, target, map, &rest_s, &rest_t, turn);
+        Self {
+            source,
+            target,
+            clip,
+            map,
+            ratio,
+            root,
+            turn,
+            play,
+            up_t,
+            aligned,
+            src_rest_inv,
+            root_pair: root_pair(source, Some(clip), target, map),
+            carries: carried_offsets(source, clip, target, map),
+            rest_s,
+            rest_t,
+        }
+    }
+
+    /// The target's local pose at `time`: the source sampled, then the target bones in
+    /// order (parents first), their model rotations, then their locals.
+    fn pose_at(&self, time: f32, bufs: &mut Buffers) -> Vec<sinew::Transform> {
+        let (sk_s, sk_t) = (&self.source.skeleton, &self.target.skeleton);
+        for (b, l) in bufs.src_local.iter_mut().enumerate() {
+            *l = sample_track(&self.clip.tracks[b], time, &sk_s.rest[b]);
+        }
+        let _ = local_to_model(
+            &sk_s.parents,
+            &bufs.src_local,
+            Mat4::IDENTITY,
+            &mut bufs.src_model,
+        );
+        model_rotations(&sk_s.parents, &bufs.src_local, &mut bufs.src_rot);
+        let mut locals = sk_t.rest.clone();
+        for (b, local) in locals.iter_mut().enumerate() {
+            let parent_rot = sk_t.parents[b].map_or(Quat::IDENTITY, |p| bufs.tgt_model_rot[p]);
+            if let Some(s) = self.map.source_of(b) {
+                self.mapped_local(b, s, parent_rot, bufs, local);
+            }
+            bufs.tgt_model_rot[b] = (parent_rot * local.rotation).normalize();
+            let parent = sk_t.parents[b].map_or(Mat4::IDENTITY, |p| bufs.tgt_model[p]);
+            bufs.tgt_model[b] = parent * local.to_mat4();
+        }
+        locals
+    }
+
+    /// The local of target bone `b`, mapped to source bone `s`, under a parent whose model
+    /// rotation is `parent_rot`: its rotation, its scale where the source's is animated,
+    /// and the translation of the root or of a bone that carries its source's offset.
+    fn mapped_local(
+        &self,
+        b: usize,
+        s: usize,
+        parent_rot: Quat,
+        bufs: &Buffers,
+        local: &mut sinew::Transform,
+    ) {
+        let (sk_s, sk_t) = (&self.source.skeleton, &self.target.skeleton);
+        let (play, turn) = (self.play, self.turn);
+        let d = turn * bufs.src_rot[s] * self.src_rest_inv[b] * turn.inverse();
+        let model_rot = (play * d * self.aligned[b]).normalize();
+        local.rotation = (parent_rot.inverse() * model_rot).normalize();
+        let animated = self.carries[b];
+        if !self.clip.tracks[s].scale.is_empty() {
+            local.scale = sk_t.rest[b].scale * bufs.src_local[s].scale / sk_s.rest[s].scale;
+        }
+        let src_model = &bufs.src_model;
+        if Some((b, s)) == self.root_pair {
+            let disp =
+                play * turn * (src_model[s].w_axis.truncate() - self.rest_s[s].w_axis.truncate());
+            let up_t = self.up_t;
+            let v = disp.dot(up_t);
+            let disp = (disp - up_t * v) * self.root.horizontal + up_t * v * self.root.vertical;
+            let want = self.rest_t[b].w_axis.truncate() + disp;
+            let parent = sk_t.parents[b].map_or(Mat4::IDENTITY, |p| bufs.tgt_model[p]);
+            local.translation = parent.inverse().transform_point3(want);
+        } else if animated
+            && let (Some(pt), Some(ps)) = (
+                sk_t.parents[b],
+                sk_t.parents[b].and_then(|p| self.map.source_of(p)),
+            )
+        {
+            let v = src_model[s].w_axis.truncate() - src_model[ps].w_axis.truncate();
+            let want = play * turn * v * self.ratio;
+            local.translation = bufs.tgt_model[pt].inverse().transform_vector3(want);
+        }
+    }
+}
+
+/// The working poses of one key time, kept between times.
+struct Buffers {
+    /// The source's locals, model matrices and model rotations.
+    src_local: Vec<sinew::Transform>,
+    src_model: Vec<Mat4>,
+    src_rot: Vec<Quat>,
+    /// The target's model rotations and matrices so far.
+    tgt_model_rot: Vec<Quat>,
+    tgt_model: Vec<Mat4>,
+}
+
+impl Buffers {
+    /// Buffers for `source`'s and `target`'s skeletons.
+    fn new(source: &Model, target: &Model) -> Self {
+        let (sk_s, sk_t) = (&source.skeleton, &target.skeleton);
+        Self {
+            src_local: sk_s.rest.clone(),
+            src_model: vec![Mat4::IDENTITY; sk_s.len()],
+            src_rot: vec![Quat::IDENTITY; sk_s.len()],
+            tgt_model_rot: vec![Quat::IDENTITY; sk_t.len()],
+            tgt_model: vec![Mat4::IDENTITY; sk_t.len()],
+        }
+    }
+}
+
+/// The turn (`G`) from `target`'s rest frame `frame_t` to its frame at the start of its own
+/// first clip (identity without clips).
+fn play_turn(target: &Model, frame_t: Quat, lm_t: &Landmarks) -> Quat {
+    let sk_t = &target.skeleton;
+    match target.clips.first() {
+        Some(c) => {
+            let mut locals = sk_t.rest.clone();
+            for (b, l) in locals.iter_mut().enumerate() {
+                *l = sample_track(&c.tracks[b], c.start_time(), &sk_t.rest[b]);
+            }
+            let mut m = vec![Mat4::IDENTITY; sk_t.len()];
+            let _ = local_to_model(&sk_t.parents, &locals, Mat4::IDENTITY, &mut m);
+            (frame(target, &m, lm_t) * frame_t.inverse()).normalize()
+        }
+        None => Quat::IDENTITY,
+    }
+}
+
+/// Per mapped target bone: `A · Rt₀` (its rest segments aligned onto the source's, turned
+/// by `turn`) and its source bone's `Rs₀⁻¹`; identity for the other bones.
+fn rest_alignment(
+    source: &Model,
+    target: &Model,
+    map: &BoneMap,
+    rest_s: &[Mat4],
+    rest_t: &[Mat4],
+    turn: Quat,
+) -> (Vec<Quat>, Vec<Quat>) {
+    let (sk_s, sk_t) = (&source.skeleton, &target.skeleton);
+    let mut rest_rot_s = vec![Quat::IDENTITY; sk_s.len()];
+    let mut rest_rot_t = vec![Quat::IDENTITY; sk_t.len()];
+    model_rotations(&sk_s.parents, &sk_s.rest, &mut rest_rot_s);
+    model_rotations(&sk_t.parents, &sk_t.rest, &mut rest_rot_t);
+    let seg = |m: &[Mat4], a: usize, b: usize| m[b].w_axis.truncate() - m[a].w_axis.truncate();
+    let mut aligned = vec![Quat::IDENTITY; sk_t.len()];
+    let mut src_rest_inv = vec![Quat::IDENTITY; sk_t.len()];
+    for &(t, s) in &map.pairs {
+        let children = mapped_children(&sk_t.parents, map, t);
+        let dirs: Vec<(Vec3, Vec3)> = children
+            .iter()
+            .map(|&(ct, cs)| (seg(rest_t, t, ct), turn * seg(rest_s, s, cs)))
+            .filter(|(dt, ds)| dt.length_squared() > 1e-12 && ds.length_squared() > 1e-12)
+            .collect();
+        let a = match dirs.split_first() {
+            Some((&(dt, ds), rest)) => align(dt, ds, rest),
+            None => Quat::IDENTITY,
+        };
+        aligned[t] = (a * rest_rot_t[t]).normalize();
+        src_rest_inv[t] = rest_rot_s[s].inverse();
+    }
+    (aligned, src_rest_inv)
+}
+
+/// The mapped children of target bone `t` (through unmapped bones between), for its
+/// segment directions; the first (smallest index) is aligned exactly.
+fn mapped_children(parents: &[Option<usize>], map: &BoneMap, t: usize) -> Vec<(usize, usize)> {
+    let mut c: Vec<(usize, usize)> = map
+        .pairs
+        .iter()
+        .filter(|(c, _)| {
+            let mut p = parents[*c];
+            while let Some(q) = p {
+                if q == t {
+                    return true;
+                }
+                if map.source_of(q).is_some() {
+                    return false;
+                }
+                p = parents[q];
+            }
+            false
+        })
+        .copied()
+        .collect();
+    c.sort_unstable();
+    c
+}
+
+/// Per target bone: whether it follows its source's offset from its parent. The root moves
+/// by its displacement. Other bones keep the target's own offsets (its bone lengths), except
+/// where the source's offset moves in the clip (keys that leave its rest translation, as M3D
+/// clips whose bind pose is not their rest do): there the target joint follows the source's
+/// model-space offset from its parent, scaled by the hip ratio.
+fn carried_offsets(source: &Model, clip: &Clip, target: &Model, map: &BoneMap) -> Vec<bool> {
+    let sk_t = &target.skeleton;
+    let size = source_size(source);
+    (0..sk_t.len())
+        .map(|b| {
+            let (Some(s), Some(p)) = (map.source_of(b), sk_t.parents[b]) else {
+                return false;
+            };
+            map.source_of(p).is_some() && translation_moves(source, clip, s, 1e-4 * size)
+        })
+        .collect()
 }
 
 /// The rotation taking direction `dt` onto `ds` (the shortest arc), then twisting about `ds`

@@ -10,6 +10,21 @@ fn invalid(word: usize, what: &'static str) -> BlockError {
 
 /// Checks a whole block and returns where its arrays are.
 pub(super) fn validate(w: &[u32]) -> Result<Layout, BlockError> {
+    let mut at = read_header(w)?;
+    place_arrays(w, &mut at)?;
+    check_times(w, &mut at)?;
+    // Every (bone, channel) at most once, as a constant or an animated channel.
+    let mut seen = vec![false; 3 * at.bones];
+    check_constants(w, &at, &mut seen)?;
+    let channels = &w[at.channels..at.channels + at.animated];
+    check_channel_words(channels, &at, &mut seen)?;
+    check_clip_ranges(w, channels, &at)?;
+    check_segments(w, channels, &at)?;
+    Ok(at)
+}
+
+/// The header's counts, flags and times, checked against each other.
+fn read_header(w: &[u32]) -> Result<Layout, BlockError> {
     if cfg!(target_endian = "big") {
         return Err(invalid(
             0,
@@ -23,7 +38,7 @@ pub(super) fn validate(w: &[u32]) -> Result<Layout, BlockError> {
         });
     }
     let f32_at = |i: usize| f32::from_bits(word(w, i));
-    let mut at = Layout {
+    let at = Layout {
         bones: w[0] as usize,
         frames: w[1] as usize,
         animated: w[2] as usize,
@@ -65,6 +80,11 @@ pub(super) fn validate(w: &[u32]) -> Result<Layout, BlockError> {
     {
         return Err(invalid(5, "known flags and zero reserved words"));
     }
+    Ok(at)
+}
+
+/// The arrays' offsets from the counts, and the block's size against them.
+fn place_arrays(w: &[u32], at: &mut Layout) -> Result<(), BlockError> {
     // Array offsets, saturating: a wrong count shows as a size mismatch, never an overflow.
     let mut o = HEADER_WORDS;
     let mut next = |n: usize| {
@@ -101,6 +121,12 @@ pub(super) fn validate(w: &[u32]) -> Result<Layout, BlockError> {
             got: w.len(),
         });
     }
+    Ok(())
+}
+
+/// The frame times (stored or computed from the grid): finite, increasing, from the
+/// header's start to its end; sets the inverse step of a grid.
+fn check_times(w: &[u32], at: &mut Layout) -> Result<(), BlockError> {
     let stored: Vec<f32>;
     let times: &[f32] = if at.uniform {
         // No times stored: start, step and the computed end must agree.
@@ -137,8 +163,11 @@ pub(super) fn validate(w: &[u32]) -> Result<Layout, BlockError> {
     if !at.uniform && !at.jitter && w[8] != 0 {
         return Err(invalid(8, "no step without a uniform grid"));
     }
-    // Every (bone, channel) at most once, as a constant or an animated channel.
-    let mut seen = vec![false; 3 * at.bones];
+    Ok(())
+}
+
+/// The constant channels: each names a bone and T, R or S once, with finite values.
+fn check_constants(w: &[u32], at: &Layout, seen: &mut [bool]) -> Result<(), BlockError> {
     let mut i = 0;
     while i < at.constants {
         let id = w[at.consts + i];
@@ -159,7 +188,11 @@ pub(super) fn validate(w: &[u32]) -> Result<Layout, BlockError> {
         }
         i += 1 + n;
     }
-    let channels = &w[at.channels..at.channels + at.animated];
+    Ok(())
+}
+
+/// The animated channel words: each names a bone and T, R or S not stored before.
+fn check_channel_words(channels: &[u32], at: &Layout, seen: &mut [bool]) -> Result<(), BlockError> {
     for (a, &c) in channels.iter().enumerate() {
         let (bone, channel) = ((c & 0xffff) as usize, (c >> 16) & 3);
         if c >> 19 != 0 || channel > 2 || bone >= at.bones {
@@ -172,6 +205,11 @@ pub(super) fn validate(w: &[u32]) -> Result<Layout, BlockError> {
             return Err(invalid(at.channels + a, "each bone's channel stored once"));
         }
     }
+    Ok(())
+}
+
+/// The animated channels' clip ranges: finite, with non-negative extents.
+fn check_clip_ranges(w: &[u32], channels: &[u32], at: &Layout) -> Result<(), BlockError> {
     let ranges: &[u8] = bytemuck::cast_slice(&w[at.ranges..at.range_end]);
     let mut rpos = 0;
     for &c in channels {
@@ -191,6 +229,11 @@ pub(super) fn validate(w: &[u32]) -> Result<Layout, BlockError> {
         }
         rpos += range_bytes(rotation);
     }
+    Ok(())
+}
+
+/// The segment offsets, from data byte 0 to the data length, then every segment.
+fn check_segments(w: &[u32], channels: &[u32], at: &Layout) -> Result<(), BlockError> {
     let segs = &w[at.segs..at.segs + at.segments + 1];
     if at.segments > 0 && (segs[0] != 0 || segs[at.segments] as usize != at.data_bytes) {
         return Err(invalid(
@@ -201,61 +244,79 @@ pub(super) fn validate(w: &[u32]) -> Result<Layout, BlockError> {
     let data: &[u8] = bytemuck::cast_slice(&w[at.data..]);
     for k in 0..at.segments {
         let (s0, s1) = (segs[k] as usize, segs[k + 1] as usize);
-        let err = |what| BlockError::Segment {
+        check_segment(data, s0, s1, k, channels, at).map_err(|what| BlockError::Segment {
             segment: k,
             byte: s0,
             what,
-        };
-        if s1 < s0 || s1 > at.data_bytes || s1 - s0 < 4 || s0 % 4 != 0 {
-            return Err(err("a 4-aligned segment holding its header length"));
-        }
-        let seg = &data[s0..s1];
-        let header_len = u32::from_le_bytes([seg[0], seg[1], seg[2], seg[3]]) as usize;
-        if header_len > seg.len() - 4 {
-            return Err(err("headers inside the segment"));
-        }
-        let heads = &seg[4..4 + header_len];
-        let n = (at.frames - k * (SEGMENT_FRAMES - 1)).min(SEGMENT_FRAMES);
-        let mut bits_total = 0usize;
-        let mut hpos = 0;
-        for &c in channels {
-            let rotation = (c >> 16) & 3 == 1;
-            let Some(h) = head(&heads[hpos..], rotation, n) else {
-                return Err(err("a header for every animated channel"));
-            };
-            hpos += h.len;
-            let must = 1 | 1u32 << (n - 1);
-            if h.mask & must != must || (n < 32 && h.mask >> n != 0) {
-                return Err(err(
-                    "masks keeping the first and last frame, none past the end",
-                ));
-            }
-            let bw = h.bw;
-            let drop = (bw >> 20) & 7;
-            let comps = stored_comps(rotation, drop);
-            let bits_ok = (0..4).all(|i| {
-                let b = (bw >> (5 * i)) & 31;
-                b <= MAX_BITS && (i < comps as u32 || b == 0)
-            });
-            if !bits_ok || drop > 4 || (!rotation && drop != 0) {
-                return Err(err(
-                    "bit counts up to 24 (none for unused components) and a dropped component only on rotations",
-                ));
-            }
-            if h.ranges
-                .chunks_exact(2)
-                .any(|p| p[0] as u32 + p[1] as u32 > 255)
-            {
-                return Err(err("segment ranges inside the clip range"));
-            }
-            bits_total += h.mask.count_ones() as usize * key_bits(bw);
-        }
-        if hpos != header_len {
-            return Err(err("headers filling exactly their length"));
-        }
-        if keys_start(header_len) + bits_total.div_ceil(8) > seg.len() {
-            return Err(err("room for every kept key"));
-        }
+        })?;
     }
-    Ok(at)
+    Ok(())
+}
+
+/// Segment `k` (data bytes `s0..s1`): its headers, one per animated channel, filling their
+/// length, and room for the keys they keep. The error is what was expected.
+fn check_segment(
+    data: &[u8],
+    s0: usize,
+    s1: usize,
+    k: usize,
+    channels: &[u32],
+    at: &Layout,
+) -> Result<(), &'static str> {
+    if s1 < s0 || s1 > at.data_bytes || s1 - s0 < 4 || !s0.is_multiple_of(4) {
+        return Err("a 4-aligned segment holding its header length");
+    }
+    let seg = &data[s0..s1];
+    let header_len = u32::from_le_bytes([seg[0], seg[1], seg[2], seg[3]]) as usize;
+    if header_len > seg.len() - 4 {
+        return Err("headers inside the segment");
+    }
+    let heads = &seg[4..4 + header_len];
+    let n = (at.frames - k * (SEGMENT_FRAMES - 1)).min(SEGMENT_FRAMES);
+    let mut bits_total = 0usize;
+    let mut hpos = 0;
+    for &c in channels {
+        let rotation = (c >> 16) & 3 == 1;
+        let Some(h) = head(&heads[hpos..], rotation, n) else {
+            return Err("a header for every animated channel");
+        };
+        hpos += h.len;
+        check_head(&h, rotation, n)?;
+        bits_total += h.mask.count_ones() as usize * key_bits(h.bw);
+    }
+    if hpos != header_len {
+        return Err("headers filling exactly their length");
+    }
+    if keys_start(header_len) + bits_total.div_ceil(8) > seg.len() {
+        return Err("room for every kept key");
+    }
+    Ok(())
+}
+
+/// One channel's header in a segment of `n` frames: its mask, bit counts, dropped
+/// component and segment range. The error is what was expected.
+fn check_head(h: &Head, rotation: bool, n: usize) -> Result<(), &'static str> {
+    let must = 1 | 1u32 << (n - 1);
+    if h.mask & must != must || (n < 32 && h.mask >> n != 0) {
+        return Err("masks keeping the first and last frame, none past the end");
+    }
+    let bw = h.bw;
+    let drop = (bw >> 20) & 7;
+    let comps = stored_comps(rotation, drop);
+    let bits_ok = (0..4).all(|i| {
+        let b = (bw >> (5 * i)) & 31;
+        b <= MAX_BITS && (i < comps as u32 || b == 0)
+    });
+    if !bits_ok || drop > 4 || (!rotation && drop != 0) {
+        return Err(
+            "bit counts up to 24 (none for unused components) and a dropped component only on rotations",
+        );
+    }
+    if h.ranges
+        .chunks_exact(2)
+        .any(|p| p[0] as u32 + p[1] as u32 > 255)
+    {
+        return Err("segment ranges inside the clip range");
+    }
+    Ok(())
 }
