@@ -17,6 +17,8 @@
 //! flips only), and its own inverse, so M3D → glTF → M3D gives the same numbers back. The
 //! converted character is drawn from the front by sinew, three.js and any glTF viewer.
 
+use std::borrow::Cow;
+
 use glam::{Mat4, Vec3, Vec4};
 use sinew::interpolate::sample_channel;
 use sinew::pose::local_to_model;
@@ -164,16 +166,9 @@ pub enum ConvertError {
     Model(Box<sinew::ModelError>),
 }
 
-/// Fits any model into what M3D holds, saying what changed: one left-handed mesh skinned by
-/// one skin over all bones, one material per subset, 4 influences, clips keyed together.
-///
-/// Meshes are merged (in model space) when their skins agree on the inverse binds of shared
-/// bones (meshes of a skin that disagrees are dropped); rigid meshes are bound with weight 1
-/// to their node's bone. Bones that are no joint get the inverse of their rest-pose to-root
-/// matrix as offset; nodes no vertex depends on are dropped.
-pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertError> {
-    let mut notes = Vec::new();
-    let src = to_left_handed(model);
+/// The inverse bind matrix (offset) of every bone, and which skins fit them: bones that
+/// are no joint get the inverse of their rest-pose to-root matrix.
+fn offsets_and_fits(src: &Model) -> Result<(Vec<Mat4>, Vec<bool>), ConvertError> {
     let bones = src.skeleton.len();
     let mut rest_world = vec![Mat4::IDENTITY; bones];
     local_to_model(
@@ -203,25 +198,92 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
             }
         }
     }
-    let mut out = Mesh {
-        name: "mesh".into(),
-        skin: Some(0),
-        ..Mesh::default()
-    };
-    if bones > u16::MAX as usize + 1 {
-        return Err(ConvertError::Unsupported(format!(
-            "{bones} bones: M3D blend indices address at most {} bones in sinew (16-bit joint indices); nothing written",
-            u16::MAX as usize + 1
-        )));
+    Ok((offsets, fits))
+}
+
+/// `m` with its default morph weights applied (M3D has no morph targets: the bind pose is
+/// written with them).
+fn with_default_weights(m: &Mesh) -> Cow<'_, Mesh> {
+    if !m.morph_weights.iter().any(|w| *w != 0.0) {
+        return Cow::Borrowed(m);
     }
-    let mut materials: Vec<Material> = Vec::new();
-    let (mut dropped, mut over4) = (0, 0);
-    let mut filled: [Vec<String>; 3] = Default::default();
-    let mut used = vec![false; bones];
-    for m in &src.meshes {
-        if m.skin.is_some_and(|s| !fits[s]) {
-            dropped += 1;
-            continue;
+    let mut c = m.clone();
+    let mut w = vec![0.0; m.morph_targets.len()];
+    sinew::morph::default_weights(m, &mut w);
+    let (mut p, mut nn, mut t) = (
+        m.positions.to_vec(),
+        m.normals.to_vec(),
+        m.tangents.to_vec(),
+    );
+    if sinew::morph::morph_mesh(m, &w, &mut p, &mut nn, &mut t).is_ok() {
+        c.positions = p.into();
+        c.normals = nn.into();
+        c.tangents = t.into();
+    }
+    Cow::Owned(c)
+}
+
+/// `m` with smooth normals and tangents where it has none (M3D stores a normal and a
+/// tangent per vertex; the triangles' winding is M3D's by now: clockwise fronts).
+fn with_frames(m: &Mesh) -> Cow<'_, Mesh> {
+    if !(m.normals.is_empty() || m.tangents.is_empty()) {
+        return Cow::Borrowed(m);
+    }
+    let mut c = m.clone();
+    if c.normals.is_empty() {
+        c.normals = sinew_offline::surface::smooth_normals(&c.positions, &c.indices, false).into();
+    }
+    if c.tangents.is_empty() {
+        c.tangents =
+            sinew_offline::surface::tangents(&c.positions, &c.normals, &c.uvs, &c.indices).into();
+    }
+    Cow::Owned(c)
+}
+
+/// The meshes of a model merged (in model space) into one mesh skinned by one skin, with
+/// one material per subset, and what the merge changed.
+struct Merge<'a> {
+    src: &'a Model,
+    offsets: &'a [Mat4],
+    fits: &'a [bool],
+    out: Mesh,
+    materials: Vec<Material>,
+    /// Meshes left out: their skin does not fit the offsets.
+    dropped: usize,
+    /// Vertices with more than 4 influences (reduced to the 4 largest).
+    over4: usize,
+    /// Names of the meshes without normals, tangents and texture coordinates.
+    filled: [Vec<String>; 3],
+    /// Bones that rigid meshes are bound to.
+    used: Vec<bool>,
+}
+
+impl<'a> Merge<'a> {
+    /// An empty merge into `src`'s bones, bound by `offsets`, of the meshes whose skin fits.
+    fn new(src: &'a Model, offsets: &'a [Mat4], fits: &'a [bool]) -> Self {
+        Self {
+            src,
+            offsets,
+            fits,
+            out: Mesh {
+                name: "mesh".into(),
+                skin: Some(0),
+                ..Mesh::default()
+            },
+            materials: Vec::new(),
+            dropped: 0,
+            over4: 0,
+            filled: Default::default(),
+            used: vec![false; src.skeleton.len()],
+        }
+    }
+
+    /// Appends mesh `m`'s vertices, triangles and subsets (or drops it when its skin does
+    /// not fit), noting what it lacks or loses.
+    fn add(&mut self, m: &Mesh, notes: &mut Vec<String>) {
+        if m.skin.is_some_and(|s| !self.fits[s]) {
+            self.dropped += 1;
+            return;
         }
         if !m.morph_targets.is_empty() {
             notes.push(format!(
@@ -230,123 +292,119 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
                 m.morph_targets.len()
             ));
         }
-        let base = out.positions.len() as u32;
-        let n = m.vertex_count();
+        let base = self.out.positions.len() as u32;
         // Rigid meshes: positions in their node's space, bound with weight 1 to it.
         let rigid = m.skin.is_none() || !m.is_skinned();
-        // `to_root[b] * offset[b] * v_bind == to_root[b] * v_local` needs v_bind = offset⁻¹ v.
-        let (to_bind, bone) = match (rigid, m.node) {
-            (true, Some(b)) => (offsets[b].inverse(), b),
-            (true, None) => {
-                notes.push(format!(
-                    "rigid mesh '{}' in model space is bound to bone 0 (M3D skins everything)",
-                    m.name
-                ));
-                (offsets[0].inverse(), 0)
-            }
-            _ => (Mat4::IDENTITY, 0),
-        };
-        // M3D has no morph targets: the bind pose is written with the default weights applied.
-        let morphed;
-        let m: &Mesh = if m.morph_weights.iter().any(|w| *w != 0.0) {
-            let mut c = m.clone();
-            let mut w = vec![0.0; m.morph_targets.len()];
-            sinew::morph::default_weights(m, &mut w);
-            let (mut p, mut nn, mut t) = (
-                m.positions.to_vec(),
-                m.normals.to_vec(),
-                m.tangents.to_vec(),
-            );
-            if sinew::morph::morph_mesh(m, &w, &mut p, &mut nn, &mut t).is_ok() {
-                c.positions = p.into();
-                c.normals = nn.into();
-                c.tangents = t.into();
-            }
-            morphed = c;
-            &morphed
-        } else {
-            m
-        };
+        let (to_bind, bone) = self.binding(m, rigid, notes);
+        let m = with_default_weights(m);
         let lacks = [
             m.normals.is_empty(),
             m.tangents.is_empty(),
             m.uvs.is_empty(),
         ];
-        // M3D stores a normal and a tangent per vertex: where the source has none, smooth
-        // ones (the triangles' winding is M3D's by now: clockwise fronts).
-        let framed;
-        let m: &Mesh = if m.normals.is_empty() || m.tangents.is_empty() {
-            let mut c = m.clone();
-            if c.normals.is_empty() {
-                c.normals =
-                    sinew_offline::surface::smooth_normals(&c.positions, &c.indices, false).into();
-            }
-            if c.tangents.is_empty() {
-                c.tangents =
-                    sinew_offline::surface::tangents(&c.positions, &c.normals, &c.uvs, &c.indices)
-                        .into();
-            }
-            framed = c;
-            &framed
-        } else {
-            m
-        };
+        let m = with_frames(&m);
         // Skinned glTF results are in the mesh node's space; model space is what M3D skins to.
         // jointWorld * IBM * v does not depend on the node, so positions stay as they are.
-        for v in 0..n {
-            out.positions.push(to_bind.transform_point3(m.positions[v]));
-            out.normals.push(
-                m.normals
-                    .get(v)
-                    .map_or(Vec3::ZERO, |x| to_bind.transform_vector3(*x)),
-            );
-            out.tangents.push(
-                m.tangents
-                    .get(v)
-                    .map_or(Vec4::new(0.0, 0.0, 0.0, 1.0), |t| {
-                        to_bind.transform_vector3(t.truncate()).extend(t.w)
-                    }),
-            );
-            out.uvs.push(m.uvs.get(v).copied().unwrap_or_default());
+        for v in 0..m.vertex_count() {
+            self.push_vertex(&m, v, to_bind);
             if rigid {
-                used[bone] = true;
-                out.joints.push([bone as u16; 4]);
-                out.weights.push([1.0, 0.0, 0.0, 0.0]);
+                self.used[bone] = true;
+                self.out.joints.push([bone as u16; 4]);
+                self.out.weights.push([1.0, 0.0, 0.0, 0.0]);
             } else {
-                let joints = &src.skins[m.skin.unwrap_or(0)].joints;
-                let mut inf: Vec<(u16, f32)> = m.joints[v]
-                    .iter()
-                    .zip(&m.weights[v])
-                    .map(|(j, w)| (joints[*j as usize] as u16, *w))
-                    .collect();
-                if let (Some(ej), Some(ew)) = (m.extra_joints.get(v), m.extra_weights.get(v)) {
-                    inf.extend(
-                        ej.iter()
-                            .zip(ew)
-                            .map(|(j, w)| (joints[*j as usize] as u16, *w)),
-                    );
-                    if ew.iter().any(|w| *w != 0.0) {
-                        over4 += 1;
-                        inf.sort_by(|a, b| b.1.total_cmp(&a.1));
-                        let sum: f32 = inf[..4].iter().map(|x| x.1).sum();
-                        for x in &mut inf[..4] {
-                            x.1 /= sum.max(f32::MIN_POSITIVE);
-                        }
-                    }
-                }
-                out.joints.push([inf[0].0, inf[1].0, inf[2].0, inf[3].0]);
-                out.weights.push([inf[0].1, inf[1].1, inf[2].1, inf[3].1]);
+                self.push_influences(&m, v);
             }
         }
         for (k, missing) in lacks.into_iter().enumerate() {
             if missing {
-                filled[k].push(m.name.clone());
+                self.filled[k].push(m.name.clone());
             }
         }
+        self.push_subsets(&m, base);
+    }
+
+    /// The matrix taking `m`'s vertices to the bind pose, and the bone a rigid mesh is bound
+    /// to (its node's, or bone 0 for a rigid mesh in model space).
+    fn binding(&self, m: &Mesh, rigid: bool, notes: &mut Vec<String>) -> (Mat4, usize) {
+        // `to_root[b] * offset[b] * v_bind == to_root[b] * v_local` needs v_bind = offset⁻¹ v.
+        match (rigid, m.node) {
+            (true, Some(b)) => (self.offsets[b].inverse(), b),
+            (true, None) => {
+                notes.push(format!(
+                    "rigid mesh '{}' in model space is bound to bone 0 (M3D skins everything)",
+                    m.name
+                ));
+                (self.offsets[0].inverse(), 0)
+            }
+            _ => (Mat4::IDENTITY, 0),
+        }
+    }
+
+    /// Vertex `v` of `m` in the bind pose: position, normal, tangent and uv (zero where `m`
+    /// has none).
+    fn push_vertex(&mut self, m: &Mesh, v: usize, to_bind: Mat4) {
+        let out = &mut self.out;
+        out.positions.push(to_bind.transform_point3(m.positions[v]));
+        out.normals.push(
+            m.normals
+                .get(v)
+                .map_or(Vec3::ZERO, |x| to_bind.transform_vector3(*x)),
+        );
+        out.tangents.push(
+            m.tangents
+                .get(v)
+                .map_or(Vec4::new(0.0, 0.0, 0.0, 1.0), |t| {
+                    to_bind.transform_vector3(t.truncate()).extend(t.w)
+                }),
+        );
+        out.uvs.push(m.uvs.get(v).copied().unwrap_or_default());
+    }
+
+    /// Vertex `v`'s influences as bones of the merged skin: the 4 largest, renormalised,
+    /// when it has more.
+    fn push_influences(&mut self, m: &Mesh, v: usize) {
+        let joints = &self.src.skins[m.skin.unwrap_or(0)].joints;
+        let mut inf: Vec<(u16, f32)> = m.joints[v]
+            .iter()
+            .zip(&m.weights[v])
+            .map(|(j, w)| (joints[*j as usize] as u16, *w))
+            .collect();
+        if let (Some(ej), Some(ew)) = (m.extra_joints.get(v), m.extra_weights.get(v)) {
+            inf.extend(
+                ej.iter()
+                    .zip(ew)
+                    .map(|(j, w)| (joints[*j as usize] as u16, *w)),
+            );
+            if ew.iter().any(|w| *w != 0.0) {
+                self.over4 += 1;
+                inf.sort_by(|a, b| b.1.total_cmp(&a.1));
+                let sum: f32 = inf[..4].iter().map(|x| x.1).sum();
+                for x in &mut inf[..4] {
+                    x.1 /= sum.max(f32::MIN_POSITIVE);
+                }
+            }
+        }
+        self.out
+            .joints
+            .push([inf[0].0, inf[1].0, inf[2].0, inf[3].0]);
+        self.out
+            .weights
+            .push([inf[0].1, inf[1].1, inf[2].1, inf[3].1]);
+    }
+
+    /// `m`'s triangles (its vertices start at `base`) and one subset and material per subset
+    /// it draws, the names made M3D tokens.
+    fn push_subsets(&mut self, m: &Mesh, base: u32) {
+        let out = &mut self.out;
         let face_base = out.triangle_count() as u32;
         out.indices.extend(m.indices.iter().map(|i| i + base));
         for s in m.draw_subsets().iter() {
-            let mut mat = src.materials.get(s.material).cloned().unwrap_or_default();
+            let mut mat = self
+                .src
+                .materials
+                .get(s.material)
+                .cloned()
+                .unwrap_or_default();
             mat.name = token(&mat.name, "material");
             mat.kind = token(&mat.kind, "Skinned");
             for map in [&mut mat.diffuse_map, &mut mat.normal_map] {
@@ -358,43 +416,48 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
                 vertex_count: s.vertex_count,
                 face_start: face_base + s.face_start,
                 face_count: s.face_count,
-                material: materials.len(),
+                material: self.materials.len(),
             });
-            materials.push(mat);
+            self.materials.push(mat);
         }
     }
-    if dropped > 0 {
-        notes.push(format!("{dropped} meshes dropped: their skins bind shared bones differently (M3D has one offset per bone)"));
-    }
-    if over4 > 0 {
-        notes.push(format!(
-            "{over4} vertices had more than 4 influences: kept the 4 largest, renormalised"
-        ));
-    }
-    for (names, what) in filled.iter().zip([
-        "normals, computed smooth ones (angle-weighted, shared where positions meet)",
-        "tangents, computed from the texture coordinates",
-        "texture coordinates, written as zeros",
-    ]) {
-        if !names.is_empty() {
-            let shown: Vec<&str> = names.iter().take(4).map(String::as_str).collect();
-            let more = if names.len() > 4 {
-                format!(" and {} more", names.len() - 4)
-            } else {
-                String::new()
-            };
+
+    /// What the merge dropped, reduced or computed, one note each.
+    fn notes(&self, notes: &mut Vec<String>) {
+        let (dropped, over4) = (self.dropped, self.over4);
+        if dropped > 0 {
+            notes.push(format!("{dropped} meshes dropped: their skins bind shared bones differently (M3D has one offset per bone)"));
+        }
+        if over4 > 0 {
             notes.push(format!(
-                "{} meshes have no {what}: {}{more}",
-                names.len(),
-                shown.join(", ")
+                "{over4} vertices had more than 4 influences: kept the 4 largest, renormalised"
             ));
         }
+        for (names, what) in self.filled.iter().zip([
+            "normals, computed smooth ones (angle-weighted, shared where positions meet)",
+            "tangents, computed from the texture coordinates",
+            "texture coordinates, written as zeros",
+        ]) {
+            if !names.is_empty() {
+                let shown: Vec<&str> = names.iter().take(4).map(String::as_str).collect();
+                let more = if names.len() > 4 {
+                    format!(" and {} more", names.len() - 4)
+                } else {
+                    String::new()
+                };
+                notes.push(format!(
+                    "{} meshes have no {what}: {}{more}",
+                    names.len(),
+                    shown.join(", ")
+                ));
+            }
+        }
     }
-    if let Some(i) = out.indices.iter().find(|i| **i > u16::MAX as u32) {
-        return Err(ConvertError::Unsupported(format!(
-            "vertex index {i} does not fit M3D's 16-bit triangle indices"
-        )));
-    }
+}
+
+/// `src`'s clips with each bone's channels keyed together, linearly (noting the clips
+/// resampled), their names made M3D tokens; morph channels left out.
+fn key_clips(src: &Model, notes: &mut Vec<String>) -> Vec<Clip> {
     let mut clips = Vec::new();
     for c in &src.clips {
         let mut resampled = false;
@@ -421,17 +484,16 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
             tracks,
         });
     }
-    // Keep joints of the skin, bones rigid meshes hang on, and their ancestors; drop the rest
-    // (e.g. glTF's mesh-holder nodes), renumbering everything that refers to bones.
-    for (sk, _) in src.skins.iter().zip(&fits).filter(|x| *x.1) {
-        for j in &sk.joints {
-            used[*j] = true;
-        }
-    }
-    let mut keep = used.clone();
+    clips
+}
+
+/// The bones to keep, in order: those in `used` and their ancestors (all bones when none is).
+fn kept_bones(skeleton: &sinew::Skeleton, used: &[bool]) -> Vec<usize> {
+    let bones = skeleton.len();
+    let mut keep = used.to_vec();
     for b in (0..bones).rev() {
         if keep[b]
-            && let Some(p) = src.skeleton.parents[b]
+            && let Some(p) = skeleton.parents[b]
         {
             keep[p] = true;
         }
@@ -439,8 +501,22 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
     if keep.iter().all(|k| !k) {
         keep.fill(true);
     }
+    (0..bones).filter(|b| keep[*b]).collect()
+}
+
+/// The M3D model of the `kept` bones of `src`: the merged mesh `out`, its `materials` and the
+/// `clips` renumbered to them, one skin binding all of them by their `offsets`.
+fn assemble(
+    src: &Model,
+    kept: &[usize],
+    offsets: &[Mat4],
+    mut out: Mesh,
+    materials: Vec<Material>,
+    mut clips: Vec<Clip>,
+    notes: &mut Vec<String>,
+) -> Model {
+    let bones = src.skeleton.len();
     let mut new_index = vec![usize::MAX; bones];
-    let kept: Vec<usize> = (0..bones).filter(|b| keep[*b]).collect();
     for (n, b) in kept.iter().enumerate() {
         new_index[*b] = n;
     }
@@ -484,7 +560,7 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
         joints: (0..bones).collect(),
         inverse_binds: offsets,
     };
-    let model = Model {
+    Model {
         handedness: Handedness::Left,
         skeleton,
         skins: vec![skin],
@@ -494,7 +570,53 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
         images: src.images.clone(),
         asset: src.asset.clone(),
         ..Model::default()
-    };
+    }
+}
+
+/// Fits any model into what M3D holds, saying what changed: one left-handed mesh skinned by
+/// one skin over all bones, one material per subset, 4 influences, clips keyed together.
+///
+/// Meshes are merged (in model space) when their skins agree on the inverse binds of shared
+/// bones (meshes of a skin that disagrees are dropped); rigid meshes are bound with weight 1
+/// to their node's bone. Bones that are no joint get the inverse of their rest-pose to-root
+/// matrix as offset; nodes no vertex depends on are dropped.
+pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertError> {
+    let mut notes = Vec::new();
+    let src = to_left_handed(model);
+    let bones = src.skeleton.len();
+    let (offsets, fits) = offsets_and_fits(&src)?;
+    if bones > u16::MAX as usize + 1 {
+        return Err(ConvertError::Unsupported(format!(
+            "{bones} bones: M3D blend indices address at most {} bones in sinew (16-bit joint indices); nothing written",
+            u16::MAX as usize + 1
+        )));
+    }
+    let mut merge = Merge::new(&src, &offsets, &fits);
+    for m in &src.meshes {
+        merge.add(m, &mut notes);
+    }
+    merge.notes(&mut notes);
+    let Merge {
+        out,
+        materials,
+        mut used,
+        ..
+    } = merge;
+    if let Some(i) = out.indices.iter().find(|i| **i > u16::MAX as u32) {
+        return Err(ConvertError::Unsupported(format!(
+            "vertex index {i} does not fit M3D's 16-bit triangle indices"
+        )));
+    }
+    let clips = key_clips(&src, &mut notes);
+    // Keep joints of the skin, bones rigid meshes hang on, and their ancestors; drop the rest
+    // (e.g. glTF's mesh-holder nodes), renumbering everything that refers to bones.
+    for (sk, _) in src.skins.iter().zip(&fits).filter(|x| *x.1) {
+        for j in &sk.joints {
+            used[*j] = true;
+        }
+    }
+    let kept = kept_bones(&src.skeleton, &used);
+    let model = assemble(&src, &kept, &offsets, out, materials, clips, &mut notes);
     model
         .validate()
         .map_err(|e| ConvertError::Model(Box::new(e)))?;
