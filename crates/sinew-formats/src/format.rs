@@ -200,132 +200,149 @@ fn feature_of(f: Format) -> &'static str {
     }
 }
 
+/// Notes the change of conventions when `from` is not `to` (M3D ⇄ glTF: winding and facing).
+fn convention(from: Handedness, to: Handedness, notes: &mut Vec<String>) {
+    if from != to {
+        notes.push(format!(
+            "{} -> {}: triangle winding flipped and the model turned 180° about +Y to face {} (see sinew_formats::convert)",
+            if from == Handedness::Left { "M3D (left-handed)" } else { "glTF (right-handed)" },
+            if to == Handedness::Left { "M3D" } else { "glTF" },
+            if to == Handedness::Left { "-Z" } else { "+Z" },
+        ));
+    }
+}
+
+/// Saves `model` as M3D: as it is when M3D holds it, else prepared for M3D; embedded images
+/// and the asset file written beside it.
+fn save_m3d(model: &Model, path: &Path) -> Result<Saved, FormatError> {
+    let mut notes = Vec::new();
+    let direct = model.handedness == Handedness::Left && crate::write_m3d(model).is_ok();
+    let m3d = if direct {
+        model.clone()
+    } else {
+        convention(model.handedness, Handedness::Left, &mut notes);
+        let (m, n) =
+            crate::convert::prepare_for_m3d(model).map_err(|source| FormatError::Convert {
+                path: path.display().to_string(),
+                source,
+            })?;
+        notes.extend(n);
+        m
+    };
+    let files = crate::m3d::write_m3d_with_files(&m3d, path)?;
+    let images = files
+        .iter()
+        .filter(|f| f.extension().is_some_and(|e| e != "json"))
+        .count();
+    if images > 0 {
+        notes.push(format!(
+            "{images} embedded images written beside it as files its materials name"
+        ));
+    }
+    if model.asset != sinew::Asset::default() {
+        notes.push(format!(
+            "the copyright and extras kept in {}",
+            crate::m3d::asset_path(path).display()
+        ));
+    }
+    Ok(Saved {
+        notes,
+        files,
+        ..Saved::of(&m3d)
+    })
+}
+
+/// Saves `model` as a `.glb` (`.gltf` is refused), right-handed.
+#[cfg(feature = "gltf")]
+fn save_glb(model: &Model, path: &Path) -> Result<Saved, FormatError> {
+    let mut notes = Vec::new();
+    if !path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("glb"))
+    {
+        return Err(FormatError::Format {
+            path: path.display().to_string(),
+            what: "sinew writes glTF as .glb (one binary file)".into(),
+        });
+    }
+    convention(model.handedness, Handedness::Right, &mut notes);
+    let right = crate::convert::to_right_handed(model);
+    notes.extend(crate::write_glb_file(&right, path)?);
+    Ok(Saved {
+        notes,
+        ..Saved::of(&right)
+    })
+}
+
+/// Saves `model`'s skeleton and first clip as BVH, right-handed.
+#[cfg(feature = "bvh")]
+fn save_bvh(model: &Model, path: &Path) -> Result<Saved, FormatError> {
+    let mut notes = Vec::new();
+    if model.clips.is_empty() {
+        return Err(FormatError::Unsupported {
+            path: path.display().to_string(),
+            what: "BVH holds a motion: the model has no clip to write".into(),
+        });
+    }
+    if model.clips.len() > 1 {
+        notes.push(format!(
+            "BVH holds one motion: clip 0 ('{}') written, {} others left out",
+            model.clips[0].name,
+            model.clips.len() - 1
+        ));
+    }
+    if !model.meshes.is_empty() {
+        notes.push("BVH holds no mesh: the skeleton and its motion only".into());
+    }
+    convention(model.handedness, Handedness::Right, &mut notes);
+    let right = crate::convert::to_right_handed(model);
+    notes.extend(crate::write_bvh_file(&right, 0, None, path)?);
+    Ok(Saved {
+        vertices: 0,
+        bones: model.skeleton.len(),
+        clips: 1,
+        notes,
+        files: Vec::new(),
+    })
+}
+
+/// Saves `model` as a `.snw` file, its clips compressed with the model's settings.
+#[cfg(feature = "snw")]
+fn save_snw(model: &Model, path: &Path) -> Result<Saved, FormatError> {
+    let settings = sinew_offline::compress::Settings::for_model(model);
+    let mut clips = Vec::with_capacity(model.clips.len());
+    for i in 0..model.clips.len() {
+        let (c, _) = sinew_offline::compress::compress(model, i, &settings).map_err(|e| {
+            FormatError::Unsupported {
+                path: path.display().to_string(),
+                what: format!("clip {i} ('{}'): {e}", model.clips[i].name),
+            }
+        })?;
+        clips.push(c);
+    }
+    let mut runtime = model.clone();
+    runtime.clips.clear();
+    crate::write_snw_file(&runtime, &clips, path)?;
+    Ok(Saved {
+        notes: Vec::new(),
+        ..Saved::of(model)
+    })
+}
+
 /// Saves `model` at `path` in the format its extension names (`.m3d`, `.glb`, `.bvh`,
 /// `.snw`), converting conventions where needed (M3D ⇄ glTF: winding and facing;
 /// anything → M3D: [`crate::convert::prepare_for_m3d`], with embedded images written beside
 /// it as files). Replaces `path` (through a temporary file) but no other existing file.
 pub fn save(model: &Model, path: impl AsRef<Path>) -> Result<Saved, FormatError> {
     let path = path.as_ref();
-    let shown = path.display().to_string();
-    let mut notes = Vec::new();
-    let convention = |from: Handedness, to: Handedness, notes: &mut Vec<String>| {
-        if from != to {
-            notes.push(format!(
-                "{} -> {}: triangle winding flipped and the model turned 180° about +Y to face {} (see sinew_formats::convert)",
-                if from == Handedness::Left { "M3D (left-handed)" } else { "glTF (right-handed)" },
-                if to == Handedness::Left { "M3D" } else { "glTF" },
-                if to == Handedness::Left { "-Z" } else { "+Z" },
-            ));
-        }
-    };
     match Format::of(path)? {
-        Format::M3d => {
-            let direct = model.handedness == Handedness::Left && crate::write_m3d(model).is_ok();
-            let m3d = if direct {
-                model.clone()
-            } else {
-                convention(model.handedness, Handedness::Left, &mut notes);
-                let (m, n) = crate::convert::prepare_for_m3d(model).map_err(|source| {
-                    FormatError::Convert {
-                        path: shown.clone(),
-                        source,
-                    }
-                })?;
-                notes.extend(n);
-                m
-            };
-            let files = crate::m3d::write_m3d_with_files(&m3d, path)?;
-            let images = files
-                .iter()
-                .filter(|f| f.extension().is_some_and(|e| e != "json"))
-                .count();
-            if images > 0 {
-                notes.push(format!(
-                    "{images} embedded images written beside it as files its materials name"
-                ));
-            }
-            if model.asset != sinew::Asset::default() {
-                notes.push(format!(
-                    "the copyright and extras kept in {}",
-                    crate::m3d::asset_path(path).display()
-                ));
-            }
-            Ok(Saved {
-                notes,
-                files,
-                ..Saved::of(&m3d)
-            })
-        }
+        Format::M3d => save_m3d(model, path),
         #[cfg(feature = "gltf")]
-        Format::Gltf => {
-            if !path
-                .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("glb"))
-            {
-                return Err(FormatError::Format {
-                    path: shown,
-                    what: "sinew writes glTF as .glb (one binary file)".into(),
-                });
-            }
-            convention(model.handedness, Handedness::Right, &mut notes);
-            let right = crate::convert::to_right_handed(model);
-            notes.extend(crate::write_glb_file(&right, path)?);
-            Ok(Saved {
-                notes,
-                ..Saved::of(&right)
-            })
-        }
+        Format::Gltf => save_glb(model, path),
         #[cfg(feature = "bvh")]
-        Format::Bvh => {
-            if model.clips.is_empty() {
-                return Err(FormatError::Unsupported {
-                    path: shown,
-                    what: "BVH holds a motion: the model has no clip to write".into(),
-                });
-            }
-            if model.clips.len() > 1 {
-                notes.push(format!(
-                    "BVH holds one motion: clip 0 ('{}') written, {} others left out",
-                    model.clips[0].name,
-                    model.clips.len() - 1
-                ));
-            }
-            if !model.meshes.is_empty() {
-                notes.push("BVH holds no mesh: the skeleton and its motion only".into());
-            }
-            convention(model.handedness, Handedness::Right, &mut notes);
-            let right = crate::convert::to_right_handed(model);
-            notes.extend(crate::write_bvh_file(&right, 0, None, path)?);
-            Ok(Saved {
-                vertices: 0,
-                bones: model.skeleton.len(),
-                clips: 1,
-                notes,
-                files: Vec::new(),
-            })
-        }
+        Format::Bvh => save_bvh(model, path),
         #[cfg(feature = "snw")]
-        Format::Snw => {
-            let settings = sinew_offline::compress::Settings::for_model(model);
-            let mut clips = Vec::with_capacity(model.clips.len());
-            for i in 0..model.clips.len() {
-                let (c, _) =
-                    sinew_offline::compress::compress(model, i, &settings).map_err(|e| {
-                        FormatError::Unsupported {
-                            path: shown.clone(),
-                            what: format!("clip {i} ('{}'): {e}", model.clips[i].name),
-                        }
-                    })?;
-                clips.push(c);
-            }
-            let mut runtime = model.clone();
-            runtime.clips.clear();
-            crate::write_snw_file(&runtime, &clips, path)?;
-            Ok(Saved {
-                notes,
-                ..Saved::of(model)
-            })
-        }
+        Format::Snw => save_snw(model, path),
         #[allow(unreachable_patterns)]
         f => Err(missing(path, feature_of(f))),
     }

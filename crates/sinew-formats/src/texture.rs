@@ -190,19 +190,9 @@ enum Kind {
     Bgra,
 }
 
-fn decode_dds(name: &str, bytes: &[u8]) -> Result<Rgba8, TextureError> {
-    let err = |kind| TextureError {
-        name: name.to_string(),
-        kind,
-    };
-    let dds = Dds::read(bytes).map_err(|e| corrupt(name, format!("invalid DDS: {e}")))?;
-    let (w, h) = (dds.get_width(), dds.get_height());
-    if w == 0 || h == 0 || w > MAX_SIDE || h > MAX_SIDE {
-        return Err(err(TextureErrorKind::Limit(format!(
-            "DDS size {w}x{h} is outside 1..={MAX_SIDE}"
-        ))));
-    }
-    let kind = match (dds.get_dxgi_format(), dds.get_d3d_format()) {
+/// The layout of a DDS file's pixels, from its DXGI or D3D format.
+fn dds_kind(dds: &Dds) -> Result<Kind, TextureErrorKind> {
+    Ok(match (dds.get_dxgi_format(), dds.get_d3d_format()) {
         (
             Some(DxgiFormat::BC1_UNorm | DxgiFormat::BC1_UNorm_sRGB | DxgiFormat::BC1_Typeless),
             _,
@@ -219,11 +209,26 @@ fn decode_dds(name: &str, bytes: &[u8]) -> Result<Rgba8, TextureError> {
         (Some(DxgiFormat::B8G8R8A8_UNorm | DxgiFormat::B8G8R8A8_UNorm_sRGB), _)
         | (_, Some(D3DFormat::A8R8G8B8 | D3DFormat::X8R8G8B8)) => Kind::Bgra,
         (d, f) => {
-            return Err(err(TextureErrorKind::Unsupported(format!(
+            return Err(TextureErrorKind::Unsupported(format!(
                 "unsupported DDS format (dxgi {d:?}, d3d {f:?}); expected BC1, BC3, BC5 or 8-bit RGBA"
-            ))));
+            )));
         }
+    })
+}
+
+fn decode_dds(name: &str, bytes: &[u8]) -> Result<Rgba8, TextureError> {
+    let err = |kind| TextureError {
+        name: name.to_string(),
+        kind,
     };
+    let dds = Dds::read(bytes).map_err(|e| corrupt(name, format!("invalid DDS: {e}")))?;
+    let (w, h) = (dds.get_width(), dds.get_height());
+    if w == 0 || h == 0 || w > MAX_SIDE || h > MAX_SIDE {
+        return Err(err(TextureErrorKind::Limit(format!(
+            "DDS size {w}x{h} is outside 1..={MAX_SIDE}"
+        ))));
+    }
+    let kind = dds_kind(&dds).map_err(err)?;
     let data = first_level(&dds).map_err(err)?;
     let (bw, bh) = (w.div_ceil(4) as usize, h.div_ceil(4) as usize);
     let need = match kind {
@@ -246,52 +251,58 @@ fn decode_dds(name: &str, bytes: &[u8]) -> Result<Rgba8, TextureError> {
                 px.chunks_exact_mut(4).for_each(|p| p.swap(0, 2));
             }
         }
-        _ => {
-            let block_bytes = if matches!(kind, Kind::Bc1) { 8 } else { 16 };
-            let mut block = [0u8; 64];
-            for by in 0..bh {
-                for bx in 0..bw {
-                    let src = &data[(by * bw + bx) * block_bytes..][..block_bytes];
-                    match kind {
-                        Kind::Bc1 => bcdec_rs::bc1(src, &mut block, 16),
-                        Kind::Bc3 => bcdec_rs::bc3(src, &mut block, 16),
-                        _ => {
-                            // Two channels (x, y of a normal); z rebuilt from them.
-                            let mut rg = [0u8; 32];
-                            bcdec_rs::bc5(src, &mut rg, 8, false);
-                            for i in 0..16 {
-                                let (x, y) = (
-                                    rg[2 * i] as f32 / 127.5 - 1.0,
-                                    rg[2 * i + 1] as f32 / 127.5 - 1.0,
-                                );
-                                let z = (1.0 - x * x - y * y).max(0.0).sqrt();
-                                block[4 * i..4 * i + 4].copy_from_slice(&[
-                                    rg[2 * i],
-                                    rg[2 * i + 1],
-                                    ((z + 1.0) * 127.5) as u8,
-                                    255,
-                                ]);
-                            }
-                        }
-                    }
-                    for y in 0..4 {
-                        for x in 0..4 {
-                            let (px_x, px_y) = (bx * 4 + x, by * 4 + y);
-                            if px_x < w && px_y < h {
-                                let d = (px_y * w + px_x) * 4;
-                                px[d..d + 4].copy_from_slice(&block[(y * 4 + x) * 4..][..4]);
-                            }
-                        }
-                    }
-                }
-            }
-        }
+        _ => decode_blocks(&kind, data, w, h, &mut px),
     }
     Ok(Rgba8 {
         width: w as u32,
         height: h as u32,
         pixels: px,
     })
+}
+
+/// Decodes the BC1, BC3 or BC5 blocks of a `w` x `h` image into its RGBA8 pixels `px`.
+fn decode_blocks(kind: &Kind, data: &[u8], w: usize, h: usize, px: &mut [u8]) {
+    let (bw, bh) = (w.div_ceil(4), h.div_ceil(4));
+    let block_bytes = if matches!(kind, Kind::Bc1) { 8 } else { 16 };
+    let mut block = [0u8; 64];
+    for by in 0..bh {
+        for bx in 0..bw {
+            let src = &data[(by * bw + bx) * block_bytes..][..block_bytes];
+            match kind {
+                Kind::Bc1 => bcdec_rs::bc1(src, &mut block, 16),
+                Kind::Bc3 => bcdec_rs::bc3(src, &mut block, 16),
+                _ => bc5_block(src, &mut block),
+            }
+            for y in 0..4 {
+                for x in 0..4 {
+                    let (px_x, px_y) = (bx * 4 + x, by * 4 + y);
+                    if px_x < w && px_y < h {
+                        let d = (px_y * w + px_x) * 4;
+                        px[d..d + 4].copy_from_slice(&block[(y * 4 + x) * 4..][..4]);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// A BC5 block as RGBA8 texels: two channels (x, y of a normal); z rebuilt from them.
+fn bc5_block(src: &[u8], block: &mut [u8; 64]) {
+    let mut rg = [0u8; 32];
+    bcdec_rs::bc5(src, &mut rg, 8, false);
+    for i in 0..16 {
+        let (x, y) = (
+            rg[2 * i] as f32 / 127.5 - 1.0,
+            rg[2 * i + 1] as f32 / 127.5 - 1.0,
+        );
+        let z = (1.0 - x * x - y * y).max(0.0).sqrt();
+        block[4 * i..4 * i + 4].copy_from_slice(&[
+            rg[2 * i],
+            rg[2 * i + 1],
+            ((z + 1.0) * 127.5) as u8,
+            255,
+        ]);
+    }
 }
 
 /// Finds `name` (a file name, maybe with a relative path) in `dirs`, ignoring case. A name

@@ -138,10 +138,8 @@ pub(super) fn read_uri(
     read.map_err(|e| GltfErrorKind::Io(e.into()))
 }
 
-/// Parses and validates glTF JSON or GLB bytes (`name` is used in errors).
-pub(super) fn parse(name: &str, bytes: &[u8]) -> Result<gltf::Gltf, GltfError> {
-    // A UTF-8 byte-order mark before the JSON (Windows editors write one) is not JSON.
-    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+/// Bytes that start neither as JSON nor as a GLB file are refused at byte 0.
+fn check_magic(name: &str, bytes: &[u8]) -> Result<(), GltfError> {
     let first = bytes.iter().find(|b| !b.is_ascii_whitespace());
     if !bytes.starts_with(b"glTF") && first != Some(&b'{') {
         let found = if bytes.is_empty() {
@@ -157,6 +155,11 @@ pub(super) fn parse(name: &str, bytes: &[u8]) -> Result<gltf::Gltf, GltfError> {
             )),
         ));
     }
+    Ok(())
+}
+
+/// A GLB header's declared length: at least its headers, and the file's length.
+fn check_glb_length(name: &str, bytes: &[u8]) -> Result<(), GltfError> {
     // The gltf crate subtracts the 12-byte header from the declared length unchecked.
     if bytes.starts_with(b"glTF") && bytes.len() >= 12 {
         let length = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
@@ -180,10 +183,11 @@ pub(super) fn parse(name: &str, bytes: &[u8]) -> Result<gltf::Gltf, GltfError> {
             ));
         }
     }
-    let unchecked =
-        gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| parse_error(name, e))?;
-    // gltf-json's validation indexes `accessors[POSITION]` unchecked: check it first.
-    let root = unchecked.document.into_json();
+    Ok(())
+}
+
+/// The asset's version is 2.x.
+fn check_version(name: &str, root: &gltf::json::Root) -> Result<(), GltfError> {
     if !root.asset.version.starts_with("2.") {
         return Err(GltfError::of(
             name,
@@ -194,6 +198,11 @@ pub(super) fn parse(name: &str, bytes: &[u8]) -> Result<gltf::Gltf, GltfError> {
             )),
         ));
     }
+    Ok(())
+}
+
+/// Every primitive attribute names an accessor that exists.
+fn check_attributes(name: &str, root: &gltf::json::Root) -> Result<(), GltfError> {
     for (mi, m) in root.meshes.iter().enumerate() {
         for (pi, p) in m.primitives.iter().enumerate() {
             for (sem, a) in &p.attributes {
@@ -215,6 +224,12 @@ pub(super) fn parse(name: &str, bytes: &[u8]) -> Result<gltf::Gltf, GltfError> {
             }
         }
     }
+    Ok(())
+}
+
+/// Every animation channel targets a node that exists with a known path, and every
+/// sampler's interpolation is known.
+fn check_animations(name: &str, root: &gltf::json::Root) -> Result<(), GltfError> {
     // gltf-json's validation does not look inside animation channels; the crate unwraps them.
     use gltf::json::validation::Checked;
     for (ai, a) in root.animations.iter().enumerate() {
@@ -248,6 +263,11 @@ pub(super) fn parse(name: &str, bytes: &[u8]) -> Result<gltf::Gltf, GltfError> {
             }
         }
     }
+    Ok(())
+}
+
+/// Every image has a uri or a bufferView, and a mimeType with the bufferView.
+fn check_images(name: &str, root: &gltf::json::Root) -> Result<(), GltfError> {
     // The gltf crate unwraps an image's uri, or its mimeType next to a bufferView.
     for (i, img) in root.images.iter().enumerate() {
         match (&img.buffer_view, &img.uri, &img.mime_type) {
@@ -268,6 +288,23 @@ pub(super) fn parse(name: &str, bytes: &[u8]) -> Result<gltf::Gltf, GltfError> {
             _ => {}
         }
     }
+    Ok(())
+}
+
+/// Parses and validates glTF JSON or GLB bytes (`name` is used in errors).
+pub(super) fn parse(name: &str, bytes: &[u8]) -> Result<gltf::Gltf, GltfError> {
+    // A UTF-8 byte-order mark before the JSON (Windows editors write one) is not JSON.
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    check_magic(name, bytes)?;
+    check_glb_length(name, bytes)?;
+    let unchecked =
+        gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| parse_error(name, e))?;
+    // gltf-json's validation indexes `accessors[POSITION]` unchecked: check it first.
+    let root = unchecked.document.into_json();
+    check_version(name, &root)?;
+    check_attributes(name, &root)?;
+    check_animations(name, &root)?;
+    check_images(name, &root)?;
     let document = gltf::Document::from_json(root).map_err(|e| parse_error(name, e))?;
     Ok(gltf::Gltf {
         document,

@@ -100,10 +100,13 @@ fn morph_targets(o: &mut Out, m: &sinew::Mesh, r: std::ops::Range<usize>) -> Val
     json!(targets)
 }
 
+/// The primitives written from one mesh's arrays, by the subsets they were written for.
+type Prims = Vec<(Vec<sinew::Subset>, Vec<Value>)>;
+
 /// The primitives written so far, by the arrays they were written from
 /// ([`sinew::Mesh::data_key`]) and their subsets.
 #[derive(Default)]
-pub(super) struct Written(HashMap<[usize; 9], Vec<(Vec<sinew::Subset>, Vec<Value>)>>);
+pub(super) struct Written(HashMap<[usize; 9], Prims>);
 
 impl Written {
     /// The primitives of `m` (one per subset with faces), written to `o` unless a mesh
