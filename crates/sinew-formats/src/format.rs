@@ -129,7 +129,7 @@ pub struct Saved {
     /// Clips in the file.
     pub clips: usize,
     /// What the conversion changed, computed or left out, one line each.
-    pub notes: Vec<String>,
+    pub notes: crate::Notes,
     /// Files written beside it (an M3D file's textures and asset file).
     pub files: Vec<PathBuf>,
 }

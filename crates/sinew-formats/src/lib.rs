@@ -7,7 +7,7 @@
 //!
 //! One shape for every format: `read_X(file, input, …)` (the name errors give first, then the
 //! bytes or text) and `read_X_file(path)`; `write_X(model, …)` returning the bytes or text,
-//! with `notes: &mut Vec<String>` where the format changes or leaves something out, and
+//! with `notes: &mut Notes` where the format changes or leaves something out, and
 //! `write_X_file(model, …, path)` writing atomically. [`load`] and [`save`] pick the format by
 //! extension; a load's notes are the model's `warnings`, a save's are [`Saved::notes`].
 //! Loaders produce a [`sinew::Model`] in the file's own coordinate system; nothing is

@@ -12,9 +12,9 @@ use serde_json::Value;
 
 /// The tests of this module, by name.
 pub const TESTS: &[harness::Test] = &[(
-        "bench_counts_every_mesh_and_prints_no_nan",
-        bench_counts_every_mesh_and_prints_no_nan,
-    )];
+    "bench_counts_every_mesh_and_prints_no_nan",
+    bench_counts_every_mesh_and_prints_no_nan,
+)];
 
 fn bench_counts_every_mesh_and_prints_no_nan() -> Outcome {
     // The demo: one mesh, M3D-shaped, so the book's port is measured.

@@ -12,33 +12,33 @@ use harness::Outcome;
 
 /// The tests of this module, by name.
 pub const TESTS: &[harness::Test] = &[
-        ("info_lists_the_demo", info_lists_the_demo),
-        (
-            "sample_json_follows_the_contract",
-            sample_json_follows_the_contract,
-        ),
-        (
-            "sample_without_clip_is_the_rest_pose",
-            sample_without_clip_is_the_rest_pose,
-        ),
-        (
-            "sample_soldier_matches_the_book",
-            sample_soldier_matches_the_book,
-        ),
-        (
-            "convert_writes_m3d_that_reads_back",
-            convert_writes_m3d_that_reads_back,
-        ),
-        (
-            "errors_are_reported_not_panicked",
-            errors_are_reported_not_panicked,
-        ),
-        (
-            "gltf_sample_carries_nodes_and_primitives",
-            gltf_sample_carries_nodes_and_primitives,
-        ),
-        ("convert_between_m3d_and_glb", convert_between_m3d_and_glb),
-    ];
+    ("info_lists_the_demo", info_lists_the_demo),
+    (
+        "sample_json_follows_the_contract",
+        sample_json_follows_the_contract,
+    ),
+    (
+        "sample_without_clip_is_the_rest_pose",
+        sample_without_clip_is_the_rest_pose,
+    ),
+    (
+        "sample_soldier_matches_the_book",
+        sample_soldier_matches_the_book,
+    ),
+    (
+        "convert_writes_m3d_that_reads_back",
+        convert_writes_m3d_that_reads_back,
+    ),
+    (
+        "errors_are_reported_not_panicked",
+        errors_are_reported_not_panicked,
+    ),
+    (
+        "gltf_sample_carries_nodes_and_primitives",
+        gltf_sample_carries_nodes_and_primitives,
+    ),
+    ("convert_between_m3d_and_glb", convert_between_m3d_and_glb),
+];
 
 fn floats(v: &Value) -> Vec<f32> {
     v.as_array()

@@ -18,26 +18,26 @@ use sinew::Model;
 
 /// The tests of this module, by name.
 pub const TESTS: &[harness::Test] = &[
-        ("demo_round_trip_within_tolerance", demo),
-        ("snw_write_read_write_is_byte_identical", identical),
-        ("snw_errors_are_located", errors),
-        ("snw_is_read_by_every_command", commands),
-        ("soldier_within_tolerance", || shared("soldier/soldier.m3d")),
-        ("fox_within_tolerance", || shared("gltf/Fox/Fox.glb")),
-        ("cesium_man_within_tolerance", || {
-            shared("gltf/CesiumMan/CesiumMan.glb")
-        }),
-        ("brain_stem_within_tolerance", || {
-            shared("gltf/BrainStem/BrainStem.glb")
-        }),
-        ("interpolation_test_within_tolerance", || {
-            // STEP, LINEAR and CUBICSPLINE translation, rotation and scale clips.
-            shared("gltf/InterpolationTest/InterpolationTest.glb")
-        }),
-        ("robot_expressive_within_tolerance", || {
-            shared("gltf/RobotExpressive/RobotExpressive.glb")
-        }),
-    ];
+    ("demo_round_trip_within_tolerance", demo),
+    ("snw_write_read_write_is_byte_identical", identical),
+    ("snw_errors_are_located", errors),
+    ("snw_is_read_by_every_command", commands),
+    ("soldier_within_tolerance", || shared("soldier/soldier.m3d")),
+    ("fox_within_tolerance", || shared("gltf/Fox/Fox.glb")),
+    ("cesium_man_within_tolerance", || {
+        shared("gltf/CesiumMan/CesiumMan.glb")
+    }),
+    ("brain_stem_within_tolerance", || {
+        shared("gltf/BrainStem/BrainStem.glb")
+    }),
+    ("interpolation_test_within_tolerance", || {
+        // STEP, LINEAR and CUBICSPLINE translation, rotation and scale clips.
+        shared("gltf/InterpolationTest/InterpolationTest.glb")
+    }),
+    ("robot_expressive_within_tolerance", || {
+        shared("gltf/RobotExpressive/RobotExpressive.glb")
+    }),
+];
 
 fn dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("sinew-compress-{}-{name}", std::process::id()));

@@ -32,9 +32,9 @@ use harness::{Outcome, Skip};
 
 /// The tests of this module, by name.
 pub const TESTS: &[harness::Test] = &[(
-        "every_conversion_path_draws_the_same_picture",
-        every_conversion_path_draws_the_same_picture,
-    )];
+    "every_conversion_path_draws_the_same_picture",
+    every_conversion_path_draws_the_same_picture,
+)];
 
 fn sinew(dir: &Path, args: &[&str]) -> (bool, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_sinew"))

@@ -8,13 +8,13 @@ mod run;
 
 use sinew_reference::harness;
 
+mod bench;
 mod cli;
 mod compress;
-mod skinning;
-mod retarget;
-mod render_options;
-mod bench;
 mod conversions;
+mod render_options;
+mod retarget;
+mod skinning;
 mod validator;
 
 fn main() {

@@ -15,27 +15,27 @@ use serde_json::Value;
 
 /// The tests of this module, by name.
 pub const TESTS: &[harness::Test] = &[
-        (
-            "a_transparent_background_leaves_only_the_figure",
-            a_transparent_background_leaves_only_the_figure,
-        ),
-        (
-            "the_background_colour_and_the_yaw_show",
-            the_background_colour_and_the_yaw_show,
-        ),
-        (
-            "apng_and_png_sequences_hold_every_frame",
-            apng_and_png_sequences_hold_every_frame,
-        ),
-        (
-            "a_sheet_atlas_matches_its_pixels",
-            a_sheet_atlas_matches_its_pixels,
-        ),
-        (
-            "wrong_combinations_are_refused_before_drawing",
-            wrong_combinations_are_refused_before_drawing,
-        ),
-    ];
+    (
+        "a_transparent_background_leaves_only_the_figure",
+        a_transparent_background_leaves_only_the_figure,
+    ),
+    (
+        "the_background_colour_and_the_yaw_show",
+        the_background_colour_and_the_yaw_show,
+    ),
+    (
+        "apng_and_png_sequences_hold_every_frame",
+        apng_and_png_sequences_hold_every_frame,
+    ),
+    (
+        "a_sheet_atlas_matches_its_pixels",
+        a_sheet_atlas_matches_its_pixels,
+    ),
+    (
+        "wrong_combinations_are_refused_before_drawing",
+        wrong_combinations_are_refused_before_drawing,
+    ),
+];
 
 fn sinew(args: &[&str]) -> (bool, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_sinew"))

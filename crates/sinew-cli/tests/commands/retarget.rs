@@ -11,16 +11,16 @@ use harness::Outcome;
 
 /// The tests of this module, by name.
 pub const TESTS: &[harness::Test] = &[
-        (
-            "the_demo_onto_itself_is_its_own_motion",
-            the_demo_onto_itself_is_its_own_motion,
-        ),
-        ("maps_and_their_errors", maps_and_their_errors),
-        (
-            "robot_walking_on_the_soldier_faces_and_points_as_the_robot",
-            robot_walking_on_the_soldier_faces_and_points_as_the_robot,
-        ),
-    ];
+    (
+        "the_demo_onto_itself_is_its_own_motion",
+        the_demo_onto_itself_is_its_own_motion,
+    ),
+    ("maps_and_their_errors", maps_and_their_errors),
+    (
+        "robot_walking_on_the_soldier_faces_and_points_as_the_robot",
+        robot_walking_on_the_soldier_faces_and_points_as_the_robot,
+    ),
+];
 
 fn sinew(dir: &Path, args: &[&str]) -> (bool, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_sinew"))

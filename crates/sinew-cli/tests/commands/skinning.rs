@@ -12,20 +12,20 @@ use serde_json::Value;
 
 /// The tests of this module, by name.
 pub const TESTS: &[harness::Test] = &[
-        (
-            "sample_takes_the_skinning_method",
-            sample_takes_the_skinning_method,
-        ),
-        (
-            "sample_reports_morph_weights_clamped_to_the_last_key",
-            sample_reports_morph_weights_clamped_to_the_last_key,
-        ),
-        ("render_crowd_draws_instances", render_crowd_draws_instances),
-        (
-            "bench_gpu_reports_its_figures",
-            bench_gpu_reports_its_figures,
-        ),
-    ];
+    (
+        "sample_takes_the_skinning_method",
+        sample_takes_the_skinning_method,
+    ),
+    (
+        "sample_reports_morph_weights_clamped_to_the_last_key",
+        sample_reports_morph_weights_clamped_to_the_last_key,
+    ),
+    ("render_crowd_draws_instances", render_crowd_draws_instances),
+    (
+        "bench_gpu_reports_its_figures",
+        bench_gpu_reports_its_figures,
+    ),
+];
 
 fn positions(v: &Value) -> Vec<[f32; 3]> {
     v["frames"][0]["meshes"][0]["positions"]

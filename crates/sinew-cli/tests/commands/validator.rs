@@ -12,12 +12,12 @@ use harness::{Outcome, Skip};
 
 /// The tests of this module, by name.
 pub const TESTS: &[harness::Test] = &[
-        ("demo_glb_validates", demo_glb_validates),
-        (
-            "soldier_and_every_gltf_asset_re_exported_validate",
-            soldier_and_every_gltf_asset_re_exported_validate,
-        ),
-    ];
+    ("demo_glb_validates", demo_glb_validates),
+    (
+        "soldier_and_every_gltf_asset_re_exported_validate",
+        soldier_and_every_gltf_asset_re_exported_validate,
+    ),
+];
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")

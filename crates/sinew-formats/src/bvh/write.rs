@@ -58,7 +58,7 @@ pub fn write_bvh(
     model: &Model,
     clip: usize,
     dt: Option<f32>,
-    notes: &mut Vec<String>,
+    notes: &mut crate::Notes,
 ) -> Result<String, BvhError> {
     let sk = &model.skeleton;
     let c = model
@@ -318,7 +318,7 @@ pub fn write_bvh_file(
     clip: usize,
     dt: Option<f32>,
     path: &Path,
-) -> Result<Vec<String>, BvhError> {
+) -> Result<crate::Notes, BvhError> {
     let mut notes = Vec::new();
     let text = write_bvh(model, clip, dt, &mut notes)?;
     crate::file::write_atomic(path, text.as_bytes()).map_err(|e| BvhError {

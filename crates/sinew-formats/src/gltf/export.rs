@@ -214,7 +214,7 @@ fn write_meshes(
 /// node it is placed at (a new root node for model-space meshes, as M3D's); texture names
 /// that match an embedded image embed it. `warnings` receives what could not be written
 /// (textures that are only file names, clips without keys).
-pub fn write_glb(model: &Model, warnings: &mut Vec<String>) -> Result<Vec<u8>, GltfError> {
+pub fn write_glb(model: &Model, warnings: &mut crate::Notes) -> Result<Vec<u8>, GltfError> {
     model
         .validate()
         .map_err(|e| writer_error(GltfErrorKind::Model(Box::new(e))))?;
@@ -295,7 +295,7 @@ fn glb(root: &Value, bin: &[u8]) -> Result<Vec<u8>, GltfError> {
 }
 
 /// Writes `model` as a `.glb` file; returns the writer's warnings.
-pub fn write_glb_file(model: &Model, path: &Path) -> Result<Vec<String>, GltfError> {
+pub fn write_glb_file(model: &Model, path: &Path) -> Result<crate::Notes, GltfError> {
     let mut warnings = Vec::new();
     let bytes = write_glb(model, &mut warnings)?;
     crate::file::write_atomic(path, &bytes)

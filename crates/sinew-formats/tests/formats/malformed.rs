@@ -10,7 +10,6 @@ use crate::largest_alloc;
 
 use crate::corpus;
 
-
 fn dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/malformed")
 }

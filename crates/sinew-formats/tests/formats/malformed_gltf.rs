@@ -10,7 +10,6 @@ use crate::largest_alloc;
 
 use crate::corpus;
 
-
 #[test]
 fn the_valid_base_file_loads() {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/tiny.glb");

@@ -11,15 +11,15 @@ use sinew_formats::{read_bvh, write_bvh};
 
 /// The tests of this module, by name.
 pub const TESTS: &[harness::Test] = &[
-        (
-            "unusual_channel_orders_match_closed_form_positions",
-            unusual_channel_orders_match_closed_form_positions,
-        ),
-        (
-            "export_then_import_gives_the_same_motion",
-            export_then_import_gives_the_same_motion,
-        ),
-    ];
+    (
+        "unusual_channel_orders_match_closed_form_positions",
+        unusual_channel_orders_match_closed_form_positions,
+    ),
+    (
+        "export_then_import_gives_the_same_motion",
+        export_then_import_gives_the_same_motion,
+    ),
+];
 
 /// Model-space position of every bone of `m` posed by clip 0 at `t`.
 fn joints(m: &Model, t: f32) -> Vec<Vec3> {

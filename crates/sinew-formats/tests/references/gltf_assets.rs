@@ -8,16 +8,16 @@ use harness::Outcome;
 
 /// The tests of this module, by name.
 pub const TESTS: &[harness::Test] = &[
-        ("cesium_man_matches_three_js", cesium_man_matches_three_js),
-        (
-            "every_skinned_asset_matches_an_independent_f64_implementation",
-            every_skinned_asset_matches_an_independent_f64_implementation,
-        ),
-        (
-            "joint_and_weight_component_types_skin_identically",
-            joint_and_weight_component_types_skin_identically,
-        ),
-    ];
+    ("cesium_man_matches_three_js", cesium_man_matches_three_js),
+    (
+        "every_skinned_asset_matches_an_independent_f64_implementation",
+        every_skinned_asset_matches_an_independent_f64_implementation,
+    ),
+    (
+        "joint_and_weight_component_types_skin_identically",
+        joint_and_weight_component_types_skin_identically,
+    ),
+];
 
 use std::path::Path;
 

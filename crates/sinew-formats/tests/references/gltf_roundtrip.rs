@@ -6,21 +6,21 @@ use harness::Outcome;
 
 /// The tests of this module, by name.
 pub const TESTS: &[harness::Test] = &[
-        (
-            "gltf_through_glb_gives_the_same_results",
-            gltf_through_glb_gives_the_same_results,
-        ),
-        ("soldier_m3d_to_glb_to_m3d", soldier_m3d_to_glb_to_m3d),
-        ("demo_m3d_to_glb_to_m3d", demo_m3d_to_glb_to_m3d),
-        (
-            "gltf_to_m3d_keeps_the_animation",
-            gltf_to_m3d_keeps_the_animation,
-        ),
-        (
-            "a_node_with_skinned_and_rigid_primitives_exports",
-            a_node_with_skinned_and_rigid_primitives_exports,
-        ),
-    ];
+    (
+        "gltf_through_glb_gives_the_same_results",
+        gltf_through_glb_gives_the_same_results,
+    ),
+    ("soldier_m3d_to_glb_to_m3d", soldier_m3d_to_glb_to_m3d),
+    ("demo_m3d_to_glb_to_m3d", demo_m3d_to_glb_to_m3d),
+    (
+        "gltf_to_m3d_keeps_the_animation",
+        gltf_to_m3d_keeps_the_animation,
+    ),
+    (
+        "a_node_with_skinned_and_rigid_primitives_exports",
+        a_node_with_skinned_and_rigid_primitives_exports,
+    ),
+];
 
 use glam::{Mat4, Vec3};
 use sinew::{Character, Model};

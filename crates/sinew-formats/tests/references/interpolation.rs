@@ -9,9 +9,9 @@ use harness::Outcome;
 
 /// The tests of this module, by name.
 pub const TESTS: &[harness::Test] = &[(
-        "step_linear_and_cubic_spline_follow_their_keys",
-        step_linear_and_cubic_spline_follow_their_keys,
-    )];
+    "step_linear_and_cubic_spline_follow_their_keys",
+    step_linear_and_cubic_spline_follow_their_keys,
+)];
 
 use gltf::animation::util::ReadOutputs;
 use sinew::Character;

@@ -4,7 +4,6 @@
 
 use sinew_reference::harness;
 
-mod soldier;
 #[cfg(all(feature = "gltf", feature = "bvh"))]
 mod bvh;
 #[cfg(feature = "gltf")]
@@ -15,6 +14,7 @@ mod gltf_roundtrip;
 mod interpolation;
 #[cfg(all(feature = "gltf", feature = "snw"))]
 mod morph;
+mod soldier;
 
 fn main() {
     let mut tests: Vec<harness::Test> = Vec::new();

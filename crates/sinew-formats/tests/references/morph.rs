@@ -15,27 +15,27 @@ use sinew_formats::{read_gltf_file, write_glb};
 
 /// The tests of this module, by name.
 pub const TESTS: &[harness::Test] = &[
-        (
-            "animated_morph_cube_matches_three_js",
-            animated_morph_cube_matches_three_js,
-        ),
-        (
-            "robot_expressive_face_matches_three_js",
-            robot_expressive_face_matches_three_js,
-        ),
-        (
-            "skinned_and_morphed_character_matches_three_js",
-            skinned_and_morphed_character_matches_three_js,
-        ),
-        (
-            "morphs_survive_a_glb_round_trip",
-            morphs_survive_a_glb_round_trip,
-        ),
-        (
-            "morphs_survive_a_snw_round_trip",
-            morphs_survive_a_snw_round_trip,
-        ),
-    ];
+    (
+        "animated_morph_cube_matches_three_js",
+        animated_morph_cube_matches_three_js,
+    ),
+    (
+        "robot_expressive_face_matches_three_js",
+        robot_expressive_face_matches_three_js,
+    ),
+    (
+        "skinned_and_morphed_character_matches_three_js",
+        skinned_and_morphed_character_matches_three_js,
+    ),
+    (
+        "morphs_survive_a_glb_round_trip",
+        morphs_survive_a_glb_round_trip,
+    ),
+    (
+        "morphs_survive_a_snw_round_trip",
+        morphs_survive_a_snw_round_trip,
+    ),
+];
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")

@@ -12,35 +12,35 @@ use harness::Outcome;
 
 /// The tests of this module, by name.
 pub const TESTS: &[harness::Test] = &[
-        (
-            "soldier_counts_match_the_format_notes",
-            soldier_counts_match_the_format_notes,
-        ),
-        (
-            "soldier_matches_the_book_reference_frame",
-            soldier_matches_the_book_reference_frame,
-        ),
-        (
-            "soldier_stays_within_tolerance_at_any_time",
-            soldier_stays_within_tolerance_at_any_time,
-        ),
-        (
-            "soldier_rest_pose_skins_to_the_bind_pose",
-            soldier_rest_pose_skins_to_the_bind_pose,
-        ),
-        (
-            "soldier_round_trips_through_m3d_bit_for_bit",
-            soldier_round_trips_through_m3d_bit_for_bit,
-        ),
-        (
-            "soldier_skinned_bounds_match_the_notes",
-            soldier_skinned_bounds_match_the_notes,
-        ),
-        (
-            "book_port_and_runtime_paths_agree_with_the_reference_on_soldier",
-            book_port_and_runtime_paths_agree_with_the_reference_on_soldier,
-        ),
-    ];
+    (
+        "soldier_counts_match_the_format_notes",
+        soldier_counts_match_the_format_notes,
+    ),
+    (
+        "soldier_matches_the_book_reference_frame",
+        soldier_matches_the_book_reference_frame,
+    ),
+    (
+        "soldier_stays_within_tolerance_at_any_time",
+        soldier_stays_within_tolerance_at_any_time,
+    ),
+    (
+        "soldier_rest_pose_skins_to_the_bind_pose",
+        soldier_rest_pose_skins_to_the_bind_pose,
+    ),
+    (
+        "soldier_round_trips_through_m3d_bit_for_bit",
+        soldier_round_trips_through_m3d_bit_for_bit,
+    ),
+    (
+        "soldier_skinned_bounds_match_the_notes",
+        soldier_skinned_bounds_match_the_notes,
+    ),
+    (
+        "book_port_and_runtime_paths_agree_with_the_reference_on_soldier",
+        book_port_and_runtime_paths_agree_with_the_reference_on_soldier,
+    ),
+];
 
 use glam::{DMat4, DQuat, DVec3, Mat4, Vec3};
 use sinew::Character;
