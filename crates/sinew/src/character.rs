@@ -42,25 +42,48 @@ pub struct Character {
     pub skinning: Skinning,
     /// Scratch of the deformation job, per mesh.
     scratch: Vec<DeformScratch>,
+    /// Whether any mesh has morph targets (whose weights an update sets).
+    has_morphs: bool,
     /// The rig these buffers are sized for.
     rig: RigId,
+}
+
+/// Which buffers a [`Character`] is made with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Buffers {
+    /// Pose, palettes and CPU skinning outputs.
+    Skinned,
+    /// Pose and palettes (the GPU skins).
+    Posing,
+    /// Palettes only at first: posed through a crowd's scratch, its own pose buffers made
+    /// at its first own update.
+    CrowdMember,
 }
 
 impl Character {
     /// A character of `rig` (it refuses any other rig) with buffers for everything, CPU
     /// skinning included; it poses the rest pose until its mixer plays something.
     pub fn new(rig: &Rig) -> Self {
-        let mut f = Self::default();
-        f.size_for(rig, true);
-        f
+        Self::sized(rig, Buffers::Skinned)
     }
 
-    fn size_for(&mut self, rig: &Rig, vertices: bool) {
+    /// A character with the buffers `buffers` asks for.
+    fn sized(rig: &Rig, buffers: Buffers) -> Self {
         let bones = rig.skeleton().len();
-        *self = Self {
+        let vertices = buffers == Buffers::Skinned;
+        let own_pose = buffers != Buffers::CrowdMember;
+        Self {
             mixer: Mixer::new(rig),
-            locals: rig.skeleton().rest.clone(),
-            to_root: vec![Mat4::IDENTITY; bones],
+            locals: if own_pose {
+                rig.skeleton().rest.clone()
+            } else {
+                Vec::new()
+            },
+            to_root: if own_pose {
+                vec![Mat4::IDENTITY; bones]
+            } else {
+                Vec::new()
+            },
             palettes: rig
                 .skins()
                 .iter()
@@ -82,7 +105,11 @@ impl Character {
                 })
                 .collect(),
             // An animation has at most one time line per channel: room for any clip.
-            cursor: Cursor::with_lines(3 * bones),
+            cursor: if own_pose {
+                Cursor::with_lines(3 * bones)
+            } else {
+                Cursor::default()
+            },
             morph_weights: rig
                 .meshes()
                 .iter()
@@ -98,8 +125,24 @@ impl Character {
             } else {
                 Vec::new()
             },
+            has_morphs: rig.meshes().iter().any(|m| !m.morph_targets.is_empty()),
             rig: rig.id(),
-        };
+        }
+    }
+
+    /// Makes the local pose and to-root buffers where a crowd member left them out
+    /// ([`Character::playing`]); nothing once they are there.
+    fn fit_pose(&mut self, rig: &Rig) {
+        let bones = rig.skeleton().len();
+        if self.locals.len() != bones {
+            self.locals = rig.skeleton().rest.clone();
+        }
+        if self.to_root.len() != bones {
+            self.to_root = vec![Mat4::IDENTITY; bones];
+        }
+        if self.cursor.lines() < rig.time_lines() {
+            self.cursor = rig.cursor();
+        }
     }
 
     /// The model-space (to-root) matrix of the bone named `name` in the last pose (column
@@ -114,16 +157,14 @@ impl Character {
     /// Buffers for posing `model` without the skinned-vertex outputs (for instances the GPU
     /// skins): [`Character::skin`] refuses such a frame.
     pub fn posing_only(rig: &Rig) -> Self {
-        let mut f = Self {
-            skinned: Vec::new(),
-            ..Self::default()
-        };
-        f.size_for(rig, false);
-        f
+        Self::sized(rig, Buffers::Posing)
     }
 
     /// A posing-only character (see [`Character::posing_only`]) playing animation `clip` of
-    /// `rig` from clip time `start` at `speed`: a member of a crowd or a GPU instance.
+    /// `rig` from clip time `start` at `speed`: a member of a crowd or a GPU instance. Its
+    /// [`Character::locals`] and [`Character::to_root`] stay empty while crowds update it
+    /// (they pose through per-thread scratch); its own first [`Character::update`] or
+    /// [`Character::pose`] makes them.
     pub fn playing(
         rig: &Rig,
         clip: usize,
@@ -131,7 +172,10 @@ impl Character {
         speed: f32,
         mode: LoopMode,
     ) -> Result<Self, JobError> {
-        let mut c = Self::posing_only(rig);
+        // A crowd member is posed through its thread's scratch (`update_into`): its own pose
+        // buffers and cursor are made at its first `update` or `pose`, so that what a crowd
+        // update touches lies close together in memory.
+        let mut c = Self::sized(rig, Buffers::CrowdMember);
         let layer = c.mixer.play(rig, clip, mode)?;
         if let Some(l) = c.mixer.layer_mut(layer) {
             l.player.speed = speed;
@@ -145,6 +189,7 @@ impl Character {
     /// to-root and palettes ([`Character::pose_from_locals`]). CPU skinning is
     /// [`Character::skin`], when wanted. Allocates nothing.
     pub fn update(&mut self, rig: &Rig, dt: f32) -> Result<(), JobError> {
+        self.fit_pose(rig);
         let mut locals = std::mem::take(&mut self.locals);
         let mut to_root = std::mem::take(&mut self.to_root);
         let done = self.update_into(rig, dt, &mut locals, &mut to_root);
@@ -167,7 +212,7 @@ impl Character {
     ) -> Result<(), JobError> {
         rig.check_handle("Character", self.rig)?;
         self.mixer.update(rig, dt, locals)?;
-        if self.morph_weights.iter().any(|w| !w.is_empty()) {
+        if self.has_morphs {
             morph_weights_from(rig, &self.mixer, &mut self.morph_weights)?;
         }
         palettes_from(rig, locals, to_root, &mut self.palettes)
@@ -177,6 +222,7 @@ impl Character {
     /// to-root matrices and every skin's palette. Allocates nothing after the first call.
     pub fn pose(&mut self, rig: &Rig, clip: Option<usize>, t: f32) -> Result<(), JobError> {
         rig.check_handle("Character", self.rig)?;
+        self.fit_pose(rig);
         match clip {
             Some(c) => {
                 let anim = rig.animation(c)?;
