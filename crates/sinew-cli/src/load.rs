@@ -82,7 +82,7 @@ pub fn load(path: Option<&Path>) -> Result<Model> {
     };
     let m = sinew_formats::load(path)?;
     let kind = match sinew_formats::Format::of(path)? {
-        sinew_formats::Format::Bvh => "note",
+        sinew_formats::Format::Bvh | sinew_formats::Format::Fbx => "note",
         _ => "warning",
     };
     let mut seen = std::collections::HashSet::new();

@@ -33,6 +33,8 @@ pub enum Format {
     Bvh,
     /// sinew's binary runtime file (`.snw`).
     Snw,
+    /// Autodesk FBX (`.fbx`, binary or ASCII; read only).
+    Fbx,
 }
 
 impl Format {
@@ -52,14 +54,15 @@ impl Format {
             "gltf" | "glb" => Format::Gltf,
             "bvh" => Format::Bvh,
             "snw" => Format::Snw,
+            "fbx" => Format::Fbx,
             "" => {
                 return Err(bad(
-                    "the file name has no extension to tell its format (expected .m3d, .gltf, .glb, .snw or .bvh)".into(),
+                    "the file name has no extension to tell its format (expected .m3d, .gltf, .glb, .fbx, .snw or .bvh)".into(),
                 ));
             }
             other => {
                 return Err(bad(format!(
-                    "unknown model format '.{other}' (expected .m3d, .gltf, .glb, .snw or .bvh)"
+                    "unknown model format '.{other}' (expected .m3d, .gltf, .glb, .fbx, .snw or .bvh)"
                 )));
             }
         })
@@ -93,6 +96,10 @@ pub enum FormatError {
     #[cfg(feature = "snw")]
     #[error(transparent)]
     Snw(#[from] crate::SnwError),
+    /// An FBX file's error.
+    #[cfg(feature = "fbx")]
+    #[error(transparent)]
+    Fbx(#[from] crate::FbxError),
     /// The model cannot be played: its parts do not fit together.
     #[error("{path}: {source}")]
     Rig {
@@ -165,6 +172,8 @@ pub fn load(path: impl AsRef<Path>) -> Result<Model, FormatError> {
         Format::Bvh => Ok(crate::read_bvh_file(path)?),
         #[cfg(feature = "snw")]
         Format::Snw => Ok(crate::read_snw_file(path)?.model_with_clips()),
+        #[cfg(feature = "fbx")]
+        Format::Fbx => Ok(crate::read_fbx_file(path)?),
         #[allow(unreachable_patterns)]
         f => Err(missing(path, feature_of(f))),
     }
@@ -197,6 +206,7 @@ fn feature_of(f: Format) -> &'static str {
         Format::Gltf => "gltf",
         Format::Bvh => "bvh",
         Format::Snw => "snw",
+        Format::Fbx => "fbx",
     }
 }
 
@@ -343,6 +353,10 @@ pub fn save(model: &Model, path: impl AsRef<Path>) -> Result<Saved, FormatError>
         Format::Bvh => save_bvh(model, path),
         #[cfg(feature = "snw")]
         Format::Snw => save_snw(model, path),
+        Format::Fbx => Err(FormatError::Format {
+            path: path.display().to_string(),
+            what: "FBX is read, not written: save as .glb, .m3d, .snw or .bvh".into(),
+        }),
         #[allow(unreachable_patterns)]
         f => Err(missing(path, feature_of(f))),
     }

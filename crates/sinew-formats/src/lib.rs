@@ -42,6 +42,8 @@
 #[cfg(feature = "bvh")]
 pub mod bvh;
 pub mod convert;
+#[cfg(feature = "fbx")]
+pub mod fbx;
 pub mod file;
 pub mod format;
 #[cfg(feature = "gltf")]
@@ -61,6 +63,8 @@ pub type Notes = Vec<String>;
 
 #[cfg(feature = "bvh")]
 pub use bvh::{BvhError, BvhErrorKind, read_bvh, read_bvh_file, write_bvh, write_bvh_file};
+#[cfg(feature = "fbx")]
+pub use fbx::{FbxError, FbxErrorKind, FbxOptions, read_fbx, read_fbx_file, read_fbx_with};
 pub use format::{Format, FormatError, Saved, load, load_rig, save};
 #[cfg(feature = "gltf")]
 pub use gltf::{GltfError, GltfErrorKind, read_gltf, read_gltf_file, write_glb, write_glb_file};

@@ -6,6 +6,8 @@ use sinew_reference::harness;
 
 #[cfg(all(feature = "gltf", feature = "bvh"))]
 mod bvh;
+#[cfg(all(feature = "gltf", feature = "fbx"))]
+mod fbx;
 #[cfg(feature = "gltf")]
 mod gltf_assets;
 #[cfg(feature = "gltf")]
@@ -29,5 +31,7 @@ fn main() {
     tests.extend_from_slice(interpolation::TESTS);
     #[cfg(all(feature = "gltf", feature = "snw"))]
     tests.extend_from_slice(morph::TESTS);
+    #[cfg(all(feature = "gltf", feature = "fbx"))]
+    tests.extend_from_slice(fbx::TESTS);
     harness::run(&tests)
 }
