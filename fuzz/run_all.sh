@@ -7,12 +7,15 @@ cd "$(dirname "$0")"
 runs=${RUNS:-10000000}
 secs=${SECONDS_EACH:-1800}
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(texture_decode m3d_read gltf_read snw_read bvh_read)
+[ ${#targets[@]} -gt 0 ] || targets=(texture_decode m3d_read gltf_read snw_read bvh_read fbx_read)
 for t in "${targets[@]}"; do
   case $t in
     texture_decode) seeds=(seeds_gen/textures); len=${MAX_LEN:-65536} ;;
     # seeds/tiny.snw: `cargo run -p sinew-formats --example snw_seed -- fuzz/seeds/tiny.snw`.
     bvh_read) mkdir -p seeds_bvh && cp seeds/unusual.bvh seeds_bvh/; seeds=(seeds_bvh); len=${MAX_LEN:-65536} ;;
+    # Seeded with the shared FBX files (3ds Max, Maya, Blender; binary and ASCII) and the
+    # malformed corpus.
+    fbx_read) mkdir -p seeds_fbx && cp ../../shared/data/fbx/*.fbx ../crates/sinew-formats/tests/malformed_fbx/*.fbx seeds_fbx/; seeds=(seeds_fbx); len=${MAX_LEN:-1048576} ;;
     snw_read) mkdir -p seeds_snw && cp seeds/tiny.snw seeds_snw/; seeds=(seeds_snw); len=${MAX_LEN:-65536} ;;
     # Large enough for the generated seeds whole (demo.m3d ~3 MB, demo.glb ~1.2 MB).
     *) seeds=(seeds seeds_gen/models); len=${MAX_LEN:-4194304} ;;

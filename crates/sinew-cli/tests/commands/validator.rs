@@ -14,8 +14,8 @@ use harness::{Outcome, Skip};
 pub const TESTS: &[harness::Test] = &[
     ("demo_glb_validates", demo_glb_validates),
     (
-        "soldier_and_every_gltf_asset_re_exported_validate",
-        soldier_and_every_gltf_asset_re_exported_validate,
+        "soldier_every_gltf_asset_and_every_fbx_exported_validate",
+        soldier_every_gltf_asset_and_every_fbx_exported_validate,
     ),
 ];
 
@@ -96,7 +96,7 @@ fn demo_glb_validates() -> Outcome {
     Ok(())
 }
 
-fn soldier_and_every_gltf_asset_re_exported_validate() -> Outcome {
+fn soldier_every_gltf_asset_and_every_fbx_exported_validate() -> Outcome {
     let script = validator()?;
     let soldier = harness::shared_file("soldier/soldier.m3d")?;
     let gltf = harness::shared_file("gltf")?;
@@ -117,7 +117,17 @@ fn soldier_and_every_gltf_asset_re_exported_validate() -> Outcome {
         files.sort();
         inputs.extend(files);
     }
-    assert!(inputs.len() >= 20, "only {} inputs", inputs.len());
+    // Every FBX too (FBX -> GLB).
+    let fbx = harness::shared_file("fbx")?;
+    let mut fbx_files: Vec<PathBuf> = std::fs::read_dir(&fbx)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "fbx"))
+        .collect();
+    fbx_files.sort();
+    assert!(fbx_files.len() >= 7, "only {} FBX files", fbx_files.len());
+    inputs.extend(fbx_files);
+    assert!(inputs.len() >= 27, "only {} inputs", inputs.len());
     let mut outs = Vec::new();
     for (i, input) in inputs.iter().enumerate() {
         let out = d.join(format!(

@@ -18,6 +18,8 @@ mod error_kinds;
 mod malformed;
 #[cfg(feature = "bvh")]
 mod malformed_bvh;
+#[cfg(feature = "fbx")]
+mod malformed_fbx;
 #[cfg(feature = "gltf")]
 mod malformed_gltf;
 #[cfg(feature = "snw")]
