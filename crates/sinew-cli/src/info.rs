@@ -31,6 +31,7 @@ fn summary(name: &str, m: &Model) -> Value {
             "diffuse_map": mat.diffuse_map, "normal_map": mat.normal_map})).collect::<Vec<_>>(),
         "clips": m.clips.iter().map(|c| json!({
             "name": c.name, "start": c.start_time(), "end": c.end_time(), "keys": c.key_count(),
+            "frame_rate": c.frame_rate,
             "animated_bones": c.tracks.iter().filter(|t| !t.is_empty()).count()})).collect::<Vec<_>>(),
         "images": m.images.iter().map(|i| json!({"name": i.name, "mime": i.mime, "bytes": i.bytes.len()})).collect::<Vec<_>>(),
         "warnings": m.warnings,
@@ -122,8 +123,9 @@ fn text(name: &str, m: &Model, compressed: Option<&[CompressedClip]>) -> String 
 fn clips_text(m: &Model, compressed: Option<&[CompressedClip]>, o: &mut String) {
     o.push_str("\nclips\n");
     for (i, c) in m.clips.iter().enumerate() {
+        let rate = c.frame_rate.map_or(String::new(), |r| format!("  {r} fps"));
         o.push_str(&format!(
-            "  [{i}] {:<16} {:>8.4} .. {:<8.4} s  {} keys\n",
+            "  [{i}] {:<16} {:>8.4} .. {:<8.4} s  {} keys{rate}\n",
             c.name,
             c.start_time(),
             c.end_time(),

@@ -64,8 +64,12 @@ enum Command {
         #[arg(long)]
         root_bone: Option<String>,
         /// Time in seconds on the clip's own time line (repeatable; finite).
-        #[arg(long = "time", required = true, allow_hyphen_values = true, value_parser = finite_f32)]
+        #[arg(long = "time", required_unless_present = "frames", allow_hyphen_values = true, value_parser = finite_f32)]
         times: Vec<f32>,
+        /// Frame N of --clip, at N / the clip's frame rate (files that keep one: FBX, BVH;
+        /// repeatable; after the --time values).
+        #[arg(long = "frame")]
+        frames: Vec<u32>,
         /// Print JSON (the same as --format json).
         #[arg(long, conflicts_with = "format")]
         json: bool,
@@ -209,6 +213,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             root_motion,
             root_bone,
             times,
+            frames,
             json,
             format,
             bones,
@@ -224,6 +229,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             model: model.as_deref(),
             clip: clip.as_deref(),
             times: &times,
+            frames: &frames,
             pose: pose.as_deref(),
             root_motion,
             root_bone: root_bone.as_deref(),

@@ -120,6 +120,8 @@ pub struct Args<'a> {
     pub clip: Option<&'a str>,
     /// Times to sample.
     pub times: &'a [f32],
+    /// Frames of the clip to sample (at `N / frame rate`), after the times.
+    pub frames: &'a [u32],
     /// A layer-stack spec evaluated instead of one clip.
     pub pose: Option<&'a Path>,
     /// Play from 0 to each time with looping, extracting root motion.
@@ -143,6 +145,7 @@ pub fn run(a: &Args) -> Result<()> {
         None => None,
     };
     let root = root_bone(a, &model, clip_index)?;
+    let times = times_of(a, &model, clip_index)?;
     let format = a.format.unwrap_or_else(|| {
         use std::io::IsTerminal;
         if std::io::stdout().is_terminal() {
@@ -161,12 +164,12 @@ pub fn run(a: &Args) -> Result<()> {
     if let Some(c) = clip_index
         && !a.root_motion
     {
-        note_times_outside(&model.clips[c], a.times);
+        note_times_outside(&model.clips[c], &times);
     }
     let mut frame = Character::new(&rig);
     frame.skinning = a.skinning;
-    let mut frames = Vec::with_capacity(a.times.len());
-    for &t in a.times {
+    let mut frames = Vec::with_capacity(times.len());
+    for &t in &times {
         let (clip_time, root_motion) = match (&mut spec, root, clip_index) {
             (Some(spec), _, _) => {
                 spec.evaluate(&rig, &mut frame)?;
@@ -198,6 +201,26 @@ pub fn run(a: &Args) -> Result<()> {
         frames,
     };
     write_output(format, &out)
+}
+
+/// The `--time` values, then each `--frame` N at `N / frame rate` of the clip.
+fn times_of(a: &Args, model: &sinew::Model, clip: Option<usize>) -> Result<Vec<f32>> {
+    let mut times = a.times.to_vec();
+    if a.frames.is_empty() {
+        return Ok(times);
+    }
+    let Some(c) = clip else {
+        bail!("--frame counts frames of a clip: it needs --clip");
+    };
+    let clip = &model.clips[c];
+    let Some(rate) = clip.frame_rate.filter(|r| r.is_finite() && *r > 0.0) else {
+        bail!(
+            "--frame: clip '{}' has no frame rate (its file keeps key times only): use --time",
+            clip.name
+        );
+    };
+    times.extend(a.frames.iter().map(|&n| (n as f64 / rate as f64) as f32));
+    Ok(times)
 }
 
 /// `--clip` by name or index.

@@ -94,6 +94,7 @@ fn main() {
         }],
         clips: vec![
             Clip {
+                frame_rate: None,
                 morph: vec![sinew::morph::MorphChannel {
                     node: 0,
                     targets: 2,
@@ -108,6 +109,7 @@ fn main() {
                 tracks: vec![Track::default(), bend, Track::default()],
             },
             Clip {
+                frame_rate: None,
                 morph: Vec::new(),
                 name: "walk".into(),
                 tracks: vec![walk, Track::default(), Track::default()],

@@ -479,6 +479,7 @@ fn key_clips(src: &Model, notes: &mut Vec<String>) -> Vec<Clip> {
             ));
         }
         clips.push(Clip {
+            frame_rate: c.frame_rate,
             morph: Vec::new(),
             name: token(&c.name, "clip"),
             tracks,

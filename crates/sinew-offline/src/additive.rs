@@ -55,6 +55,7 @@ pub fn make_additive(clip: &Clip, rest: &[Transform], reference: Reference) -> C
         })
         .collect();
     Clip {
+        frame_rate: clip.frame_rate,
         morph: Vec::new(),
         name: format!("{} (additive)", clip.name),
         tracks,

@@ -361,6 +361,7 @@ fn authored(
         })
         .collect();
     Clip {
+        frame_rate: None,
         morph: Vec::new(),
         name: name.into(),
         tracks,

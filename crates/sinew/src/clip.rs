@@ -255,6 +255,10 @@ pub struct Clip {
     pub tracks: Vec<Track>,
     /// Animated morph-target weights, per node (see [`crate::morph`]).
     pub morph: Vec<MorphChannel>,
+    /// Frames per second of the file the clip came from, where it says (FBX, BVH); `None`
+    /// for formats that keep key times only (M3D, glTF). Frame N is at `N / frame_rate`
+    /// seconds.
+    pub frame_rate: Option<f32>,
 }
 
 impl Clip {

@@ -37,6 +37,7 @@ pub const TESTS: &[harness::Test] = &[
         "gltf_sample_carries_nodes_and_primitives",
         gltf_sample_carries_nodes_and_primitives,
     ),
+    ("fbx_info_and_sample_by_frame", fbx_info_and_sample_by_frame),
     ("convert_between_m3d_and_glb", convert_between_m3d_and_glb),
 ];
 
@@ -201,6 +202,31 @@ fn errors_are_reported_not_panicked() -> Outcome {
     assert!(!ok && err.contains("no clip 'run'"), "{err}");
     let (ok, _, err) = sinew(&["info", "model.obj"]);
     assert!(!ok && err.contains("unknown model format"), "{err}");
+    Ok(())
+}
+
+/// An FBX through `info --json` (its clip's frame rate, 24 as the data's README says) and
+/// `sample --frame 9`, which is `--time 9/24`.
+fn fbx_info_and_sample_by_frame() -> Outcome {
+    let p = harness::shared_file("fbx/maya_kenney_character_7700_binary.fbx")?;
+    let p = p.to_str().unwrap();
+    let (ok, out, err) = sinew(&["info", p, "--json"]);
+    assert!(ok, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["clips"][0]["frame_rate"].as_f64(), Some(24.0), "{out}");
+    assert_eq!(v["bones"].as_array().unwrap().len(), 61);
+    let by_frame = sinew(&["sample", p, "--clip", "0", "--frame", "9", "--json"]);
+    let by_time = sinew(&["sample", p, "--clip", "0", "--time", "0.375", "--json"]);
+    assert!(by_frame.0 && by_time.0, "{} {}", by_frame.2, by_time.2);
+    let (a, b): (Value, Value) = (
+        serde_json::from_str(&by_frame.1).unwrap(),
+        serde_json::from_str(&by_time.1).unwrap(),
+    );
+    assert_eq!(a["frames"][0]["bones"], b["frames"][0]["bones"]);
+    assert_eq!(a["frames"][0]["time"].as_f64(), Some(0.375));
+    // A clip that keeps no frame rate is refused with the reason.
+    let (ok, _, err) = sinew(&["sample", "--clip", "0", "--frame", "3"]);
+    assert!(!ok && err.contains("no frame rate"), "{err}");
     Ok(())
 }
 

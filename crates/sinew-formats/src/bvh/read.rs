@@ -34,6 +34,8 @@ struct Joint {
 /// where the joint has no such channels).
 struct Motion {
     frames: usize,
+    /// `Frame Time:`, seconds.
+    frame_time: f32,
     times: Vec<f32>,
     rot: Vec<Vec<Quat>>,
     pos: Vec<Vec<Vec3>>,
@@ -277,6 +279,7 @@ impl<'a> Parser<'a> {
         }
         Ok(Motion {
             frames,
+            frame_time: dt,
             times,
             rot,
             pos,
@@ -390,6 +393,7 @@ pub fn read_bvh(file: &str, text: &str) -> Result<Model, BvhError> {
         .build()
         .map_err(|e| p.err_at(None, BvhErrorKind::Syntax(e.to_string())))?;
     let frames = motion.frames;
+    let frame_rate = 1.0 / motion.frame_time;
     let tracks = tracks(&joints, motion);
     let stem = Path::new(file)
         .file_stem()
@@ -401,6 +405,7 @@ pub fn read_bvh(file: &str, text: &str) -> Result<Model, BvhError> {
         skeleton,
         clips: if frames > 0 {
             vec![Clip {
+                frame_rate: frame_rate.is_finite().then_some(frame_rate),
                 name: stem,
                 tracks,
                 morph: Vec::new(),
@@ -424,6 +429,7 @@ fn tracks(joints: &[Joint], motion: Motion) -> Vec<Track> {
         times,
         mut rot,
         mut pos,
+        ..
     } = motion;
     let has_rotation = |j: &Joint| j.channels.iter().any(|c| matches!(c, Chan::Rot(_)));
     joints

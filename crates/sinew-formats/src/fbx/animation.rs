@@ -27,7 +27,7 @@ pub(super) fn read_clips(
     for stack in scene.anim_stacks.iter() {
         let name = stack.element.name.to_string();
         let baked = bake(file, scene, stack, rate)?;
-        let mut clip = clip_of(&name, &baked, scene, nodes);
+        let mut clip = clip_of(&name, &baked, scene, nodes, rate);
         clip.morph = morph_channels(&baked, morph_nodes);
         let still = clip
             .tracks
@@ -69,7 +69,13 @@ fn bake(
 
 /// The baked node tracks as a clip over the skeleton (nodes the stack leaves alone keep
 /// empty channels: their rest values).
-fn clip_of(name: &str, baked: &ufbx::BakedAnim, scene: &ufbx::Scene, nodes: &Nodes) -> Clip {
+fn clip_of(
+    name: &str,
+    baked: &ufbx::BakedAnim,
+    scene: &ufbx::Scene,
+    nodes: &Nodes,
+    rate: f64,
+) -> Clip {
     let mut tracks = vec![Track::default(); nodes.skeleton.len()];
     for n in baked.nodes.iter() {
         let Some(node) = scene.nodes.get(n.typed_id as usize) else {
@@ -81,6 +87,7 @@ fn clip_of(name: &str, baked: &ufbx::BakedAnim, scene: &ufbx::Scene, nodes: &Nod
         track.scale = channel(&n.scale_keys, |k| (k.time, vec3(k.value)));
     }
     Clip {
+        frame_rate: Some(rate as f32),
         name: name.to_string(),
         tracks,
         morph: Vec::new(),

@@ -197,6 +197,7 @@ pub(crate) fn read_clips(
             .name()
             .map_or_else(|| format!("animation{}", anim.index()), str::to_string);
         clips.push(Clip {
+            frame_rate: None,
             morph,
             name: clip_name,
             tracks,

@@ -373,6 +373,7 @@ fn read_clips(lx: &mut Lexer, n: &Counts) -> Result<Vec<Clip>, M3dError> {
         }
         lx.label("}")?;
         clips.push(Clip {
+            frame_rate: None,
             name,
             tracks,
             morph: Vec::new(),

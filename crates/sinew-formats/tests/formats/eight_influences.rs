@@ -75,6 +75,7 @@ fn model() -> Model {
         meshes: vec![mesh],
         materials: vec![Material::default()],
         clips: vec![Clip {
+            frame_rate: None,
             morph: Vec::new(),
             name: "bend".into(),
             tracks,

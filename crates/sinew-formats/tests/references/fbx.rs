@@ -193,6 +193,11 @@ fn every_fbx_matches_the_objs_its_tool_exported() -> Outcome {
             convert_axes: false,
         };
         let model = read_fbx_with(fbx, &bytes, &keep).unwrap_or_else(|e| panic!("{e}"));
+        if *fps > 0.0 {
+            for clip in &model.clips {
+                assert_eq!(clip.frame_rate, Some(*fps), "{fbx}: clip '{}'", clip.name);
+            }
+        }
         let objs = objs_of(&dir, fbx);
         assert!(!objs.is_empty(), "{fbx}: no OBJ");
         for obj in objs {

@@ -194,6 +194,7 @@ pub fn retarget(
         }
     }
     Ok(Clip {
+        frame_rate: src_clip.frame_rate,
         name: src_clip.name.clone(),
         tracks,
         morph: Vec::new(),

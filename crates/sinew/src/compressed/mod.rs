@@ -412,6 +412,7 @@ impl CompressedClip {
             );
         }
         Clip {
+            frame_rate: None,
             morph: self.morph.clone(),
             name: self.name.clone(),
             tracks,

@@ -132,7 +132,7 @@ proptest! {
             Track { translation: channel(Interpolation::Step, n, f), rotation: rot(Interpolation::Step), scale: channel(Interpolation::Linear, n, |_| Vec3::ONE) },
             Track::default(),
         ];
-        let clip = Clip { name: "p".into(), tracks, morph: Vec::new() };
+        let clip = Clip { name: "p".into(), tracks, morph: Vec::new(), frame_rate: None };
         let rest = vec![Transform { translation: Vec3::splat(9.0), ..Transform::IDENTITY }; 4];
         compare(&clip, &rest, &[t, t + 0.01, t - 0.5, 10.0, t]);
     }

@@ -105,6 +105,7 @@ fn scale_applies_before_rotation_and_translation() {
 fn two_key_clip() -> Clip {
     let times = vec![1.0, 3.0];
     Clip {
+        frame_rate: None,
         morph: Vec::new(),
         name: "c".into(),
         tracks: vec![Track {

@@ -49,6 +49,7 @@ fn chain(tracks: Vec<Track>) -> Model {
     Model {
         skeleton,
         clips: vec![Clip {
+            frame_rate: None,
             morph: Vec::new(),
             name: "test".into(),
             tracks,

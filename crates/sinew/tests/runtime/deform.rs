@@ -467,6 +467,7 @@ fn morph_clip_model() -> sinew::Model {
         ("still", vec![]),
     ] {
         m.clips.push(sinew::Clip {
+            frame_rate: None,
             name: name.into(),
             tracks: vec![sinew::Track {
                 translation: sinew::Channel::linear(vec![0.0, 1.0], vec![Vec3::ZERO; 2]),

@@ -7,6 +7,7 @@ use sinew::{Channel, Clip, LoopMode, Player, Track};
 fn clip(start: f32, end: f32) -> Clip {
     let times = vec![start, end];
     Clip {
+        frame_rate: None,
         name: "c".into(),
         tracks: vec![Track {
             translation: Channel::linear(times.clone(), vec![Vec3::ZERO, Vec3::X]),
