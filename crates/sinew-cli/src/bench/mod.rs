@@ -99,6 +99,7 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     let model = load(path)?;
     let subject = Subject::of(&model, path)?;
     let load_ns = measure_load(path, &model)?;
+    let fbx = measure_fbx(path)?;
     let rig = sinew::Rig::build(&model)?;
     let pose = pose::measure(&model, &rig, subject.skin)?;
     let skinning = skinning::measure(&model, &subject, &pose)?;
@@ -111,6 +112,7 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         rigid_vertices: model.vertex_count() - skinning.vertices,
         instances,
         load_ns,
+        fbx,
         pose,
         skinning,
         baseline,
@@ -123,6 +125,24 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         report::text(&figures);
     }
     Ok(())
+}
+
+/// For an FBX: its load by sinew and its parse by ufbx alone, both from memory, `(load_ns,
+/// parse_ns)`.
+fn measure_fbx(path: Option<&Path>) -> Result<Option<(f64, f64)>> {
+    let Some(p) = path.filter(|p| crate::load::extension(p) == "fbx") else {
+        return Ok(None);
+    };
+    let name = p.display().to_string();
+    let bytes = sinew_formats::file::read_regular(p, sinew_formats::file::MAX_MODEL_BYTES)?;
+    let opts = sinew_formats::FbxOptions::default();
+    let load_ns = median_ns(|| {
+        black_box(sinew_formats::read_fbx_with(&name, &bytes, &opts).ok());
+    });
+    let parse_ns = median_ns(|| {
+        black_box(sinew_formats::fbx::parse_fbx_only(&name, &bytes, &opts).ok());
+    });
+    Ok(Some((load_ns, parse_ns)))
 }
 
 /// Load: the file as given (from the page cache), or the demo's M3D text from memory.

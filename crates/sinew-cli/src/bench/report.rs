@@ -22,6 +22,8 @@ pub(crate) struct Figures {
     pub instances: usize,
     /// The load, ns.
     pub load_ns: f64,
+    /// For an FBX: sinew's load and ufbx's parse alone, from memory, ns.
+    pub fbx: Option<(f64, f64)>,
     /// Pose figures.
     pub pose: PoseFigures,
     /// Skinning figures.
@@ -50,6 +52,9 @@ pub(crate) fn json(f: &Figures) -> Value {
         "instances": f.instances,
         "threads": s.threads,
         "load_ns": f.load_ns,
+        "fbx_load_ns": f.fbx.map(|x| x.0),
+        "fbx_ufbx_parse_ns": f.fbx.map(|x| x.1),
+        "fbx_load_over_parse": f.fbx.map(|x| x.0 / x.1),
         "pose_ns": p.pose_ns,
         "pose_sample_ns": p.sample_ns,
         "pose_to_root_ns": p.to_root_ns,
@@ -120,6 +125,14 @@ pub(crate) fn text(f: &Figures) {
         f.bones, s.vertices, s.meshes, f.rigid_vertices, s.deform_vertices, s.group_ends
     );
     println!("  load                      {}", us(f.load_ns));
+    if let Some((load, parse)) = f.fbx {
+        println!(
+            "  FBX from memory: load {}, ufbx's parse alone {} ({:.2}x)",
+            us(load),
+            us(parse),
+            load / parse
+        );
+    }
     println!(
         "  pose (sample+root+palette) {}   book port {}{}",
         us(p.pose_ns),

@@ -38,7 +38,7 @@ mod scene;
 
 use std::path::Path;
 
-pub use scene::{FbxOptions, read_fbx, read_fbx_file, read_fbx_with};
+pub use scene::{FbxOptions, parse_fbx_only, read_fbx, read_fbx_file, read_fbx_with};
 
 /// Most vertices (polygon corners, counting each instance) one FBX model may hold.
 pub const MAX_FBX_VERTICES: usize = 1 << 25;

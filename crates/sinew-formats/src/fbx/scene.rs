@@ -66,6 +66,12 @@ pub fn read_fbx_with(name: &str, bytes: &[u8], options: &FbxOptions) -> Result<M
     Ok(model)
 }
 
+/// Parses FBX bytes with the options [`read_fbx_with`] uses and drops the scene: ufbx's share
+/// of a load, for benchmarks that compare the two.
+pub fn parse_fbx_only(name: &str, bytes: &[u8], options: &FbxOptions) -> Result<(), FbxError> {
+    parse(name, bytes, options).map(drop)
+}
+
 /// ufbx's options: bounded memory, geometry and scale inheritance as plain TRS nodes, and
 /// (by default) the axes turned to right-handed Y up on the root.
 fn load_options(bytes: &[u8], options: &FbxOptions) -> ufbx::LoadOpts<'static> {
