@@ -8,7 +8,7 @@ use sinew::LoopMode;
 use super::{Controls, Shown, bones, morph_sliders};
 
 /// Extensions the file dialog offers.
-const MODEL_FILES: [&str; 5] = ["m3d", "gltf", "glb", "bvh", "snw"];
+const MODEL_FILES: [&str; 6] = ["m3d", "gltf", "glb", "fbx", "bvh", "snw"];
 
 /// The panel; a model to open goes to `open`.
 pub(super) fn left_panel(
