@@ -225,6 +225,17 @@ pub fn write_atomic(target: &Path, bytes: &[u8]) -> std::io::Result<()> {
     f.commit()
 }
 
+/// `file: path: what`, or `file: what` where the error has no place (a JSON pointer, a node
+/// path): the message of errors located by a path inside the file.
+#[cfg(any(feature = "gltf", feature = "fbx"))]
+pub(crate) fn at_path(file: &str, path: &str, what: &impl std::fmt::Display) -> String {
+    if path.is_empty() {
+        format!("{file}: {what}")
+    } else {
+        format!("{file}: {path}: {what}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -70,7 +70,7 @@ pub enum FbxErrorKind {
 /// An FBX error: the file, where in it (a node path such as `RootNode/Hips/Spine`, a mesh
 /// or an animation stack; empty for the whole file), and what was expected.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
-#[error("{}", located(file, path, kind))]
+#[error("{}", crate::file::at_path(file, path, kind))]
 pub struct FbxError {
     /// The file (or name) the data came from.
     pub file: String,
@@ -78,14 +78,6 @@ pub struct FbxError {
     pub path: String,
     /// What is wrong.
     pub kind: FbxErrorKind,
-}
-
-fn located(file: &str, path: &str, kind: &FbxErrorKind) -> String {
-    if path.is_empty() {
-        format!("{file}: {kind}")
-    } else {
-        format!("{file}: {path}: {kind}")
-    }
 }
 
 impl FbxError {

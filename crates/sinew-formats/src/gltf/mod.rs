@@ -53,7 +53,7 @@ pub enum GltfErrorKind {
 /// A glTF error: the file, where in it (a JSON pointer such as `/accessors/3`, or a byte
 /// offset), and what was expected.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
-#[error("{}", located(file, path, kind))]
+#[error("{}", crate::file::at_path(file, path, kind))]
 pub struct GltfError {
     /// The file (or name) the data came from.
     pub file: String,
@@ -61,14 +61,6 @@ pub struct GltfError {
     pub path: String,
     /// What is wrong.
     pub kind: GltfErrorKind,
-}
-
-fn located(file: &str, path: &str, kind: &GltfErrorKind) -> String {
-    if path.is_empty() {
-        format!("{file}: {kind}")
-    } else {
-        format!("{file}: {path}: {kind}")
-    }
 }
 
 impl GltfError {
