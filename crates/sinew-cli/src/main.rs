@@ -10,6 +10,7 @@ mod bench_gpu;
 mod bench_snw;
 mod book;
 mod compress;
+mod graph;
 mod info;
 mod load;
 mod render;
@@ -31,6 +32,21 @@ use clap::{Parser, Subcommand};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+}
+
+#[derive(Subcommand)]
+enum GraphAction {
+    /// Builds graph G for MODEL (the demo when absent) and prints its parameters, layers,
+    /// states and transitions.
+    Check {
+        /// The graph file (`demo`: the demo character's locomotion graph).
+        graph: PathBuf,
+        /// Model file; the built-in demo character when absent.
+        model: Option<PathBuf>,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Subcommand)]
@@ -83,6 +99,23 @@ enum Command {
         /// Skinning: 'lbs' (linear blend, the book's) or 'dq' (dual quaternion).
         #[arg(long, default_value = "lbs")]
         skinning: sinew::Skinning,
+        /// Play an animation graph (JSON; `demo`: the demo character's locomotion graph) from
+        /// time 0 to each --time, reporting its states, transition and events per frame.
+        #[arg(long, conflicts_with_all = ["clip", "pose"])]
+        graph: Option<PathBuf>,
+        /// A timeline of parameter changes for --graph (JSON: [{"t": 1.5, "set": {"speed":
+        /// 2.5}}, {"t": 3, "trigger": "jump"}]; `demo`: the demo graph's).
+        #[arg(long, requires = "graph")]
+        drive: Option<PathBuf>,
+        /// Updates per second when playing --graph (the step between updates).
+        #[arg(long, default_value = "60", value_parser = fps, requires = "graph")]
+        fps: f32,
+    },
+    /// Animation graphs: `sinew graph check G.json [MODEL]` builds one for a model and prints
+    /// it, or its first error at its JSON path.
+    Graph {
+        #[command(subcommand)]
+        action: GraphAction,
     },
     /// Renders a model on the GPU (software adapters work) to a PNG, an animation (GIF,
     /// APNG, a PNG sequence) or a sprite sheet.
@@ -205,6 +238,9 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
     match command {
         Command::Info { model, json } => info::run(model.as_deref(), json),
         Command::View(args) => view::run(args),
+        Command::Graph {
+            action: GraphAction::Check { graph, model, json },
+        } => graph::check(&graph, model.as_deref(), json),
         Command::Render(args) => render::run(args),
         Command::Sample {
             model,
@@ -218,7 +254,13 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             format,
             bones,
             skinning,
+            graph,
+            drive,
+            fps,
         } => sample::run(&sample::Args {
+            graph: graph.as_deref(),
+            drive: drive.as_deref(),
+            fps,
             format: if json {
                 Some(sample::Format::Json)
             } else {

@@ -19,6 +19,8 @@ struct Output<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     pose: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
+    graph: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     root_bone: Option<&'a str>,
     frames: Vec<FrameOut<'a>>,
 }
@@ -56,6 +58,8 @@ struct FrameOut<'a> {
     root_motion: Option<MotionOut>,
     #[serde(skip_serializing_if = "Option::is_none")]
     ik_reached: Option<Vec<bool>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    graph: Option<crate::graph::GraphFrame>,
     bones: Vec<BoneOut<'a>>,
     skins: Vec<SkinOut<'a>>,
     meshes: Vec<MeshOut<'a>>,
@@ -130,12 +134,21 @@ pub struct Args<'a> {
     pub root_bone: Option<&'a str>,
     /// Linear or dual-quaternion skinning.
     pub skinning: sinew::Skinning,
+    /// An animation graph played from 0 to each time instead of a clip.
+    pub graph: Option<&'a Path>,
+    /// Its drive (parameter changes over time).
+    pub drive: Option<&'a Path>,
+    /// Graph updates per second.
+    pub fps: f32,
 }
 
 /// `sinew sample [MODEL] [--clip C | --pose SPEC.json] [--root-motion] --time T...`.
 pub fn run(a: &Args) -> Result<()> {
     let path = a.model;
     let (model, mut rig) = crate::load::load_rig(path)?;
+    if let Some(g) = a.graph {
+        return run_graph(a, g, model, rig);
+    }
     let clip_index = find_clip(&model, a.clip, path)?;
     if a.pose.is_some() && (a.clip.is_some() || a.root_motion) {
         bail!("--pose evaluates its own layers: it takes neither --clip nor --root-motion");
@@ -197,9 +210,88 @@ pub fn run(a: &Args) -> Result<()> {
         model: model_name(path),
         clip: clip_index.map(|c| model.clips[c].name.as_str()),
         pose: a.pose.map(|p| p.display().to_string()),
+        graph: None,
         root_bone: root.map(|b| model.skeleton.names[b].as_str()),
         frames,
     };
+    write_output(format, &out)
+}
+
+/// `sample --graph`: the graph (with its drive) played from 0 by `--fps` steps to each time
+/// in increasing order; each frame also reports the graph's states, transition, events since
+/// the frame before and, with `--root-motion`, the placement root motion reached.
+fn run_graph(a: &Args, graph: &Path, model: sinew::Model, mut rig: sinew::Rig) -> Result<()> {
+    if !a.frames.is_empty() {
+        bail!("--frame counts frames of a clip: with --graph, use --time");
+    }
+    let g = crate::graph::load_graph(graph, &model, &mut rig)?;
+    let drive = crate::graph::load_drive(a.drive, &g)?;
+    let mut play = crate::graph::Playback::new(g, drive, &rig, a.fps);
+    let root = if a.root_motion {
+        let bone = match a.root_bone {
+            Some(name) => model.skeleton.find(name).ok_or_else(|| {
+                anyhow!(
+                    "--root-bone: no bone named '{name}' in {}",
+                    model_name(a.model)
+                )
+            })?,
+            None => sinew::root_motion::default_bone(&model, 0),
+        };
+        play.instance.root_motion = Some(RootMotion::new(bone));
+        Some(bone)
+    } else {
+        if a.root_bone.is_some() {
+            bail!("--root-bone goes with --root-motion");
+        }
+        None
+    };
+    let mut times = a.times.to_vec();
+    times.sort_by(f32::total_cmp);
+    if let Some(t) = times.first().filter(|t| **t < 0.0) {
+        bail!("--time {t}: a graph plays from 0, so times are >= 0");
+    }
+    let picked = picked_bones(a, &model)?;
+    let only = !picked.is_empty();
+    let bones: Vec<usize> = if only {
+        picked
+    } else {
+        (0..model.skeleton.len()).collect()
+    };
+    let mut frame = Character::new(&rig);
+    frame.skinning = a.skinning;
+    let mut frames = Vec::with_capacity(times.len());
+    for &t in &times {
+        play.play_to(&rig, t as f64, &mut frame.locals)?;
+        frame.pose_from_locals(&rig)?;
+        frame.skin(&rig, true)?;
+        let events = play.take_events();
+        let root_motion = root.map(|_| MotionOut {
+            translation: play.instance.world.translation.to_array(),
+            rotation: play.instance.world.rotation.to_array(),
+        });
+        frames.push(FrameOut {
+            time: t,
+            root_motion,
+            graph: Some(crate::graph::frame(&play, &model, &rig, &events)),
+            ..frame_out(&model, &frame, &bones, only)
+        });
+    }
+    let out = Output {
+        model: model_name(a.model),
+        clip: None,
+        pose: None,
+        graph: Some(graph.display().to_string()),
+        root_bone: root.map(|b| model.skeleton.names[b].as_str()),
+        frames,
+    };
+    let format = a.format.unwrap_or_else(|| {
+        use std::io::IsTerminal;
+        if std::io::stdout().is_terminal() {
+            Format::Text
+        } else {
+            Format::Json
+        }
+    });
     write_output(format, &out)
 }
 
@@ -366,6 +458,7 @@ fn frame_out<'a>(
         clip_time: None,
         root_motion: None,
         ik_reached: None,
+        graph: None,
         bones,
         skins,
         meshes,
@@ -385,6 +478,41 @@ fn write_output(format: Format, out: &Output) -> Result<()> {
         Format::Text => write_text(&mut lock, out)?,
     }
     lock.flush()?;
+    Ok(())
+}
+
+/// The graph lines of a text frame: each layer's state, blend and transition, the events.
+fn write_graph_text(w: &mut impl Write, g: &crate::graph::GraphFrame) -> Result<()> {
+    for l in &g.layers {
+        let active: Vec<String> = (l.active.iter())
+            .map(|s| {
+                let blend: Vec<String> =
+                    s.blend.iter().map(|(c, w)| format!("{c} {w:.2}")).collect();
+                let blend = if blend.is_empty() {
+                    String::new()
+                } else {
+                    format!(" [{}]", blend.join(", "))
+                };
+                format!(
+                    "{} (weight {:.2}, phase {:.2}){blend}",
+                    s.state, s.weight, s.phase
+                )
+            })
+            .collect();
+        writeln!(w, "  layer '{}': {}", l.name, active.join(" + "))?;
+        if let Some(t) = &l.transition {
+            writeln!(
+                w,
+                "    transition {} -> {}: {:.0} %",
+                t.from,
+                t.to,
+                100.0 * t.progress
+            )?;
+        }
+    }
+    for e in &g.events {
+        writeln!(w, "  event: {} {} (layer {})", e.event, e.name, e.layer)?;
+    }
     Ok(())
 }
 
@@ -446,12 +574,16 @@ fn write_text(w: &mut impl Write, out: &Output) -> Result<()> {
         .unwrap_or(4)
         .clamp(4, 40);
     for f in &out.frames {
-        let what = match (out.clip, &out.pose) {
-            (Some(c), _) => format!("clip '{c}'"),
-            (None, Some(p)) => format!("pose {p}"),
-            (None, None) => "rest pose".into(),
+        let what = match (out.clip, &out.pose, &out.graph) {
+            (Some(c), _, _) => format!("clip '{c}'"),
+            (None, Some(p), _) => format!("pose {p}"),
+            (None, None, Some(g)) => format!("graph {g}"),
+            (None, None, None) => "rest pose".into(),
         };
         writeln!(w, "{} at t = {} s ({what})", out.model, f.time)?;
+        if let Some(g) = &f.graph {
+            write_graph_text(w, g)?;
+        }
         if let Some(m) = &f.root_motion {
             writeln!(
                 w,

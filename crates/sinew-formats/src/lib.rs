@@ -48,6 +48,7 @@ pub mod file;
 pub mod format;
 #[cfg(feature = "gltf")]
 pub mod gltf;
+pub mod graph_file;
 pub mod m3d;
 #[cfg(feature = "textures")]
 pub mod model_textures;

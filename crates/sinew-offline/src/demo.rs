@@ -1,4 +1,5 @@
-//! The built-in default character: a procedurally built humanoid with walk and wave clips.
+//! The built-in default character: a procedurally built humanoid with the clips a
+//! locomotion graph needs — walk, wave, idle, run, strafes and a jump.
 //!
 //! It follows the M3D conventions of the book's soldier so that it round-trips through M3D
 //! unchanged: [`Handedness::Left`] (numbers are +Y up; the book draws such data through a
@@ -107,7 +108,9 @@ const PARTS: [Part; 19] = [
 const RINGS: usize = 24;
 const SEGMENTS: usize = 24;
 
-/// The built-in character: 22 bones, 2 clips ("walk", "wave"), about 12,000 vertices.
+/// The built-in character: 22 bones, 7 clips ("walk", "wave", "idle", "run", "strafe_l",
+/// "strafe_r", "jump"; walk and run share their foot phase, so they blend by normalised
+/// time), about 12,000 vertices.
 pub fn build() -> Model {
     let parents: Vec<Option<usize>> = BONES.iter().map(|b| b.1).collect();
     let joint = |k: usize| Vec3::from(turn(BONES[k].2));
@@ -147,7 +150,15 @@ pub fn build() -> Model {
         joints: (0..BONES.len()).collect(),
         inverse_binds,
     };
-    let clips = vec![walk(&parents), wave(&parents)];
+    let clips = vec![
+        walk(&parents),
+        wave(&parents),
+        idle(&parents),
+        run(&parents),
+        strafe(&parents, "strafe_l", 1.0),
+        strafe(&parents, "strafe_r", -1.0),
+        jump(&parents),
+    ];
     Model {
         handedness: Handedness::Left,
         skeleton,
@@ -423,5 +434,140 @@ fn wave(parents: &[Option<usize>]) -> Clip {
             Vec3::ONE
         };
         (Vec3::ZERO, r, s)
+    })
+}
+
+/// Standing and breathing: the chest rises, the weight shifts slowly, the head looks about.
+fn idle(parents: &[Option<usize>]) -> Clip {
+    let animated = [0, 1, 2, 3, 4, 6, 7, 10, 11];
+    authored("idle", parents, 2.0, &animated, |bone, t| {
+        let ph = TAU * t / 2.0;
+        let (s, c) = ph.sin_cos();
+        let r = match bone {
+            0 => Quat::from_rotation_z(0.02 * s),
+            1 => Quat::from_rotation_z(-0.015 * s),
+            2 => Quat::from_rotation_x(0.02 * c),
+            4 => Quat::from_rotation_y(0.12 * (0.5 * ph).sin()),
+            6 => Quat::from_rotation_z(0.03 * s),
+            10 => Quat::from_rotation_z(0.03 * s),
+            7 => Quat::from_rotation_x(-0.12),
+            11 => Quat::from_rotation_x(-0.12),
+            _ => Quat::IDENTITY,
+        };
+        let tr = if bone == 0 {
+            Vec3::new(0.01 * s, -0.005 * c, 0.0)
+        } else {
+            Vec3::ZERO
+        };
+        let sc = if bone == 2 {
+            Vec3::new(1.0 + 0.01 * c, 1.0, 1.0 + 0.02 * c)
+        } else {
+            Vec3::ONE
+        };
+        (tr, r, sc)
+    })
+}
+
+/// A run cycle of 0.7 s with the walk's foot phase (same normalised contact times), longer
+/// strides, a forward lean and bent arms.
+fn run(parents: &[Option<usize>]) -> Clip {
+    let animated = [0, 1, 2, 3, 4, 6, 7, 10, 11, 13, 14, 15, 17, 18, 19];
+    authored("run", parents, 0.7, &animated, |bone, t| {
+        let ph = TAU * t / 0.7;
+        let (s, c) = ph.sin_cos();
+        let rx = Quat::from_rotation_x;
+        let knee = |x: f32| 0.25 + 1.3 * x.max(0.0).powf(1.3);
+        let r = match bone {
+            0 => Quat::from_rotation_y(0.15 * s) * rx(0.12),
+            1 => Quat::from_rotation_y(-0.08 * s),
+            2 => Quat::from_rotation_y(-0.1 * s) * rx(0.08),
+            4 => rx(-0.12),
+            6 => rx(0.8 * s),
+            10 => rx(-0.8 * s),
+            7 => rx(-1.3 - 0.2 * s),
+            11 => rx(-1.3 + 0.2 * s),
+            13 => rx(-0.85 * s - 0.12),
+            17 => rx(0.85 * s - 0.12),
+            14 => rx(knee(-(ph + 0.9).sin())),
+            18 => rx(knee((ph + 0.9).sin())),
+            15 => rx(0.35 * c.max(0.0) - 0.15),
+            19 => rx(0.35 * (-c).max(0.0) - 0.15),
+            _ => Quat::IDENTITY,
+        };
+        let tr = if bone == 0 {
+            Vec3::new(0.0, 0.05 * (2.0 * ph).cos() - 0.06, 0.0)
+        } else {
+            Vec3::ZERO
+        };
+        (tr, r, Vec3::ONE)
+    })
+}
+
+/// Side steps in place, 1 s per cycle: the leading leg opens sideways, then the other; the
+/// hips sway; `side` is +1 for the figure's left, −1 for its right.
+fn strafe(parents: &[Option<usize>], name: &str, side: f32) -> Clip {
+    let animated = [0, 1, 6, 10, 13, 14, 17, 18];
+    authored(name, parents, 1.0, &animated, |bone, t| {
+        // The left leg leads a step to the left (its first half cycle), the right leg to
+        // the right.
+        let s = side * (TAU * t).sin();
+        let (out_l, out_r) = (s.max(0.0), (-s).max(0.0));
+        let rz = Quat::from_rotation_z;
+        let r = match bone {
+            0 => rz(-0.05 * s),
+            1 => rz(0.03 * s),
+            6 => rz(0.08 * out_l),
+            10 => rz(-0.08 * out_r),
+            13 => rz(0.25 * out_l),
+            17 => rz(-0.25 * out_r),
+            14 => Quat::from_rotation_x(0.3 * out_l),
+            18 => Quat::from_rotation_x(0.3 * out_r),
+            _ => Quat::IDENTITY,
+        };
+        let tr = if bone == 0 {
+            Vec3::new(0.0, -0.02 * s.abs(), 0.0)
+        } else {
+            Vec3::ZERO
+        };
+        (tr, r, Vec3::ONE)
+    })
+}
+
+/// A standing jump of 1.2 s (played once): crouch, push off, the hips 0.35 higher at the
+/// top with the legs tucked, land and stand up.
+fn jump(parents: &[Option<usize>]) -> Clip {
+    let animated = [0, 1, 2, 4, 6, 7, 10, 11, 13, 14, 15, 17, 18, 19];
+    authored("jump", parents, 1.2, &animated, |bone, t| {
+        // Crouch 0–0.3, push 0.3–0.45, air 0.45–0.85, land 0.85–1.0, stand 1.0–1.2.
+        let crouch = smooth(t / 0.3) * (1.0 - smooth((t - 0.3) / 0.15))
+            + smooth((t - 0.85) / 0.1) * (1.0 - smooth((t - 1.0) / 0.2));
+        let air = ((t - 0.45) / 0.4).clamp(0.0, 1.0);
+        let height = if (0.45..0.85).contains(&t) {
+            0.35 * 4.0 * air * (1.0 - air)
+        } else {
+            0.0
+        };
+        let tuck = (PI * air).sin() * if (0.45..0.85).contains(&t) { 1.0 } else { 0.0 };
+        let bend = 0.9 * crouch + 0.6 * tuck;
+        let rx = Quat::from_rotation_x;
+        let r = match bone {
+            0 => rx(0.25 * crouch),
+            2 => rx(0.1 * crouch),
+            4 => rx(-0.15 * crouch),
+            6 | 10 => {
+                rx(0.6 * crouch - 1.8 * smooth((t - 0.3) / 0.15) * (1.0 - smooth((t - 0.8) / 0.2)))
+            }
+            7 | 11 => rx(-0.3 * crouch),
+            13 | 17 => rx(-bend),
+            14 | 18 => rx(2.0 * bend),
+            15 | 19 => rx(-bend + 0.4 * tuck),
+            _ => Quat::IDENTITY,
+        };
+        let tr = if bone == 0 {
+            Vec3::new(0.0, height - 0.25 * crouch, 0.0)
+        } else {
+            Vec3::ZERO
+        };
+        (tr, r, Vec3::ONE)
     })
 }

@@ -40,3 +40,4 @@ pub mod demo;
 pub mod humanoid;
 pub mod retarget;
 pub mod surface;
+pub mod triangulate;

@@ -140,6 +140,7 @@ pub mod error;
 pub mod events;
 pub mod fade;
 pub mod fast_skin;
+pub mod graph;
 pub mod ik;
 pub mod interpolate;
 pub mod mask;

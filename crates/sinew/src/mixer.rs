@@ -25,8 +25,6 @@
 
 use std::sync::Arc;
 
-use glam::{Quat, Vec3, Vec4};
-
 use crate::blend::{DEFAULT_THRESHOLD, Layer, blend_layers};
 use crate::error::{JobError, check_len};
 use crate::events::wraps;
@@ -35,7 +33,7 @@ use crate::fade::Fade;
 pub use crate::fade::{CrossFade, Ramp};
 use crate::player::{LoopMode, Player, Step};
 use crate::rig::{Rig, RigId};
-use crate::root_motion::{Motion, RootMotion};
+use crate::root_motion::{Motion, MotionSum, RootMotion};
 use crate::sample::{Animation, Cursor};
 use crate::transform::Transform;
 
@@ -610,44 +608,5 @@ impl MixLayer {
             rm.in_place(anim, &rest[rm.bone], pose);
         }
         Ok(())
-    }
-}
-
-/// The layers' root motion steps of one update, summed by weight (rotations kept in one
-/// hemisphere).
-#[derive(Default)]
-struct MotionSum {
-    translation: Vec3,
-    rotation: Vec4,
-    weight: f32,
-}
-
-impl MotionSum {
-    /// Adds step `d` at weight `e`.
-    #[inline]
-    fn add(&mut self, d: Motion, e: f32) {
-        self.translation += d.translation * e;
-        let q = Vec4::from(d.rotation);
-        self.rotation += if self.rotation.dot(q) < 0.0 {
-            -q * e
-        } else {
-            q * e
-        };
-        self.weight += e;
-    }
-
-    /// The weighted mean step.
-    #[inline]
-    fn average(mut self, threshold: f32) -> Motion {
-        // The layers' deltas blended as their poses are: below the threshold, no motion
-        // fills in.
-        if self.weight < threshold {
-            self.rotation += Vec4::from(Quat::IDENTITY) * (threshold - self.weight);
-            self.weight = threshold;
-        }
-        Motion {
-            translation: self.translation / self.weight,
-            rotation: Quat::from_vec4(self.rotation).normalize(),
-        }
     }
 }

@@ -9,7 +9,7 @@
 //! crosses loop ends is `a→end`, whole loops (`start→end` raised to their count, by
 //! squaring), then `start→b`. The in-place pose holds `h(start)` and has `Y(t)` removed.
 
-use glam::{Quat, Vec3};
+use glam::{Quat, Vec3, Vec4};
 
 use crate::player::{LoopMode, Player, Step};
 use crate::sample::Animation;
@@ -212,6 +212,45 @@ impl RootMotion {
         x.translation = x.translation - h + self.horizontal(start.translation);
         if self.yaw {
             x.rotation = (yaw.conjugate() * x.rotation).normalize();
+        }
+    }
+}
+
+/// Root motion steps of one update (a mixer's layers, a graph's clips), summed by weight (rotations kept in one
+/// hemisphere).
+#[derive(Default)]
+pub(crate) struct MotionSum {
+    translation: Vec3,
+    rotation: Vec4,
+    weight: f32,
+}
+
+impl MotionSum {
+    /// Adds step `d` at weight `e`.
+    #[inline]
+    pub(crate) fn add(&mut self, d: Motion, e: f32) {
+        self.translation += d.translation * e;
+        let q = Vec4::from(d.rotation);
+        self.rotation += if self.rotation.dot(q) < 0.0 {
+            -q * e
+        } else {
+            q * e
+        };
+        self.weight += e;
+    }
+
+    /// The weighted mean step.
+    #[inline]
+    pub(crate) fn average(mut self, threshold: f32) -> Motion {
+        // The layers' deltas blended as their poses are: below the threshold, no motion
+        // fills in.
+        if self.weight < threshold {
+            self.rotation += Vec4::from(Quat::IDENTITY) * (threshold - self.weight);
+            self.weight = threshold;
+        }
+        Motion {
+            translation: self.translation / self.weight,
+            rotation: Quat::from_vec4(self.rotation).normalize(),
         }
     }
 }

@@ -1,0 +1,161 @@
+//! Inertialization (Bollo, "Inertialization: High-Performance Animation Transitions in
+//! Gears of War", GDC 2018): at a transition only the incoming state plays, and the
+//! difference between the outgoing pose and it decays to zero.
+//!
+//! Per joint and per part (translation, rotation as axis × angle, scale) the offset at the
+//! switch has a direction, a size `x0 ≥ 0` and a rate `v0` along that direction (from the
+//! last two output poses and the incoming state sampled at the same two times). It decays as
+//! the quintic `x(t)` with `x(0) = x0`, `x'(0) = v0`, `x''(0) = a0` and `x = x' = x'' = 0` at
+//! `t1`, where `t1` is the blend time, shortened to `-5 x0 / v0` when the offset already
+//! closes fast, and `a0 = max(0, (-8 v0 t1 - 20 x0) / t1²)`. Output = incoming state + offset:
+//! the pose and its velocity are continuous at the switch, and from `t1` on the output is the
+//! incoming state exactly.
+
+use glam::{Quat, Vec3};
+
+use crate::transform::Transform;
+
+/// One decaying offset size `x(t)` (see the module note); zero from `t1` on.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Decay {
+    x0: f32,
+    v0: f32,
+    a0: f32,
+    a: f32,
+    b: f32,
+    c: f32,
+    t1: f32,
+}
+
+impl Decay {
+    /// The decay of an offset of size `x0 ≥ 0` moving at `v0` over at most `blend` seconds.
+    pub fn new(x0: f32, v0: f32, blend: f32) -> Self {
+        if !(x0 > 1e-9 && x0.is_finite() && v0.is_finite() && blend > 0.0) {
+            return Self::default();
+        }
+        let t1 = if v0 < 0.0 {
+            blend.min(-5.0 * x0 / v0)
+        } else {
+            blend
+        };
+        let (t2, t3, t4, t5) = (t1 * t1, t1 * t1 * t1, t1.powi(4), t1.powi(5));
+        let a0 = ((-8.0 * v0 * t1 - 20.0 * x0) / t2).max(0.0);
+        Self {
+            x0,
+            v0,
+            a0,
+            a: -(a0 * t2 + 6.0 * v0 * t1 + 12.0 * x0) / (2.0 * t5),
+            b: (3.0 * a0 * t2 + 16.0 * v0 * t1 + 30.0 * x0) / (2.0 * t4),
+            c: -(3.0 * a0 * t2 + 12.0 * v0 * t1 + 20.0 * x0) / (2.0 * t3),
+            t1,
+        }
+    }
+
+    /// The offset size `t` seconds after the switch.
+    #[inline]
+    pub fn at(&self, t: f32) -> f32 {
+        if t >= self.t1 {
+            return 0.0;
+        }
+        let t = t.max(0.0);
+        ((((self.a * t + self.b) * t + self.c) * t + 0.5 * self.a0) * t + self.v0) * t + self.x0
+    }
+
+    /// Seconds until the offset is zero.
+    pub fn end(&self) -> f32 {
+        self.t1
+    }
+}
+
+/// One joint's offsets: directions (unit) and their decays.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JointOffset {
+    translation: (Vec3, Decay),
+    rotation: (Vec3, Decay),
+    scale: (Vec3, Decay),
+}
+
+/// A vector offset `now` (and `before`, `dt` seconds earlier) as a direction and a decay.
+fn vector(now: Vec3, before: Vec3, dt: f32, blend: f32) -> (Vec3, Decay) {
+    let x0 = now.length();
+    if x0.is_nan() || x0 <= 1e-9 {
+        return (Vec3::ZERO, Decay::default());
+    }
+    let dir = now / x0;
+    let v0 = if dt > 0.0 {
+        (x0 - before.dot(dir)) / dt
+    } else {
+        0.0
+    };
+    (dir, Decay::new(x0, v0, blend))
+}
+
+/// The rotation vector (axis × angle, angle in `[0, π]`) of `q`.
+fn rotation_vector(q: Quat) -> Vec3 {
+    let q = if q.w < 0.0 { -q } else { q };
+    let (axis, angle) = q.normalize().to_axis_angle();
+    if angle.is_finite() && axis.is_finite() {
+        axis * angle
+    } else {
+        Vec3::ZERO
+    }
+}
+
+impl JointOffset {
+    /// The offsets from the incoming pose to the outgoing one: `out` is the outgoing pose
+    /// now and `out_before` `dt` seconds earlier; `inc` and `inc_before` the incoming state
+    /// at the same two times.
+    pub fn new(
+        out: &Transform,
+        out_before: &Transform,
+        inc: &Transform,
+        inc_before: &Transform,
+        dt: f32,
+        blend: f32,
+    ) -> Self {
+        let rot = |o: &Transform, i: &Transform| {
+            // The rotation that takes the incoming one to the outgoing one (applied on the
+            // left), on the short arc.
+            let d = o.rotation * i.rotation.conjugate();
+            rotation_vector(d)
+        };
+        Self {
+            translation: vector(
+                out.translation - inc.translation,
+                out_before.translation - inc_before.translation,
+                dt,
+                blend,
+            ),
+            rotation: vector(rot(out, inc), rot(out_before, inc_before), dt, blend),
+            scale: vector(
+                out.scale - inc.scale,
+                out_before.scale - inc_before.scale,
+                dt,
+                blend,
+            ),
+        }
+    }
+
+    /// Adds the offsets `t` seconds after the switch to the incoming pose `x`.
+    #[inline]
+    pub fn apply(&self, t: f32, x: &mut Transform) {
+        let (dt, ddt) = self.translation;
+        let (dr, ddr) = self.rotation;
+        let (ds, dds) = self.scale;
+        x.translation += dt * ddt.at(t);
+        let angle = ddr.at(t);
+        if angle != 0.0 {
+            x.rotation = Quat::from_scaled_axis(dr * angle) * x.rotation;
+        }
+        x.scale += ds * dds.at(t);
+    }
+
+    /// Seconds until every offset of the joint is zero.
+    pub fn end(&self) -> f32 {
+        self.translation
+            .1
+            .end()
+            .max(self.rotation.1.end())
+            .max(self.scale.1.end())
+    }
+}
