@@ -8,6 +8,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use sinew::blend::blend_poses;
 use sinew::crowd::update_crowd;
 use sinew::fast_skin::FastSkin;
+use sinew::graph::{
+    BlendPoint, BlendSpace, Compare, Condition, Graph, GraphInstance, GraphLayer, GraphParts,
+    LayerMode, Motion, Param, ParamKind, Source, SpaceKind, State, Transition, TransitionBlend,
+};
 use sinew::ik::{AimIk, TwoBoneIk, aim, two_bone};
 use sinew::mask::build_mask;
 use sinew::mixer::{CrossFade, LayerOptions, Mixer};
@@ -148,6 +152,23 @@ fn a_frame_allocates_nothing() {
     for i in 0..120 {
         layered_frame(&mut mixer, i);
     }
+    // A graph: a 2D locomotion space, inertialized and cross-faded transitions on triggers,
+    // a masked second layer, markers and root motion.
+    let (graph, mut graph_instance) = locomotion_graph(&model, &rig, &upper);
+    let mut graph_pose = model.skeleton.rest.clone();
+    let mut graph_frame = |inst: &mut GraphInstance, i: u32| {
+        inst.set_float(&graph, "speed", (i % 90) as f32 / 30.0)
+            .unwrap();
+        if i % 40 == 7 {
+            inst.trigger(&graph, if i % 80 == 7 { "jump" } else { "stop" })
+                .unwrap();
+        }
+        inst.update(&graph, &rig, 1.0 / 60.0, &mut graph_pose)
+            .unwrap();
+    };
+    for i in 0..160 {
+        graph_frame(&mut graph_instance, i);
+    }
     let before = ALLOCATIONS.load(Ordering::Relaxed);
     for i in 0..200u32 {
         walk.advance(1.0 / 60.0);
@@ -179,6 +200,7 @@ fn a_frame_allocates_nothing() {
         fast.skin_positions(&crowd[1].palettes[0], 0, &mut out.positions)
             .unwrap();
         layered_frame(&mut mixer, 120 + i);
+        graph_frame(&mut graph_instance, 160 + i);
         packed_mixer
             .update(&packed_rig, 1.0 / 60.0, &mut packed_frame.locals)
             .unwrap();
@@ -186,7 +208,11 @@ fn a_frame_allocates_nothing() {
         packed_frame.skin(&packed_rig, true).unwrap();
     }
     let after = ALLOCATIONS.load(Ordering::Relaxed);
+    // The graph ran through its transitions and moved.
+    assert!(graph_instance.world.translation.is_finite());
+    assert_ne!(graph_pose, model.skeleton.rest);
     // The layered path ran: it moved, reported steps, and kept several layers.
+
     assert!(mixer.world.translation.is_finite());
     assert!(mixer.layers().len() >= 2);
     // The compressed path ran too: the walk, not the rest pose.
@@ -217,4 +243,120 @@ fn a_frame_allocates_nothing() {
     let v: Vec<u8> = Vec::with_capacity(16);
     assert!(ALLOCATIONS.load(Ordering::Relaxed) > after);
     drop(v);
+}
+
+/// A two-layer graph for the demo: the base plays a 2D space of idle, walk and run by
+/// `speed`, jumps on `jump` (inertialized) and stops into idle on `stop` (cross-faded);
+/// the second layer waves with the upper body.
+fn locomotion_graph(model: &sinew::Model, rig: &Rig, upper: &[f32]) -> (Graph, GraphInstance) {
+    let c = |n| model.find_clip(n).unwrap();
+    let point = |n, x: f32, y: f32| BlendPoint {
+        animation: c(n),
+        at: glam::Vec2::new(x, y),
+        speed: 1.0,
+    };
+    let points = vec![
+        point("idle", 0.0, 0.0),
+        point("walk", 0.0, 1.4),
+        point("run", 0.0, 3.5),
+        point("strafe_l", 1.2, 0.0),
+    ];
+    let at: Vec<glam::Vec2> = points.iter().map(|p| p.at).collect();
+    let triangles = sinew_offline::triangulate::delaunay(&at).unwrap();
+    let state = |name: &str, motion, looping| State {
+        name: name.into(),
+        motion,
+        speed: 1.0,
+        looping,
+    };
+    let clip = |n| Motion::Clip { animation: c(n) };
+    let param = |name: &str, kind| Param {
+        name: name.into(),
+        kind,
+        default: 0.0,
+    };
+    let tr = |from, to, conditions, exit_time, blend| Transition {
+        from,
+        to,
+        conditions,
+        exit_time,
+        duration: 0.2,
+        blend,
+        sync: false,
+        priority: 0,
+        interruptible: true,
+    };
+    let fade = TransitionBlend::CrossFade(sinew::fade::Ramp::Smooth);
+    let base = GraphLayer {
+        name: "base".into(),
+        mode: LayerMode::Normal,
+        weight: 1.0,
+        mask: None,
+        entry: 0,
+        states: vec![
+            state(
+                "move",
+                Motion::Space(BlendSpace {
+                    kind: SpaceKind::Triangles {
+                        params: [1, 0],
+                        triangles,
+                    },
+                    points,
+                }),
+                true,
+            ),
+            state("jump", clip("jump"), false),
+            state("idle", clip("idle"), true),
+        ],
+        transitions: vec![
+            tr(
+                Source::Any,
+                1,
+                vec![Condition::Trigger { param: 2 }],
+                None,
+                TransitionBlend::Inertialize,
+            ),
+            tr(Source::State(1), 0, vec![], Some(0.9), fade),
+            tr(
+                Source::State(0),
+                2,
+                vec![Condition::Trigger { param: 3 }],
+                None,
+                fade,
+            ),
+            tr(
+                Source::State(2),
+                0,
+                vec![Condition::Compare {
+                    param: 0,
+                    op: Compare::Greater,
+                    value: 0.5,
+                }],
+                None,
+                fade,
+            ),
+        ],
+    };
+    let wave = GraphLayer {
+        name: "wave".into(),
+        mode: LayerMode::Normal,
+        weight: 1.0,
+        mask: Some(upper.into()),
+        entry: 0,
+        states: vec![state("wave", clip("wave"), true)],
+        transitions: vec![],
+    };
+    let parts = GraphParts {
+        params: vec![
+            param("speed", ParamKind::Float),
+            param("strafe", ParamKind::Float),
+            param("jump", ParamKind::Trigger),
+            param("stop", ParamKind::Trigger),
+        ],
+        layers: vec![base, wave],
+    };
+    let graph = Graph::new(parts, rig).unwrap();
+    let mut instance = GraphInstance::new(&graph, rig);
+    instance.root_motion = Some(RootMotion::new(0));
+    (graph, instance)
 }

@@ -7,9 +7,11 @@
 //! last two output poses and the incoming state sampled at the same two times). It decays as
 //! the quintic `x(t)` with `x(0) = x0`, `x'(0) = v0`, `x''(0) = a0` and `x = x' = x'' = 0` at
 //! `t1`, where `t1` is the blend time, shortened to `-5 x0 / v0` when the offset already
-//! closes fast, and `a0 = max(0, (-8 v0 t1 - 20 x0) / t1²)`. Output = incoming state + offset:
-//! the pose and its velocity are continuous at the switch, and from `t1` on the output is the
-//! incoming state exactly.
+//! closes fast, and `a0 = max(0, (-8 v0 t1 - 20 x0) / t1²)`. Bollo keeps only the rate along
+//! the offset; here the rate across it also decays, by the same quintic from size 0, so that
+//! the whole velocity is continuous. Output = incoming state + offset: the pose and its
+//! velocity are continuous at the switch, and from `t1` on the output is the incoming state
+//! exactly.
 
 use glam::{Quat, Vec3};
 
@@ -30,7 +32,8 @@ pub struct Decay {
 impl Decay {
     /// The decay of an offset of size `x0 ≥ 0` moving at `v0` over at most `blend` seconds.
     pub fn new(x0: f32, v0: f32, blend: f32) -> Self {
-        if !(x0 > 1e-9 && x0.is_finite() && v0.is_finite() && blend > 0.0) {
+        let moving = x0 > 1e-9 || v0 > 1e-9;
+        if !(moving && x0 >= 0.0 && x0.is_finite() && v0.is_finite() && blend > 0.0) {
             return Self::default();
         }
         let t1 = if v0 < 0.0 {
@@ -67,27 +70,58 @@ impl Decay {
     }
 }
 
-/// One joint's offsets: directions (unit) and their decays.
+/// A vector offset's decay: along the offset (its size and rate) and across it (its rate,
+/// from size 0), each with its unit direction.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct JointOffset {
-    translation: (Vec3, Decay),
-    rotation: (Vec3, Decay),
-    scale: (Vec3, Decay),
+struct VectorDecay {
+    along: (Vec3, Decay),
+    across: (Vec3, Decay),
 }
 
-/// A vector offset `now` (and `before`, `dt` seconds earlier) as a direction and a decay.
-fn vector(now: Vec3, before: Vec3, dt: f32, blend: f32) -> (Vec3, Decay) {
-    let x0 = now.length();
-    if x0.is_nan() || x0 <= 1e-9 {
-        return (Vec3::ZERO, Decay::default());
+impl VectorDecay {
+    /// The decay of offset `now`, which was `before` `dt` seconds earlier.
+    fn new(now: Vec3, before: Vec3, dt: f32, blend: f32) -> Self {
+        let x0 = now.length();
+        let velocity = if dt > 0.0 {
+            (now - before) / dt
+        } else {
+            Vec3::ZERO
+        };
+        if !(x0.is_finite() && velocity.is_finite()) {
+            return Self::default();
+        }
+        let dir = if x0 > 1e-9 { now / x0 } else { Vec3::ZERO };
+        let v0 = velocity.dot(dir);
+        let side = velocity - dir * v0;
+        let speed = side.length();
+        let across = if speed > 1e-9 {
+            (side / speed, Decay::new(0.0, speed, blend))
+        } else {
+            (Vec3::ZERO, Decay::default())
+        };
+        Self {
+            along: (dir, Decay::new(x0, v0, blend)),
+            across,
+        }
     }
-    let dir = now / x0;
-    let v0 = if dt > 0.0 {
-        (x0 - before.dot(dir)) / dt
-    } else {
-        0.0
-    };
-    (dir, Decay::new(x0, v0, blend))
+
+    /// The offset vector `t` seconds after the switch.
+    #[inline]
+    fn at(&self, t: f32) -> Vec3 {
+        self.along.0 * self.along.1.at(t) + self.across.0 * self.across.1.at(t)
+    }
+
+    fn end(&self) -> f32 {
+        self.along.1.end().max(self.across.1.end())
+    }
+}
+
+/// One joint's offsets: translation, rotation (as a rotation vector) and scale.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JointOffset {
+    translation: VectorDecay,
+    rotation: VectorDecay,
+    scale: VectorDecay,
 }
 
 /// The rotation vector (axis × angle, angle in `[0, π]`) of `q`.
@@ -120,14 +154,14 @@ impl JointOffset {
             rotation_vector(d)
         };
         Self {
-            translation: vector(
+            translation: VectorDecay::new(
                 out.translation - inc.translation,
                 out_before.translation - inc_before.translation,
                 dt,
                 blend,
             ),
-            rotation: vector(rot(out, inc), rot(out_before, inc_before), dt, blend),
-            scale: vector(
+            rotation: VectorDecay::new(rot(out, inc), rot(out_before, inc_before), dt, blend),
+            scale: VectorDecay::new(
                 out.scale - inc.scale,
                 out_before.scale - inc_before.scale,
                 dt,
@@ -139,23 +173,19 @@ impl JointOffset {
     /// Adds the offsets `t` seconds after the switch to the incoming pose `x`.
     #[inline]
     pub fn apply(&self, t: f32, x: &mut Transform) {
-        let (dt, ddt) = self.translation;
-        let (dr, ddr) = self.rotation;
-        let (ds, dds) = self.scale;
-        x.translation += dt * ddt.at(t);
-        let angle = ddr.at(t);
-        if angle != 0.0 {
-            x.rotation = Quat::from_scaled_axis(dr * angle) * x.rotation;
+        x.translation += self.translation.at(t);
+        let r = self.rotation.at(t);
+        if r != Vec3::ZERO {
+            x.rotation = Quat::from_scaled_axis(r) * x.rotation;
         }
-        x.scale += ds * dds.at(t);
+        x.scale += self.scale.at(t);
     }
 
     /// Seconds until every offset of the joint is zero.
     pub fn end(&self) -> f32 {
         self.translation
-            .1
             .end()
-            .max(self.rotation.1.end())
-            .max(self.scale.1.end())
+            .max(self.rotation.end())
+            .max(self.scale.end())
     }
 }

@@ -144,6 +144,8 @@ struct LayerState {
     offsets: Vec<JointOffset>,
     inertia_elapsed: f32,
     inertia_end: f32,
+    /// A synced cross-fade runs: every active state advances at one shared phase rate.
+    synced: bool,
 }
 
 /// Per-character state of a [`Graph`] (see the module note).
@@ -162,6 +164,8 @@ pub struct GraphInstance {
     /// The character's placement, moved by root motion at each update.
     pub world: Travel,
     motion: Travel,
+    /// The `dt` of the last advance.
+    last_dt: f32,
     bones: usize,
     rig: RigId,
     shape: Vec<usize>,
@@ -206,6 +210,7 @@ impl GraphInstance {
                     },
                     inertia_elapsed: 0.0,
                     inertia_end: 0.0,
+                    synced: false,
                 }
             })
             .collect();
@@ -225,6 +230,7 @@ impl GraphInstance {
             root_motion: None,
             world: Travel::IDENTITY,
             motion: Travel::IDENTITY,
+            last_dt: 0.0,
             bones,
             rig: rig.id(),
             shape: graph.layers.iter().map(|l| l.states.len()).collect(),
@@ -368,8 +374,8 @@ impl GraphInstance {
     }
 
     /// Advances the graph by `dt` seconds (wall clock; a negative or non-finite `dt` counts
-    /// as 0): fades and phases, transitions taken, states sampled and blended into `out`
-    /// (local transforms, one per bone). Allocates nothing.
+    /// as 0) and poses it into `out` (local transforms, one per bone):
+    /// [`GraphInstance::advance`] then [`GraphInstance::sample`]. Allocates nothing.
     pub fn update(
         &mut self,
         graph: &Graph,
@@ -377,15 +383,43 @@ impl GraphInstance {
         dt: f32,
         out: &mut [Transform],
     ) -> Result<(), JobError> {
-        self.check(graph, rig, out)?;
+        self.advance(graph, rig, dt)?;
+        self.sample(graph, rig, out)
+    }
+
+    /// Steps 1 and 2 of the module note for every layer: fades, phases and blend weights
+    /// moved by `dt`, transitions taken (an inertialized one samples its incoming state
+    /// twice, at the switch). Clears the events. Call [`GraphInstance::sample`] after it.
+    pub fn advance(&mut self, graph: &Graph, rig: &Rig, dt: f32) -> Result<(), JobError> {
+        self.check(graph, rig)?;
         let dt = if dt.is_finite() { dt.max(0.0) } else { 0.0 };
         self.events.clear();
         self.dropped = 0;
+        self.last_dt = dt;
+        for li in 0..graph.layers.len() {
+            let mut st = std::mem::replace(&mut self.layers[li], empty_layer());
+            let done = self.advance_layer(graph, rig, li, &mut st, dt);
+            self.layers[li] = st;
+            done?;
+        }
+        Ok(())
+    }
+
+    /// Step 3 for every layer, then the layers blended into `out`: the active states sampled
+    /// at their phases, markers reported, root motion (from the first layer) moved.
+    pub fn sample(
+        &mut self,
+        graph: &Graph,
+        rig: &Rig,
+        out: &mut [Transform],
+    ) -> Result<(), JobError> {
+        self.check(graph, rig)?;
+        check_len("GraphInstance::sample output", self.bones, out.len())?;
         let mut motion = MotionSum::default();
         let direct = graph.layers.len() == 1 && graph.layers[0].mask.is_none();
         for li in 0..graph.layers.len() {
             let mut st = std::mem::replace(&mut self.layers[li], empty_layer());
-            let done = self.update_layer(graph, rig, li, &mut st, dt, direct, out, &mut motion);
+            let done = self.sample_layer(graph, rig, li, &mut st, direct, out, &mut motion);
             self.layers[li] = st;
             done?;
         }
@@ -401,8 +435,8 @@ impl GraphInstance {
         self.blend_layers(graph, rig, out)
     }
 
-    /// The rig, the graph's shape and the output length.
-    fn check(&self, graph: &Graph, rig: &Rig, out: &[Transform]) -> Result<(), JobError> {
+    /// The rig, the graph's shape and the root motion bone.
+    fn check(&self, graph: &Graph, rig: &Rig) -> Result<(), JobError> {
         rig.check_handle("GraphInstance", self.rig)?;
         rig.check_handle("Graph", graph.rig)?;
         let same = graph.bones == self.bones
@@ -413,7 +447,6 @@ impl GraphInstance {
                 what: "GraphInstance (made for another graph)",
             });
         }
-        check_len("GraphInstance::update output", self.bones, out.len())?;
         if let Some(rm) = &self.root_motion
             && rm.bone >= self.bones
         {
@@ -426,16 +459,61 @@ impl GraphInstance {
         Ok(())
     }
 
-    /// One layer's update (steps 1–3 of the module note) into `out` (when `direct`) or the
-    /// layer's own pose.
-    #[allow(clippy::too_many_arguments)]
-    fn update_layer(
+    /// Steps 1 and 2 for one layer.
+    fn advance_layer(
         &mut self,
         graph: &Graph,
         rig: &Rig,
         li: usize,
         st: &mut LayerState,
         dt: f32,
+    ) -> Result<(), JobError> {
+        let layer = &graph.layers[li];
+        let mut events = Events {
+            list: &mut self.events,
+            dropped: &mut self.dropped,
+            layer: li,
+        };
+        st.advance(graph, li, &self.values, dt, &mut events);
+        let Some(ti) = st.choose(layer, &self.values) else {
+            return Ok(());
+        };
+        for c in &layer.transitions[ti].conditions {
+            if let Condition::Trigger { param } = *c {
+                self.values[param] = 0.0;
+            }
+        }
+        let ctx = SampleCtx {
+            rig,
+            base: base_pose(rig, layer),
+            root_motion: if li == 0 {
+                self.root_motion.as_ref()
+            } else {
+                None
+            },
+        };
+        let (scratch, capture) = (&mut self.scratch, &mut self.capture);
+        st.start(
+            graph,
+            li,
+            ti,
+            &self.values,
+            dt,
+            &ctx,
+            scratch,
+            capture,
+            &mut events,
+        )
+    }
+
+    /// Step 3 for one layer, into `out` (when `direct`) or the layer's own pose.
+    #[allow(clippy::too_many_arguments)]
+    fn sample_layer(
+        &mut self,
+        graph: &Graph,
+        rig: &Rig,
+        li: usize,
+        st: &mut LayerState,
         direct: bool,
         out: &mut [Transform],
         motion: &mut MotionSum,
@@ -446,7 +524,6 @@ impl GraphInstance {
             dropped: &mut self.dropped,
             layer: li,
         };
-        // Root motion comes from the first layer only.
         let ctx = SampleCtx {
             rig,
             base: base_pose(rig, layer),
@@ -456,25 +533,6 @@ impl GraphInstance {
                 None
             },
         };
-        st.advance(graph, li, &self.values, dt, &mut events);
-        if let Some(ti) = st.choose(layer, &self.values) {
-            for c in &layer.transitions[ti].conditions {
-                if let Condition::Trigger { param } = *c {
-                    self.values[param] = 0.0;
-                }
-            }
-            st.start(
-                graph,
-                li,
-                ti,
-                &self.values,
-                dt,
-                &ctx,
-                &mut self.scratch,
-                &mut self.capture,
-                &mut events,
-            )?;
-        }
         let mut pose = std::mem::take(&mut st.pose);
         let target: &mut [Transform] = if direct { out } else { &mut pose };
         let done = st.evaluate(
@@ -487,7 +545,7 @@ impl GraphInstance {
             &mut events,
         );
         if done.is_ok() {
-            st.remember(graph.has_inertia, dt, target);
+            st.remember(graph.has_inertia, self.last_dt, target);
         }
         st.pose = pose;
         done
@@ -538,6 +596,7 @@ fn empty_layer() -> LayerState {
         offsets: Vec::new(),
         inertia_elapsed: 0.0,
         inertia_end: 0.0,
+        synced: false,
     }
 }
 
@@ -663,6 +722,7 @@ impl LayerState {
         if let Some(t) = &mut self.transition {
             t.elapsed += dt;
             if t.elapsed >= t.duration {
+                self.synced = false;
                 ev.push(
                     GraphEventKind::TransitionFinished {
                         transition: t.index,
@@ -674,13 +734,17 @@ impl LayerState {
             }
         }
         self.inertia_elapsed += dt;
-        for s in &mut self.slots {
+        let mut rates = [0.0f64; MAX_ACTIVE_STATES];
+        for (s, r) in self.slots.iter_mut().zip(&mut rates) {
             let state = &layer.states[s.state];
             s.weights = weights_of(graph, li, s.state, state, values);
-            let rate = phase_rate(graph, li, s.state, state, &s.weights);
+            *r = phase_rate(graph, li, s.state, state, &s.weights);
+        }
+        let shared = self.synced.then(|| shared_rate(&self.slots, &rates));
+        for (s, r) in self.slots.iter_mut().zip(rates) {
             s.before = s.phase;
-            s.phase += dt as f64 * rate;
-            if !state.looping {
+            s.phase += dt as f64 * shared.unwrap_or(r);
+            if !layer.states[s.state].looping {
                 s.phase = s.phase.min(1.0);
             }
         }
@@ -722,9 +786,14 @@ impl LayerState {
         let layer = &graph.layers[li];
         let t = &layer.transitions[ti];
         let from = self.slots.last().map_or(layer.entry, |s| s.state);
-        let phase0 = match self.slots.last() {
-            Some(s) if t.sync => s.phase.rem_euclid(1.0),
-            _ => 0.0,
+        // Synced: the incoming state takes the outgoing one's phase (before this update's
+        // step, the time an inertialized switch starts from).
+        let (phase0, src_phase) = match self.slots.last() {
+            Some(s) if t.sync => {
+                let whole = s.before.floor();
+                (s.before - whole, Some(s.phase - whole))
+            }
+            _ => (0.0, None),
         };
         ev.push(
             GraphEventKind::TransitionStarted {
@@ -762,7 +831,12 @@ impl LayerState {
         slot.weight = 1.0;
         let rate = phase_rate(graph, li, t.to, state, &slot.weights);
         slot.before = phase0;
-        slot.phase = phase0 + dt as f64 * rate;
+        slot.phase = match src_phase {
+            // A synced cross-fade: both states at one phase from the start.
+            Some(p) if !immediate => p,
+            _ => phase0 + dt as f64 * rate,
+        };
+        self.synced = src_phase.is_some() && !immediate;
         if !state.looping {
             slot.phase = slot.phase.min(1.0);
         }
@@ -1110,5 +1184,22 @@ fn add_motion(
             },
         );
         motion.add(d, weight * w);
+    }
+}
+
+/// The phase rate of states advancing together: one over their cycle lengths (`1 / rate`)
+/// averaged by weight (as the mixer's synced layers).
+fn shared_rate(slots: &[Slot], rates: &[f64]) -> f64 {
+    let (mut w, mut cycle) = (0.0f64, 0.0f64);
+    for (s, &r) in slots.iter().zip(rates) {
+        if r > 0.0 && s.weight > 0.0 {
+            w += s.weight as f64;
+            cycle += s.weight as f64 / r;
+        }
+    }
+    if w > 0.0 && cycle > 0.0 {
+        w / cycle
+    } else {
+        0.0
     }
 }

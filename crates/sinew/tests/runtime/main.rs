@@ -10,6 +10,7 @@ mod crowd;
 mod deform;
 mod demo;
 mod fast_skin;
+mod graph;
 mod ik;
 mod mixer;
 mod non_finite;
