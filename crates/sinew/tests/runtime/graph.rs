@@ -871,7 +871,9 @@ fn graph_parts_that_do_not_fit_the_rig_are_refused() {
     let model = demo::build();
     let rig = Rig::build(&model).unwrap();
     let ok = timeline_graph(&model);
-    let cases: Vec<(&str, Box<dyn Fn(&mut GraphParts)>)> = vec![
+    type Change = Box<dyn Fn(&mut GraphParts)>;
+    let cases: Vec<(&str, Change)> = vec![
+
         (
             "animation",
             Box::new(|p| p.layers[0].states[0].motion = Motion::Clip { animation: 99 }),
