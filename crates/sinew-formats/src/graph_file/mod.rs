@@ -160,7 +160,9 @@ fn from_json<T: serde::de::DeserializeOwned>(
         GraphFileError::Json {
             file: file.to_path_buf(),
             line: e.line(),
-            column: e.column(),
+            // serde counts from 0 for an error at a value's first character.
+            column: e.column().max(1),
+
             message: text
                 .rsplit_once(" at line")
                 .map_or(text.clone(), |(m, _)| m.to_string()),

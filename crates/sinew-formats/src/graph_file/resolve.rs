@@ -214,7 +214,12 @@ impl<'a> Resolver<'a> {
                 let bones: Vec<(&str, f32)> =
                     m.bones.iter().map(|(k, v)| (k.as_str(), *v)).collect();
                 let w = build_mask(&self.model.skeleton, m.default, &bones)
-                    .map_err(|e| self.invalid(&format!("{at}mask"), e.to_string()))?;
+                    .map_err(|e| {
+                        let text = e.to_string();
+                        let text = text.strip_prefix("mask: ").unwrap_or(&text).to_string();
+                        self.invalid(&format!("{at}mask"), text)
+                    })?;
+
                 Some(Arc::from(w))
             }
         };

@@ -13,6 +13,8 @@ static GLOBAL: largest_alloc::Largest = largest_alloc::Largest;
 
 #[cfg(feature = "gltf")]
 mod eight_influences;
+mod graph_file;
+
 #[cfg(feature = "gltf")]
 mod error_kinds;
 mod malformed;

@@ -873,7 +873,6 @@ fn graph_parts_that_do_not_fit_the_rig_are_refused() {
     let ok = timeline_graph(&model);
     type Change = Box<dyn Fn(&mut GraphParts)>;
     let cases: Vec<(&str, Change)> = vec![
-
         (
             "animation",
             Box::new(|p| p.layers[0].states[0].motion = Motion::Clip { animation: 99 }),
