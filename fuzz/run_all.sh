@@ -7,7 +7,8 @@ cd "$(dirname "$0")"
 runs=${RUNS:-10000000}
 secs=${SECONDS_EACH:-1800}
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(texture_decode m3d_read gltf_read snw_read bvh_read fbx_read)
+[ ${#targets[@]} -gt 0 ] || targets=(texture_decode m3d_read gltf_read snw_read bvh_read fbx_read graph_read)
+
 for t in "${targets[@]}"; do
   case $t in
     texture_decode) seeds=(seeds_gen/textures); len=${MAX_LEN:-65536} ;;
@@ -16,6 +17,8 @@ for t in "${targets[@]}"; do
     # Seeded with the shared FBX files (3ds Max, Maya, Blender; binary and ASCII) and the
     # malformed corpus.
     fbx_read) mkdir -p seeds_fbx && cp ../../shared/data/fbx/*.fbx ../crates/sinew-formats/tests/malformed_fbx/*.fbx seeds_fbx/; seeds=(seeds_fbx); len=${MAX_LEN:-1048576} ;;
+    # Seeded with the shipped demo graph and the malformed graph corpus.
+    graph_read) mkdir -p seeds_graph && cp ../crates/sinew-formats/graphs/*.json ../crates/sinew-formats/tests/malformed_graph/*.json seeds_graph/; seeds=(seeds_graph); len=${MAX_LEN:-65536} ;;
     snw_read) mkdir -p seeds_snw && cp seeds/tiny.snw seeds_snw/; seeds=(seeds_snw); len=${MAX_LEN:-65536} ;;
     # Large enough for the generated seeds whole (demo.m3d ~3 MB, demo.glb ~1.2 MB).
     *) seeds=(seeds seeds_gen/models); len=${MAX_LEN:-4194304} ;;

@@ -61,7 +61,12 @@ fn info_lists_the_demo() -> Outcome {
         .iter()
         .map(|c| c["name"].as_str().unwrap())
         .collect();
-    assert_eq!(clips, ["walk", "wave"]);
+    assert_eq!(
+        clips,
+        [
+            "walk", "wave", "idle", "run", "strafe_l", "strafe_r", "jump"
+        ]
+    );
     let (ok, text, _) = sinew(&["info"]);
     assert!(ok && text.contains("bone tree") && text.contains("upperarm_l"));
     Ok(())

@@ -12,6 +12,7 @@ mod bench;
 mod cli;
 mod compress;
 mod conversions;
+mod graph;
 mod render_options;
 mod retarget;
 mod skinning;
@@ -21,6 +22,8 @@ fn main() {
     let mut tests: Vec<harness::Test> = Vec::new();
     tests.extend_from_slice(cli::TESTS);
     tests.extend_from_slice(compress::TESTS);
+    tests.extend_from_slice(graph::TESTS);
+
     tests.extend_from_slice(skinning::TESTS);
     tests.extend_from_slice(retarget::TESTS);
     tests.extend_from_slice(render_options::TESTS);

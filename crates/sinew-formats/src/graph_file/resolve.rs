@@ -213,12 +213,11 @@ impl<'a> Resolver<'a> {
             Some(m) => {
                 let bones: Vec<(&str, f32)> =
                     m.bones.iter().map(|(k, v)| (k.as_str(), *v)).collect();
-                let w = build_mask(&self.model.skeleton, m.default, &bones)
-                    .map_err(|e| {
-                        let text = e.to_string();
-                        let text = text.strip_prefix("mask: ").unwrap_or(&text).to_string();
-                        self.invalid(&format!("{at}mask"), text)
-                    })?;
+                let w = build_mask(&self.model.skeleton, m.default, &bones).map_err(|e| {
+                    let text = e.to_string();
+                    let text = text.strip_prefix("mask: ").unwrap_or(&text).to_string();
+                    self.invalid(&format!("{at}mask"), text)
+                })?;
 
                 Some(Arc::from(w))
             }
