@@ -5,6 +5,7 @@
 
 mod baseline;
 mod crowd;
+mod graph;
 mod pose;
 mod report;
 mod skinning;
@@ -105,6 +106,7 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
     let skinning = skinning::measure(&model, &subject, &pose)?;
     let baseline = baseline::measure(&model, &subject, &pose, &skinning);
     let crowd = crowd::measure(&model, &rig, instances, pose.mixer_heap_bytes)?;
+    let graph = graph::measure(&model, &rig)?;
     let snw = crate::bench_snw::run(&model, &rig)?;
     let figures = report::Figures {
         model: model_name(path),
@@ -117,8 +119,10 @@ pub fn run(path: Option<&Path>, instances: usize, as_json: bool) -> Result<()> {
         skinning,
         baseline,
         crowd,
+        graph,
         snw,
     };
+
     if as_json {
         println!("{}", serde_json::to_string(&report::json(&figures))?);
     } else {

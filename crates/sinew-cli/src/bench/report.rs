@@ -6,6 +6,7 @@ use serde_json::{Value, json};
 use super::baseline::Baselines;
 use super::cpu_name;
 use super::crowd::CrowdFigures;
+use super::graph::GraphFigures;
 use super::pose::PoseFigures;
 use super::skinning::SkinningFigures;
 use crate::bench_snw::Figures as SnwFigures;
@@ -32,6 +33,8 @@ pub(crate) struct Figures {
     pub baseline: Baselines,
     /// The crowd.
     pub crowd: CrowdFigures,
+    /// The animation graph.
+    pub graph: GraphFigures,
     /// Compression and the `.snw` file.
     pub snw: SnwFigures,
 }
@@ -62,6 +65,15 @@ pub(crate) fn json(f: &Figures) -> Value {
         "blend2_ns": p.blend2_ns,
         "blend2_over_pose": p.blend2_ns / p.pose_ns,
         "ik_ns": p.ik_ns,
+        "graph_clip_ns": f.graph.clip.ns,
+        "graph_clip_over_pose": f.graph.clip.over_pose,
+        "graph_cross_fade_ns": f.graph.cross_fade.ns,
+        "graph_cross_fade_over_pose": f.graph.cross_fade.over_pose,
+        "graph_inertialize_ns": f.graph.inertialize.ns,
+        "graph_inertialize_over_pose": f.graph.inertialize.over_pose,
+        "graph_space_ns": f.graph.space.map(|x| x.ns),
+        "graph_space_over_pose": f.graph.space.map(|x| x.over_pose),
+        "graph_eval_ns": f.graph.eval_ns,
         "skin_positions_ns": s.positions_ns,
         "deform_lbs_ns": s.lbs_ns,
         "deform_dq_ns": s.dq_ns,
@@ -154,6 +166,24 @@ pub(crate) fn text(f: &Figures) {
         Some(ns) => println!("  IK two-bone + aim          {}", us(ns)),
         None => println!("  IK two-bone + aim          n/a (no chain of three bones)"),
     }
+    let g = &f.graph;
+    println!(
+        "  graph (ratios to the pose measured beside each): one clip {} ({:.2}x), cross-fade {} ({:.2}x), inertialized {} ({:.2}x), 2D space + fade {}, evaluation alone {:.0} ns",
+        us(g.clip.ns),
+        g.clip.over_pose,
+        us(g.cross_fade.ns),
+        g.cross_fade.over_pose,
+        us(g.inertialize.ns),
+        g.inertialize.over_pose,
+        g.space
+            .map_or("n/a (fewer than 3 clips)".into(), |x| format!(
+                "{} ({:.2}x)",
+                us(x.ns),
+                x.over_pose
+            )),
+        g.eval_ns
+    );
+
     text_skinning(f);
 }
 

@@ -2,7 +2,8 @@
 //! Gears of War", GDC 2018): at a transition only the incoming state plays, and the
 //! difference between the outgoing pose and it decays to zero.
 //!
-//! Per joint and per part (translation, rotation as axis × angle, scale) the offset at the
+//! Per joint and per part (translation, rotation as the vector part of the short-arc offset
+//! quaternion, `sin(θ/2) · axis`, and scale) the offset at the
 //! switch has a direction, a size `x0 ≥ 0` and a rate `v0` along that direction (from the
 //! last two output poses and the incoming state sampled at the same two times). It decays as
 //! the quintic `x(t)` with `x(0) = x0`, `x'(0) = v0`, `x''(0) = a0` and `x = x' = x'' = 0` at
@@ -76,6 +77,8 @@ impl Decay {
 struct VectorDecay {
     along: (Vec3, Decay),
     across: (Vec3, Decay),
+    /// When both are zero (0 for no offset): applying skips the part from then on.
+    end: f32,
 }
 
 impl VectorDecay {
@@ -99,20 +102,23 @@ impl VectorDecay {
         } else {
             (Vec3::ZERO, Decay::default())
         };
+        let along = (dir, Decay::new(x0, v0, blend));
         Self {
-            along: (dir, Decay::new(x0, v0, blend)),
+            end: along.1.end().max(across.1.end()),
+            along,
             across,
         }
     }
 
-    /// The offset vector `t` seconds after the switch.
+    /// The offset vector `t` seconds after the switch (`None` once it is zero).
     #[inline]
-    fn at(&self, t: f32) -> Vec3 {
-        self.along.0 * self.along.1.at(t) + self.across.0 * self.across.1.at(t)
+    fn at(&self, t: f32) -> Option<Vec3> {
+        (t < self.end)
+            .then(|| self.along.0 * self.along.1.at(t) + self.across.0 * self.across.1.at(t))
     }
 
     fn end(&self) -> f32 {
-        self.along.1.end().max(self.across.1.end())
+        self.end
     }
 }
 
@@ -124,14 +130,22 @@ pub struct JointOffset {
     scale: VectorDecay,
 }
 
-/// The rotation vector (axis × angle, angle in `[0, π]`) of `q`.
+/// The vector part of unit quaternion `q` on the short arc (`w ≥ 0`): `sin(θ/2) · axis`.
 fn rotation_vector(q: Quat) -> Vec3 {
     let q = if q.w < 0.0 { -q } else { q };
-    let (axis, angle) = q.normalize().to_axis_angle();
-    if angle.is_finite() && axis.is_finite() {
-        axis * angle
+    let v = Vec3::new(q.x, q.y, q.z) / q.length();
+    if v.is_finite() { v } else { Vec3::ZERO }
+}
+
+/// The unit quaternion with vector part `v` (`|v| ≤ 1`, clamped) and `w ≥ 0`.
+#[inline]
+fn from_vector(v: Vec3) -> Quat {
+    let n = v.length_squared();
+    if n >= 1.0 {
+        let v = v / n.sqrt();
+        Quat::from_xyzw(v.x, v.y, v.z, 0.0)
     } else {
-        Vec3::ZERO
+        Quat::from_xyzw(v.x, v.y, v.z, (1.0 - n).sqrt())
     }
 }
 
@@ -173,12 +187,16 @@ impl JointOffset {
     /// Adds the offsets `t` seconds after the switch to the incoming pose `x`.
     #[inline]
     pub fn apply(&self, t: f32, x: &mut Transform) {
-        x.translation += self.translation.at(t);
-        let r = self.rotation.at(t);
-        if r != Vec3::ZERO {
-            x.rotation = Quat::from_scaled_axis(r) * x.rotation;
+        if let Some(d) = self.translation.at(t) {
+            x.translation += d;
         }
-        x.scale += self.scale.at(t);
+        if let Some(r) = self.rotation.at(t) {
+            x.rotation = from_vector(r) * x.rotation;
+        }
+
+        if let Some(d) = self.scale.at(t) {
+            x.scale += d;
+        }
     }
 
     /// Seconds until every offset of the joint is zero.

@@ -22,6 +22,10 @@ use crate::transform::Transform;
 /// reports more at once).
 const EVENTS_RESERVED: usize = 32;
 
+/// Scratch poses of an instance: the clips of two blended states, each blending the most a
+/// space blends, are blended in one pass.
+const SCRATCH: usize = 2 * MAX_ACTIVE;
+
 /// What happened in a layer during an update.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum GraphEventKind {
@@ -108,6 +112,8 @@ struct Slot {
     weight: f32,
     fade: Option<Fade>,
     weights: Weights,
+    /// The triangle the last 2D lookup found the position in.
+    hint: u16,
     cursors: [Cursor; MAX_ACTIVE],
     pose: Vec<Transform>,
 }
@@ -121,6 +127,7 @@ impl Slot {
             weight: 0.0,
             fade: None,
             weights: Weights::default(),
+            hint: 0,
             cursors: std::array::from_fn(|_| rig.cursor()),
             pose: rig.skeleton().rest.clone(),
         }
@@ -154,7 +161,7 @@ pub struct GraphInstance {
     values: Vec<f32>,
     layers: Vec<LayerState>,
     /// Poses of a blend space's clips before they are blended.
-    scratch: [Vec<Transform>; MAX_ACTIVE],
+    scratch: [Vec<Transform>; SCRATCH],
     /// The incoming state at the switch and one frame before (inertialization).
     capture: [Vec<Transform>; 2],
     events: Vec<GraphEvent>,
@@ -396,11 +403,29 @@ impl GraphInstance {
         self.events.clear();
         self.dropped = 0;
         self.last_dt = dt;
-        for li in 0..graph.layers.len() {
-            let mut st = std::mem::replace(&mut self.layers[li], empty_layer());
-            let done = self.advance_layer(graph, rig, li, &mut st, dt);
-            self.layers[li] = st;
-            done?;
+        let Self {
+            values,
+            layers,
+            scratch,
+            capture,
+            events,
+            dropped,
+            root_motion,
+            ..
+        } = self;
+        for (li, st) in layers.iter_mut().enumerate() {
+            let mut ev = Events {
+                list: events,
+                dropped,
+                layer: li,
+            };
+            let work = Work {
+                rig,
+                root_motion: root_motion.as_ref(),
+                scratch,
+                capture,
+            };
+            advance_layer(graph, li, st, dt, values, work, &mut ev)?;
         }
         Ok(())
     }
@@ -417,11 +442,39 @@ impl GraphInstance {
         check_len("GraphInstance::sample output", self.bones, out.len())?;
         let mut motion = MotionSum::default();
         let direct = graph.layers.len() == 1 && graph.layers[0].mask.is_none();
-        for li in 0..graph.layers.len() {
-            let mut st = std::mem::replace(&mut self.layers[li], empty_layer());
-            let done = self.sample_layer(graph, rig, li, &mut st, direct, out, &mut motion);
-            self.layers[li] = st;
-            done?;
+        let Self {
+            layers,
+            scratch,
+            capture,
+            events,
+            dropped,
+            root_motion,
+            last_dt,
+            ..
+        } = self;
+        for (li, st) in layers.iter_mut().enumerate() {
+            let mut ev = Events {
+                list: events,
+                dropped,
+                layer: li,
+            };
+            let work = Work {
+                rig,
+                root_motion: root_motion.as_ref(),
+                scratch,
+                capture,
+            };
+            sample_layer(
+                graph,
+                li,
+                st,
+                *last_dt,
+                direct,
+                out,
+                &mut motion,
+                work,
+                &mut ev,
+            )?;
         }
         if self.root_motion.is_some() {
             self.motion = motion.average(DEFAULT_THRESHOLD);
@@ -459,98 +512,6 @@ impl GraphInstance {
         Ok(())
     }
 
-    /// Steps 1 and 2 for one layer.
-    fn advance_layer(
-        &mut self,
-        graph: &Graph,
-        rig: &Rig,
-        li: usize,
-        st: &mut LayerState,
-        dt: f32,
-    ) -> Result<(), JobError> {
-        let layer = &graph.layers[li];
-        let mut events = Events {
-            list: &mut self.events,
-            dropped: &mut self.dropped,
-            layer: li,
-        };
-        st.advance(graph, li, &self.values, dt, &mut events);
-        let Some(ti) = st.choose(layer, &self.values) else {
-            return Ok(());
-        };
-        for c in &layer.transitions[ti].conditions {
-            if let Condition::Trigger { param } = *c {
-                self.values[param] = 0.0;
-            }
-        }
-        let ctx = SampleCtx {
-            rig,
-            base: base_pose(rig, layer),
-            root_motion: if li == 0 {
-                self.root_motion.as_ref()
-            } else {
-                None
-            },
-        };
-        let (scratch, capture) = (&mut self.scratch, &mut self.capture);
-        st.start(
-            graph,
-            li,
-            ti,
-            &self.values,
-            dt,
-            &ctx,
-            scratch,
-            capture,
-            &mut events,
-        )
-    }
-
-    /// Step 3 for one layer, into `out` (when `direct`) or the layer's own pose.
-    #[allow(clippy::too_many_arguments)]
-    fn sample_layer(
-        &mut self,
-        graph: &Graph,
-        rig: &Rig,
-        li: usize,
-        st: &mut LayerState,
-        direct: bool,
-        out: &mut [Transform],
-        motion: &mut MotionSum,
-    ) -> Result<(), JobError> {
-        let layer = &graph.layers[li];
-        let mut events = Events {
-            list: &mut self.events,
-            dropped: &mut self.dropped,
-            layer: li,
-        };
-        let ctx = SampleCtx {
-            rig,
-            base: base_pose(rig, layer),
-            root_motion: if li == 0 {
-                self.root_motion.as_ref()
-            } else {
-                None
-            },
-        };
-        let mut pose = std::mem::take(&mut st.pose);
-        let target: &mut [Transform] = if direct { out } else { &mut pose };
-        let done = st.evaluate(
-            graph,
-            li,
-            &ctx,
-            &mut self.scratch,
-            target,
-            motion,
-            &mut events,
-        );
-        if done.is_ok() {
-            st.remember(graph.has_inertia, self.last_dt, target);
-        }
-        st.pose = pose;
-        done
-    }
-
     /// Blends the layers' poses into `out` (normal by weight and mask, then additive).
     fn blend_layers(
         &self,
@@ -583,21 +544,82 @@ impl GraphInstance {
     }
 }
 
-/// A layer with no buffers (a placeholder while one is updated).
-fn empty_layer() -> LayerState {
-    LayerState {
-        slots: Vec::new(),
-        spare: Vec::new(),
-        transition: None,
-        pose: Vec::new(),
-        history: [Vec::new(), Vec::new()],
-        history_len: 0,
-        history_dt: 0.0,
-        offsets: Vec::new(),
-        inertia_elapsed: 0.0,
-        inertia_end: 0.0,
-        synced: false,
+/// The instance's buffers and settings a layer's steps borrow.
+struct Work<'a> {
+    rig: &'a Rig,
+    root_motion: Option<&'a RootMotion>,
+    scratch: &'a mut [Vec<Transform>; SCRATCH],
+    capture: &'a mut [Vec<Transform>; 2],
+}
+
+impl<'a> Work<'a> {
+    /// What sampling layer `li` needs besides its states (root motion from the first layer
+    /// only).
+    fn ctx(&self, li: usize, layer: &GraphLayer) -> SampleCtx<'a> {
+        SampleCtx {
+            rig: self.rig,
+            base: base_pose(self.rig, layer),
+            root_motion: if li == 0 { self.root_motion } else { None },
+        }
     }
+}
+
+/// Steps 1 and 2 for one layer.
+fn advance_layer(
+    graph: &Graph,
+    li: usize,
+    st: &mut LayerState,
+    dt: f32,
+    values: &mut [f32],
+    work: Work,
+    ev: &mut Events,
+) -> Result<(), JobError> {
+    let layer = &graph.layers[li];
+    st.advance(graph, li, values, dt, ev);
+    let Some(ti) = st.choose(layer, values) else {
+        return Ok(());
+    };
+    for c in &layer.transitions[ti].conditions {
+        if let Condition::Trigger { param } = *c {
+            values[param] = 0.0;
+        }
+    }
+    let ctx = work.ctx(li, layer);
+    st.start(
+        graph,
+        li,
+        ti,
+        values,
+        dt,
+        &ctx,
+        work.scratch,
+        work.capture,
+        ev,
+    )
+}
+
+/// Step 3 for one layer, into `out` (when `direct`) or the layer's own pose.
+#[allow(clippy::too_many_arguments)]
+fn sample_layer(
+    graph: &Graph,
+    li: usize,
+    st: &mut LayerState,
+    dt: f32,
+    direct: bool,
+    out: &mut [Transform],
+    motion: &mut MotionSum,
+    work: Work,
+    ev: &mut Events,
+) -> Result<(), JobError> {
+    let ctx = work.ctx(li, &graph.layers[li]);
+    let mut pose = std::mem::take(&mut st.pose);
+    let target: &mut [Transform] = if direct { out } else { &mut pose };
+    let done = st.evaluate(graph, li, &ctx, work.scratch, target, motion, ev);
+    if done.is_ok() {
+        st.remember(graph.has_inertia, dt, target);
+    }
+    st.pose = pose;
+    done
 }
 
 /// The pose a layer's animations are sampled over: the rest pose, or identity deltas for an
@@ -634,7 +656,14 @@ impl Events<'_> {
 }
 
 /// The blend weights of `state` for parameter values `values`.
-fn weights_of(graph: &Graph, li: usize, si: usize, state: &State, values: &[f32]) -> Weights {
+fn weights_of(
+    graph: &Graph,
+    li: usize,
+    si: usize,
+    state: &State,
+    values: &[f32],
+    hint: &mut u16,
+) -> Weights {
     use super::def::SpaceKind;
     let Motion::Space(bs) = &state.motion else {
         return Weights::single(0);
@@ -648,7 +677,7 @@ fn weights_of(graph: &Graph, li: usize, si: usize, state: &State, values: &[f32]
             Vec2::new(values[params[0]], values[params[1]])
         }
     };
-    sw.weights(p)
+    sw.weights_near(p, hint)
 }
 
 /// The animation and playback rate of blend entry `point` of `state`.
@@ -662,16 +691,13 @@ fn point_of(state: &State, point: usize) -> (usize, f32) {
 /// Normalised phase per second for `weights` of state `si` (0 when its clips have no
 /// length): `speed / Σ wᵢ · lenᵢ / speedᵢ`, so each clip keeps its own rate at its point.
 fn phase_rate(graph: &Graph, li: usize, si: usize, state: &State, w: &Weights) -> f64 {
-    let lengths = &graph.lengths[li][si];
-    let cycle: f64 = w
-        .iter()
-        .map(|(p, wt)| {
-            let (_, speed) = point_of(state, p);
-            wt as f64 * lengths[p] as f64 / speed as f64
-        })
-        .sum();
+    let cycles = &graph.prepared[li][si].cycles;
+    let mut cycle = 0.0f32;
+    for k in 0..w.n {
+        cycle += w.weight[k] * cycles[w.point[k] as usize];
+    }
     if cycle > 0.0 {
-        state.speed as f64 / cycle
+        state.speed as f64 / cycle as f64
     } else {
         0.0
     }
@@ -737,7 +763,7 @@ impl LayerState {
         let mut rates = [0.0f64; MAX_ACTIVE_STATES];
         for (s, r) in self.slots.iter_mut().zip(&mut rates) {
             let state = &layer.states[s.state];
-            s.weights = weights_of(graph, li, s.state, state, values);
+            s.weights = weights_of(graph, li, s.state, state, values, &mut s.hint);
             *r = phase_rate(graph, li, s.state, state, &s.weights);
         }
         let shared = self.synced.then(|| shared_rate(&self.slots, &rates));
@@ -779,7 +805,7 @@ impl LayerState {
         values: &[f32],
         dt: f32,
         ctx: &SampleCtx,
-        scratch: &mut [Vec<Transform>; MAX_ACTIVE],
+        scratch: &mut [Vec<Transform>; SCRATCH],
         capture: &mut [Vec<Transform>; 2],
         ev: &mut Events,
     ) -> Result<(), JobError> {
@@ -826,7 +852,8 @@ impl LayerState {
             .expect("a layer keeps MAX_ACTIVE_STATES slots");
         let state = &layer.states[t.to];
         slot.state = t.to;
-        slot.weights = weights_of(graph, li, t.to, state, values);
+        slot.hint = 0;
+        slot.weights = weights_of(graph, li, t.to, state, values, &mut slot.hint);
         slot.fade = None;
         slot.weight = 1.0;
         let rate = phase_rate(graph, li, t.to, state, &slot.weights);
@@ -929,7 +956,7 @@ impl LayerState {
         rate: f64,
         blend: f32,
         ctx: &SampleCtx,
-        scratch: &mut [Vec<Transform>; MAX_ACTIVE],
+        scratch: &mut [Vec<Transform>; SCRATCH],
         capture: &mut [Vec<Transform>; 2],
     ) -> Result<(), JobError> {
         if self.history_len == 0 || self.offsets.is_empty() {
@@ -986,29 +1013,24 @@ impl LayerState {
         graph: &Graph,
         li: usize,
         ctx: &SampleCtx,
-        scratch: &mut [Vec<Transform>; MAX_ACTIVE],
+        scratch: &mut [Vec<Transform>; SCRATCH],
         target: &mut [Transform],
         motion: &mut MotionSum,
         ev: &mut Events,
     ) -> Result<(), JobError> {
         let layer = &graph.layers[li];
-        let lone = self.slots.len() == 1;
-        for s in &mut self.slots {
+        for s in &self.slots {
             let state = &layer.states[s.state];
-            report_markers(ctx.rig, state, s, &graph.lengths[li][s.state], ev);
+            let lengths = &graph.prepared[li][s.state].lengths;
+            report_markers(ctx.rig, state, s, lengths, ev);
             if let Some(rm) = ctx.root_motion {
                 let mask = layer.mask.as_ref().map_or(1.0, |m| m[rm.bone]);
-                add_motion(
-                    ctx,
-                    rm,
-                    state,
-                    s,
-                    &graph.lengths[li][s.state],
-                    s.weight * mask,
-                    motion,
-                );
+                add_motion(ctx, rm, state, s, lengths, s.weight * mask, motion);
             }
-            let dst: &mut [Transform] = if lone { target } else { &mut s.pose };
+        }
+        let entries: usize = self.slots.iter().map(|s| s.weights.n).sum();
+        if let [s] = self.slots.as_mut_slice() {
+            let state = &layer.states[s.state];
             sample_state(
                 state,
                 &s.weights,
@@ -1016,14 +1038,52 @@ impl LayerState {
                 &mut s.cursors,
                 ctx,
                 scratch,
-                dst,
+                target,
                 ctx.root_motion,
             )?;
-            if lone {
-                break;
+        } else if entries <= SCRATCH {
+            // Every clip of every state in one blend, weighted by state and blend weight.
+            let mut k = 0;
+            for s in &mut self.slots {
+                let state = &layer.states[s.state];
+                for e in 0..s.weights.n {
+                    sample_entry(
+                        state,
+                        &s.weights,
+                        e,
+                        s.phase,
+                        &mut s.cursors[e],
+                        ctx,
+                        &mut scratch[k],
+                        ctx.root_motion,
+                    )?;
+                    k += 1;
+                }
             }
-        }
-        if !lone {
+            let empty = Layer::new(&[], 0.0);
+            let mut layers = [empty; SCRATCH];
+            let mut k = 0;
+            for s in &self.slots {
+                for e in 0..s.weights.n {
+                    layers[k] = Layer::new(&scratch[k], s.weight * s.weights.weight[e]);
+                    k += 1;
+                }
+            }
+            blend_layers(ctx.base, &layers[..k], &[], DEFAULT_THRESHOLD, target)?;
+        } else {
+            for s in &mut self.slots {
+                let state = &layer.states[s.state];
+                sample_state(
+                    state,
+                    &s.weights,
+                    s.phase,
+                    &mut s.cursors,
+                    ctx,
+                    scratch,
+                    &mut s.pose,
+                    ctx.root_motion,
+                )?;
+            }
             let empty = Layer::new(&[], 0.0);
             let mut layers = [empty; MAX_ACTIVE_STATES];
             for (l, s) in layers.iter_mut().zip(&self.slots) {
@@ -1070,8 +1130,31 @@ fn exit_reached(e: f32, before: f64, now: f64, looping: bool) -> bool {
     (now - e).floor() > (before - e).floor()
 }
 
-/// Samples `state` blended by `weights` at normalised phase `phase` into `out`; with root
-/// motion, each clip's root is put in place first.
+/// Samples blend entry `k` of `state` (its clip at normalised phase `phase`) into `out`;
+/// with root motion, its root is put in place.
+#[allow(clippy::too_many_arguments)]
+fn sample_entry(
+    state: &State,
+    weights: &Weights,
+    k: usize,
+    phase: f64,
+    cursor: &mut Cursor,
+    ctx: &SampleCtx,
+    out: &mut [Transform],
+    root_motion: Option<&RootMotion>,
+) -> Result<(), JobError> {
+    let (a, _) = point_of(state, weights.point[k] as usize);
+    let anim = ctx.rig.animation(a)?;
+    let t = anim.start as f64 + local_time(phase, anim.end - anim.start, state.looping);
+    anim.sample(cursor, ctx.base, t as f32, out)?;
+    if let Some(rm) = root_motion {
+        rm.in_place(anim, &ctx.rig.skeleton().rest[rm.bone], out);
+    }
+    Ok(())
+}
+
+/// Samples `state` blended by `weights` at normalised phase `phase` into `out` (its clips
+/// sampled into `scratch` first when it blends several).
 #[allow(clippy::too_many_arguments)]
 fn sample_state(
     state: &State,
@@ -1079,29 +1162,35 @@ fn sample_state(
     phase: f64,
     cursors: &mut [Cursor; MAX_ACTIVE],
     ctx: &SampleCtx,
-    scratch: &mut [Vec<Transform>; MAX_ACTIVE],
+    scratch: &mut [Vec<Transform>],
     out: &mut [Transform],
     root_motion: Option<&RootMotion>,
 ) -> Result<(), JobError> {
-    let rest = &ctx.rig.skeleton().rest;
-    let sample_one =
-        |k: usize, cursor: &mut Cursor, dst: &mut [Transform]| -> Result<(), JobError> {
-            let (a, _) = point_of(state, weights.point[k] as usize);
-            let anim = ctx.rig.animation(a)?;
-            let t = anim.start as f64 + local_time(phase, anim.end - anim.start, state.looping);
-            anim.sample(cursor, ctx.base, t as f32, dst)?;
-            if let Some(rm) = root_motion {
-                rm.in_place(anim, &rest[rm.bone], dst);
-            }
-            Ok(())
-        };
     if weights.n <= 1 {
-        return sample_one(0, &mut cursors[0], out);
+        return sample_entry(
+            state,
+            weights,
+            0,
+            phase,
+            &mut cursors[0],
+            ctx,
+            out,
+            root_motion,
+        );
     }
     let empty = Layer::new(&[], 0.0);
     let mut layers = [empty; MAX_ACTIVE];
     for k in 0..weights.n {
-        sample_one(k, &mut cursors[k], &mut scratch[k])?;
+        sample_entry(
+            state,
+            weights,
+            k,
+            phase,
+            &mut cursors[k],
+            ctx,
+            &mut scratch[k],
+            root_motion,
+        )?;
     }
     for k in 0..weights.n {
         layers[k] = Layer::new(&scratch[k], weights.weight[k]);

@@ -115,13 +115,21 @@ pub enum GraphError {
 pub struct Graph {
     params: Vec<Param>,
     layers: Vec<GraphLayer>,
-    /// Per layer, per state: its blend space's lookups (`None` for a clip).
-    spaces: Vec<Vec<Option<SpaceWeights>>>,
-    /// Per layer, per state: each point's (or the clip's) cycle length in seconds.
-    lengths: Vec<Vec<Vec<f32>>>,
+    /// Per layer, per state: what evaluation reads besides the state.
+    prepared: Vec<Vec<Prepared>>,
     has_inertia: bool,
     bones: usize,
     rig: RigId,
+}
+
+/// A state made ready for evaluation: its blend space's lookups (`None` for a clip), and
+/// per point (or for the clip) the clip's length and its cycle at the point's playback rate
+/// (`length / speed`), in seconds.
+#[derive(Clone, Debug)]
+struct Prepared {
+    space: Option<SpaceWeights>,
+    lengths: Vec<f32>,
+    cycles: Vec<f32>,
 }
 
 /// The editable parts of a graph, indices resolved (see [`Graph::new`]).
@@ -143,27 +151,32 @@ impl Graph {
             // Stable: equal priorities keep their order.
             l.transitions.sort_by_key(|t| std::cmp::Reverse(t.priority));
         }
-        let mut spaces = Vec::with_capacity(parts.layers.len());
-        let mut lengths = Vec::with_capacity(parts.layers.len());
+        let mut prepared = Vec::with_capacity(parts.layers.len());
         for (li, layer) in parts.layers.iter().enumerate() {
-            let mut ls = Vec::with_capacity(layer.states.len());
-            let mut ll = Vec::with_capacity(layer.states.len());
+            let mut states = Vec::with_capacity(layer.states.len());
             for (si, s) in layer.states.iter().enumerate() {
                 let len = |a: usize| rig.animation(a).map_or(0.0, |x| (x.end - x.start).max(0.0));
-                match &s.motion {
-                    Motion::Clip { animation } => {
-                        ls.push(None);
-                        ll.push(vec![len(*animation)]);
-                    }
+                states.push(match &s.motion {
+                    Motion::Clip { animation } => Prepared {
+                        space: None,
+                        lengths: vec![len(*animation)],
+                        cycles: vec![len(*animation)],
+                    },
                     Motion::Space(bs) => {
                         let what = format!("layers[{li}].states[{si}] '{}'", s.name);
-                        ls.push(Some(SpaceWeights::new(bs, &what)?));
-                        ll.push(bs.points.iter().map(|p| len(p.animation)).collect());
+                        Prepared {
+                            space: Some(SpaceWeights::new(bs, &what)?),
+                            lengths: bs.points.iter().map(|p| len(p.animation)).collect(),
+                            cycles: bs
+                                .points
+                                .iter()
+                                .map(|p| len(p.animation) / p.speed)
+                                .collect(),
+                        }
                     }
-                }
+                });
             }
-            spaces.push(ls);
-            lengths.push(ll);
+            prepared.push(states);
         }
         let has_inertia = parts
             .layers
@@ -172,8 +185,7 @@ impl Graph {
         Ok(Self {
             params: parts.params,
             layers: parts.layers,
-            spaces,
-            lengths,
+            prepared,
             has_inertia,
             bones: rig.bone_count(),
             rig: rig.id(),
@@ -206,7 +218,7 @@ impl Graph {
 
     /// The blend-space lookups of state `state` of layer `layer` (`None` for a clip state).
     pub fn space_weights(&self, layer: usize, state: usize) -> Option<&SpaceWeights> {
-        self.spaces.get(layer)?.get(state)?.as_ref()
+        self.prepared.get(layer)?.get(state)?.space.as_ref()
     }
 
     /// The rig this graph was built for.

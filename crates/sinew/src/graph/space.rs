@@ -81,6 +81,13 @@ impl Weights {
                 k += 1;
             }
         }
+        if k == 0 && self.n > 0 {
+            // All negligible: the heaviest alone.
+            let best = (0..self.n).max_by(|&a, &b| self.weight[a].total_cmp(&self.weight[b]));
+            let i = best.unwrap_or(0);
+            (self.point[0], self.weight[0]) = (self.point[i], 1.0);
+            k = 1;
+        }
         self.n = k;
         let sum: f32 = self.weight[..k].iter().sum();
         if k == 1 {
@@ -108,6 +115,8 @@ enum Lookup {
     Linear,
     Triangles {
         triangles: Vec<[u16; 3]>,
+        /// One over each triangle's doubled area.
+        inverse_areas: Vec<f32>,
         hull: Vec<[u16; 2]>,
     },
     Directional {
@@ -160,6 +169,12 @@ impl SpaceWeights {
                 check_triangles(&at, triangles).map_err(invalid)?;
                 Lookup::Triangles {
                     hull: boundary(triangles),
+                    inverse_areas: (triangles.iter())
+                        .map(|t| {
+                            let [a, b, c] = t.map(|i| at[i as usize]);
+                            1.0 / cross(b - a, c - a)
+                        })
+                        .collect(),
                     triangles: triangles.clone(),
                 }
             }
@@ -171,13 +186,25 @@ impl SpaceWeights {
     /// The weights at parameter position `p` (1D spaces read `p.x`); a non-finite position
     /// reads as the origin.
     pub fn weights(&self, p: Vec2) -> Weights {
+        self.weights_near(p, &mut 0)
+    }
+
+    /// [`SpaceWeights::weights`], trying triangle `hint` first (2D spaces) and leaving in it
+    /// the triangle the position was found in: positions that move little between frames
+    /// are found at the first try.
+    pub fn weights_near(&self, p: Vec2, hint: &mut u16) -> Weights {
         let p = if p.is_finite() { p } else { Vec2::ZERO };
         match &self.lookup {
-            Lookup::Linear => self.linear(p.x),
-            Lookup::Triangles { triangles, hull } => self.triangles(triangles, hull, p),
-            Lookup::Directional { centre, directions } => self.directional(*centre, directions, p),
+            Lookup::Linear => self.linear(p.x).normalized(),
+            Lookup::Triangles {
+                triangles,
+                inverse_areas,
+                hull,
+            } => self.triangles(triangles, inverse_areas, hull, p, hint),
+            Lookup::Directional { centre, directions } => {
+                self.directional(*centre, directions, p).normalized()
+            }
         }
-        .normalized()
     }
 
     fn linear(&self, x: f32) -> Weights {
@@ -198,21 +225,53 @@ impl SpaceWeights {
         w
     }
 
-    fn triangles(&self, triangles: &[[u16; 3]], hull: &[[u16; 2]], p: Vec2) -> Weights {
+    fn triangles(
+        &self,
+        triangles: &[[u16; 3]],
+        inverse_areas: &[f32],
+        hull: &[[u16; 2]],
+        p: Vec2,
+        hint: &mut u16,
+    ) -> Weights {
         let at = &self.at;
-        for t in triangles {
+        let inside = |k: usize| {
+            let t = &triangles[k];
             let [a, b, c] = t.map(|i| at[i as usize]);
-            let area = cross(b - a, c - a);
-            let (u, v, w) = (
-                cross(b - p, c - p) / area,
-                cross(c - p, a - p) / area,
-                cross(a - p, b - p) / area,
-            );
-            if u >= -1e-6 && v >= -1e-6 && w >= -1e-6 {
-                let mut out = Weights::default();
-                out.push(t[0] as usize, u.max(0.0));
-                out.push(t[1] as usize, v.max(0.0));
-                out.push(t[2] as usize, w.max(0.0));
+            let inv = inverse_areas[k];
+            let bary = [
+                cross(b - p, c - p) * inv,
+                cross(c - p, a - p) * inv,
+                cross(a - p, b - p) * inv,
+            ];
+            bary.iter().all(|&x| x >= -1e-6).then_some(bary)
+        };
+        let first = (*hint as usize).min(triangles.len() - 1);
+        let found = inside(first).map(|b| (first, b)).or_else(|| {
+            (0..triangles.len())
+                .filter(|&k| k != first)
+                .find_map(|k| inside(k).map(|b| (k, b)))
+        });
+        if let Some((k, bary)) = found {
+            *hint = k as u16;
+            // Distinct corners: no merging; drop what is negligible and renormalise.
+            let mut out = Weights::default();
+            let mut sum = 0.0;
+            for (&i, &x) in triangles[k].iter().zip(&bary) {
+                if x > NEGLIGIBLE {
+                    out.point[out.n] = i;
+                    out.weight[out.n] = x;
+                    out.n += 1;
+                    sum += x;
+                }
+            }
+            if out.n == 1 {
+                out.weight[0] = 1.0;
+            } else if (sum - 1.0).abs() > 1e-6 {
+                for w in &mut out.weight[..out.n] {
+                    *w /= sum;
+                }
+            }
+            if out.n > 0 {
                 return out;
             }
         }
@@ -230,7 +289,7 @@ impl SpaceWeights {
                 best = (dist, w);
             }
         }
-        best.1
+        best.1.normalized()
     }
 
     fn directional(&self, centre: Option<u16>, directions: &[Direction], p: Vec2) -> Weights {
