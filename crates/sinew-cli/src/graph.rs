@@ -42,6 +42,7 @@ pub fn load_drive(path: Option<&Path>, graph: &Graph) -> Result<Drive> {
 }
 
 /// A graph played from time 0 by fixed steps, its drive applied on the way.
+#[derive(Clone)]
 pub struct Playback {
     pub graph: Graph,
     pub instance: GraphInstance,
@@ -65,6 +66,11 @@ impl Playback {
             started: false,
             events: Vec::new(),
         }
+    }
+
+    /// Seconds played.
+    pub fn time(&self) -> f64 {
+        self.time
     }
 
     /// Plays on to `t` (no change when `t` is not later) by steps of at most one frame,

@@ -12,6 +12,7 @@ use super::camera::Framing;
 use super::crowd::Crowd;
 use super::plan::Plan;
 use super::{Args, Fit};
+use crate::graph::Playback;
 use crate::load::load_textures;
 
 /// The GPU, the uploaded model and what each frame draws.
@@ -22,6 +23,9 @@ pub struct Scene<'m> {
     gpu: ModelGpu,
     character: Character,
     crowd: Option<Crowd>,
+    /// A graph played instead of a clip (`--graph`), with its drive; and its state at time
+    /// 0, to play again from (a sheet's next direction).
+    graph: Option<(Playback, Playback)>,
     /// The box the camera fits for `--fit clip`: the whole clip's motion (or the still's
     /// pose), grown to hold a crowd.
     clip_bounds: (Vec3, Vec3),
@@ -39,6 +43,7 @@ impl<'m> Scene<'m> {
         model: &'m Model,
         rig: &Rig,
         spec: Option<&mut PoseSpec>,
+        graph: Option<(sinew::graph::Graph, sinew_formats::graph_file::Drive)>,
     ) -> Result<Self> {
         let textures = load_textures(model, a.model.as_deref(), a.textures.as_deref());
         let renderer = Renderer::headless()?;
@@ -51,14 +56,17 @@ impl<'m> Scene<'m> {
         }
         let mut character = Character::new(rig);
         character.skinning = a.skinning;
-        // A still of a layer stack is framed on that pose; a clip on its whole motion.
-        let one_bounds = match spec {
-            Some(spec) => {
+        // A still of a layer stack is framed on that pose; a clip on its whole motion, a
+        // graph on its motion at the frames drawn.
+        let graph = graph.map(|(g, d)| Playback::new(g, d, rig, 60.0));
+        let one_bounds = match (spec, &graph) {
+            (Some(spec), _) => {
                 spec.evaluate(rig, &mut character)?;
                 character.skin(rig, false)?;
                 bounds_of_frame(model, &character)
             }
-            None => bounds_over_clip(model, plan.clip),
+            (None, Some(p)) => graph_bounds(model, rig, p, plan)?,
+            (None, None) => bounds_over_clip(model, plan.clip),
         };
         let crowd = a.crowd.map(|n| Crowd::new(n, one_bounds, rig, a.skinning));
         let clip_bounds = crowd.as_ref().map_or(one_bounds, |c| c.bounds(one_bounds));
@@ -80,6 +88,7 @@ impl<'m> Scene<'m> {
             gpu,
             character,
             crowd,
+            graph: graph.map(|p| (p.clone(), p)),
             clip_bounds,
             framing,
             fit: a.fit,
@@ -112,9 +121,16 @@ impl<'m> Scene<'m> {
                 renderer.render_instances(&self.gpu, &camera, self.clip_bounds, &self.opts)?;
             return Ok((img, camera));
         }
-        match spec {
-            Some(spec) => spec.evaluate(rig, &mut self.character)?,
-            None => self.character.pose(rig, plan.clip, t)?,
+        match (spec, &mut self.graph) {
+            (Some(spec), _) => spec.evaluate(rig, &mut self.character)?,
+            (None, Some((p, start))) => {
+                if (t as f64) < p.time() {
+                    *p = start.clone();
+                }
+                p.play_to(rig, t as f64, &mut self.character.locals)?;
+                self.character.pose_from_locals(rig)?;
+            }
+            (None, None) => self.character.pose(rig, plan.clip, t)?,
         }
         let fit = self
             .fit
@@ -137,6 +153,22 @@ impl<'m> Scene<'m> {
         )?;
         Ok((img, camera))
     }
+}
+
+/// The box around the skinned mesh at every frame the plan draws of a graph (played on a
+/// copy of its playback).
+fn graph_bounds(model: &Model, rig: &Rig, p: &Playback, plan: &Plan) -> Result<(Vec3, Vec3)> {
+    let mut p = p.clone();
+    let mut c = Character::new(rig);
+    let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+    for i in 0..plan.per_direction {
+        p.play_to(rig, plan.time_of(i) as f64, &mut c.locals)?;
+        c.pose_from_locals(rig)?;
+        c.skin(rig, false)?;
+        let (a, b) = bounds_of_frame(model, &c);
+        (lo, hi) = (lo.min(a), hi.max(b));
+    }
+    Ok((lo, hi))
 }
 
 /// A progress bar for animations (hidden for a still).

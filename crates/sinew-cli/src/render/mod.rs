@@ -58,6 +58,17 @@ pub struct Args {
     /// A still of a layer stack from a JSON spec (as `sample --pose`); PNG only.
     #[arg(long)]
     pub pose: Option<PathBuf>,
+    /// Play an animation graph (JSON; `demo`: the demo character's locomotion graph) from
+    /// time 0 instead of a clip; an animation then lasts --duration seconds.
+    #[arg(long, conflicts_with_all = ["clip", "pose", "crowd"])]
+    pub graph: Option<PathBuf>,
+    /// A timeline of parameter changes for --graph (as `sample --drive`; `demo`: the demo
+    /// graph's).
+    #[arg(long, requires = "graph")]
+    pub drive: Option<PathBuf>,
+    /// Seconds of --graph drawn (default: the drive's last change plus 2 s, or 4 s).
+    #[arg(long, requires = "graph", value_parser = crate::positive)]
+    pub duration: Option<f32>,
     /// Skinning: 'lbs' (linear blend, the book's) or 'dq' (dual quaternion).
     #[arg(long, default_value = "lbs")]
     pub skinning: sinew::Skinning,
@@ -158,8 +169,21 @@ pub fn run(a: Args) -> Result<()> {
         Some(p) => Some(sinew_formats::pose_spec::load(p, &model, &mut rig)?),
         None => None,
     };
-    let plan = plan.for_model(&a, &model)?;
-    let mut scene = draw::Scene::open(&a, &plan, &model, &rig, spec.as_mut())?;
+    let graph = match &a.graph {
+        Some(g) => {
+            let graph = crate::graph::load_graph(g, &model, &mut rig)?;
+            let drive = crate::graph::load_drive(a.drive.as_deref(), &graph)?;
+            Some((graph, drive))
+        }
+        None => None,
+    };
+    let duration = graph.as_ref().map(|(_, d)| {
+        a.duration
+            .unwrap_or_else(|| d.steps.last().map_or(4.0, |s| s.t as f32 + 2.0))
+    });
+    let plan = plan.for_model(&a, &model, duration)?;
+    let mut scene = draw::Scene::open(&a, &plan, &model, &rig, spec.as_mut(), graph)?;
+
     let mut outputs = output::Outputs::create(&plan, &a)?;
     let bar = draw::progress_bar(&plan);
     for d in 0..a.directions {

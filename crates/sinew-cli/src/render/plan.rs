@@ -57,9 +57,18 @@ impl Plan {
         })
     }
 
-    /// The clip, size and frames for `model`; refuses files beside the output that exist.
-    pub fn for_model(mut self, a: &Args, model: &Model) -> Result<Self> {
-        self.clip = find_clip(a, model)?;
+    /// The clip, size and frames for `model` (or for `graph_duration` seconds of a graph);
+    /// refuses files beside the output that exist.
+    pub fn for_model(
+        mut self,
+        a: &Args,
+        model: &Model,
+        graph_duration: Option<f32>,
+    ) -> Result<Self> {
+        self.clip = match graph_duration {
+            Some(_) => None,
+            None => find_clip(a, model)?,
+        };
         self.size = match &a.size {
             Some(s) => parse_size(s)?,
             None => match self.kind {
@@ -68,9 +77,11 @@ impl Plan {
                 _ => (400, 400),
             },
         };
-        (self.start, self.end) = self
-            .clip
-            .map_or((0.0, 0.0), |c| model.clips[c].time_range());
+        (self.start, self.end) = match graph_duration {
+            Some(d) => (0.0, d),
+            None => (self.clip).map_or((0.0, 0.0), |c| model.clips[c].time_range()),
+        };
+
         self.per_direction = self.frames_per_direction(a)?;
         self.total = self.per_direction * a.directions as usize;
         self.check_beside(a.force)?;

@@ -35,7 +35,77 @@ pub const TESTS: &[harness::Test] = &[
         "wrong_combinations_are_refused_before_drawing",
         wrong_combinations_are_refused_before_drawing,
     ),
+    (
+        "a_graph_is_drawn_by_its_drive",
+        a_graph_is_drawn_by_its_drive,
+    ),
 ];
+
+/// `render --graph demo --drive demo`: a sheet of one frame per second over 6 s, two
+/// directions (the graph played again for the second): the atlas's times, and each cell a
+/// figure; the standing (0 s), walking (2 s) and jumping (5 s) cells all differ, and the
+/// two directions' first cells, at the same time, show the same pose from two sides.
+fn a_graph_is_drawn_by_its_drive() -> Outcome {
+    let d = temp("graph");
+    let sheet = d.join("graph.png");
+    let args = [
+        "render",
+        "--graph",
+        "demo",
+        "--drive",
+        "demo",
+        "--duration",
+        "6",
+        "--sheet",
+        "6x2",
+        "--directions",
+        "2",
+        "--size",
+        "64x64",
+        "--background",
+        "transparent",
+        "--no-ground",
+        "--out",
+        s(&sheet),
+    ];
+    gpu(&args)?;
+    let atlas: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("graph.json")).unwrap()).unwrap();
+    let frames = atlas["frames"].as_array().unwrap();
+    let times: Vec<f64> = frames.iter().map(|f| f["time"].as_f64().unwrap()).collect();
+    assert_eq!(
+        times,
+        [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
+    );
+    let img = rgba(&sheet);
+    let cell = |k: u32| {
+        let (x, y) = ((k % 6) * 64, (k / 6) * 64);
+        image::imageops::crop_imm(&img, x, y, 64, 64).to_image()
+    };
+    for k in 0..12 {
+        assert!(covered(&cell(k), 255) > 100, "cell {k} holds the figure");
+    }
+    let differ = |a: &image::RgbaImage, b: &image::RgbaImage| {
+        a.pixels()
+            .zip(b.pixels())
+            .filter(|(p, q)| p.0[3] != q.0[3])
+            .count()
+    };
+    assert!(
+        differ(&cell(0), &cell(2)) > 20,
+        "standing and walking differ"
+    );
+    assert!(
+        differ(&cell(2), &cell(5)) > 20,
+        "walking and jumping differ"
+    );
+    // The second direction replays the graph: its figure at 0 s covers about as much as
+    // the first direction's (a mirror-like turn of the same standing pose).
+    let (a, b) = (covered(&cell(0), 255) as f64, covered(&cell(6), 255) as f64);
+    assert!((a - b).abs() < 0.35 * a, "{a} vs {b}");
+    std::fs::remove_dir_all(&d).ok();
+    Ok(())
+}
 
 fn sinew(args: &[&str]) -> (bool, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_sinew"))
