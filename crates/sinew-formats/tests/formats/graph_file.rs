@@ -315,3 +315,23 @@ fn drive_files_are_resolved_against_the_graph() {
         );
     }
 }
+
+/// The graph file example of `docs/graph.md` builds for the demo, as written there.
+#[test]
+fn the_documented_example_builds() {
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/graph.md"))
+        .unwrap();
+    let start = doc
+        .find("## The graph file\n\n```json\n")
+        .expect("the example's heading")
+        + "## The graph file\n\n```json\n".len();
+    let json = &doc[start..start + doc[start..].find("```").unwrap()];
+    let g = parse(json).unwrap();
+    let names: Vec<&str> = g.layers()[0]
+        .states
+        .iter()
+        .map(|s| s.name.as_str())
+        .collect();
+    assert_eq!(names, ["air/fall", "air/rise", "move"]);
+    assert_eq!(g.layers()[1].name, "upper");
+}

@@ -114,11 +114,22 @@ struct Slot {
     weights: Weights,
     /// The triangle the last 2D lookup found the position in.
     hint: u16,
+    /// The state plays once (its phase stops at 1).
+    once: bool,
     cursors: [Cursor; MAX_ACTIVE],
     pose: Vec<Transform>,
 }
 
 impl Slot {
+    /// The phase in `[0, 1]`: within the cycle, or 1 at the end of a state played once.
+    fn normalized_phase(&self) -> f32 {
+        if self.once {
+            self.phase.clamp(0.0, 1.0) as f32
+        } else {
+            self.phase.rem_euclid(1.0) as f32
+        }
+    }
+
     fn new(rig: &Rig) -> Self {
         Self {
             state: 0,
@@ -128,6 +139,7 @@ impl Slot {
             fade: None,
             weights: Weights::default(),
             hint: 0,
+            once: false,
             cursors: std::array::from_fn(|_| rig.cursor()),
             pose: rig.skeleton().rest.clone(),
         }
@@ -198,6 +210,7 @@ impl GraphInstance {
                 let mut spare: Vec<Slot> = (0..MAX_ACTIVE_STATES).map(|_| Slot::new(rig)).collect();
                 let mut first = spare.pop().unwrap_or_else(|| Slot::new(rig));
                 first.state = l.entry;
+                first.once = !l.states[l.entry].looping;
                 first.weight = 1.0;
                 let mut slots = Vec::with_capacity(MAX_ACTIVE_STATES);
                 slots.push(first);
@@ -325,7 +338,7 @@ impl GraphInstance {
         self.layers.get(layer).into_iter().flat_map(|l| {
             l.slots
                 .iter()
-                .map(|s| (s.state, s.weight, s.phase.rem_euclid(1.0) as f32))
+                .map(|s| (s.state, s.weight, s.normalized_phase()))
         })
     }
 
@@ -852,6 +865,7 @@ impl LayerState {
             .expect("a layer keeps MAX_ACTIVE_STATES slots");
         let state = &layer.states[t.to];
         slot.state = t.to;
+        slot.once = !state.looping;
         slot.hint = 0;
         slot.weights = weights_of(graph, li, t.to, state, values, &mut slot.hint);
         slot.fade = None;
