@@ -44,6 +44,10 @@ pub struct Args {
     /// toggles it.
     #[arg(long, default_value = "lbs")]
     pub skinning: sinew::Skinning,
+    /// Drive the character by an animation graph (JSON; `demo`: the demo's locomotion
+    /// graph): a Graph panel replaces the Layers panel; W/S speed, A/D direction, Space jump.
+    #[arg(long)]
+    pub graph: Option<PathBuf>,
 }
 
 /// `sinew view [MODEL]`.
@@ -56,7 +60,14 @@ pub fn run(a: Args) -> Result<()> {
         skinning,
         script,
         state,
+        graph,
     } = a;
+    let graph = graph.map(|g| viewer::GraphSource {
+        name: g.display().to_string(),
+        build: std::sync::Arc::new(move |model: &sinew::Model, rig: &mut sinew::Rig| {
+            crate::graph::load_graph(&g, model, rig).map_err(|e| format!("{e:#}"))
+        }),
+    });
     let path = model.as_deref();
     let script = match &script {
         Some(p) => {
@@ -84,6 +95,7 @@ pub fn run(a: Args) -> Result<()> {
             screenshot: screenshot.is_some(),
             dual_quaternion: skinning == sinew::Skinning::DualQuaternion,
             script,
+            graph,
         },
     )?;
     if let Some(p) = &state {
@@ -96,6 +108,8 @@ pub fn run(a: Args) -> Result<()> {
             "zoom": done.zoom,
             "loop_range": done.loop_range,
             "help": done.help,
+            "graph_state": done.graph_state,
+            "graph_parameters": done.graph_parameters,
             "status": done.status,
             "frames": done.frames,
             "eye_distance": done.eye_distance,

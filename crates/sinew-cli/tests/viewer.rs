@@ -29,7 +29,72 @@ fn main() {
             "a_scripted_session_opens_steps_picks_and_zooms",
             a_scripted_session_opens_steps_picks_and_zooms,
         ),
+        (
+            "a_graph_drives_the_character_from_the_keyboard",
+            a_graph_drives_the_character_from_the_keyboard,
+        ),
     ])
+}
+
+/// `view --graph demo`: W three times sets the speed to 1.5 (steps of 0.5), D twice the
+/// strafe to 0.6, and Space fires the jump, which the next frame takes (the trigger cleared,
+/// the state `jump`); the Graph panel is shown and the figure is drawn.
+fn a_graph_drives_the_character_from_the_keyboard() -> Outcome {
+    let dir = std::env::temp_dir().join(format!("sinew-viewer-graph-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let (script, st, shot) = (
+        dir.join("keys.txt"),
+        dir.join("keys.json"),
+        dir.join("keys.png"),
+    );
+    std::fs::write(
+        &script,
+        "3 key W\n4 key W\n5 key W\n6 key D\n7 key D\n12 key Space\n",
+    )
+    .unwrap();
+    view(
+        &dir,
+        &[
+            "--graph",
+            "demo",
+            "--exit-after",
+            "16",
+            "--script",
+            &s(&script),
+            "--state",
+            &s(&st),
+            "--screenshot",
+            &s(&shot),
+        ],
+    )?;
+    let v = state(&st);
+    let params: std::collections::HashMap<String, f64> = v["graph_parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| (p[0].as_str().unwrap().to_string(), p[1].as_f64().unwrap()))
+        .collect();
+    assert_eq!(params["speed"], 1.5, "{v}");
+    assert!((params["strafe"] - 0.6).abs() < 1e-5, "{v}");
+    assert_eq!(params["jump"], 0.0, "the trigger was taken: {v}");
+    assert_eq!(v["graph_state"], "jump", "{v}");
+    assert!(
+        v["status"]
+            .as_str()
+            .unwrap()
+            .contains("graph demo drives demo"),
+        "{v}"
+    );
+    let img = image::open(&shot).unwrap().to_rgba8();
+    let blue = img
+        .pixels()
+        .filter(|p| p.0[2] as i32 > p.0[0] as i32 + 60 && p.0[2] as i32 > p.0[1] as i32 + 25)
+        .count();
+    assert!(blue > 500, "the figure is drawn: {blue} shirt pixels");
+    std::fs::remove_dir_all(&dir).ok();
+    Ok(())
 }
 
 /// Runs `sinew view` under Xvfb with `args`; a machine without xvfb-run is a skip.

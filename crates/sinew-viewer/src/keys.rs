@@ -7,8 +7,12 @@ use super::{Controls, Shown};
 pub(super) const STEP: f32 = 1.0 / 30.0;
 
 /// The shortcuts, as the help overlay shows them.
-pub(super) const SHORTCUTS: [(&str, &str); 14] = [
-    ("Space", "play / pause"),
+pub(super) const SHORTCUTS: [(&str, &str); 15] = [
+    ("Space", "play / pause (with a graph: jump)"),
+    (
+        "W S  A D",
+        "with a graph: speed up / down, direction left / right",
+    ),
     ("← →", "step a frame (1/30 s) back / on"),
     ("Home / End", "go to the clip's start / end"),
     ("1 … 9", "play clip 1 … 9"),
@@ -16,7 +20,7 @@ pub(super) const SHORTCUTS: [(&str, &str); 14] = [
     ("L", "clear the loop range"),
     ("F", "frame the selected bone (else the character)"),
     ("R", "reset the view"),
-    ("S", "bone overlay on / off"),
+    ("S", "bone overlay on / off (not with a graph)"),
     ("G", "ground on / off"),
     ("B", "light / dark background"),
     ("Esc", "clear the selection"),
@@ -31,7 +35,12 @@ pub(super) fn handle(ctx: &egui::Context, shown: &mut Shown, c: &mut Controls) {
     }
     let pressed = |k: egui::Key| ctx.input(|i| i.key_pressed(k));
     use egui::Key;
-    if pressed(Key::Space) {
+    // A graph takes W, A, S, D and Space (speed, direction, jump).
+    let graph = shown.anim.graph.is_some();
+    if let Some(g) = &mut shown.anim.graph {
+        g.keys(ctx);
+    }
+    if pressed(Key::Space) && !graph {
         c.playing = !c.playing;
     }
     if pressed(Key::F1) || pressed(Key::H) {
@@ -97,7 +106,7 @@ pub(super) fn handle(ctx: &egui::Context, shown: &mut Shown, c: &mut Controls) {
     if pressed(Key::R) {
         c.reset_view();
     }
-    if pressed(Key::S) {
+    if pressed(Key::S) && !graph {
         c.skeleton = !c.skeleton;
     }
     if pressed(Key::G) {

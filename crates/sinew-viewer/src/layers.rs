@@ -31,6 +31,8 @@ pub(super) struct Animator {
     fade_to: usize,
     /// A cross-fade asked for in the panel, for the viewer to start with its loop mode.
     pub pending_fade: Option<usize>,
+    /// An animation graph driving the character instead of the layers.
+    pub graph: Option<super::graph_panel::Driven>,
 }
 
 impl Animator {
@@ -54,6 +56,7 @@ impl Animator {
             recent: Vec::new(),
             fade_to: 0,
             pending_fade: None,
+            graph: None,
         })
     }
 
@@ -84,6 +87,9 @@ impl Animator {
         mode: LoopMode,
         locals: &mut [Transform],
     ) -> Result<(), JobError> {
+        if let Some(g) = &mut self.graph {
+            return g.update(&self.rig, dt * speed, locals);
+        }
         for i in 0..self.mixer.layers().len() {
             if let Some(l) = self.mixer.layer_mut(i) {
                 l.player.speed = speed;

@@ -16,6 +16,7 @@
 
 mod bones;
 mod error;
+mod graph_panel;
 mod keys;
 mod layers;
 mod morph;
@@ -40,6 +41,7 @@ use winit::event_loop::{ActiveEventLoop, EventLoop};
 use winit::window::{Window, WindowId};
 
 pub use error::{LoadError, ViewerError};
+pub use graph_panel::{GraphBuilder, GraphSource};
 use sinew_render::renderer::{ModelGpu, RenderOptions, Renderer};
 use sinew_render::scene::{Camera, bounds_over_clip, facing};
 use sinew_render::texture::Textures;
@@ -69,6 +71,9 @@ pub struct ViewerOptions {
     pub dual_quaternion: bool,
     /// Scripted input, step by step ([`script`]).
     pub script: Vec<script::Step>,
+    /// An animation graph to drive each model with (built for each model opened; one it
+    /// does not fit plays its clips as usual).
+    pub graph: Option<GraphSource>,
 }
 
 /// What the viewer showed when it closed: its screenshot (when asked for) and its state,
@@ -93,6 +98,10 @@ pub struct Finished {
     pub loop_range: Option<(f32, f32)>,
     /// Whether the help overlay was open.
     pub help: bool,
+    /// With a graph: the base layer's current state.
+    pub graph_state: Option<String>,
+    /// With a graph: its parameters by name.
+    pub graph_parameters: Vec<(String, f32)>,
     /// The status line.
     pub status: String,
     /// Frames drawn.
@@ -197,6 +206,8 @@ struct Running {
     script: Vec<script::Step>,
     /// Scripted events held for the next frame (a click's release).
     script_next: Vec<egui::Event>,
+    /// The graph each model opened is driven by.
+    graph: Option<GraphSource>,
 }
 
 struct App {
@@ -241,6 +252,26 @@ fn show(renderer: &Renderer, vm: ViewerModel, mode: LoopMode) -> Result<Shown, V
 }
 
 impl Shown {
+    /// Drives the character by `graph` (built for this model), or by the layer stack when
+    /// there is none or it does not fit; the status line to show, if any (an error flag).
+    fn drive(&mut self, graph: Option<&GraphSource>) -> Option<(String, bool)> {
+        let g = graph?;
+        match (g.build)(&self.vm.model, &mut self.anim.rig) {
+            Ok(built) => {
+                self.anim.graph = Some(graph_panel::Driven::new(
+                    g.name.clone(),
+                    built,
+                    &self.anim.rig,
+                ));
+                Some((format!("graph {} drives {}", g.name, self.vm.name), false))
+            }
+            Err(e) => Some((
+                format!("graph {} does not fit {}: {e}", g.name, self.vm.name),
+                true,
+            )),
+        }
+    }
+
     /// Frames the camera on the chosen clip as it plays now (in place with root motion).
     fn reframe(&mut self) {
         self.bounds = self.anim.bounds_in_place(&self.vm.model);
@@ -269,6 +300,9 @@ impl Running {
                 self.shown = s;
                 self.controls.status = format!("opened {}", path.display());
                 self.controls.status_error = false;
+                if let Some((text, error)) = self.shown.drive(self.graph.as_ref()) {
+                    (self.controls.status, self.controls.status_error) = (text, error);
+                }
                 self.controls.reset_view();
                 self.controls.selected = None;
                 self.controls.loop_range = None;
@@ -488,6 +522,10 @@ impl Running {
 
 /// The right panel: the layer stack, and the cross-fade or new framing it asks for.
 fn layers_panel(ui: &mut egui::Ui, shown: &mut Shown, c: &Controls) {
+    if let Some(g) = &mut shown.anim.graph {
+        egui::ScrollArea::vertical().show(ui, |ui| g.ui(ui));
+        return;
+    }
     let reframe = egui::ScrollArea::vertical()
         .show(ui, |ui| shown.anim.ui(ui, &shown.vm.model))
         .inner;
@@ -513,6 +551,12 @@ impl Running {
         f.zoom = c.zoom;
         f.loop_range = c.loop_range;
         f.help = c.show_help;
+        f.graph_state = s.anim.graph.as_ref().map(|g| g.state_name());
+        f.graph_parameters = s
+            .anim
+            .graph
+            .as_ref()
+            .map_or_else(Vec::new, |g| g.parameters());
         f.status = c.status.clone();
         f.frames = self.frames;
         let cam = self.camera();

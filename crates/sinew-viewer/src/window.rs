@@ -33,9 +33,14 @@ impl App {
             .initial
             .take()
             .expect("the window is started once, with the initial model");
-        let shown = show(&renderer, vm, LoopMode::Loop)?;
+        let graph = self.opts.graph.clone();
+        let mut shown = show(&renderer, vm, LoopMode::Loop)?;
+        let status = shown.drive(graph.as_ref());
         set_visuals(&egui_ctx);
-        let controls = initial_controls(&renderer, self.opts.dual_quaternion);
+        let mut controls = initial_controls(&renderer, self.opts.dual_quaternion);
+        if let Some((text, error)) = status {
+            (controls.status, controls.status_error) = (text, error);
+        }
         Ok(Running {
             window,
             surface,
@@ -53,6 +58,7 @@ impl App {
             frames: 0,
             script: std::mem::take(&mut self.opts.script),
             script_next: Vec::new(),
+            graph,
         })
     }
 }
