@@ -12,6 +12,9 @@ use sinew::graph::{
 use sinew::{Model, Rig, Transform};
 use sinew_formats::graph_file::{self, Drive};
 
+/// Longest a graph is played (a day: 5 million updates at 60 Hz).
+pub const MAX_PLAY_SECONDS: f64 = 86_400.0;
+
 /// `--graph demo` / `--drive demo`: the demo character's built-in locomotion graph and drive.
 const BUILT_IN: &str = "demo";
 
@@ -76,6 +79,12 @@ impl Playback {
     /// Plays on to `t` (no change when `t` is not later) by steps of at most one frame,
     /// writing the pose into `locals`.
     pub fn play_to(&mut self, rig: &Rig, t: f64, locals: &mut [Transform]) -> Result<()> {
+        if t.is_nan() || t > MAX_PLAY_SECONDS {
+            anyhow::bail!(
+                "{t} s: a graph is played from 0 by steps of {} s, up to {MAX_PLAY_SECONDS} s",
+                self.step
+            );
+        }
         if !self.started {
             self.started = true;
             self.drive.apply_until(&self.graph, &mut self.instance, 0.0);

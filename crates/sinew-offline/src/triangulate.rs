@@ -51,9 +51,13 @@ pub fn delaunay(points: &[Vec2]) -> Result<Vec<[u16; 3]>, TriangulateError> {
     for i in 0..n {
         insert(&all, &mut tris, i);
     }
+    // Triangles of the points alone, less any flat one (points on a line: the triangles
+    // beside it cover the same ground).
+    let flat = 1e-12 * (hi - lo).length_squared();
     let out: Vec<[u16; 3]> = tris
         .into_iter()
         .filter(|t| t.iter().all(|&v| v < n))
+        .filter(|t| orient(all[t[0]], all[t[1]], all[t[2]]).abs() > flat)
         .map(|t| ccw(&all, t).map(|v| v as u16))
         .collect();
     if out.is_empty() {
@@ -117,10 +121,105 @@ fn ccw(p: &[DVec2], t: [usize; 3]) -> [usize; 3] {
     }
 }
 
-/// Whether `x` lies strictly inside the circumcircle of triangle `t`.
+/// Whether `x` lies strictly inside the circumcircle of triangle `t`: the sign of the
+/// in-circle determinant, counted only beyond its rounding error (bounded by the sum of
+/// its terms' magnitudes, so the far corners of the enclosing triangle do not drown the
+/// test of a point on an edge).
 fn in_circumcircle(p: &[DVec2], t: [usize; 3], x: DVec2) -> bool {
     let [a, b, c] = ccw(p, t).map(|v| p[v] - x);
-    let det = (a.length_squared()) * b.perp_dot(c) - (b.length_squared()) * a.perp_dot(c)
-        + (c.length_squared()) * a.perp_dot(b);
-    det > 1e-12 * (a.length_squared() + b.length_squared() + c.length_squared()).powi(2)
+    let cross_abs = |u: DVec2, v: DVec2| (u.x * v.y).abs() + (u.y * v.x).abs();
+    let (la, lb, lc) = (a.length_squared(), b.length_squared(), c.length_squared());
+    let det = la * b.perp_dot(c) - lb * a.perp_dot(c) + lc * a.perp_dot(b);
+    let bound = la * cross_abs(b, c) + lb * cross_abs(a, c) + lc * cross_abs(a, b);
+    det > 1e-12 * bound
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Twice the area of the points' convex hull (gift wrapping), in f64.
+    fn hull_area2(p: &[Vec2]) -> f64 {
+        let p: Vec<DVec2> = p.iter().map(|v| v.as_dvec2()).collect();
+        let start = (0..p.len())
+            .min_by(|&a, &b| p[a].x.total_cmp(&p[b].x).then(p[a].y.total_cmp(&p[b].y)))
+            .unwrap();
+        let mut hull = vec![start];
+        loop {
+            let cur = *hull.last().unwrap();
+            let mut next = (cur + 1) % p.len();
+            for k in 0..p.len() {
+                let o = (p[next] - p[cur]).perp_dot(p[k] - p[cur]);
+                let farther = (p[k] - p[cur]).length() > (p[next] - p[cur]).length();
+                if o < 0.0 || (o == 0.0 && farther) {
+                    next = k;
+                }
+            }
+            if next == start {
+                break;
+            }
+            hull.push(next);
+        }
+        let n = hull.len();
+        (0..n)
+            .map(|i| p[hull[i]].perp_dot(p[hull[(i + 1) % n]]))
+            .sum::<f64>()
+            .abs()
+    }
+
+    /// Point orders that put a point on an edge already made: every triangle has an area and
+    /// together they cover the hull.
+    #[test]
+    fn points_on_edges_in_any_order_tile_the_hull() {
+        let v = |x: f32, y: f32| Vec2::new(x, y);
+        let grid: Vec<Vec2> = [
+            (0, 0),
+            (2, 0),
+            (2, 2),
+            (0, 2),
+            (1, 0),
+            (2, 1),
+            (1, 2),
+            (0, 1),
+            (1, 1),
+        ]
+        .iter()
+        .map(|&(x, y)| v(x as f32, y as f32))
+        .collect();
+        let fan: Vec<Vec2> = (0..=6)
+            .map(|k| {
+                let a = std::f32::consts::PI * k as f32 / 6.0;
+                v(a.cos(), a.sin())
+            })
+            .chain([v(0.0, 0.0)])
+            .collect();
+        let cases = [
+            vec![
+                v(-1.2, 0.0),
+                v(1.2, 0.0),
+                v(0.0, 1.4),
+                v(0.0, 3.5),
+                v(0.0, 0.0),
+            ],
+            vec![v(-1.0, 0.0), v(1.0, 0.0), v(0.0, 1.0), v(0.0, 0.0)],
+            grid,
+            fan,
+        ];
+        for (i, pts) in cases.iter().enumerate() {
+            let tris = delaunay(pts).unwrap();
+            let d: Vec<DVec2> = pts.iter().map(|p| p.as_dvec2()).collect();
+            let mut area = 0.0;
+            for t in &tris {
+                let a = orient(d[t[0] as usize], d[t[1] as usize], d[t[2] as usize]);
+                assert!(a > 1e-9, "case {i}: flat or clockwise triangle {t:?}");
+                area += a;
+            }
+            let hull = hull_area2(pts);
+            // Slivers thinner than float noise (sin(π) in f32) may be left out.
+            assert!(
+                (area - hull).abs() < 1e-6 * hull,
+                "case {i}: {area} vs hull {hull}"
+            );
+        }
+    }
 }

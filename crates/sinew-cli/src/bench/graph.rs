@@ -18,7 +18,7 @@ use sinew::{Character, Model, Rig};
 use super::median_ns;
 
 /// A transition that stays in progress while it is measured.
-const FOREVER: f32 = 1e6;
+const FOREVER: f32 = 1e5;
 
 /// One graph figure: ns per frame, and its ratio to one clip's pose (the `pose_ns` work)
 /// measured in alternation with it (the median of the rounds' ratios).

@@ -199,8 +199,8 @@ fn spec_errors_name_the_file_and_the_place() {
     let d = dir("errors");
     for (text, want) in [
         (
-            r#"{"layers": [{"clip": "run"}]}"#,
-            "layers[0].clip: no clip 'run'",
+            r#"{"layers": [{"clip": "sprint"}]}"#,
+            "layers[0].clip: no clip 'sprint'",
         ),
         (r#"{"layers": [{"clip": "walk", "wieght": 1}]}"#, ":1:"),
         (

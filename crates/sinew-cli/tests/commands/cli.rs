@@ -203,8 +203,8 @@ fn errors_are_reported_not_panicked() -> Outcome {
         err.contains("parent_cycle.m3d:") && err.contains("does not come before it"),
         "{err}"
     );
-    let (ok, _, err) = sinew(&["sample", "--clip", "run", "--time", "1"]);
-    assert!(!ok && err.contains("no clip 'run'"), "{err}");
+    let (ok, _, err) = sinew(&["sample", "--clip", "sprint", "--time", "1"]);
+    assert!(!ok && err.contains("no clip 'sprint'"), "{err}");
     let (ok, _, err) = sinew(&["info", "model.obj"]);
     assert!(!ok && err.contains("unknown model format"), "{err}");
     Ok(())

@@ -258,6 +258,7 @@ impl<'a> Resolver<'a> {
             ));
         }
         let first = flat.states.len();
+        let nested_from = flat.transitions.len();
         for (name, s) in m.states {
             let sat = format!("{at}states.{name}");
             check_name(name).map_err(|msg| self.invalid(&sat, msg))?;
@@ -327,6 +328,10 @@ impl<'a> Resolver<'a> {
             let tr = self.transition(&tat, scope, (first, end), t, flat)?;
             flat.transitions.push(tr);
         }
+        // This machine's transitions before its nested machines' (tried first at equal
+        // priority, as an enclosing machine's are).
+        let own = m.transitions.len();
+        flat.transitions[nested_from..].rotate_right(own);
         Ok((first, end, entry))
     }
 
@@ -448,7 +453,11 @@ impl<'a> Resolver<'a> {
             if !pos.is_finite() {
                 return Err(self.invalid(&format!("{pat}.at"), "expected finite numbers".into()));
             }
-            if let Some(j) = points.iter().position(|q: &BlendPoint| q.at == pos) {
+            // As close as the runtime counts as one position.
+            if let Some(j) = points
+                .iter()
+                .position(|q: &BlendPoint| q.at.distance(pos) < 1e-5)
+            {
                 return Err(self.invalid(
                     &format!("{pat}.at"),
                     format!("the same position as points[{j}]"),
@@ -588,6 +597,13 @@ impl<'a> Resolver<'a> {
             t.duration.unwrap_or(DEFAULT_DURATION),
             0.0,
         )?;
+        let longest = sinew::graph::inertia::MAX_TIME;
+        if duration > longest {
+            return Err(self.invalid(
+                &format!("{at}.duration"),
+                format!("{duration} s: at most {longest} s"),
+            ));
+        }
         let ramp = match t.ramp.as_deref() {
             None | Some("smooth") => Ramp::Smooth,
             Some("linear") => Ramp::Linear,
@@ -652,6 +668,12 @@ impl<'a> Resolver<'a> {
             return match (self.param(at, name)?, value) {
                 ((p, ParamKind::Bool), v) => Ok(Condition::Bool { param: p, value: v }),
                 ((p, ParamKind::Trigger), true) => Ok(Condition::Trigger { param: p }),
+                ((_, ParamKind::Trigger), false) => Err(self.invalid(
+                    at,
+                    format!(
+                        "'{text}': a trigger is tested by its name alone (it cannot be negated)"
+                    ),
+                )),
                 ((_, k), _) => Err(self.invalid(
                     at,
                     format!(

@@ -194,6 +194,9 @@ fn nested_machines_are_flattened_with_their_entries_and_groups() {
         ground
     ));
     assert!(find(Source::State(rise), fall));
+    // The outer machine's transitions come first (tried first at equal priority).
+    assert_eq!(l.transitions[0].from, Source::State(ground));
+    assert_eq!(l.transitions[1].to, ground);
     // "*" inside the machine: any of its own states.
     assert!(find(
         Source::Group {

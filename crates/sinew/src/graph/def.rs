@@ -134,7 +134,8 @@ pub enum TransitionBlend {
 /// Which states a transition leaves from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Source {
-    /// Any state of the layer (but never into the state already playing).
+    /// Any state of the layer (but never into the current state: into a state still fading
+    /// out, yes). A [`Source::Group`] follows the same rule.
     Any,
     /// One state (index in the layer's states).
     State(usize),

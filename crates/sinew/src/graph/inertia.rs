@@ -18,6 +18,12 @@ use glam::{Quat, Vec3};
 
 use crate::transform::Transform;
 
+/// Shortest decay kept, in seconds (below it the offset is dropped at once).
+const MIN_TIME: f32 = 1e-6;
+
+/// Longest decay, in seconds: `t1⁵` stays within f32.
+pub const MAX_TIME: f32 = 1e6;
+
 /// One decaying offset size `x(t)` (see the module note); zero from `t1` on.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Decay {
@@ -42,6 +48,10 @@ impl Decay {
         } else {
             blend
         };
+        if !(MIN_TIME..=MAX_TIME).contains(&t1) {
+            // Closed within a microsecond (or a blend too long for f32's t1⁵): no offset.
+            return Self::default();
+        }
         let (t2, t3, t4, t5) = (t1 * t1, t1 * t1 * t1, t1.powi(4), t1.powi(5));
         let a0 = ((-8.0 * v0 * t1 - 20.0 * x0) / t2).max(0.0);
         Self {
@@ -61,7 +71,9 @@ impl Decay {
         if t >= self.t1 {
             return 0.0;
         }
-        let t = t.max(0.0);
+        if t <= 0.0 {
+            return self.x0;
+        }
         ((((self.a * t + self.b) * t + self.c) * t + 0.5 * self.a0) * t + self.v0) * t + self.x0
     }
 

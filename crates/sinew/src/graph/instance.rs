@@ -185,9 +185,12 @@ pub struct GraphInstance {
     motion: Travel,
     /// The `dt` of the last advance.
     last_dt: f32,
+    /// An advance has not been sampled yet: its markers, root motion and the output's
+    /// history are taken at the next sample (once).
+    stepped: bool,
     bones: usize,
     rig: RigId,
-    shape: Vec<usize>,
+    graph: u64,
 }
 
 /// What sampling a state needs besides the state.
@@ -251,9 +254,10 @@ impl GraphInstance {
             world: Travel::IDENTITY,
             motion: Travel::IDENTITY,
             last_dt: 0.0,
+            stepped: false,
             bones,
             rig: rig.id(),
-            shape: graph.layers.iter().map(|l| l.states.len()).collect(),
+            graph: graph.id,
         }
     }
 
@@ -416,6 +420,7 @@ impl GraphInstance {
         self.events.clear();
         self.dropped = 0;
         self.last_dt = dt;
+        self.stepped = true;
         let Self {
             values,
             layers,
@@ -454,7 +459,10 @@ impl GraphInstance {
         self.check(graph, rig)?;
         check_len("GraphInstance::sample output", self.bones, out.len())?;
         let mut motion = MotionSum::default();
-        let direct = graph.layers.len() == 1 && graph.layers[0].mask.is_none();
+        let base = &graph.layers[0];
+        let direct =
+            graph.layers.len() == 1 && base.mask.is_none() && base.weight >= DEFAULT_THRESHOLD;
+        let stepped = std::mem::take(&mut self.stepped);
         let Self {
             layers,
             scratch,
@@ -481,7 +489,7 @@ impl GraphInstance {
                 graph,
                 li,
                 st,
-                *last_dt,
+                stepped.then_some(*last_dt),
                 direct,
                 out,
                 &mut motion,
@@ -505,10 +513,7 @@ impl GraphInstance {
     fn check(&self, graph: &Graph, rig: &Rig) -> Result<(), JobError> {
         rig.check_handle("GraphInstance", self.rig)?;
         rig.check_handle("Graph", graph.rig)?;
-        let same = graph.bones == self.bones
-            && graph.layers.len() == self.shape.len()
-            && (graph.layers.iter().zip(&self.shape)).all(|(l, &n)| l.states.len() == n);
-        if !same {
+        if graph.id != self.graph {
             return Err(JobError::WrongRig {
                 what: "GraphInstance (made for another graph)",
             });
@@ -611,13 +616,15 @@ fn advance_layer(
     )
 }
 
-/// Step 3 for one layer, into `out` (when `direct`) or the layer's own pose.
+/// Step 3 for one layer, into `out` (when `direct`) or the layer's own pose; `stepped` is
+/// the last advance's `dt` when it has not been sampled yet (markers, root motion and the
+/// output's history are then taken).
 #[allow(clippy::too_many_arguments)]
 fn sample_layer(
     graph: &Graph,
     li: usize,
     st: &mut LayerState,
-    dt: f32,
+    stepped: Option<f32>,
     direct: bool,
     out: &mut [Transform],
     motion: &mut MotionSum,
@@ -627,8 +634,15 @@ fn sample_layer(
     let ctx = work.ctx(li, &graph.layers[li]);
     let mut pose = std::mem::take(&mut st.pose);
     let target: &mut [Transform] = if direct { out } else { &mut pose };
-    let done = st.evaluate(graph, li, &ctx, work.scratch, target, motion, ev);
-    if done.is_ok() {
+    let done = st.evaluate(
+        graph,
+        li,
+        &ctx,
+        work.scratch,
+        target,
+        stepped.map(|_| (motion, ev)),
+    );
+    if let (Ok(()), Some(dt)) = (&done, stepped) {
         st.remember(graph.has_inertia, dt, target);
     }
     st.pose = pose;
@@ -782,9 +796,12 @@ impl LayerState {
         let shared = self.synced.then(|| shared_rate(&self.slots, &rates));
         for (s, r) in self.slots.iter_mut().zip(rates) {
             s.before = s.phase;
-            s.phase += dt as f64 * shared.unwrap_or(r);
+            let rate = shared.unwrap_or(r);
+            s.phase += dt as f64 * rate;
             if !layer.states[s.state].looping {
-                s.phase = s.phase.min(1.0);
+                // A state played once without length is over as soon as time moves.
+                let over = rate == 0.0 && dt > 0.0;
+                s.phase = if over { 1.0 } else { s.phase.min(1.0) };
             }
         }
     }
@@ -834,15 +851,7 @@ impl LayerState {
             }
             _ => (0.0, None),
         };
-        ev.push(
-            GraphEventKind::TransitionStarted {
-                transition: ti,
-                from,
-                to: t.to,
-            },
-            1.0,
-            1,
-        );
+        // An interrupted transition ends as the new one starts.
         if let Some(old) = self.transition.take() {
             ev.push(
                 GraphEventKind::TransitionFinished {
@@ -852,6 +861,15 @@ impl LayerState {
                 1,
             );
         }
+        ev.push(
+            GraphEventKind::TransitionStarted {
+                transition: ti,
+                from,
+                to: t.to,
+            },
+            1.0,
+            1,
+        );
         let inertialize = t.blend == TransitionBlend::Inertialize && t.duration > 0.0;
         let immediate = t.duration <= 0.0 || inertialize;
         if immediate {
@@ -879,10 +897,24 @@ impl LayerState {
         };
         self.synced = src_phase.is_some() && !immediate;
         if !state.looping {
-            slot.phase = slot.phase.min(1.0);
+            // A state played once starts within its cycle (a synced phase past a cycle's
+            // end wraps), and one without length is over at once.
+            if slot.phase > 1.0 {
+                slot.phase = slot.phase.rem_euclid(1.0);
+            }
+            if rate == 0.0 {
+                slot.phase = 1.0;
+            }
         }
         if inertialize {
-            self.capture_offsets(state, &mut slot, rate, t.duration, ctx, scratch, capture)?;
+            let captured =
+                self.capture_offsets(state, &mut slot, rate, t.duration, ctx, scratch, capture);
+            if captured.is_err() {
+                // The state still plays (without offsets); the layer keeps a current state.
+                self.inertia_end = 0.0;
+                self.slots.push(slot);
+                return captured;
+            }
             self.inertia_elapsed = dt;
         }
         if let TransitionBlend::CrossFade(ramp) = t.blend
@@ -1029,17 +1061,18 @@ impl LayerState {
         ctx: &SampleCtx,
         scratch: &mut [Vec<Transform>; SCRATCH],
         target: &mut [Transform],
-        motion: &mut MotionSum,
-        ev: &mut Events,
+        step: Option<(&mut MotionSum, &mut Events)>,
     ) -> Result<(), JobError> {
         let layer = &graph.layers[li];
-        for s in &self.slots {
-            let state = &layer.states[s.state];
-            let lengths = &graph.prepared[li][s.state].lengths;
-            report_markers(ctx.rig, state, s, lengths, ev);
-            if let Some(rm) = ctx.root_motion {
-                let mask = layer.mask.as_ref().map_or(1.0, |m| m[rm.bone]);
-                add_motion(ctx, rm, state, s, lengths, s.weight * mask, motion);
+        if let Some((motion, ev)) = step {
+            for s in &self.slots {
+                let state = &layer.states[s.state];
+                let lengths = &graph.prepared[li][s.state].lengths;
+                report_markers(ctx.rig, state, s, lengths, ev);
+                if let Some(rm) = ctx.root_motion {
+                    let mask = layer.mask.as_ref().map_or(1.0, |m| m[rm.bone]);
+                    add_motion(ctx, rm, state, s, lengths, s.weight * mask, motion);
+                }
             }
         }
         let entries: usize = self.slots.iter().map(|s| s.weights.n).sum();

@@ -118,8 +118,9 @@ pub struct Graph {
     /// Per layer, per state: what evaluation reads besides the state.
     prepared: Vec<Vec<Prepared>>,
     has_inertia: bool,
-    bones: usize,
     rig: RigId,
+    /// Identifies this graph (and its clones) for the instances made from it.
+    id: u64,
 }
 
 /// A state made ready for evaluation: its blend space's lookups (`None` for a clip), and
@@ -187,8 +188,12 @@ impl Graph {
             layers: parts.layers,
             prepared,
             has_inertia,
-            bones: rig.bone_count(),
             rig: rig.id(),
+            id: {
+                // Ids only need to differ between graphs of one process.
+                static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+                NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+            },
         })
     }
 

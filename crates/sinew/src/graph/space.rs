@@ -8,8 +8,9 @@
 //!   areas); outside the triangulation, the nearest point of its boundary, blended along that
 //!   edge.
 //! - Directional (2D, direction × speed): the input's angle picks the two directions next to
-//!   it (linear in angle between them); along each direction the weights are 1D in the
-//!   radius, from the centre point (radius 0) if there is one. Opposite directions never mix.
+//!   it (linear in angle between them; the nearer one alone when they are half a turn or more
+//!   apart); along each direction the weights are 1D in the radius, from the centre point
+//!   (radius 0) if there is one. Opposite directions never mix.
 
 use glam::Vec2;
 
@@ -18,6 +19,9 @@ use super::def::{BlendSpace, SpaceKind};
 
 /// Most points a blend space blends at once (two directions × two radii).
 pub const MAX_ACTIVE: usize = 4;
+
+/// Most points a blend space holds.
+pub const MAX_POINTS: usize = 1024;
 
 /// Weights below this are dropped (and the rest renormalised).
 const NEGLIGIBLE: f32 = 1e-6;
@@ -142,8 +146,11 @@ impl SpaceWeights {
             message,
         };
         let at: Vec<Vec2> = space.points.iter().map(|p| p.at).collect();
-        if at.is_empty() || at.len() > u16::MAX as usize {
-            return Err(invalid(format!("{} points: expected 1 to 65535", at.len())));
+        if at.is_empty() || at.len() > MAX_POINTS {
+            return Err(invalid(format!(
+                "{} points: expected 1 to {MAX_POINTS}",
+                at.len()
+            )));
         }
         if let Some(i) = at.iter().position(|p| !p.is_finite()) {
             return Err(invalid(format!("point {i} is not at a finite position")));
@@ -193,7 +200,12 @@ impl SpaceWeights {
     /// the triangle the position was found in: positions that move little between frames
     /// are found at the first try.
     pub fn weights_near(&self, p: Vec2, hint: &mut u16) -> Weights {
-        let p = if p.is_finite() { p } else { Vec2::ZERO };
+        // Beyond every float's reach distances overflow: such a position is far outside.
+        let p = if p.is_finite() {
+            p.clamp(Vec2::splat(-1e15), Vec2::splat(1e15))
+        } else {
+            Vec2::ZERO
+        };
         match &self.lookup {
             Lookup::Linear => self.linear(p.x).normalized(),
             Lookup::Triangles {
@@ -306,10 +318,15 @@ impl SpaceWeights {
             .unwrap_or(n);
         let (lo, hi) = (&directions[(after + n - 1) % n], &directions[after % n]);
         let span = (hi.angle - lo.angle).rem_euclid(std::f32::consts::TAU);
+        let into = (angle - lo.angle).rem_euclid(std::f32::consts::TAU);
         let s = if n == 1 || span < SAME_ANGLE {
             0.0
+        } else if span >= std::f32::consts::PI - SAME_ANGLE {
+            // Directions half a turn or more apart are not blended (that would mix
+            // opposite motions): the nearer one alone.
+            if into <= span - into { 0.0 } else { 1.0 }
         } else {
-            ((angle - lo.angle).rem_euclid(std::f32::consts::TAU) / span).clamp(0.0, 1.0)
+            (into / span).clamp(0.0, 1.0)
         };
         let mut w = Weights::default();
         radial(centre, lo, r, 1.0 - s, &mut w);

@@ -176,6 +176,12 @@ fn transition(
         ));
     }
     finite(&format!("{at}.duration"), t.duration, 0.0)?;
+    if t.duration > super::inertia::MAX_TIME {
+        return Err(invalid(
+            &format!("{at}.duration"),
+            format!("{} s: at most {} s", t.duration, super::inertia::MAX_TIME),
+        ));
+    }
     if let Some(e) = t.exit_time {
         finite(&format!("{at}.exit_time"), e, 0.0)?;
     }

@@ -943,3 +943,135 @@ fn a_synced_cross_fade_keeps_both_states_at_one_phase() {
         inst.update(&g, &rig, dt, &mut out).unwrap();
     }
 }
+
+#[test]
+fn directions_half_a_turn_apart_are_not_blended() {
+    // Forward, left and right, no back: straight back is the nearer side alone, never half
+    // of each side.
+    let pts = [
+        Vec2::new(0.0, 1.0),
+        Vec2::new(-1.0, 0.0),
+        Vec2::new(1.0, 0.0),
+    ];
+    let s = space(
+        SpaceKind::Directional { params: [0, 1] },
+        &pts.iter()
+            .enumerate()
+            .map(|(i, &p)| (i, p))
+            .collect::<Vec<_>>(),
+    );
+    let w = SpaceWeights::new(&s, "test").unwrap();
+    for k in 181..360 {
+        let a = (k as f32).to_radians();
+        let g = w.weights(Vec2::new(a.cos(), a.sin()));
+        assert!(
+            !(g.of(1) > 0.0 && g.of(2) > 0.0),
+            "left and right mixed at {k}°: {g:?}"
+        );
+    }
+    assert_eq!(w.weights(Vec2::new(-0.2, -1.0)).of(1), 1.0);
+}
+
+#[test]
+fn tiny_fast_closing_offsets_stay_finite() {
+    for (x0, v0) in [(2e-9, -100.0), (1.5e-9, -1e4), (1e-3, -1e9)] {
+        let d = Decay::new(x0, v0, 0.3);
+        for t in [0.0, 1e-9, 1e-3, 0.5] {
+            assert!(d.at(t).is_finite(), "x0 {x0}, v0 {v0}, t {t}");
+        }
+    }
+}
+
+#[test]
+fn sampling_again_without_advancing_reports_nothing_twice() {
+    let model = demo::build();
+    let mut rig = Rig::build(&model).unwrap();
+    let walk = clip(&model, "walk");
+    rig.set_markers(
+        walk,
+        vec![sinew::sample::Marker {
+            name: "step".into(),
+            time: 0.41,
+        }],
+    )
+    .unwrap();
+    let g = Graph::new(locomotion(&model), &rig).unwrap();
+    let mut inst = GraphInstance::new(&g, &rig);
+    inst.root_motion = Some(sinew::root_motion::RootMotion::new(0));
+    inst.set_float(&g, "speed", 1.4).unwrap();
+    let mut out = model.skeleton.rest.clone();
+    let mut markers = 0;
+    for _ in 0..100 {
+        inst.advance(&g, &rig, 0.01).unwrap();
+        inst.sample(&g, &rig, &mut out).unwrap();
+        let first = out.clone();
+        let world = inst.world;
+        markers += inst
+            .events()
+            .iter()
+            .filter(|e| matches!(e.kind, GraphEventKind::Marker { .. }))
+            .count();
+        // A second sample: the same pose, no second step of root motion or markers.
+        inst.sample(&g, &rig, &mut out).unwrap();
+        assert_eq!(out, first);
+        assert_eq!(inst.world, world);
+    }
+    assert_eq!(markers, 1, "the 0.41 s marker, passed once in 1 s");
+}
+
+#[test]
+fn an_instance_refuses_another_graph_of_the_same_shape() {
+    let model = demo::build();
+    let rig = Rig::build(&model).unwrap();
+    let (a, b) = (
+        Graph::new(locomotion(&model), &rig).unwrap(),
+        Graph::new(locomotion(&model), &rig).unwrap(),
+    );
+    let mut inst = GraphInstance::new(&a, &rig);
+    let mut out = model.skeleton.rest.clone();
+    assert!(
+        inst.update(&a.clone(), &rig, 0.1, &mut out).is_ok(),
+        "a clone is the same graph"
+    );
+    assert!(matches!(
+        inst.update(&b, &rig, 0.1, &mut out),
+        Err(sinew::JobError::WrongRig { .. })
+    ));
+}
+
+#[test]
+fn a_state_played_once_without_length_ends_at_once() {
+    // A one-key pose (no length) played once: its exit time 1 is reached at the first step.
+    let mut model = demo::build();
+    let mut pose = model.clips[clip(&model, "walk")].clone();
+    pose.name = "pose".into();
+    for t in &mut pose.tracks {
+        for ch in [
+            &mut t.translation.times,
+            &mut t.rotation.times,
+            &mut t.scale.times,
+        ] {
+            ch.truncate(1);
+        }
+        t.translation.values.truncate(1);
+        t.rotation.values.truncate(1);
+        t.scale.values.truncate(1);
+    }
+    model.clips.push(pose);
+    let rig = Rig::build(&model).unwrap();
+    let mut back = transition(Source::State(0), 1, vec![]);
+    back.exit_time = Some(1.0);
+    let parts = one_layer(
+        vec![],
+        vec![
+            clip_state("pose", model.clips.len() - 1, false),
+            clip_state("walk", clip(&model, "walk"), true),
+        ],
+        vec![back],
+    );
+    let g = Graph::new(parts, &rig).unwrap();
+    let mut inst = GraphInstance::new(&g, &rig);
+    let mut out = model.skeleton.rest.clone();
+    inst.update(&g, &rig, 0.1, &mut out).unwrap();
+    assert_eq!(inst.current_state(0), 1);
+}
