@@ -25,7 +25,8 @@
 //!   partial to-root, palettes), skinning ([`fast_skin`]; [`deform`]: morphs, then linear or
 //!   [`dual_quat`] blending; the buffers and weight rule in [`skin`]), [`root_motion`];
 //! - per-character state: [`player`], [`mixer`] (layer stack, cross-fades in [`fade`],
-//!   root motion) and its [`events`], [`character`] (one character: its mixer and
+//!   root motion) and its [`events`], [`graph`] (animation graphs: state machines, blend
+//!   spaces, inertialization, driven by parameters), [`character`] (one character: its mixer and
 //!   buffers, the one type for a single character, a CPU crowd and GPU instances), [`crowd`].
 //!
 //! # Play a character
