@@ -205,6 +205,19 @@ fn finite_f32(s: &str) -> Result<f32, String> {
     }
 }
 
+/// A finite number (an angle, a distance): NaN and infinities are refused by name.
+fn finite_number(s: &str) -> Result<f32, String> {
+    let v: f32 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("expected a number, found '{s}'"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("expected a finite number, found '{s}'"))
+    }
+}
+
 /// A positive finite number.
 fn positive(s: &str) -> Result<f32, String> {
     let v: f32 = s

@@ -380,6 +380,14 @@ pub enum MeshError {
     /// Influences 5..8 without the first four.
     #[error("extra joints without the first four")]
     ExtraWithoutFirst,
+    /// The mesh is placed at a bone past the skeleton's end.
+    #[error("placed at node (bone) {node}, but the skeleton has {bones} bones")]
+    NodeOutOfRange {
+        /// The mesh's node.
+        node: usize,
+        /// The bone count.
+        bones: usize,
+    },
     /// The index count is not a multiple of 3.
     #[error("{indices} indices is not a whole number of triangles")]
     PartialTriangle {

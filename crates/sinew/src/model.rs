@@ -252,6 +252,9 @@ impl Model {
                 None if m.is_skinned() => return Err(err(MeshError::JointsWithoutSkin)),
                 None => 0,
             };
+            if let Some(node) = m.node.filter(|&n| n >= bones) {
+                return Err(err(MeshError::NodeOutOfRange { node, bones }));
+            }
             m.validate(joint_count, self.materials.len()).map_err(err)?;
         }
         for (index, c) in self.clips.iter().enumerate() {

@@ -77,16 +77,16 @@ pub struct Args {
     #[arg(long)]
     pub crowd: Option<u32>,
     /// Camera yaw in degrees around the character from its front, toward its left.
-    #[arg(long, default_value_t = DEFAULT_YAW_DEGREES, allow_hyphen_values = true, value_parser = crate::finite_f32)]
+    #[arg(long, default_value_t = DEFAULT_YAW_DEGREES, allow_hyphen_values = true, value_parser = crate::finite_number)]
     pub yaw: f32,
     /// Camera pitch in degrees above the horizon (-89 to 89).
-    #[arg(long, default_value_t = DEFAULT_PITCH_DEGREES, allow_hyphen_values = true, value_parser = crate::finite_f32)]
+    #[arg(long, default_value_t = DEFAULT_PITCH_DEGREES, allow_hyphen_values = true, value_parser = crate::finite_number)]
     pub pitch: f32,
     /// Camera distance from the framed box's centre, in model units (default: fitted).
-    #[arg(long, value_parser = crate::finite_f32)]
+    #[arg(long, value_parser = crate::finite_number)]
     pub distance: Option<f32>,
     /// Vertical field of view in degrees.
-    #[arg(long, default_value_t = 35.0, value_parser = crate::finite_f32)]
+    #[arg(long, default_value_t = 35.0, value_parser = crate::finite_number)]
     pub fov: f32,
     /// What the camera frames: the whole clip's motion, or each drawn pose (default: the
     /// pose for a still, the clip for an animation or sheet).

@@ -217,6 +217,18 @@ fn spec_errors_name_the_file_and_the_place() {
         ),
         (r#"{"threshold": 0}"#, "threshold"),
         (
+            r#"{"layers": [{"clip": 0, "weight": 3e38}, {"clip": 1, "weight": 3e38}]}"#,
+            "layers: the weights (times their masks) sum to",
+        ),
+        (
+            r#"{"layers": [{"clip": 0, "mask": {"default": 3e38}}]}"#,
+            "layers: the weights (times their masks) sum to",
+        ),
+        (
+            r#"{"layers": [{"clip": 0, "weight": -1}]}"#,
+            "layers[0].weight: -1: a normal layer's weight is >= 0",
+        ),
+        (
             r#"{"ik": [{"type": "two_bone", "start": "thigh_l", "mid": "shin_l", "end": "foot_l", "target": [0,0,0], "pole": [0,0,1], "weight": 1.5}]}"#,
             "ik[0]",
         ),

@@ -363,6 +363,14 @@ fn wrong_combinations_are_refused_before_drawing() -> Outcome {
         (vec!["--sheet", "0x3"], "expected 1 to"),
         (vec!["--background", "mauve-ish"], "#rrggbb"),
         (vec!["--fov", "0"], "--fov 0"),
+        (
+            vec!["--fov", "nan"],
+            "expected a finite number, found 'nan'",
+        ),
+        (
+            vec!["--distance", "inf"],
+            "expected a finite number, found 'inf'",
+        ),
         (vec!["--clip", "7"], "clips: [0] walk, [1] wave"),
         (vec!["--sequence", "--sheet", "2x2"], "pick one"),
     ] {

@@ -38,6 +38,10 @@ use sinew::{Model, Rig};
 /// Largest spec file read (a layer stack is a few hundred bytes).
 pub const MAX_SPEC_BYTES: u64 = 1 << 20;
 
+/// The largest sum of a spec's normal (or additive) layer weights, each times its largest
+/// mask weight: beyond it a blend's sums leave f32's range.
+pub const MAX_WEIGHT_SUM: f64 = 1e6;
+
 /// Most layers (normal and additive together) and most IK jobs a spec may hold (each layer
 /// holds a pose of the skeleton, each additive layer a delta clip).
 pub const MAX_SPEC_LAYERS: usize = 64;

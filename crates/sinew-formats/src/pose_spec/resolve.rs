@@ -11,7 +11,7 @@ use sinew::{Model, Rig};
 use sinew_offline::additive::Reference;
 
 use super::json::{ClipRef, IkSpec, LayerSpec, MaskSpec, RefSpec, Spec};
-use super::{IkJob, MAX_SPEC_LAYERS, PoseSpec, PoseSpecError, ResolvedLayer};
+use super::{IkJob, MAX_SPEC_LAYERS, MAX_WEIGHT_SUM, PoseSpec, PoseSpecError, ResolvedLayer};
 
 /// What names are resolved against, and the file errors name.
 pub(super) struct Resolver<'a> {
@@ -33,6 +33,8 @@ impl Resolver<'_> {
         let additive = (spec.additive.iter().enumerate())
             .map(|(i, l)| self.additive_layer(&format!("additive[{i}]"), l, rig))
             .collect::<Result<Vec<_>, _>>()?;
+        self.check_weights("layers", &layers, false)?;
+        self.check_weights("additive", &additive, true)?;
         let ik = (spec.ik.iter().enumerate())
             .map(|(i, j)| self.ik_job(&format!("ik[{i}]"), j))
             .collect::<Result<Vec<_>, _>>()?;
@@ -122,6 +124,39 @@ impl Resolver<'_> {
             weight: self.finite(&format!("{at}.weight"), l.weight)?,
             mask: self.mask(at, &l.mask)?,
         })
+    }
+
+    /// Normal layers' weights are ≥ 0, and each list's weights (times its largest mask
+    /// weight) sum to at most [`MAX_WEIGHT_SUM`], so that blending stays finite.
+    fn check_weights(
+        &self,
+        at: &str,
+        layers: &[ResolvedLayer],
+        additive: bool,
+    ) -> Result<(), PoseSpecError> {
+        let mut sum = 0.0f64;
+        for (i, l) in layers.iter().enumerate() {
+            if !additive && l.weight < 0.0 {
+                return Err(self.invalid(
+                    &format!("{at}[{i}].weight"),
+                    format!("{}: a normal layer's weight is >= 0", l.weight),
+                ));
+            }
+            let mask = l
+                .mask
+                .as_ref()
+                .map_or(1.0, |m| m.iter().fold(0.0f32, |a, &b| a.max(b)));
+            sum += (l.weight.abs() as f64) * mask as f64;
+        }
+        if sum > MAX_WEIGHT_SUM {
+            return Err(self.invalid(
+                at,
+                format!(
+                    "the weights (times their masks) sum to {sum:e}: at most {MAX_WEIGHT_SUM:e}"
+                ),
+            ));
+        }
+        Ok(())
     }
 
     fn clip(&self, at: &str, c: &ClipRef) -> Result<usize, PoseSpecError> {

@@ -264,3 +264,22 @@ fn every_malformed_file_gives_its_located_error() {
         );
     }
 }
+
+/// A mesh placed at a bone the skeleton does not have is refused when read (it used to
+/// reach `sample`, `render` and GLB export as an index out of range).
+#[test]
+fn a_mesh_node_past_the_bones_is_refused() {
+    let mut model = sinew_offline::demo::build();
+    let clip = compress(&model, 0, &Settings::for_height(1.8)).unwrap().0;
+    model.clips.clear();
+    model.meshes[0].node = Some(99_999);
+    let bytes = write_snw(&model, &[clip]).unwrap();
+    let err = read_snw("node.snw", &bytes).unwrap_err();
+    assert!(matches!(err.kind, SnwErrorKind::Model(_)), "{err}");
+    let msg = err.to_string();
+    assert!(
+        msg.starts_with("node.snw")
+            && msg.contains("placed at node (bone) 99999, but the skeleton has 22 bones"),
+        "{msg}"
+    );
+}
