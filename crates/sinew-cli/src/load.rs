@@ -2,9 +2,20 @@
 
 use std::path::Path;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use sinew::Model;
 use sinew_offline::demo;
+
+/// Largest small text file read (a bone map, a viewer script).
+pub const MAX_TEXT_BYTES: u64 = 4 << 20;
+
+/// Reads a small UTF-8 text file the user named: a regular file (no pipe or device) of at
+/// most [`MAX_TEXT_BYTES`].
+pub fn read_text(path: &Path) -> Result<String> {
+    let bytes = sinew_formats::file::read_regular(path, MAX_TEXT_BYTES)
+        .with_context(|| format!("reading {}", path.display()))?;
+    String::from_utf8(bytes).with_context(|| format!("{}: not UTF-8 text", path.display()))
+}
 
 /// What a MODEL argument names: a path, or the demo when absent (or literally "demo").
 pub fn model_name(path: Option<&Path>) -> String {

@@ -39,8 +39,7 @@ pub fn run(a: &Args) -> Result<()> {
     };
     let map = match a.map {
         Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            let text = crate::load::read_text(p)?;
             let json: serde_json::Map<String, serde_json::Value> = serde_json::from_str(&text)
                 .with_context(|| {
                     format!(

@@ -71,8 +71,7 @@ pub fn run(a: Args) -> Result<()> {
     let path = model.as_deref();
     let script = match &script {
         Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            let text = crate::load::read_text(p)?;
             viewer::script::parse(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
         }
         None => Vec::new(),

@@ -71,7 +71,7 @@ pub fn read_regular_prefix(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> 
 
 /// Opens `path` if it is a regular file (checked before opening: a FIFO would block the
 /// open itself), with its length.
-fn open_regular(path: &Path) -> std::io::Result<(File, u64)> {
+pub fn open_regular(path: &Path) -> std::io::Result<(File, u64)> {
     let meta = std::fs::metadata(path)?;
     if !meta.is_file() {
         return Err(std::io::Error::new(

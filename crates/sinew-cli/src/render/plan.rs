@@ -10,6 +10,9 @@ use super::output::{self, Kind};
 use super::{Args, MAX_CROWD};
 use crate::load::model_name;
 
+/// Widest and tallest sprite sheet, in pixels (its cells are kept until it is written).
+pub const MAX_SHEET_SIDE: u64 = 16_384;
+
 /// Most frames one GIF may hold (at the default 25 fps, 400 s of animation).
 pub const MAX_FRAMES: usize = 10_000;
 
@@ -77,6 +80,19 @@ impl Plan {
                 _ => (400, 400),
             },
         };
+        if let Kind::Sheet { cols, rows } = self.kind {
+            let (w, h) = (
+                cols as u64 * self.size.0 as u64,
+                rows as u64 * self.size.1 as u64,
+            );
+            if w > MAX_SHEET_SIDE || h > MAX_SHEET_SIDE {
+                bail!(
+                    "--sheet {cols}x{rows} of {}x{} cells is a {w}x{h} image: at most {MAX_SHEET_SIDE} pixels a side (fewer cells or a smaller --size)",
+                    self.size.0,
+                    self.size.1
+                );
+            }
+        }
         (self.start, self.end) = match graph_duration {
             Some(d) => (0.0, d),
             None => (self.clip).map_or((0.0, 0.0), |c| model.clips[c].time_range()),

@@ -155,6 +155,25 @@ fn devices_pipes_and_links_to_them_are_not_read() {
         let (ok, _, err) = sinew_in(&d, &["info", &name]);
         assert!(!ok && err.contains("not a regular file"), "{model}: {err}");
     }
+    // A `.snw` (its reader opens the file itself), a bone map and a viewer script that are
+    // pipes or devices: refused before they are opened, not waited on or read without end.
+    assert!(
+        Command::new("mkfifo")
+            .arg(d.join("fifo.snw"))
+            .status()
+            .unwrap()
+            .success()
+    );
+    std::os::unix::fs::symlink("/dev/zero", d.join("map.json")).unwrap();
+    for args in [
+        vec!["info", "fifo.snw"],
+        vec!["retarget", "demo", "demo", "out.glb", "--map", "map.json"],
+        vec!["retarget", "demo", "demo", "out.glb", "--map", "fifo.glb"],
+        vec!["view", "--script", "fifo.glb", "--exit-after", "1"],
+    ] {
+        let (ok, _, err) = sinew_in(&d, &args);
+        assert!(!ok && err.contains("not a regular file"), "{args:?}: {err}");
+    }
 }
 
 /// The demo as GLB: its JSON and its binary chunk.

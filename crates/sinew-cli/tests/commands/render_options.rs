@@ -364,6 +364,10 @@ fn wrong_combinations_are_refused_before_drawing() -> Outcome {
         (vec!["--background", "mauve-ish"], "#rrggbb"),
         (vec!["--fov", "0"], "--fov 0"),
         (
+            vec!["--sheet", "100x100", "--size", "8192x8192"],
+            "is a 819200x819200 image: at most 16384 pixels a side",
+        ),
+        (
             vec!["--fov", "nan"],
             "expected a finite number, found 'nan'",
         ),

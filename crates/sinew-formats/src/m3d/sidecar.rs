@@ -187,7 +187,10 @@ fn place_image(
     } else {
         format!("{stem}_{own}")
     };
-    let same = |p: &Path| std::fs::read(p).is_ok_and(|b| b == image.bytes);
+    // Only a regular file (no pipe or device) of the image's own size can hold its bytes.
+    let same = |p: &Path| {
+        crate::file::read_regular(p, image.bytes.len() as u64).is_ok_and(|b| b == image.bytes)
+    };
     let mut placed = same(&path.with_file_name(&own)).then(|| own.clone());
     let candidates = std::iter::once(first).chain((2..100).map(|k| format!("{stem}_{k}_{own}")));
     for c in candidates {

@@ -53,18 +53,14 @@ pub fn read_snw_file(path: &Path) -> Result<Snw, SnwError> {
         offset: 0,
         kind: SnwErrorKind::Io(e.into()),
     };
-    let mut f = std::fs::File::open(path).map_err(io)?;
-    let meta = f.metadata().map_err(io)?;
-    if !meta.is_file() {
-        return Err(io(std::io::Error::other("not a regular file")));
-    }
-    if meta.len() > MAX_MODEL_BYTES {
+    // Checked before opening: opening a FIFO would block.
+    let (mut f, len) = crate::file::open_regular(path).map_err(io)?;
+    if len > MAX_MODEL_BYTES {
         return Err(io(std::io::Error::other(format!(
-            "{} bytes is over the {MAX_MODEL_BYTES}-byte limit",
-            meta.len()
+            "{len} bytes is over the {MAX_MODEL_BYTES}-byte limit"
         ))));
     }
-    let n = meta.len() as usize;
+    let n = len as usize;
     let mut words = vec![0u32; n.div_ceil(4)];
     f.read_exact(&mut bytemuck::cast_slice_mut::<u32, u8>(&mut words)[..n])
         .map_err(io)?;
