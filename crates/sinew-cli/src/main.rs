@@ -167,11 +167,11 @@ enum Command {
         output: PathBuf,
         /// Largest error, model units (default 0.01 cm: 1e-4 for glTF's metres; for M3D the
         /// same fraction of the model's height as 0.01 cm of 1.8 m).
-        #[arg(long, value_parser = positive)]
+        #[arg(long, value_parser = model_distance)]
         tolerance: Option<f32>,
         /// Distance of the virtual vertices from each joint, model units (default 3 cm,
         /// scaled like the tolerance).
-        #[arg(long = "shell-distance", value_parser = positive)]
+        #[arg(long = "shell-distance", value_parser = model_distance)]
         shell_distance: Option<f32>,
         /// Replace the output if it is the input.
         #[arg(long)]
@@ -231,6 +231,21 @@ fn positive(s: &str) -> Result<f32, String> {
     }
 }
 
+/// Largest distance `compress` takes, model units: errors measured at it stay finite in f32.
+const MAX_MODEL_DISTANCE: f32 = 1e9;
+
+/// A positive distance in model units, at most [`MAX_MODEL_DISTANCE`].
+fn model_distance(s: &str) -> Result<f32, String> {
+    let v = positive(s)?;
+    if v <= MAX_MODEL_DISTANCE {
+        Ok(v)
+    } else {
+        Err(format!(
+            "expected a positive distance of at most {MAX_MODEL_DISTANCE:e} model units, found '{s}'"
+        ))
+    }
+}
+
 /// Frames per second for a GIF: 0.1 to 1000.
 fn fps(s: &str) -> Result<f32, String> {
     let v = finite_f32(s).map_err(|_| format!("expected frames per second, found '{s}'"))?;
@@ -243,7 +258,24 @@ fn fps(s: &str) -> Result<f32, String> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    remove_temp_files_on_signals();
     exit_code(dispatch(cli.command))
+}
+
+/// On SIGINT, SIGTERM or SIGHUP, the temporary files of outputs not yet complete are
+/// removed before the process ends as the signal would end it (the old outputs stay whole).
+fn remove_temp_files_on_signals() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
+        return;
+    };
+    std::thread::spawn(move || {
+        if let Some(signal) = signals.forever().next() {
+            sinew_formats::file::remove_temp_files();
+            let _ = signal_hook::low_level::emulate_default_handler(signal);
+            std::process::exit(128 + signal);
+        }
+    });
 }
 
 /// Runs one command.

@@ -40,13 +40,12 @@ pub fn run(a: &Args) -> Result<()> {
     let map = match a.map {
         Some(p) => {
             let text = crate::load::read_text(p)?;
-            let json: serde_json::Map<String, serde_json::Value> = serde_json::from_str(&text)
-                .with_context(|| {
-                    format!(
-                        "{}: expected {{\"target bone\": \"source bone\", …}}",
-                        p.display()
-                    )
-                })?;
+            let MapPairs(json) = serde_json::from_str(&text).with_context(|| {
+                format!(
+                    "{}: expected {{\"target bone\": \"source bone\", …}}, each target bone once",
+                    p.display()
+                )
+            })?;
             let mut names = Vec::new();
             for (t, s) in json {
                 let s = s.as_str().ok_or_else(|| {
@@ -110,4 +109,38 @@ pub fn run(a: &Args) -> Result<()> {
         w.bones
     );
     Ok(())
+}
+
+/// A bone map's JSON object as its pairs in file order; a key given twice is an error at its
+/// place (a plain map would keep the last silently).
+struct MapPairs(Vec<(String, serde_json::Value)>);
+
+impl<'de> serde::Deserialize<'de> for MapPairs {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Pairs;
+        impl<'de> serde::de::Visitor<'de> for Pairs {
+            type Value = MapPairs;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an object of target bone names to source bone names")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<MapPairs, A::Error> {
+                let mut pairs: Vec<(String, serde_json::Value)> = Vec::new();
+                let mut seen = std::collections::HashSet::new();
+                while let Some(k) = map.next_key::<String>()? {
+                    if !seen.insert(k.clone()) {
+                        return Err(serde::de::Error::custom(format!(
+                            "target bone \"{k}\" is mapped twice"
+                        )));
+                    }
+                    pairs.push((k, map.next_value()?));
+                }
+
+                Ok(MapPairs(pairs))
+            }
+        }
+        d.deserialize_map(Pairs)
+    }
 }

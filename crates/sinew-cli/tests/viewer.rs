@@ -114,8 +114,16 @@ fn view(dir: &std::path::Path, args: &[&str]) -> Result<(), Skip> {
         ])
         .args(args)
         .env("XDG_RUNTIME_DIR", dir)
+        .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("xvfb-run starts");
+    // Read on its own thread so that a talkative viewer never blocks on a full pipe.
+    let mut pipe = child.stderr.take().expect("piped");
+    let reader = std::thread::spawn(move || {
+        let mut text = String::new();
+        let _ = std::io::Read::read_to_string(&mut pipe, &mut text);
+        text
+    });
     let start = Instant::now();
     let status = loop {
         if let Some(s) = child.try_wait().unwrap() {
@@ -127,7 +135,26 @@ fn view(dir: &std::path::Path, args: &[&str]) -> Result<(), Skip> {
         }
         std::thread::sleep(Duration::from_millis(50));
     };
-    assert!(status.success(), "sinew view {args:?} exited with {status}");
+    let stderr = reader.join().unwrap_or_default();
+    eprint!("{stderr}");
+    if !status.success() {
+        // What the machine lacks (no adapter for a window, no window system) is a skip.
+        let lacks = [
+            "no GPU adapter can draw to the window",
+            "cannot start the window system",
+            "cannot create a surface for the window",
+        ];
+        if let Some(why) = lacks.iter().find(|w| stderr.contains(*w)) {
+            return Err(Skip(format!(
+                "this machine cannot open the viewer ({why}): {}",
+                stderr.trim()
+            )));
+        }
+    }
+    assert!(
+        status.success(),
+        "sinew view {args:?} exited with {status}: {stderr}"
+    );
     Ok(())
 }
 

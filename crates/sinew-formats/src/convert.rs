@@ -240,13 +240,16 @@ fn with_frames(m: &Mesh) -> Cow<'_, Mesh> {
     Cow::Owned(c)
 }
 
-/// The meshes of a model merged (in model space) into one mesh skinned by one skin, with
-/// one material per subset, and what the merge changed.
+/// The meshes of a model brought (in model space) under one skin, with one material per
+/// subset, and what that changed: M3D writes them one after the other as its one mesh.
 struct Merge<'a> {
     src: &'a Model,
     offsets: &'a [Mat4],
     fits: &'a [bool],
+    /// The mesh being added.
     out: Mesh,
+    /// The meshes added, in the bind pose in model space, each with its name.
+    meshes: Vec<Mesh>,
     materials: Vec<Material>,
     /// Meshes left out: their skin does not fit the offsets.
     dropped: usize,
@@ -265,11 +268,8 @@ impl<'a> Merge<'a> {
             src,
             offsets,
             fits,
-            out: Mesh {
-                name: "mesh".into(),
-                skin: Some(0),
-                ..Mesh::default()
-            },
+            out: Mesh::default(),
+            meshes: Vec::new(),
             materials: Vec::new(),
             dropped: 0,
             over4: 0,
@@ -292,7 +292,12 @@ impl<'a> Merge<'a> {
                 m.morph_targets.len()
             ));
         }
-        let base = self.out.positions.len() as u32;
+        let base = 0;
+        self.out = Mesh {
+            name: m.name.clone(),
+            skin: Some(0),
+            ..Mesh::default()
+        };
         // Rigid meshes: positions in their node's space, bound with weight 1 to it.
         let rigid = m.skin.is_none() || !m.is_skinned();
         let (to_bind, bone) = self.binding(m, rigid, notes);
@@ -321,6 +326,10 @@ impl<'a> Merge<'a> {
             }
         }
         self.push_subsets(&m, base);
+        let done = std::mem::take(&mut self.out);
+        if done.vertex_count() > 0 {
+            self.meshes.push(done);
+        }
     }
 
     /// The matrix taking `m`'s vertices to the bind pose, and the bone a rigid mesh is bound
@@ -405,7 +414,7 @@ impl<'a> Merge<'a> {
                 .get(s.material)
                 .cloned()
                 .unwrap_or_default();
-            mat.name = token(&mat.name, "material");
+            // The name stays whole: the M3D writer makes it a token, the asset file keeps it.
             mat.kind = token(&mat.kind, "Skinned");
             for map in [&mut mat.diffuse_map, &mut mat.normal_map] {
                 *map = map.as_ref().map(|s| token(s, "texture"));
@@ -511,7 +520,7 @@ fn assemble(
     src: &Model,
     kept: &[usize],
     offsets: &[Mat4],
-    mut out: Mesh,
+    mut meshes: Vec<Mesh>,
     materials: Vec<Material>,
     mut clips: Vec<Clip>,
     notes: &mut Vec<String>,
@@ -527,8 +536,10 @@ fn assemble(
             bones - kept.len()
         ));
     }
-    for j in out.joints.iter_mut().flatten() {
-        *j = new_index[*j as usize] as u16;
+    for out in &mut meshes {
+        for j in out.joints.iter_mut().flatten() {
+            *j = new_index[*j as usize] as u16;
+        }
     }
     let parents: Vec<Option<usize>> = kept
         .iter()
@@ -565,7 +576,7 @@ fn assemble(
         handedness: Handedness::Left,
         skeleton,
         skins: vec![skin],
-        meshes: vec![out],
+        meshes,
         materials,
         clips,
         images: src.images.clone(),
@@ -598,16 +609,19 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
     }
     merge.notes(&mut notes);
     let Merge {
-        out,
+        meshes,
         materials,
         mut used,
         ..
     } = merge;
-    if let Some(i) = out.indices.iter().find(|i| **i > u16::MAX as u32) {
+    let vertices: usize = meshes.iter().map(Mesh::vertex_count).sum();
+    if vertices > u16::MAX as usize + 1 {
         return Err(ConvertError::Unsupported(format!(
-            "vertex index {i} does not fit M3D's 16-bit triangle indices"
+            "vertex index {} does not fit M3D's 16-bit triangle indices ({vertices} vertices)",
+            vertices - 1
         )));
     }
+
     let clips = key_clips(&src, &mut notes);
     // Keep joints of the skin, bones rigid meshes hang on, and their ancestors; drop the rest
     // (e.g. glTF's mesh-holder nodes), renumbering everything that refers to bones.
@@ -617,7 +631,7 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
         }
     }
     let kept = kept_bones(&src.skeleton, &used);
-    let model = assemble(&src, &kept, &offsets, out, materials, clips, &mut notes);
+    let model = assemble(&src, &kept, &offsets, meshes, materials, clips, &mut notes);
     model
         .validate()
         .map_err(|e| ConvertError::Model(Box::new(e)))?;

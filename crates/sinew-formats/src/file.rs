@@ -6,7 +6,7 @@
 use std::fs::File;
 use std::io::{Read, Write};
 use std::path::{Component, Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 /// An I/O failure kept with its `std::io::Error` (shared, so errors that carry it stay
 /// `Clone`); two compare equal when their kinds and messages do.
@@ -165,14 +165,16 @@ impl AtomicFile {
             })?
             .to_string_lossy()
             .into_owned();
+        remove_stale_temps(&folder, &name);
         for n in 0u32.. {
-            let temp = folder.join(format!(".{name}.{}-{n}.tmp", std::process::id()));
+            let temp = folder.join(temp_name(&name, std::process::id(), n));
             match std::fs::OpenOptions::new()
                 .write(true)
                 .create_new(true)
                 .open(&temp)
             {
                 Ok(f) => {
+                    live_temps().push(temp.clone());
                     return Ok(Self {
                         target: target.to_path_buf(),
                         temp,
@@ -187,17 +189,117 @@ impl AtomicFile {
     }
 
     /// Flushes, syncs and renames the temporary file over the target.
-    pub fn commit(mut self) -> std::io::Result<()> {
+    pub fn commit(self) -> std::io::Result<()> {
+        self.stage()?.commit()
+    }
+
+    /// Flushes, syncs and closes the temporary file, leaving it to be renamed over the
+    /// target later (outputs of many files put in place together, once all are written).
+    pub fn stage(mut self) -> std::io::Result<StagedFile> {
         let file = self.file.take().expect("present until commit");
-        let result = file
-            .into_inner()
+        let staged = StagedFile {
+            target: std::mem::take(&mut self.target),
+            temp: std::mem::take(&mut self.temp),
+            done: false,
+        };
+        // On an error, dropping `staged` removes the temporary file.
+        file.into_inner()
             .map_err(|e| e.into_error())
-            .and_then(|f| f.sync_all())
-            .and_then(|()| std::fs::rename(&self.temp, &self.target));
-        if result.is_err() {
-            let _ = std::fs::remove_file(&self.temp);
+            .and_then(|f| f.sync_all())?;
+        Ok(staged)
+    }
+}
+
+/// A complete temporary file waiting to replace its target: [`StagedFile::commit`] renames
+/// it into place; dropped without a commit, it is removed and the target is untouched.
+pub struct StagedFile {
+    target: PathBuf,
+    temp: PathBuf,
+    done: bool,
+}
+
+impl StagedFile {
+    /// Renames the temporary file over the target.
+    pub fn commit(mut self) -> std::io::Result<()> {
+        let result = std::fs::rename(&self.temp, &self.target);
+        self.done = result.is_ok();
+        if self.done {
+            forget_temp(&self.temp);
         }
         result
+    }
+}
+
+impl Drop for StagedFile {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_file(&self.temp);
+            forget_temp(&self.temp);
+        }
+    }
+}
+
+/// The name of process `pid`'s `n`th temporary file for the file named `name`.
+fn temp_name(name: &str, pid: u32, n: u32) -> String {
+    format!(".{name}.{pid}-{n}.tmp")
+}
+
+/// The temporary files this process has open: what [`remove_temp_files`] removes.
+static LIVE_TEMPS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// The list of live temporary files (a poisoned lock still holds a valid list).
+fn live_temps() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    LIVE_TEMPS.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Takes `temp` off the live list (committed or removed).
+fn forget_temp(temp: &Path) {
+    live_temps().retain(|t| t != temp);
+}
+
+/// Removes every temporary file of an [`AtomicFile`] not yet committed or dropped: what a
+/// program calls when a signal (SIGINT, SIGTERM) ends it, so that no `.<name>.<pid>-<n>.tmp`
+/// outlives the process. The targets are untouched.
+pub fn remove_temp_files() {
+    for temp in live_temps().drain(..) {
+        let _ = std::fs::remove_file(temp);
+    }
+}
+
+/// Removes the temporary files for `name` in `folder` that processes no longer running left
+/// (killed where no handler could run): `.<name>.<pid>-<n>.tmp` whose process is gone.
+/// Where whether a process runs cannot be told (no `/proc`), nothing is removed.
+fn remove_stale_temps(folder: &Path, name: &str) {
+    let proc = Path::new("/proc/self");
+    if !proc.exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(folder) else {
+        return;
+    };
+    let prefix = format!(".{name}.");
+    for entry in entries.flatten() {
+        let file_name = entry.file_name();
+        let Some(rest) = file_name
+            .to_str()
+            .and_then(|f| f.strip_prefix(&prefix))
+            .and_then(|r| r.strip_suffix(".tmp"))
+        else {
+            continue;
+        };
+        let Some((pid, n)) = rest.split_once('-') else {
+            continue;
+        };
+        let (Ok(pid), Ok(_)) = (pid.parse::<u32>(), n.parse::<u32>()) else {
+            continue;
+        };
+        let regular = entry.file_type().is_ok_and(|t| t.is_file());
+        if regular
+            && pid != std::process::id()
+            && !Path::new("/proc").join(pid.to_string()).exists()
+        {
+            let _ = std::fs::remove_file(entry.path());
+        }
     }
 }
 
@@ -214,6 +316,7 @@ impl Drop for AtomicFile {
     fn drop(&mut self) {
         if self.file.take().is_some() {
             let _ = std::fs::remove_file(&self.temp);
+            forget_temp(&self.temp);
         }
     }
 }

@@ -22,6 +22,10 @@ mod layers;
 mod morph;
 mod panel;
 pub mod script;
+
+/// The clock's step a frame in a scripted run (`Options::script` not empty), seconds.
+pub const SCRIPTED_STEP: f32 = 1.0 / 60.0;
+
 mod timeline;
 mod view;
 mod window;
@@ -352,9 +356,16 @@ impl Running {
     /// selected" and the zoom limits.
     fn advance(&mut self) -> Result<(), ViewerError> {
         let now = Instant::now();
-        let dt = (now - self.last).as_secs_f32();
+        // A scripted run steps a fixed 1/60 s a frame, so that it replays the same however
+        // fast the machine draws (a software renderer under load takes far longer a frame).
+        let elapsed = (now - self.last).as_secs_f32();
+        let dt = if self.script.is_empty() {
+            elapsed
+        } else {
+            SCRIPTED_STEP
+        };
         self.last = now;
-        self.controls.frame_ms = 0.9 * self.controls.frame_ms + 0.1 * dt * 1000.0;
+        self.controls.frame_ms = 0.9 * self.controls.frame_ms + 0.1 * elapsed * 1000.0;
         let posing = Instant::now();
         let s = &mut self.shown;
         let step = if self.controls.playing { dt } else { 0.0 };

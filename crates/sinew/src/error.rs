@@ -26,6 +26,16 @@ pub enum JobError {
         /// The length of what it indexes.
         len: usize,
     },
+    /// Bones that must form a chain do not: `bone` does not descend from `ancestor`.
+    #[error("{what}: bone {bone} does not descend from bone {ancestor}")]
+    NotInChain {
+        /// Which joints and what the chain must be.
+        what: &'static str,
+        /// The joint that should descend.
+        bone: usize,
+        /// The joint it should descend from.
+        ancestor: usize,
+    },
     /// A handle (mixer, frame, crowd instance) was made for another rig than the one given.
     #[error("{what} was made for another rig")]
     WrongRig {

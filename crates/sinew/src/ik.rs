@@ -188,19 +188,20 @@ pub fn two_bone(
     check_bone("two-bone IK mid joint", job.mid, n)?;
     check_bone("two-bone IK end joint", job.end, n)?;
     if job.mid == job.start || !is_ancestor(parents, job.start, job.mid) {
-        return Err(JobError::Index {
-            what: "two-bone IK mid joint (must descend from the start joint)",
-            index: job.mid,
-            len: n,
+        return Err(JobError::NotInChain {
+            what: "two-bone IK mid joint (start, mid and end joints must be a chain from the root outwards)",
+            bone: job.mid,
+            ancestor: job.start,
         });
     }
     if job.end == job.mid || !is_ancestor(parents, job.mid, job.end) {
-        return Err(JobError::Index {
-            what: "two-bone IK end joint (must descend from the mid joint)",
-            index: job.end,
-            len: n,
+        return Err(JobError::NotInChain {
+            what: "two-bone IK end joint (start, mid and end joints must be a chain from the root outwards)",
+            bone: job.end,
+            ancestor: job.mid,
         });
     }
+
     check_vec("two-bone IK target (must be finite)", job.target, false)?;
     check_vec("two-bone IK pole (must be finite)", job.pole, false)?;
     check_value(

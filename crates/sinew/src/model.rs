@@ -147,7 +147,20 @@ pub enum SkinError {
     /// An inverse bind matrix has NaN or infinite entries.
     #[error("an inverse bind matrix is not finite")]
     NotFinite,
+    /// An inverse bind matrix has an entry so large that palettes made from it overflow.
+    #[error(
+        "inverse bind matrix {joint} has an entry of {entry:e} (at most {MAX_BIND_ENTRY:e} in size)"
+    )]
+    TooLarge {
+        /// The matrix's joint (index in the skin).
+        joint: usize,
+        /// The entry.
+        entry: f32,
+    },
 }
+
+/// Largest size of an inverse bind matrix entry: its products with poses stay finite in f32.
+pub const MAX_BIND_ENTRY: f32 = 1e12;
 
 /// Why a model's parts do not fit together.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -234,6 +247,15 @@ impl Model {
             }
             if !s.inverse_binds.iter().all(|m| m.is_finite()) {
                 return Err(err(SkinError::NotFinite));
+            }
+            for (joint, m) in s.inverse_binds.iter().enumerate() {
+                let entry = m
+                    .to_cols_array()
+                    .into_iter()
+                    .fold(0.0f32, |a, x| if x.abs() > a.abs() { x } else { a });
+                if entry.abs() > MAX_BIND_ENTRY {
+                    return Err(err(SkinError::TooLarge { joint, entry }));
+                }
             }
         }
         for (index, m) in self.meshes.iter().enumerate() {

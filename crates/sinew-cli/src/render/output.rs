@@ -2,11 +2,12 @@
 //! sequence, or a sprite sheet with its JSON atlas. Every file goes through a temporary
 //! file and a rename.
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use image::RgbaImage;
-use sinew_formats::file::{AtomicFile, write_atomic};
+use sinew_formats::file::{AtomicFile, StagedFile, write_atomic};
 
 /// What kind of file `--out` (with `--sequence` / `--sheet`) asks for.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -109,10 +110,22 @@ impl std::io::Write for Sink {
     }
 }
 
+/// A PNG of `img` written beside `out`, to be put in place with the other frames of its
+/// sequence once all are written.
+fn stage_still(out: &Path, img: &RgbaImage) -> Result<StagedFile> {
+    let bytes = png_bytes(img)?;
+    let mut f = AtomicFile::create(out).with_context(|| format!("creating {}", out.display()))?;
+    f.write_all(&bytes)
+        .and_then(|()| f.stage())
+        .with_context(|| format!("writing {}", out.display()))
+}
+
 /// An animation file being written frame by frame (GIF or APNG).
 pub struct Animation {
     sink: Sink,
     enc: Encoder,
+    /// The file's path, for errors.
+    out: PathBuf,
 }
 
 enum Encoder {
@@ -150,21 +163,29 @@ impl Animation {
             }
             _ => bail!("not an animation"),
         };
-        Ok(Self { sink, enc })
+        Ok(Self {
+            sink,
+            enc,
+            out: out.to_path_buf(),
+        })
     }
 
     /// Adds one frame.
     pub fn push(&mut self, img: RgbaImage) -> Result<()> {
-        match &mut self.enc {
-            Encoder::Gif(enc, ms) => enc.encode_frame(image::Frame::from_parts(
-                img,
-                0,
-                0,
-                image::Delay::from_numer_denom_ms(*ms, 1),
-            ))?,
-            Encoder::Apng(w) => w.write_image_data(img.as_raw())?,
-        }
-        Ok(())
+        let written = match &mut self.enc {
+            Encoder::Gif(enc, ms) => enc
+                .encode_frame(image::Frame::from_parts(
+                    img,
+                    0,
+                    0,
+                    image::Delay::from_numer_denom_ms(*ms, 1),
+                ))
+                .map_err(anyhow::Error::from),
+            Encoder::Apng(w) => w
+                .write_image_data(img.as_raw())
+                .map_err(anyhow::Error::from),
+        };
+        written.with_context(|| format!("writing {}", self.out.display()))
     }
 
     /// Finishes the file and renames it into place.
@@ -172,7 +193,9 @@ impl Animation {
         match self.enc {
             // The GIF encoder writes the trailer when it is dropped; APNG's `finish` the end.
             Encoder::Gif(enc, _) => drop(enc),
-            Encoder::Apng(w) => w.finish()?,
+            Encoder::Apng(w) => w
+                .finish()
+                .with_context(|| format!("writing {}", out.display()))?,
         }
         let file = self.sink.0.borrow_mut().take();
         match file {
@@ -242,6 +265,9 @@ pub fn write_sheet(
 pub struct Outputs {
     animation: Option<Animation>,
     shots: Vec<Shot>,
+    /// A sequence's frames, written and put in place together at the end (a failure part
+    /// way leaves the files that were there before).
+    staged: Vec<StagedFile>,
     /// Frames handed over so far.
     count: usize,
 }
@@ -259,6 +285,7 @@ impl Outputs {
         Ok(Outputs {
             animation,
             shots: Vec::new(),
+            staged: Vec::new(),
             count: 0,
         })
     }
@@ -287,7 +314,8 @@ impl Outputs {
                 None => bail!("{}: the animation was not started", plan.out.display()),
             },
             Kind::Sequence => {
-                write_still(&sequence_path(&plan.out, self.count), &shot.image)?;
+                let path = sequence_path(&plan.out, self.count);
+                self.staged.push(stage_still(&path, &shot.image)?);
                 // The atlas of a sequence keeps no pictures.
                 shot.image = RgbaImage::new(1, 1);
                 self.shots.push(shot);
@@ -310,6 +338,12 @@ impl Outputs {
         if let Some(anim) = self.animation {
             anim.finish(out)?;
         }
+        for (k, frame) in self.staged.into_iter().enumerate() {
+            frame
+                .commit()
+                .with_context(|| format!("writing {}", sequence_path(out, k).display()))?;
+        }
+
         let (w, h) = plan.size;
         let total = plan.total;
         match plan.kind {

@@ -379,3 +379,181 @@ fn an_empty_mesh_exports_a_glb_that_reads_back() {
     let (ok, _, err) = sinew_in(&d, &["info", "e.glb"]);
     assert!(ok, "{err}");
 }
+
+/// A BVH file of `joints` joints in one chain, each rotating, with `frames` frames.
+fn chain_bvh(joints: usize, frames: usize) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from(
+        "HIERARCHY\nROOT j0\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n",
+    );
+    for j in 1..joints {
+        let _ = write!(
+            s,
+            "JOINT j{j}\n{{\nOFFSET 0 1 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n"
+        );
+    }
+    s.push_str("End Site\n{\nOFFSET 0 1 0\n}\n");
+    s.push_str(&"}\n".repeat(joints));
+    let _ = write!(s, "MOTION\nFrames: {frames}\nFrame Time: 0.033333\n");
+    let values = 6 + 3 * (joints - 1);
+    for f in 0..frames {
+        s.push_str(&vec![(f % 3).to_string(); values].join(" "));
+        s.push('\n');
+    }
+    s
+}
+
+/// BVH work is bounded by channels x frames: joints without channels are not visited per
+/// frame (30,000 of them and a million frames read at once), a 65,531-deep chain is written
+/// back as BVH in text linear in its size (indentation stops deepening), and `compress`
+/// refuses chains deeper than it measures instead of working for minutes.
+#[test]
+fn bvh_work_is_bounded_by_channels_and_frames() {
+    use std::fmt::Write as _;
+    let d = temp("bvh-work");
+    let mut wide = String::from("HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\n");
+    for j in 0..30_000 {
+        let _ = write!(
+            wide,
+            "JOINT a{j}\n{{\nOFFSET 0 1 0\nEnd Site\n{{\nOFFSET 0 1 0\n}}\n}}\n"
+        );
+    }
+    wide.push_str("}\nMOTION\nFrames: 1000000\nFrame Time: 0.033333\n");
+    std::fs::write(d.join("wide.bvh"), wide).unwrap();
+    let (ok, out, err) = sinew_in(&d, &["info", "wide.bvh"]);
+    assert!(ok, "{err}");
+    assert!(out.contains("bones      60001"), "{out}");
+
+    let joints = 65_531;
+    std::fs::write(d.join("deep.bvh"), chain_bvh(joints, 2)).unwrap();
+    let (ok, _, err) = sinew_in(&d, &["convert", "deep.bvh", "back.bvh"]);
+    assert!(ok, "{err}");
+    let text = std::fs::read_to_string(d.join("back.bvh")).unwrap();
+    let indent = text
+        .lines()
+        .map(|l| l.len() - l.trim_start().len())
+        .max()
+        .unwrap();
+    // 32 levels of two spaces at most, and a joint's own lines two more.
+    assert!(indent <= 66, "indented by {indent}");
+
+    assert!(
+        text.len() < 1000 * joints,
+        "{} bytes for {joints} joints and 2 frames",
+        text.len()
+    );
+    let (ok, _, err) = sinew_in(&d, &["compress", "deep.bvh", "deep.snw"]);
+    assert!(
+        !ok && err.contains("bones deep") && err.contains("up to 128"),
+        "{err}"
+    );
+    assert!(!d.join("deep.snw").exists());
+}
+
+/// `compress` takes distances it can measure at: a shell distance of 1e30 is refused by
+/// name instead of reporting an error of `inf`.
+#[test]
+fn compress_distances_are_bounded() {
+    let d = temp("compress-distance");
+    for flag in ["--shell-distance", "--tolerance"] {
+        let (ok, _, err) = sinew_in(&d, &["compress", "demo", "d.snw", flag, "1e30"]);
+        assert!(
+            !ok && err.contains(flag) && err.contains("at most"),
+            "{err}"
+        );
+    }
+    assert!(!d.join("d.snw").exists());
+}
+
+/// A bone map that maps one target bone twice is refused where the second one is, not
+/// taken silently with the last one winning.
+#[test]
+fn a_bone_map_with_a_key_twice_is_refused() {
+    let d = temp("map-twice");
+    std::fs::write(
+        d.join("map.json"),
+        "{\n  \"hips\": \"hips\",\n  \"hips\": \"spine\"\n}\n",
+    )
+    .unwrap();
+    let (ok, _, err) = sinew_in(
+        &d,
+        &["retarget", "demo", "demo", "out.glb", "--map", "map.json"],
+    );
+    assert!(
+        !ok && err.contains("\"hips\" is mapped twice") && err.contains("line 3"),
+        "{err}"
+    );
+    assert!(!d.join("out.glb").exists());
+}
+
+/// A process id that no running process has (for a temporary file a killed process left).
+#[cfg(target_os = "linux")]
+fn dead_pid() -> u32 {
+    (400_000..)
+        .find(|p| !Path::new(&format!("/proc/{p}")).exists())
+        .unwrap()
+}
+
+/// Temporary files never outlive the process: SIGTERM during `render --out a.gif` removes
+/// the half-written one and keeps the old `a.gif` whole; and one a killed process left
+/// (no handler runs on SIGKILL) is removed when the same output is written again.
+#[cfg(target_os = "linux")]
+#[test]
+fn temporary_files_do_not_outlive_the_process() {
+    let d = temp("signals");
+    std::fs::write(d.join("a.gif"), "old").unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sinew"))
+        .args([
+            "render", "--out", "a.gif", "--frames", "2000", "--size", "64x64", "--force",
+        ])
+        .current_dir(&d)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let temp_of = |d: &Path| {
+        std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .find(|n| n.starts_with(".a.gif.") && n.ends_with(".tmp"))
+    };
+    let start = std::time::Instant::now();
+    while temp_of(&d).is_none() {
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut err = String::new();
+            let _ = std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err);
+            if err.contains("adapter") && std::env::var("CI").as_deref() != Ok("true") {
+                eprintln!("skipped: no GPU adapter to render with: {err}");
+                return;
+            }
+            panic!("render ended ({status}) before writing: {err}");
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no temporary file"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let killed = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let status = child.wait().unwrap();
+    assert!(!status.success(), "render was ended by the signal");
+    assert_eq!(temp_of(&d), None, "the temporary file was removed");
+    assert_eq!(std::fs::read_to_string(d.join("a.gif")).unwrap(), "old");
+
+    // A dead process's temporary file beside an output is cleaned when it is written again;
+    // another name's is left alone.
+    let pid = dead_pid();
+    let stale = d.join(format!(".out.glb.{pid}-0.tmp"));
+    let other = d.join(format!(".other.glb.{pid}-0.tmp"));
+    std::fs::write(&stale, "half").unwrap();
+    std::fs::write(&other, "half").unwrap();
+    let (ok, _, err) = sinew_in(&d, &["convert", "demo", "out.glb"]);
+    assert!(ok, "{err}");
+    assert!(!stale.exists(), "the stale temporary file was removed");
+    assert!(other.exists(), "another output's is not touched");
+}

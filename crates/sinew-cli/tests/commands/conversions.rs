@@ -110,6 +110,62 @@ fn copyright(p: &Path) -> Option<String> {
     sinew_formats::load(p).unwrap().asset.copyright
 }
 
+/// The names of bones, meshes and materials survive a path: every bone of `out` has a
+/// source bone's name (M3D drops the bones no vertex depends on), and the meshes (by their
+/// glTF mesh name: the name less a primitive's `#k`) and materials are named as the
+/// source's, as sets (M3D gives each subset its own material).
+fn names_kept(label: &str, src: &sinew::Model, out: &sinew::Model, notes: &str) {
+    use std::collections::BTreeSet;
+    let base = |n: &str| match n.rsplit_once('#') {
+        Some((b, k)) if !k.is_empty() && k.bytes().all(|c| c.is_ascii_digit()) => b.to_string(),
+        _ => n.to_string(),
+    };
+    // glTF places a mesh in model space on a node of its own, named after it; a skin whose
+    // joints hang from several roots gets a common root named `root`.
+    let mut known: BTreeSet<String> = src.skeleton.names.iter().cloned().collect();
+    known.extend(src.meshes.iter().map(|m| m.name.clone()));
+    known.extend(src.meshes.iter().map(|m| base(&m.name)));
+    known.insert("root".into());
+    let strange: Vec<&String> = out
+        .skeleton
+        .names
+        .iter()
+        .filter(|n| !known.contains(n.as_str()))
+        .collect();
+
+    assert!(strange.is_empty(), "{label}: bones renamed: {strange:?}");
+    let meshes = |m: &sinew::Model| -> BTreeSet<String> {
+        m.meshes
+            .iter()
+            .filter(|x| x.triangle_count() > 0)
+            .map(|x| base(&x.name))
+            .collect()
+    };
+    if !notes.contains("meshes dropped") {
+        assert_eq!(meshes(out), meshes(src), "{label}: mesh names");
+    }
+    let used: BTreeSet<usize> = src
+        .meshes
+        .iter()
+        .flat_map(|m| {
+            m.draw_subsets()
+                .iter()
+                .map(|s| s.material)
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let src_materials: BTreeSet<&str> = used
+        .iter()
+        .filter_map(|i| src.materials.get(*i))
+        .map(|m| m.name.as_str())
+        .collect();
+    let out_materials: BTreeSet<&str> = out.materials.iter().map(|m| m.name.as_str()).collect();
+    assert!(
+        out_materials.is_subset(&src_materials) || src_materials.is_empty(),
+        "{label}: material names {out_materials:?}, the source's {src_materials:?}"
+    );
+}
+
 fn every_conversion_path_draws_the_same_picture() -> Outcome {
     let d = std::env::temp_dir().join(format!("sinew-conversions-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -242,6 +298,9 @@ fn every_conversion_path_draws_the_same_picture() -> Outcome {
                 want_copyright,
                 "{label}: the copyright"
             );
+            let converted = sinew_formats::load(&from).unwrap();
+            names_kept(&label, &model, &converted, &notes);
+
             if textured {
                 let m = sinew_formats::load(&from).unwrap();
                 let named = m.materials.iter().filter_map(|x| x.diffuse_map.as_ref());

@@ -1,6 +1,8 @@
 //! Every GLB sinew writes validates with the Khronos glTF Validator (0 errors): the demo, the
-//! soldier, and each glTF asset of `../shared/data/gltf` re-exported, all through `sinew
-//! convert`. The validator is the npm package in `scripts/gltf-validator` (`npm ci` there;
+//! soldier, each glTF asset of `../shared/data/gltf` and each FBX file of `../shared/data/fbx`
+//! converted, all through `sinew convert`, each straight to GLB and through M3D; the GLBs
+//! have no warning their glTF source did not have (other sources: none the straight GLB did
+//! not have). The validator is the npm package in `scripts/gltf-validator` (`npm ci` there;
 //! `.ci/run` does it).
 
 use sinew_reference::harness;
@@ -61,8 +63,15 @@ fn convert(input: Option<&Path>, out: &Path) {
     );
 }
 
-/// Validates the files; fails naming each file with errors and its first messages.
-fn validate(script: &Path, files: &[PathBuf]) {
+/// The validator's report of each file: its errors (first messages) and warning codes.
+struct Report {
+    errors: u64,
+    messages: String,
+    warnings: std::collections::BTreeSet<String>,
+}
+
+/// Validates the files, one report each.
+fn reports(script: &Path, files: &[PathBuf]) -> Vec<Report> {
     let o = Command::new("node")
         .arg(script)
         .args(files)
@@ -74,15 +83,33 @@ fn validate(script: &Path, files: &[PathBuf]) {
         String::from_utf8_lossy(&o.stderr)
     );
     let text = String::from_utf8(o.stdout).unwrap();
-    let reports: Vec<serde_json::Value> = text
+    let reports: Vec<Report> = text
         .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
+        .map(|l| {
+            let r: serde_json::Value = serde_json::from_str(l).unwrap();
+            Report {
+                errors: r["errors"].as_u64().unwrap(),
+                messages: r["messages"].to_string(),
+                warnings: r["warning_codes"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|c| c.as_str().unwrap().to_string())
+                    .collect(),
+            }
+        })
         .collect();
     assert_eq!(reports.len(), files.len(), "{text}");
-    let bad: Vec<String> = reports
+    reports
+}
+
+/// Validates the files; fails naming each file with errors and its first messages.
+fn validate(script: &Path, files: &[PathBuf]) {
+    let bad: Vec<String> = files
         .iter()
-        .filter(|r| r["errors"].as_u64() != Some(0))
-        .map(|r| format!("{}: {} errors {}", r["file"], r["errors"], r["messages"]))
+        .zip(reports(script, files))
+        .filter(|(_, r)| r.errors != 0)
+        .map(|(f, r)| format!("{}: {} errors {}", f.display(), r.errors, r.messages))
         .collect();
     assert!(bad.is_empty(), "{}", bad.join("\n"));
 }
@@ -128,15 +155,52 @@ fn soldier_every_gltf_asset_and_every_fbx_exported_validate() -> Outcome {
     assert!(fbx_files.len() >= 7, "only {} FBX files", fbx_files.len());
     inputs.extend(fbx_files);
     assert!(inputs.len() >= 27, "only {} inputs", inputs.len());
+    // Each input straight to GLB, and through M3D (what has a mesh).
     let mut outs = Vec::new();
+    let mut sources = Vec::new();
     for (i, input) in inputs.iter().enumerate() {
-        let out = d.join(format!(
-            "{i}-{}.glb",
-            input.file_stem().unwrap().to_string_lossy()
-        ));
+        let stem = input.file_stem().unwrap().to_string_lossy().into_owned();
+        let out = d.join(format!("{i}-{stem}.glb"));
         convert(Some(input), &out);
-        outs.push(out);
+        outs.push((input.clone(), out));
+        let m3d = d.join(format!("{i}-{stem}.m3d"));
+        convert(Some(input), &m3d);
+        let back = d.join(format!("{i}-{stem}-m3d.glb"));
+        convert(Some(&m3d), &back);
+        outs.push((input.clone(), back));
+        let ext = input.extension().unwrap().to_string_lossy();
+        if ext == "glb" || ext == "gltf" {
+            sources.push(input.clone());
+        }
     }
-    validate(&script, &outs);
+    let files: Vec<PathBuf> = outs.iter().map(|o| o.1.clone()).collect();
+    validate(&script, &files);
+    // No warning a glTF source did not have; other sources: none the direct GLB did not have.
+    let source_warnings: std::collections::HashMap<PathBuf, _> = sources
+        .iter()
+        .cloned()
+        .zip(reports(&script, &sources).into_iter().map(|r| r.warnings))
+        .collect();
+    let written = reports(&script, &files);
+    let mut direct = std::collections::BTreeSet::new();
+    let mut new_warnings = Vec::new();
+    for ((input, out), r) in outs.iter().zip(written) {
+        let allowed = match source_warnings.get(input) {
+            Some(w) => w.clone(),
+            None if out.to_string_lossy().ends_with("-m3d.glb") => direct.clone(),
+            None => {
+                direct = r.warnings.clone();
+                continue;
+            }
+        };
+        let extra: Vec<&String> = r.warnings.difference(&allowed).collect();
+        if !extra.is_empty() {
+            new_warnings.push(format!(
+                "{}: {extra:?} (the source: {allowed:?})",
+                out.display()
+            ));
+        }
+    }
+    assert!(new_warnings.is_empty(), "{}", new_warnings.join("\n"));
     Ok(())
 }

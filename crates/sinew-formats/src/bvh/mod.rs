@@ -16,7 +16,7 @@ mod read;
 mod write;
 
 pub use read::{read_bvh, read_bvh_file};
-pub use write::{MAX_FRAMES, write_bvh, write_bvh_file};
+pub use write::{MAX_FRAMES, MAX_VALUES, write_bvh, write_bvh_file};
 
 use std::fmt;
 

@@ -253,15 +253,25 @@ impl<'a> Parser<'a> {
     /// file.
     fn motion(&mut self, joints: &[Joint]) -> Result<Motion, BvhError> {
         let (frames, dt) = self.motion_header(joints)?;
-        let times: Vec<f32> = (0..frames).map(|i| (i as f64 * dt as f64) as f32).collect();
-        let mut rot: Vec<Vec<Quat>> = joints.iter().map(|_| Vec::with_capacity(frames)).collect();
-        let mut pos: Vec<Vec<Vec3>> = joints.iter().map(|_| Vec::new()).collect();
-        for _ in 0..frames {
-            for (j, joint) in joints.iter().enumerate() {
-                if joint.channels.is_empty() {
-                    continue;
-                }
+        // Work and memory are bounded by channels x frames, which the header check bounds by
+        // the file's length: joints without channels are never visited per frame.
+        let moving: Vec<usize> = (0..joints.len())
+            .filter(|&j| !joints[j].channels.is_empty())
+            .collect();
+        let keyed_frames = if moving.is_empty() { 0 } else { frames };
+        let times: Vec<f32> = (0..keyed_frames)
+            .map(|i| (i as f64 * dt as f64) as f32)
+            .collect();
+        let mut rot: Vec<Vec<Quat>> = vec![Vec::new(); joints.len()];
+        let mut pos: Vec<Vec<Vec3>> = vec![Vec::new(); joints.len()];
+        for &j in &moving {
+            rot[j].reserve_exact(frames);
+        }
+        for _ in 0..keyed_frames {
+            for &j in &moving {
+                let joint = &joints[j];
                 let (q, t) = self.joint_frame(joint)?;
+
                 rot[j].push(q);
                 if joint.channels.iter().any(|c| matches!(c, Chan::Pos(_))) {
                     pos[j].push(t);

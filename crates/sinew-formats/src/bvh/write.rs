@@ -21,6 +21,13 @@ fn unsupported(m: String) -> BvhError {
 /// Most frames written.
 pub const MAX_FRAMES: usize = 1_000_000;
 
+/// Most channel values written (frames x channels): about 1.5 GB of text at most.
+pub const MAX_VALUES: usize = 100_000_000;
+
+/// Deepest indentation written, in levels: deeper joints are written at this level (readers
+/// go by the braces), so the text stays linear in the skeleton's size.
+const MAX_INDENT: usize = 32;
+
 /// The frame time to write `clip` at: the shortest key interval of its channels (at most
 /// 1/1000 s apart), else 1/30 s.
 fn frame_time(model: &Model, clip: usize) -> f32 {
@@ -70,6 +77,13 @@ pub fn write_bvh(
     }
     let (frames, dt) = frames(model, clip, dt)?;
     let w = Writer::new(sk, c);
+    let channels = 3 * sk.len() + 3 * w.with_pos.iter().filter(|p| **p).count();
+    if frames.saturating_mul(channels) > MAX_VALUES {
+        return Err(unsupported(format!(
+            "{frames} frames of {channels} channels: more than the {MAX_VALUES} values a BVH file is written with"
+        )));
+    }
+
     let unit = |s: &Vec3| (*s - Vec3::ONE).abs().max_element() <= 1e-5;
     if c.tracks.iter().any(|t| !t.scale.values.iter().all(unit)) {
         notes.push("scale keys other than 1 not written (BVH has no scale channels)".into());
@@ -182,16 +196,17 @@ impl<'a> Writer<'a> {
         let sk = self.sk;
         // Depth-first, children in bone order: the file order the reader gives back.
         let mut order: Vec<usize> = Vec::with_capacity(sk.len());
-        let mut stack: Vec<(usize, bool)> = sk
+        // (bone, its depth, closing brace) to visit.
+        let mut stack: Vec<(usize, usize, bool)> = sk
             .parents
             .iter()
             .enumerate()
             .filter(|(_, p)| p.is_none())
-            .map(|(b, _)| (b, false))
+            .map(|(b, _)| (b, 0, false))
             .rev()
             .collect();
-        while let Some((b, closing)) = stack.pop() {
-            let pad = "  ".repeat(depth(sk, b));
+        while let Some((b, d, closing)) = stack.pop() {
+            let pad = "  ".repeat(d.min(MAX_INDENT));
             if closing {
                 let _ = writeln!(out, "{pad}}}");
                 continue;
@@ -207,9 +222,9 @@ impl<'a> Writer<'a> {
             }
             self.joint(out, b, &pad, o);
             order.push(b);
-            stack.push((b, true));
+            stack.push((b, d, true));
             for ch in self.children[b].iter().rev() {
-                stack.push((*ch, false));
+                stack.push((*ch, d + 1, false));
             }
         }
         order
@@ -299,17 +314,6 @@ impl<'a> Writer<'a> {
 /// The translation of matrix `b` of `m`.
 fn position(m: &[Mat4], b: usize) -> Vec3 {
     m[b].w_axis.truncate()
-}
-
-/// How many ancestors bone `b` has.
-fn depth(sk: &Skeleton, b: usize) -> usize {
-    let mut d = 0;
-    let mut p = sk.parents[b];
-    while let Some(q) = p {
-        d += 1;
-        p = sk.parents[q];
-    }
-    d
 }
 
 /// Writes clip `clip` of `model` as a BVH file (atomically); returns the notes.

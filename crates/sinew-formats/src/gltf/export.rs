@@ -172,16 +172,38 @@ fn materials(
 }
 
 /// The model's skins, their inverse bind matrices written to `o`.
-fn skins(model: &Model, o: &mut Out) -> Vec<Value> {
+fn skins(model: &Model, o: &mut Out, warnings: &mut Vec<String>) -> Vec<Value> {
     model
         .skins
         .iter()
         .map(|sk| {
-            let ibm: Vec<[f32; 16]> = sk.inverse_binds.iter().map(|m| m.to_cols_array()).collect();
+            let ibm: Vec<[f32; 16]> = sk.inverse_binds.iter().map(affine_columns).collect();
+            let off = sk
+                .inverse_binds
+                .iter()
+                .filter(|m| (m.row(3) - glam::Vec4::W).abs().max_element() > 1e-4)
+                .count();
+            if off > 0 {
+                warnings.push(format!(
+                    "skin '{}': {off} inverse bind matrices with a last row other than 0 0 0 1 written with it (glTF's are affine)",
+                    sk.name
+                ));
+            }
             let a = o.floats(&ibm, "MAT4", None, false);
             json!({"name": sk.name, "joints": sk.joints, "inverseBindMatrices": a})
         })
         .collect()
+}
+
+/// `m`'s columns with the last row exactly 0 0 0 1, as glTF requires of inverse bind
+/// matrices (a float product leaves 0.99999994 there).
+fn affine_columns(m: &glam::Mat4) -> [f32; 16] {
+    let mut c = m.to_cols_array();
+    c[3] = 0.0;
+    c[7] = 0.0;
+    c[11] = 0.0;
+    c[15] = 1.0;
+    c
 }
 
 /// Writes each mesh's primitives to `o` and places them in `scene` (meshes without
@@ -225,9 +247,11 @@ pub fn write_glb(model: &Model, warnings: &mut crate::Notes) -> Result<Vec<u8>, 
     let mut scene = Scene::of_skeleton(&model.skeleton);
     let mut tex = Textures::default();
     let materials = materials(model, &mut o, &mut tex, warnings);
-    let skins = skins(model, &mut o);
+    let skins = skins(model, &mut o, warnings);
     // Meshes, grouped by the node they are placed at (model-space meshes on a new root).
     write_meshes(model, &mut o, &mut scene, materials.len(), warnings);
+    scene.join_roots(&model.skeleton, &model.skins);
+
     let animations = animations(model, &mut o, warnings);
     let (nodes, roots, meshes) = scene.finish();
 

@@ -8,6 +8,7 @@
 //! shortest round-trip form, so `read(write(m)) == m` bit for bit.
 
 mod lexer;
+mod names;
 mod read;
 mod sidecar;
 mod write;

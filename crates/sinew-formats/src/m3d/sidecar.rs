@@ -2,7 +2,8 @@
 //! materials name (M3D names texture files only, so embedded images are written out as
 //! files, and PNG and JPEG files named are read back into the model's images), and
 //! `<stem>.asset.json` with the asset's copyright and extras (the attribution a CC-BY
-//! licence requires), which [`super::read_m3d_file`] reads back.
+//! licence requires) and the names M3D cannot hold (bones, meshes, materials with spaces;
+//! see `names.rs`), which [`super::read_m3d_file`] reads back.
 
 use std::path::{Path, PathBuf};
 
@@ -17,7 +18,7 @@ pub fn asset_path(m3d: &Path) -> PathBuf {
 }
 
 /// Largest asset file read, bytes.
-const MAX_ASSET_BYTES: u64 = 1 << 20;
+const MAX_ASSET_BYTES: u64 = 16 << 20;
 
 /// Reads `<stem>.asset.json` beside `m3d` into `model.asset` where it exists; a file that
 /// cannot be read or parsed is a warning, not an error (the model itself is whole).
@@ -36,6 +37,14 @@ pub(super) fn read_asset(m3d: &Path, model: &mut Model) {
         Ok(v) => {
             model.asset.copyright = v["copyright"].as_str().map(str::to_string);
             model.asset.extras = v.get("extras").map(|e| e.to_string());
+            if let Some(names) = v.get("names")
+                && let Err(e) = super::names::apply_names(names, model)
+            {
+                model.warnings.push(format!(
+                    "{}: {e}; the names M3D numbers are kept",
+                    p.display()
+                ));
+            }
         }
         Err(e) => model.warnings.push(format!(
             "{}: not read ({e}); the copyright and extras are left out",
@@ -108,7 +117,24 @@ fn image_file_name(name: &str, mime: &str) -> String {
     if !s.contains('.') {
         s.push_str(if mime == "image/png" { ".png" } else { ".jpg" });
     }
-    s
+    shortened(s)
+}
+
+/// Longest image file name written, in bytes (file systems allow 255; the M3D's stem comes
+/// before it).
+const MAX_IMAGE_NAME: usize = 96;
+
+/// `s` (ASCII) cut to [`MAX_IMAGE_NAME`] bytes, its extension kept.
+fn shortened(s: String) -> String {
+    if s.len() <= MAX_IMAGE_NAME {
+        return s;
+    }
+    let ext = s.rsplit_once('.').map_or("", |(_, e)| e);
+    let ext = if ext.len() <= 8 { ext } else { "" };
+    let keep = MAX_IMAGE_NAME - ext.len() - 1;
+    format!("{}.{ext}", &s[..keep])
+        .trim_end_matches('.')
+        .to_string()
 }
 
 /// Writes `model` as M3D at `path` with its files beside it: each embedded image a
@@ -155,9 +181,10 @@ pub fn write_m3d_with_files(model: &Model, path: &Path) -> Result<Vec<PathBuf>, 
         }
     }
     super::write_m3d_file(&m, path)?;
-    if m.asset != Asset::default() {
+    let names = super::names::names_json(&m);
+    if m.asset != Asset::default() || names.is_some() {
         let p = asset_path(path);
-        crate::file::write_atomic(&p, asset_json(&m.asset).as_bytes())
+        crate::file::write_atomic(&p, asset_json(&m.asset, names).as_bytes())
             .map_err(|e| io_error(&p, e))?;
         written.push(p);
     }
@@ -219,8 +246,12 @@ fn place_image(
 }
 
 /// The asset file's text: the copyright and the extras (as JSON where they parse).
-fn asset_json(asset: &Asset) -> String {
+fn asset_json(asset: &Asset, names: Option<serde_json::Value>) -> String {
     let mut v = serde_json::Map::new();
+    if let Some(names) = names {
+        v.insert("names".into(), names);
+    }
+
     if let Some(c) = &asset.copyright {
         v.insert("copyright".into(), c.clone().into());
     }
@@ -247,5 +278,7 @@ mod tests {
         );
         assert_eq!(image_file_name("a\\b\\..", "image/jpeg"), "texture.jpg");
         assert_eq!(image_file_name("img0", "image/jpeg"), "img0.jpg");
+        let long = image_file_name(&format!("{}.png", "a".repeat(5000)), "image/png");
+        assert_eq!(long, format!("{}.png", "a".repeat(92)));
     }
 }

@@ -1,9 +1,10 @@
 //! M3D writer: [`Model`] to text, floats in shortest round-trip form.
 
+use std::borrow::Cow;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use sinew::{Clip, Handedness, Material, Mesh, Model, Skin};
+use sinew::{Clip, Handedness, Material, Mesh, Model, Skin, Subset};
 
 use super::{M3dError, M3dErrorKind};
 
@@ -31,14 +32,27 @@ fn token(what: &str, s: &str) -> Result<(), M3dError> {
     Ok(())
 }
 
+/// `name` as one M3D token: white space made `_`, `fallback` for an empty name.
+pub(super) fn name_token(name: &str, fallback: &str) -> String {
+    if name.is_empty() {
+        return fallback.to_string();
+    }
+    name.chars()
+        .map(|c| if c.is_whitespace() { '_' } else { c })
+        .collect()
+}
+
 /// Writes `model` as M3D text.
 ///
 /// M3D holds one left-handed skinned mesh over one skin whose joints are the bones in
 /// order, one material per subset, and clips whose tracks key translation, scale and
-/// rotation together (linear). Anything else is refused with a message saying what does
-/// not fit; convert first.
+/// rotation together (linear). Several meshes in model space over that skin are written one
+/// after the other as the one mesh (their names go in the asset file,
+/// [`super::write_m3d_with_files`]). Names are written as tokens (white space made `_`).
+/// Anything else is refused with a message saying what does not fit; convert first.
 pub fn write_m3d(model: &Model) -> Result<String, M3dError> {
     let (mesh, skin) = mesh_and_skin(model)?;
+    let mesh = &*mesh;
     check_clips(&model.clips)?;
     let n = mesh.vertex_count();
     let mut s = String::with_capacity(256 * n + 1024);
@@ -69,9 +83,56 @@ pub fn write_m3d(model: &Model) -> Result<String, M3dError> {
     Ok(s)
 }
 
-/// The model's one mesh and one skin, checked to be what M3D holds (everything but the
-/// clips).
-fn mesh_and_skin(model: &Model) -> Result<(&Mesh, &Skin), M3dError> {
+/// The model's meshes one after the other (in model space over skin 0): the mesh M3D
+/// writes.
+pub(super) fn one_mesh(meshes: &[Mesh]) -> Result<Cow<'_, Mesh>, M3dError> {
+    match meshes {
+        [] => Err(unsupported("M3D holds exactly one mesh, the model has 0")),
+        [mesh] => Ok(Cow::Borrowed(mesh)),
+        _ => {
+            if meshes.iter().any(|m| m.node.is_some() || m.skin != Some(0)) {
+                return Err(unsupported(format!(
+                    "M3D holds one mesh: the model's {} meshes can be written as one only in model space over skin 0",
+                    meshes.len()
+                )));
+            }
+            let mut out = Mesh {
+                name: "mesh".into(),
+                skin: Some(0),
+                ..Mesh::default()
+            };
+            for m in meshes {
+                append(&mut out, m);
+            }
+            Ok(Cow::Owned(out))
+        }
+    }
+}
+
+/// Appends mesh `m`'s vertices, triangles and subsets to `out`.
+fn append(out: &mut Mesh, m: &Mesh) {
+    let base = out.vertex_count() as u32;
+    let face_base = out.triangle_count() as u32;
+    out.positions.extend(m.positions.iter().copied());
+    out.normals.extend(m.normals.iter().copied());
+    out.tangents.extend(m.tangents.iter().copied());
+    out.uvs.extend(m.uvs.iter().copied());
+    out.joints.extend(m.joints.iter().copied());
+    out.weights.extend(m.weights.iter().copied());
+    out.indices.extend(m.indices.iter().map(|i| i + base));
+    for s in m.draw_subsets().iter() {
+        out.subsets.push(Subset {
+            id: out.subsets.len() as u32,
+            vertex_start: base + s.vertex_start,
+            face_start: face_base + s.face_start,
+            ..*s
+        });
+    }
+}
+
+/// The model's one mesh (its meshes one after the other) and one skin, checked to be what
+/// M3D holds (everything but the clips).
+fn mesh_and_skin(model: &Model) -> Result<(Cow<'_, Mesh>, &Skin), M3dError> {
     model
         .validate()
         .map_err(|e| M3dError::whole("<m3d writer>", M3dErrorKind::Invalid(Box::new(e))))?;
@@ -80,12 +141,8 @@ fn mesh_and_skin(model: &Model) -> Result<(&Mesh, &Skin), M3dError> {
             "M3D is left-handed: convert the model to left-handed first",
         ));
     }
-    let [mesh] = model.meshes.as_slice() else {
-        return Err(unsupported(format!(
-            "M3D holds exactly one mesh, the model has {}",
-            model.meshes.len()
-        )));
-    };
+    let mesh = one_mesh(&model.meshes)?;
+
     let [skin] = model.skins.as_slice() else {
         return Err(unsupported(format!(
             "M3D holds exactly one skin, the model has {}",
@@ -161,9 +218,8 @@ fn numbers(s: &mut String, vs: impl IntoIterator<Item = f32>) {
 fn write_materials(s: &mut String, materials: &[Material]) -> Result<(), M3dError> {
     s.push_str("\n***************Materials*********************\n");
     for m in materials {
-        token("material name", &m.name)?;
         token("material type name", &m.kind)?;
-        let _ = writeln!(s, "Name: {}", m.name);
+        let _ = writeln!(s, "Name: {}", name_token(&m.name, "material"));
         s.push_str("Diffuse:");
         numbers(s, m.diffuse.truncate().to_array());
         s.push_str("\nFresnel0:");

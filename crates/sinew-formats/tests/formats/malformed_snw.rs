@@ -283,3 +283,46 @@ fn a_mesh_node_past_the_bones_is_refused() {
         "{msg}"
     );
 }
+
+/// Sections that share bytes are refused before any of them is hashed or decoded: two rows
+/// of the demo's table made to point at one section, and a table of 65,000 rows all at one
+/// 16 MiB section whose checksums are wrong (the overlap is what is reported, at the second
+/// row, so no row was hashed before it).
+#[test]
+fn overlapping_sections_are_refused_before_hashing() {
+    let good = demo_snw();
+    let mut b = good.clone();
+    let (_, off, len) = section(&b, 2);
+    set(&mut b, 16 + 16 * 5 + 4, off as u32);
+    set(&mut b, 16 + 16 * 5 + 8, len as u32);
+    fix(&mut b);
+    let err = read_snw("twice.snw", &b).unwrap_err();
+    let text = err.to_string();
+    assert!(matches!(err.kind, SnwErrorKind::Invalid(_)), "{text}");
+    assert_eq!(err.offset, 16 + 16 * 5 + 4, "{text}");
+    assert!(
+        text.contains("section 5") && text.contains("overlaps section 2"),
+        "{text}"
+    );
+
+    let rows = 65_000usize;
+    let table_end = 16 + 16 * rows;
+    let start = table_end.next_multiple_of(16);
+    let size = 16usize << 20;
+    let mut big = vec![0u8; start + size];
+    big[..4].copy_from_slice(&good[..4]);
+    set(&mut big, 4, u32_at(&good, 4));
+    set(&mut big, 8, rows as u32);
+    let strings = section(&good, 0).0;
+    for i in 0..rows {
+        let row = 16 + 16 * i;
+        set(&mut big, row, strings);
+        set(&mut big, row + 4, start as u32);
+        set(&mut big, row + 8, size as u32);
+        set(&mut big, row + 12, 0xdead_beef);
+    }
+    let err = read_snw("many.snw", &big).unwrap_err();
+    let text = err.to_string();
+    assert!(text.contains("overlaps section 0"), "{text}");
+    assert_eq!(err.offset, 16 + 16 + 4, "{text}");
+}

@@ -62,14 +62,10 @@ fn tiny_file_round_trips() {
 
 #[test]
 fn writer_refuses_what_m3d_cannot_hold() {
+    // Names with spaces are written as tokens (the asset file keeps them whole).
     let mut m = demo::build();
     m.materials[0].name = "two words".into();
-    assert!(
-        write_m3d(&m)
-            .unwrap_err()
-            .to_string()
-            .contains("without spaces")
-    );
+    assert!(write_m3d(&m).unwrap().contains("Name: two_words\n"));
     let mut m = demo::build();
     m.handedness = sinew::Handedness::Right;
     assert!(
@@ -110,4 +106,103 @@ proptest! {
         let back = read_m3d("p.m3d", text.as_bytes()).unwrap();
         prop_assert_eq!(bits(&back), bits(&m));
     }
+}
+
+/// Names M3D cannot hold come back from the asset file beside it: bone names, a material
+/// name with spaces (written as a token), the skin's name, and meshes written one after the
+/// other as M3D's one mesh, split back apart with their own vertices, triangles and subsets.
+#[test]
+fn names_and_meshes_survive_m3d_through_the_asset_file() {
+    let mut m = demo::build();
+    m.materials[1].name = "two words".into();
+    m.skins[0].name = "rig".into();
+    // The demo's mesh as three meshes, one per subset (each subset's vertices and triangles
+    // are contiguous).
+    let whole = m.meshes[0].clone();
+    let parts: Vec<sinew::Mesh> = whole
+        .subsets
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let v = s.vertex_start as usize..(s.vertex_start + s.vertex_count) as usize;
+            let f = 3 * s.face_start as usize..3 * (s.face_start + s.face_count) as usize;
+            sinew::Mesh {
+                name: format!("part {k}"),
+                skin: whole.skin,
+                positions: whole.positions[v.clone()].to_vec().into(),
+                normals: whole.normals[v.clone()].to_vec().into(),
+                tangents: whole.tangents[v.clone()].to_vec().into(),
+                uvs: whole.uvs[v.clone()].to_vec().into(),
+                joints: whole.joints[v.clone()].to_vec().into(),
+                weights: whole.weights[v.clone()].to_vec().into(),
+                indices: whole.indices[f]
+                    .iter()
+                    .map(|i| i - s.vertex_start)
+                    .collect::<Vec<u32>>()
+                    .into(),
+                subsets: vec![sinew::Subset {
+                    vertex_start: 0,
+                    face_start: 0,
+                    ..*s
+                }],
+                ..sinew::Mesh::default()
+            }
+        })
+        .collect();
+    assert_eq!(parts.len(), 3);
+    m.meshes = parts;
+    let d = std::env::temp_dir().join(format!("sinew-m3d-names-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let path = d.join("parts.m3d");
+    sinew_formats::save(&m, &path).unwrap();
+    // The M3D text itself has one mesh and numbered bones.
+    let plain = read_m3d("parts.m3d", &std::fs::read(&path).unwrap()).unwrap();
+    assert_eq!(plain.meshes.len(), 1);
+    assert_eq!(plain.skeleton.names[0], "bone0");
+    assert_eq!(plain.materials[1].name, "two_words");
+    let back = sinew_formats::m3d::read_m3d_file(&path).unwrap();
+    assert_eq!(back.skeleton.names, m.skeleton.names);
+    assert_eq!(back.materials[1].name, "two words");
+    assert_eq!(back.skins[0].name, "rig");
+    assert_eq!(back.meshes.len(), 3);
+    for (a, b) in back.meshes.iter().zip(&m.meshes) {
+        assert_eq!(a.name, b.name);
+        assert_eq!(a.positions.to_vec(), b.positions.to_vec(), "{}", a.name);
+        assert_eq!(a.indices.to_vec(), b.indices.to_vec(), "{}", a.name);
+        assert_eq!(a.joints.to_vec(), b.joints.to_vec(), "{}", a.name);
+        let (sa, sb) = (&a.subsets[0], &b.subsets[0]);
+        assert_eq!(
+            (
+                sa.vertex_start,
+                sa.vertex_count,
+                sa.face_start,
+                sa.face_count,
+                sa.material
+            ),
+            (
+                sb.vertex_start,
+                sb.vertex_count,
+                sb.face_start,
+                sb.face_count,
+                sb.material
+            )
+        );
+    }
+    // An asset file that does not fit the M3D is a warning and the numbered names stay.
+    std::fs::write(
+        d.join("parts.asset.json"),
+        r#"{"names": {"bones": ["a", "b"]}}"#,
+    )
+    .unwrap();
+    let odd = sinew_formats::m3d::read_m3d_file(&path).unwrap();
+    assert_eq!(odd.skeleton.names[0], "bone0");
+    assert!(
+        odd.warnings
+            .iter()
+            .any(|w| w.contains("names.bones: 2 names for 22")),
+        "{:?}",
+        odd.warnings
+    );
+    std::fs::remove_dir_all(&d).ok();
 }

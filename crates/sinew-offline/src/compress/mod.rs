@@ -24,7 +24,6 @@ mod encode;
 mod measure;
 mod units;
 
-use std::collections::BTreeSet;
 use std::sync::Arc;
 
 use glam::{Affine3A, Vec3, Vec3A};
@@ -117,6 +116,19 @@ pub enum CompressError {
         /// Samples allowed.
         limit: usize,
     },
+    /// A chain of bones is deeper than the compressor measures: each bone's error is
+    /// measured along its whole chain, so the work grows with bones x depth.
+    #[error(
+        "bone {bone} is {depth} bones deep: the compressor measures chains up to {limit} bones deep"
+    )]
+    TooDeep {
+        /// The first bone past the limit.
+        bone: usize,
+        /// Its depth (ancestors).
+        depth: usize,
+        /// Deepest chain allowed.
+        limit: usize,
+    },
     /// The builder produced a block its own validation refused (a bug: please report it).
     #[error("internal: the compressed block is invalid (a bug: please report it)")]
     Block(#[from] BlockError),
@@ -124,6 +136,29 @@ pub enum CompressError {
 
 /// Frames x bones the compressor measures at most (about 0.5 GB of working memory).
 pub const MAX_SAMPLES: usize = 4_000_000;
+
+/// Deepest bone chain compressed (ancestors of a bone): past any character's (a humanoid's
+/// fingertips are about 10 deep, long tails and hair chains up to about 100). The work of
+/// measuring errors grows with bones x depth x evaluation times.
+pub const MAX_DEPTH: usize = 128;
+
+/// The first bone deeper than [`MAX_DEPTH`] (parents come before their children).
+fn check_depth(parents: &[Option<usize>]) -> Result<(), CompressError> {
+    let mut depth = vec![0usize; parents.len()];
+    for (bone, p) in parents.iter().enumerate() {
+        if let Some(p) = *p {
+            depth[bone] = depth.get(p).map_or(0, |d| d + 1);
+            if depth[bone] > MAX_DEPTH {
+                return Err(CompressError::TooDeep {
+                    bone,
+                    depth: depth[bone],
+                    limit: MAX_DEPTH,
+                });
+            }
+        }
+    }
+    Ok(())
+}
 
 /// What compression did to one clip, with sizes in bytes.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -284,6 +319,8 @@ pub fn compress(
     let skeleton = &model.skeleton;
     let bones = skeleton.len();
     clip.validate(bones)?;
+    check_depth(&skeleton.parents)?;
+
     let (frames, original) = frame_times(clip, model, settings);
     let (frames, grid) = block::grid(frames, has_steps(clip));
     let f = frames.len();
@@ -473,19 +510,19 @@ impl<'a> Fit<'a> {
 
     /// The (channel, segment) pairs to tighten for the (bone, evaluation time) pairs `over`,
     /// given the `compressed` locals at every time.
-    fn blame(
-        &self,
-        over: Vec<(usize, usize)>,
-        compressed: &[Transform],
-    ) -> BTreeSet<(usize, usize)> {
+    fn blame(&self, over: Vec<(usize, usize)>, compressed: &[Transform]) -> Vec<(usize, usize)> {
         let (bones, raw_model) = (self.bones, self.raw_model);
         // Blame: in the chain above each bone that is over, the channels whose own error,
         // at that bone's distance, is at least half the largest; their budgets halve.
-        let mut hit = BTreeSet::new();
+        let segments = segment_count(self.frames).max(1);
+        let mut seen = vec![false; self.chans.len() * segments];
+        let mut hit = Vec::new();
+        let mut blame: Vec<(usize, f32)> = Vec::new();
         for (bone, e) in over {
             let k = segment_of(e, self.frames);
             let at = raw_model[e * bones + bone].translation;
-            let mut blame: Vec<(usize, f32)> = Vec::new();
+            blame.clear();
+
             let mut b = Some(bone);
             while let Some(a) = b {
                 let lever = (at - raw_model[e * bones + a].translation).length() + self.shell;
@@ -507,19 +544,18 @@ impl<'a> Fit<'a> {
                 b = self.parents[a];
             }
             let worst = blame.iter().map(|x| x.1).fold(0.0, f32::max);
-            hit.extend(
-                blame
-                    .iter()
-                    .filter(|x| x.1 >= 0.5 * worst)
-                    .map(|x| (x.0, k)),
-            );
+            for &(i, _) in blame.iter().filter(|x| x.1 >= 0.5 * worst) {
+                if !std::mem::replace(&mut seen[i * segments + k], true) {
+                    hit.push((i, k));
+                }
+            }
         }
         hit
     }
 
     /// Tightens the budgets of the pairs `hit` not yet at the smallest share; false when
     /// none could be.
-    fn tighten(&mut self, hit: BTreeSet<(usize, usize)>) -> bool {
+    fn tighten(&mut self, hit: Vec<(usize, usize)>) -> bool {
         let mut changed = false;
         for (i, k) in hit {
             if self.shares[i][k] > MIN_SHARE {

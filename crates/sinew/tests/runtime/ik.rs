@@ -224,3 +224,28 @@ fn two_bone_works_through_an_intermediate_twist_bone() {
         assert!(x.abs_diff_eq(*y, 1e-5));
     }
 }
+
+/// Joints given in the wrong order (the end first) are refused by naming the chain they
+/// break, not as an index out of range.
+#[test]
+fn a_reversed_chain_is_refused_as_a_chain() {
+    let m = demo::build();
+    let (thigh, shin, foot) = leg(&m);
+    let (mut locals, mut model) = posed(&m);
+    let before = locals.clone();
+    let job = TwoBoneIk::new(foot, shin, thigh, Vec3::ZERO, Vec3::Z);
+    let err = two_bone(&m.skeleton.parents, &job, &mut locals, &mut model).unwrap_err();
+    assert_eq!(
+        err,
+        sinew::JobError::NotInChain {
+            what: "two-bone IK mid joint (start, mid and end joints must be a chain from the root outwards)",
+            bone: shin,
+            ancestor: foot,
+        }
+    );
+    assert!(
+        err.to_string()
+            .contains(&format!("bone {shin} does not descend from bone {foot}"))
+    );
+    assert_eq!(locals, before, "nothing was changed");
+}

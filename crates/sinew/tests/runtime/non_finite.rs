@@ -78,3 +78,18 @@ fn key_times_beyond_the_limit_are_refused() {
     let err = m.validate().unwrap_err().to_string();
     assert!(err.contains("outside"), "{err}");
 }
+
+/// Inverse bind matrices so large that palettes made from them overflow (3e38: NaN poses
+/// from a file that read) are refused by the model's validation, naming the joint.
+#[test]
+fn inverse_binds_too_large_for_f32_palettes_are_refused() {
+    let mut m = sinew_offline::demo::build();
+    m.skins[0].inverse_binds[3].w_axis.x = 3e38;
+    let err = m.validate().unwrap_err().to_string();
+    assert!(
+        err.contains("inverse bind matrix 3 has an entry of 3e38"),
+        "{err}"
+    );
+    m.skins[0].inverse_binds[3].w_axis.x = sinew::model::MAX_BIND_ENTRY;
+    assert!(m.validate().is_ok());
+}

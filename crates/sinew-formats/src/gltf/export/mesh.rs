@@ -44,16 +44,15 @@ fn attributes(
         );
     }
     if m.skin.is_some() && m.is_skinned() {
-        attrs.insert("JOINTS_0".into(), json!(o.u16x4(&m.joints[r.clone()])));
+        let joints = used_joints(&m.joints[r.clone()], &m.weights[r.clone()]);
+        attrs.insert("JOINTS_0".into(), json!(o.u16x4(&joints)));
         attrs.insert(
             "WEIGHTS_0".into(),
             json!(o.floats(&m.weights[r.clone()], "VEC4", Some(ARRAY_BUFFER), false)),
         );
         if !m.extra_joints.is_empty() {
-            attrs.insert(
-                "JOINTS_1".into(),
-                json!(o.u16x4(&m.extra_joints[r.clone()])),
-            );
+            let joints = used_joints(&m.extra_joints[r.clone()], &m.extra_weights[r.clone()]);
+            attrs.insert("JOINTS_1".into(), json!(o.u16x4(&joints)));
             attrs.insert(
                 "WEIGHTS_1".into(),
                 json!(o.floats(&m.extra_weights[r], "VEC4", Some(ARRAY_BUFFER), false)),
@@ -61,6 +60,16 @@ fn attributes(
         }
     }
     attrs
+}
+
+/// `joints` with the joint of every zero weight written as 0: glTF asks that joints a vertex
+/// does not use be 0 (the influence is the same).
+fn used_joints(joints: &[[u16; 4]], weights: &[[f32; 4]]) -> Vec<[u16; 4]> {
+    joints
+        .iter()
+        .zip(weights)
+        .map(|(j, w)| std::array::from_fn(|k| if w[k] == 0.0 { 0 } else { j[k] }))
+        .collect()
 }
 
 /// Morph target accessors of `m` for the vertex range `r` (POSITION with bounds, as glTF

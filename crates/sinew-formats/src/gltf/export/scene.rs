@@ -88,8 +88,10 @@ impl Scene {
     /// A new glTF mesh of `prims` at `node` (with `m`'s morph weights and target names, and
     /// its skin on the node).
     fn add_mesh(&mut self, node: usize, m: &sinew::Mesh, prims: Vec<Value>) {
-        self.meshes
-            .push(json!({"name": m.name, "primitives": prims, "skin_tmp": m.skin}));
+        self.meshes.push(
+            json!({"name": gltf_mesh_name(&m.name), "primitives": prims, "skin_tmp": m.skin}),
+        );
+
         if !m.morph_targets.is_empty() {
             let gm = self.meshes.last_mut().expect("pushed above");
             let mut w = m.morph_weights.clone();
@@ -107,6 +109,38 @@ impl Scene {
         }
     }
 
+    /// Puts the skeleton's roots under one new root node (the identity, so nothing moves)
+    /// where a skin's joints hang from more than one of them: glTF asks that a skin's joints
+    /// have a common root (an M3D's rigid parts bound to separate bones have none).
+    pub(super) fn join_roots(&mut self, skeleton: &sinew::Skeleton, skins: &[sinew::Skin]) {
+        let mut root: Vec<usize> = (0..skeleton.len()).collect();
+        for (b, p) in skeleton.parents.iter().enumerate() {
+            if let Some(p) = *p {
+                root[b] = root.get(p).copied().unwrap_or(b);
+            }
+        }
+        let split = skins.iter().any(|s| {
+            let mut roots = s.joints.iter().filter_map(|j| root.get(*j));
+            let first = roots.next();
+            roots.any(|r| Some(r) != first)
+        });
+        if !split {
+            return;
+        }
+        let bone_roots: Vec<usize> = self
+            .roots
+            .iter()
+            .copied()
+            .filter(|r| *r < skeleton.len())
+            .collect();
+        self.nodes.push(json!({ "name": "root" }));
+        self.children.push(bone_roots);
+        self.mesh_of_node.push(None);
+        let joined = self.nodes.len() - 1;
+        self.roots.retain(|r| *r >= skeleton.len());
+        self.roots.insert(0, joined);
+    }
+
     /// The nodes (with their children), the root nodes and the glTF meshes.
     pub(super) fn finish(mut self) -> (Vec<Value>, Vec<usize>, Vec<Value>) {
         for m in &mut self.meshes {
@@ -118,5 +152,18 @@ impl Scene {
             }
         }
         (self.nodes, self.roots, self.meshes)
+    }
+}
+
+/// The glTF mesh name of a mesh: its name less the `#k` that glTF import adds to tell a
+/// mesh's primitives apart (`Torso#1` is primitive 1 of the glTF mesh `Torso`).
+fn gltf_mesh_name(name: &str) -> &str {
+    match name.rsplit_once('#') {
+        Some((base, k))
+            if !base.is_empty() && !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()) =>
+        {
+            base
+        }
+        _ => name,
     }
 }

@@ -58,6 +58,10 @@ pub(super) fn read_table(
     for i in 0..count {
         sections.push(read_entry(words, len, i, table_end, file)?);
     }
+    check_apart(&sections, file)?;
+    for (i, section) in sections.iter().enumerate() {
+        check_crc(words, len, i, *section, file)?;
+    }
     let expect_first = [Kind::Strings, Kind::Meta, Kind::Skeleton, Kind::Materials];
     for (i, k) in expect_first.iter().enumerate() {
         if sections.get(i).map(|s| s.0) != Some(*k) {
@@ -73,8 +77,62 @@ pub(super) fn read_table(
     Ok(sections)
 }
 
-/// Row `i` of the table: a known kind, aligned bounds inside the file after the table, and
-/// bytes that match the checksum.
+/// Sections may not share bytes: checked before any hashing or decoding, so the work of
+/// reading a file is bounded by its length, whatever its table says.
+fn check_apart(sections: &[Entry], file: &str) -> Result<(), SnwError> {
+    let mut order: Vec<usize> = (0..sections.len()).filter(|&i| sections[i].2 > 0).collect();
+    order.sort_by_key(|&i| (sections[i].1, i));
+    for pair in order.windows(2) {
+        let (a, b) = (sections[pair[0]], sections[pair[1]]);
+        // Sorted by start, non-empty: any overlap shows between neighbours.
+        if b.1 < a.1 + a.2 {
+            let (first, second) = (pair[0].min(pair[1]), pair[0].max(pair[1]));
+
+            return Err(at(
+                file,
+                16 + 16 * second + 4,
+                SnwErrorKind::Invalid(format!(
+                    "section {second} ({:?}, bytes {}..{}) overlaps section {first} ({:?}, bytes {}..{}); sections may not share bytes",
+                    sections[second].0,
+                    sections[second].1,
+                    sections[second].1 + sections[second].2,
+                    sections[first].0,
+                    sections[first].1,
+                    sections[first].1 + sections[first].2,
+                )),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Row `i`'s bytes match its checksum.
+fn check_crc(
+    words: &[u32],
+    len: usize,
+    i: usize,
+    (kind, offset, size): Entry,
+    file: &str,
+) -> Result<(), SnwError> {
+    let bytes: &[u8] = &bytemuck::cast_slice::<u32, u8>(words)[..len];
+    let crc = words[4 + 4 * i + 3];
+    let found = crc32fast::hash(&bytes[offset..offset + size]);
+    if found != crc {
+        return Err(at(
+            file,
+            offset,
+            SnwErrorKind::Checksum {
+                section: i,
+                kind: format!("{kind:?}"),
+                found,
+                expected: crc,
+            },
+        ));
+    }
+    Ok(())
+}
+
+/// Row `i` of the table: a known kind and aligned bounds inside the file after the table.
 fn read_entry(
     words: &[u32],
     len: usize,
@@ -82,9 +140,8 @@ fn read_entry(
     table_end: usize,
     file: &str,
 ) -> Result<Entry, SnwError> {
-    let bytes: &[u8] = &bytemuck::cast_slice::<u32, u8>(words)[..len];
     let row = &words[4 + 4 * i..8 + 4 * i];
-    let (kind, offset, size, crc) = (row[0], row[1] as usize, row[2] as usize, row[3]);
+    let (kind, offset, size) = (row[0], row[1] as usize, row[2] as usize);
     let here = 16 + 16 * i;
     let kind = Kind::from_u32(kind).ok_or_else(|| {
         at(
@@ -109,19 +166,6 @@ fn read_entry(
             SnwErrorKind::Truncated(format!(
                 "section {i} ({kind:?}) at byte {offset}, {size} bytes, past the end ({len} bytes)"
             )),
-        ));
-    }
-    let found = crc32fast::hash(&bytes[offset..offset + size]);
-    if found != crc {
-        return Err(at(
-            file,
-            offset,
-            SnwErrorKind::Checksum {
-                section: i,
-                kind: format!("{kind:?}"),
-                found,
-                expected: crc,
-            },
         ));
     }
     Ok((kind, offset, size))
