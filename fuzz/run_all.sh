@@ -12,14 +12,16 @@ targets=("$@")
 for t in "${targets[@]}"; do
   case $t in
     texture_decode) seeds=(seeds_gen/textures); len=${MAX_LEN:-65536} ;;
-    # seeds/tiny.snw: `cargo run -p sinew-formats --example snw_seed -- fuzz/seeds/tiny.snw`.
-    bvh_read) mkdir -p seeds_bvh && cp seeds/unusual.bvh seeds_bvh/; seeds=(seeds_bvh); len=${MAX_LEN:-65536} ;;
+    # seeds/tiny.snw: `cargo run -p sinew-formats --example snw_seed -- fuzz/seeds/tiny.snw`;
+    # overlap.snw: tiny.snw with its last section on the skeleton's bytes. The BVH seeds:
+    # unusual.bvh, joints without channels (channelless.bvh), a 150-deep chain.
+    bvh_read) mkdir -p seeds_bvh && cp seeds/*.bvh seeds_bvh/; seeds=(seeds_bvh); len=${MAX_LEN:-65536} ;;
     # Seeded with the shared FBX files (3ds Max, Maya, Blender; binary and ASCII) and the
     # malformed corpus.
     fbx_read) mkdir -p seeds_fbx && cp ../../shared/data/fbx/*.fbx ../crates/sinew-formats/tests/malformed_fbx/*.fbx seeds_fbx/; seeds=(seeds_fbx); len=${MAX_LEN:-1048576} ;;
     # Seeded with the shipped demo graph and the malformed graph corpus.
     graph_read) mkdir -p seeds_graph && cp ../crates/sinew-formats/graphs/*.json ../crates/sinew-formats/tests/malformed_graph/*.json seeds_graph/; seeds=(seeds_graph); len=${MAX_LEN:-65536} ;;
-    snw_read) mkdir -p seeds_snw && cp seeds/tiny.snw seeds_snw/; seeds=(seeds_snw); len=${MAX_LEN:-65536} ;;
+    snw_read) mkdir -p seeds_snw && cp seeds/*.snw seeds_snw/; seeds=(seeds_snw); len=${MAX_LEN:-65536} ;;
     # Large enough for the generated seeds whole (demo.m3d ~3 MB, demo.glb ~1.2 MB).
     *) seeds=(seeds seeds_gen/models); len=${MAX_LEN:-4194304} ;;
   esac
