@@ -262,11 +262,12 @@ fn main() -> ExitCode {
     exit_code(dispatch(cli.command))
 }
 
-/// On SIGINT, SIGTERM or SIGHUP, the temporary files of outputs not yet complete are
-/// removed before the process ends as the signal would end it (the old outputs stay whole).
+/// On SIGINT or SIGTERM, the temporary files of outputs not yet complete are removed before
+/// the process ends as the signal would end it (the old outputs stay whole). SIGHUP is left
+/// as it is, so that `nohup sinew …` keeps running.
 fn remove_temp_files_on_signals() {
-    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
-    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else {
         return;
     };
     std::thread::spawn(move || {

@@ -278,11 +278,15 @@ impl<'a> Merge<'a> {
         }
     }
 
-    /// Appends mesh `m`'s vertices, triangles and subsets (or drops it when its skin does
-    /// not fit), noting what it lacks or loses.
+    /// Adds mesh `m` in the bind pose with its subsets and their materials (or drops it when
+    /// its skin does not fit, or it has no vertices), noting what it lacks or loses.
     fn add(&mut self, m: &Mesh, notes: &mut Vec<String>) {
         if m.skin.is_some_and(|s| !self.fits[s]) {
             self.dropped += 1;
+            return;
+        }
+        if m.vertex_count() == 0 {
+            notes.push(format!("mesh '{}' has no vertices: left out", m.name));
             return;
         }
         if !m.morph_targets.is_empty() {
@@ -292,7 +296,6 @@ impl<'a> Merge<'a> {
                 m.morph_targets.len()
             ));
         }
-        let base = 0;
         self.out = Mesh {
             name: m.name.clone(),
             skin: Some(0),
@@ -325,11 +328,8 @@ impl<'a> Merge<'a> {
                 self.filled[k].push(m.name.clone());
             }
         }
-        self.push_subsets(&m, base);
-        let done = std::mem::take(&mut self.out);
-        if done.vertex_count() > 0 {
-            self.meshes.push(done);
-        }
+        self.push_subsets(&m);
+        self.meshes.push(std::mem::take(&mut self.out));
     }
 
     /// The matrix taking `m`'s vertices to the bind pose, and the bone a rigid mesh is bound
@@ -401,12 +401,11 @@ impl<'a> Merge<'a> {
             .push([inf[0].1, inf[1].1, inf[2].1, inf[3].1]);
     }
 
-    /// `m`'s triangles (its vertices start at `base`) and one subset and material per subset
-    /// it draws, the names made M3D tokens.
-    fn push_subsets(&mut self, m: &Mesh, base: u32) {
+    /// `m`'s triangles and one subset and material per subset it draws (the kinds and
+    /// texture names made M3D tokens).
+    fn push_subsets(&mut self, m: &Mesh) {
         let out = &mut self.out;
-        let face_base = out.triangle_count() as u32;
-        out.indices.extend(m.indices.iter().map(|i| i + base));
+        out.indices.extend(m.indices.iter().copied());
         for s in m.draw_subsets().iter() {
             let mut mat = self
                 .src
@@ -421,11 +420,8 @@ impl<'a> Merge<'a> {
             }
             out.subsets.push(Subset {
                 id: out.subsets.len() as u32,
-                vertex_start: base + s.vertex_start,
-                vertex_count: s.vertex_count,
-                face_start: face_base + s.face_start,
-                face_count: s.face_count,
                 material: self.materials.len(),
+                ..*s
             });
             self.materials.push(mat);
         }
@@ -514,8 +510,9 @@ fn kept_bones(skeleton: &sinew::Skeleton, used: &[bool]) -> Vec<usize> {
     (0..bones).filter(|b| keep[*b]).collect()
 }
 
-/// The M3D model of the `kept` bones of `src`: the merged mesh `out`, its `materials` and the
-/// `clips` renumbered to them, one skin binding all of them by their `offsets`.
+/// The M3D model of the `kept` bones of `src`: the `meshes` (in the bind pose in model
+/// space), their `materials` and the `clips` renumbered to them, one skin binding all of them
+/// by their `offsets`.
 fn assemble(
     src: &Model,
     kept: &[usize],
@@ -588,7 +585,8 @@ fn assemble(
 /// Fits any model into what M3D holds, saying what changed: one left-handed mesh skinned by
 /// one skin over all bones, one material per subset, 4 influences, clips keyed together.
 ///
-/// Meshes are merged (in model space) when their skins agree on the inverse binds of shared
+/// Meshes are brought under one skin (in model space, each still its own mesh, which the M3D
+/// writer writes one after the other) when their skins agree on the inverse binds of shared
 /// bones (meshes of a skin that disagrees are dropped); rigid meshes are bound with weight 1
 /// to their node's bone. Bones that are no joint get the inverse of their rest-pose to-root
 /// matrix as offset; nodes no vertex depends on are dropped.
@@ -609,11 +607,19 @@ pub fn prepare_for_m3d(model: &Model) -> Result<(Model, Vec<String>), ConvertErr
     }
     merge.notes(&mut notes);
     let Merge {
-        meshes,
+        mut meshes,
         materials,
         mut used,
         ..
     } = merge;
+    if meshes.is_empty() {
+        // A skeleton and its motion: M3D still has its one mesh, empty.
+        meshes.push(Mesh {
+            name: "mesh".into(),
+            skin: Some(0),
+            ..Mesh::default()
+        });
+    }
     let vertices: usize = meshes.iter().map(Mesh::vertex_count).sum();
     if vertices > u16::MAX as usize + 1 {
         return Err(ConvertError::Unsupported(format!(

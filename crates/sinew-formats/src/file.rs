@@ -6,7 +6,7 @@
 use std::fs::File;
 use std::io::{Read, Write};
 use std::path::{Component, Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 /// An I/O failure kept with its `std::io::Error` (shared, so errors that carry it stay
 /// `Clone`); two compare equal when their kinds and messages do.
@@ -168,21 +168,27 @@ impl AtomicFile {
         remove_stale_temps(&folder, &name);
         for n in 0u32.. {
             let temp = folder.join(temp_name(&name, std::process::id(), n));
+            // On the live list before it exists, so that a signal never misses it.
+            register_temp(&temp)?;
             match std::fs::OpenOptions::new()
                 .write(true)
                 .create_new(true)
                 .open(&temp)
             {
                 Ok(f) => {
-                    live_temps().push(temp.clone());
                     return Ok(Self {
                         target: target.to_path_buf(),
                         temp,
                         file: Some(std::io::BufWriter::new(f)),
                     });
                 }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && n < 1000 => continue,
-                Err(e) => return Err(e),
+                Err(e) => {
+                    forget_temp(&temp);
+                    if e.kind() == std::io::ErrorKind::AlreadyExists && n < 1000 {
+                        continue;
+                    }
+                    return Err(e);
+                }
             }
         }
         unreachable!("the loop returns")
@@ -239,69 +245,8 @@ impl Drop for StagedFile {
     }
 }
 
-/// The name of process `pid`'s `n`th temporary file for the file named `name`.
-fn temp_name(name: &str, pid: u32, n: u32) -> String {
-    format!(".{name}.{pid}-{n}.tmp")
-}
-
-/// The temporary files this process has open: what [`remove_temp_files`] removes.
-static LIVE_TEMPS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
-
-/// The list of live temporary files (a poisoned lock still holds a valid list).
-fn live_temps() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
-    LIVE_TEMPS.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-/// Takes `temp` off the live list (committed or removed).
-fn forget_temp(temp: &Path) {
-    live_temps().retain(|t| t != temp);
-}
-
-/// Removes every temporary file of an [`AtomicFile`] not yet committed or dropped: what a
-/// program calls when a signal (SIGINT, SIGTERM) ends it, so that no `.<name>.<pid>-<n>.tmp`
-/// outlives the process. The targets are untouched.
-pub fn remove_temp_files() {
-    for temp in live_temps().drain(..) {
-        let _ = std::fs::remove_file(temp);
-    }
-}
-
-/// Removes the temporary files for `name` in `folder` that processes no longer running left
-/// (killed where no handler could run): `.<name>.<pid>-<n>.tmp` whose process is gone.
-/// Where whether a process runs cannot be told (no `/proc`), nothing is removed.
-fn remove_stale_temps(folder: &Path, name: &str) {
-    let proc = Path::new("/proc/self");
-    if !proc.exists() {
-        return;
-    }
-    let Ok(entries) = std::fs::read_dir(folder) else {
-        return;
-    };
-    let prefix = format!(".{name}.");
-    for entry in entries.flatten() {
-        let file_name = entry.file_name();
-        let Some(rest) = file_name
-            .to_str()
-            .and_then(|f| f.strip_prefix(&prefix))
-            .and_then(|r| r.strip_suffix(".tmp"))
-        else {
-            continue;
-        };
-        let Some((pid, n)) = rest.split_once('-') else {
-            continue;
-        };
-        let (Ok(pid), Ok(_)) = (pid.parse::<u32>(), n.parse::<u32>()) else {
-            continue;
-        };
-        let regular = entry.file_type().is_ok_and(|t| t.is_file());
-        if regular
-            && pid != std::process::id()
-            && !Path::new("/proc").join(pid.to_string()).exists()
-        {
-            let _ = std::fs::remove_file(entry.path());
-        }
-    }
-}
+pub use crate::temp_files::remove_temp_files;
+use crate::temp_files::{forget_temp, register_temp, remove_stale_temps, temp_name};
 
 impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {

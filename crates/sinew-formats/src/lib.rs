@@ -55,6 +55,7 @@ pub mod model_textures;
 pub mod pose_spec;
 #[cfg(feature = "snw")]
 pub mod snw;
+mod temp_files;
 #[cfg(feature = "textures")]
 pub mod texture;
 

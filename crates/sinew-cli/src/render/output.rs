@@ -265,8 +265,8 @@ pub fn write_sheet(
 pub struct Outputs {
     animation: Option<Animation>,
     shots: Vec<Shot>,
-    /// A sequence's frames, written and put in place together at the end (a failure part
-    /// way leaves the files that were there before).
+    /// A sequence's frames, written and put in place together at the end (a failure while
+    /// writing them leaves the files that were there before).
     staged: Vec<StagedFile>,
     /// Frames handed over so far.
     count: usize,

@@ -496,7 +496,8 @@ fn dead_pid() -> u32 {
 
 /// Temporary files never outlive the process: SIGTERM during `render --out a.gif` removes
 /// the half-written one and keeps the old `a.gif` whole; and one a killed process left
-/// (no handler runs on SIGKILL) is removed when the same output is written again.
+/// (no handler runs on SIGKILL) is removed when the same output is written again, once it
+/// is ten minutes old.
 #[cfg(target_os = "linux")]
 #[test]
 fn temporary_files_do_not_outlive_the_process() {
@@ -547,13 +548,22 @@ fn temporary_files_do_not_outlive_the_process() {
 
     // A dead process's temporary file beside an output is cleaned when it is written again;
     // another name's is left alone.
+    // A recent one is left: its writer may be a process this machine cannot see.
     let pid = dead_pid();
     let stale = d.join(format!(".out.glb.{pid}-0.tmp"));
+    let recent = d.join(format!(".out.glb.{pid}-1.tmp"));
     let other = d.join(format!(".other.glb.{pid}-0.tmp"));
-    std::fs::write(&stale, "half").unwrap();
-    std::fs::write(&other, "half").unwrap();
+    let hour_ago = std::time::SystemTime::now() - Duration::from_secs(3600);
+    for (p, old) in [(&stale, true), (&recent, false), (&other, true)] {
+        std::fs::write(p, "half").unwrap();
+        if old {
+            let f = std::fs::File::options().write(true).open(p).unwrap();
+            f.set_modified(hour_ago).unwrap();
+        }
+    }
     let (ok, _, err) = sinew_in(&d, &["convert", "demo", "out.glb"]);
     assert!(ok, "{err}");
     assert!(!stale.exists(), "the stale temporary file was removed");
+    assert!(recent.exists(), "a recent one is left");
     assert!(other.exists(), "another output's is not touched");
 }

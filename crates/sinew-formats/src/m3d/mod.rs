@@ -5,7 +5,9 @@
 //! is exactly glam's column-major array of the same transform. Quaternions are x y z w.
 //! The reader checks every label and banner, every count against the data, every index
 //! against what it indexes, and rejects NaN/inf; the writer prints each float in its
-//! shortest round-trip form, so `read(write(m)) == m` bit for bit.
+//! shortest round-trip form, so `read(write(m)) == m` bit for bit for a model of one mesh
+//! whose names are tokens. Several meshes (written one after the other) and names the text
+//! cannot hold come back through the asset file beside it ([`read_m3d_file`]).
 
 mod lexer;
 mod names;

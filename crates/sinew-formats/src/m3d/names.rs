@@ -1,8 +1,8 @@
 //! The names M3D cannot hold, kept in the asset file beside it (`"names"` in
 //! `<stem>.asset.json`): bone names (M3D numbers its bones), material names with white space
 //! (M3D names are single tokens), the skin's name, and the meshes written one after the other
-//! as M3D's one mesh (each mesh's name and how many subsets it has), so that reading the file
-//! back gives the meshes apart again.
+//! as M3D's one mesh (each mesh's name and its counts of vertices, triangles and subsets), so
+//! that reading the file back gives the meshes apart again.
 
 use serde_json::{Value, json};
 use sinew::{Mesh, Model, Subset};
@@ -31,39 +31,64 @@ pub(super) fn names_json(model: &Model) -> Option<Value> {
     }
     let meshes = &model.meshes;
     if meshes.len() > 1 || meshes.first().is_some_and(|m| m.name != "mesh") {
+        // As the writer writes them: one mesh's own subsets, several meshes' drawn ranges.
+        let subsets = |m: &Mesh| {
+            if meshes.len() == 1 {
+                m.subsets.len()
+            } else {
+                m.draw_subsets().len()
+            }
+        };
         let list: Vec<Value> = meshes
             .iter()
-            .map(|m| json!({"name": m.name, "subsets": m.draw_subsets().len()}))
+            .map(|m| {
+                json!({
+                    "name": m.name,
+                    "vertices": m.vertex_count(),
+                    "triangles": m.triangle_count(),
+                    "subsets": subsets(m),
+                })
+            })
             .collect();
         names.insert("meshes".into(), Value::Array(list));
     }
     (!names.is_empty()).then_some(Value::Object(names))
 }
 
-/// Gives `model` (as read from M3D text) the names of the asset file's `"names"` object `v`:
-/// an error says what does not fit the model, which is then left as it was.
-pub(super) fn apply_names(v: &Value, model: &mut Model) -> Result<(), String> {
-    let mut named = model.clone();
+/// Gives `model` (as read from M3D text) the names of the asset file's `"names"` object `v`,
+/// each kind on its own: what does not fit the model is left as it was and said in the
+/// returned problems.
+pub(super) fn apply_names(v: &Value, model: &mut Model) -> Vec<String> {
+    let mut problems = Vec::new();
     if let Some(bones) = v.get("bones") {
-        named.skeleton.names = strings(bones, "names.bones", model.skeleton.len())?;
+        match strings(bones, "names.bones", model.skeleton.len()) {
+            Ok(names) => model.skeleton.names = names,
+            Err(e) => problems.push(e),
+        }
     }
     if let Some(materials) = v.get("materials") {
-        let names = strings(materials, "names.materials", model.materials.len())?;
-        for (m, n) in named.materials.iter_mut().zip(names) {
-            m.name = n;
+        match strings(materials, "names.materials", model.materials.len()) {
+            Ok(names) => {
+                for (m, n) in model.materials.iter_mut().zip(names) {
+                    m.name = n;
+                }
+            }
+            Err(e) => problems.push(e),
         }
     }
     if let Some(skin) = v.get("skin") {
-        let name = skin.as_str().ok_or("names.skin: expected a string")?;
-        if let Some(s) = named.skins.first_mut() {
-            s.name = name.to_string();
+        match (skin.as_str(), model.skins.first_mut()) {
+            (Some(name), Some(s)) => s.name = name.to_string(),
+            _ => problems.push("names.skin: expected a string, for the one skin".into()),
         }
     }
     if let Some(meshes) = v.get("meshes") {
-        named.meshes = split_mesh(&model.meshes, meshes)?;
+        match split_mesh(&model.meshes, meshes) {
+            Ok(parts) => model.meshes = parts,
+            Err(e) => problems.push(e),
+        }
     }
-    *model = named;
-    Ok(())
+    problems
 }
 
 /// The array of `len` strings `v` (at `path` in the file).
@@ -86,61 +111,79 @@ fn strings(v: &Value, path: &str, len: usize) -> Result<Vec<String>, String> {
         .collect()
 }
 
-/// M3D's one mesh split back into the meshes `list` names (`[{"name", "subsets"}]`, in the
-/// order they were written): each takes its count of the next subsets, and the vertices and
-/// triangles from where the previous one ended to the end of its last subset's (the last
-/// one to the end).
+/// One entry of `names.meshes`: its name and its counts of vertices, triangles and subsets.
+struct Part<'a> {
+    name: &'a str,
+    vertices: usize,
+    triangles: usize,
+    subsets: usize,
+}
+
+/// Entry `i` of `names.meshes`, each count at most `limits`' (the M3D mesh's).
+fn part_entry<'a>(item: &'a Value, i: usize, limits: [usize; 3]) -> Result<Part<'a>, String> {
+    let name = item["name"]
+        .as_str()
+        .ok_or(format!("names.meshes[{i}].name: expected a string"))?;
+    let count = |key: &str, limit: usize| -> Result<usize, String> {
+        item[key]
+            .as_u64()
+            .and_then(|c| usize::try_from(c).ok())
+            .filter(|c| *c <= limit)
+            .ok_or(format!(
+                "names.meshes[{i}].{key}: expected a count of at most {limit} (the M3D mesh's)"
+            ))
+    };
+    Ok(Part {
+        name,
+        vertices: count("vertices", limits[0])?,
+        triangles: count("triangles", limits[1])?,
+        subsets: count("subsets", limits[2])?,
+    })
+}
+
+/// M3D's one mesh split back into the meshes `list` names (`[{"name", "vertices",
+/// "triangles", "subsets"}]`, in the order they were written one after the other): the
+/// counts must add up to the M3D mesh's exactly.
 fn split_mesh(meshes: &[Mesh], list: &Value) -> Result<Vec<Mesh>, String> {
     let [whole] = meshes else {
         return Err(format!("names.meshes: {} meshes to split", meshes.len()));
     };
     let items = list.as_array().ok_or("names.meshes: expected an array")?;
-    let mut parts = Vec::with_capacity(items.len().min(whole.subsets.len() + 1));
-    let mut groups = Vec::new();
-    for (i, item) in items.iter().enumerate() {
-        let name = item["name"]
-            .as_str()
-            .ok_or(format!("names.meshes[{i}].name: expected a string"))?;
-        let count = item["subsets"]
-            .as_u64()
-            .ok_or(format!("names.meshes[{i}].subsets: expected a count"))?;
-        groups.push((name, count as usize));
-    }
-    let total: usize = groups.iter().map(|g| g.1).sum();
-    if total != whole.subsets.len() {
+    let limits = [
+        whole.vertex_count(),
+        whole.triangle_count(),
+        whole.subsets.len(),
+    ];
+    if items.is_empty() || items.len() > limits[0].max(1) {
         return Err(format!(
-            "names.meshes: {total} subsets in all, the M3D mesh has {}",
-            whole.subsets.len()
+            "names.meshes: {} meshes for an M3D mesh of {} vertices",
+            items.len(),
+            limits[0]
         ));
     }
-    let (mut first_subset, mut vertex, mut face) = (0usize, 0u32, 0u32);
-    for (g, &(name, count)) in groups.iter().enumerate() {
-        let subsets = &whole.subsets[first_subset..first_subset + count];
-        first_subset += count;
-        let last = g + 1 == groups.len();
-        let vertex_end = if last {
-            whole.vertex_count() as u32
-        } else {
-            subsets
-                .iter()
-                .map(|s| s.vertex_start.saturating_add(s.vertex_count))
-                .max()
-                .unwrap_or(vertex)
-        };
-        let face_end = if last {
-            whole.triangle_count() as u32
-        } else {
-            subsets
-                .iter()
-                .map(|s| s.face_start.saturating_add(s.face_count))
-                .max()
-                .unwrap_or(face)
-        };
+    let mut parts = Vec::with_capacity(items.len());
+    let (mut vertex, mut face, mut subset) = (0usize, 0usize, 0usize);
+    for (i, item) in items.iter().enumerate() {
+        let p = part_entry(item, i, limits)?;
+        let (v_end, f_end, s_end) = (vertex + p.vertices, face + p.triangles, subset + p.subsets);
+        if v_end > limits[0] || f_end > limits[1] || s_end > limits[2] {
+            return Err(format!(
+                "names.meshes[{i}]: its counts run past the M3D mesh's ({} vertices, {} triangles, {} subsets)",
+                limits[0], limits[1], limits[2]
+            ));
+        }
+        let subsets = &whole.subsets[subset..s_end];
         parts.push(
-            part(whole, name, subsets, (vertex, vertex_end), (face, face_end))
-                .map_err(|e| format!("names.meshes[{g}] ('{name}'): {e}"))?,
+            part(whole, p.name, subsets, (vertex, v_end), (face, f_end))
+                .map_err(|e| format!("names.meshes[{i}] ('{}'): {e}", p.name))?,
         );
-        (vertex, face) = (vertex_end, face_end);
+        (vertex, face, subset) = (v_end, f_end, s_end);
+    }
+    if [vertex, face, subset] != limits {
+        return Err(format!(
+            "names.meshes: {vertex} vertices, {face} triangles and {subset} subsets in all, the M3D mesh has {}, {} and {}",
+            limits[0], limits[1], limits[2]
+        ));
     }
     Ok(parts)
 }
@@ -152,17 +195,15 @@ fn part(
     whole: &Mesh,
     name: &str,
     subsets: &[Subset],
-    v: (u32, u32),
-    f: (u32, u32),
+    v: (usize, usize),
+    f: (usize, usize),
 ) -> Result<Mesh, String> {
-    if v.0 > v.1 || f.0 > f.1 {
-        return Err("its subsets start before the previous mesh ends".into());
-    }
     for s in subsets {
-        let inside = s.vertex_start >= v.0
-            && s.vertex_start.saturating_add(s.vertex_count) <= v.1
-            && s.face_start >= f.0
-            && s.face_start.saturating_add(s.face_count) <= f.1;
+        let (vs, fs) = (s.vertex_start as usize, s.face_start as usize);
+        let inside = vs >= v.0
+            && vs + s.vertex_count as usize <= v.1
+            && fs >= f.0
+            && fs + s.face_count as usize <= f.1;
         if !inside {
             return Err(format!(
                 "subset {} lies outside vertices {}..{} and triangles {}..{}",
@@ -170,22 +211,20 @@ fn part(
             ));
         }
     }
-    let (vr, ir) = (
-        v.0 as usize..v.1 as usize,
-        3 * f.0 as usize..3 * f.1 as usize,
-    );
-    let indices: Vec<u32> = whole.indices[ir]
+    let base = v.0 as u32;
+    let indices: Vec<u32> = whole.indices[3 * f.0..3 * f.1]
         .iter()
-        .map(|i| i.wrapping_sub(v.0))
+        .map(|i| i.wrapping_sub(base))
         .collect();
-    if let Some(i) = indices.iter().find(|i| **i >= v.1 - v.0) {
+    if let Some(i) = indices.iter().find(|i| **i as usize >= v.1 - v.0) {
         return Err(format!(
             "a triangle uses vertex {} outside its vertices {}..{}",
-            i.wrapping_add(v.0),
+            i.wrapping_add(base),
             v.0,
             v.1
         ));
     }
+    let vr = v.0..v.1;
     Ok(Mesh {
         name: name.to_string(),
         skin: whole.skin,
@@ -199,8 +238,8 @@ fn part(
         subsets: subsets
             .iter()
             .map(|s| Subset {
-                vertex_start: s.vertex_start - v.0,
-                face_start: s.face_start - f.0,
+                vertex_start: s.vertex_start - base,
+                face_start: s.face_start - f.0 as u32,
                 ..*s
             })
             .collect(),

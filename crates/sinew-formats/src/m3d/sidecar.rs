@@ -37,17 +37,17 @@ pub(super) fn read_asset(m3d: &Path, model: &mut Model) {
         Ok(v) => {
             model.asset.copyright = v["copyright"].as_str().map(str::to_string);
             model.asset.extras = v.get("extras").map(|e| e.to_string());
-            if let Some(names) = v.get("names")
-                && let Err(e) = super::names::apply_names(names, model)
-            {
-                model.warnings.push(format!(
-                    "{}: {e}; the names M3D numbers are kept",
-                    p.display()
-                ));
+            if let Some(names) = v.get("names") {
+                for e in super::names::apply_names(names, model) {
+                    model.warnings.push(format!(
+                        "{}: {e}; those names are left as the M3D text has them",
+                        p.display()
+                    ));
+                }
             }
         }
         Err(e) => model.warnings.push(format!(
-            "{}: not read ({e}); the copyright and extras are left out",
+            "{}: not read ({e}); the copyright, extras and names it would hold are left out",
             p.display()
         )),
     }
@@ -141,8 +141,10 @@ fn shortened(s: String) -> String {
 /// material names, as a file named `<stem>_<name>` (kept where the name already starts so),
 /// or where that holds other bytes numbered `<stem>_2_<name>`…: no other file is replaced,
 /// and one holding the same bytes is used as it is; with the
-/// materials naming those files; and the asset file where the model has a copyright or
-/// extras. Returns the files written beside the M3D.
+/// materials naming those files; and the asset file where the model has a copyright,
+/// extras or names the M3D text loses (an asset file of an earlier write is removed where
+/// there is none to write, so that it never describes another model). Returns the files
+/// written beside the M3D.
 pub fn write_m3d_with_files(model: &Model, path: &Path) -> Result<Vec<PathBuf>, M3dError> {
     let mut m = model.clone();
     let mut written = Vec::new();
@@ -187,6 +189,11 @@ pub fn write_m3d_with_files(model: &Model, path: &Path) -> Result<Vec<PathBuf>, 
         crate::file::write_atomic(&p, asset_json(&m.asset, names).as_bytes())
             .map_err(|e| io_error(&p, e))?;
         written.push(p);
+    } else {
+        let p = asset_path(path);
+        if p.is_file() {
+            std::fs::remove_file(&p).map_err(|e| io_error(&p, e))?;
+        }
     }
     Ok(written)
 }

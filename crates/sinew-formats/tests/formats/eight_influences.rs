@@ -143,9 +143,9 @@ fn all_eight_influences_are_blended_and_kept() {
         "{notes:?}"
     );
     assert!(
-        m3d.meshes[0]
-            .weights
+        m3d.meshes
             .iter()
+            .flat_map(|mesh| mesh.weights.iter())
             .all(|w| (w.iter().sum::<f32>() - 1.0).abs() < 1e-6)
     );
 }

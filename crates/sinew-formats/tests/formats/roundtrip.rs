@@ -206,3 +206,113 @@ fn names_and_meshes_survive_m3d_through_the_asset_file() {
     );
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// A model without meshes (a skeleton and its motion) and one with an empty mesh still write
+/// as M3D: the empty mesh is left out with a note.
+#[test]
+fn models_without_vertices_write_as_m3d() {
+    let mut m = demo::build();
+    m.meshes.clear();
+    let (prepared, _) = sinew_formats::convert::prepare_for_m3d(&m).unwrap();
+    let text = write_m3d(&prepared).unwrap();
+    assert!(text.contains("#Vertices 0"), "{}", &text[..200]);
+
+    let mut m = demo::build();
+    m.meshes.push(sinew::Mesh {
+        name: "nothing".into(),
+        skin: Some(0),
+        ..sinew::Mesh::default()
+    });
+    let (prepared, notes) = sinew_formats::convert::prepare_for_m3d(&m).unwrap();
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.contains("mesh 'nothing' has no vertices")),
+        "{notes:?}"
+    );
+    assert_eq!(prepared.meshes.len(), 1);
+    write_m3d(&prepared).unwrap();
+}
+
+/// Hostile `names.meshes` in an asset file: counts past the M3D mesh's, counts that do not
+/// add up, too many meshes, a count near `u64::MAX`; each is a warning, the mesh stays
+/// whole, and the other names still apply.
+#[test]
+fn asset_file_mesh_lists_that_do_not_fit_are_warnings() {
+    let d = std::env::temp_dir().join(format!("sinew-m3d-hostile-names-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let path = d.join("demo.m3d");
+    std::fs::write(&path, write_m3d(&demo::build()).unwrap()).unwrap();
+    let plain = read_m3d("demo.m3d", &std::fs::read(&path).unwrap()).unwrap();
+    let (v, t, s) = (
+        plain.meshes[0].vertex_count(),
+        plain.meshes[0].triangle_count(),
+        plain.meshes[0].subsets.len(),
+    );
+    let huge = u64::MAX;
+    for (meshes, words) in [
+        (
+            format!(
+                r#"[{{"name":"a","vertices":{},"triangles":{t},"subsets":{s}}}]"#,
+                v + 1
+            ),
+            "at most",
+        ),
+        (
+            format!(r#"[{{"name":"a","vertices":{v},"triangles":{t},"subsets":{huge}}}]"#),
+            "at most",
+        ),
+        (
+            format!(
+                r#"[{{"name":"a","vertices":{v},"triangles":{t},"subsets":{s}}},{{"name":"b","vertices":1,"triangles":0,"subsets":0}}]"#
+            ),
+            "run past",
+        ),
+        (
+            r#"[{"name":"a","vertices":1,"triangles":0,"subsets":0}]"#.to_string(),
+            "in all",
+        ),
+        (
+            format!(
+                r#"[{}]"#,
+                vec![r#"{"name":"x","vertices":0,"triangles":0,"subsets":0}"#; v + 1].join(",")
+            ),
+            "meshes for",
+        ),
+        ("[]".to_string(), "meshes for"),
+        (r#"[{"name":3}]"#.to_string(), "expected a string"),
+    ] {
+        std::fs::write(
+            d.join("demo.asset.json"),
+            format!(
+                r#"{{"names": {{"bones": {}, "meshes": {meshes}}}}}"#,
+                serde_json::json!(
+                    plain
+                        .skeleton
+                        .names
+                        .iter()
+                        .map(|n| format!("{n}!"))
+                        .collect::<Vec<_>>()
+                )
+            ),
+        )
+        .unwrap();
+        let back = sinew_formats::m3d::read_m3d_file(&path).unwrap();
+        assert_eq!(back.meshes.len(), 1, "{meshes}");
+        assert_eq!(back.meshes[0].vertex_count(), v);
+        assert_eq!(
+            back.skeleton.names[0],
+            format!("{}!", plain.skeleton.names[0]),
+            "bones still named"
+        );
+        assert!(
+            back.warnings
+                .iter()
+                .any(|w| w.contains("names.meshes") && w.contains(words)),
+            "{meshes}: {:?}",
+            back.warnings
+        );
+    }
+    std::fs::remove_dir_all(&d).ok();
+}
