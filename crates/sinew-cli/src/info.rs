@@ -13,12 +13,13 @@ fn summary(name: &str, m: &Model) -> Value {
     json!({
         "model": name,
         "handedness": format!("{:?}", m.handedness),
+        "unit_meters": m.unit_meters,
         "vertices": m.vertex_count(),
         "triangles": m.triangle_count(),
         "bones": m.skeleton.names.iter().zip(&m.skeleton.parents).map(|(n, p)| json!({"name": n, "parent": p})).collect::<Vec<_>>(),
         "skins": m.skins.iter().map(|s| json!({"name": s.name, "joints": s.joints.len()})).collect::<Vec<_>>(),
         "meshes": m.meshes.iter().map(|me| json!({
-            "name": me.name, "skin": me.skin, "vertices": me.vertex_count(), "triangles": me.triangle_count(),
+            "name": me.name, "skin": me.skin, "vertices": me.vertex_count(), "triangles": me.triangle_count(), "vertex_colors": !me.colors.is_empty(),
             "morph_targets": me.morph_targets.iter().map(|t| t.name.as_str()).collect::<Vec<_>>(),
             "morph_weights": me.morph_weights,
             "subsets": me.subsets.iter().map(|s| json!({
@@ -100,6 +101,9 @@ fn text(name: &str, m: &Model, compressed: Option<&[CompressedClip]>) -> String 
     let mut o = String::new();
     o.push_str(&format!("model      {name} ({:?}-handed)\n", m.handedness));
     o.push_str(&format!("vertices   {}\ntriangles  {}\nbones      {}\nskins      {}\nclips      {}\nmaterials  {}\n", m.vertex_count(), m.triangle_count(), m.skeleton.len(), m.skins.len(), m.clips.len(), m.materials.len()));
+    if let Some(u) = m.unit_meters {
+        o.push_str(&format!("unit       {u} m\n"));
+    }
     if let Some(c) = &m.asset.copyright {
         o.push_str(&format!("copyright  {c}\n"));
     }

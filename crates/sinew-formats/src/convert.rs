@@ -296,6 +296,12 @@ impl<'a> Merge<'a> {
                 m.morph_targets.len()
             ));
         }
+        if !m.colors.is_empty() {
+            notes.push(format!(
+                "mesh '{}': vertex colours not written (M3D has none)",
+                m.name
+            ));
+        }
         self.out = Mesh {
             name: m.name.clone(),
             skin: Some(0),
@@ -578,6 +584,7 @@ fn assemble(
         clips,
         images: src.images.clone(),
         asset: src.asset.clone(),
+        unit_meters: src.unit_meters,
         ..Model::default()
     }
 }

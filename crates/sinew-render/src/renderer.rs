@@ -27,7 +27,8 @@ const SAMPLES: u32 = 4;
 /// read storage), over all of a model's skins.
 pub const UNIFORM_PALETTE_JOINTS: usize = ((UNIFORM_BLOCK_VEC4S - HEADER) / SLOT) as usize;
 
-/// One vertex as the skinning vertex shader reads it (112 bytes): up to 8 influences.
+/// One vertex as the skinning vertex shader reads it (128 bytes): up to 8 influences and a
+/// colour multiplying the material's.
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 pub struct GpuVertex {
@@ -39,6 +40,7 @@ pub struct GpuVertex {
     weights: [f32; 4],
     joints1: [u32; 4],
     weights1: [f32; 4],
+    color: [f32; 4],
 }
 
 /// A mesh's constants for `deform.wgsl` (its `MeshInfo`).
@@ -215,7 +217,7 @@ pub struct Renderer {
 }
 
 pub(crate) fn vertex_layout() -> wgpu::VertexBufferLayout<'static> {
-    const ATTRS: [wgpu::VertexAttribute; 8] = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4, 4 => Uint32x4, 5 => Float32x4, 6 => Uint32x4, 7 => Float32x4];
+    const ATTRS: [wgpu::VertexAttribute; 9] = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4, 4 => Uint32x4, 5 => Float32x4, 6 => Uint32x4, 7 => Float32x4, 8 => Float32x4];
     wgpu::VertexBufferLayout {
         array_stride: size_of::<GpuVertex>() as u64,
         step_mode: wgpu::VertexStepMode::Vertex,

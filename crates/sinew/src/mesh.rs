@@ -108,6 +108,9 @@ pub struct Mesh {
     pub tangents: Shared<Vec4>,
     /// Texture coordinates.
     pub uvs: Shared<Vec2>,
+    /// Vertex colours, linear RGBA multiplying the material's base colour (glTF `COLOR_0`,
+    /// FBX's first colour layer); empty when the mesh has none.
+    pub colors: Shared<Vec4>,
     /// Up to 4 joint indices per vertex (into the skin's joints); unused slots have weight 0.
     pub joints: Shared<[u16; 4]>,
     /// The 4 weights per vertex, as read from the file (skinning normalises a set whose sum is off).
@@ -162,12 +165,13 @@ impl Mesh {
 
     /// Identifies the mesh's shared arrays ([`Shared::id`] of each, in field order): meshes
     /// with equal keys hold the very same data (caches of uploads and exports key on it).
-    pub fn data_key(&self) -> [usize; 9] {
+    pub fn data_key(&self) -> [usize; 10] {
         [
             self.positions.id(),
             self.normals.id(),
             self.tangents.id(),
             self.uvs.id(),
+            self.colors.id(),
             self.joints.id(),
             self.weights.id(),
             self.extra_joints.id(),
@@ -208,6 +212,7 @@ impl Mesh {
         same("normals", self.normals.len(), true)?;
         same("tangents", self.tangents.len(), true)?;
         same("uvs", self.uvs.len(), true)?;
+        same("colors", self.colors.len(), true)?;
         same("joints", self.joints.len(), true)?;
         same("weights", self.weights.len(), self.joints.is_empty())?;
         same("extra joints", self.extra_joints.len(), true)?;

@@ -222,6 +222,9 @@ pub struct Model {
     pub warnings: Vec<String>,
     /// What the file says about itself (attribution), kept through conversions.
     pub asset: Asset,
+    /// Metres per model unit where the file says (glTF: 1; FBX: its unit scale, e.g. 0.01
+    /// for centimetres); `None` where the format does not say (M3D, BVH).
+    pub unit_meters: Option<f32>,
 }
 
 impl Model {

@@ -5,6 +5,7 @@
 use sinew::morph::MorphChannel;
 use sinew::{Channel, Clip, Interpolation, Track};
 
+use super::mesh::MorphNode;
 use super::nodes::Nodes;
 use super::scene::{quat, vec3};
 use super::{FbxError, FbxErrorKind};
@@ -14,7 +15,7 @@ pub(super) fn read_clips(
     file: &str,
     scene: &ufbx::Scene,
     nodes: &Nodes,
-    morph_nodes: &[(usize, Vec<u32>, Vec<f32>)],
+    morph_nodes: &[MorphNode],
     warnings: &mut Vec<String>,
 ) -> Result<Vec<Clip>, FbxError> {
     let fps = scene.settings.frames_per_second;
@@ -117,12 +118,11 @@ fn channel<K, T: Copy>(keys: &[K], key: impl Fn(&K) -> (f64, T)) -> Channel<T> {
 }
 
 /// A weight channel per node with morph targets whose blend channels the stack animates:
-/// each channel's `DeformPercent` (0 to 100) at the union of their key times, as weights
-/// (0 to 1); a channel without keys keeps its saved weight.
-fn morph_channels(
-    baked: &ufbx::BakedAnim,
-    morph_nodes: &[(usize, Vec<u32>, Vec<f32>)],
-) -> Vec<MorphChannel> {
+/// each channel's `DeformPercent` (0 to 100) at the union of their key times and of the
+/// times it crosses an in-between shape's weight, as weights (0 to 1) spread over the
+/// channel's shapes (piecewise linear between those times, as the blend is); a target whose
+/// channel has no keys keeps its saved weight.
+fn morph_channels(baked: &ufbx::BakedAnim, morph_nodes: &[MorphNode]) -> Vec<MorphChannel> {
     let curve = |element: u32| -> Option<Vec<(f32, f32)>> {
         let e = baked.elements.iter().find(|e| e.element_id == element)?;
         let p = e.props.iter().find(|p| p.name == "DeformPercent")?;
@@ -134,29 +134,57 @@ fn morph_channels(
         )
     };
     let mut out = Vec::new();
-    for (node, channels, defaults) in morph_nodes {
-        let curves: Vec<Option<Vec<(f32, f32)>>> = channels.iter().map(|&c| curve(c)).collect();
+    for MorphNode {
+        node,
+        sources,
+        weights: defaults,
+    } in morph_nodes
+    {
+        let curves: Vec<Option<Vec<(f32, f32)>>> =
+            sources.iter().map(|s| curve(s.channel)).collect();
         let mut times: Vec<f32> = curves.iter().flatten().flatten().map(|k| k.0).collect();
+        for (c, source) in curves.iter().zip(sources) {
+            if let Some(keys) = c {
+                let inner = &source.full[..source.full.len().saturating_sub(1)];
+                crossings(keys, inner, &mut times);
+            }
+        }
         times.sort_by(f32::total_cmp);
         times.dedup();
         if times.is_empty() {
             continue;
         }
-        let mut values = Vec::with_capacity(times.len() * channels.len());
+        let mut values = Vec::with_capacity(times.len() * sources.len());
         for &t in &times {
-            for (c, default) in curves.iter().zip(defaults) {
-                values.push(c.as_deref().map_or(*default, |keys| linear_at(keys, t)));
+            for ((c, default), source) in curves.iter().zip(defaults).zip(sources) {
+                values.push(
+                    c.as_deref()
+                        .map_or(*default, |keys| source.weight(linear_at(keys, t))),
+                );
             }
         }
         out.push(MorphChannel {
             node: *node,
-            targets: channels.len(),
+            targets: sources.len(),
             interpolation: Interpolation::Linear,
             times,
             values,
         });
     }
     out
+}
+
+/// Adds to `times` each time the piecewise-linear `keys` pass one of the `weights`
+/// strictly between two keys.
+fn crossings(keys: &[(f32, f32)], weights: &[f32], times: &mut Vec<f32>) {
+    for pair in keys.windows(2) {
+        let ((t0, w0), (t1, w1)) = (pair[0], pair[1]);
+        for &b in weights {
+            if (w0 < b && b < w1) || (w1 < b && b < w0) {
+                times.push(t0 + (b - w0) / (w1 - w0) * (t1 - t0));
+            }
+        }
+    }
 }
 
 /// The piecewise-linear value of `keys` (time, value; times increasing) at `t`, held past

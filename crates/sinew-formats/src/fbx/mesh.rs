@@ -4,7 +4,7 @@
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 use sinew::{Mesh, Shared, Skin, Subset};
 
-use super::morph::{Morphs, read_morphs};
+use super::morph::{Morphs, TargetSource, read_morphs};
 use super::nodes::Nodes;
 use super::scene::{mat4, vec3};
 use super::{FbxError, MAX_FBX_VERTICES};
@@ -20,9 +20,19 @@ pub(super) struct Built {
     pub skins: Vec<Skin>,
     /// Whether some faces name no material (the default one is added after the file's).
     pub needs_default_material: bool,
-    /// The nodes whose meshes have morph targets, with the blend channel (element id)
-    /// that animates each target.
-    pub morph_nodes: Vec<(usize, Vec<u32>, Vec<f32>)>,
+    /// The nodes whose meshes have morph targets.
+    pub morph_nodes: Vec<MorphNode>,
+}
+
+/// A node whose mesh has morph targets: where each target's weight comes from, and each
+/// target's default weight.
+pub(super) struct MorphNode {
+    /// The node's bone.
+    pub node: usize,
+    /// Per target: its blend channel and place among the channel's shapes.
+    pub sources: Vec<TargetSource>,
+    /// Per target: its weight as saved.
+    pub weights: Vec<f32>,
 }
 
 /// Every mesh of `scene`, placed at each node that instances it.
@@ -83,16 +93,12 @@ pub(super) fn read_meshes(
             let (m, used_default, morphs) =
                 ctx.mesh(nodes, skin_index, skin.as_ref().map(|s| &s.1));
             built.needs_default_material |= used_default;
-            if morphs.in_betweens > 0 {
-                warnings.push(format!(
-                    "mesh '{}': {} blend channels have in-between shapes; only each full-weight shape is kept",
-                    m.name, morphs.in_betweens
-                ));
-            }
             if !morphs.targets.is_empty() {
-                built
-                    .morph_nodes
-                    .push((nodes.bone(node), morphs.channels, morphs.weights));
+                built.morph_nodes.push(MorphNode {
+                    node: nodes.bone(node),
+                    sources: morphs.sources,
+                    weights: morphs.weights,
+                });
             }
             built.meshes.push(m);
         }
@@ -307,6 +313,19 @@ impl Placement<'_> {
         } else {
             Vec::new()
         };
+        // Colours as the file stores them (the tools that write FBX keep them unconverted);
+        // a component that is not a finite number reads as 1 (no tint).
+        let colors: Vec<Vec4> = if mesh.vertex_color.exists {
+            let finite = |x: f64| if x.is_finite() { x as f32 } else { 1.0 };
+            (self.corners.index.iter().map(corner))
+                .map(|ix| {
+                    let c = mesh.vertex_color[ix];
+                    Vec4::new(finite(c.x), finite(c.y), finite(c.z), finite(c.w))
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         let tangents: Vec<Vec4> = if uvs.is_empty() {
             Vec::new()
         } else {
@@ -326,6 +345,7 @@ impl Placement<'_> {
             normals: normals.into(),
             tangents: tangents.into(),
             uvs: uvs.into(),
+            colors: colors.into(),
             joints,
             weights,
             extra_joints,

@@ -30,6 +30,7 @@
 //! ```
 
 mod animation;
+mod locate;
 mod materials;
 mod mesh;
 mod morph;

@@ -59,6 +59,7 @@ pub fn read_fbx_with(name: &str, bytes: &[u8], options: &FbxOptions) -> Result<M
         bone_nodes: Vec::new(),
         warnings,
         asset: sinew::Asset::default(),
+        unit_meters: unit_meters(&scene),
     };
     model
         .validate()
@@ -74,7 +75,7 @@ pub fn parse_fbx_only(name: &str, bytes: &[u8], options: &FbxOptions) -> Result<
 
 /// ufbx's options: bounded memory, geometry and scale inheritance as plain TRS nodes, and
 /// (by default) the axes turned to right-handed Y up on the root.
-fn load_options(bytes: &[u8], options: &FbxOptions) -> ufbx::LoadOpts<'static> {
+pub(super) fn load_options(bytes: &[u8], options: &FbxOptions) -> ufbx::LoadOpts<'static> {
     // A scene takes some multiple of its file; past this the file is refused, not loaded.
     let limit = (bytes.len().saturating_mul(32)).clamp(64 << 20, 8 << 30);
     let mut opts = ufbx::LoadOpts {
@@ -97,16 +98,26 @@ fn load_options(bytes: &[u8], options: &FbxOptions) -> ufbx::LoadOpts<'static> {
     opts
 }
 
-/// The parsed scene, or ufbx's error (its description and the innermost place it names).
+/// The parsed scene, or ufbx's error, located where ufbx's is not: a truncated file at its
+/// end, broken geometry at its mesh's node ([`super::locate`]).
 fn parse(name: &str, bytes: &[u8], options: &FbxOptions) -> Result<ufbx::SceneRoot, FbxError> {
     let scene = ufbx::load_memory(bytes, load_options(bytes, options)).map_err(|e| {
-        let kind = match e.type_ {
+        let message = format!("{e:?}").trim().to_string();
+        match e.type_ {
             ufbx::ErrorType::MemoryLimit | ufbx::ErrorType::AllocationLimit => {
-                FbxErrorKind::Limit(format!("{e:?}").trim().to_string())
+                FbxError::of(name, "", FbxErrorKind::Limit(message))
             }
-            _ => FbxErrorKind::Parse(format!("{e:?}").trim().to_string()),
-        };
-        FbxError::of(name, "", kind)
+            ufbx::ErrorType::TruncatedFile => FbxError::of(
+                name,
+                format!("byte {}", bytes.len()),
+                FbxErrorKind::Parse(format!(
+                    "{message}: the file ends before the data it announces"
+                )),
+            ),
+            ufbx::ErrorType::Unknown => super::locate::in_geometry(name, bytes, options, &message)
+                .unwrap_or_else(|| FbxError::of(name, "", FbxErrorKind::Parse(message))),
+            _ => FbxError::of(name, "", FbxErrorKind::Parse(message)),
+        }
     })?;
     if scene.nodes.len() > MAX_FBX_NODES {
         return Err(FbxError::limit(
@@ -119,6 +130,12 @@ fn parse(name: &str, bytes: &[u8], options: &FbxOptions) -> Result<ufbx::SceneRo
         ));
     }
     Ok(scene)
+}
+
+/// Metres per unit of the file's lengths (kept as they are), where it says a usable one.
+fn unit_meters(scene: &ufbx::Scene) -> Option<f32> {
+    let u = scene.settings.original_unit_meters as f32;
+    (u.is_finite() && u > 0.0).then_some(u)
 }
 
 /// The file's unit, axes and frame rate, said once.

@@ -70,6 +70,8 @@ pub fn read_gltf(name: &str, bytes: &[u8], base: Option<&Path>) -> Result<Model,
         images,
         bone_nodes,
         warnings,
+        // glTF's unit is the metre (glTF 2.0, 3.4).
+        unit_meters: Some(1.0),
         asset: sinew::Asset {
             copyright: doc.as_json().asset.copyright.clone(),
             extras: doc

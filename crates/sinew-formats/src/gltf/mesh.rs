@@ -160,6 +160,7 @@ fn read_primitive(
     }
     let (positions, normals, tangents, uvs) = read_attributes(ctx, &ppath, prim)?;
     let n = positions.len();
+    let colors = read_colors(ctx, &ppath, prim, n)?;
     let sets = read_influences(ctx, &ppath, placed, n, warnings)?;
     let indices = read_indices(ctx, &ppath, prim, n)?;
     let material = match prim.material().index() {
@@ -191,6 +192,7 @@ fn read_primitive(
         normals: normals.into(),
         tangents: tangents.into(),
         uvs: uvs.into(),
+        colors: colors.into(),
         joints: joints.into(),
         weights: weights.into(),
         extra_joints: extra_joints.into(),
@@ -255,6 +257,29 @@ fn read_attributes(
         check("TEXCOORD_0", uvs.len())?;
     }
     Ok((positions, normals, tangents, uvs))
+}
+
+/// The first colour set (`COLOR_0`, RGB or RGBA: float or normalised integers) as linear
+/// RGBA, as long as POSITION; empty when the primitive has none.
+fn read_colors(
+    ctx: &MeshContext,
+    ppath: &str,
+    prim: &gltf::Primitive,
+    n: usize,
+) -> Result<Vec<Vec4>, GltfError> {
+    let Some(a) = prim.get(&gltf::Semantic::Colors(0)) else {
+        return Ok(Vec::new());
+    };
+    let colors: Vec<Vec4> = match a.dimensions() {
+        gltf::accessor::Dimensions::Vec3 => (ctx.buf.floats::<3>(&a)?.into_iter())
+            .map(|c| Vec3::from(c).extend(1.0))
+            .collect(),
+        _ => (ctx.buf.floats::<4>(&a)?.into_iter())
+            .map(Vec4::from)
+            .collect(),
+    };
+    check_count(ctx.name, ppath, "COLOR_0", colors.len(), n)?;
+    Ok(colors)
 }
 
 /// Up to two JOINTS_n/WEIGHTS_n sets (8 influences) when the node has a skin: weights >= 0

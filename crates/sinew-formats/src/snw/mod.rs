@@ -22,7 +22,10 @@
 //! its name and position, normal and tangent offsets) and a `ClipMorph` section per clip
 //! with morph-weight channels (clip index, then per channel node, targets, interpolation,
 //! key times and weights); since version 3 an `Asset` section (copyright and extras, as
-//! strings) where the model has them. Strings are indices
+//! strings) where the model has them; since version 4 a `Colors` section per mesh with
+//! vertex colours (mesh index, count, RGBA floats), a `ClipRate` section per clip with a
+//! frame rate (clip index, frames per second) and a `Units` section (metres per unit) where
+//! the model knows its unit. Strings are indices
 //! into the string table; `u32::MAX` means none.
 //!
 //! Reading checks the header, every section's bounds, alignment and checksum, then every
@@ -40,9 +43,9 @@ use sinew::compressed::BlockError;
 
 /// The file's first four bytes.
 pub const MAGIC: [u8; 4] = *b"SNW\0";
-/// The format version this crate writes (it reads 1 to 3; 2 added morph targets, 3 the
-/// asset's copyright and extras).
-pub const VERSION: u32 = 3;
+/// The format version this crate writes (it reads 1 to 4; 2 added morph targets, 3 the
+/// asset's copyright and extras, 4 vertex colours and clip frame rates).
+pub const VERSION: u32 = 4;
 /// Sections in a file at most.
 pub const MAX_SECTIONS: usize = 1 << 16;
 /// "No string / no index".
@@ -74,6 +77,12 @@ pub enum Kind {
     ClipMorph = 10,
     /// The asset's copyright and extras (version 3).
     Asset = 11,
+    /// The vertex colours of one mesh (version 4).
+    Colors = 12,
+    /// The frame rate of one clip (version 4).
+    ClipRate = 13,
+    /// Metres per model unit (version 4).
+    Units = 14,
 }
 
 impl Kind {
@@ -90,6 +99,9 @@ impl Kind {
             9 => Kind::Morph,
             10 => Kind::ClipMorph,
             11 => Kind::Asset,
+            12 => Kind::Colors,
+            13 => Kind::ClipRate,
+            14 => Kind::Units,
             _ => return None,
         })
     }

@@ -121,6 +121,21 @@ pub fn write_snw(model: &Model, clips: &[CompressedClip]) -> Result<Vec<u8>, Snw
         }
         sections.push((Kind::Morph, morph_section(mi, mesh, &mut strings)?));
     }
+    for (mi, mesh) in model.meshes.iter().enumerate() {
+        if mesh.colors.is_empty() {
+            continue;
+        }
+        let mut w = Words::default();
+        w.u(value(mi, "a mesh index")?);
+        w.u(count(mesh.colors.len(), "vertex colours")?);
+        w.bytes(bytemuck::cast_slice(&mesh.colors));
+        sections.push((Kind::Colors, w));
+    }
+    if let Some(unit) = model.unit_meters {
+        let mut w = Words::default();
+        w.f(&[unit]);
+        sections.push((Kind::Units, w));
+    }
     if model.asset != sinew::Asset::default() {
         let mut w = Words::default();
         for s in [&model.asset.copyright, &model.asset.extras] {
@@ -147,6 +162,15 @@ pub fn write_snw(model: &Model, clips: &[CompressedClip]) -> Result<Vec<u8>, Snw
             continue;
         }
         sections.push((Kind::ClipMorph, clip_morph_section(ci, clip)?));
+    }
+    for (ci, clip) in clips.iter().enumerate() {
+        let Some(rate) = clip.frame_rate else {
+            continue;
+        };
+        let mut w = Words::default();
+        w.u(value(ci, "a clip index")?);
+        w.f(&[rate]);
+        sections.push((Kind::ClipRate, w));
     }
     // The string table goes first (readers resolve names as they go).
     sections.insert(0, (Kind::Strings, strings.section()?));

@@ -13,6 +13,8 @@ static GLOBAL: largest_alloc::Largest = largest_alloc::Largest;
 
 #[cfg(feature = "gltf")]
 mod eight_influences;
+#[cfg(all(feature = "fbx", feature = "gltf", feature = "snw"))]
+mod fbx_shapes;
 mod graph_file;
 
 #[cfg(feature = "gltf")]

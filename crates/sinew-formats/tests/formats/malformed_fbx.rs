@@ -24,7 +24,7 @@ fn the_valid_base_file_loads() {
 #[test]
 fn every_malformed_fbx_file_gets_an_error() {
     let mut checked = 0;
-    for (name, _, fragment) in corpus::expected(&dir()) {
+    for (name, place, fragment) in corpus::expected(&dir()) {
         let path = dir().join(&name);
         let (err, _) = corpus::refused(&name, || read_fbx_file(&path));
         let msg = err.to_string();
@@ -33,6 +33,8 @@ fn every_malformed_fbx_file_gets_an_error() {
             "{name}: the error does not name the file: {msg}"
         );
         assert!(matches!(err.kind, FbxErrorKind::Parse(_)), "{name}: {msg}");
+        let expected_place = if place == "-" { "" } else { place.as_str() };
+        assert_eq!(err.path, expected_place, "{name}: the place named: {msg}");
         assert!(
             msg.contains(&fragment),
             "{name}: expected '{fragment}' in: {msg}"

@@ -36,23 +36,26 @@ Connections:  {
 BINARY_MAGIC = b"Kaydara FBX Binary  \x00\x1a\x00"
 
 CASES = [
-    ("empty.fbx", b"", "Empty file"),
-    ("not_fbx.fbx", b"hello, this is not an FBX file\n" * 3, "Unrecognized file format"),
-    ("binary_header_only.fbx", BINARY_MAGIC, "Unsupported version"),
+    ("empty.fbx", b"", "-", "Empty file"),
+    ("not_fbx.fbx", b"hello, this is not an FBX file\n" * 3, "-", "Unrecognized file format"),
+    ("binary_header_only.fbx", BINARY_MAGIC, "-", "Unsupported version"),
     (
         "binary_truncated.fbx",
         BINARY_MAGIC + (7400).to_bytes(4, "little") + b"\xff" * 64,
+        f"byte {len(BINARY_MAGIC) + 4 + 64}",
         "Truncated file",
     ),
     (
         "index_past_the_vertices.fbx",
         VALID.replace("a: 0,1,-3", "a: 0,1,-8").encode(),
-        "Failed to load",
+        "RootNode/Tri",
+        "geometry (polygon indices or layers) is broken",
     ),
     (
         "negative_index.fbx",
         VALID.replace("a: 0,1,-3", "a: 0,-5,2,-3").replace("*3 {", "*4 {", 1).encode(),
-        "Failed to load",
+        "RootNode/Tri",
+        "geometry (polygon indices or layers) is broken",
     ),
 ]
 
@@ -61,10 +64,10 @@ def main():
     with open(os.path.join(HERE, "valid.fbx"), "w") as f:
         f.write(VALID)
     rows = ["# file<TAB>place<TAB>message fragment (written by generate.py)"]
-    for name, data, fragment in CASES:
+    for name, data, place, fragment in CASES:
         with open(os.path.join(HERE, name), "wb") as f:
             f.write(data)
-        rows.append(f"{name}\t-\t{fragment}")
+        rows.append(f"{name}\t{place}\t{fragment}")
     with open(os.path.join(HERE, "EXPECTED"), "w") as f:
         f.write("\n".join(rows) + "\n")
 

@@ -193,6 +193,18 @@ fn every_fbx_matches_the_objs_its_tool_exported() -> Outcome {
             convert_axes: false,
         };
         let model = read_fbx_with(fbx, &bytes, &keep).unwrap_or_else(|e| panic!("{e}"));
+        // Maya's OBJ export says when its (and the FBX's) unit is the centimetre (the data's
+        // README; 3ds Max's OBJs say so of files in inches too, so only Maya's count).
+        let in_cm = fbx.starts_with("maya_")
+            && objs_of(&dir, fbx).iter().any(|o| {
+                let text = std::fs::read_to_string(&o.path).unwrap();
+                text.lines()
+                    .take(10)
+                    .any(|l| l.starts_with('#') && l.contains("uses centimeters as units"))
+            });
+        if in_cm {
+            assert_eq!(model.unit_meters, Some(0.01), "{fbx}: its unit");
+        }
         if *fps > 0.0 {
             for clip in &model.clips {
                 assert_eq!(clip.frame_rate, Some(*fps), "{fbx}: clip '{}'", clip.name);

@@ -378,6 +378,7 @@ pub fn compress(
     // Morph weights are few a key: kept exactly, beside the block.
     let mut clip_out = clip_out;
     clip_out.morph = clip.morph.clone();
+    clip_out.frame_rate = clip.frame_rate;
     Ok((clip_out, report))
 }
 

@@ -74,7 +74,7 @@ struct ModelUpload<'a> {
     /// Texture views by image and colour space (`None`: the upload failed).
     views: HashMap<(usize, bool), Option<wgpu::TextureView>>,
     /// Vertex and index buffers by mesh data and skinning path.
-    uploaded: HashMap<([usize; 9], bool), (wgpu::Buffer, wgpu::Buffer)>,
+    uploaded: HashMap<([usize; 10], bool), (wgpu::Buffer, wgpu::Buffer)>,
     /// The lowest and highest vertex positions of the drawn meshes.
     bounds: (Vec3, Vec3),
 }
@@ -440,6 +440,7 @@ fn gpu_vertices(mesh: &sinew::Mesh, skinned: bool) -> Vec<GpuVertex> {
                 normal: normals[v].to_array(),
                 uv: mesh.uvs.get(v).map_or([0.0; 2], |u| u.to_array()),
                 tangent: mesh.tangents.get(v).map_or([0.0; 4], |t| t.to_array()),
+                color: mesh.colors.get(v).map_or([1.0; 4], |c| c.to_array()),
                 joints,
                 weights,
             }

@@ -38,6 +38,7 @@ struct VertexIn {
     @location(5) weights: vec4<f32>,
     @location(6) joints1: vec4<u32>,
     @location(7) weights1: vec4<f32>,
+    @location(8) color: vec4<f32>,
 };
 
 struct VertexOut {
@@ -46,6 +47,7 @@ struct VertexOut {
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
     @location(3) tangent: vec4<f32>,
+    @location(4) color: vec4<f32>,
 };
 
 fn deformed(v: VertexIn) -> Deformed {
@@ -62,6 +64,7 @@ fn vs_main(v: VertexIn) -> VertexOut {
     out.normal = d.n;
     out.tangent = vec4<f32>(d.t, v.tangent.w);
     out.uv = v.uv;
+    out.color = v.color;
     return out;
 }
 
@@ -94,7 +97,7 @@ fn blinn_phong(strength: vec3<f32>, l: vec3<f32>, n: vec3<f32>, to_eye: vec3<f32
 
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    var albedo = material.diffuse;
+    var albedo = material.diffuse * in.color;
     if (material.flags.x > 0.5) {
         albedo = albedo * textureSample(diffuse_map, map_sampler, in.uv);
     }

@@ -132,6 +132,8 @@ pub struct CompressedClip {
     /// The clip's morph-weight channels, kept as they are beside the block (a few weights a
     /// key; see [`crate::morph`]).
     pub morph: Vec<crate::morph::MorphChannel>,
+    /// Frames per second of the file the clip came from, where it keeps one (FBX, BVH).
+    pub frame_rate: Option<f32>,
     /// The frame times: the block's, or computed once for a uniform grid (which stores none).
     grid: Arc<Vec<f32>>,
     words: Arc<Vec<u32>>,
@@ -182,6 +184,7 @@ impl CompressedClip {
         Ok(Self {
             name,
             morph: Vec::new(),
+            frame_rate: None,
             grid: Arc::new(grid),
             words,
             first,
@@ -412,7 +415,7 @@ impl CompressedClip {
             );
         }
         Clip {
-            frame_rate: None,
+            frame_rate: self.frame_rate,
             morph: self.morph.clone(),
             name: self.name.clone(),
             tracks,

@@ -43,6 +43,13 @@ fn attributes(
             json!(o.floats(&v, "VEC2", Some(ARRAY_BUFFER), false)),
         );
     }
+    if !m.colors.is_empty() {
+        let v: Vec<[f32; 4]> = m.colors[r.clone()].iter().map(|c| c.to_array()).collect();
+        attrs.insert(
+            "COLOR_0".into(),
+            json!(o.floats(&v, "VEC4", Some(ARRAY_BUFFER), false)),
+        );
+    }
     if m.skin.is_some() && m.is_skinned() {
         let joints = used_joints(&m.joints[r.clone()], &m.weights[r.clone()]);
         attrs.insert("JOINTS_0".into(), json!(o.u16x4(&joints)));
@@ -115,7 +122,7 @@ type Prims = Vec<(Vec<sinew::Subset>, Vec<Value>)>;
 /// The primitives written so far, by the arrays they were written from
 /// ([`sinew::Mesh::data_key`]) and their subsets.
 #[derive(Default)]
-pub(super) struct Written(HashMap<[usize; 9], Prims>);
+pub(super) struct Written(HashMap<[usize; 10], Prims>);
 
 impl Written {
     /// The primitives of `m` (one per subset with faces), written to `o` unless a mesh

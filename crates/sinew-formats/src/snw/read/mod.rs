@@ -11,8 +11,10 @@ use sinew::{Handedness, Image, Material, Mesh, Model, Skeleton, Skin, Subset, Tr
 use super::{Kind, NONE, SnwError, SnwErrorKind};
 use crate::file::MAX_MODEL_BYTES;
 
+mod attached;
 mod morph;
 mod table;
+use attached::{read_clip_rate, read_colors, read_units};
 use morph::{read_clip_morph, read_morph_targets};
 use table::{Entry, read_header, read_table};
 
@@ -204,6 +206,9 @@ fn read_words(words: Arc<Vec<u32>>, len: usize, file: &str) -> Result<Snw, SnwEr
             Kind::Mesh => model.meshes.push(read_mesh(&mut w)?),
             Kind::Morph => read_morph_targets(&mut w, &mut model.meshes)?,
             Kind::ClipMorph => read_clip_morph(&mut w, &mut clips)?,
+            Kind::Colors => read_colors(&mut w, &mut model.meshes)?,
+            Kind::ClipRate => read_clip_rate(&mut w, &mut clips)?,
+            Kind::Units => model.unit_meters = Some(read_units(&mut w, model.unit_meters)?),
             Kind::Asset => {
                 model.asset.copyright = w.opt_string("copyright")?;
                 model.asset.extras = w.opt_string("extras")?;
@@ -461,6 +466,7 @@ fn read_mesh(w: &mut Section) -> Result<Mesh, SnwError> {
         normals: normals.into(),
         tangents: tangents.into(),
         uvs: uvs.into(),
+        colors: Vec::new().into(),
         joints: joints.into(),
         weights: weights.into(),
         extra_joints: extra_joints.into(),
