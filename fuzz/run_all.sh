@@ -16,9 +16,9 @@ for t in "${targets[@]}"; do
     # overlap.snw: tiny.snw with its last section on the skeleton's bytes. The BVH seeds:
     # unusual.bvh, joints without channels (channelless.bvh), a 150-deep chain.
     bvh_read) mkdir -p seeds_bvh && cp seeds/*.bvh seeds_bvh/; seeds=(seeds_bvh); len=${MAX_LEN:-65536} ;;
-    # Seeded with the shared FBX files (3ds Max, Maya, Blender; binary and ASCII) and the
-    # malformed corpus.
-    fbx_read) mkdir -p seeds_fbx && cp ../../shared/data/fbx/*.fbx ../crates/sinew-formats/tests/malformed_fbx/*.fbx seeds_fbx/; seeds=(seeds_fbx); len=${MAX_LEN:-1048576} ;;
+    # Seeded with the shared FBX files (3ds Max, Maya, Blender; binary and ASCII), the
+    # malformed corpus and the test file with in-between shapes and vertex colours.
+    fbx_read) mkdir -p seeds_fbx && cp ../../shared/data/fbx/*.fbx ../crates/sinew-formats/tests/malformed_fbx/*.fbx ../crates/sinew-formats/tests/data/*.fbx seeds_fbx/; seeds=(seeds_fbx); len=${MAX_LEN:-1048576} ;;
     # Seeded with the shipped demo graph and the malformed graph corpus.
     graph_read) mkdir -p seeds_graph && cp ../crates/sinew-formats/graphs/*.json ../crates/sinew-formats/tests/malformed_graph/*.json seeds_graph/; seeds=(seeds_graph); len=${MAX_LEN:-65536} ;;
     snw_read) mkdir -p seeds_snw && cp seeds/*.snw seeds_snw/; seeds=(seeds_snw); len=${MAX_LEN:-65536} ;;

@@ -46,6 +46,10 @@ fn main() {
             "the_pass_is_timed_where_timestamps_exist",
             the_pass_is_timed_where_timestamps_exist,
         ),
+        (
+            "vertex_colours_multiply_the_material",
+            vertex_colours_multiply_the_material,
+        ),
     ])
 }
 
@@ -581,5 +585,56 @@ fn the_pass_is_timed_where_timestamps_exist() -> Outcome {
     } else {
         assert!(ms.iter().all(Option::is_none), "{ms:?}");
     }
+    Ok(())
+}
+
+/// Vertex colours multiply the material's colour: white ones draw the very picture the mesh
+/// draws without colours, black ones leave only the highlights (the figure much darker).
+fn vertex_colours_multiply_the_material() -> Outcome {
+    let mut r = renderer()?;
+    let m = demo::build();
+    let bounds = bounds_over_clip(&m, None);
+    let camera = Camera::framing(bounds.0, bounds.1, 1.0, facing(&m));
+    let rig = sinew::Rig::build(&m).unwrap();
+    let mut frame = Character::new(&rig);
+    frame.evaluate(&rig, None, 0.0, false).unwrap();
+    let opts = RenderOptions {
+        width: 128,
+        height: 128,
+        ..Default::default()
+    };
+    let tinted = |c: glam::Vec4| {
+        let mut t = m.clone();
+        for mesh in &mut t.meshes {
+            mesh.colors = vec![c; mesh.vertex_count()].into();
+        }
+        t
+    };
+    let mut draw = |model: &Model| {
+        let gpu = r.upload(model, &Textures::new()).unwrap();
+        r.render(&gpu, model, &frame, &camera, bounds, &opts)
+            .unwrap()
+    };
+    let plain = draw(&m);
+    let white = draw(&tinted(glam::Vec4::ONE));
+    let black = draw(&tinted(glam::Vec4::new(0.0, 0.0, 0.0, 1.0)));
+    assert!(
+        plain.pixels().eq(white.pixels()),
+        "white vertex colours changed the picture"
+    );
+    let brightness = |p: &image::Rgba<u8>| p.0[..3].iter().map(|&c| c as f64).sum::<f64>();
+    let figure: Vec<(f64, f64)> = (plain.pixels().zip(black.pixels()))
+        .filter(|(a, b)| a != b)
+        .map(|(a, b)| (brightness(a), brightness(b)))
+        .collect();
+    assert!(figure.len() > 200, "only {} pixels changed", figure.len());
+    let (lit, dark) = figure
+        .iter()
+        .fold((0.0, 0.0), |(s, t), (a, b)| (s + a, t + b));
+    assert!(
+        dark < 0.6 * lit,
+        "black vertex colours left the figure at {:.0} % of its brightness",
+        100.0 * dark / lit
+    );
     Ok(())
 }
