@@ -154,6 +154,11 @@ fn soldier_every_gltf_asset_and_every_fbx_exported_validate() -> Outcome {
     fbx_files.sort();
     assert!(fbx_files.len() >= 7, "only {} FBX files", fbx_files.len());
     inputs.extend(fbx_files);
+    // And the hand-made FBX with in-between shapes and vertex colours.
+    inputs.push(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../sinew-formats/tests/data/in_between.fbx"),
+    );
     assert!(inputs.len() >= 27, "only {} inputs", inputs.len());
     // Each input straight to GLB, and through M3D (what has a mesh).
     let mut outs = Vec::new();
