@@ -67,8 +67,51 @@ fn tree(m: &Model, out: &mut String) {
     }
 }
 
-/// `sinew info [MODEL] [--json]`.
-pub fn run(path: Option<&Path>, as_json: bool) -> Result<()> {
+/// The humanoid recognised in `m` as JSON: its bones (slot, name, index, how found), the
+/// required slots missing and the notes; or the reason it is not one.
+fn humanoid_json(m: &Model) -> Value {
+    match sinew_offline::humanoid::recognise(m) {
+        Ok(h) => json!({
+            "bones": h.bones.iter().map(|b| json!({
+                "slot": b.slot, "bone": m.skeleton.names[b.bone], "index": b.bone,
+                "found": b.found.as_str(),
+            })).collect::<Vec<_>>(),
+            "missing": h.missing(),
+            "notes": h.notes,
+        }),
+        Err(e) => json!({"error": e.to_string()}),
+    }
+}
+
+/// The humanoid section of the text report.
+fn humanoid_text(m: &Model) -> String {
+    let mut o = String::from("\nhumanoid\n");
+    match sinew_offline::humanoid::recognise(m) {
+        Ok(h) => {
+            for b in &h.bones {
+                o.push_str(&format!(
+                    "  {:<12} {} [{}] ({})\n",
+                    b.slot,
+                    m.skeleton.names[b.bone],
+                    b.bone,
+                    b.found.as_str()
+                ));
+            }
+            let missing = h.missing();
+            if !missing.is_empty() {
+                o.push_str(&format!("  missing: {}\n", missing.join(", ")));
+            }
+            for n in &h.notes {
+                o.push_str(&format!("  note: {n}\n"));
+            }
+        }
+        Err(e) => o.push_str(&format!("  {e}\n")),
+    }
+    o
+}
+
+/// `sinew info [MODEL] [--json] [--humanoid]`.
+pub fn run(path: Option<&Path>, as_json: bool, humanoid: bool) -> Result<()> {
     let crate::load::Loaded {
         model: m,
         compressed,
@@ -88,10 +131,16 @@ pub fn run(path: Option<&Path>, as_json: bool) -> Result<()> {
         if compressed.is_some() {
             v["compressed"] = serde_json::Value::Array(packed);
         }
+        if humanoid {
+            v["humanoid"] = humanoid_json(&m);
+        }
         println!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
     }
     print!("{}", text(&name, &m, compressed.as_deref()));
+    if humanoid {
+        print!("{}", humanoid_text(&m));
+    }
     Ok(())
 }
 

@@ -58,6 +58,10 @@ enum Command {
         /// Print one JSON object instead of text.
         #[arg(long)]
         json: bool,
+        /// Show the humanoid bones recognised (hips, legs, arms, head: how each was found),
+        /// or why the skeleton is not taken as a humanoid.
+        #[arg(long)]
+        humanoid: bool,
     },
     /// Samples a clip (or a layer stack) at the given times: local transforms, bone matrices,
     /// skinning matrices, skinned vertices.
@@ -146,14 +150,27 @@ enum Command {
         source: PathBuf,
         /// The model that plays them.
         target: PathBuf,
-        /// The output file.
-        output: PathBuf,
+        /// The output file (not with --print-map).
+        #[arg(required_unless_present = "print_map")]
+        output: Option<PathBuf>,
         /// One clip (name or index); every clip when absent.
         #[arg(long)]
         clip: Option<String>,
-        /// A JSON map {"target bone": "source bone"} instead of the name table.
+        /// A JSON map {"target bone": "source bone"} (or the objects --print-map writes)
+        /// instead of the humanoids recognised in both skeletons.
         #[arg(long)]
         map: Option<PathBuf>,
+        /// Print the bone map that would be used (JSON, editable, for --map) and stop.
+        #[arg(long)]
+        print_map: bool,
+        /// Retarget even when a skeleton lacks some of the humanoid bones retargeting needs
+        /// (they keep their rest pose).
+        #[arg(long)]
+        allow_partial: bool,
+        /// Take frame N of the source's first clip as its rest pose (a T-pose frame); by
+        /// default the file's rest pose, or frame 0 where that has every bone pointing one way.
+        #[arg(long, value_name = "N")]
+        source_rest_frame: Option<u32>,
         /// Replace an existing output file.
         #[arg(long)]
         force: bool,
@@ -282,7 +299,11 @@ fn remove_temp_files_on_signals() {
 /// Runs one command.
 fn dispatch(command: Command) -> anyhow::Result<()> {
     match command {
-        Command::Info { model, json } => info::run(model.as_deref(), json),
+        Command::Info {
+            model,
+            json,
+            humanoid,
+        } => info::run(model.as_deref(), json, humanoid),
         Command::View(args) => view::run(args),
         Command::Graph {
             action: GraphAction::Check { graph, model, json },
@@ -355,13 +376,19 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             output,
             clip,
             map,
+            print_map,
+            allow_partial,
+            source_rest_frame,
             force,
         } => retarget::run(&retarget::Args {
             source: &source,
             target: &target,
-            output: &output,
+            output: output.as_deref(),
             clip: clip.as_deref(),
             map: map.as_deref(),
+            print_map,
+            allow_partial,
+            source_rest_frame,
             force,
         }),
         Command::Convert { paths, force } => {

@@ -1,10 +1,14 @@
-//! `sinew retarget SOURCE TARGET OUT [--clip C] [--map MAP.json]`: the source's clips put
-//! onto the target model and written with it.
+//! `sinew retarget SOURCE TARGET OUT [--clip C] [--map MAP.json] [--allow-partial]` and
+//! `sinew retarget --print-map SOURCE TARGET`: the source's clips put onto the target model
+//! and written with it, through the humanoids recognised in both (or a given map).
 
 use std::path::Path;
 
 use anyhow::{Context, Result, anyhow, bail};
-use sinew_offline::retarget::{BoneMap, retarget};
+use serde_json::{Value, json};
+use sinew::Model;
+use sinew_offline::humanoid::{self, Humanoid};
+use sinew_offline::retarget::{BoneMap, RetargetError, retarget};
 
 use crate::load::{load, model_name, save};
 
@@ -12,18 +16,23 @@ use crate::load::{load, model_name, save};
 pub struct Args<'a> {
     pub source: &'a Path,
     pub target: &'a Path,
-    pub output: &'a Path,
+    pub output: Option<&'a Path>,
     pub clip: Option<&'a str>,
     pub map: Option<&'a Path>,
+    pub print_map: bool,
+    pub allow_partial: bool,
+    pub source_rest_frame: Option<u32>,
     pub force: bool,
 }
 
 /// `sinew retarget`.
 pub fn run(a: &Args) -> Result<()> {
-    crate::load::check_output(a.output, true, a.force)?;
-    let source = load(Some(a.source))?;
+    if let Some(out) = a.output.filter(|_| !a.print_map) {
+        crate::load::check_output(out, true, a.force)?;
+    }
+    let source = reference_pose(load(Some(a.source))?, a)?;
     let mut target = load(Some(a.target))?;
-    if source.clips.is_empty() {
+    if source.clips.is_empty() && !a.print_map {
         bail!("{} has no clip to retarget", model_name(Some(a.source)));
     }
     let clips: Vec<usize> = match a.clip {
@@ -37,54 +46,32 @@ pub fn run(a: &Args) -> Result<()> {
         })?],
         None => (0..source.clips.len()).collect(),
     };
-    let map = match a.map {
-        Some(p) => {
-            let text = crate::load::read_text(p)?;
-            let MapPairs(json) = serde_json::from_str(&text).with_context(|| {
-                format!(
-                    "{}: expected {{\"target bone\": \"source bone\", …}}, each target bone once",
-                    p.display()
-                )
-            })?;
-            let mut names = Vec::new();
-            for (t, s) in json {
-                let s = s.as_str().ok_or_else(|| {
-                    anyhow!(
-                        "{}: \"{t}\": expected the source bone's name as a string",
-                        p.display()
-                    )
-                })?;
-                names.push((t, s.to_string()));
-            }
-            BoneMap::from_names(&source, &target, &names)
-                .map_err(|e| anyhow!("{}: {e}", p.display()))?
-        }
+    let (map, found) = match a.map {
+        Some(p) => (given_map(p, &source, &target)?, Found::Given),
         None => {
-            let map = BoneMap::automatic(&source, &target);
-            let canon = |m: &sinew::Model| -> Vec<&'static str> {
-                m.skeleton
-                    .names
-                    .iter()
-                    .filter_map(|n| sinew_offline::humanoid::canonical(n))
-                    .collect()
-            };
-            let (ct, cs) = (canon(&target), canon(&source));
-            let missing: Vec<&str> = ct.iter().filter(|c| !cs.contains(c)).copied().collect();
-            if map.pairs.is_empty() || !ct.contains(&"hips") || !cs.contains(&"hips") {
-                bail!(
-                    "could not map the skeletons by their names: the target has humanoid bones [{}], the source [{}]; pass --map MAP.json ({{\"target bone\": \"source bone\"}})",
-                    ct.join(", "),
-                    cs.join(", ")
-                );
+            let (map, hs, ht) =
+                BoneMap::humanoid(&source, &target, a.allow_partial).map_err(|e| refusal(e, a))?;
+            for (side, h) in [("source", &hs), ("target", &ht)] {
+                let missing = h.missing();
+                if !missing.is_empty() {
+                    eprintln!(
+                        "warning: the {side} has no {}: the target's bones there keep their rest pose (--allow-partial)",
+                        missing.join(", ")
+                    );
+                }
             }
-            if !missing.is_empty() {
-                eprintln!(
-                    "note: no source bone for the target's {}: they keep their rest pose",
-                    missing.join(", ")
-                );
-            }
-            map
+            (map, Found::Recognised(Box::new((hs, ht))))
         }
+    };
+    if a.print_map {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&map_json(&map, &found, &source, &target))?
+        );
+        return Ok(());
+    }
+    let Some(output) = a.output else {
+        bail!("give the output file (or --print-map)");
     };
     eprintln!("bone map (target <- source):");
     for (t, s) in &map.pairs {
@@ -98,10 +85,10 @@ pub fn run(a: &Args) -> Result<()> {
         out.push(retarget(&source, &target, c, &map, None).map_err(|e| anyhow!("{e}"))?);
     }
     target.clips = out;
-    let w = save(&target, a.output)?;
+    let w = save(&target, output)?;
     eprintln!(
         "wrote {} ({} clips retargeted from {} onto {}; {} vertices, {} bones)",
-        a.output.display(),
+        output.display(),
         w.clips,
         model_name(Some(a.source)),
         model_name(Some(a.target)),
@@ -109,6 +96,124 @@ pub fn run(a: &Args) -> Result<()> {
         w.bones
     );
     Ok(())
+}
+
+/// The source with the rest pose retargeting measures from: frame `--source-rest-frame N`
+/// of its first clip, or that clip's first frame where the file's rest pose is not a pose
+/// (every bone pointing one way); else its own.
+fn reference_pose(source: Model, a: &Args) -> Result<Model> {
+    let name = model_name(Some(a.source));
+    let frame = match a.source_rest_frame {
+        Some(n) => Some(n),
+        None if humanoid::rest_is_degenerate(&source) && !source.clips.is_empty() => {
+            eprintln!(
+                "note: {name}: the rest pose has every bone pointing one way: frame 0 of its first clip is taken as the rest (--source-rest-frame N to choose)"
+            );
+            Some(0)
+        }
+        None => None,
+    };
+    let Some(n) = frame else {
+        return Ok(source);
+    };
+    let Some(clip) = source.clips.first() else {
+        bail!("{name} has no clip to take frame {n} from");
+    };
+    let rate = clip.frame_rate.unwrap_or(30.0);
+    let time = clip.start_time() + n as f32 / rate;
+    if time > clip.end_time() + 0.5 / rate {
+        bail!(
+            "--source-rest-frame {n}: {name}'s first clip has frames 0 to {}",
+            ((clip.end_time() - clip.start_time()) * rate).round()
+        );
+    }
+    Ok(sinew_offline::retarget::rest_at(&source, 0, time)?)
+}
+
+/// How the map in use was made.
+enum Found {
+    /// Read from `--map`.
+    Given,
+    /// From the humanoids of the source and the target.
+    Recognised(Box<(Humanoid, Humanoid)>),
+}
+
+/// A refused automatic map as the user sees it: which file, what is wrong and what to do.
+fn refusal(e: RetargetError, a: &Args) -> anyhow::Error {
+    let file = |side: &str| model_name(Some(if side == "source" { a.source } else { a.target }));
+    let how = format!(
+        "write the map with `sinew retarget --print-map {} {} > map.json`, edit it and pass `--map map.json`",
+        a.source.display(),
+        a.target.display()
+    );
+    match e {
+        RetargetError::NotHumanoid { side, reason } => {
+            anyhow!("the {side} {} is {reason}; {how}", file(side))
+        }
+        RetargetError::Missing { side, slots } => anyhow!(
+            "the {side} {} has no humanoid {} (found neither by its shape nor by name); {how}, or pass --allow-partial to write the rest",
+            file(side),
+            slots.join(", ")
+        ),
+        e => anyhow!("{e}; {how}"),
+    }
+}
+
+/// The map as `--print-map` writes it: `{"target bone": {"source": "source bone", "slot":
+/// ..., "found": {"target": ..., "source": ...}}}` in slot order, read back by `--map`.
+fn map_json(map: &BoneMap, found: &Found, source: &Model, target: &Model) -> Value {
+    let mut out = serde_json::Map::new();
+    for &(t, s) in &map.pairs {
+        let entry = match found {
+            Found::Given => json!({"source": source.skeleton.names[s], "found": "given"}),
+            Found::Recognised(h) => {
+                let (hs, ht) = (&h.0, &h.1);
+                let how = |h: &Humanoid, b: usize| {
+                    h.bones
+                        .iter()
+                        .find(|x| x.bone == b)
+                        .map_or("given", |x| x.found.as_str())
+                };
+                json!({
+                    "source": source.skeleton.names[s],
+                    "slot": ht.slot_of(t),
+                    "found": {"target": how(ht, t), "source": how(hs, s)},
+                })
+            }
+        };
+        out.insert(target.skeleton.names[t].clone(), entry);
+    }
+    Value::Object(out)
+}
+
+/// The map read from `path`: `{"target bone": "source bone"}`, or the objects `--print-map`
+/// writes (`{"target bone": {"source": "source bone", ...}}`).
+fn given_map(path: &Path, source: &Model, target: &Model) -> Result<BoneMap> {
+    let text = crate::load::read_text(path)?;
+    let MapPairs(json) = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "{}: expected {{\"target bone\": \"source bone\", …}}, each target bone once",
+            path.display()
+        )
+    })?;
+    let mut names = Vec::new();
+    for (t, v) in json {
+        let s = match &v {
+            Value::String(s) => s.as_str(),
+            Value::Object(o) => o.get("source").and_then(Value::as_str).ok_or_else(|| {
+                anyhow!(
+                    "{}: \"{t}\": expected \"source\": the source bone's name",
+                    path.display()
+                )
+            })?,
+            _ => bail!(
+                "{}: \"{t}\": expected the source bone's name as a string",
+                path.display()
+            ),
+        };
+        names.push((t, s.to_string()));
+    }
+    BoneMap::from_names(source, target, &names).map_err(|e| anyhow!("{}: {e}", path.display()))
 }
 
 /// A bone map's JSON object as its pairs in file order; a key given twice is an error at its

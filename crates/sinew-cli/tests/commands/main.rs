@@ -13,6 +13,7 @@ mod cli;
 mod compress;
 mod conversions;
 mod graph;
+mod humanoid;
 mod render_options;
 mod retarget;
 mod skinning;
@@ -26,6 +27,7 @@ fn main() {
 
     tests.extend_from_slice(skinning::TESTS);
     tests.extend_from_slice(retarget::TESTS);
+    tests.extend_from_slice(humanoid::TESTS);
     tests.extend_from_slice(render_options::TESTS);
     tests.extend_from_slice(bench::TESTS);
     tests.extend_from_slice(conversions::TESTS);

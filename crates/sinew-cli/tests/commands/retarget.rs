@@ -126,7 +126,7 @@ fn maps_and_their_errors() -> Outcome {
         !ok && err.contains("'pelvis_nowhere'") && err.contains("source"),
         "{err}"
     );
-    // A skeleton without humanoid names: the error says what each side has.
+    // A skeleton that is not a humanoid: the error says so and how to give a map.
     std::fs::write(
         d.join("odd.bvh"),
         "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Xrotation Yrotation\n End Site\n {\n  OFFSET 0 1 0\n }\n}\nMOTION\nFrames: 2\nFrame Time: 0.1\n0 0 0\n0 10 0\n",
@@ -134,7 +134,9 @@ fn maps_and_their_errors() -> Outcome {
     .unwrap();
     let (ok, err) = sinew(&d, &["retarget", "odd.bvh", "demo", "out3.glb"]);
     assert!(
-        !ok && err.contains("could not map") && err.contains("--map"),
+        !ok && err.contains("odd.bvh is not a humanoid")
+            && err.contains("--print-map")
+            && err.contains("--map map.json"),
         "{err}"
     );
     let (ok, err) = sinew(
@@ -203,16 +205,9 @@ fn robot_walking_on_the_soldier_faces_and_points_as_the_robot() -> Outcome {
     let c = robot.find_clip("Walking").unwrap();
     let (t0, t1) = robot.clips[c].time_range();
     let (rl, rr) = (joint(&robot, "UpperLeg.L"), joint(&robot, "UpperLeg.R"));
-    // The robot's facing in its rest pose (the retarget turns from there).
-    let mut rest = vec![glam::Mat4::IDENTITY; robot.skeleton.len()];
-    sinew::pose::local_to_model(
-        &robot.skeleton.parents,
-        &robot.skeleton.rest,
-        glam::Mat4::IDENTITY,
-        &mut rest,
-    )
-    .unwrap();
-    let robot_facing = facing(&rest, rl, rr);
+    // The robot's facing at the clip's start (the retarget turns from there onto the
+    // soldier's own clip's facing).
+    let robot_facing = facing(&mats(&robot, c, t0), rl, rr);
     let turn = glam::Quat::from_rotation_arc(robot_facing, own);
     for k in 0..=6 {
         let t = t0 + (t1 - t0) * k as f32 / 6.0;

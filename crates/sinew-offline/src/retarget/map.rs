@@ -1,7 +1,8 @@
 //! Bone maps: which source bone each target bone follows, from names given by the user or
-//! from the humanoid name table.
+//! from the humanoids recognised in both skeletons.
 
 use super::RetargetError;
+use crate::humanoid::{self, Humanoid};
 use sinew::model::Model;
 
 /// A bone map: `(target bone, source bone)` index pairs.
@@ -35,18 +36,57 @@ impl BoneMap {
         Ok(Self { pairs })
     }
 
-    /// The map pairing bones whose names are the same after [`crate::humanoid::canonical`]
-    /// (a built-in table of humanoid naming schemes).
+    /// The map pairing the bones that fill the same humanoid slot in both skeletons
+    /// ([`crate::humanoid::recognise`]: structure, with names as hints), whatever is found
+    /// on both sides; empty where either is not recognised as a humanoid.
     pub fn automatic(source: &Model, target: &Model) -> Self {
-        let (cs, ct) = (canonical_joints(source), canonical_joints(target));
-        let mut pairs = Vec::new();
-        for (ti, c) in ct.iter().enumerate() {
-            let Some(c) = c else { continue };
-            if let Some(si) = cs.iter().position(|x| x.as_ref() == Some(c)) {
-                pairs.push((ti, si));
+        match (humanoid::recognise(source), humanoid::recognise(target)) {
+            (Ok(s), Ok(t)) => Self::of_humanoids(&s, &t),
+            _ => Self::default(),
+        }
+    }
+
+    /// The map pairing the bones that fill the same slot in humanoids `source` and
+    /// `target`, in slot order.
+    pub fn of_humanoids(source: &Humanoid, target: &Humanoid) -> Self {
+        let pairs = (target.bones.iter())
+            .filter_map(|t| Some((t.bone, source.bone(t.slot)?)))
+            .collect();
+        Self { pairs }
+    }
+
+    /// Both skeletons recognised as humanoids and mapped slot to slot, refusing what a
+    /// retarget cannot do well: a skeleton that is not a humanoid, or one that lacks a
+    /// [`humanoid::REQUIRED`] slot (unless `allow_partial`, where the missing bones keep
+    /// their rest pose).
+    pub fn humanoid(
+        source: &Model,
+        target: &Model,
+        allow_partial: bool,
+    ) -> Result<(Self, Humanoid, Humanoid), RetargetError> {
+        let recognise = |m: &Model, side: &'static str| {
+            humanoid::recognise(m).map_err(|e| RetargetError::NotHumanoid {
+                side,
+                reason: e.to_string(),
+            })
+        };
+        let (s, t) = (recognise(source, "source")?, recognise(target, "target")?);
+        if !allow_partial {
+            for (side, h) in [("source", &s), ("target", &t)] {
+                let missing = h.missing();
+                if !missing.is_empty() {
+                    return Err(RetargetError::Missing {
+                        side,
+                        slots: missing.iter().map(|m| m.to_string()).collect(),
+                    });
+                }
             }
         }
-        Self { pairs }
+        let map = Self::of_humanoids(&s, &t);
+        if map.pairs.is_empty() {
+            return Err(RetargetError::Empty);
+        }
+        Ok((map, s, t))
     }
 
     /// The source bone target bone `t` follows, if mapped.
@@ -55,15 +95,23 @@ impl BoneMap {
     }
 }
 
-/// Each bone's canonical humanoid name, where it is a skin joint (glTF mesh nodes are bones
-/// too, often named like the joints they hang from) or the model has no skins.
+/// Each bone's humanoid slot: from [`humanoid::recognise`] where `m` is recognised, else
+/// from the bone's name where it is a skin joint (glTF mesh nodes are bones too, often named
+/// like the joints they hang from) or the model has no skins.
 pub(crate) fn canonical_joints(m: &Model) -> Vec<Option<&'static str>> {
+    if let Ok(h) = humanoid::recognise(m) {
+        let mut out = vec![None; m.skeleton.len()];
+        for b in &h.bones {
+            out[b.bone] = Some(b.slot);
+        }
+        return out;
+    }
     let joint = |b: usize| m.skins.is_empty() || m.skins.iter().any(|s| s.joints.contains(&b));
     m.skeleton
         .names
         .iter()
         .enumerate()
-        .map(|(b, n)| crate::humanoid::canonical(n).filter(|_| joint(b)))
+        .map(|(b, n)| humanoid::canonical(n).filter(|_| joint(b)))
         .collect()
 }
 

@@ -51,6 +51,22 @@ pub enum RetargetError {
     /// Nothing could be mapped.
     #[error("no target bone could be mapped to a source bone")]
     Empty,
+    /// A skeleton is not recognised as a humanoid.
+    #[error("the {side} is {reason}")]
+    NotHumanoid {
+        /// `source` or `target`.
+        side: &'static str,
+        /// What was looked for and not found.
+        reason: String,
+    },
+    /// A skeleton lacks humanoid bones retargeting needs.
+    #[error("the {side} has no {}", slots.join(", "))]
+    Missing {
+        /// `source` or `target`.
+        side: &'static str,
+        /// The slots not found (of [`crate::humanoid::REQUIRED`]).
+        slots: Vec<String>,
+    },
 }
 
 /// How the root's motion is scaled onto the target.
@@ -160,6 +176,20 @@ fn source_size(m: &Model) -> f32 {
     if e.is_finite() && e > 1e-6 { e } else { 1.0 }
 }
 
+/// `m` with its rest pose replaced by clip `clip`'s pose at `time`: the reference pose for
+/// retargeting from files whose rest pose is not a pose (see
+/// [`crate::humanoid::rest_is_degenerate`]) or that carry a T-pose frame.
+pub fn rest_at(m: &Model, clip: usize, time: f32) -> Result<Model, RetargetError> {
+    let c = m.clips.get(clip).ok_or(RetargetError::NoClip(clip))?;
+    let mut out = m.clone();
+    for (b, rest) in out.skeleton.rest.iter_mut().enumerate() {
+        if let Some(track) = c.tracks.get(b) {
+            *rest = sample_track(track, time, rest);
+        }
+    }
+    Ok(out)
+}
+
 /// Clip `clip` of `source` retargeted onto `target` through `map`, with the root motion
 /// scaled by `root` (default: both by [`hip_ratio`]). The clip keys every target bone
 /// (translation, rotation and scale) at every key time of the source clip.
@@ -254,7 +284,12 @@ impl<'a> Plan<'a> {
         );
         let frame_t = frame(target, &rest_t, &lm_t);
         let turn = (frame_t * frame(source, &rest_s, &lm_s).inverse()).normalize();
-        let play = play_turn(target, frame_t, &lm_t);
+        // Relative to how the source's own clip faces against its rest pose: motion that
+        // already faces away from its rest (a model's clip through BVH) is not turned twice.
+        let frame_s = frame(source, &rest_s, &lm_s);
+        let play = (play_turn(target, target.clips.first(), frame_t, &lm_t)
+            * play_turn(source, Some(clip), frame_s, &lm_s).inverse())
+        .normalize();
         let up_t = (play * frame_t) * Vec3::Y;
         let (aligned, src_rest_inv) = rest_alignment(source, target, map, &rest_s, &rest_t, turn);
         Self {
@@ -371,11 +406,12 @@ impl Buffers {
     }
 }
 
-/// The turn (`G`) from `target`'s rest frame `frame_t` to its frame at the start of its own
-/// first clip (identity without clips).
-fn play_turn(target: &Model, frame_t: Quat, lm_t: &Landmarks) -> Quat {
+/// The turn from `target`'s rest frame `frame_t` to its frame at the start of `clip`
+/// (identity without one). `G` is the target's first clip's turn after the inverse of the
+/// source clip's own.
+fn play_turn(target: &Model, clip: Option<&Clip>, frame_t: Quat, lm_t: &Landmarks) -> Quat {
     let sk_t = &target.skeleton;
-    match target.clips.first() {
+    match clip {
         Some(c) => {
             let mut locals = sk_t.rest.clone();
             for (b, l) in locals.iter_mut().enumerate() {

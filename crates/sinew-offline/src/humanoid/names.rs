@@ -1,7 +1,8 @@
-//! Humanoid bone names: the built-in table [`crate::retarget::BoneMap::automatic`] matches
-//! names with, across the common schemes — Mixamo (`mixamorig:LeftUpLeg`), the Unreal
-//! mannequin (`thigh_l`, `upperarm_r`), Blender Rigify / `.L` `.R` (`UpperArm.L`), CMU /
-//! BVH (`LeftUpLeg`, `RightForeArm`), CesiumMan (`leg_joint_L_1`) and names like the Fox's
+//! Humanoid bone names: the built-in table that refines the structural recognition
+//! ([`super::recognise`]), across the common schemes — Mixamo (`mixamorig:LeftUpLeg`), the
+//! Unreal mannequin (`thigh_l`, `upperarm_r`), Blender Rigify / `.L` `.R` (`UpperArm.L`),
+//! CMU / BVH (`LeftUpLeg`, `RightForeArm`, `LeftHip`, `LeftCollar`), Reallusion Character
+//! Creator (`CC_Base_L_Thigh`), CesiumMan (`leg_joint_L_1`) and names like the Fox's
 //! (`b_LeftLeg01_015`).
 
 /// The canonical humanoid name of `name` (`"hips"`, `"upper_leg_l"`, …), or `None`.
@@ -28,7 +29,7 @@ pub fn canonical(name: &str) -> Option<&'static str> {
 }
 
 /// Words that name no joint: sides and the schemes' prefixes.
-const SKIP: [&str; 11] = [
+const SKIP: [&str; 13] = [
     "l",
     "r",
     "left",
@@ -40,6 +41,8 @@ const SKIP: [&str; 11] = [
     "bip001",
     "skeleton",
     "org",
+    "cc",
+    "base",
 ];
 
 /// Names of the joints that come in pairs, with their left and right canonical names.

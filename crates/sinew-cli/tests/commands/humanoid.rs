@@ -1,0 +1,321 @@
+//! Humanoids recognised in real skeletons (`sinew info --humanoid --json`), checked against
+//! what the files' authors called the bones (CMU's two releases, Reallusion's Character
+//! Creator rig, CesiumMan, RobotExpressive, Kenney's Maya character, the demo) and, for the
+//! book's soldier whose bones have no names, against a map written by hand from its
+//! picture (`docs/maps/robot_to_soldier.json`); a four-legged skeleton and a skeleton
+//! without a head refused with what to do; a printed map read back by `--map`.
+
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+use sinew_reference::harness;
+
+use crate::run::sinew;
+use harness::Outcome;
+
+/// The tests of this module, by name.
+pub const TESTS: &[harness::Test] = &[
+    (
+        "humanoids_are_recognised_as_their_authors_named_them",
+        humanoids_are_recognised_as_their_authors_named_them,
+    ),
+    (
+        "the_fox_and_a_headless_skeleton_are_refused",
+        the_fox_and_a_headless_skeleton_are_refused,
+    ),
+    (
+        "a_printed_map_read_back_gives_the_same_result",
+        a_printed_map_read_back_gives_the_same_result,
+    ),
+];
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sinew-humanoid-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `(slot, bone name)` of each bone `sinew info --humanoid --json` recognises in `model`
+/// (`None`: the demo), and the required slots it says are missing.
+fn recognised(model: Option<&Path>) -> (Vec<(String, String)>, Vec<String>) {
+    let mut args = vec!["info", "--humanoid", "--json"];
+    let path;
+    if let Some(m) = model {
+        path = m.to_string_lossy().into_owned();
+        args.insert(1, &path);
+    }
+    let (ok, out, err) = sinew(&args);
+    assert!(ok, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    let h = &v["humanoid"];
+    assert!(h["error"].is_null(), "{model:?}: {}", h["error"]);
+    let bones = (h["bones"].as_array().unwrap().iter())
+        .map(|b| {
+            (
+                b["slot"].as_str().unwrap().to_string(),
+                b["bone"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect();
+    let missing = (h["missing"].as_array().unwrap().iter())
+        .map(|s| s.as_str().unwrap().to_string())
+        .collect();
+    (bones, missing)
+}
+
+/// The bones each file's authors named for each slot (read from the files by eye).
+fn expectations(soldier_map: &Value) -> Vec<(&'static str, Vec<(&'static str, String)>)> {
+    let named = |pairs: &[(&'static str, &str)]| -> Vec<(&'static str, String)> {
+        pairs.iter().map(|(s, b)| (*s, b.to_string())).collect()
+    };
+    // The soldier: the hand-made map's soldier bone for each robot bone named so.
+    let soldier_bone = |robot: &str| -> String {
+        (soldier_map.as_object().unwrap().iter())
+            .find(|(_, r)| r.as_str() == Some(robot))
+            .map(|(s, _)| s.clone())
+            .unwrap()
+    };
+    let soldier: Vec<(&'static str, String)> = [
+        ("hips", "Hips"),
+        ("head", "Head"),
+        ("upper_leg_l", "UpperLeg.L"),
+        ("lower_leg_l", "LowerLeg.L"),
+        ("foot_l", "Foot.L"),
+        ("upper_leg_r", "UpperLeg.R"),
+        ("lower_leg_r", "LowerLeg.R"),
+        ("foot_r", "Foot.R"),
+        ("upper_arm_l", "UpperArm.L"),
+        ("lower_arm_l", "LowerArm.L"),
+        ("upper_arm_r", "UpperArm.R"),
+        ("lower_arm_r", "LowerArm.R"),
+    ]
+    .iter()
+    .map(|(s, r)| (*s, soldier_bone(r)))
+    .collect();
+    let cmu = named(&[
+        ("hips", "Hips"),
+        ("head", "Head"),
+        ("upper_leg_l", "LeftHip"),
+        ("lower_leg_l", "LeftKnee"),
+        ("foot_l", "LeftAnkle"),
+        ("upper_leg_r", "RightHip"),
+        ("lower_leg_r", "RightKnee"),
+        ("foot_r", "RightAnkle"),
+        ("upper_arm_l", "LeftShoulder"),
+        ("lower_arm_l", "LeftElbow"),
+        ("hand_l", "LeftWrist"),
+        ("upper_arm_r", "RightShoulder"),
+        ("lower_arm_r", "RightElbow"),
+        ("hand_r", "RightWrist"),
+    ]);
+    let cc = named(&[
+        ("hips", "CC_Base_Hip"),
+        ("head", "CC_Base_Head"),
+        ("upper_leg_l", "CC_Base_L_Thigh"),
+        ("lower_leg_l", "CC_Base_L_Calf"),
+        ("foot_l", "CC_Base_L_Foot"),
+        ("upper_leg_r", "CC_Base_R_Thigh"),
+        ("lower_leg_r", "CC_Base_R_Calf"),
+        ("foot_r", "CC_Base_R_Foot"),
+        ("upper_arm_l", "CC_Base_L_Upperarm"),
+        ("lower_arm_l", "CC_Base_L_Forearm"),
+        ("hand_l", "CC_Base_L_Hand"),
+        ("upper_arm_r", "CC_Base_R_Upperarm"),
+        ("lower_arm_r", "CC_Base_R_Forearm"),
+        ("hand_r", "CC_Base_R_Hand"),
+    ]);
+    vec![
+        ("bvh/cmu_131_02.bvh", cmu.clone()),
+        ("bvh/cmu_131_02_metres.bvh", cmu),
+        ("bvh/cmu_cc_001_01.bvh", cc.clone()),
+        ("bvh/cmu_cc_005_01.bvh", cc),
+        (
+            "gltf/CesiumMan/CesiumMan.glb",
+            named(&[
+                ("hips", "Skeleton_torso_joint_1"),
+                ("head", "Skeleton_neck_joint_2"),
+                ("upper_leg_l", "leg_joint_L_1"),
+                ("lower_leg_l", "leg_joint_L_2"),
+                ("foot_l", "leg_joint_L_3"),
+                ("upper_leg_r", "leg_joint_R_1"),
+                ("lower_leg_r", "leg_joint_R_2"),
+                ("foot_r", "leg_joint_R_3"),
+                // CesiumMan numbers its left arm from the hand.
+                ("upper_arm_l", "Skeleton_arm_joint_L__4_"),
+                ("lower_arm_l", "Skeleton_arm_joint_L__3_"),
+                ("hand_l", "Skeleton_arm_joint_L__2_"),
+                ("upper_arm_r", "Skeleton_arm_joint_R"),
+                ("lower_arm_r", "Skeleton_arm_joint_R__2_"),
+                ("hand_r", "Skeleton_arm_joint_R__3_"),
+            ]),
+        ),
+        (
+            "gltf/RobotExpressive/RobotExpressive.glb",
+            named(&[
+                ("neck", "Neck"),
+                ("head", "Head"),
+                ("upper_leg_l", "UpperLeg.L"),
+                ("lower_leg_l", "LowerLeg.L"),
+                ("upper_leg_r", "UpperLeg.R"),
+                ("lower_leg_r", "LowerLeg.R"),
+                ("upper_arm_l", "UpperArm.L"),
+                ("lower_arm_l", "LowerArm.L"),
+                ("upper_arm_r", "UpperArm.R"),
+                ("lower_arm_r", "LowerArm.R"),
+            ]),
+        ),
+        (
+            "fbx/maya_kenney_character_7700_binary.fbx",
+            named(&[
+                ("head", "Head"),
+                ("upper_leg_l", "LeftUpLeg"),
+                ("lower_leg_l", "LeftLeg"),
+                ("foot_l", "LeftFoot"),
+                ("upper_leg_r", "RightUpLeg"),
+                ("lower_leg_r", "RightLeg"),
+                ("foot_r", "RightFoot"),
+                ("upper_arm_l", "LeftArm"),
+                ("lower_arm_l", "LeftForeArm"),
+                ("hand_l", "LeftHand"),
+                ("upper_arm_r", "RightArm"),
+                ("lower_arm_r", "RightForeArm"),
+                ("hand_r", "RightHand"),
+            ]),
+        ),
+        ("soldier/soldier.m3d", soldier),
+    ]
+}
+
+fn humanoids_are_recognised_as_their_authors_named_them() -> Outcome {
+    let map_path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../docs/maps/robot_to_soldier.json");
+    let soldier_map: Value =
+        serde_json::from_str(&std::fs::read_to_string(map_path).unwrap()).unwrap();
+    let mut wrong = Vec::new();
+    for (file, expected) in expectations(&soldier_map) {
+        let path = harness::shared_file(file)?;
+        let (bones, missing) = recognised(Some(&path));
+        assert!(missing.is_empty(), "{file}: missing {missing:?}");
+        for (slot, bone) in expected {
+            let got = bones
+                .iter()
+                .find(|(s, _)| s == slot)
+                .map(|(_, b)| b.as_str());
+            if got != Some(bone.as_str()) {
+                wrong.push(format!("{file}: {slot} is {got:?}, its authors' {bone}"));
+            }
+        }
+    }
+    // The demo, by its own bone names.
+    let (bones, missing) = recognised(None);
+    assert!(missing.is_empty(), "demo: missing {missing:?}");
+    for (slot, bone) in [
+        ("upper_leg_l", "thigh_l"),
+        ("foot_r", "foot_r"),
+        ("upper_arm_l", "upperarm_l"),
+        ("hand_r", "hand_r"),
+        ("head", "head"),
+    ] {
+        if !bones.iter().any(|(s, b)| s == slot && b == bone) {
+            wrong.push(format!("demo: {slot} is not {bone}"));
+        }
+    }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+    Ok(())
+}
+
+fn the_fox_and_a_headless_skeleton_are_refused() -> Outcome {
+    let fox = harness::shared_file("gltf/Fox/Fox.glb")?;
+    let cesium = harness::shared_file("gltf/CesiumMan/CesiumMan.glb")?;
+    let d = temp("refused");
+    let out = d.join("out.glb");
+    let (ok, _, err) = sinew(&[
+        "retarget",
+        fox.to_str().unwrap(),
+        cesium.to_str().unwrap(),
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok && !out.exists(), "the Fox was retargeted: {err}");
+    assert!(
+        err.contains("Fox.glb is not a humanoid") && err.contains("--map"),
+        "{err}"
+    );
+    // The demo with its neck and head folded into the chest (at rest and in every clip):
+    // no head to find.
+    let mut headless = sinew_offline::demo::build();
+    for name in ["neck", "head", "jaw"] {
+        let b = headless.skeleton.find(name).unwrap();
+        headless.skeleton.rest[b].translation = glam::Vec3::ZERO;
+        for clip in &mut headless.clips {
+            for v in &mut clip.tracks[b].translation.values {
+                *v = glam::Vec3::ZERO;
+            }
+        }
+    }
+    let file = d.join("headless.glb");
+    let headless = sinew_formats::convert::to_right_handed(&headless);
+    let glb = sinew_formats::write_glb(&headless, &mut Vec::new()).unwrap();
+    std::fs::write(&file, glb).unwrap();
+    let args = |extra: &[&'static str]| {
+        let mut a = vec![
+            "retarget".to_string(),
+            file.to_string_lossy().into_owned(),
+            "demo".to_string(),
+            out.to_string_lossy().into_owned(),
+        ];
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    let run = |a: Vec<String>| sinew(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let (ok, _, err) = run(args(&[]));
+    assert!(
+        !ok && !out.exists(),
+        "a headless skeleton was retargeted: {err}"
+    );
+    assert!(
+        err.contains("the source")
+            && err.contains("has no humanoid head")
+            && err.contains("--allow-partial"),
+        "{err}"
+    );
+    let (ok, _, err) = run(args(&["--allow-partial"]));
+    assert!(ok && out.exists(), "{err}");
+    assert!(err.contains("warning: the source has no head"), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+    Ok(())
+}
+
+fn a_printed_map_read_back_gives_the_same_result() -> Outcome {
+    let cmu = harness::shared_file("bvh/cmu_131_02.bvh")?;
+    let cesium = harness::shared_file("gltf/CesiumMan/CesiumMan.glb")?;
+    let d = temp("printed");
+    let (s, t) = (cmu.to_str().unwrap(), cesium.to_str().unwrap());
+    let (ok, map, err) = sinew(&["retarget", "--print-map", s, t]);
+    assert!(ok, "{err}");
+    let v: Value = serde_json::from_str(&map).unwrap();
+    let thigh = &v["leg_joint_L_1"];
+    assert_eq!(thigh["source"], "LeftHip", "{map}");
+    assert_eq!(thigh["slot"], "upper_leg_l", "{map}");
+    assert_eq!(thigh["found"]["source"], "structure", "{map}");
+    let map_file = d.join("map.json");
+    std::fs::write(&map_file, &map).unwrap();
+    let (a, b) = (d.join("auto.glb"), d.join("given.glb"));
+    let (ok, _, err) = sinew(&["retarget", s, t, a.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let (ok, _, err) = sinew(&[
+        "retarget",
+        s,
+        t,
+        b.to_str().unwrap(),
+        "--map",
+        map_file.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap(),
+        "the printed map read back retargets differently"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+    Ok(())
+}
