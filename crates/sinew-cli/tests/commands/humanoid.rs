@@ -27,6 +27,10 @@ pub const TESTS: &[harness::Test] = &[
         "a_printed_map_read_back_gives_the_same_result",
         a_printed_map_read_back_gives_the_same_result,
     ),
+    (
+        "retargeted_mocap_stands_on_the_floor_and_travels_as_the_source",
+        retargeted_mocap_stands_on_the_floor_and_travels_as_the_source,
+    ),
 ];
 
 fn temp(name: &str) -> PathBuf {
@@ -316,6 +320,184 @@ fn a_printed_map_read_back_gives_the_same_result() -> Outcome {
         std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap(),
         "the printed map read back retargets differently"
     );
+    let _ = std::fs::remove_dir_all(&d);
+    Ok(())
+}
+
+/// A character's bones by its authors' names: the hips, both legs (thigh, knee, ankle) and
+/// the foot joints that stand on the floor (ankles and toes).
+struct Legs {
+    hips: &'static str,
+    legs: [[&'static str; 3]; 2],
+    feet: [&'static str; 4],
+}
+
+fn legs_of(file: &str) -> Legs {
+    match file {
+        "bvh/cmu_131_02.bvh" => Legs {
+            hips: "Hips",
+            legs: [
+                ["LeftHip", "LeftKnee", "LeftAnkle"],
+                ["RightHip", "RightKnee", "RightAnkle"],
+            ],
+            feet: ["LeftAnkle", "RightAnkle", "LeftToe", "RightToe"],
+        },
+        "bvh/cmu_cc_005_01.bvh" => Legs {
+            hips: "CC_Base_Hip",
+            legs: [
+                ["CC_Base_L_Thigh", "CC_Base_L_Calf", "CC_Base_L_Foot"],
+                ["CC_Base_R_Thigh", "CC_Base_R_Calf", "CC_Base_R_Foot"],
+            ],
+            feet: [
+                "CC_Base_L_Foot",
+                "CC_Base_R_Foot",
+                "CC_Base_L_ToeBase",
+                "CC_Base_R_ToeBase",
+            ],
+        },
+        "gltf/CesiumMan/CesiumMan.glb" => Legs {
+            hips: "Skeleton_torso_joint_1",
+            legs: [
+                ["leg_joint_L_1", "leg_joint_L_2", "leg_joint_L_3"],
+                ["leg_joint_R_1", "leg_joint_R_2", "leg_joint_R_3"],
+            ],
+            feet: [
+                "leg_joint_L_3",
+                "leg_joint_R_3",
+                "leg_joint_L_5",
+                "leg_joint_R_5",
+            ],
+        },
+        // The soldier's legs as the hand-made map has them, each foot's one child its toe.
+        "soldier/soldier.m3d" => Legs {
+            hips: "bone2",
+            legs: [
+                ["bone50", "bone51", "bone52"],
+                ["bone54", "bone55", "bone56"],
+            ],
+            feet: ["bone52", "bone56", "bone53", "bone57"],
+        },
+        _ => Legs {
+            hips: "hips",
+            legs: [
+                ["thigh_l", "shin_l", "foot_l"],
+                ["thigh_r", "shin_r", "foot_r"],
+            ],
+            feet: ["foot_l", "foot_r", "toe_l", "toe_r"],
+        },
+    }
+}
+
+/// Model-space joint positions of `m` in clip `clip` at `t` (`None`: the rest pose).
+fn joints_at(m: &sinew::Model, clip: Option<usize>, t: f32) -> Vec<glam::Vec3> {
+    let rig = sinew::Rig::build(m).unwrap();
+    let mut c = sinew::Character::posing_only(&rig);
+    c.pose(&rig, clip, t).unwrap();
+    c.to_root.iter().map(|x| x.w_axis.truncate()).collect()
+}
+
+fn retargeted_mocap_stands_on_the_floor_and_travels_as_the_source() -> Outcome {
+    let d = temp("floor");
+    let mut report = Vec::new();
+    let mut failures = Vec::new();
+    for src_file in ["bvh/cmu_131_02.bvh", "bvh/cmu_cc_005_01.bvh"] {
+        let src_path = harness::shared_file(src_file)?;
+        let source = sinew_formats::load(&src_path).unwrap();
+        for tgt_file in [
+            "gltf/CesiumMan/CesiumMan.glb",
+            "soldier/soldier.m3d",
+            "demo",
+        ] {
+            let tgt_arg = if tgt_file == "demo" {
+                "demo".to_string()
+            } else {
+                harness::shared_file(tgt_file)?
+                    .to_string_lossy()
+                    .into_owned()
+            };
+            let out = d.join("out.glb");
+            let (ok, _, err) = sinew(&[
+                "retarget",
+                src_path.to_str().unwrap(),
+                &tgt_arg,
+                out.to_str().unwrap(),
+                "--force",
+            ]);
+            assert!(ok, "{src_file} -> {tgt_file}: {err}");
+            let result = sinew_formats::load(&out).unwrap();
+            let (ls, lt) = (legs_of(src_file), legs_of(tgt_file));
+            let bone = |m: &sinew::Model, n: &str| {
+                (0..m.skeleton.len())
+                    .filter(|&b| m.skeleton.names[b] == n)
+                    .find(|b| m.skins.is_empty() || m.skins.iter().any(|s| s.joints.contains(b)))
+                    .unwrap_or_else(|| panic!("no bone {n}"))
+            };
+            let leg_length = |m: &sinew::Model, l: &Legs, p: &[glam::Vec3]| {
+                l.legs
+                    .iter()
+                    .map(|[a, b, c]| {
+                        let (a, b, c) = (bone(m, a), bone(m, b), bone(m, c));
+                        p[a].distance(p[b]) + p[b].distance(p[c])
+                    })
+                    .sum::<f32>()
+                    / 2.0
+            };
+            // Both files are +Y up (BVH and glTF by their conventions; the soldier is
+            // written as glTF).
+            let lowest = |m: &sinew::Model, l: &Legs, p: &[glam::Vec3]| {
+                l.feet
+                    .iter()
+                    .map(|f| p[bone(m, f)].y)
+                    .fold(f32::INFINITY, f32::min)
+            };
+            let rest_t = joints_at(&result, None, 0.0);
+            let height = {
+                let ys = rest_t.iter().map(|p| p.y);
+                ys.clone().fold(f32::MIN, f32::max) - ys.fold(f32::MAX, f32::min)
+            };
+            let (t0, t1) = source.clips[0].time_range();
+            let times: Vec<f32> = (0..=60).map(|k| t0 + (t1 - t0) * k as f32 / 60.0).collect();
+            let src_poses: Vec<Vec<glam::Vec3>> = times
+                .iter()
+                .map(|&t| joints_at(&source, Some(0), t))
+                .collect();
+            let out_poses: Vec<Vec<glam::Vec3>> = times
+                .iter()
+                .map(|&t| joints_at(&result, Some(0), t - t0))
+                .collect();
+            let ratio = leg_length(&result, &lt, &rest_t) / leg_length(&source, &ls, &src_poses[0]);
+            let src_floor = (src_poses.iter())
+                .map(|p| lowest(&source, &ls, p))
+                .fold(f32::INFINITY, f32::min);
+            let tgt_floor = lowest(&result, &lt, &rest_t);
+            let mut worst = 0.0f32;
+            for (p, q) in src_poses.iter().zip(&out_poses) {
+                let want = (lowest(&source, &ls, p) - src_floor) * ratio;
+                let got = lowest(&result, &lt, q) - tgt_floor;
+                worst = worst.max((got - want).abs() / height);
+            }
+            let flat = |v: glam::Vec3| glam::Vec2::new(v.x, v.z);
+            let travel = |m: &sinew::Model, l: &Legs, poses: &[Vec<glam::Vec3>]| {
+                let h = bone(m, l.hips);
+                flat(poses[poses.len() - 1][h] - poses[0][h]).length()
+            };
+            let (ts, tt) = (
+                travel(&source, &ls, &src_poses) * ratio,
+                travel(&result, &lt, &out_poses),
+            );
+            let travel_off = (tt - ts).abs() / ts.max(1e-6);
+            report.push(format!(
+                "{src_file} -> {tgt_file}: lowest foot off by at most {:.2} % of the height, hips travel {tt:.3} vs the source's scaled {ts:.3} ({:.2} %)",
+                100.0 * worst,
+                100.0 * travel_off
+            ));
+            if worst > 0.02 || travel_off > 0.02 {
+                failures.push(report.last().unwrap().clone());
+            }
+        }
+    }
+    println!("{}", report.join("\n"));
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
     let _ = std::fs::remove_dir_all(&d);
     Ok(())
 }

@@ -26,12 +26,14 @@ use sinew::model::Model;
 use sinew::pose::local_to_model;
 
 mod frame;
+mod ground;
 mod map;
 
 pub use frame::{character_frame, facing};
 pub use map::BoneMap;
 
 use frame::{Landmarks, frame, hip_height};
+use ground::Ground;
 
 /// What retargeting could not do.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -99,9 +101,51 @@ fn model_rotations(parents: &[Option<usize>], locals: &[sinew::Transform], out: 
     }
 }
 
-/// The ratio of the target's hip height to the source's, each along its own up axis (1
+/// The length of `m`'s legs in the pose of model matrices `mats`: thigh plus shin (hip
+/// socket to knee to ankle), the mean of both legs, by the bones' humanoid slots; `None`
+/// without a whole leg. It does not depend on the pose (a CMU rest pose splays the legs).
+fn leg_length(mats: &[Mat4], slots: &[Option<&'static str>]) -> Option<f32> {
+    let find = |s: &str| slots.iter().position(|x| *x == Some(s));
+    let pos = |b: usize| mats[b].w_axis.truncate();
+    let legs: Vec<f32> = [
+        ["upper_leg_l", "lower_leg_l", "foot_l"],
+        ["upper_leg_r", "lower_leg_r", "foot_r"],
+    ]
+    .iter()
+    .filter_map(|[a, b, c]| {
+        let (a, b, c) = (find(a)?, find(b)?, find(c)?);
+        Some(pos(a).distance(pos(b)) + pos(b).distance(pos(c)))
+    })
+    .collect();
+    let mean = legs.iter().sum::<f32>() / legs.len().max(1) as f32;
+    (!legs.is_empty() && mean > 1e-6 && mean.is_finite()).then_some(mean)
+}
+
+/// The ratio of the target's size to the source's: of their leg lengths (thigh plus shin)
+/// where both have whole legs, else of their hip heights, each along its own up axis (1
 /// where either is unknown).
 pub fn hip_ratio(source: &Model, target: &Model, map: &BoneMap) -> f32 {
+    let (rest_s, rest_t) = (rest_model(source), rest_model(target));
+    let slots_s = map::canonical_joints(source);
+    // The target's legs as the map pairs them with the source's, else its own.
+    let mut slots_t = vec![None; target.skeleton.len()];
+    for &(t, s) in &map.pairs {
+        slots_t[t] = slots_s[s];
+    }
+    let slots_t = if leg_length(&rest_t, &slots_t).is_some() {
+        slots_t
+    } else {
+        map::canonical_joints(target)
+    };
+    if let (Some(ls), Some(lt)) = (leg_length(&rest_s, &slots_s), leg_length(&rest_t, &slots_t)) {
+        return lt / ls;
+    }
+    hip_height_ratio(source, target, map)
+}
+
+/// The ratio of the target's hip height to the source's, each along its own up axis (1
+/// where either is unknown).
+fn hip_height_ratio(source: &Model, target: &Model, map: &BoneMap) -> f32 {
     let Some((t, s)) = root_pair(source, None, target, map) else {
         return 1.0;
     };
@@ -255,6 +299,10 @@ struct Plan<'a> {
     src_rest_inv: Vec<Quat>,
     /// The (target, source) pair that carries the root translation.
     root_pair: Option<(usize, usize)>,
+    /// The source's up axis (model space, its reference pose).
+    up_s: Vec3,
+    /// The floors the root's height is measured from (none where a side has no feet).
+    ground: Option<Ground>,
     /// Per target bone: whether it follows its source's moving offset from its parent.
     carries: Vec<bool>,
 }
@@ -292,6 +340,19 @@ impl<'a> Plan<'a> {
         .normalize();
         let up_t = (play * frame_t) * Vec3::Y;
         let (aligned, src_rest_inv) = rest_alignment(source, target, map, &rest_s, &rest_t, turn);
+        let up_s = frame_s * Vec3::Y;
+        let root_pair = root_pair(source, Some(clip), target, map);
+        let ground = Ground::find(
+            source,
+            clip,
+            &rest_s,
+            up_s,
+            source_size(source),
+            target,
+            &rest_t,
+            frame_t * Vec3::Y,
+            map,
+        );
         Self {
             source,
             target,
@@ -304,7 +365,9 @@ impl<'a> Plan<'a> {
             up_t,
             aligned,
             src_rest_inv,
-            root_pair: root_pair(source, Some(clip), target, map),
+            root_pair,
+            up_s,
+            ground,
             carries: carried_offsets(source, clip, target, map),
             rest_s,
             rest_t,
@@ -335,6 +398,18 @@ impl<'a> Plan<'a> {
             let parent = sk_t.parents[b].map_or(Mat4::IDENTITY, |p| bufs.tgt_model[p]);
             bufs.tgt_model[b] = parent * local.to_mat4();
         }
+        // The root raised or lowered so that the feet stand as the source's do.
+        if let (Some(g), Some((root, _))) = (&self.ground, self.root_pair) {
+            let lift = g.lift(
+                &bufs.src_model,
+                self.up_s,
+                &bufs.tgt_model,
+                self.up_t,
+                self.root.vertical,
+            );
+            let parent = sk_t.parents[root].map_or(Mat4::IDENTITY, |p| bufs.tgt_model[p]);
+            locals[root].translation += parent.inverse().transform_vector3(self.up_t * lift);
+        }
         locals
     }
 
@@ -360,12 +435,7 @@ impl<'a> Plan<'a> {
         }
         let src_model = &bufs.src_model;
         if Some((b, s)) == self.root_pair {
-            let disp =
-                play * turn * (src_model[s].w_axis.truncate() - self.rest_s[s].w_axis.truncate());
-            let up_t = self.up_t;
-            let v = disp.dot(up_t);
-            let disp = (disp - up_t * v) * self.root.horizontal + up_t * v * self.root.vertical;
-            let want = self.rest_t[b].w_axis.truncate() + disp;
+            let want = self.root_position(b, src_model[s].w_axis.truncate());
             let parent = sk_t.parents[b].map_or(Mat4::IDENTITY, |p| bufs.tgt_model[p]);
             local.translation = parent.inverse().transform_point3(want);
         } else if animated
@@ -378,6 +448,37 @@ impl<'a> Plan<'a> {
             let want = play * turn * v * self.ratio;
             local.translation = bufs.tgt_model[pt].inverse().transform_vector3(want);
         }
+    }
+}
+
+impl Plan<'_> {
+    /// Where target root `b` goes when the source root is at `src` (model space): moved
+    /// horizontally as the source's moved from its rest position, and as high above the
+    /// target's floor as the source's is above its own, each scaled ([`RootScale`]). Without
+    /// feet on both sides, moved as the source's moved from its rest position.
+    fn root_position(&self, b: usize, src: Vec3) -> Vec3 {
+        let (play, turn, up_t) = (self.play, self.turn, self.up_t);
+        let rest = self.rest_t[b].w_axis.truncate();
+        let Some(g) = &self.ground else {
+            let disp = play
+                * turn
+                * (src
+                    - self.rest_s[self.root_pair.map_or(0, |p| p.1)]
+                        .w_axis
+                        .truncate());
+            let v = disp.dot(up_t);
+            return rest + (disp - up_t * v) * self.root.horizontal + up_t * v * self.root.vertical;
+        };
+        let rest_s = self.rest_s[self.root_pair.map_or(0, |p| p.1)]
+            .w_axis
+            .truncate();
+        let moved = src - rest_s;
+        let across = moved - self.up_s * moved.dot(self.up_s);
+        let height = src.dot(self.up_s) - g.source;
+        let horizontal = rest - up_t * rest.dot(up_t);
+        horizontal
+            + play * turn * across * self.root.horizontal
+            + up_t * (g.target + height * self.root.vertical)
     }
 }
 
