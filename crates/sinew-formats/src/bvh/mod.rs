@@ -8,8 +8,9 @@
 //! rotation is the product of its rotation channels in the order written, in degrees
 //! (`Zrotation Xrotation Yrotation` is `Rz · Rx · Ry`, column vectors). Every joint and End
 //! Site becomes a bone (an End Site is named after its joint with ` End`); bones keep the
-//! file's order, which is parents first. Right-handed, +Y up, in the file's unit (usually
-//! centimetres; [`unit_note`] says what the height suggests). A UTF-8 byte-order mark and
+//! file's order, which is parents first. Right-handed, +Y up, in the file's unit, which
+//! the height suggests ([`unit_guess`]: metres, CMU's, inches or centimetres; recorded as
+//! `Model::unit_meters` and said in a note). A UTF-8 byte-order mark and
 //! CRLF line ends are accepted; errors name the file, line and column.
 
 mod read;
@@ -75,16 +76,33 @@ impl std::error::Error for BvhError {
     }
 }
 
-/// A line for the model's warnings about the file's unit: BVH has none; a skeleton taller
-/// than 20 units is most likely in centimetres (the CMU files are), one of 0.5 to 3 in
-/// metres.
+/// The unit a BVH skeleton `height` units tall is most likely in, by the conventions real
+/// files follow, as metres per unit and a name: 1 to 2.5 units, metres; 10 to 40, the CMU
+/// database's unit (its skeletons are about 24 units tall; the CMU notes give 1/0.45 inch);
+/// 40 to 100, inches; 100 to 250, centimetres. `None` outside them.
+pub fn unit_guess(height: f32) -> Option<(f32, &'static str)> {
+    match height {
+        h if (1.0..=2.5).contains(&h) => Some((1.0, "metres")),
+        h if (10.0..40.0).contains(&h) => Some((
+            0.0254 / 0.45,
+            "the CMU database's unit (1/0.45 inch, 5.64 cm)",
+        )),
+        h if (40.0..100.0).contains(&h) => Some((0.0254, "inches")),
+        h if (100.0..=250.0).contains(&h) => Some((0.01, "centimetres")),
+        _ => None,
+    }
+}
+
+/// A line for the model's warnings about the file's unit: BVH has none, so the skeleton's
+/// height says which it most likely is ([`unit_guess`]).
 pub fn unit_note(height: f32) -> String {
-    let guess = if height > 20.0 {
-        "centimetres (as most BVH files)"
-    } else if (0.5..=3.0).contains(&height) {
-        "metres"
-    } else {
-        "an unknown unit"
-    };
-    format!("BVH has no unit: the skeleton is {height:.3} units tall, most likely {guess}")
+    match unit_guess(height) {
+        Some((m, name)) => format!(
+            "BVH has no unit: the skeleton is {height:.3} units tall, taken as {name}: {:.2} m tall",
+            height * m
+        ),
+        None => format!(
+            "BVH has no unit: the skeleton is {height:.3} units tall, which no usual unit fits"
+        ),
+    }
 }

@@ -425,7 +425,9 @@ pub fn read_bvh(file: &str, text: &str) -> Result<Model, BvhError> {
         },
         ..Model::default()
     };
-    model.warnings.push(unit_note(rest_height(&model)));
+    let height = rest_height(&model);
+    model.warnings.push(unit_note(height));
+    model.unit_meters = super::unit_guess(height).map(|(m, _)| m);
     model
         .validate()
         .map_err(|e| p.err_at(None, BvhErrorKind::Syntax(e.to_string())))?;

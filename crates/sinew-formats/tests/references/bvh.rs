@@ -19,7 +19,36 @@ pub const TESTS: &[harness::Test] = &[
         "export_then_import_gives_the_same_motion",
         export_then_import_gives_the_same_motion,
     ),
+    (
+        "the_cmu_unit_guessed_agrees_with_the_metres_release",
+        the_cmu_unit_guessed_agrees_with_the_metres_release,
+    ),
 ];
+
+/// The shared data holds one CMU take twice: as released (no unit, about 24 units tall) and
+/// scaled by its publisher to metres. The unit guessed for the first, times its lengths,
+/// gives the second's (within 1 %); the metres file is taken as metres, the Character
+/// Creator files (in centimetres, as their rig is) as centimetres.
+fn the_cmu_unit_guessed_agrees_with_the_metres_release() -> Outcome {
+    let raw = sinew_formats::read_bvh_file(&harness::shared_file("bvh/cmu_131_02.bvh")?).unwrap();
+    let metres =
+        sinew_formats::read_bvh_file(&harness::shared_file("bvh/cmu_131_02_metres.bvh")?).unwrap();
+    let cc = sinew_formats::read_bvh_file(&harness::shared_file("bvh/cmu_cc_005_01.bvh")?).unwrap();
+    let unit = raw.unit_meters.expect("a unit guessed for the CMU file");
+    assert_eq!(metres.unit_meters, Some(1.0));
+    assert_eq!(cc.unit_meters, Some(0.01));
+    // A thigh's length (hip to knee) in metres, from each file's own offsets.
+    let thigh = |m: &Model| {
+        let knee = m.skeleton.find("LeftKnee").unwrap();
+        m.skeleton.rest[knee].translation.length()
+    };
+    let (a, b) = (thigh(&raw) * unit, thigh(&metres));
+    assert!(
+        (a / b - 1.0).abs() < 0.01,
+        "the CMU thigh is {a} m by the guessed unit, {b} m in the metres release"
+    );
+    Ok(())
+}
 
 /// Model-space position of every bone of `m` posed by clip 0 at `t`.
 fn joints(m: &Model, t: f32) -> Vec<Vec3> {
