@@ -543,6 +543,7 @@ fn rest_alignment(
     model_rotations(&sk_t.parents, &sk_t.rest, &mut rest_rot_t);
     let seg = |m: &[Mat4], a: usize, b: usize| m[b].w_axis.truncate() - m[a].w_axis.truncate();
     let mut aligned = vec![Quat::IDENTITY; sk_t.len()];
+    let mut own: Vec<Option<Quat>> = vec![None; sk_t.len()];
     let mut src_rest_inv = vec![Quat::IDENTITY; sk_t.len()];
     for &(t, s) in &map.pairs {
         let children = mapped_children(&sk_t.parents, map, t);
@@ -551,12 +552,24 @@ fn rest_alignment(
             .map(|&(ct, cs)| (seg(rest_t, t, ct), turn * seg(rest_s, s, cs)))
             .filter(|(dt, ds)| dt.length_squared() > 1e-12 && ds.length_squared() > 1e-12)
             .collect();
-        let a = match dirs.split_first() {
-            Some((&(dt, ds), rest)) => align(dt, ds, rest),
-            None => Quat::IDENTITY,
-        };
-        aligned[t] = (a * rest_rot_t[t]).normalize();
+        own[t] = dirs
+            .split_first()
+            .map(|(&(dt, ds), rest)| align(dt, ds, rest));
         src_rest_inv[t] = rest_rot_s[s].inverse();
+    }
+    // A bone with no mapped child to point at (a head, a hand) turns as the nearest mapped
+    // bone above it was turned: it keeps its rest pose against its parent, whatever the
+    // source's rest pose does there (CMU's rest pose does not hold the head upright).
+    for &(t, _) in &map.pairs {
+        let mut a = own[t];
+        let mut p = sk_t.parents[t];
+        while a.is_none()
+            && let Some(q) = p
+        {
+            a = own[q];
+            p = sk_t.parents[q];
+        }
+        aligned[t] = (a.unwrap_or(Quat::IDENTITY) * rest_rot_t[t]).normalize();
     }
     (aligned, src_rest_inv)
 }
