@@ -463,7 +463,7 @@ fn retargeted_mocap_stands_on_the_floor_and_travels_as_the_source() -> Outcome {
                 .collect();
             let out_poses: Vec<Vec<glam::Vec3>> = times
                 .iter()
-                .map(|&t| joints_at(&result, Some(0), t - t0))
+                .map(|&t| joints_at(&result, Some(0), t))
                 .collect();
             let ratio = leg_length(&result, &lt, &rest_t) / leg_length(&source, &ls, &src_poses[0]);
             let src_floor = (src_poses.iter())

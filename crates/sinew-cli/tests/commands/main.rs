@@ -12,6 +12,7 @@ mod bench;
 mod cli;
 mod compress;
 mod conversions;
+mod fidelity;
 mod graph;
 mod humanoid;
 mod render_options;
@@ -28,6 +29,7 @@ fn main() {
     tests.extend_from_slice(skinning::TESTS);
     tests.extend_from_slice(retarget::TESTS);
     tests.extend_from_slice(humanoid::TESTS);
+    tests.extend_from_slice(fidelity::TESTS);
     tests.extend_from_slice(render_options::TESTS);
     tests.extend_from_slice(bench::TESTS);
     tests.extend_from_slice(conversions::TESTS);

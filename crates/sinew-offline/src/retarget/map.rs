@@ -82,11 +82,39 @@ impl BoneMap {
                 }
             }
         }
-        let map = Self::of_humanoids(&s, &t);
+        let map = Self::of_humanoids(&s, &t).with_same_paths(source, target);
         if map.pairs.is_empty() {
             return Err(RetargetError::Empty);
         }
         Ok((map, s, t))
+    }
+
+    /// `self` with each unmapped target bone paired with the source bone at the same path
+    /// of names from the root, where the two skeletons are of one convention (nine in ten
+    /// of the target's paths are the source's: a character onto itself, or onto another
+    /// of its rig), so that fingers, twist bones and controls follow too.
+    pub fn with_same_paths(mut self, source: &Model, target: &Model) -> Self {
+        let (ps, pt) = (name_paths(source), name_paths(target));
+        let by_path: std::collections::HashMap<&str, usize> = (ps.iter().enumerate())
+            .filter(|(_, p)| ps.iter().filter(|q| q == p).count() == 1)
+            .map(|(b, p)| (p.as_str(), b))
+            .collect();
+        let shared = pt
+            .iter()
+            .filter(|p| by_path.contains_key(p.as_str()))
+            .count();
+        if pt.is_empty() || shared * 10 < pt.len() * 9 {
+            return self;
+        }
+        for (t, p) in pt.iter().enumerate() {
+            if let Some(&s) = by_path.get(p.as_str())
+                && self.source_of(t).is_none()
+                && !self.pairs.iter().any(|x| x.1 == s)
+            {
+                self.pairs.push((t, s));
+            }
+        }
+        self
     }
 
     /// The source bone target bone `t` follows, if mapped.
@@ -113,6 +141,20 @@ pub(crate) fn canonical_joints(m: &Model) -> Vec<Option<&'static str>> {
         .enumerate()
         .map(|(b, n)| humanoid::canonical(n).filter(|_| joint(b)))
         .collect()
+}
+
+/// Each bone's names from the root down, joined by `/`.
+fn name_paths(m: &Model) -> Vec<String> {
+    let sk = &m.skeleton;
+    let mut out: Vec<String> = Vec::with_capacity(sk.len());
+    for b in 0..sk.len() {
+        let path = match sk.parents[b] {
+            Some(p) if p < b => format!("{}/{}", out[p], sk.names[b]),
+            _ => sk.names[b].clone(),
+        };
+        out.push(path);
+    }
+    out
 }
 
 /// The bone named `name`, preferring a skin joint where several bones have the name.

@@ -25,6 +25,7 @@ use sinew::interpolate::sample_track;
 use sinew::model::Model;
 use sinew::pose::local_to_model;
 
+mod aim;
 mod frame;
 mod ground;
 mod map;
@@ -32,6 +33,7 @@ mod map;
 pub use frame::{character_frame, facing};
 pub use map::BoneMap;
 
+use aim::Aim;
 use frame::{Landmarks, frame, hip_height};
 use ground::Ground;
 
@@ -305,6 +307,8 @@ struct Plan<'a> {
     ground: Option<Ground>,
     /// Per target bone: whether it follows its source's moving offset from its parent.
     carries: Vec<bool>,
+    /// Per target bone: where it points (see [`aim`]).
+    aims: Vec<Option<Aim>>,
 }
 
 impl<'a> Plan<'a> {
@@ -339,7 +343,17 @@ impl<'a> Plan<'a> {
             * play_turn(source, Some(clip), frame_s, &lm_s).inverse())
         .normalize();
         let up_t = (play * frame_t) * Vec3::Y;
-        let (aligned, src_rest_inv) = rest_alignment(source, target, map, &rest_s, &rest_t, turn);
+        let aims = aim::aims(
+            &target.skeleton.parents,
+            map,
+            &map::canonical_joints(source),
+            &rest_s,
+            &rest_t,
+            (source_size(source), source_size(target)),
+        );
+        let (aligned, src_rest_inv) =
+            rest_alignment(source, target, map, (&rest_s, &rest_t), turn, &aims);
+        let carries = carried_offsets(source, clip, target, map);
         let up_s = frame_s * Vec3::Y;
         let root_pair = root_pair(source, Some(clip), target, map);
         let ground = Ground::find(
@@ -368,7 +382,11 @@ impl<'a> Plan<'a> {
             root_pair,
             up_s,
             ground,
-            carries: carried_offsets(source, clip, target, map),
+            aims: aims
+                .into_iter()
+                .map(|a| a.filter(|a| !a.follows(&carries)))
+                .collect(),
+            carries,
             rest_s,
             rest_t,
         }
@@ -426,9 +444,6 @@ impl<'a> Plan<'a> {
     ) {
         let (sk_s, sk_t) = (&self.source.skeleton, &self.target.skeleton);
         let (play, turn) = (self.play, self.turn);
-        let d = turn * bufs.src_rot[s] * self.src_rest_inv[b] * turn.inverse();
-        let model_rot = (play * d * self.aligned[b]).normalize();
-        local.rotation = (parent_rot.inverse() * model_rot).normalize();
         let animated = self.carries[b];
         if !self.clip.tracks[s].scale.is_empty() {
             local.scale = sk_t.rest[b].scale * bufs.src_local[s].scale / sk_s.rest[s].scale;
@@ -448,6 +463,16 @@ impl<'a> Plan<'a> {
             let want = play * turn * v * self.ratio;
             local.translation = bufs.tgt_model[pt].inverse().transform_vector3(want);
         }
+        // The rotation last: where the bone's joint is placed is what its aim starts from.
+        let d = turn * bufs.src_rot[s] * self.src_rest_inv[b] * turn.inverse();
+        let mut model_rot = (play * d * self.aligned[b]).normalize();
+        if let Some(a) = &self.aims[b] {
+            let parent = sk_t.parents[b].map_or(Mat4::IDENTITY, |p| bufs.tgt_model[p]);
+            let at = parent.transform_point3(local.translation);
+            let pose = (at, &bufs.tgt_model[..], (parent, parent_rot), local.scale);
+            model_rot = a.rotation(s, src_model, play * turn, pose, model_rot);
+        }
+        local.rotation = (parent_rot.inverse() * model_rot).normalize();
     }
 }
 
@@ -527,14 +552,15 @@ fn play_turn(target: &Model, clip: Option<&Clip>, frame_t: Quat, lm_t: &Landmark
 }
 
 /// Per mapped target bone: `A · Rt₀` (its rest segments aligned onto the source's, turned
-/// by `turn`) and its source bone's `Rs₀⁻¹`; identity for the other bones.
+/// by `turn`, the segment it aims along exactly) and its source bone's `Rs₀⁻¹`; identity
+/// for the other bones.
 fn rest_alignment(
     source: &Model,
     target: &Model,
     map: &BoneMap,
-    rest_s: &[Mat4],
-    rest_t: &[Mat4],
+    (rest_s, rest_t): (&[Mat4], &[Mat4]),
     turn: Quat,
+    aims: &[Option<Aim>],
 ) -> (Vec<Quat>, Vec<Quat>) {
     let (sk_s, sk_t) = (&source.skeleton, &target.skeleton);
     let mut rest_rot_s = vec![Quat::IDENTITY; sk_s.len()];
@@ -546,7 +572,11 @@ fn rest_alignment(
     let mut own: Vec<Option<Quat>> = vec![None; sk_t.len()];
     let mut src_rest_inv = vec![Quat::IDENTITY; sk_t.len()];
     for &(t, s) in &map.pairs {
-        let children = mapped_children(&sk_t.parents, map, t);
+        let mut children = mapped_children(&sk_t.parents, map, t);
+        if let Some(a) = &aims[t] {
+            children.retain(|c| c.0 != a.target);
+            children.insert(0, (a.target, a.source));
+        }
         let dirs: Vec<(Vec3, Vec3)> = children
             .iter()
             .map(|&(ct, cs)| (seg(rest_t, t, ct), turn * seg(rest_s, s, cs)))
