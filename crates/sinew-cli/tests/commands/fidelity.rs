@@ -268,6 +268,32 @@ fn retargeted_limbs_point_as_the_source_with_the_target_lengths() -> Outcome {
                 }
                 worst.push((name, w.0, w.1));
             }
+            // The robot's feet are IK controls hung from its armature's root: they stay on
+            // the ankles.
+            let mut feet_off = 0.0f32;
+            if tgt_file.contains("RobotExpressive") {
+                let sk = &result.skeleton;
+                let control = |n: &str| {
+                    (0..sk.len())
+                        .find(|&b| {
+                            sk.names[b] == n && sk.parents[b].is_some_and(|p| sk.names[p] == "Bone")
+                        })
+                        .unwrap()
+                };
+                for (foot, ankle) in [("Foot.L", "LowerLeg.L_end"), ("Foot.R", "LowerLeg.R_end")] {
+                    let (f, a) = (control(foot), bone(&result, ankle));
+                    let leg = rest[bone(&result, "UpperLeg.L")].distance(rest[a]);
+                    for q in &out_poses {
+                        feet_off = feet_off.max(q[f].distance(q[a]) / leg);
+                    }
+                }
+                if feet_off > 0.01 {
+                    failures.push(format!(
+                        "{src_file} -> {tgt_file}: the feet leave the ankles by {:.1} % of the leg",
+                        100.0 * feet_off
+                    ));
+                }
+            }
             let line = format!(
                 "{src_file} -> {tgt_file}: worst {}; limbs within {:.2} % of their rest length",
                 worst

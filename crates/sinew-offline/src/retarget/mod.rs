@@ -26,6 +26,7 @@ use sinew::model::Model;
 use sinew::pose::local_to_model;
 
 mod aim;
+mod follow;
 mod frame;
 mod ground;
 mod map;
@@ -309,6 +310,8 @@ struct Plan<'a> {
     carries: Vec<bool>,
     /// Per target bone: where it points (see [`aim`]).
     aims: Vec<Option<Aim>>,
+    /// The target's bones outside the body that follow a body joint (see [`follow`]).
+    followers: Vec<follow::Follower>,
 }
 
 impl<'a> Plan<'a> {
@@ -354,6 +357,7 @@ impl<'a> Plan<'a> {
         let (aligned, src_rest_inv) =
             rest_alignment(source, target, map, (&rest_s, &rest_t), turn, &aims);
         let carries = carried_offsets(source, clip, target, map);
+        let followers = follow::followers(target, map, &rest_t, source_size(target));
         let up_s = frame_s * Vec3::Y;
         let root_pair = root_pair(source, Some(clip), target, map);
         let ground = Ground::find(
@@ -387,6 +391,7 @@ impl<'a> Plan<'a> {
                 .map(|a| a.filter(|a| !a.follows(&carries)))
                 .collect(),
             carries,
+            followers,
             rest_s,
             rest_t,
         }
@@ -427,6 +432,15 @@ impl<'a> Plan<'a> {
             );
             let parent = sk_t.parents[root].map_or(Mat4::IDENTITY, |p| bufs.tgt_model[p]);
             locals[root].translation += parent.inverse().transform_vector3(self.up_t * lift);
+        }
+        if !self.followers.is_empty() {
+            let _ = local_to_model(&sk_t.parents, &locals, Mat4::IDENTITY, &mut bufs.tgt_model);
+            follow::place(
+                &self.followers,
+                &sk_t.parents,
+                &mut locals,
+                &mut bufs.tgt_model,
+            );
         }
         locals
     }
