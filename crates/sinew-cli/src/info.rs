@@ -111,11 +111,17 @@ fn humanoid_text(m: &Model) -> String {
 }
 
 /// `sinew info [MODEL] [--json] [--humanoid]`.
-pub fn run(path: Option<&Path>, as_json: bool, humanoid: bool) -> Result<()> {
+pub fn run(path: Option<&Path>, as_json: bool, humanoid: bool, units: Option<f32>) -> Result<()> {
     let crate::load::Loaded {
-        model: m,
+        model: mut m,
         compressed,
     } = crate::load::load_runtime(path)?;
+    if let Some(u) = units {
+        let Some(p) = path else {
+            anyhow::bail!("--units is for BVH files; the demo is in metres");
+        };
+        crate::units::apply(&mut m, p, u)?;
+    }
     let name = model_name(path);
     // A .snw's clips are compressed: their sizes, frames and animated channels.
     let packed: Vec<serde_json::Value> = compressed

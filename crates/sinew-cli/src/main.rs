@@ -16,6 +16,7 @@ mod load;
 mod render;
 mod retarget;
 mod sample;
+mod units;
 mod view;
 
 use std::path::PathBuf;
@@ -62,6 +63,10 @@ enum Command {
         /// or why the skeleton is not taken as a humanoid.
         #[arg(long)]
         humanoid: bool,
+        /// The unit of a BVH file (which carries none): m, cm, mm, in, cmu (the CMU
+        /// database's 1/0.45 inch) or metres per unit; guessed from its height by default.
+        #[arg(long, value_parser = units::parse)]
+        units: Option<f32>,
     },
     /// Samples a clip (or a layer stack) at the given times: local transforms, bone matrices,
     /// skinning matrices, skinned vertices.
@@ -171,6 +176,28 @@ enum Command {
         /// default the file's rest pose, or frame 0 where that has every bone pointing one way.
         #[arg(long, value_name = "N")]
         source_rest_frame: Option<u32>,
+        /// Keep the root from travelling across the floor (its height still follows).
+        #[arg(long)]
+        in_place: bool,
+        /// Scale the root's motion by F instead of the leg-length ratio (target ÷ source).
+        #[arg(long, value_name = "F", value_parser = root_scale)]
+        root_scale: Option<f32>,
+        /// Pin each foot during the source's foot contacts (two-bone IK over the leg): the
+        /// default unless the target's skeleton is the source's.
+        #[arg(long, conflicts_with = "no_foot_lock")]
+        foot_lock: bool,
+        /// Leave the feet where the retargeted bones put them.
+        #[arg(long)]
+        no_foot_lock: bool,
+        /// Write what was found (map, units, scale, each foot contact and how far the foot
+        /// slid before and after pinning) as JSON to FILE.
+        #[arg(long, value_name = "FILE")]
+        report: Option<PathBuf>,
+        /// The unit of a BVH source or target (which carry none): m, cm, mm, in, cmu
+        /// (the CMU database's 1/0.45 inch) or metres per unit; guessed from its height
+        /// by default.
+        #[arg(long, value_parser = units::parse)]
+        units: Option<f32>,
         /// Replace an existing output file.
         #[arg(long)]
         force: bool,
@@ -263,6 +290,16 @@ fn model_distance(s: &str) -> Result<f32, String> {
     }
 }
 
+/// A root motion scale: positive, finite, at most 1e6.
+fn root_scale(s: &str) -> Result<f32, String> {
+    let v = positive(s)?;
+    if v <= 1e6 {
+        Ok(v)
+    } else {
+        Err(format!("expected a scale of at most 1e6, found '{s}'"))
+    }
+}
+
 /// Frames per second for a GIF: 0.1 to 1000.
 fn fps(s: &str) -> Result<f32, String> {
     let v = finite_f32(s).map_err(|_| format!("expected frames per second, found '{s}'"))?;
@@ -303,7 +340,8 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             model,
             json,
             humanoid,
-        } => info::run(model.as_deref(), json, humanoid),
+            units,
+        } => info::run(model.as_deref(), json, humanoid, units),
         Command::View(args) => view::run(args),
         Command::Graph {
             action: GraphAction::Check { graph, model, json },
@@ -379,6 +417,12 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             print_map,
             allow_partial,
             source_rest_frame,
+            in_place,
+            root_scale,
+            foot_lock,
+            no_foot_lock,
+            report,
+            units,
             force,
         } => retarget::run(&retarget::Args {
             source: &source,
@@ -389,6 +433,17 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             print_map,
             allow_partial,
             source_rest_frame,
+            in_place,
+            root_scale,
+            foot_lock: if foot_lock {
+                Some(true)
+            } else if no_foot_lock {
+                Some(false)
+            } else {
+                None
+            },
+            report: report.as_deref(),
+            units,
             force,
         }),
         Command::Convert { paths, force } => {

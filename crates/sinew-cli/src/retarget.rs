@@ -8,7 +8,9 @@ use anyhow::{Context, Result, anyhow, bail};
 use serde_json::{Value, json};
 use sinew::Model;
 use sinew_offline::humanoid::{self, Humanoid};
-use sinew_offline::retarget::{BoneMap, RetargetError, retarget};
+use sinew_offline::retarget::{
+    BoneMap, Options, RetargetError, Retargeted, RootScale, retarget_with,
+};
 
 use crate::load::{load, model_name, save};
 
@@ -22,6 +24,12 @@ pub struct Args<'a> {
     pub print_map: bool,
     pub allow_partial: bool,
     pub source_rest_frame: Option<u32>,
+    pub in_place: bool,
+    pub root_scale: Option<f32>,
+    /// `None`: pinned unless the target's skeleton is the source's.
+    pub foot_lock: Option<bool>,
+    pub report: Option<&'a Path>,
+    pub units: Option<f32>,
     pub force: bool,
 }
 
@@ -30,8 +38,25 @@ pub fn run(a: &Args) -> Result<()> {
     if let Some(out) = a.output.filter(|_| !a.print_map) {
         crate::load::check_output(out, true, a.force)?;
     }
-    let source = reference_pose(load(Some(a.source))?, a)?;
+    if let Some(r) = a.report {
+        crate::load::check_output(r, false, true)?;
+    }
+    let mut source = load(Some(a.source))?;
     let mut target = load(Some(a.target))?;
+    if let Some(u) = a.units {
+        let bvh = |p: &Path| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("bvh"));
+        if !bvh(a.source) && !bvh(a.target) {
+            bail!(
+                "--units is for BVH files, which carry no unit; neither the source nor the target is one"
+            );
+        }
+        for (m, p) in [(&mut source, a.source), (&mut target, a.target)] {
+            if bvh(p) {
+                crate::units::apply(m, p, u)?;
+            }
+        }
+    }
+    let source = reference_pose(source, a)?;
     if source.clips.is_empty() && !a.print_map {
         bail!("{} has no clip to retarget", model_name(Some(a.source)));
     }
@@ -80,11 +105,37 @@ pub fn run(a: &Args) -> Result<()> {
             target.skeleton.names[*t], source.skeleton.names[*s]
         );
     }
-    let mut out = Vec::new();
+    let options = Options {
+        root: a.root_scale.map(|f| RootScale {
+            horizontal: f,
+            vertical: f,
+        }),
+        in_place: a.in_place,
+        foot_lock: a.foot_lock,
+    };
+    let mut done = Vec::new();
     for &c in &clips {
-        out.push(retarget(&source, &target, c, &map, None).map_err(|e| anyhow!("{e}"))?);
+        let r = retarget_with(&source, &target, c, &map, &options).map_err(|e| anyhow!("{e}"))?;
+        let slid = r.slides.iter().filter(|s| s.before > 0.0).count();
+        eprintln!(
+            "clip '{}': {} foot contacts{}",
+            r.clip.name,
+            r.contacts.len(),
+            if r.foot_lock {
+                format!(", {slid} feet pinned where they slid")
+            } else {
+                String::new()
+            }
+        );
+        done.push(r);
     }
-    target.clips = out;
+    if let Some(path) = a.report {
+        let v = report_json(a, &map, &source, &target, &done);
+        let text = serde_json::to_string_pretty(&v)? + "\n";
+        sinew_formats::file::write_atomic(path, text.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    target.clips = done.into_iter().map(|r| r.clip).collect();
     let w = save(&target, output)?;
     eprintln!(
         "wrote {} ({} clips retargeted from {} onto {}; {} vertices, {} bones)",
@@ -96,6 +147,54 @@ pub fn run(a: &Args) -> Result<()> {
         w.bones
     );
     Ok(())
+}
+
+/// What `--report` writes: the files, their units, the map and, per clip, the root
+/// scale, whether the feet were pinned, and each foot contact (times, keys, and how far
+/// the target's foot slid across the floor before and after pinning, target units).
+fn report_json(
+    a: &Args,
+    map: &BoneMap,
+    source: &Model,
+    target: &Model,
+    done: &[Retargeted],
+) -> Value {
+    let clips: Vec<Value> = (done.iter())
+        .map(|r| {
+            let contacts: Vec<Value> = (r.contacts.iter().enumerate())
+                .map(|(k, c)| {
+                    let mut v = json!({
+                        "foot": if c.foot == 0 { "left" } else { "right" },
+                        "start": c.start,
+                        "end": c.end,
+                        "first_key": c.first,
+                        "last_key": c.last,
+                    });
+                    if let Some(s) = r.slides.get(k) {
+                        v["slide_before"] = json!(s.before);
+                        v["slide_after"] = json!(s.after);
+                    }
+                    v
+                })
+                .collect();
+            json!({
+                "name": r.clip.name,
+                "root_scale": {"horizontal": r.root.horizontal, "vertical": r.root.vertical},
+                "foot_lock": r.foot_lock,
+                "contacts": contacts,
+            })
+        })
+        .collect();
+    let pairs: Vec<Value> = (map.pairs.iter())
+        .map(|&(t, s)| json!({"target": target.skeleton.names[t], "source": source.skeleton.names[s]}))
+        .collect();
+    json!({
+        "source": a.source.display().to_string(),
+        "target": a.target.display().to_string(),
+        "unit_meters": {"source": source.unit_meters, "target": target.unit_meters},
+        "map": pairs,
+        "clips": clips,
+    })
 }
 
 /// The source with the rest pose retargeting measures from: frame `--source-rest-frame N`

@@ -1,8 +1,11 @@
 //! Retargeted motion capture measured as an animator would, from sampled model-space joints
 //! of the written file and of the source, with the bones found by the names the files'
 //! authors gave them (not by the retargeter's map): at every frame, in each character's own
-//! body frame, every limb segment points as the source's; limbs keep the target's lengths;
-//! a character retargeted onto itself plays its own clip.
+//! body frame, every limb segment points as the source's (with the feet left as the bones
+//! put them: `--no-foot-lock`); with the feet pinned (the default), planted feet hold still
+//! through the source's contacts, found here from its ankles, and every segment but the
+//! legs' still points as the source's; limbs keep the target's lengths; a character
+//! retargeted onto itself plays its own clip.
 
 use std::path::{Path, PathBuf};
 
@@ -28,6 +31,9 @@ pub const TESTS: &[harness::Test] = &[
 const MAX_ANGLE: f32 = 3.0;
 /// Largest change of a limb's length from the target's rest, as a share of it.
 const MAX_STRETCH: f32 = 0.01;
+/// Largest slide of a planted foot across the floor over one of the source's contacts, as
+/// a share of the target's leg length.
+const MAX_SLIDE: f32 = 0.01;
 
 fn temp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("sinew-fidelity-{name}-{}", std::process::id()));
@@ -202,8 +208,59 @@ fn in_body(m: &sinew::Model, b: &Body, p: &[Vec3], up: Vec3, v: Vec3) -> Vec3 {
     Vec3::new(v.dot(left), v.dot(up), v.dot(forward))
 }
 
+/// The source's foot contacts found from its ankles (by the authors' names): runs of at
+/// least 0.1 s where an ankle is within 3 % of the leg's length of the lowest it goes and
+/// moves across the floor (+Y up) slower than 15 % of the leg a second. Returns the largest
+/// slide of the target's ankle across the floor over any of them (the farthest from where
+/// it was at the contact's first frame, as a share of the target's leg) and how many
+/// contacts there were.
+fn slide_in_contacts(
+    (source, bs, src): (&sinew::Model, &Body, &[Vec<Vec3>]),
+    times: &[f32],
+    (result, bt, out): (&sinew::Model, &Body, &[Vec<Vec3>]),
+    rest_t: &[Vec3],
+) -> (f32, usize) {
+    let flat = |v: Vec3| glam::Vec2::new(v.x, v.z);
+    let leg = |m: &sinew::Model, b: &Body, p: &[Vec3], k: usize| {
+        let [h, kn, a] = b.limbs[k].map(|n| bone(m, n));
+        p[h].distance(p[kn]) + p[kn].distance(p[a])
+    };
+    let (mut worst, mut count) = (0.0f32, 0);
+    for k in [2, 3] {
+        let (is, it) = (bone(source, bs.limbs[k][2]), bone(result, bt.limbs[k][2]));
+        let (leg_s, leg_t) = (leg(source, bs, &src[0], k), leg(result, bt, rest_t, k));
+        let lowest = src.iter().map(|p| p[is].y).fold(f32::INFINITY, f32::min);
+        let n = times.len();
+        let planted = |f: usize| {
+            let (a, b) = (f.saturating_sub(1), (f + 1).min(n - 1));
+            let speed = flat(src[b][is] - src[a][is]).length() / (times[b] - times[a]);
+            src[f][is].y - lowest <= 0.03 * leg_s && speed <= 0.15 * leg_s
+        };
+        let mut f = 0;
+        while f < n {
+            if !planted(f) {
+                f += 1;
+                continue;
+            }
+            let first = f;
+            while f + 1 < n && planted(f + 1) {
+                f += 1;
+            }
+            if times[f] - times[first] >= 0.1 {
+                count += 1;
+                for g in first..=f {
+                    let d = flat(out[g][it] - out[first][it]).length() / leg_t;
+                    worst = worst.max(d);
+                }
+            }
+            f += 1;
+        }
+    }
+    (worst, count)
+}
+
 /// `sinew retarget SOURCE TARGET OUT --force`, `target` a shared file or `demo`.
-fn retarget(source: &Path, target: &str, out: &Path) {
+fn retarget(source: &Path, target: &str, out: &Path, extra: &[&str]) {
     let t = if target == "demo" {
         "demo".to_string()
     } else {
@@ -212,13 +269,18 @@ fn retarget(source: &Path, target: &str, out: &Path) {
             .to_string_lossy()
             .into_owned()
     };
-    let (ok, _, err) = sinew(&[
-        "retarget",
-        source.to_str().unwrap(),
-        &t,
-        out.to_str().unwrap(),
-        "--force",
-    ]);
+    let (ok, _, err) = sinew(
+        &[
+            "retarget",
+            source.to_str().unwrap(),
+            &t,
+            out.to_str().unwrap(),
+            "--force",
+        ]
+        .into_iter()
+        .chain(extra.iter().copied())
+        .collect::<Vec<_>>(),
+    );
     assert!(ok, "{} -> {target}: {err}", source.display());
 }
 
@@ -241,72 +303,99 @@ fn retargeted_limbs_point_as_the_source_with_the_target_lengths() -> Outcome {
             "soldier/soldier.m3d",
             "demo",
         ] {
-            let out = d.join("out.glb");
-            retarget(&src_path, tgt_file, &out);
-            let result = sinew_formats::load(&out).unwrap();
-            let bt = body_of(tgt_file);
-            // The written clip keeps the source's key times.
-            let out_poses = poses(&result, Some(&times));
-            let rest = &poses(&result, None)[0];
-            let mut worst: Vec<(String, f32, usize)> = Vec::new();
-            let mut stretch = 0.0f32;
-            for (name, [sa, sb], [ta, tb]) in segments(&bs, &bt) {
-                let (sa, sb) = (bone(&source, sa), bone(&source, sb));
-                let (ta, tb) = (bone(&result, ta), bone(&result, tb));
-                let rest_len = rest[ta].distance(rest[tb]);
-                let mut w = (0.0f32, 0);
-                for (f, (p, q)) in src_poses.iter().zip(&out_poses).enumerate() {
-                    let vs = in_body(&source, &bs, p, Vec3::Y, p[sb] - p[sa]);
-                    let vt = in_body(&result, &bt, q, Vec3::Y, q[tb] - q[ta]);
-                    let angle = vs.angle_between(vt).to_degrees();
-                    if angle > w.0 {
-                        w = (angle, f);
+            for lock in [false, true] {
+                let out = d.join("out.glb");
+                retarget(
+                    &src_path,
+                    tgt_file,
+                    &out,
+                    if lock { &[] } else { &["--no-foot-lock"] },
+                );
+                let result = sinew_formats::load(&out).unwrap();
+                let bt = body_of(tgt_file);
+                // The written clip keeps the source's key times.
+                let out_poses = poses(&result, Some(&times));
+                let rest = &poses(&result, None)[0];
+                let mut worst: Vec<(String, f32, usize)> = Vec::new();
+                let mut stretch = 0.0f32;
+                for (name, [sa, sb], [ta, tb]) in segments(&bs, &bt) {
+                    let (sa, sb) = (bone(&source, sa), bone(&source, sb));
+                    let (ta, tb) = (bone(&result, ta), bone(&result, tb));
+                    let rest_len = rest[ta].distance(rest[tb]);
+                    let mut w = (0.0f32, 0);
+                    for (f, (p, q)) in src_poses.iter().zip(&out_poses).enumerate() {
+                        let vs = in_body(&source, &bs, p, Vec3::Y, p[sb] - p[sa]);
+                        let vt = in_body(&result, &bt, q, Vec3::Y, q[tb] - q[ta]);
+                        let angle = vs.angle_between(vt).to_degrees();
+                        if angle > w.0 {
+                            w = (angle, f);
+                        }
+                        if !name.starts_with("spine") {
+                            stretch = stretch.max((q[ta].distance(q[tb]) / rest_len - 1.0).abs());
+                        }
                     }
-                    if !name.starts_with("spine") {
-                        stretch = stretch.max((q[ta].distance(q[tb]) / rest_len - 1.0).abs());
-                    }
+                    worst.push((name, w.0, w.1));
                 }
-                worst.push((name, w.0, w.1));
-            }
-            // The robot's feet are IK controls hung from its armature's root: they stay on
-            // the ankles.
-            let mut feet_off = 0.0f32;
-            if tgt_file.contains("RobotExpressive") {
-                let sk = &result.skeleton;
-                let control = |n: &str| {
-                    (0..sk.len())
-                        .find(|&b| {
-                            sk.names[b] == n && sk.parents[b].is_some_and(|p| sk.names[p] == "Bone")
-                        })
-                        .unwrap()
-                };
-                for (foot, ankle) in [("Foot.L", "LowerLeg.L_end"), ("Foot.R", "LowerLeg.R_end")] {
-                    let (f, a) = (control(foot), bone(&result, ankle));
-                    let leg = rest[bone(&result, "UpperLeg.L")].distance(rest[a]);
-                    for q in &out_poses {
-                        feet_off = feet_off.max(q[f].distance(q[a]) / leg);
+                // The robot's feet are IK controls hung from its armature's root: they stay on
+                // the ankles.
+                let mut feet_off = 0.0f32;
+                if tgt_file.contains("RobotExpressive") {
+                    let sk = &result.skeleton;
+                    let control = |n: &str| {
+                        (0..sk.len())
+                            .find(|&b| {
+                                sk.names[b] == n
+                                    && sk.parents[b].is_some_and(|p| sk.names[p] == "Bone")
+                            })
+                            .unwrap()
+                    };
+                    for (foot, ankle) in
+                        [("Foot.L", "LowerLeg.L_end"), ("Foot.R", "LowerLeg.R_end")]
+                    {
+                        let (f, a) = (control(foot), bone(&result, ankle));
+                        let leg = rest[bone(&result, "UpperLeg.L")].distance(rest[a]);
+                        for q in &out_poses {
+                            feet_off = feet_off.max(q[f].distance(q[a]) / leg);
+                        }
                     }
-                }
-                if feet_off > 0.01 {
-                    failures.push(format!(
+                    if feet_off > 0.01 {
+                        failures.push(format!(
                         "{src_file} -> {tgt_file}: the feet leave the ankles by {:.1} % of the leg",
                         100.0 * feet_off
                     ));
+                    }
                 }
+                let (slide, contacts) = slide_in_contacts(
+                    (&source, &bs, &src_poses),
+                    &times,
+                    (&result, &bt, &out_poses),
+                    rest,
+                );
+                if lock && slide > MAX_SLIDE {
+                    failures.push(format!(
+                        "{src_file} -> {tgt_file}: a planted foot slides {:.2} % of the leg",
+                        100.0 * slide
+                    ));
+                }
+                let line = format!(
+                    "{src_file} -> {tgt_file}{}: planted feet slide at most {:.2} % of the leg over {contacts} contacts; worst {}; limbs within {:.2} % of their rest length",
+                    if lock { "" } else { " (--no-foot-lock)" },
+                    100.0 * slide,
+                    worst
+                        .iter()
+                        .map(|(n, a, f)| format!("{n} {a:.1}° (frame {f})"))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    100.0 * stretch
+                );
+                // Pinned feet bend the legs away from the source's during contacts, by design:
+                // there every other segment is held to the bound.
+                let held = |n: &str| !lock || !n.contains("leg");
+                if worst.iter().any(|w| held(&w.0) && w.1 > MAX_ANGLE) || stretch > MAX_STRETCH {
+                    failures.push(line.clone());
+                }
+                report.push(line);
             }
-            let line = format!(
-                "{src_file} -> {tgt_file}: worst {}; limbs within {:.2} % of their rest length",
-                worst
-                    .iter()
-                    .map(|(n, a, f)| format!("{n} {a:.1}° (frame {f})"))
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                100.0 * stretch
-            );
-            if worst.iter().any(|w| w.1 > MAX_ANGLE) || stretch > MAX_STRETCH {
-                failures.push(line.clone());
-            }
-            report.push(line);
         }
     }
     println!("{}", report.join("\n"));

@@ -69,7 +69,6 @@ pub(crate) fn followers(
             (d <= near).then_some((b, j))
         })
         .collect();
-    eprintln!("DEBUG candidates {candidates:?} near {near}");
     let mut locals = sk.rest.clone();
     let mut mats = vec![Mat4::IDENTITY; sk.len()];
     let mut on = vec![0usize; candidates.len()];

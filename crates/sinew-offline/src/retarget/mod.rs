@@ -26,12 +26,16 @@ use sinew::model::Model;
 use sinew::pose::local_to_model;
 
 mod aim;
+mod contact;
 mod follow;
 mod frame;
 mod ground;
+mod lock;
 mod map;
 
+pub use contact::Contact;
 pub use frame::{character_frame, facing};
+pub use lock::Slide;
 pub use map::BoneMap;
 
 use aim::Aim;
@@ -165,6 +169,26 @@ fn hip_height_ratio(source: &Model, target: &Model, map: &BoneMap) -> f32 {
     }
 }
 
+/// The target's legs (left, right) through `map`, by the slots of the source's bones.
+fn legs_of(map: &BoneMap, slots_s: &[Option<&'static str>]) -> [Option<lock::Leg>; 2] {
+    let find = |slot: &str| {
+        (map.pairs.iter())
+            .find(|(_, s)| slots_s.get(*s).copied().flatten() == Some(slot))
+            .map(|p| p.0)
+    };
+    [
+        ["upper_leg_l", "lower_leg_l", "foot_l"],
+        ["upper_leg_r", "lower_leg_r", "foot_r"],
+    ]
+    .map(|[h, k, a]| {
+        Some(lock::Leg {
+            hip: find(h)?,
+            knee: find(k)?,
+            ankle: find(a)?,
+        })
+    })
+}
+
 /// Whether source bone `s`'s translation keys in `clip` leave its rest translation (by more
 /// than `tolerance`): such a bone's offset moves, and the target's follows it.
 fn translation_moves(source: &Model, clip: &Clip, s: usize, tolerance: f32) -> bool {
@@ -237,9 +261,40 @@ pub fn rest_at(m: &Model, clip: usize, time: f32) -> Result<Model, RetargetError
     Ok(out)
 }
 
+/// How to retarget. The default scales the root's motion by the leg-length ratio
+/// ([`hip_ratio`]) and pins the feet during the source's contacts where the two skeletons
+/// differ.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Options {
+    /// The scale of the root's motion (default: both parts by [`hip_ratio`]).
+    pub root: Option<RootScale>,
+    /// No root motion across the floor (the root's height still follows the feet).
+    pub in_place: bool,
+    /// Pin each foot during the source's contacts ([`Contact`]); `None`: unless the target's
+    /// skeleton is the source's.
+    pub foot_lock: Option<bool>,
+}
+
+/// A retargeted clip and what was found on the way.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Retargeted {
+    /// The clip, keying every target bone at every key time of the source's clip.
+    pub clip: Clip,
+    /// The source's foot contacts.
+    pub contacts: Vec<Contact>,
+    /// Per contact, how far the target's foot slides before and after pinning (empty where
+    /// the feet were not pinned).
+    pub slides: Vec<Slide>,
+    /// Whether the feet were pinned.
+    pub foot_lock: bool,
+    /// The root motion's scale used.
+    pub root: RootScale,
+}
+
 /// Clip `clip` of `source` retargeted onto `target` through `map`, with the root motion
-/// scaled by `root` (default: both by [`hip_ratio`]). The clip keys every target bone
-/// (translation, rotation and scale) at every key time of the source clip.
+/// scaled by `root` (default: both by [`hip_ratio`]) and the feet left as the bones put
+/// them ([`retarget_with`] pins them). The clip keys every target bone (translation,
+/// rotation and scale) at every key time of the source clip.
 pub fn retarget(
     source: &Model,
     target: &Model,
@@ -247,19 +302,58 @@ pub fn retarget(
     map: &BoneMap,
     root: Option<RootScale>,
 ) -> Result<Clip, RetargetError> {
+    let options = Options {
+        root,
+        in_place: false,
+        foot_lock: Some(false),
+    };
+    Ok(retarget_with(source, target, clip, map, &options)?.clip)
+}
+
+/// Clip `clip` of `source` retargeted onto `target` through `map` as `options` say, with
+/// the source's foot contacts and how the feet were pinned.
+pub fn retarget_with(
+    source: &Model,
+    target: &Model,
+    clip: usize,
+    map: &BoneMap,
+    options: &Options,
+) -> Result<Retargeted, RetargetError> {
     let src_clip = source.clips.get(clip).ok_or(RetargetError::NoClip(clip))?;
     if map.pairs.is_empty() {
         return Err(RetargetError::Empty);
     }
-    let plan = Plan::new(source, target, src_clip, map, root);
+    let plan = Plan::new(source, target, src_clip, map, options);
     let times = src_clip.key_times(None);
     let times = if times.is_empty() { vec![0.0] } else { times };
     let mut bufs = Buffers::new(source, target);
-    let mut tracks: Vec<Track> = vec![Track::default(); target.skeleton.len()];
+    let mut poses = Vec::with_capacity(times.len());
+    let mut ankles: [Vec<Vec3>; 2] = [Vec::new(), Vec::new()];
     for &time in &times {
-        let locals = plan.pose_at(time, &mut bufs);
-        // Every bone keyed at every time with all three channels (mapped or at rest), so
-        // that the clip suits every format (M3D keys every bone together).
+        poses.push(plan.pose_at(time, &mut bufs));
+        for (foot, a) in plan.ankles_s.iter().enumerate() {
+            if let Some(a) = a {
+                ankles[foot].push(bufs.src_model[*a].w_axis.truncate());
+            }
+        }
+    }
+    let contacts = match plan.leg_s {
+        Some(leg) => contact::find(&times, &ankles, plan.up_s, leg),
+        None => Vec::new(),
+    };
+    let foot_lock = options
+        .foot_lock
+        .unwrap_or_else(|| !same_skeleton(source, target));
+    let slides = if foot_lock && plan.legs_t.iter().any(Option::is_some) {
+        let legs = (&plan.legs_t, &target.skeleton.parents[..], plan.up_t);
+        lock::pin_feet(&mut poses, &times, &contacts, legs, &plan.followers)
+    } else {
+        Vec::new()
+    };
+    // Every bone keyed at every time with all three channels (mapped or at rest), so that
+    // the clip suits every format (M3D keys every bone together).
+    let mut tracks: Vec<Track> = vec![Track::default(); target.skeleton.len()];
+    for (&time, locals) in times.iter().zip(&poses) {
         for (b, l) in locals.iter().enumerate() {
             let tr = &mut tracks[b];
             tr.translation.times.push(time);
@@ -270,12 +364,30 @@ pub fn retarget(
             tr.scale.values.push(l.scale);
         }
     }
-    Ok(Clip {
-        frame_rate: src_clip.frame_rate,
-        name: src_clip.name.clone(),
-        tracks,
-        morph: Vec::new(),
+    Ok(Retargeted {
+        clip: Clip {
+            frame_rate: src_clip.frame_rate,
+            name: src_clip.name.clone(),
+            tracks,
+            morph: Vec::new(),
+        },
+        contacts,
+        foot_lock: !slides.is_empty() || (foot_lock && plan.legs_t.iter().any(Option::is_some)),
+        slides,
+        root: plan.root,
     })
+}
+
+/// Whether `a` and `b` have one skeleton: the same bones (names and parents) with the same
+/// rest offsets.
+fn same_skeleton(a: &Model, b: &Model) -> bool {
+    let (sa, sb) = (&a.skeleton, &b.skeleton);
+    let tolerance = 1e-4 * source_size(a);
+    sa.len() == sb.len()
+        && sa.parents == sb.parents
+        && sa.names == sb.names
+        && (sa.rest.iter().zip(&sb.rest))
+            .all(|(x, y)| (x.translation - y.translation).length() <= tolerance)
 }
 
 /// What retargeting one clip computes once, before posing the target at each key time.
@@ -312,6 +424,11 @@ struct Plan<'a> {
     aims: Vec<Option<Aim>>,
     /// The target's bones outside the body that follow a body joint (see [`follow`]).
     followers: Vec<follow::Follower>,
+    /// The source's left and right ankles, and its leg length.
+    ankles_s: [Option<usize>; 2],
+    leg_s: Option<f32>,
+    /// The target's legs, left and right.
+    legs_t: [Option<lock::Leg>; 2],
 }
 
 impl<'a> Plan<'a> {
@@ -321,13 +438,17 @@ impl<'a> Plan<'a> {
         target: &'a Model,
         clip: &'a Clip,
         map: &'a BoneMap,
-        root: Option<RootScale>,
+        options: &Options,
     ) -> Self {
         let ratio = hip_ratio(source, target, map);
-        let root = root.unwrap_or(RootScale {
+        let mut root = options.root.unwrap_or(RootScale {
             horizontal: ratio,
             vertical: ratio,
         });
+        if options.in_place {
+            root.horizontal = 0.0;
+        }
+        let slots_s = map::canonical_joints(source);
         let (rest_s, rest_t) = (rest_model(source), rest_model(target));
         // Motion is turned from the source's character frame to the target's rest frame (T),
         // then to the target's frame when it plays its own first clip (G: a bind pose may face
@@ -349,7 +470,7 @@ impl<'a> Plan<'a> {
         let aims = aim::aims(
             &target.skeleton.parents,
             map,
-            &map::canonical_joints(source),
+            &slots_s,
             &rest_s,
             &rest_t,
             (source_size(source), source_size(target)),
@@ -392,6 +513,9 @@ impl<'a> Plan<'a> {
                 .collect(),
             carries,
             followers,
+            ankles_s: ["foot_l", "foot_r"].map(|f| slots_s.iter().position(|s| *s == Some(f))),
+            leg_s: leg_length(&rest_s, &slots_s),
+            legs_t: legs_of(map, &slots_s),
             rest_s,
             rest_t,
         }

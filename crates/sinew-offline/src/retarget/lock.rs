@@ -1,0 +1,135 @@
+//! Feet pinned during the source's contacts: where the source's foot stands, the target's
+//! ankle is held (across the floor; its height is the retargeted one) at the mean of where
+//! it would be over the contact, by two-bone IK over the thigh and the shin, the foot
+//! keeping its turn. The pin blends in before each contact and out after it, so the leg
+//! does not snap.
+
+use glam::{Mat4, Vec3};
+
+use sinew::Transform;
+use sinew::ik::{TwoBoneIk, two_bone};
+use sinew::pose::local_to_model;
+
+use super::contact::Contact;
+use super::follow::{self, Follower};
+
+/// How long (seconds) a pin takes to blend in before its contact and out after it.
+const BLEND: f32 = 0.15;
+
+/// A target leg's joints: hip (the thigh's), knee and ankle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Leg {
+    pub hip: usize,
+    pub knee: usize,
+    pub ankle: usize,
+}
+
+/// How far a foot slid across the floor during one contact, before and after pinning
+/// (target units: the largest distance from where it was at the contact's first key).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Slide {
+    /// As retargeted.
+    pub before: f32,
+    /// Pinned.
+    pub after: f32,
+}
+
+/// The target's poses (`poses`, one per key time of `times`; parents `parents`, up `up`)
+/// with the feet of `legs` pinned during `contacts`, then `followers` placed again; the
+/// slide of each contact.
+pub(crate) fn pin_feet(
+    poses: &mut [Vec<Transform>],
+    times: &[f32],
+    contacts: &[Contact],
+    (legs, parents, up): (&[Option<Leg>; 2], &[Option<usize>], Vec3),
+    followers: &[Follower],
+) -> Vec<Slide> {
+    let flat = |v: Vec3| v - up * v.dot(up);
+    let mut mats = vec![Mat4::IDENTITY; parents.len()];
+    let mut ankles = |poses: &[Vec<Transform>]| -> [Vec<Vec3>; 2] {
+        let mut out = [Vec::new(), Vec::new()];
+        for pose in poses {
+            let _ = local_to_model(parents, pose, Mat4::IDENTITY, &mut mats);
+            for (foot, leg) in legs.iter().enumerate() {
+                out[foot].push(leg.map_or(Vec3::ZERO, |l| mats[l.ankle].w_axis.truncate()));
+            }
+        }
+        out
+    };
+    let free = ankles(poses);
+    let pins: Vec<Vec3> = (contacts.iter())
+        .map(|c| {
+            let run = &free[c.foot][c.first..=c.last];
+            run.iter().sum::<Vec3>() / run.len() as f32
+        })
+        .collect();
+    let mut mats = vec![Mat4::IDENTITY; parents.len()];
+    for (k, pose) in poses.iter_mut().enumerate() {
+        let mut changed = false;
+        for (foot, leg) in legs.iter().enumerate() {
+            let Some(leg) = leg else { continue };
+            let Some((w, pin)) = weight(contacts, &pins, foot, k, times[k]) else {
+                continue;
+            };
+            if !changed {
+                let _ = local_to_model(parents, pose, Mat4::IDENTITY, &mut mats);
+                changed = true;
+            }
+            let here = mats[leg.ankle].w_axis.truncate();
+            let knee = mats[leg.knee].w_axis.truncate() - mats[leg.hip].w_axis.truncate();
+            let target = here + flat(pin - here) * w;
+            let foot_before = mats[leg.ankle];
+            let job = TwoBoneIk::new(leg.hip, leg.knee, leg.ankle, target, knee);
+            if two_bone(parents, &job, pose, &mut mats).is_err() {
+                continue;
+            }
+            // The foot keeps the turn it had: only the leg above it bends.
+            let parent = parents[leg.ankle].map_or(Mat4::IDENTITY, |p| mats[p]);
+            let (_, rotation, _) = (parent.inverse() * foot_before).to_scale_rotation_translation();
+            if rotation.is_finite() {
+                pose[leg.ankle].rotation = rotation.normalize();
+            }
+            let _ = local_to_model(parents, pose, Mat4::IDENTITY, &mut mats);
+        }
+        if changed {
+            follow::place(followers, parents, pose, &mut mats);
+        }
+    }
+    let fixed = ankles(poses);
+    let slide = |p: &[Vec3], c: &Contact| {
+        (c.first..=c.last)
+            .map(|k| flat(p[k] - p[c.first]).length())
+            .fold(0.0, f32::max)
+    };
+    (contacts.iter())
+        .map(|c| Slide {
+            before: slide(&free[c.foot], c),
+            after: slide(&fixed[c.foot], c),
+        })
+        .collect()
+}
+
+/// How much foot `foot` is pinned at key `k` (time `t`), and where: fully inside one of
+/// its contacts, blending in and out over [`BLEND`] around them; `None` where it is free.
+fn weight(
+    contacts: &[Contact],
+    pins: &[Vec3],
+    foot: usize,
+    k: usize,
+    t: f32,
+) -> Option<(f32, Vec3)> {
+    (contacts.iter().zip(pins))
+        .filter(|(c, _)| c.foot == foot)
+        .map(|(c, &pin)| {
+            let w = if (c.first..=c.last).contains(&k) {
+                1.0
+            } else if t < c.start {
+                1.0 - (c.start - t) / BLEND
+            } else {
+                1.0 - (t - c.end) / BLEND
+            };
+            (w, pin)
+        })
+        .filter(|(w, _)| *w > 0.0)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+}
