@@ -8,6 +8,7 @@
 //! retargeted onto itself plays its own clip.
 
 use std::path::{Path, PathBuf};
+use std::process::Command;
 
 use glam::Vec3;
 use sinew_reference::harness;
@@ -25,12 +26,24 @@ pub const TESTS: &[harness::Test] = &[
         "a_character_retargeted_onto_itself_plays_its_own_clip",
         a_character_retargeted_onto_itself_plays_its_own_clip,
     ),
+    (
+        "retargeted_mocap_stands_on_the_ground_in_three_js",
+        retargeted_mocap_stands_on_the_ground_in_three_js,
+    ),
 ];
 
 /// Worst angle between a target segment and the source's, in degrees.
 const MAX_ANGLE: f32 = 3.0;
 /// Largest change of a limb's length from the target's rest, as a share of it.
 const MAX_STRETCH: f32 = 0.01;
+/// How far the lowest vertex (three.js's skinned bounds) may be off the target's floor
+/// where the source has a foot down, as a share of the target's height, at the median of
+/// those frames. The ground is found from the joints, not the mesh: a sole that meets the
+/// floor at another angle than the source's, or a toe's tip rolling off, stays within a
+/// few percent of it.
+const MAX_FLOOR_MEDIAN: f32 = 0.05;
+/// The same at worst.
+const MAX_FLOOR_WORST: f32 = 0.1;
 /// Largest slide of a planted foot across the floor over one of the source's contacts, as
 /// a share of the target's leg length.
 const MAX_SLIDE: f32 = 0.01;
@@ -210,31 +223,25 @@ fn in_body(m: &sinew::Model, b: &Body, p: &[Vec3], up: Vec3, v: Vec3) -> Vec3 {
 
 /// The source's foot contacts found from its ankles (by the authors' names): runs of at
 /// least 0.1 s where an ankle is within 3 % of the leg's length of the lowest it goes and
-/// moves across the floor (+Y up) slower than 15 % of the leg a second. Returns the largest
-/// slide of the target's ankle across the floor over any of them (the farthest from where
-/// it was at the contact's first frame, as a share of the target's leg) and how many
-/// contacts there were.
-fn slide_in_contacts(
-    (source, bs, src): (&sinew::Model, &Body, &[Vec<Vec3>]),
+/// moves across the floor (+Y up) slower than 15 % of the leg a second; each as (limb of
+/// [`Body::limbs`], first frame, last frame).
+fn contacts(
+    source: &sinew::Model,
+    bs: &Body,
+    src: &[Vec<Vec3>],
     times: &[f32],
-    (result, bt, out): (&sinew::Model, &Body, &[Vec<Vec3>]),
-    rest_t: &[Vec3],
-) -> (f32, usize) {
+) -> Vec<(usize, usize, usize)> {
     let flat = |v: Vec3| glam::Vec2::new(v.x, v.z);
-    let leg = |m: &sinew::Model, b: &Body, p: &[Vec3], k: usize| {
-        let [h, kn, a] = b.limbs[k].map(|n| bone(m, n));
-        p[h].distance(p[kn]) + p[kn].distance(p[a])
-    };
-    let (mut worst, mut count) = (0.0f32, 0);
+    let mut out = Vec::new();
     for k in [2, 3] {
-        let (is, it) = (bone(source, bs.limbs[k][2]), bone(result, bt.limbs[k][2]));
-        let (leg_s, leg_t) = (leg(source, bs, &src[0], k), leg(result, bt, rest_t, k));
-        let lowest = src.iter().map(|p| p[is].y).fold(f32::INFINITY, f32::min);
+        let [h, kn, a] = bs.limbs[k].map(|n| bone(source, n));
+        let leg = src[0][h].distance(src[0][kn]) + src[0][kn].distance(src[0][a]);
+        let lowest = src.iter().map(|p| p[a].y).fold(f32::INFINITY, f32::min);
         let n = times.len();
         let planted = |f: usize| {
-            let (a, b) = (f.saturating_sub(1), (f + 1).min(n - 1));
-            let speed = flat(src[b][is] - src[a][is]).length() / (times[b] - times[a]);
-            src[f][is].y - lowest <= 0.03 * leg_s && speed <= 0.15 * leg_s
+            let (x, y) = (f.saturating_sub(1), (f + 1).min(n - 1));
+            let speed = flat(src[y][a] - src[x][a]).length() / (times[y] - times[x]);
+            src[f][a].y - lowest <= 0.03 * leg && speed <= 0.15 * leg
         };
         let mut f = 0;
         while f < n {
@@ -247,16 +254,32 @@ fn slide_in_contacts(
                 f += 1;
             }
             if times[f] - times[first] >= 0.1 {
-                count += 1;
-                for g in first..=f {
-                    let d = flat(out[g][it] - out[first][it]).length() / leg_t;
-                    worst = worst.max(d);
-                }
+                out.push((k, first, f));
             }
             f += 1;
         }
     }
-    (worst, count)
+    out
+}
+
+/// The largest slide of the target's ankle across the floor over any of the source's
+/// `contacts` (the farthest from where it was at the contact's first frame, as a share of
+/// the target's leg).
+fn slide_in_contacts(
+    contacts: &[(usize, usize, usize)],
+    (result, bt, out): (&sinew::Model, &Body, &[Vec<Vec3>]),
+    rest_t: &[Vec3],
+) -> f32 {
+    let flat = |v: Vec3| glam::Vec2::new(v.x, v.z);
+    let mut worst = 0.0f32;
+    for &(k, first, last) in contacts {
+        let [h, kn, a] = bt.limbs[k].map(|n| bone(result, n));
+        let leg = rest_t[h].distance(rest_t[kn]) + rest_t[kn].distance(rest_t[a]);
+        for g in first..=last {
+            worst = worst.max(flat(out[g][a] - out[first][a]).length() / leg);
+        }
+    }
+    worst
 }
 
 /// `sinew retarget SOURCE TARGET OUT --force`, `target` a shared file or `demo`.
@@ -297,6 +320,7 @@ fn retargeted_limbs_point_as_the_source_with_the_target_lengths() -> Outcome {
         let times: Vec<f32> = (0..frames).map(|k| t0 + k as f32 / rate).collect();
         let src_poses = poses(&source, Some(&times));
         let bs = body_of(src_file);
+        let planted = contacts(&source, &bs, &src_poses, &times);
         for tgt_file in [
             "gltf/CesiumMan/CesiumMan.glb",
             "gltf/RobotExpressive/RobotExpressive.glb",
@@ -365,12 +389,8 @@ fn retargeted_limbs_point_as_the_source_with_the_target_lengths() -> Outcome {
                     ));
                     }
                 }
-                let (slide, contacts) = slide_in_contacts(
-                    (&source, &bs, &src_poses),
-                    &times,
-                    (&result, &bt, &out_poses),
-                    rest,
-                );
+                let slide = slide_in_contacts(&planted, (&result, &bt, &out_poses), rest);
+                let contacts = planted.len();
                 if lock && slide > MAX_SLIDE {
                     failures.push(format!(
                         "{src_file} -> {tgt_file}: a planted foot slides {:.2} % of the leg",
@@ -481,6 +501,103 @@ fn a_character_retargeted_onto_itself_plays_its_own_clip() -> Outcome {
             failures.push(line.clone());
         }
         report.push(line);
+    }
+    println!("{}", report.join("\n"));
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    let _ = std::fs::remove_dir_all(&d);
+    Ok(())
+}
+
+/// `scripts/three-reference/bounds.mjs` where node and three.js are installed, or why not.
+fn three_bounds() -> Result<PathBuf, harness::Skip> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scripts/three-reference");
+    if !dir.join("node_modules/three").exists() {
+        return Err(harness::Skip(format!(
+            "three.js is not installed (run `npm ci` in {})",
+            dir.display()
+        )));
+    }
+    match Command::new("node").arg("--version").output() {
+        Ok(o) if o.status.success() => Ok(dir.join("bounds.mjs")),
+        _ => Err(harness::Skip("node is not installed".into())),
+    }
+}
+
+/// three.js's world-space bounds (min, max) of every vertex of `file` in clip `clip` (-1:
+/// the rest pose) at each of `times`.
+fn bounds(script: &Path, file: &Path, clip: i32, times: &[f32]) -> Vec<(Vec3, Vec3)> {
+    let o = Command::new("node")
+        .arg(script)
+        .arg(file)
+        .arg(clip.to_string())
+        .args(times.iter().map(|t| t.to_string()))
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "three.js: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let vec = |x: &serde_json::Value| {
+        let a: Vec<f32> = (x.as_array().unwrap().iter())
+            .map(|c| c.as_f64().unwrap() as f32)
+            .collect();
+        Vec3::new(a[0], a[1], a[2])
+    };
+    (v["frames"].as_array().unwrap().iter())
+        .map(|f| (vec(&f["min"]), vec(&f["max"])))
+        .collect()
+}
+
+fn retargeted_mocap_stands_on_the_ground_in_three_js() -> Outcome {
+    let script = three_bounds()?;
+    let d = temp("three");
+    let mut report = Vec::new();
+    let mut failures = Vec::new();
+    for src_file in ["bvh/cmu_131_02.bvh", "bvh/cmu_cc_005_01.bvh"] {
+        let src_path = harness::shared_file(src_file)?;
+        let source = sinew_formats::load(&src_path).unwrap();
+        let (t0, t1) = source.clips[0].time_range();
+        let rate = source.clips[0].frame_rate.unwrap();
+        let frames = ((t1 - t0) * rate).round() as usize + 1;
+        let times: Vec<f32> = (0..frames).map(|k| t0 + k as f32 / rate).collect();
+        let bs = body_of(src_file);
+        let planted = contacts(&source, &bs, &poses(&source, Some(&times)), &times);
+        // Frames where the source has a foot down, some of each contact.
+        let mut down: Vec<f32> = planted
+            .iter()
+            .flat_map(|&(_, a, b)| [a, (a + b) / 2, b])
+            .map(|f| times[f])
+            .collect();
+        down.sort_by(f32::total_cmp);
+        down.dedup();
+        for tgt_file in [
+            "gltf/CesiumMan/CesiumMan.glb",
+            "gltf/RobotExpressive/RobotExpressive.glb",
+            "soldier/soldier.m3d",
+            "demo",
+        ] {
+            let out = d.join("out.glb");
+            retarget(&src_path, tgt_file, &out, &[]);
+            let (lo, hi) = bounds(&script, &out, -1, &[0.0])[0];
+            let height = hi.y - lo.y;
+            let mut gaps: Vec<f32> = (bounds(&script, &out, 0, &down).iter())
+                .map(|(min, _)| ((min.y - lo.y) / height).abs())
+                .collect();
+            gaps.sort_by(f32::total_cmp);
+            let (median, worst) = (gaps[gaps.len() / 2], gaps[gaps.len() - 1]);
+            let line = format!(
+                "{src_file} -> {tgt_file}: with a source foot down ({} frames), the lowest vertex is off the rest pose's floor by {:.2} % of the height (median), {:.2} % at worst",
+                gaps.len(),
+                100.0 * median,
+                100.0 * worst
+            );
+            if median > MAX_FLOOR_MEDIAN || worst > MAX_FLOOR_WORST {
+                failures.push(line.clone());
+            }
+            report.push(line);
+        }
     }
     println!("{}", report.join("\n"));
     assert!(failures.is_empty(), "{}", failures.join("\n"));

@@ -31,6 +31,10 @@ pub const TESTS: &[harness::Test] = &[
         "retargeted_mocap_stands_on_the_floor_and_travels_as_the_source",
         retargeted_mocap_stands_on_the_floor_and_travels_as_the_source,
     ),
+    (
+        "retarget_options_move_the_root_pin_the_feet_and_set_units",
+        retarget_options_move_the_root_pin_the_feet_and_set_units,
+    ),
 ];
 
 fn temp(name: &str) -> PathBuf {
@@ -498,6 +502,103 @@ fn retargeted_mocap_stands_on_the_floor_and_travels_as_the_source() -> Outcome {
     }
     println!("{}", report.join("\n"));
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+    let _ = std::fs::remove_dir_all(&d);
+    Ok(())
+}
+
+fn retarget_options_move_the_root_pin_the_feet_and_set_units() -> Outcome {
+    let cmu = harness::shared_file("bvh/cmu_131_02.bvh")?;
+    let cesium = harness::shared_file("gltf/CesiumMan/CesiumMan.glb")?;
+    let d = temp("options");
+    let (s, t) = (cmu.to_str().unwrap(), cesium.to_str().unwrap());
+    // Each run: the written model and its report.
+    let run = |name: &str, extra: &[&str]| -> (sinew::Model, Value) {
+        let (out, report) = (
+            d.join(format!("{name}.glb")),
+            d.join(format!("{name}.json")),
+        );
+        let mut args = vec!["retarget", s, t, out.to_str().unwrap(), "--report"];
+        args.push(report.to_str().unwrap());
+        args.extend_from_slice(extra);
+        let (ok, _, err) = sinew(&args);
+        assert!(ok, "{name}: {err}");
+        let v: Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+        (sinew_formats::load(&out).unwrap(), v)
+    };
+    let hips_travel = |m: &sinew::Model| {
+        let b = m.skeleton.find("Skeleton_torso_joint_1").unwrap();
+        let (t0, t1) = m.clips[0].time_range();
+        let (a, z) = (joints_at(m, Some(0), t0)[b], joints_at(m, Some(0), t1)[b]);
+        glam::Vec2::new(z.x - a.x, z.z - a.z).length()
+    };
+    let (plain, report) = run("plain", &[]);
+    let clip = &report["clips"][0];
+    let ratio = clip["root_scale"]["horizontal"].as_f64().unwrap() as f32;
+    // The CMU unit (guessed), the pinned feet, each contact's slide.
+    let unit = report["unit_meters"]["source"].as_f64().unwrap();
+    assert!((unit - 0.0254 / 0.45).abs() < 1e-6, "{report}");
+    assert_eq!(clip["foot_lock"], true, "{report}");
+    let contacts = clip["contacts"].as_array().unwrap();
+    assert!(contacts.len() >= 10, "{report}");
+    for c in contacts {
+        let (before, after) = (
+            c["slide_before"].as_f64().unwrap(),
+            c["slide_after"].as_f64().unwrap(),
+        );
+        assert!(after <= before + 1e-6, "{c}");
+        assert!(
+            ["left", "right"].contains(&c["foot"].as_str().unwrap()),
+            "{c}"
+        );
+        assert!(
+            c["end"].as_f64().unwrap() >= c["start"].as_f64().unwrap(),
+            "{c}"
+        );
+    }
+    let travel = hips_travel(&plain);
+    assert!(travel > 0.5, "CesiumMan travels {travel} m");
+    // --in-place: no travel across the floor.
+    let (still, _) = run("in_place", &["--in-place"]);
+    let moved = hips_travel(&still);
+    assert!(
+        moved < 0.01 * travel,
+        "in place, the hips travel {moved} of {travel}"
+    );
+    // --root-scale: twice the leg-length ratio, twice the travel.
+    let twice = format!("{}", 2.0 * ratio);
+    let (far, report) = run("twice", &["--root-scale", &twice]);
+    let far_travel = hips_travel(&far);
+    assert!(
+        (far_travel / travel - 2.0).abs() < 0.02,
+        "--root-scale {twice}: travel {far_travel} against {travel}"
+    );
+    assert!(
+        (report["clips"][0]["root_scale"]["vertical"]
+            .as_f64()
+            .unwrap() as f32
+            - 2.0 * ratio)
+            .abs()
+            < 1e-5
+    );
+    // --no-foot-lock: contacts found, feet left alone.
+    let (_, report) = run("free", &["--no-foot-lock"]);
+    let clip = &report["clips"][0];
+    assert_eq!(clip["foot_lock"], false, "{report}");
+    assert!(clip["contacts"][0]["slide_after"].is_null(), "{report}");
+    // --units: given, not guessed; said by info too; refused for files with their own.
+    let (_, report) = run("cm", &["--units", "cm"]);
+    assert_eq!(
+        report["unit_meters"]["source"].as_f64().unwrap() as f32,
+        0.01
+    );
+    let (ok, out, err) = sinew(&["info", s, "--units", "in", "--json"]);
+    assert!(ok, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["unit_meters"].as_f64().unwrap() as f32, 0.0254, "{out}");
+    let (ok, _, err) = sinew(&["info", t, "--units", "cm"]);
+    assert!(!ok && err.contains("--units is for BVH files"), "{err}");
+    let (ok, _, err) = sinew(&["info", s, "--units", "furlong"]);
+    assert!(!ok && err.contains("expected m, cm, mm, in, cmu"), "{err}");
     let _ = std::fs::remove_dir_all(&d);
     Ok(())
 }

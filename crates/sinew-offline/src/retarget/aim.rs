@@ -64,6 +64,11 @@ pub(crate) struct Aim {
     /// (target, source) hips, so that the whole spine from the hips to the neck's base
     /// leans as the source's, whatever the two spines' joints.
     pub spine_from: Option<(usize, usize)>,
+    /// For a foot: how much higher its segment (ankle to toe) rises at rest than the
+    /// source's does when planted (radians), and the target's up: the segment's rise is
+    /// taken relative to a planted foot, so that a foot stands flat where the source's
+    /// does whatever the two feet's shapes (see [`level_feet`]).
+    pub rise: Option<(f32, Vec3)>,
 }
 
 /// Per target bone, where it points: by the humanoid slots of the source's bones
@@ -163,6 +168,7 @@ pub(crate) fn aims(
             local_across,
             across_first: slot == "hips",
             spine_from: pair("hips").filter(|&(h, _)| top && h != t && below(h, t)),
+            rise: None,
         });
     }
     out
@@ -213,6 +219,9 @@ impl Aim {
                 want = p - at;
             }
         }
+        if let Some((rise, up)) = self.rise {
+            want = raised(want, up, rise);
+        }
         let want = unscale(want);
         if let Some([l, r]) = self.across {
             let across = unscale(turn * (pos(l.1) - pos(r.1)));
@@ -226,6 +235,59 @@ impl Aim {
         let now = guess * seg;
         (Quat::from_rotation_arc(now.normalize(), want.normalize()) * guess).normalize()
     }
+}
+
+/// The feet's aims (slots `foot_l`, `foot_r` of the source's bones, through `map`) given
+/// their rise against a planted foot: the target's rest segment's rise (rest matrices and up
+/// of `target`) less the source's mean rise at the keys where its foot is planted
+/// (`planted`: (ankle, toe) positions per foot; the source's rest where it never is).
+pub(crate) fn level_feet(
+    aims: &mut [Option<Aim>],
+    map: &BoneMap,
+    slots_s: &[Option<&'static str>],
+    planted: &[Vec<(Vec3, Vec3)>; 2],
+    (rest_s, up_s): (&[Mat4], Vec3),
+    (rest_t, up_t): (&[Mat4], Vec3),
+) {
+    let pos = |m: &[Mat4], b: usize| m[b].w_axis.truncate();
+    for &(t, s) in &map.pairs {
+        let foot = match slots_s.get(s).copied().flatten() {
+            Some("foot_l") => 0,
+            Some("foot_r") => 1,
+            _ => continue,
+        };
+        let Some(a) = aims[t].as_mut() else { continue };
+        let source_rise = if planted[foot].is_empty() {
+            rise(pos(rest_s, a.source) - pos(rest_s, s), up_s)
+        } else {
+            let all = &planted[foot];
+            all.iter()
+                .map(|(ankle, toe)| rise(*toe - *ankle, up_s))
+                .sum::<f32>()
+                / all.len() as f32
+        };
+        let target_rise = rise(pos(rest_t, a.target) - pos(rest_t, t), up_t);
+        if source_rise.is_finite() && target_rise.is_finite() {
+            a.rise = Some((target_rise - source_rise, up_t));
+        }
+    }
+}
+
+/// The angle (radians) `v` rises above the plane across `up`.
+fn rise(v: Vec3, up: Vec3) -> f32 {
+    let across = (v - up * v.dot(up)).length();
+    v.dot(up).atan2(across)
+}
+
+/// `v` raised by `angle` (radians) in its vertical plane (about the axis across it), its
+/// length kept; as it is where it points straight up or down.
+fn raised(v: Vec3, up: Vec3, angle: f32) -> Vec3 {
+    let across = v - up * v.dot(up);
+    let Some(dir) = across.try_normalize() else {
+        return v;
+    };
+    let e = rise(v, up) + angle;
+    (dir * e.cos() + up * e.sin()) * v.length()
 }
 
 /// The point on the ray from `origin` along `dir` at distance `length` from `at` (the far

@@ -169,6 +169,54 @@ fn hip_height_ratio(source: &Model, target: &Model, map: &BoneMap) -> f32 {
     }
 }
 
+/// The source's foot contacts in `clip` at its key times (see [`contact`]), and per foot
+/// (left, right) the source's (ankle, toe) positions at the keys of its contacts: how the
+/// source's foot stands when it is planted.
+fn source_feet(
+    source: &Model,
+    clip: &Clip,
+    slots_s: &[Option<&'static str>],
+    up_s: Vec3,
+) -> (Vec<Contact>, [Vec<(Vec3, Vec3)>; 2]) {
+    let find = |slot: &str| slots_s.iter().position(|s| *s == Some(slot));
+    let feet = [("foot_l", "toe_l"), ("foot_r", "toe_r")].map(|(a, t)| (find(a), find(t)));
+    let mut planted = [Vec::new(), Vec::new()];
+    let rest = rest_model(source);
+    let Some(leg) = leg_length(&rest, slots_s) else {
+        return (Vec::new(), planted);
+    };
+    let times = clip.key_times(None);
+    let times = if times.is_empty() { vec![0.0] } else { times };
+    let sk = &source.skeleton;
+    let mut locals = sk.rest.clone();
+    let mut mats = vec![Mat4::IDENTITY; sk.len()];
+    let mut ankles: [Vec<Vec3>; 2] = [Vec::new(), Vec::new()];
+    let mut toes: [Vec<Vec3>; 2] = [Vec::new(), Vec::new()];
+    for &t in &times {
+        for (b, l) in locals.iter_mut().enumerate() {
+            *l = sample_track(&clip.tracks[b], t, &sk.rest[b]);
+        }
+        let _ = local_to_model(&sk.parents, &locals, Mat4::IDENTITY, &mut mats);
+        for (k, (a, toe)) in feet.iter().enumerate() {
+            if let Some(a) = a {
+                ankles[k].push(mats[*a].w_axis.truncate());
+            }
+            if let Some(toe) = toe {
+                toes[k].push(mats[*toe].w_axis.truncate());
+            }
+        }
+    }
+    let contacts = contact::find(&times, &ankles, up_s, leg);
+    // A foot without a toe stands on its ankle.
+    for c in &contacts {
+        let (ankles, toes) = (&ankles[c.foot], &toes[c.foot]);
+        for (k, &ankle) in ankles.iter().enumerate().take(c.last + 1).skip(c.first) {
+            planted[c.foot].push((ankle, toes.get(k).copied().unwrap_or(ankle)));
+        }
+    }
+    (contacts, planted)
+}
+
 /// The target's legs (left, right) through `map`, by the slots of the source's bones.
 fn legs_of(map: &BoneMap, slots_s: &[Option<&'static str>]) -> [Option<lock::Leg>; 2] {
     let find = |slot: &str| {
@@ -327,20 +375,10 @@ pub fn retarget_with(
     let times = src_clip.key_times(None);
     let times = if times.is_empty() { vec![0.0] } else { times };
     let mut bufs = Buffers::new(source, target);
-    let mut poses = Vec::with_capacity(times.len());
-    let mut ankles: [Vec<Vec3>; 2] = [Vec::new(), Vec::new()];
-    for &time in &times {
-        poses.push(plan.pose_at(time, &mut bufs));
-        for (foot, a) in plan.ankles_s.iter().enumerate() {
-            if let Some(a) = a {
-                ankles[foot].push(bufs.src_model[*a].w_axis.truncate());
-            }
-        }
-    }
-    let contacts = match plan.leg_s {
-        Some(leg) => contact::find(&times, &ankles, plan.up_s, leg),
-        None => Vec::new(),
-    };
+    let poses: Vec<Vec<sinew::Transform>> =
+        times.iter().map(|&t| plan.pose_at(t, &mut bufs)).collect();
+    let mut poses = poses;
+    let contacts = plan.contacts.clone();
     let foot_lock = options
         .foot_lock
         .unwrap_or_else(|| !same_skeleton(source, target));
@@ -425,8 +463,8 @@ struct Plan<'a> {
     /// The target's bones outside the body that follow a body joint (see [`follow`]).
     followers: Vec<follow::Follower>,
     /// The source's left and right ankles, and its leg length.
-    ankles_s: [Option<usize>; 2],
-    leg_s: Option<f32>,
+    /// The source's foot contacts at the clip's key times.
+    contacts: Vec<Contact>,
     /// The target's legs, left and right.
     legs_t: [Option<lock::Leg>; 2],
 }
@@ -467,7 +505,7 @@ impl<'a> Plan<'a> {
             * play_turn(source, Some(clip), frame_s, &lm_s).inverse())
         .normalize();
         let up_t = (play * frame_t) * Vec3::Y;
-        let aims = aim::aims(
+        let mut aims = aim::aims(
             &target.skeleton.parents,
             map,
             &slots_s,
@@ -475,11 +513,20 @@ impl<'a> Plan<'a> {
             &rest_t,
             (source_size(source), source_size(target)),
         );
+        let up_s = frame_s * Vec3::Y;
+        let (contacts, planted) = source_feet(source, clip, &slots_s, up_s);
+        aim::level_feet(
+            &mut aims,
+            map,
+            &slots_s,
+            &planted,
+            (&rest_s, up_s),
+            (&rest_t, frame_t * Vec3::Y),
+        );
         let (aligned, src_rest_inv) =
             rest_alignment(source, target, map, (&rest_s, &rest_t), turn, &aims);
         let carries = carried_offsets(source, clip, target, map);
         let followers = follow::followers(target, map, &rest_t, source_size(target));
-        let up_s = frame_s * Vec3::Y;
         let root_pair = root_pair(source, Some(clip), target, map);
         let ground = Ground::find(
             source,
@@ -492,6 +539,7 @@ impl<'a> Plan<'a> {
             frame_t * Vec3::Y,
             map,
         );
+
         Self {
             source,
             target,
@@ -513,8 +561,7 @@ impl<'a> Plan<'a> {
                 .collect(),
             carries,
             followers,
-            ankles_s: ["foot_l", "foot_r"].map(|f| slots_s.iter().position(|s| *s == Some(f))),
-            leg_s: leg_length(&rest_s, &slots_s),
+            contacts,
             legs_t: legs_of(map, &slots_s),
             rest_s,
             rest_t,
