@@ -2,7 +2,8 @@
 //! soldier, each glTF asset of `../shared/data/gltf` and each FBX file of `../shared/data/fbx`
 //! converted, all through `sinew convert`, each straight to GLB and through M3D; the GLBs
 //! have no warning their glTF source did not have (other sources: none the straight GLB did
-//! not have). The validator is the npm package in `scripts/gltf-validator` (`npm ci` there;
+//! not have); motion capture retargeted onto each character validates too. The validator is
+//! the npm package in `scripts/gltf-validator` (`npm ci` there;
 //! `.ci/run` does it).
 
 use sinew_reference::harness;
@@ -18,6 +19,10 @@ pub const TESTS: &[harness::Test] = &[
     (
         "soldier_every_gltf_asset_and_every_fbx_exported_validate",
         soldier_every_gltf_asset_and_every_fbx_exported_validate,
+    ),
+    (
+        "retargeted_motion_capture_validates",
+        retargeted_motion_capture_validates,
     ),
 ];
 
@@ -207,5 +212,47 @@ fn soldier_every_gltf_asset_and_every_fbx_exported_validate() -> Outcome {
         }
     }
     assert!(new_warnings.is_empty(), "{}", new_warnings.join("\n"));
+    Ok(())
+}
+
+fn retargeted_motion_capture_validates() -> Outcome {
+    let script = validator()?;
+    let d = temp("retargeted");
+    let mut files = Vec::new();
+    for source in ["bvh/cmu_131_02.bvh", "bvh/cmu_cc_005_01.bvh"] {
+        let source = harness::shared_file(source)?;
+        for (k, target) in [
+            "gltf/CesiumMan/CesiumMan.glb",
+            "gltf/RobotExpressive/RobotExpressive.glb",
+            "soldier/soldier.m3d",
+            "demo",
+        ]
+        .iter()
+        .enumerate()
+        {
+            let target = if *target == "demo" {
+                PathBuf::from("demo")
+            } else {
+                harness::shared_file(target)?
+            };
+            let stem = source.file_stem().unwrap().to_string_lossy().into_owned();
+            let out = d.join(format!("{stem}-{k}.glb"));
+            let o = Command::new(env!("CARGO_BIN_EXE_sinew"))
+                .arg("retarget")
+                .args([&source, &target, &out])
+                .output()
+                .unwrap();
+            assert!(
+                o.status.success(),
+                "retarget {} onto {}: {}",
+                source.display(),
+                target.display(),
+                String::from_utf8_lossy(&o.stderr)
+            );
+            files.push(out);
+        }
+    }
+    validate(&script, &files);
+    let _ = std::fs::remove_dir_all(&d);
     Ok(())
 }
