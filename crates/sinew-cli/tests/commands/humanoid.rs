@@ -329,7 +329,7 @@ fn a_printed_map_read_back_gives_the_same_result() -> Outcome {
 }
 
 /// A character's bones by its authors' names: the hips, both legs (thigh, knee, ankle) and
-/// the foot joints that stand on the floor (ankles and toes).
+/// the foot joints that stand on the floor (left and right ankles, then left and right toes).
 struct Legs {
     hips: &'static str,
     legs: [[&'static str; 3]; 2],
@@ -390,6 +390,47 @@ fn legs_of(file: &str) -> Legs {
             feet: ["foot_l", "foot_r", "toe_l", "toe_r"],
         },
     }
+}
+
+/// Where `m`'s feet stand in its clip 0 (+Y up): the median, over every frame where an ankle
+/// is planted (within 3 % of the leg's length of the lowest it goes, moving across the floor
+/// slower than 15 % of the leg a second), of the lower of that ankle and its toe. Motion
+/// capture's feet need not go lowest where they stand: a toe dips, the floor is uneven.
+fn planted_floor(m: &sinew::Model, l: &Legs) -> f32 {
+    let rig = sinew::Rig::build(m).unwrap();
+    let mut c = sinew::Character::posing_only(&rig);
+    let (t0, t1) = m.clips[0].time_range();
+    let rate = m.clips[0].frame_rate.unwrap_or(60.0);
+    let n = ((t1 - t0) * rate).round() as usize + 1;
+    let times: Vec<f32> = (0..n).map(|k| t0 + k as f32 / rate).collect();
+    let poses: Vec<Vec<glam::Vec3>> = (times.iter())
+        .map(|&t| {
+            c.pose(&rig, Some(0), t).unwrap();
+            c.to_root.iter().map(|x| x.w_axis.truncate()).collect()
+        })
+        .collect();
+    let find = |name: &str| m.skeleton.find(name).unwrap();
+    let mut heights = Vec::new();
+    for k in 0..2 {
+        let [hip, knee, ankle] = l.legs[k].map(find);
+        let toe = find(l.feet[2 + k]);
+        let p0 = &poses[0];
+        let leg = p0[hip].distance(p0[knee]) + p0[knee].distance(p0[ankle]);
+        let low = poses
+            .iter()
+            .map(|p| p[ankle].y)
+            .fold(f32::INFINITY, f32::min);
+        for f in 0..n {
+            let (a, b) = (f.saturating_sub(1), (f + 1).min(n - 1));
+            let d = poses[b][ankle] - poses[a][ankle];
+            let speed = glam::Vec2::new(d.x, d.z).length() / (times[b] - times[a]);
+            if poses[f][ankle].y - low <= 0.03 * leg && speed <= 0.15 * leg {
+                heights.push(poses[f][ankle].y.min(poses[f][toe].y));
+            }
+        }
+    }
+    heights.sort_by(f32::total_cmp);
+    heights[heights.len() / 2]
 }
 
 /// Model-space joint positions of `m` in clip `clip` at `t` (`None`: the rest pose).
@@ -470,9 +511,7 @@ fn retargeted_mocap_stands_on_the_floor_and_travels_as_the_source() -> Outcome {
                 .map(|&t| joints_at(&result, Some(0), t))
                 .collect();
             let ratio = leg_length(&result, &lt, &rest_t) / leg_length(&source, &ls, &src_poses[0]);
-            let src_floor = (src_poses.iter())
-                .map(|p| lowest(&source, &ls, p))
-                .fold(f32::INFINITY, f32::min);
+            let src_floor = planted_floor(&source, &ls);
             let tgt_floor = lowest(&result, &lt, &rest_t);
             let mut worst = 0.0f32;
             for (p, q) in src_poses.iter().zip(&out_poses) {

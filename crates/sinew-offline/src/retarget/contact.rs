@@ -12,6 +12,9 @@ const DOWN: f32 = 0.05;
 const STILL: f32 = 0.25;
 /// Runs shorter than this (seconds) are not contacts (a foot passing its lowest point).
 const SHORTEST: f32 = 0.1;
+/// How long (seconds) what is done to a planted foot takes to blend in before its contact
+/// and out after it.
+pub(crate) const BLEND: f32 = 0.15;
 
 /// One foot contact of the source.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -76,4 +79,22 @@ pub(crate) fn find(times: &[f32], ankles: &[Vec<Vec3>; 2], up: Vec3, leg: f32) -
     }
     out.sort_by(|a, b| a.start.total_cmp(&b.start).then(a.foot.cmp(&b.foot)));
     out
+}
+
+/// How much foot `foot` is planted at time `t`, by `contacts`: 1 inside one, falling to 0
+/// over [`BLEND`] before and after; `None` where it is free.
+pub(crate) fn weight_at(contacts: &[Contact], foot: usize, t: f32) -> Option<f32> {
+    (contacts.iter())
+        .filter(|c| c.foot == foot)
+        .map(|c| {
+            if t < c.start {
+                1.0 - (c.start - t) / BLEND
+            } else if t > c.end {
+                1.0 - (t - c.end) / BLEND
+            } else {
+                1.0
+            }
+        })
+        .filter(|w| *w > 0.0)
+        .max_by(f32::total_cmp)
 }

@@ -1,7 +1,8 @@
-//! Where the characters stand: the source's floor is the lowest its feet go in the clip
-//! (motion capture walks on a floor its rest pose need not stand on: a CMU skeleton's rest
-//! pose hangs its feet below the hips at the origin), the target's is where its feet are at
-//! rest. The root's height is set at each key so that the target's lowest foot is as high
+//! Where the characters stand: the source's floor is its rest pose's where its clip comes
+//! down to it, else where its feet stand when planted (motion capture walks on a floor its
+//! rest pose need not stand on: a CMU skeleton's rest pose hangs its feet below the hips at
+//! the origin; see [`super::contact`]), else the lowest its feet go; the target's is where
+//! its feet are at rest. The root's height is set at each key so that the target's lowest foot is as high
 //! above its floor as the source's lowest foot above theirs (scaled), so the retargeted
 //! feet touch the target's floor when the source's touch theirs.
 
@@ -32,6 +33,8 @@ pub(crate) struct Ground {
     pub feet_s: Vec<usize>,
     /// The target's foot and toe bones (those mapped to the source's, else its own).
     pub feet_t: Vec<usize>,
+    /// Whether the source's floor is its rest pose's (its clip comes down to it).
+    pub at_rest: bool,
 }
 
 impl Ground {
@@ -96,7 +99,8 @@ impl Ground {
         let rest_floor = (feet_s.iter())
             .map(|&f| rest_s[f].w_axis.truncate().dot(up_s))
             .fold(f32::INFINITY, f32::min);
-        if (rest_floor - floor).abs() <= SAME_FLOOR * size_s {
+        let at_rest = (rest_floor - floor).abs() <= SAME_FLOOR * size_s;
+        if at_rest {
             floor = rest_floor;
         }
         (floor.is_finite() && target_floor.is_finite()).then_some(Self {
@@ -104,6 +108,7 @@ impl Ground {
             target: target_floor,
             feet_s,
             feet_t,
+            at_rest,
         })
     }
 }

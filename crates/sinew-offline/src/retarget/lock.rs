@@ -1,8 +1,8 @@
 //! Feet pinned during the source's contacts: where the source's foot stands, the target's
 //! ankle is held (across the floor; its height is the retargeted one) at the mean of where
-//! it would be over the contact, by two-bone IK over the thigh and the shin, the foot
-//! keeping its turn. The pin blends in before each contact and out after it, so the leg
-//! does not snap.
+//! it would be over the contact, by two-bone IK over the thigh and the shin, the foot keeping
+//! its turn (posing has already levelled it: [`super::Plan`]). The pin blends in before
+//! each contact and out after it, so the leg does not snap.
 
 use glam::{Mat4, Vec3};
 
@@ -10,18 +10,17 @@ use sinew::Transform;
 use sinew::ik::{TwoBoneIk, two_bone};
 use sinew::pose::local_to_model;
 
-use super::contact::Contact;
+use super::contact::{BLEND, Contact};
 use super::follow::{self, Follower};
 
-/// How long (seconds) a pin takes to blend in before its contact and out after it.
-const BLEND: f32 = 0.15;
-
-/// A target leg's joints: hip (the thigh's), knee and ankle.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// A target leg's joints: hip (the thigh's), knee and ankle, with the up axis in the
+/// ankle's rest frame (the foot's level).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Leg {
     pub hip: usize,
     pub knee: usize,
     pub ankle: usize,
+    pub rest_up: Vec3,
 }
 
 /// How far a foot slid across the floor during one contact, before and after pinning
@@ -83,7 +82,8 @@ pub(crate) fn pin_feet(
             if two_bone(parents, &job, pose, &mut mats).is_err() {
                 continue;
             }
-            // The foot keeps the turn it had: only the leg above it bends.
+            // The foot keeps the turn it had (levelled as it was posed): only the leg above
+            // it bends.
             let parent = parents[leg.ankle].map_or(Mat4::IDENTITY, |p| mats[p]);
             let (_, rotation, _) = (parent.inverse() * foot_before).to_scale_rotation_translation();
             if rotation.is_finite() {

@@ -217,8 +217,28 @@ fn source_feet(
     (contacts, planted)
 }
 
-/// The target's legs (left, right) through `map`, by the slots of the source's bones.
-fn legs_of(map: &BoneMap, slots_s: &[Option<&'static str>]) -> [Option<lock::Leg>; 2] {
+/// The height (along `up`) of the source's planted feet: the median over the keys of its
+/// contacts of the lower of the planted foot's ankle and toe; `None` without contacts.
+fn planted_level(planted: &[Vec<(Vec3, Vec3)>; 2], up: Vec3) -> Option<f32> {
+    let mut h: Vec<f32> = (planted.iter().flatten())
+        .map(|(a, t)| a.dot(up).min(t.dot(up)))
+        .filter(|h| h.is_finite())
+        .collect();
+    if h.is_empty() {
+        return None;
+    }
+    h.sort_by(f32::total_cmp);
+    Some(h[h.len() / 2])
+}
+
+/// The target's legs (left, right) through `map`, by the slots of the source's bones, with
+/// the up axis in each ankle's rest frame (model matrices `rest_t`, up `up`).
+fn legs_of(
+    map: &BoneMap,
+    slots_s: &[Option<&'static str>],
+    rest_t: &[Mat4],
+    up: Vec3,
+) -> [Option<lock::Leg>; 2] {
     let find = |slot: &str| {
         (map.pairs.iter())
             .find(|(_, s)| slots_s.get(*s).copied().flatten() == Some(slot))
@@ -229,10 +249,13 @@ fn legs_of(map: &BoneMap, slots_s: &[Option<&'static str>]) -> [Option<lock::Leg
         ["upper_leg_r", "lower_leg_r", "foot_r"],
     ]
     .map(|[h, k, a]| {
+        let ankle = find(a)?;
+        let (_, turn, _) = rest_t[ankle].to_scale_rotation_translation();
         Some(lock::Leg {
             hip: find(h)?,
             knee: find(k)?,
-            ankle: find(a)?,
+            ankle,
+            rest_up: turn.inverse() * up,
         })
     })
 }
@@ -379,9 +402,7 @@ pub fn retarget_with(
         times.iter().map(|&t| plan.pose_at(t, &mut bufs)).collect();
     let mut poses = poses;
     let contacts = plan.contacts.clone();
-    let foot_lock = options
-        .foot_lock
-        .unwrap_or_else(|| !same_skeleton(source, target));
+    let foot_lock = plan.foot_lock;
     let slides = if foot_lock && plan.legs_t.iter().any(Option::is_some) {
         let legs = (&plan.legs_t, &target.skeleton.parents[..], plan.up_t);
         lock::pin_feet(&mut poses, &times, &contacts, legs, &plan.followers)
@@ -465,6 +486,8 @@ struct Plan<'a> {
     /// The source's left and right ankles, and its leg length.
     /// The source's foot contacts at the clip's key times.
     contacts: Vec<Contact>,
+    /// Whether the feet are pinned (and levelled) through them.
+    foot_lock: bool,
     /// The target's legs, left and right.
     legs_t: [Option<lock::Leg>; 2],
 }
@@ -525,10 +548,11 @@ impl<'a> Plan<'a> {
         );
         let (aligned, src_rest_inv) =
             rest_alignment(source, target, map, (&rest_s, &rest_t), turn, &aims);
+
         let carries = carried_offsets(source, clip, target, map);
         let followers = follow::followers(target, map, &rest_t, source_size(target));
         let root_pair = root_pair(source, Some(clip), target, map);
-        let ground = Ground::find(
+        let mut ground = Ground::find(
             source,
             clip,
             &rest_s,
@@ -539,6 +563,13 @@ impl<'a> Plan<'a> {
             frame_t * Vec3::Y,
             map,
         );
+        // Where the clip does not stand on the rest pose's floor, the source's floor is where
+        // its feet are planted: the lowest they go need not be (a toe dipping, a step down).
+        if let (Some(g), Some(level)) = (ground.as_mut(), planted_level(&planted, up_s))
+            && !g.at_rest
+        {
+            g.source = level;
+        }
 
         Self {
             source,
@@ -562,7 +593,10 @@ impl<'a> Plan<'a> {
             carries,
             followers,
             contacts,
-            legs_t: legs_of(map, &slots_s),
+            foot_lock: options
+                .foot_lock
+                .unwrap_or_else(|| !same_skeleton(source, target)),
+            legs_t: legs_of(map, &slots_s, &rest_t, frame_t * Vec3::Y),
             rest_s,
             rest_t,
         }
@@ -587,6 +621,7 @@ impl<'a> Plan<'a> {
             let parent_rot = sk_t.parents[b].map_or(Quat::IDENTITY, |p| bufs.tgt_model_rot[p]);
             if let Some(s) = self.map.source_of(b) {
                 self.mapped_local(b, s, parent_rot, bufs, local);
+                self.level_foot(b, time, parent_rot, local);
             }
             bufs.tgt_model_rot[b] = (parent_rot * local.rotation).normalize();
             let parent = sk_t.parents[b].map_or(Mat4::IDENTITY, |p| bufs.tgt_model[p]);
@@ -662,6 +697,29 @@ impl<'a> Plan<'a> {
 }
 
 impl Plan<'_> {
+    /// Target bone `b` (local `local` under a parent of model rotation `parent_rot`), where
+    /// it is an ankle the feet are pinned at and its source foot is planted at `time`:
+    /// turned level as at its rest, keeping its heading, blending in and out with the
+    /// contact. A foot standing flat in the source then stands flat in the target whatever
+    /// the two feet's shapes and rest poses (CMU's rest pose points its feet 10° down, and
+    /// its feet turn 10–20° between one step and the next).
+    fn level_foot(&self, b: usize, time: f32, parent_rot: Quat, local: &mut sinew::Transform) {
+        if !self.foot_lock {
+            return;
+        }
+        for (foot, leg) in self.legs_t.iter().enumerate() {
+            let Some(leg) = leg.filter(|l| l.ankle == b) else {
+                continue;
+            };
+            let Some(w) = contact::weight_at(&self.contacts, foot, time) else {
+                continue;
+            };
+            let q = (parent_rot * local.rotation).normalize();
+            let level = Quat::from_rotation_arc((q * leg.rest_up).normalize(), self.up_t) * q;
+            local.rotation = (parent_rot.inverse() * q.slerp(level, w)).normalize();
+        }
+    }
+
     /// Where target root `b` goes when the source root is at `src` (model space): moved
     /// horizontally as the source's moved from its rest position, and as high above the
     /// target's floor as the source's is above its own, each scaled ([`RootScale`]). Without
