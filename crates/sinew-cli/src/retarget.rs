@@ -24,11 +24,15 @@ pub struct Args<'a> {
     pub print_map: bool,
     pub allow_partial: bool,
     pub source_rest_frame: Option<u32>,
+    /// No root motion across the floor.
     pub in_place: bool,
+    /// The root motion's scale instead of the leg-length ratio.
     pub root_scale: Option<f32>,
     /// `None`: pinned unless the target's skeleton is the source's.
     pub foot_lock: Option<bool>,
+    /// Where to write the JSON report.
     pub report: Option<&'a Path>,
+    /// Metres per unit of a BVH source or target.
     pub units: Option<f32>,
     pub force: bool,
 }
@@ -116,13 +120,19 @@ pub fn run(a: &Args) -> Result<()> {
     let mut done = Vec::new();
     for &c in &clips {
         let r = retarget_with(&source, &target, c, &map, &options).map_err(|e| anyhow!("{e}"))?;
-        let slid = r.slides.iter().filter(|s| s.before > 0.0).count();
+        let most = |f: fn(&sinew_offline::retarget::Slide) -> f32| {
+            r.slides.iter().map(f).fold(0.0f32, f32::max)
+        };
         eprintln!(
             "clip '{}': {} foot contacts{}",
             r.clip.name,
             r.contacts.len(),
             if r.foot_lock {
-                format!(", {slid} feet pinned where they slid")
+                format!(
+                    ", the feet pinned through them (sliding at most {:.4} before, {:.4} after, target units)",
+                    most(|s| s.before),
+                    most(|s| s.after)
+                )
             } else {
                 String::new()
             }

@@ -321,6 +321,11 @@ fn retargeted_limbs_point_as_the_source_with_the_target_lengths() -> Outcome {
         let src_poses = poses(&source, Some(&times));
         let bs = body_of(src_file);
         let planted = contacts(&source, &bs, &src_poses, &times);
+        assert!(
+            planted.len() >= 5,
+            "{src_file}: only {} foot contacts found",
+            planted.len()
+        );
         for tgt_file in [
             "gltf/CesiumMan/CesiumMan.glb",
             "gltf/RobotExpressive/RobotExpressive.glb",
@@ -373,11 +378,12 @@ fn retargeted_limbs_point_as_the_source_with_the_target_lengths() -> Outcome {
                             })
                             .unwrap()
                     };
-                    for (foot, ankle) in
-                        [("Foot.L", "LowerLeg.L_end"), ("Foot.R", "LowerLeg.R_end")]
-                    {
+                    for (foot, hip, ankle) in [
+                        ("Foot.L", "UpperLeg.L", "LowerLeg.L_end"),
+                        ("Foot.R", "UpperLeg.R", "LowerLeg.R_end"),
+                    ] {
                         let (f, a) = (control(foot), bone(&result, ankle));
-                        let leg = rest[bone(&result, "UpperLeg.L")].distance(rest[a]);
+                        let leg = rest[bone(&result, hip)].distance(rest[a]);
                         for q in &out_poses {
                             feet_off = feet_off.max(q[f].distance(q[a]) / leg);
                         }
@@ -483,6 +489,11 @@ fn a_character_retargeted_onto_itself_plays_its_own_clip() -> Outcome {
         let joints: Vec<usize> = (0..source.skeleton.len())
             .filter(|b| source.skins.iter().any(|s| s.joints.contains(b)))
             .collect();
+        assert!(
+            joints.len() >= 10,
+            "{file}: only {} skin joints",
+            joints.len()
+        );
         let mut worst = (0.0f32, String::new());
         for (p, q) in ps.iter().zip(&pt) {
             for &j in &joints {
@@ -585,6 +596,11 @@ fn retargeted_mocap_stands_on_the_ground_in_three_js() -> Outcome {
             let mut gaps: Vec<f32> = (bounds(&script, &out, 0, &down).iter())
                 .map(|(min, _)| ((min.y - lo.y) / height).abs())
                 .collect();
+            assert!(
+                gaps.len() >= 10,
+                "{src_file}: only {} frames with a foot down",
+                gaps.len()
+            );
             gaps.sort_by(f32::total_cmp);
             let (median, worst) = (gaps[gaps.len() / 2], gaps[gaps.len() - 1]);
             let line = format!(

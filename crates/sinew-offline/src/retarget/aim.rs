@@ -11,7 +11,7 @@ use super::BoneMap;
 
 /// The humanoid slots along each slot's chain, nearest first: a bone points at the first of
 /// them that is mapped.
-const CHAIN: [(&str, &[&str]); 15] = [
+const CHAIN: [(&str, &[&str]); 16] = [
     ("hips", &["spine", "chest", "neck", "head"]),
     ("spine", &["chest", "neck", "head"]),
     ("chest", &["neck", "head"]),
@@ -27,6 +27,7 @@ const CHAIN: [(&str, &[&str]); 15] = [
     ("foot_l", &["toe_l"]),
     ("upper_leg_r", &["lower_leg_r"]),
     ("lower_leg_r", &["foot_r", "toe_r"]),
+    ("foot_r", &["toe_r"]),
 ];
 
 /// The left and right slots across the body from the hips and the chest, in order of
@@ -53,9 +54,10 @@ pub(crate) struct Aim {
     pub source: usize,
     /// (target, source) left and right joints across the body, for the hips and the chest.
     pub across: Option<[(usize, usize); 2]>,
-    /// The target's segment and across vector in the bone's own frame before its scale
-    /// (its rest model matrix's inverse applied to the joints' rest positions).
+    /// The target's segment in the bone's own frame before its scale (its rest model
+    /// matrix's inverse applied to the joints' rest positions).
     pub local: Vec3,
+    /// The target's across vector (left joint less right) in the same frame.
     pub local_across: Vec3,
     /// Whether the across vector is matched exactly and the segment as near as it can be
     /// (the hips: the body's facing is read across them).
@@ -133,7 +135,10 @@ pub(crate) fn aims(
         let mut tc = tc;
         let mut p = parents_t[tc];
         while let Some(q) = p.filter(|&q| q != t) {
-            if let Some(qs) = map.source_of(q) {
+            if let Some(qs) = map.source_of(q)
+                && pos(rest_t, q).distance(pos(rest_t, t)) > SHORT * size_t
+                && pos(rest_s, qs).distance(pos(rest_s, s)) > SHORT * size_s
+            {
                 (tc, sc) = (q, qs);
             }
             p = parents_t[q];
@@ -223,8 +228,12 @@ impl Aim {
             want = raised(want, up, rise);
         }
         let want = unscale(want);
-        if let Some([l, r]) = self.across {
-            let across = unscale(turn * (pos(l.1) - pos(r.1)));
+        let across = self
+            .across
+            .map(|[l, r]| unscale(turn * (pos(l.1) - pos(r.1))));
+        if let Some(across) =
+            across.filter(|a| a.length_squared() > 1e-12 && across_t.length_squared() > 1e-12)
+        {
             let q = if self.across_first {
                 super::align(across_t, across, &[(seg, want)])
             } else {

@@ -25,7 +25,9 @@ const SAME_FLOOR: f32 = 0.03;
 /// The two floors, each a height along its character's up.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Ground {
-    /// The source's floor: the lowest of its foot and toe joints over the clip.
+    /// The source's floor: its rest pose's where its clip comes down to it, else where its
+    /// feet stand when planted (set by the retargeting plan), else the lowest of its foot and
+    /// toe joints over the clip.
     pub source: f32,
     /// The target's floor: the lowest of its foot and toe joints at rest.
     pub target: f32,

@@ -17,9 +17,13 @@ use super::follow::{self, Follower};
 /// ankle's rest frame (the foot's level).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Leg {
+    /// The thigh's joint.
     pub hip: usize,
+    /// The shin's joint.
     pub knee: usize,
+    /// The foot's joint.
     pub ankle: usize,
+    /// The up axis in the ankle's rest frame.
     pub rest_up: Vec3,
 }
 
@@ -75,7 +79,21 @@ pub(crate) fn pin_feet(
                 changed = true;
             }
             let here = mats[leg.ankle].w_axis.truncate();
-            let knee = mats[leg.knee].w_axis.truncate() - mats[leg.hip].w_axis.truncate();
+            let hip = mats[leg.hip].w_axis.truncate();
+            // The knee bends the way it points off the hip-to-ankle line; a straight leg
+            // the way the body faces (across the hips, crossed with up).
+            let knee = mats[leg.knee].w_axis.truncate() - 0.5 * (hip + here);
+            let facing = match legs {
+                [Some(l), Some(r)] => {
+                    (mats[l.hip].w_axis.truncate() - mats[r.hip].w_axis.truncate()).cross(up)
+                }
+                _ => Vec3::ZERO,
+            };
+            let knee = if knee.length_squared() > 1e-6 * hip.distance_squared(here) {
+                knee
+            } else {
+                facing
+            };
             let target = here + flat(pin - here) * w;
             let foot_before = mats[leg.ankle];
             let job = TwoBoneIk::new(leg.hip, leg.knee, leg.ankle, target, knee);

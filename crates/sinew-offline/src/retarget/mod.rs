@@ -8,13 +8,17 @@
 //! (its up axis and facing, [`character_frame`]) onto the target's, so that Y-up and Z-up files, and
 //! M3D characters facing −Z and glTF ones facing +Z, meet. `A` takes the target's rest
 //! segment (toward its first mapped child) onto the source's, turned by `T`, then twists
-//! about it to best fit the segments toward its other mapped children. Local rotations
-//! follow from the parents' (`Rt_parent(t)⁻¹ · Rt(t)`); unmapped target bones keep their
-//! rest pose; extra source bones are ignored. The root (the shallowest mapped bone) moves
-//! by the source root's model-space displacement from its rest position, turned by `T`
-//! and scaled along and across the target's up axis (by default both by the ratio of the
-//! two hip heights); the other bones keep the target's own offsets (its bone lengths), and
-//! animated scales carry over as ratios to the rest scale. Column vectors, right-handed
+//! about it to best fit the segments toward its other mapped children. That turn is then
+//! corrected at each key so that each bone's segment points as the source's joints do
+//! ([`aim`]), and the feet are levelled and pinned through the source's contacts
+//! ([`contact`], [`lock`]). Local rotations follow from the parents'
+//! (`Rt_parent(t)⁻¹ · Rt(t)`); unmapped target bones keep their rest pose (or follow the
+//! body joint they sit on, [`follow`]); extra source bones are ignored. The root (the
+//! source's hips) moves across the floor as the source's moved from its rest position,
+//! turned by `T` and scaled (by default by the ratio of the two leg lengths), and its
+//! height puts the target's lowest foot as high above its floor as the source's above
+//! theirs ([`ground`]); the other bones keep the target's own offsets (its bone lengths),
+//! and animated scales carry over as ratios to the rest scale. Column vectors, right-handed
 //! numbers in both models (an M3D file's numbers are; see `sinew_formats::convert`).
 
 use glam::{Mat4, Quat, Vec3};
@@ -81,9 +85,9 @@ pub enum RetargetError {
 /// How the root's motion is scaled onto the target.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RootScale {
-    /// Scale of the horizontal (x, z) displacement.
+    /// Scale of the displacement across the floor (across the target's up axis).
     pub horizontal: f32,
-    /// Scale of the vertical (y) displacement.
+    /// Scale of the height above the floor (along the target's up axis).
     pub vertical: f32,
 }
 
@@ -431,7 +435,7 @@ pub fn retarget_with(
             morph: Vec::new(),
         },
         contacts,
-        foot_lock: !slides.is_empty() || (foot_lock && plan.legs_t.iter().any(Option::is_some)),
+        foot_lock: foot_lock && plan.legs_t.iter().any(Option::is_some),
         slides,
         root: plan.root,
     })
@@ -483,7 +487,6 @@ struct Plan<'a> {
     aims: Vec<Option<Aim>>,
     /// The target's bones outside the body that follow a body joint (see [`follow`]).
     followers: Vec<follow::Follower>,
-    /// The source's left and right ankles, and its leg length.
     /// The source's foot contacts at the clip's key times.
     contacts: Vec<Contact>,
     /// Whether the feet are pinned (and levelled) through them.
@@ -893,8 +896,11 @@ fn carried_offsets(source: &Model, clip: &Clip, target: &Model, map: &BoneMap) -
 /// The rotation taking direction `dt` onto `ds` (the shortest arc), then twisting about `ds`
 /// so that the other pairs' first directions best fit their second (the weighted mean angle
 /// about `ds`, as seen across it).
+/// The identity where either direction is zero.
 fn align(dt: Vec3, ds: Vec3, others: &[(Vec3, Vec3)]) -> Quat {
-    let (dt, n) = (dt.normalize(), ds.normalize());
+    let (Some(dt), Some(n)) = (dt.try_normalize(), ds.try_normalize()) else {
+        return Quat::IDENTITY;
+    };
     let arc = Quat::from_rotation_arc(dt, n);
     let (mut sin, mut cos) = (0.0, 0.0);
     for &(t, s) in others {
