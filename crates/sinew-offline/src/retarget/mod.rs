@@ -10,14 +10,14 @@
 //! segment (toward its first mapped child) onto the source's, turned by `T`, then twists
 //! about it to best fit the segments toward its other mapped children. That turn is then
 //! corrected at each key so that each bone's segment points as the source's joints do
-//! ([`aim`]), and the feet are levelled and pinned through the source's contacts
-//! ([`contact`], [`lock`]). Local rotations follow from the parents'
+//! (`retarget/aim.rs`), and the feet are levelled and pinned through the source's contacts
+//! (`contact.rs`, `lock.rs`). Local rotations follow from the parents'
 //! (`Rt_parent(t)⁻¹ · Rt(t)`); unmapped target bones keep their rest pose (or follow the
-//! body joint they sit on, [`follow`]); extra source bones are ignored. The root (the
+//! body joint they sit on, `follow.rs`); extra source bones are ignored. The root (the
 //! source's hips) moves across the floor as the source's moved from its rest position,
 //! turned by `T` and scaled (by default by the ratio of the two leg lengths), and its
 //! height puts the target's lowest foot as high above its floor as the source's above
-//! theirs ([`ground`]); the other bones keep the target's own offsets (its bone lengths),
+//! theirs (`ground.rs`); the other bones keep the target's own offsets (its bone lengths),
 //! and animated scales carry over as ratios to the rest scale. Column vectors, right-handed
 //! numbers in both models (an M3D file's numbers are; see `sinew_formats::convert`).
 
