@@ -130,6 +130,20 @@ fn body_of(file: &str) -> Body {
                 ["UpperLeg.R", "LowerLeg.R", "LowerLeg.R_end"],
             ],
         },
+        // Kenney's Maya character (Mixamo's names), an IK rig whose hips hang from a
+        // `HipsCtrl` and whose feet have controls of their own.
+        "fbx/maya_kenney_character_7700_binary.fbx" => Body {
+            hips: "Hips",
+            thighs: ["LeftUpLeg", "RightUpLeg"],
+            neck: Some("Neck"),
+            head: "Head",
+            limbs: [
+                ["LeftArm", "LeftForeArm", "LeftHand"],
+                ["RightArm", "RightForeArm", "RightHand"],
+                ["LeftUpLeg", "LeftLeg", "LeftFoot"],
+                ["RightUpLeg", "RightLeg", "RightFoot"],
+            ],
+        },
         "soldier/soldier.m3d" => Body {
             hips: "bone2",
             thighs: ["bone50", "bone54"],
@@ -329,6 +343,7 @@ fn retargeted_limbs_point_as_the_source_with_the_target_lengths() -> Outcome {
         for tgt_file in [
             "gltf/CesiumMan/CesiumMan.glb",
             "gltf/RobotExpressive/RobotExpressive.glb",
+            "fbx/maya_kenney_character_7700_binary.fbx",
             "soldier/soldier.m3d",
             "demo",
         ] {
@@ -437,6 +452,7 @@ fn a_character_retargeted_onto_itself_plays_its_own_clip() -> Outcome {
     for file in [
         "gltf/CesiumMan/CesiumMan.glb",
         "gltf/RobotExpressive/RobotExpressive.glb",
+        "fbx/maya_kenney_character_7700_binary.fbx",
         "soldier/soldier.m3d",
         "demo",
     ] {
@@ -465,9 +481,9 @@ fn a_character_retargeted_onto_itself_plays_its_own_clip() -> Outcome {
             "--force",
         ]);
         assert!(ok, "{file} onto itself: {err}");
-        // The written file read back against the source read the same way (an M3D source is
-        // turned into glTF's numbers on writing).
-        let source = if file.ends_with(".m3d") {
+        // The written file read back against the source read the same way (an M3D or FBX
+        // source written as GLB too: M3D's numbers are turned into glTF's on writing).
+        let source = if file.ends_with(".m3d") || file.ends_with(".fbx") {
             let p = d.join("source.glb");
             let (ok, _, err) = sinew(&["convert", path.to_str().unwrap(), p.to_str().unwrap()]);
             assert!(ok, "{err}");
@@ -586,6 +602,7 @@ fn retargeted_mocap_stands_on_the_ground_in_three_js() -> Outcome {
         for tgt_file in [
             "gltf/CesiumMan/CesiumMan.glb",
             "gltf/RobotExpressive/RobotExpressive.glb",
+            "fbx/maya_kenney_character_7700_binary.fbx",
             "soldier/soldier.m3d",
             "demo",
         ] {

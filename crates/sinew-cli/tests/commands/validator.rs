@@ -224,6 +224,7 @@ fn retargeted_motion_capture_validates() -> Outcome {
         for (k, target) in [
             "gltf/CesiumMan/CesiumMan.glb",
             "gltf/RobotExpressive/RobotExpressive.glb",
+            "fbx/maya_kenney_character_7700_binary.fbx",
             "soldier/soldier.m3d",
             "demo",
         ]

@@ -32,7 +32,7 @@ pub(crate) struct Follower {
     pub offset: Mat4,
 }
 
-/// The target's bones with no mapped bone above them that sit on a mapped joint at rest
+/// The target's bones with no mapped bone above or below them that sit on a mapped joint at rest
 /// (`rest_t`) and at most sampled times of the target's clips (none where it has no clips:
 /// nothing shows that they go with the body), of size `size_t`.
 pub(crate) fn followers(
@@ -46,6 +46,15 @@ pub(crate) fn followers(
         return Vec::new();
     }
     let mapped: Vec<bool> = (0..sk.len()).map(|b| map.source_of(b).is_some()).collect();
+    // Bones above a mapped bone (Kenney's `HipsCtrl` holds its hips) move the body if moved.
+    let mut holds_body = vec![false; sk.len()];
+    for b in (0..sk.len()).filter(|&b| mapped[b]) {
+        let mut p = sk.parents[b];
+        while let Some(q) = p {
+            holds_body[q] = true;
+            p = sk.parents[q];
+        }
+    }
     let free = |b: usize| {
         let mut p = Some(b);
         while let Some(q) = p {
@@ -60,7 +69,7 @@ pub(crate) fn followers(
     let near = ON_JOINT * size_t;
     // Per free bone: the nearest mapped joint at rest, if it sits on it.
     let candidates: Vec<(usize, usize)> = (0..sk.len())
-        .filter(|&b| free(b))
+        .filter(|&b| free(b) && !holds_body[b])
         .filter_map(|b| {
             let (j, d) = (0..sk.len())
                 .filter(|&j| mapped[j])

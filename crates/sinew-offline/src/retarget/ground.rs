@@ -37,6 +37,8 @@ pub(crate) struct Ground {
     pub feet_t: Vec<usize>,
     /// Whether the source's floor is its rest pose's (its clip comes down to it).
     pub at_rest: bool,
+    /// The source's rest pose's floor: the lowest of its foot and toe joints at rest.
+    pub rest: f32,
 }
 
 impl Ground {
@@ -111,6 +113,7 @@ impl Ground {
             feet_s,
             feet_t,
             at_rest,
+            rest: rest_floor,
         })
     }
 }

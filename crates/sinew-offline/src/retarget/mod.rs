@@ -573,6 +573,10 @@ impl<'a> Plan<'a> {
         {
             g.source = level;
         }
+        // Onto its own skeleton, both floors are where its feet are at rest.
+        if let Some(g) = ground.as_mut().filter(|_| same_skeleton(source, target)) {
+            g.source = g.rest;
+        }
 
         Self {
             source,
