@@ -82,19 +82,21 @@ pub(crate) fn find(times: &[f32], ankles: &[Vec<Vec3>; 2], up: Vec3, leg: f32) -
 }
 
 /// How much foot `foot` is planted at time `t`, by `contacts`: 1 inside one, falling to 0
-/// over [`BLEND`] before and after; `None` where it is free.
-pub(crate) fn weight_at(contacts: &[Contact], foot: usize, t: f32) -> Option<f32> {
-    (contacts.iter())
-        .filter(|c| c.foot == foot)
-        .map(|c| {
-            if t < c.start {
+/// over [`BLEND`] before and after; with the index of the contact that weighs most, `None`
+/// where the foot is free.
+pub(crate) fn weight_at(contacts: &[Contact], foot: usize, t: f32) -> Option<(f32, usize)> {
+    (contacts.iter().enumerate())
+        .filter(|(_, c)| c.foot == foot)
+        .map(|(k, c)| {
+            let w = if t < c.start {
                 1.0 - (c.start - t) / BLEND
             } else if t > c.end {
                 1.0 - (t - c.end) / BLEND
             } else {
                 1.0
-            }
+            };
+            (w, k)
         })
-        .filter(|w| *w > 0.0)
-        .max_by(f32::total_cmp)
+        .filter(|(w, _)| *w > 0.0)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
 }

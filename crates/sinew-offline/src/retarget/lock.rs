@@ -10,7 +10,7 @@ use sinew::Transform;
 use sinew::ik::{TwoBoneIk, two_bone};
 use sinew::pose::local_to_model;
 
-use super::contact::{BLEND, Contact};
+use super::contact::{Contact, weight_at};
 use super::follow::{self, Follower};
 
 /// A target leg's joints: hip (the thigh's), knee and ankle, with the up axis in the
@@ -71,9 +71,10 @@ pub(crate) fn pin_feet(
         let mut changed = false;
         for (foot, leg) in legs.iter().enumerate() {
             let Some(leg) = leg else { continue };
-            let Some((w, pin)) = weight(contacts, &pins, foot, k, times[k]) else {
+            let Some((w, c)) = weight_at(contacts, foot, times[k]) else {
                 continue;
             };
+            let pin = pins[c];
             if !changed {
                 let _ = local_to_model(parents, pose, Mat4::IDENTITY, &mut mats);
                 changed = true;
@@ -125,29 +126,4 @@ pub(crate) fn pin_feet(
             after: slide(&fixed[c.foot], c),
         })
         .collect()
-}
-
-/// How much foot `foot` is pinned at key `k` (time `t`), and where: fully inside one of
-/// its contacts, blending in and out over [`BLEND`] around them; `None` where it is free.
-fn weight(
-    contacts: &[Contact],
-    pins: &[Vec3],
-    foot: usize,
-    k: usize,
-    t: f32,
-) -> Option<(f32, Vec3)> {
-    (contacts.iter().zip(pins))
-        .filter(|(c, _)| c.foot == foot)
-        .map(|(c, &pin)| {
-            let w = if (c.first..=c.last).contains(&k) {
-                1.0
-            } else if t < c.start {
-                1.0 - (c.start - t) / BLEND
-            } else {
-                1.0 - (t - c.end) / BLEND
-            };
-            (w, pin)
-        })
-        .filter(|(w, _)| *w > 0.0)
-        .max_by(|a, b| a.0.total_cmp(&b.0))
 }

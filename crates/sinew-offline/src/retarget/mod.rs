@@ -718,7 +718,7 @@ impl Plan<'_> {
             let Some(leg) = leg.filter(|l| l.ankle == b) else {
                 continue;
             };
-            let Some(w) = contact::weight_at(&self.contacts, foot, time) else {
+            let Some((w, _)) = contact::weight_at(&self.contacts, foot, time) else {
                 continue;
             };
             let q = (parent_rot * local.rotation).normalize();
